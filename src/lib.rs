@@ -1,0 +1,13 @@
+//! Digital twin for covert THz communication through a UAV-mounted IRS (UIRS) with a UAV
+//! cooperative jammer (UCJ): the system of `uirs_thz_covert.tex`.
+//!
+//! Data flows one way: a [`scene::Scene`] is planned, the plan flown, the flight reported and
+//! recorded; each stage is a plain value that serialises.
+
+pub mod io;
+pub mod links;
+pub mod model;
+pub mod scene;
+pub mod summary;
+
+pub use scene::{Scene, SceneError};

@@ -1,0 +1,68 @@
+//! The links of one slot for given UAV positions: the gains every stage evaluates with the
+//! same formulas (planner, verifier, twin).
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use crate::model::{BobLink, WillieLink};
+use crate::scene::Scene;
+
+/// Power gains toward every UE in one slot.
+#[derive(Debug, Clone, Serialize)]
+pub struct SlotGains {
+    /// |h̃_ark|²: the cascaded gain before the array factor.
+    pub cascaded: Vec<f64>,
+    /// |e_kᴴΦe_a|² with the slot's phases (L² at the UE they are aligned to).
+    pub array: Vec<f64>,
+    /// g_jk: UCJ → UE.
+    pub jam: Vec<f64>,
+}
+
+impl SlotGains {
+    /// Gains with the IRS co-phased toward `bob` (eq. `IRSbeamforming_opt`).
+    pub fn aligned(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> SlotGains {
+        let lambda = scene.radio.propagation.wavelength_m;
+        let phases = scene.irs.aligned_phases(&scene.ap, q_r, &scene.ues[bob], lambda);
+        SlotGains::with_phases(scene, q_r, q_j, &phases)
+    }
+
+    /// Gains for explicit IRS phases.
+    pub fn with_phases(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, phases: &[f64]) -> SlotGains {
+        let prop = &scene.radio.propagation;
+        let lambda = prop.wavelength_m;
+        SlotGains {
+            cascaded: scene.ues.iter().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
+            array: scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect(),
+            jam: scene.ues.iter().map(|q_k| prop.direct_gain_between(q_j, q_k)).collect(),
+        }
+    }
+
+    /// Bob's link at powers (p_a, p̂_j).
+    pub fn bob(&self, scene: &Scene, bob: usize, p_a: f64, p_j_hat: f64) -> BobLink {
+        BobLink {
+            signal_w: p_a * self.cascaded[bob] * self.array[bob],
+            jam_peak_w: p_j_hat * self.jam[bob],
+            noise_w: scene.radio.noise_w,
+        }
+    }
+
+    /// Willie m's link with the exact array factor (what the twin evaluates).
+    pub fn willie_exact(&self, scene: &Scene, m: usize, p_a: f64, p_j_hat: f64) -> WillieLink {
+        WillieLink {
+            signal_w: p_a * self.cascaded[m] * self.array[m],
+            jam_peak_w: p_j_hat * self.jam[m],
+            noise_w: scene.radio.noise_w,
+        }
+    }
+
+    /// Willie m's link with the planner's conservative L² bound on the array factor
+    /// (erratum E12, constraint C7~).
+    pub fn willie_bound(&self, scene: &Scene, m: usize, p_a: f64, p_j_hat: f64) -> WillieLink {
+        let l = scene.irs.elements() as f64;
+        WillieLink {
+            signal_w: p_a * self.cascaded[m] * l * l,
+            jam_peak_w: p_j_hat * self.jam[m],
+            noise_w: scene.radio.noise_w,
+        }
+    }
+}

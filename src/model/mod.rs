@@ -1,0 +1,13 @@
+//! The physics of the paper as pure functions: one model used by the planner, the verifier
+//! and the twin alike.
+
+pub mod covert;
+pub mod irs;
+pub mod propulsion;
+pub mod radiometer;
+pub mod thz;
+
+pub use covert::{BobLink, WillieLink};
+pub use irs::Irs;
+pub use propulsion::Propulsion;
+pub use thz::{Atmosphere, Propagation};

@@ -1,0 +1,654 @@
+//! Scene files (TOML) → a validated [`Scene`]. Every error names the file, the field and what
+//! is wrong with it; no input file makes this module panic.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use rand::Rng;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::model::radiometer::ChannelUses;
+use crate::model::thz::{self, Atmosphere, Propagation};
+use crate::model::{Irs, Propulsion};
+
+/// A scene that could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{file}: cannot read: {source}")]
+    Io { file: PathBuf, source: std::io::Error },
+    /// Syntax or type error, located by the TOML parser.
+    #[error("{file}: {location}field `{field}`: {problem}")]
+    Parse { file: PathBuf, location: String, field: String, problem: String },
+    /// A value that parses but is not acceptable.
+    #[error("{file}: field `{field}`: {problem}")]
+    Invalid { file: PathBuf, field: String, problem: String },
+}
+
+impl SceneError {
+    /// The dotted path of the offending field.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            SceneError::Io { .. } => None,
+            SceneError::Parse { field, .. } | SceneError::Invalid { field, .. } => Some(field),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The file as written. Units are in the key names.
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    name: Option<String>,
+    mission: MissionFile,
+    zone: ZoneFile,
+    ap: ApFile,
+    ues: UesFile,
+    uirs: UavFile,
+    ucj: UavFile,
+    irs: IrsFile,
+    radio: RadioFile,
+    power: PowerBudget,
+    covertness: CovertnessFile,
+    #[serde(default)]
+    solver: SolverSettings,
+    simulation: SimulationFile,
+    #[serde(default)]
+    buildings: Vec<Building>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MissionFile {
+    duration_s: f64,
+    slot_s: f64,
+    safety_distance_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ZoneFile {
+    radius_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ApFile {
+    position_m: [f64; 3],
+}
+
+/// UEs on the ground: either explicit positions, or a count drawn uniformly in an annulus
+/// about the AP with a seed.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UesFile {
+    positions_m: Option<Vec<[f64; 2]>>,
+    count: Option<usize>,
+    inner_radius_m: Option<f64>,
+    outer_radius_m: Option<f64>,
+    seed: Option<u64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UavFile {
+    start_m: [f64; 3],
+    v_max_mps: f64,
+    a_max_mps2: f64,
+    body_radius_m: f64,
+    body_height_m: f64,
+    mass_kg: f64,
+    propulsion: Propulsion,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IrsFile {
+    lx: usize,
+    ly: usize,
+    spacing_x_m: f64,
+    spacing_y_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RadioFile {
+    carrier_hz: f64,
+    bandwidth_hz: f64,
+    noise_dbm: f64,
+    path_loss_exponent: f64,
+    kappa_per_m: Option<f64>,
+    atmosphere: Option<Atmosphere>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CovertnessFile {
+    epsilon: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SimulationFile {
+    physics_substeps: usize,
+    channel_uses: ChannelUsesFile,
+    trials: usize,
+    seed: u64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum ChannelUsesFile {
+    Count(i64),
+    Word(String),
+}
+
+// ---------------------------------------------------------------------------------------------
+// The validated scene.
+
+/// A validated scene: everything the planner, the twin and the recording need.
+#[derive(Debug, Clone, Serialize)]
+pub struct Scene {
+    pub name: String,
+    /// The file it was read from.
+    pub source: PathBuf,
+    pub duration_s: f64,
+    pub slot_s: f64,
+    /// N = T/δt.
+    pub slots: usize,
+    /// D_s, the least UIRS–UCJ distance.
+    pub safety_distance_m: f64,
+    /// R_o: horizontal radius of the permitted zone about the AP.
+    pub zone_radius_m: f64,
+    pub ap: Vector3<f64>,
+    pub ues: Vec<Vector3<f64>>,
+    pub uirs: Uav,
+    pub ucj: Uav,
+    pub irs: Irs,
+    pub radio: Radio,
+    pub power: PowerBudget,
+    /// Covertness requirement ε: every Willie's ζ* ≥ 1 − ε.
+    pub epsilon: f64,
+    pub solver: SolverSettings,
+    pub simulation: SimulationSettings,
+    pub buildings: Vec<Building>,
+}
+
+/// One rotorcraft at fixed altitude (the altitude is the start's z).
+#[derive(Debug, Clone, Serialize)]
+pub struct Uav {
+    pub start: Vector3<f64>,
+    pub v_max_mps: f64,
+    pub a_max_mps2: f64,
+    pub body_radius_m: f64,
+    pub body_height_m: f64,
+    pub mass_kg: f64,
+    pub propulsion: Propulsion,
+}
+
+impl Uav {
+    pub fn altitude_m(&self) -> f64 {
+        self.start.z
+    }
+}
+
+/// Radio parameters; κ resolved from the atmosphere where one was given.
+#[derive(Debug, Clone, Serialize)]
+pub struct Radio {
+    pub carrier_hz: f64,
+    pub bandwidth_hz: f64,
+    pub noise_dbm: f64,
+    /// σ² in watts, the same for every UE.
+    pub noise_w: f64,
+    pub propagation: Propagation,
+    pub atmosphere: Option<Atmosphere>,
+}
+
+/// C6: per-slot caps and the mission budget.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PowerBudget {
+    pub p_a_max_w: f64,
+    pub p_j_max_w: f64,
+    pub p_total_w: f64,
+}
+
+/// Planner tolerances and limits, each with a named default.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSettings {
+    /// ε_o: stop the outer BSCA loop when mAEE grows by less than this fraction.
+    pub outer_tolerance: f64,
+    /// ε_r: stop Algorithm 3 (UIRS trajectory) at this relative change.
+    pub uirs_tolerance: f64,
+    /// ε_j: stop Algorithm 2 (UCJ trajectory) at this relative change.
+    pub ucj_tolerance: f64,
+    pub max_outer_iterations: usize,
+    pub max_inner_iterations: usize,
+}
+
+impl SolverSettings {
+    pub const DEFAULT_OUTER_TOLERANCE: f64 = 0.1;
+    pub const DEFAULT_INNER_TOLERANCE: f64 = 1e-3;
+    pub const DEFAULT_MAX_OUTER_ITERATIONS: usize = 20;
+    pub const DEFAULT_MAX_INNER_ITERATIONS: usize = 30;
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            outer_tolerance: Self::DEFAULT_OUTER_TOLERANCE,
+            uirs_tolerance: Self::DEFAULT_INNER_TOLERANCE,
+            ucj_tolerance: Self::DEFAULT_INNER_TOLERANCE,
+            max_outer_iterations: Self::DEFAULT_MAX_OUTER_ITERATIONS,
+            max_inner_iterations: Self::DEFAULT_MAX_INNER_ITERATIONS,
+        }
+    }
+}
+
+/// Settings of the time-stepped twin.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SimulationSettings {
+    /// Physics steps per slot.
+    pub physics_substeps: usize,
+    /// ℵ, the channel uses per slot a Willie's radiometer averages.
+    pub channel_uses: ChannelUses,
+    /// Monte-Carlo trials per hypothesis, per Willie, per slot.
+    pub trials: usize,
+    pub seed: u64,
+}
+
+/// An axis-aligned box obstacle.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Building {
+    pub min_m: [f64; 3],
+    pub max_m: [f64; 3],
+}
+
+impl Building {
+    /// Whether the point lies inside the box grown by `margin` in every direction.
+    pub fn contains(&self, p: &Vector3<f64>, margin: f64) -> bool {
+        (0..3).all(|i| p[i] >= self.min_m[i] - margin && p[i] <= self.max_m[i] + margin)
+    }
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| SceneError::Io { file: path.to_path_buf(), source })?;
+        Scene::from_toml_str(&text, path)
+    }
+
+    /// Parses and validates scene text; `origin` names it in errors.
+    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Scene, SceneError> {
+        let file = parse(text, origin)?;
+        Validator { file: origin }.scene(file)
+    }
+
+    /// Horizontal distance of a point from the AP (the zone is a vertical cylinder about it).
+    pub fn horizontal_distance_from_ap(&self, p: &Vector3<f64>) -> f64 {
+        (p.xy() - self.ap.xy()).norm()
+    }
+
+    /// Slot instants t_n = n·δt, n = 0..N−1 (the paper's n = 1..N).
+    pub fn slot_time(&self, n: usize) -> f64 {
+        n as f64 * self.slot_s
+    }
+}
+
+fn parse(text: &str, origin: &Path) -> Result<SceneFile, SceneError> {
+    let parse_error = |field: String, err: &toml::de::Error| {
+        let location = err
+            .span()
+            .map(|span| {
+                let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+                format!("line {line}: ")
+            })
+            .unwrap_or_default();
+        SceneError::Parse {
+            file: origin.to_path_buf(),
+            location,
+            field,
+            problem: err.message().trim().replace('\n', " "),
+        }
+    };
+    let de = toml::Deserializer::parse(text).map_err(|e| parse_error("(syntax)".into(), &e))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let field = e.path().to_string();
+        parse_error(field, e.inner())
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation.
+
+struct Validator<'a> {
+    file: &'a Path,
+}
+
+impl Validator<'_> {
+    fn err(&self, field: &str, problem: impl Into<String>) -> SceneError {
+        SceneError::Invalid { file: self.file.to_path_buf(), field: field.to_string(), problem: problem.into() }
+    }
+
+    fn finite(&self, field: &str, x: f64) -> Result<f64, SceneError> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("must be a finite number, got {x}")))
+        }
+    }
+
+    fn positive(&self, field: &str, x: f64) -> Result<f64, SceneError> {
+        self.finite(field, x)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("must be positive, got {x}")))
+        }
+    }
+
+    fn non_negative(&self, field: &str, x: f64) -> Result<f64, SceneError> {
+        self.finite(field, x)?;
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("must not be negative, got {x}")))
+        }
+    }
+
+    fn point(&self, field: &str, p: [f64; 3]) -> Result<Vector3<f64>, SceneError> {
+        for (i, x) in p.iter().enumerate() {
+            self.finite(&format!("{field}[{i}]"), *x)?;
+        }
+        Ok(Vector3::from(p))
+    }
+
+    fn scene(&self, f: SceneFile) -> Result<Scene, SceneError> {
+        let duration_s = self.positive("mission.duration_s", f.mission.duration_s)?;
+        let slot_s = self.positive("mission.slot_s", f.mission.slot_s)?;
+        let ratio = duration_s / slot_s;
+        let slots = ratio.round();
+        if (ratio - slots).abs() > 1e-9 * ratio.max(1.0) {
+            return Err(self.err(
+                "mission.duration_s",
+                format!("T = {duration_s} s is not a whole number of slots of {slot_s} s (T/δt = {ratio})"),
+            ));
+        }
+        if slots < 3.0 || slots > 1e6 {
+            return Err(self.err("mission.slot_s", format!("gives {slots} slots; need between 3 and 10⁶")));
+        }
+        let slots = slots as usize;
+        let safety_distance_m = self.non_negative("mission.safety_distance_m", f.mission.safety_distance_m)?;
+        let zone_radius_m = self.positive("zone.radius_m", f.zone.radius_m)?;
+        let ap = self.point("ap.position_m", f.ap.position_m)?;
+
+        let buildings = self.buildings(&f.buildings)?;
+        let ues = self.ues(&f.ues, &ap, zone_radius_m)?;
+        let uirs = self.uav("uirs", &f.uirs, &ap, zone_radius_m)?;
+        let ucj = self.uav("ucj", &f.ucj, &ap, zone_radius_m)?;
+        let separation = (uirs.start - ucj.start).norm();
+        if separation < safety_distance_m {
+            return Err(self.err(
+                "ucj.start_m",
+                format!("starts {separation:.3} m from the UIRS, closer than mission.safety_distance_m = {safety_distance_m} m"),
+            ));
+        }
+        let bodies = uirs.body_radius_m + ucj.body_radius_m;
+        if safety_distance_m < bodies {
+            return Err(self.err(
+                "mission.safety_distance_m",
+                format!("{safety_distance_m} m is less than the two body radii together ({bodies} m): bodies could touch"),
+            ));
+        }
+        for (i, b) in buildings.iter().enumerate() {
+            let field = format!("buildings[{i}]");
+            for (who, uav) in [("uirs", &uirs), ("ucj", &ucj)] {
+                if b.contains(&uav.start, uav.body_radius_m) {
+                    return Err(self.err(&field, format!("contains the {who} start {:?}", uav.start.as_slice())));
+                }
+            }
+            if b.contains(&ap, 0.0) {
+                return Err(self.err(&field, "contains the AP"));
+            }
+            if let Some(k) = ues.iter().position(|q| b.contains(q, 0.0)) {
+                return Err(self.err(&field, format!("contains UE {k}")));
+            }
+        }
+
+        let irs = Irs {
+            lx: self.count("irs.lx", f.irs.lx)?,
+            ly: self.count("irs.ly", f.irs.ly)?,
+            spacing_x_m: self.positive("irs.spacing_x_m", f.irs.spacing_x_m)?,
+            spacing_y_m: self.positive("irs.spacing_y_m", f.irs.spacing_y_m)?,
+        };
+        let radio = self.radio(&f.radio)?;
+        let power = PowerBudget {
+            p_a_max_w: self.positive("power.p_a_max_w", f.power.p_a_max_w)?,
+            p_j_max_w: self.positive("power.p_j_max_w", f.power.p_j_max_w)?,
+            p_total_w: self.positive("power.p_total_w", f.power.p_total_w)?,
+        };
+        let epsilon = self.finite("covertness.epsilon", f.covertness.epsilon)?;
+        if !(epsilon > 0.0 && epsilon < 1.0) {
+            return Err(self.err("covertness.epsilon", format!("must lie in (0, 1), got {epsilon}")));
+        }
+        let solver = self.solver(f.solver)?;
+        let simulation = self.simulation(&f.simulation)?;
+        let name = f.name.unwrap_or_else(|| {
+            self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+        });
+        Ok(Scene {
+            name,
+            source: self.file.to_path_buf(),
+            duration_s,
+            slot_s,
+            slots,
+            safety_distance_m,
+            zone_radius_m,
+            ap,
+            ues,
+            uirs,
+            ucj,
+            irs,
+            radio,
+            power,
+            epsilon,
+            solver,
+            simulation,
+            buildings,
+        })
+    }
+
+    fn count(&self, field: &str, n: usize) -> Result<usize, SceneError> {
+        if n == 0 {
+            Err(self.err(field, "must be at least 1"))
+        } else {
+            Ok(n)
+        }
+    }
+
+    fn ues(&self, u: &UesFile, ap: &Vector3<f64>, zone: f64) -> Result<Vec<Vector3<f64>>, SceneError> {
+        let drawn = u.count.is_some() || u.inner_radius_m.is_some() || u.outer_radius_m.is_some() || u.seed.is_some();
+        let ues: Vec<Vector3<f64>> = match (&u.positions_m, drawn) {
+            (Some(_), true) => {
+                return Err(self.err("ues", "give either `positions_m` or `count`/`inner_radius_m`/`outer_radius_m`/`seed`, not both"))
+            }
+            (None, false) => {
+                return Err(self.err("ues", "missing: give `positions_m`, or `count`, `inner_radius_m`, `outer_radius_m` and `seed`"))
+            }
+            (Some(list), false) => {
+                let mut out = Vec::with_capacity(list.len());
+                for (k, p) in list.iter().enumerate() {
+                    let field = format!("ues.positions_m[{k}]");
+                    let q = self.point(&field, [p[0], p[1], 0.0])?;
+                    out.push(q);
+                }
+                out
+            }
+            (None, true) => {
+                let need = |name: &str, x: Option<f64>| x.ok_or_else(|| self.err(&format!("ues.{name}"), "missing (needed with `count`)"));
+                let count = u.count.ok_or_else(|| self.err("ues.count", "missing (needed with the annulus radii)"))?;
+                let inner = self.non_negative("ues.inner_radius_m", need("inner_radius_m", u.inner_radius_m)?)?;
+                let outer = self.positive("ues.outer_radius_m", need("outer_radius_m", u.outer_radius_m)?)?;
+                let seed = u.seed.ok_or_else(|| self.err("ues.seed", "missing (needed with `count`)"))?;
+                if inner >= outer {
+                    return Err(self.err("ues.inner_radius_m", format!("{inner} m must be less than ues.outer_radius_m = {outer} m")));
+                }
+                if outer > zone {
+                    return Err(self.err("ues.outer_radius_m", format!("{outer} m reaches outside zone.radius_m = {zone} m")));
+                }
+                if count > 1000 {
+                    return Err(self.err("ues.count", format!("{count} UEs is more than the 1000 this tool plans for")));
+                }
+                draw_annulus(count, inner, outer, seed).into_iter().map(|p| Vector3::new(ap.x + p[0], ap.y + p[1], 0.0)).collect()
+            }
+        };
+        if ues.is_empty() {
+            return Err(self.err("ues", "needs at least one UE"));
+        }
+        for (k, q) in ues.iter().enumerate() {
+            let r = (q.xy() - ap.xy()).norm();
+            if r > zone {
+                return Err(self.err(
+                    &format!("ues.positions_m[{k}]"),
+                    format!("UE {k} lies {r:.3} m from the AP, outside zone.radius_m = {zone} m"),
+                ));
+            }
+        }
+        Ok(ues)
+    }
+
+    fn uav(&self, who: &str, u: &UavFile, ap: &Vector3<f64>, zone: f64) -> Result<Uav, SceneError> {
+        let f = |name: &str| format!("{who}.{name}");
+        let start = self.point(&f("start_m"), u.start_m)?;
+        if start.z <= ap.z {
+            return Err(self.err(&f("start_m"), format!("altitude {} m must be above the AP ({} m)", start.z, ap.z)));
+        }
+        let r = (start.xy() - ap.xy()).norm();
+        if r > zone {
+            return Err(self.err(&f("start_m"), format!("starts {r:.3} m from the AP, outside zone.radius_m = {zone} m")));
+        }
+        let p = &u.propulsion;
+        let propulsion = Propulsion {
+            blade_profile_w: self.non_negative(&f("propulsion.blade_profile_w"), p.blade_profile_w)?,
+            induced_w: self.non_negative(&f("propulsion.induced_w"), p.induced_w)?,
+            c0: self.non_negative(&f("propulsion.c0"), p.c0)?,
+            c1: self.non_negative(&f("propulsion.c1"), p.c1)?,
+            c2: self.non_negative(&f("propulsion.c2"), p.c2)?,
+        };
+        if propulsion.hover_power() <= 0.0 {
+            return Err(self.err(&f("propulsion"), "hover power P_o + P_i must be positive (mAEE divides by it)"));
+        }
+        Ok(Uav {
+            start,
+            v_max_mps: self.positive(&f("v_max_mps"), u.v_max_mps)?,
+            a_max_mps2: self.positive(&f("a_max_mps2"), u.a_max_mps2)?,
+            body_radius_m: self.positive(&f("body_radius_m"), u.body_radius_m)?,
+            body_height_m: self.positive(&f("body_height_m"), u.body_height_m)?,
+            mass_kg: self.positive(&f("mass_kg"), u.mass_kg)?,
+            propulsion,
+        })
+    }
+
+    fn radio(&self, r: &RadioFile) -> Result<Radio, SceneError> {
+        let carrier_hz = self.positive("radio.carrier_hz", r.carrier_hz)?;
+        let bandwidth_hz = self.positive("radio.bandwidth_hz", r.bandwidth_hz)?;
+        let noise_dbm = self.finite("radio.noise_dbm", r.noise_dbm)?;
+        let rho = self.finite("radio.path_loss_exponent", r.path_loss_exponent)?;
+        if !(2.0..=4.0).contains(&rho) {
+            return Err(self.err("radio.path_loss_exponent", format!("ρ = {rho} is outside the model's range [2, 4]")));
+        }
+        let kappa_per_m = match (r.kappa_per_m, &r.atmosphere) {
+            (Some(_), Some(_)) => return Err(self.err("radio", "give either `kappa_per_m` or `[radio.atmosphere]`, not both")),
+            (None, None) => return Err(self.err("radio", "missing: give `kappa_per_m` or a `[radio.atmosphere]` table")),
+            (Some(k), None) => self.non_negative("radio.kappa_per_m", k)?,
+            (None, Some(a)) => {
+                let h = self.finite("radio.atmosphere.humidity_percent", a.humidity_percent)?;
+                if !(0.0..=100.0).contains(&h) {
+                    return Err(self.err("radio.atmosphere.humidity_percent", format!("must lie in [0, 100], got {h}")));
+                }
+                self.positive("radio.atmosphere.temperature_k", a.temperature_k)?;
+                self.positive("radio.atmosphere.pressure_pa", a.pressure_pa)?;
+                if !(275e9..=400e9).contains(&carrier_hz) {
+                    return Err(self.err(
+                        "radio.carrier_hz",
+                        format!("the absorption model of [radio.atmosphere] holds for 275–400 GHz; got {carrier_hz} Hz (give kappa_per_m instead)"),
+                    ));
+                }
+                let k = thz::kappa(carrier_hz, a);
+                if !(k.is_finite() && k >= 0.0) {
+                    return Err(self.err("radio.atmosphere", format!("gives an unusable absorption coefficient κ = {k}")));
+                }
+                k
+            }
+        };
+        Ok(Radio {
+            carrier_hz,
+            bandwidth_hz,
+            noise_dbm,
+            noise_w: thz::dbm_to_w(noise_dbm),
+            propagation: Propagation { wavelength_m: thz::wavelength(carrier_hz), path_loss_exponent: rho, kappa_per_m },
+            atmosphere: r.atmosphere,
+        })
+    }
+
+    fn solver(&self, s: SolverSettings) -> Result<SolverSettings, SceneError> {
+        self.positive("solver.outer_tolerance", s.outer_tolerance)?;
+        self.positive("solver.uirs_tolerance", s.uirs_tolerance)?;
+        self.positive("solver.ucj_tolerance", s.ucj_tolerance)?;
+        self.count("solver.max_outer_iterations", s.max_outer_iterations)?;
+        self.count("solver.max_inner_iterations", s.max_inner_iterations)?;
+        Ok(s)
+    }
+
+    fn simulation(&self, s: &SimulationFile) -> Result<SimulationSettings, SceneError> {
+        let channel_uses = match &s.channel_uses {
+            ChannelUsesFile::Word(w) if w == "infinite" => ChannelUses::Infinite,
+            ChannelUsesFile::Word(w) => {
+                return Err(self.err("simulation.channel_uses", format!("must be a positive integer or \"infinite\", got \"{w}\"")))
+            }
+            ChannelUsesFile::Count(n) if *n >= 1 => ChannelUses::Finite(*n as u64),
+            ChannelUsesFile::Count(n) => {
+                return Err(self.err("simulation.channel_uses", format!("must be at least 1, got {n}")))
+            }
+        };
+        if s.trials < 2 {
+            return Err(self.err("simulation.trials", format!("needs at least 2 trials per hypothesis, got {}", s.trials)));
+        }
+        Ok(SimulationSettings {
+            physics_substeps: self.count("simulation.physics_substeps", s.physics_substeps)?,
+            channel_uses,
+            trials: s.trials,
+            seed: s.seed,
+        })
+    }
+
+    fn buildings(&self, list: &[Building]) -> Result<Vec<Building>, SceneError> {
+        for (i, b) in list.iter().enumerate() {
+            let field = format!("buildings[{i}]");
+            self.point(&format!("{field}.min_m"), b.min_m)?;
+            self.point(&format!("{field}.max_m"), b.max_m)?;
+            if (0..3).any(|a| b.min_m[a] >= b.max_m[a]) {
+                return Err(self.err(&field, "min_m must be below max_m on every axis"));
+            }
+        }
+        Ok(list.to_vec())
+    }
+}
+
+/// `count` points uniform in the annulus inner ≤ r ≤ outer about the origin.
+fn draw_annulus(count: usize, inner: f64, outer: f64, seed: u64) -> Vec<[f64; 2]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let r = (inner * inner + (outer * outer - inner * inner) * rng.random::<f64>()).sqrt();
+            let a = 2.0 * std::f64::consts::PI * rng.random::<f64>();
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect()
+}

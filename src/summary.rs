@@ -1,0 +1,166 @@
+//! Derived quantities of a scene, printed by `covert-twin check`.
+
+use serde::Serialize;
+
+use crate::links::SlotGains;
+use crate::scene::{Scene, Uav};
+
+/// What `check` reports about a valid scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneSummary {
+    pub name: String,
+    pub slots: usize,
+    pub slot_s: f64,
+    pub wavelength_m: f64,
+    pub kappa_per_m: f64,
+    pub irs_elements: usize,
+    pub noise_w: f64,
+    /// P(0) of the UIRS, W.
+    pub hover_power_w: f64,
+    pub uavs: Vec<UavSummary>,
+    /// Per-slot powers of the initial point (E2): p_a = p_tot/(4N), p̂_j = p_tot/(2N), capped.
+    pub initial_p_a_w: f64,
+    pub initial_p_j_hat_w: f64,
+    /// Each UE as Bob at the start positions, with the initial powers.
+    pub links: Vec<LinkBudget>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct UavSummary {
+    pub name: String,
+    pub altitude_m: f64,
+    pub hover_power_w: f64,
+    pub min_power_speed_mps: f64,
+    pub min_power_w: f64,
+    pub power_at_v_max_w: f64,
+}
+
+/// One UE served from the start positions.
+#[derive(Debug, Clone, Serialize)]
+pub struct LinkBudget {
+    pub ue: usize,
+    pub position_m: [f64; 3],
+    pub distance_uirs_m: f64,
+    pub distance_ucj_m: f64,
+    /// |h̃_ark|²·L² in dB (phases aligned to this UE).
+    pub cascaded_gain_db: f64,
+    /// g_jk in dB.
+    pub jam_gain_db: f64,
+    /// Received signal over the mean jamming plus noise.
+    pub sinr_db: f64,
+    pub rate_lower_bound_bps: f64,
+    pub mean_rate_bps: f64,
+    /// Least ζ* over the Willies with the planner's L² bound, and with the exact array factor.
+    pub worst_zeta_bound: Option<f64>,
+    pub worst_zeta_exact: Option<f64>,
+    /// The Willie that attains `worst_zeta_bound`.
+    pub strongest_willie: Option<usize>,
+}
+
+/// IFTR per-slot powers (erratum E2), capped by the per-slot limits.
+pub fn initial_powers(scene: &Scene) -> (f64, f64) {
+    let n = scene.slots as f64;
+    let p_a = (scene.power.p_total_w / (4.0 * n)).min(scene.power.p_a_max_w);
+    let p_j = (scene.power.p_total_w / (2.0 * n)).min(scene.power.p_j_max_w);
+    (p_a, p_j)
+}
+
+fn uav_summary(name: &str, uav: &Uav) -> UavSummary {
+    let (v, p) = uav.propulsion.min_power_speed(uav.v_max_mps);
+    UavSummary {
+        name: name.into(),
+        altitude_m: uav.altitude_m(),
+        hover_power_w: uav.propulsion.hover_power(),
+        min_power_speed_mps: v,
+        min_power_w: p,
+        power_at_v_max_w: uav.propulsion.power(uav.v_max_mps),
+    }
+}
+
+fn db(x: f64) -> f64 {
+    10.0 * x.log10()
+}
+
+impl SceneSummary {
+    pub fn of(scene: &Scene) -> SceneSummary {
+        let (p_a, p_j) = initial_powers(scene);
+        let (q_r, q_j) = (scene.uirs.start, scene.ucj.start);
+        let bandwidth = scene.radio.bandwidth_hz;
+        let links = (0..scene.ues.len())
+            .map(|k| {
+                let gains = SlotGains::aligned(scene, &q_r, &q_j, k);
+                let bob = gains.bob(scene, k, p_a, p_j);
+                let willies = (0..scene.ues.len()).filter(|&m| m != k);
+                let worst = |f: &dyn Fn(usize) -> f64| {
+                    willies.clone().map(|m| (f(m), m)).min_by(|a, b| a.0.total_cmp(&b.0))
+                };
+                let bound = worst(&|m| gains.willie_bound(scene, m, p_a, p_j).zeta_star());
+                let exact = worst(&|m| gains.willie_exact(scene, m, p_a, p_j).zeta_star());
+                LinkBudget {
+                    ue: k,
+                    position_m: scene.ues[k].into(),
+                    distance_uirs_m: (q_r - scene.ues[k]).norm(),
+                    distance_ucj_m: (q_j - scene.ues[k]).norm(),
+                    cascaded_gain_db: db(gains.cascaded[k] * gains.array[k]),
+                    jam_gain_db: db(gains.jam[k]),
+                    sinr_db: db(bob.signal_w / (0.5 * bob.jam_peak_w + bob.noise_w)),
+                    rate_lower_bound_bps: bob.rate_lower_bound(bandwidth),
+                    mean_rate_bps: bob.mean_rate(bandwidth),
+                    worst_zeta_bound: bound.map(|b| b.0),
+                    worst_zeta_exact: exact.map(|e| e.0),
+                    strongest_willie: bound.map(|b| b.1),
+                }
+            })
+            .collect();
+        SceneSummary {
+            name: scene.name.clone(),
+            slots: scene.slots,
+            slot_s: scene.slot_s,
+            wavelength_m: scene.radio.propagation.wavelength_m,
+            kappa_per_m: scene.radio.propagation.kappa_per_m,
+            irs_elements: scene.irs.elements(),
+            noise_w: scene.radio.noise_w,
+            hover_power_w: scene.uirs.propulsion.hover_power(),
+            uavs: vec![uav_summary("uirs", &scene.uirs), uav_summary("ucj", &scene.ucj)],
+            initial_p_a_w: p_a,
+            initial_p_j_hat_w: p_j,
+            links,
+        }
+    }
+
+    /// Human-readable form.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(s, "scene {}: N = {} slots of {} s", self.name, self.slots, self.slot_s);
+        let _ = writeln!(s, "λ = {:.6e} m, κ = {:.6e} 1/m, L = {} elements, σ² = {:.3e} W", self.wavelength_m, self.kappa_per_m, self.irs_elements, self.noise_w);
+        for u in &self.uavs {
+            let _ = writeln!(
+                s,
+                "{}: altitude {} m, hover {:.3} W, least power {:.3} W at {:.2} m/s, {:.3} W at v_max",
+                u.name, u.altitude_m, u.hover_power_w, u.min_power_w, u.min_power_speed_mps, u.power_at_v_max_w
+            );
+        }
+        let _ = writeln!(s, "initial powers: p_a = {:.4e} W, p̂_j = {:.4e} W per slot", self.initial_p_a_w, self.initial_p_j_hat_w);
+        let _ = writeln!(s, "UE  d_UIRS[m]  d_UCJ[m]  cascaded[dB]  jam[dB]  SINR[dB]  R_lb[Mb/s]  E[R][Mb/s]  min ζ* (L² / exact)  Willie");
+        for l in &self.links {
+            let z = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.4}"));
+            let _ = writeln!(
+                s,
+                "{:<3} {:>9.2} {:>9.2} {:>13.2} {:>8.2} {:>9.2} {:>11.4} {:>11.4}  {:>8} / {:<8}  {}",
+                l.ue,
+                l.distance_uirs_m,
+                l.distance_ucj_m,
+                l.cascaded_gain_db,
+                l.jam_gain_db,
+                l.sinr_db,
+                l.rate_lower_bound_bps / 1e6,
+                l.mean_rate_bps / 1e6,
+                z(l.worst_zeta_bound),
+                z(l.worst_zeta_exact),
+                l.strongest_willie.map_or("-".into(), |m| m.to_string())
+            );
+        }
+        s
+    }
+}
