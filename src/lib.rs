@@ -7,6 +7,7 @@
 pub mod io;
 pub mod links;
 pub mod model;
+pub mod plan;
 pub mod scene;
 pub mod summary;
 

@@ -65,4 +65,15 @@ impl SlotGains {
             noise_w: scene.radio.noise_w,
         }
     }
+
+    /// The largest p_a/p̂_j that keeps every Willie's ζ* ≥ 1 − ε with Bob `bob`, under the
+    /// planner's L² bound (C7~, erratum E8): ε·min_m g_jm / (L² |h̃_arm|²). Infinite with no
+    /// Willie.
+    pub fn covert_cap(&self, scene: &Scene, bob: usize) -> f64 {
+        let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+        (0..scene.ues.len())
+            .filter(|&m| m != bob)
+            .map(|m| scene.epsilon * self.jam[m] / (l2 * self.cascaded[m]))
+            .fold(f64::INFINITY, f64::min)
+    }
 }

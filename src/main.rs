@@ -1,10 +1,13 @@
 //! `covert-twin`: the command line.
 
-use std::path::PathBuf;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
 
+use covert_twin::plan::{self, verify, Event, Observer, Plan, Scheme};
 use covert_twin::summary::SceneSummary;
 use covert_twin::Scene;
 
@@ -24,12 +27,30 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Optimise a plan with the paper's BSCA (Algorithm 4).
+    Plan {
+        scene: PathBuf,
+        #[arg(long, value_enum, default_value = "jtcd")]
+        scheme: Scheme,
+        /// Where to write the plan (JSON).
+        #[arg(long, default_value = "plan.json")]
+        out: PathBuf,
+    },
+    /// Recompute every constraint and the objective of a plan; exit 1 if any is violated.
+    Verify {
+        scene: PathBuf,
+        plan: PathBuf,
+        /// Print the verification as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
         Err(message) => {
             eprintln!("error: {message}");
             ExitCode::FAILURE
@@ -37,17 +58,113 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> Result<(), String> {
+fn load_scene(path: &Path) -> Result<Scene, String> {
+    Scene::load(path).map_err(|e| e.to_string())
+}
+
+fn load_plan(path: &Path) -> Result<Plan, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: not a plan: {e}", path.display()))
+}
+
+fn run(cli: Cli) -> Result<bool, String> {
     match cli.command {
         Command::Check { scene, json } => {
-            let scene = Scene::load(&scene).map_err(|e| e.to_string())?;
+            let scene = load_scene(&scene)?;
             let summary = SceneSummary::of(&scene);
             if json {
                 println!("{}", serde_json::to_string(&summary).map_err(|e| e.to_string())?);
             } else {
                 print!("{}", summary.to_text());
             }
-            Ok(())
+            Ok(true)
+        }
+        Command::Plan { scene, scheme, out } => {
+            let scene = load_scene(&scene)?;
+            let mut progress = Progress::new();
+            let plan = plan::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
+            covert_twin::io::write_json(&out, &plan).map_err(|e| format!("{}: {e}", out.display()))?;
+            let v = verify::verify(&scene, &plan);
+            println!(
+                "{}: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W after {} iterations in {:.2} s; verify: {}; wrote {}",
+                scheme.name(),
+                plan.metrics.maee,
+                plan.metrics.mact_bps / 1e6,
+                plan.metrics.apc_w,
+                plan.history.len() - 1,
+                plan.wall_s,
+                if v.passed { "passed" } else { "FAILED" },
+                out.display()
+            );
+            Ok(v.passed)
+        }
+        Command::Verify { scene, plan, json } => {
+            let scene = load_scene(&scene)?;
+            let plan_value = load_plan(&plan)?;
+            if plan_value.slots.len() != scene.slots {
+                return Err(format!("{}: has {} slots, the scene {} has {}", plan.display(), plan_value.slots.len(), scene.source.display(), scene.slots));
+            }
+            let v = verify::verify(&scene, &plan_value);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
+            } else {
+                println!("{:<32} {:>12}  {:>5}  meaning", "constraint", "worst (rel.)", "slot");
+                for c in &v.checks {
+                    let flag = if c.worst_relative > verify::TOLERANCE { "  VIOLATED" } else { "" };
+                    let slot = c.slot.map_or("-".to_string(), |s| s.to_string());
+                    println!("{:<32} {:>12.3e}  {:>5}  {}{flag}", c.name, c.worst_relative, slot, c.meaning);
+                }
+                println!("{}", if v.passed { "all constraints hold" } else { "plan violates constraints" });
+            }
+            Ok(v.passed)
+        }
+    }
+}
+
+/// Progress of the BSCA loop: a spinner on a terminal, plain lines otherwise.
+struct Progress {
+    bar: Option<ProgressBar>,
+}
+
+impl Progress {
+    fn new() -> Progress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = ProgressBar::new_spinner();
+            b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+            b.enable_steady_tick(std::time::Duration::from_millis(120));
+            b
+        });
+        Progress { bar }
+    }
+
+    fn say(&self, line: String) {
+        match &self.bar {
+            Some(b) => b.set_message(line),
+            None => eprintln!("{line}"),
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn observe(&mut self, event: &Event<'_>) {
+        match event {
+            Event::Start { scheme, initial } => self.say(format!("{}: initial mAEE {:.2} bits/J", scheme.name(), initial.maee)),
+            Event::BlockDone { iteration, block, maee, accepted, wall_s } => self.say(format!(
+                "iteration {iteration}: {block} {} in {wall_s:.2} s, mAEE {maee:.2} bits/J",
+                if *accepted { "kept" } else { "rejected" }
+            )),
+            Event::IterationDone(it) => {
+                let line = format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w);
+                match &self.bar {
+                    Some(b) => b.println(line),
+                    None => eprintln!("{line}"),
+                }
+            }
+            Event::Finished(_) => {
+                if let Some(b) = &self.bar {
+                    b.finish_and_clear();
+                }
+            }
         }
     }
 }

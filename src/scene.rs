@@ -228,6 +228,8 @@ pub struct SolverSettings {
     pub ucj_tolerance: f64,
     pub max_outer_iterations: usize,
     pub max_inner_iterations: usize,
+    /// Seed of the initial point's random schedule (E13).
+    pub seed: u64,
 }
 
 impl SolverSettings {
@@ -245,6 +247,7 @@ impl Default for SolverSettings {
             ucj_tolerance: Self::DEFAULT_INNER_TOLERANCE,
             max_outer_iterations: Self::DEFAULT_MAX_OUTER_ITERATIONS,
             max_inner_iterations: Self::DEFAULT_MAX_INNER_ITERATIONS,
+            seed: 1,
         }
     }
 }

@@ -1,0 +1,297 @@
+//! A small builder over clarabel: variables, affine expressions and cone constraints, so that
+//! each subproblem reads like its equations. It knows nothing of UAVs.
+//!
+//! clarabel solves min ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ K; a constraint "e ∈ K" with
+//! e = c + aᵀx becomes the rows (−aᵀ, c).
+
+use std::ops::{Add, Mul, Neg, Sub};
+use std::time::Instant;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+/// A decision variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Var(usize);
+
+/// c + Σ aᵢ xᵢ.
+#[derive(Debug, Clone, Default)]
+pub struct Affine {
+    terms: Vec<(usize, f64)>,
+    constant: f64,
+}
+
+impl Affine {
+    pub fn constant(c: f64) -> Affine {
+        Affine { terms: Vec::new(), constant: c }
+    }
+
+    /// Σ coefᵢ·varᵢ.
+    pub fn sum<I: IntoIterator<Item = (Var, f64)>>(items: I) -> Affine {
+        Affine { terms: items.into_iter().map(|(v, c)| (v.0, c)).collect(), constant: 0.0 }
+    }
+
+    /// Value at a solution.
+    pub fn value(&self, x: &[f64]) -> f64 {
+        self.constant + self.terms.iter().map(|&(i, c)| c * x[i]).sum::<f64>()
+    }
+}
+
+impl From<Var> for Affine {
+    fn from(v: Var) -> Affine {
+        Affine { terms: vec![(v.0, 1.0)], constant: 0.0 }
+    }
+}
+
+impl From<f64> for Affine {
+    fn from(c: f64) -> Affine {
+        Affine::constant(c)
+    }
+}
+
+impl<T: Into<Affine>> Add<T> for Affine {
+    type Output = Affine;
+    fn add(mut self, rhs: T) -> Affine {
+        let rhs = rhs.into();
+        self.terms.extend(rhs.terms);
+        self.constant += rhs.constant;
+        self
+    }
+}
+
+impl<T: Into<Affine>> Sub<T> for Affine {
+    type Output = Affine;
+    fn sub(self, rhs: T) -> Affine {
+        self + (-rhs.into())
+    }
+}
+
+impl Neg for Affine {
+    type Output = Affine;
+    fn neg(self) -> Affine {
+        self * -1.0
+    }
+}
+
+impl Mul<f64> for Affine {
+    type Output = Affine;
+    fn mul(mut self, k: f64) -> Affine {
+        for t in &mut self.terms {
+            t.1 *= k;
+        }
+        self.constant *= k;
+        self
+    }
+}
+
+impl<T: Into<Affine>> Add<T> for Var {
+    type Output = Affine;
+    fn add(self, rhs: T) -> Affine {
+        Affine::from(self) + rhs
+    }
+}
+
+impl<T: Into<Affine>> Sub<T> for Var {
+    type Output = Affine;
+    fn sub(self, rhs: T) -> Affine {
+        Affine::from(self) - rhs
+    }
+}
+
+impl Mul<f64> for Var {
+    type Output = Affine;
+    fn mul(self, k: f64) -> Affine {
+        Affine { terms: vec![(self.0, k)], constant: 0.0 }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Cone {
+    Zero(usize),
+    Nonnegative(usize),
+    SecondOrder(usize),
+    Exponential,
+    Power(f64),
+}
+
+/// A conic program under construction.
+#[derive(Debug, Default)]
+pub struct Program {
+    n: usize,
+    objective: Vec<(usize, f64)>,
+    rows: Vec<Affine>,
+    cones: Vec<Cone>,
+}
+
+/// Why a conic solve did not give a usable point.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum ConicError {
+    #[error("clarabel could not set up the problem: {0}")]
+    Setup(String),
+    #[error("clarabel ended with status {0}")]
+    Status(String),
+}
+
+/// A solved program.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub x: Vec<f64>,
+    /// Whether clarabel reached only its reduced accuracy.
+    pub almost: bool,
+    pub iterations: u32,
+    /// clarabel's own solve time, and the wall time of assembly plus solve.
+    pub solver_s: f64,
+    pub wall_s: f64,
+}
+
+impl Solution {
+    pub fn get(&self, v: Var) -> f64 {
+        self.x[v.0]
+    }
+
+    pub fn eval(&self, e: &Affine) -> f64 {
+        e.value(&self.x)
+    }
+}
+
+impl Program {
+    pub fn new() -> Program {
+        Program::default()
+    }
+
+    pub fn var(&mut self) -> Var {
+        self.n += 1;
+        Var(self.n - 1)
+    }
+
+    pub fn vars(&mut self, count: usize) -> Vec<Var> {
+        (0..count).map(|_| self.var()).collect()
+    }
+
+    pub fn variables(&self) -> usize {
+        self.n
+    }
+
+    /// Maximise a linear objective (the constant is ignored).
+    pub fn maximize(&mut self, e: Affine) {
+        self.objective = e.terms.into_iter().map(|(i, c)| (i, -c)).collect();
+    }
+
+    /// e = 0.
+    pub fn eq(&mut self, e: Affine) {
+        self.push_scalar(e, true);
+    }
+
+    /// e ≥ 0.
+    pub fn nonneg(&mut self, e: Affine) {
+        self.push_scalar(e, false);
+    }
+
+    /// a ≤ b.
+    pub fn le(&mut self, a: impl Into<Affine>, b: impl Into<Affine>) {
+        self.nonneg(b.into() - a.into());
+    }
+
+    /// ‖xs‖ ≤ t.
+    pub fn soc(&mut self, t: impl Into<Affine>, xs: Vec<Affine>) {
+        self.cones.push(Cone::SecondOrder(1 + xs.len()));
+        self.rows.push(t.into());
+        self.rows.extend(xs);
+    }
+
+    /// ‖xs‖² ≤ u·w with u, w ≥ 0, as ‖(2xs, u − w)‖ ≤ u + w.
+    pub fn rotated_soc(&mut self, u: impl Into<Affine>, w: impl Into<Affine>, xs: Vec<Affine>) {
+        let (u, w) = (u.into(), w.into());
+        let mut rest: Vec<Affine> = xs.into_iter().map(|x| x * 2.0).collect();
+        rest.push(u.clone() - w.clone());
+        self.soc(u + w, rest);
+    }
+
+    /// y·exp(x/y) ≤ z (clarabel's exponential cone).
+    pub fn exp_cone(&mut self, x: impl Into<Affine>, y: impl Into<Affine>, z: impl Into<Affine>) {
+        self.cones.push(Cone::Exponential);
+        self.rows.extend([x.into(), y.into(), z.into()]);
+    }
+
+    /// x^α y^(1−α) ≥ |z| with x, y ≥ 0 (clarabel's power cone).
+    pub fn pow_cone(&mut self, x: impl Into<Affine>, y: impl Into<Affine>, z: impl Into<Affine>, alpha: f64) {
+        self.cones.push(Cone::Power(alpha));
+        self.rows.extend([x.into(), y.into(), z.into()]);
+    }
+
+    /// r ≤ ln(e), through the exponential cone: exp(r) ≤ e.
+    pub fn log_le(&mut self, r: impl Into<Affine>, e: impl Into<Affine>) {
+        self.exp_cone(r, 1.0, e);
+    }
+
+    fn push_scalar(&mut self, e: Affine, zero: bool) {
+        match (self.cones.last_mut(), zero) {
+            (Some(Cone::Zero(n)), true) | (Some(Cone::Nonnegative(n)), false) => *n += 1,
+            _ => self.cones.push(if zero { Cone::Zero(1) } else { Cone::Nonnegative(1) }),
+        }
+        self.rows.push(e);
+    }
+
+    /// Solves with clarabel's defaults tightened for the planner.
+    pub fn solve(&self) -> Result<Solution, ConicError> {
+        let start = Instant::now();
+        let m = self.rows.len();
+        let (mut ii, mut jj, mut vv) = (Vec::new(), Vec::new(), Vec::new());
+        let mut b = Vec::with_capacity(m);
+        for (r, row) in self.rows.iter().enumerate() {
+            for &(j, c) in &row.terms {
+                if c != 0.0 {
+                    ii.push(r);
+                    jj.push(j);
+                    vv.push(-c);
+                }
+            }
+            b.push(row.constant);
+        }
+        let a = CscMatrix::new_from_triplets(m, self.n, ii, jj, vv);
+        let p = CscMatrix::zeros((self.n, self.n));
+        let mut q = vec![0.0; self.n];
+        for &(i, c) in &self.objective {
+            q[i] += c;
+        }
+        let cones: Vec<SupportedConeT<f64>> = self
+            .cones
+            .iter()
+            .map(|c| match *c {
+                Cone::Zero(n) => SupportedConeT::ZeroConeT(n),
+                Cone::Nonnegative(n) => SupportedConeT::NonnegativeConeT(n),
+                Cone::SecondOrder(n) => SupportedConeT::SecondOrderConeT(n),
+                Cone::Exponential => SupportedConeT::ExponentialConeT(),
+                Cone::Power(a) => SupportedConeT::PowerConeT(a),
+            })
+            .collect();
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .max_iter(200)
+            .build()
+            .map_err(|e| ConicError::Setup(format!("{e:?}")))?;
+        let mut solver =
+            DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| ConicError::Setup(format!("{e:?}")))?;
+        solver.solve();
+        let status = solver.solution.status;
+        // Short of full accuracy, a point is still usable when it is nearly primal feasible:
+        // every caller re-checks its proposal with the true formulas before keeping it.
+        let almost = match status {
+            SolverStatus::Solved => false,
+            SolverStatus::AlmostSolved => true,
+            SolverStatus::InsufficientProgress | SolverStatus::MaxIterations | SolverStatus::MaxTime
+                if solver.solution.r_prim < 1e-6 =>
+            {
+                true
+            }
+            other => return Err(ConicError::Status(format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim))),
+        };
+        Ok(Solution {
+            x: solver.solution.x.clone(),
+            almost,
+            iterations: solver.solution.iterations,
+            solver_s: solver.solution.solve_time,
+            wall_s: start.elapsed().as_secs_f64(),
+        })
+    }
+}

@@ -1,0 +1,202 @@
+//! The planning stage: the paper's BSCA (Algorithm 4) over user scheduling (P1), power (P2),
+//! IRS phases (P3, closed form), the UCJ trajectory (P4) and the UIRS trajectory (P5).
+//!
+//! Each block is one step that proposes a new [`Plan`]; the loop in [`bsca`] owns acceptance
+//! (a block is kept only if the true mAEE does not decrease), the stopping rule and the
+//! history, and reports to [`Observer`]s.
+
+pub mod beam;
+pub mod bsca;
+pub mod conic;
+pub mod init;
+pub mod power;
+pub mod schedule;
+pub mod trajectory;
+pub mod verify;
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::links::SlotGains;
+use crate::scene::Scene;
+
+pub use bsca::{plan, Block, Event, Observer};
+
+/// Which blocks the planner runs (Section V's schemes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Scheme {
+    /// Joint trajectory and communication design: every block.
+    Jtcd,
+    /// Communication design only: scheduling and powers on the initial trajectories.
+    Cd,
+    /// Trajectory design only: both trajectories with the initial scheduling and powers.
+    Td,
+    /// The initial feasible point.
+    Iftr,
+}
+
+impl Scheme {
+    pub fn blocks(self) -> &'static [Block] {
+        match self {
+            Scheme::Jtcd => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
+            Scheme::Cd => &[Block::Schedule, Block::Power],
+            Scheme::Td => &[Block::Ucj, Block::Uirs],
+            Scheme::Iftr => &[],
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Jtcd => "jtcd",
+            Scheme::Cd => "cd",
+            Scheme::Td => "td",
+            Scheme::Iftr => "iftr",
+        }
+    }
+}
+
+/// One slot of a plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Slot {
+    /// The scheduled UE (Bob), an index into the scene's UEs.
+    pub ue: usize,
+    /// AP transmit power p_a, W.
+    pub p_a: f64,
+    /// UCJ peak jamming power p̂_j, W.
+    pub p_j_hat: f64,
+    /// UIRS position and velocity (m, m/s).
+    pub q_r: [f64; 3],
+    pub v_r: [f64; 3],
+    /// UCJ position and velocity.
+    pub q_j: [f64; 3],
+    pub v_j: [f64; 3],
+    /// IRS phases φ_l in [0, 2π), unit amplitude, in the order l = (l_x−1)L_y + l_y.
+    pub irs_phases: Vec<f64>,
+}
+
+impl Slot {
+    pub fn q_r(&self) -> Vector3<f64> {
+        Vector3::from(self.q_r)
+    }
+    pub fn q_j(&self) -> Vector3<f64> {
+        Vector3::from(self.q_j)
+    }
+    pub fn v_r(&self) -> Vector3<f64> {
+        Vector3::from(self.v_r)
+    }
+    pub fn v_j(&self) -> Vector3<f64> {
+        Vector3::from(self.v_j)
+    }
+}
+
+/// The figures of merit of Section V, from the true formulas.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// min_k (1/N) Σ_n α_k[n] R^lb_k[n] / (P_r[n] + P_j[n]), bits/J.
+    pub maee: f64,
+    /// min_k (1/N) Σ_n α_k[n] R^lb_k[n], bits/s.
+    pub mact_bps: f64,
+    /// (1/N) Σ_n (P_r[n] + P_j[n]), W: both UAVs' average propulsion power.
+    pub apc_w: f64,
+    /// The UE that attains the minimum.
+    pub worst_ue: usize,
+}
+
+/// Wall time of each block in one outer iteration, and clarabel's share of it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BlockTimes {
+    pub schedule_s: f64,
+    pub power_s: f64,
+    pub ucj_s: f64,
+    pub uirs_s: f64,
+    pub beam_s: f64,
+    /// clarabel's own solve time, summed over the iteration's conic programs.
+    pub solver_s: f64,
+    pub conic_solves: usize,
+}
+
+/// One outer BSCA iteration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Iteration {
+    /// 0 is the initial point.
+    pub iteration: usize,
+    pub maee: f64,
+    pub mact_bps: f64,
+    pub apc_w: f64,
+    /// Blocks whose proposal was kept in this iteration.
+    pub accepted: Vec<Block>,
+    pub times: BlockTimes,
+    /// Planned trajectories after this iteration (for the recording's `bsca_iteration`).
+    pub q_r: Vec<[f64; 3]>,
+    pub q_j: Vec<[f64; 3]>,
+}
+
+/// An optimised schedule: what the twin flies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub scene: String,
+    pub scheme: Scheme,
+    pub epsilon: f64,
+    pub slot_s: f64,
+    pub slots: Vec<Slot>,
+    pub history: Vec<Iteration>,
+    pub metrics: Metrics,
+    pub wall_s: f64,
+}
+
+impl Plan {
+    /// The true metrics of the plan's slots.
+    pub fn evaluate(&self, scene: &Scene) -> Metrics {
+        metrics(scene, &self.slots)
+    }
+}
+
+/// Bob's rate lower bound R^lb in one slot, with the slot's own IRS phases.
+pub fn slot_rate(scene: &Scene, slot: &Slot) -> f64 {
+    let gains = SlotGains::with_phases(scene, &slot.q_r(), &slot.q_j(), &slot.irs_phases);
+    gains.bob(scene, slot.ue, slot.p_a, slot.p_j_hat).rate_lower_bound(scene.radio.bandwidth_hz)
+}
+
+/// Both UAVs' propulsion power in one slot.
+pub fn slot_power(scene: &Scene, slot: &Slot) -> f64 {
+    scene.uirs.propulsion.power(slot.v_r().norm()) + scene.ucj.propulsion.power(slot.v_j().norm())
+}
+
+/// mAEE, mACT and APC of a list of slots, from the true formulas.
+pub fn metrics(scene: &Scene, slots: &[Slot]) -> Metrics {
+    let k = scene.ues.len();
+    let n = slots.len().max(1) as f64;
+    let mut aee = vec![0.0; k];
+    let mut act = vec![0.0; k];
+    let mut power = 0.0;
+    for s in slots {
+        let rate = slot_rate(scene, s);
+        let p = slot_power(scene, s);
+        if s.ue < k {
+            aee[s.ue] += rate / p / n;
+            act[s.ue] += rate / n;
+        }
+        power += p / n;
+    }
+    let (worst_ue, maee) = aee.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 0.0));
+    let mact_bps = act.iter().copied().fold(f64::INFINITY, f64::min);
+    Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }
+}
+
+/// What a block's conic solves cost, for the history.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Outcome {
+    pub solver_s: f64,
+    pub solves: usize,
+}
+
+/// Why planning failed.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// No UE can be served covertly at any power in some slot of the initial point.
+    #[error("covertness cannot be met: {0}")]
+    Infeasible(String),
+    #[error("{block} block, slot {slot}: {problem}")]
+    Block { block: Block, slot: usize, problem: String },
+}

@@ -1,0 +1,112 @@
+//! Sub-problem I, user scheduling: (P1.1), the penalty SCA on relaxed binaries.
+//!
+//! maximise ψ − μη  s.t.  (1/N) Σ_n A_{k,n} α_k[n] ≥ ψ ∀k,  Σ_k α_k[n] = 1 ∀n (E7),
+//! 0 ≤ α ≤ 1,  Σ [(1 − 2α^lo)α + (α^lo)²] ≤ η  (eq. `39b`, the first-order upper bound of
+//! Σ(α − α²)). Pairs (k, n) that would break covertness at the slot's powers (B_{k,n} < 1 − ε)
+//! are fixed at 0, so every relaxed point, and the binary end, satisfies (P1_cond1).
+//! μ grows each step until the relaxed α is binary; the result is rounded per slot.
+
+use super::conic::{Affine, Program, Var};
+use super::{beam, slot_power, Block, Outcome, PlanError, Slot};
+use crate::links::SlotGains;
+use crate::scene::Scene;
+
+/// Penalty schedule of the PSCA: μ₀, growth, and the binary tolerance.
+pub const PENALTY_START: f64 = 1e-2;
+pub const PENALTY_GROWTH: f64 = 3.0;
+pub const BINARY_TOLERANCE: f64 = 1e-6;
+pub const MAX_PENALTY_STEPS: usize = 25;
+
+/// Proposes a new schedule with powers and trajectories fixed; phases follow the new Bob.
+pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    let n = slots.len();
+    let k = scene.ues.len();
+    let bandwidth = scene.radio.bandwidth_hz;
+    // A_{k,n} = R^lb_k[n] / (P_r[n] + P_j[n]) with the IRS aligned to k; None where k is not covert.
+    let mut a: Vec<Vec<Option<f64>>> = Vec::with_capacity(n);
+    let mut a_max: f64 = 0.0;
+    for s in slots {
+        let p = slot_power(scene, s);
+        let row: Vec<Option<f64>> = (0..k)
+            .map(|b| {
+                let g = SlotGains::aligned(scene, &s.q_r(), &s.q_j(), b);
+                let covert = s.p_a <= g.covert_cap(scene, b) * s.p_j_hat;
+                covert.then(|| g.bob(scene, b, s.p_a, s.p_j_hat).rate_lower_bound(bandwidth) / p)
+            })
+            .collect();
+        for x in row.iter().flatten() {
+            a_max = a_max.max(*x);
+        }
+        a.push(row);
+    }
+    if !(a_max > 0.0) {
+        return Ok((slots.to_vec(), Outcome::default()));
+    }
+
+    let mut alpha: Vec<Vec<f64>> = slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
+    let mut outcome = Outcome::default();
+    let mut mu = 0.0;
+    for step in 0..=MAX_PENALTY_STEPS {
+        let mut prog = Program::new();
+        let psi = prog.var();
+        let eta = prog.var();
+        let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); k];
+        let mut penalty = Affine::constant(0.0);
+        let mut vars: Vec<Vec<Option<Var>>> = Vec::with_capacity(n);
+        for (i, row) in a.iter().enumerate() {
+            let mut one = Affine::constant(-1.0);
+            let mut vrow = Vec::with_capacity(k);
+            for (b, coef) in row.iter().enumerate() {
+                match coef {
+                    Some(c) => {
+                        let v = prog.var();
+                        prog.nonneg(v.into());
+                        prog.le(v, 1.0);
+                        one = one + v;
+                        per_ue[b] = per_ue[b].clone() + v * (c / a_max / n as f64);
+                        let lo = alpha[i][b];
+                        penalty = penalty + v * (1.0 - 2.0 * lo) + lo * lo;
+                        vrow.push(Some(v));
+                    }
+                    None => vrow.push(None),
+                }
+            }
+            if vrow.iter().all(Option::is_none) {
+                return Err(PlanError::Block { block: Block::Schedule, slot: i, problem: "no UE is covert at this slot's powers".into() });
+            }
+            prog.eq(one);
+            vars.push(vrow);
+        }
+        for b in 0..k {
+            prog.le(psi, per_ue[b].clone());
+        }
+        prog.le(penalty, eta);
+        prog.nonneg(eta.into());
+        prog.maximize(psi - eta * mu);
+        let sol = prog.solve().map_err(|e| PlanError::Block { block: Block::Schedule, slot: 0, problem: e.to_string() })?;
+        outcome.solver_s += sol.solver_s;
+        outcome.solves += 1;
+        let mut fractional = 0.0;
+        for (i, vrow) in vars.iter().enumerate() {
+            for (b, v) in vrow.iter().enumerate() {
+                let x = v.map_or(0.0, |v| sol.get(v).clamp(0.0, 1.0));
+                alpha[i][b] = x;
+                fractional += x - x * x;
+            }
+        }
+        if fractional < BINARY_TOLERANCE && step > 0 {
+            break;
+        }
+        mu = if mu == 0.0 { PENALTY_START } else { mu * PENALTY_GROWTH };
+    }
+
+    let mut out = slots.to_vec();
+    for (i, s) in out.iter_mut().enumerate() {
+        s.ue = (0..k)
+            .filter(|&b| a[i][b].is_some())
+            .max_by(|&x, &y| alpha[i][x].total_cmp(&alpha[i][y]))
+            .unwrap_or(s.ue);
+    }
+    beam::align(scene, &mut out);
+    Ok((out, outcome))
+}

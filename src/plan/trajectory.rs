@@ -1,0 +1,411 @@
+//! Sub-problems IV and V: the UCJ's and the UIRS's trajectory and velocity, (P4.2) with
+//! Algorithm 2 and (P5.2) with Algorithm 3.
+//!
+//! Both share the flight constraints (C1/C2 with E1, zone, speed, acceleration, C3 linearised
+//! at the local point, E14), the propulsion epigraph with the induced-power slack (E4) and the
+//! quadratic transform of the sum of ratios (Lemma 2 with E16: 2γ√f − γ²g, γ = √f/g). They
+//! differ in how Bob's rate and the Willies' covertness depend on the moving UAV:
+//! - UCJ: w ≥ d^-ρ e^{-κd} with d ≤ ‖q_j − q_k‖ linearised (p41_cond1, p41_cst2_cvx); the rate is
+//!   convex in w, so its tangent is a global lower bound; covertness ζ* ≥ 1 − ε is exactly a
+//!   ball around each Willie (g_jm decreases with distance), a second-order cone.
+//! - UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ(x, y); covertness needs
+//!   lower bounds u ≤ ‖q_r − q_a‖, z_m ≤ ‖q_r − q_m‖ (E5), first-order at the local point.
+//!
+//! Every approximation is restrictive, so a solved step is feasible for the original
+//! constraints; the step is still checked with the true formulas and kept only if the true
+//! mAEE does not drop, else the trust region halves. Positions are in units of 100 m and
+//! velocities of 10 m/s so that the conic programs are well scaled; rates are in Mb/s and
+//! powers in 100 W.
+
+use nalgebra::Vector3;
+
+use super::conic::{Affine, Program, Var};
+use super::{beam, metrics, verify, Block, Outcome, PlanError, Slot};
+use crate::links::SlotGains;
+use crate::scene::{Scene, Uav};
+
+const LENGTH_M: f64 = 100.0;
+const SPEED_MPS: f64 = 10.0;
+/// Trust region on each coordinate of each position per inner step, m.
+pub const INITIAL_TRUST_M: f64 = 40.0;
+pub const MAX_TRUST_M: f64 = 120.0;
+pub const MIN_TRUST_M: f64 = 0.05;
+/// Relative margin by which linearised covertness and safety are tightened.
+const MARGIN: f64 = 1e-6;
+
+/// Which UAV the block moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Craft {
+    Uirs,
+    Ucj,
+}
+
+impl Craft {
+    fn block(self) -> Block {
+        match self {
+            Craft::Uirs => Block::Uirs,
+            Craft::Ucj => Block::Ucj,
+        }
+    }
+    fn uav(self, scene: &Scene) -> &Uav {
+        match self {
+            Craft::Uirs => &scene.uirs,
+            Craft::Ucj => &scene.ucj,
+        }
+    }
+    fn position(self, s: &Slot) -> Vector3<f64> {
+        match self {
+            Craft::Uirs => s.q_r(),
+            Craft::Ucj => s.q_j(),
+        }
+    }
+    fn velocity(self, s: &Slot) -> Vector3<f64> {
+        match self {
+            Craft::Uirs => s.v_r(),
+            Craft::Ucj => s.v_j(),
+        }
+    }
+    fn other_position(self, s: &Slot) -> Vector3<f64> {
+        match self {
+            Craft::Uirs => s.q_j(),
+            Craft::Ucj => s.q_r(),
+        }
+    }
+    fn other_power(self, scene: &Scene, s: &Slot) -> f64 {
+        match self {
+            Craft::Uirs => scene.ucj.propulsion.power(s.v_j().norm()),
+            Craft::Ucj => scene.uirs.propulsion.power(s.v_r().norm()),
+        }
+    }
+    fn set(self, s: &mut Slot, q: Vector3<f64>, v: Vector3<f64>) {
+        match self {
+            Craft::Uirs => {
+                s.q_r = q.into();
+                s.v_r = v.into();
+            }
+            Craft::Ucj => {
+                s.q_j = q.into();
+                s.v_j = v.into();
+            }
+        }
+    }
+}
+
+/// Algorithm 2 (UCJ) or 3 (UIRS): SCA steps of (P4.2)/(P5.2) until the true mAEE changes by
+/// less than the scene's tolerance.
+pub fn optimise(scene: &Scene, slots: &[Slot], craft: Craft) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    let tolerance = match craft {
+        Craft::Uirs => scene.solver.uirs_tolerance,
+        Craft::Ucj => scene.solver.ucj_tolerance,
+    };
+    let mut current = slots.to_vec();
+    let mut value = metrics(scene, &current).maee;
+    let mut trust = INITIAL_TRUST_M;
+    let mut outcome = Outcome::default();
+    for _ in 0..scene.solver.max_inner_iterations {
+        let step = sca_step(scene, &current, craft, trust);
+        let candidate = match step {
+            Ok((c, solver_s)) => {
+                outcome.solver_s += solver_s;
+                outcome.solves += 1;
+                Some(c)
+            }
+            // A numerically failed step is treated as a rejected one: shrink and retry.
+            Err(_) => {
+                outcome.solves += 1;
+                None
+            }
+        };
+        let accepted = candidate.and_then(|c| {
+            let ok = verify::check_slots(scene, &c).worst_relative() <= 1e-7;
+            let v = metrics(scene, &c).maee;
+            (ok && v >= value).then_some((c, v))
+        });
+        match accepted {
+            Some((c, v)) => {
+                let gain = (v - value) / value.abs().max(f64::MIN_POSITIVE);
+                current = c;
+                value = v;
+                trust = (trust * 1.5).min(MAX_TRUST_M);
+                if gain <= tolerance {
+                    break;
+                }
+            }
+            None => {
+                trust *= 0.5;
+                if trust < MIN_TRUST_M {
+                    break;
+                }
+            }
+        }
+    }
+    Ok((current, outcome))
+}
+
+/// Per-slot data of the local point.
+struct Local {
+    q: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+}
+
+/// One convex step at the local point `slots`; returns the candidate slots.
+fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, f64), PlanError> {
+    let n = slots.len();
+    let uav = craft.uav(scene);
+    let lo = Local { q: slots.iter().map(|s| craft.position(s)).collect(), v: slots.iter().map(|s| craft.velocity(s)).collect() };
+    let alt = uav.start.z;
+    let dt = scene.slot_s;
+    let prop = &uav.propulsion;
+    let mut prog = Program::new();
+    let eta = prog.var();
+
+    // --- Flight: positions p (100 m), velocities w (10 m/s).
+    let p: Vec<[Var; 2]> = (0..n).map(|_| [prog.var(), prog.var()]).collect();
+    let w: Vec<[Var; 2]> = (0..n).map(|_| [prog.var(), prog.var()]).collect();
+    for &i in &[0, n - 1] {
+        prog.eq(p[i][0] - uav.start.x / LENGTH_M);
+        prog.eq(p[i][1] - uav.start.y / LENGTH_M);
+    }
+    let step = SPEED_MPS * dt / LENGTH_M;
+    for i in 0..n - 1 {
+        for c in 0..2 {
+            // C1: q[n+1] = q[n] + v[n] δt.
+            prog.eq(p[i + 1][c] - p[i][c] - w[i][c] * step);
+        }
+        // C1 with E1: ‖v[n+1] − v[n]‖ ≤ a_max δt.
+        prog.soc(uav.a_max_mps2 * dt / SPEED_MPS, vec![w[i + 1][0] - w[i][0], w[i + 1][1] - w[i][1]]);
+    }
+    for i in 1..n - 1 {
+        // Zone: ‖q[n] − q_a‖ (horizontal) ≤ R_o.
+        prog.soc(scene.zone_radius_m / LENGTH_M, vec![p[i][0] - scene.ap.x / LENGTH_M, p[i][1] - scene.ap.y / LENGTH_M]);
+        for c in 0..2 {
+            let centre = lo.q[i][c] / LENGTH_M;
+            prog.le(p[i][c], centre + trust_m / LENGTH_M);
+            prog.le(centre - trust_m / LENGTH_M, p[i][c]);
+        }
+        // C3 linearised at the local point (E14): 2 d_loᵀ(q − o) − ‖d_lo‖² + Δz² ≥ D_s².
+        let other = craft.other_position(&slots[i]);
+        let d_lo = lo.q[i].xy() - other.xy();
+        let dz = alt - other.z;
+        let ds2 = scene.safety_distance_m.powi(2) * (1.0 + MARGIN);
+        let lhs = (p[i][0] * LENGTH_M - other.x) * (2.0 * d_lo.x) + (p[i][1] * LENGTH_M - other.y) * (2.0 * d_lo.y)
+            + (dz * dz - d_lo.norm_squared());
+        prog.le(ds2 / LENGTH_M / LENGTH_M, lhs * (1.0 / LENGTH_M / LENGTH_M));
+    }
+
+    // --- Propulsion epigraph, per slot (in 100 W): g = [P_o(1 + c0‖v‖²) + c1‖v‖³ + P_i t + P_other]/100.
+    let mut g: Vec<Affine> = Vec::with_capacity(n);
+    for i in 0..n {
+        let sigma = prog.var(); // ≥ ‖v‖ / 10
+        let e = prog.var(); // ≥ σ²
+        let h = prog.var(); // ≥ σ³
+        let t = prog.var(); // ≥ induced factor t(v)
+        prog.soc(sigma, vec![w[i][0].into(), w[i][1].into()]);
+        prog.le(sigma, uav.v_max_mps / SPEED_MPS);
+        prog.rotated_soc(e, 1.0, vec![sigma.into()]);
+        prog.pow_cone(h, 1.0, sigma, 1.0 / 3.0);
+        // (p41_cst3_cvx)/(P52_cond2) with E4: 2t t_lo − t_lo² + 2c2(2v_loᵀv − ‖v_lo‖²) ≥ 1/t².
+        let v_lo = lo.v[i].xy();
+        let t_lo = prop.induced_factor(v_lo.norm());
+        let y = t * (2.0 * t_lo) - t_lo * t_lo
+            + (w[i][0] * (2.0 * v_lo.x * SPEED_MPS) + w[i][1] * (2.0 * v_lo.y * SPEED_MPS) - v_lo.norm_squared()) * (2.0 * prop.c2);
+        prog.pow_cone(y, t, 1.0, 1.0 / 3.0);
+        let other = craft.other_power(scene, &slots[i]);
+        let gi = (e * (prop.blade_profile_w * prop.c0 * SPEED_MPS * SPEED_MPS)
+            + h * (prop.c1 * SPEED_MPS.powi(3))
+            + t * prop.induced_w
+            + (prop.blade_profile_w + other))
+            * 0.01;
+        g.push(gi);
+    }
+
+    // --- Bob's rate lower bound f_lb (Mb/s) and the Willies' covertness, per slot.
+    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
+    let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
+    for (i, s) in slots.iter().enumerate() {
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let q3 = |pv: &[Var; 2]| [pv[0] * LENGTH_M, pv[1] * LENGTH_M, Affine::constant(alt)];
+        let interior = i > 0 && i < n - 1;
+        let (f_lb, f_lo) = match craft {
+            Craft::Ucj => ucj_link(scene, &mut prog, s, &gains, &lo.q[i], q3(&p[i]), interior, nats_to_mbps),
+            Craft::Uirs => uirs_link(scene, &mut prog, s, &gains, &lo.q[i], q3(&p[i]), interior, nats_to_mbps),
+        };
+        // Lemma 2 (E16): f/g ≥ 2γ√f − γ²g, tight at γ = √f/g.
+        let g_lo = (uav.propulsion.power(lo.v[i].norm()) + craft.other_power(scene, s)) / 100.0;
+        let gamma = f_lo.max(0.0).sqrt() / g_lo;
+        let root = prog.var();
+        prog.rotated_soc(f_lb, 1.0, vec![root.into()]);
+        let term = root * (2.0 * gamma) - g[i].clone() * (gamma * gamma);
+        per_ue[s.ue] = per_ue[s.ue].clone() + term * (1.0 / n as f64);
+    }
+    for (b, e) in per_ue.into_iter().enumerate() {
+        if slots.iter().any(|s| s.ue == b) {
+            prog.le(eta, e);
+        }
+    }
+    prog.maximize(eta.into());
+    let sol = prog.solve().map_err(|e| PlanError::Block { block: craft.block(), slot: 0, problem: e.to_string() })?;
+
+    let mut out = slots.to_vec();
+    let q: Vec<Vector3<f64>> = (0..n)
+        .map(|i| {
+            if i == 0 || i == n - 1 {
+                uav.start
+            } else {
+                Vector3::new(sol.get(p[i][0]) * LENGTH_M, sol.get(p[i][1]) * LENGTH_M, alt)
+            }
+        })
+        .collect();
+    for i in 0..n {
+        let v = if i + 1 < n {
+            (q[i + 1] - q[i]) / dt
+        } else {
+            Vector3::new(sol.get(w[i][0]) * SPEED_MPS, sol.get(w[i][1]) * SPEED_MPS, 0.0)
+        };
+        craft.set(&mut out[i], q[i], v);
+    }
+    if craft == Craft::Uirs {
+        beam::align(scene, &mut out);
+    }
+    // Solver tolerance can leave a covertness constraint short by ~1e-8: lower p_a to the cap
+    // (restrictive; the true mAEE check that follows sees the cost).
+    for s in &mut out {
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(scene, s.ue);
+        s.p_a = s.p_a.min(cap * s.p_j_hat * (1.0 - 1e-9));
+    }
+    Ok((out, sol.solver_s))
+}
+
+/// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
+/// inside the ball where its jamming keeps ζ* ≥ 1 − ε. Returns (f_lb, f at the local point).
+#[allow(clippy::too_many_arguments)]
+fn ucj_link(
+    scene: &Scene,
+    prog: &mut Program,
+    s: &Slot,
+    gains: &SlotGains,
+    q_lo: &Vector3<f64>,
+    q: [Affine; 3],
+    interior: bool,
+    nats_to_mbps: f64,
+) -> (Affine, f64) {
+    let prop = &scene.radio.propagation;
+    let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
+    let c_j = (prop.wavelength_m / (4.0 * std::f64::consts::PI)).powi(2);
+    let noise = scene.radio.noise_w;
+    let q_k = scene.ues[s.ue];
+    let d_lo = (q_lo - q_k).norm();
+    let w_lo = d_lo.powf(-rho) * (-kappa * d_lo).exp();
+    // R(w) = A ln(1 + B/(Cw + 1)), convex decreasing in w.
+    let a = nats_to_mbps;
+    let b = s.p_a * gains.cascaded[s.ue] * gains.array[s.ue] / noise;
+    let c = s.p_j_hat * c_j / (2.0 * noise);
+    let r_lo = a * (b / (c * w_lo + 1.0)).ln_1p();
+    let slope = -a * b * c / ((c * w_lo + 1.0) * (c * w_lo + 1.0 + b));
+    let omega = prog.var(); // w / w_lo
+    let ln_omega = prog.var();
+    let dist = prog.var(); // ≤ ‖q_j − q_k‖, in 100 m
+    let ln_dist = prog.var();
+    // (p41_cst2_cvx), first order at the local point (E14): ‖x‖ ≥ x_loᵀx/‖x_lo‖.
+    let u = (q_lo - q_k) / d_lo;
+    let lin = (q[0].clone() - q_k.x) * u.x + (q[1].clone() - q_k.y) * u.y + (q[2].clone() - q_k.z) * u.z;
+    prog.le(Affine::from(dist) * LENGTH_M, lin);
+    prog.log_le(ln_omega, omega);
+    prog.log_le(ln_dist, dist);
+    // (p41_cond1): ln w + ρ ln d + κ d ≥ 0.
+    prog.nonneg(ln_omega + w_lo.ln() + (ln_dist + LENGTH_M.ln()) * rho + Affine::from(dist) * (kappa * LENGTH_M));
+    let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
+
+    if interior {
+        let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+        for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
+            // (p4_cond2): g_jm ≥ τ = p_a L² |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ).
+            let tau = s.p_a * l2 * gains.cascaded[m] / (scene.epsilon * s.p_j_hat);
+            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - MARGIN);
+            prog.soc(d_max / LENGTH_M, offset_scaled(&q, &scene.ues[m]));
+        }
+    }
+    (f_lb, r_lo)
+}
+
+/// UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ; each Willie's
+/// covertness through lower bounds of the two distances (E5).
+#[allow(clippy::too_many_arguments)]
+fn uirs_link(
+    scene: &Scene,
+    prog: &mut Program,
+    s: &Slot,
+    gains: &SlotGains,
+    q_lo: &Vector3<f64>,
+    q: [Affine; 3],
+    interior: bool,
+    nats_to_mbps: f64,
+) -> (Affine, f64) {
+    let prop = &scene.radio.propagation;
+    let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
+    let c_r = (prop.wavelength_m / (8.0 * std::f64::consts::PI.powf(1.5))).powi(2);
+    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+    let q_a = scene.ap;
+    let q_k = scene.ues[s.ue];
+    let (x_lo, y_lo) = ((q_lo - q_a).norm(), (q_lo - q_k).norm());
+    // Υ(x, y) = ln(1 + a e^{-κ(x+y)} / (xy)^ρ), a = p_a L² c_r / (p̂ g_jk/2 + σ²).
+    let a = s.p_a * l2 * c_r / (0.5 * s.p_j_hat * gains.jam[s.ue] + scene.radio.noise_w);
+    let big_g = a * (-kappa * (x_lo + y_lo)).exp() / (x_lo * y_lo).powf(rho);
+    let ups_lo = big_g.ln_1p();
+    let dx = -big_g * (kappa + rho / x_lo) / (1.0 + big_g);
+    let dy = -big_g * (kappa + rho / y_lo) / (1.0 + big_g);
+    let x = prog.var();
+    let y = prog.var();
+    // (P51_cond4), (P51_cond5): x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ (in 100 m).
+    prog.soc(x, offset_scaled(&q, &q_a));
+    prog.soc(y, offset_scaled(&q, &q_k));
+    // Lemma 3: Υ ≥ Υ(lo) + ∂xΥ (x − x_lo) + ∂yΥ (y − y_lo).
+    let f_lb = ((Affine::from(x) * LENGTH_M - x_lo) * dx + (Affine::from(y) * LENGTH_M - y_lo) * dy + ups_lo) * nats_to_mbps;
+
+    if interior {
+        // u ≤ ‖q_r − q_a‖, first order (E5).
+        let lower_distance = |prog: &mut Program, centre: Vector3<f64>| -> (Var, Var) {
+            let d0 = (q_lo - centre).norm();
+            let dir = (q_lo - centre) / d0;
+            let lin = (q[0].clone() - centre.x) * dir.x + (q[1].clone() - centre.y) * dir.y + (q[2].clone() - centre.z) * dir.z;
+            let d = prog.var();
+            let ln_d = prog.var();
+            prog.le(Affine::from(d) * LENGTH_M, lin);
+            prog.log_le(ln_d, d);
+            (d, ln_d)
+        };
+        let (u, ln_u) = lower_distance(prog, q_a);
+        for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
+            let (z, ln_z) = lower_distance(prog, scene.ues[m]);
+            // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a L² c_r / (ε p̂ g_jm)).
+            let rhs = (s.p_a * l2 * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + MARGIN;
+            let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
+            prog.le(rhs, lhs);
+        }
+    }
+    (f_lb, ups_lo * nats_to_mbps)
+}
+
+/// (q − c)/100 m, coordinate by coordinate, for a norm constraint.
+fn offset_scaled(q: &[Affine; 3], c: &Vector3<f64>) -> Vec<Affine> {
+    (0..3).map(|i| (q[i].clone() - c[i]) * (1.0 / LENGTH_M)).collect()
+}
+
+/// The distance at which (λ/4π)² d^-ρ e^{-κd} equals `gain` (the gain falls with d).
+pub fn distance_for_gain(c: f64, rho: f64, kappa: f64, gain: f64) -> f64 {
+    let target = (c / gain).ln(); // ρ ln d + κ d = ln(c/gain)
+    let f = |d: f64| rho * d.ln() + kappa * d - target;
+    let (mut lo, mut hi) = (1e-6_f64, 1.0_f64);
+    while f(hi) < 0.0 && hi < 1e12 {
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}

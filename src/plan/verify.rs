@@ -1,0 +1,141 @@
+//! The independent verifier: recomputes every constraint of (P) and the objective from a plan
+//! alone, with the true formulas (no approximation of the planner's), and reports the worst
+//! violation of each, relative to the constraint's own scale.
+
+use serde::Serialize;
+
+use super::{metrics, Plan, Slot};
+use crate::links::SlotGains;
+use crate::scene::{Scene, Uav};
+
+/// Relative violation above which `verify` fails.
+pub const TOLERANCE: f64 = 1e-6;
+
+/// The worst violation of one constraint.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    pub name: &'static str,
+    /// What the constraint says, and the scale the violation is relative to.
+    pub meaning: &'static str,
+    /// max(0, worst violation) / scale.
+    pub worst_relative: f64,
+    /// The slot where it is worst, if any slot violates.
+    pub slot: Option<usize>,
+}
+
+/// Every check, in the order of the paper's constraints.
+#[derive(Debug, Clone, Serialize)]
+pub struct Verification {
+    pub checks: Vec<Check>,
+    pub passed: bool,
+}
+
+impl Verification {
+    pub fn worst_relative(&self) -> f64 {
+        self.checks.iter().map(|c| c.worst_relative).fold(0.0, f64::max)
+    }
+
+    pub fn failures(&self) -> impl Iterator<Item = &Check> {
+        self.checks.iter().filter(|c| c.worst_relative > TOLERANCE)
+    }
+}
+
+struct Collector {
+    checks: Vec<Check>,
+}
+
+impl Collector {
+    /// Records `violations[n]` (already divided by the scale) under `name`.
+    fn add(&mut self, name: &'static str, meaning: &'static str, violations: impl IntoIterator<Item = f64>) {
+        let mut worst = (0.0, None);
+        for (i, v) in violations.into_iter().enumerate() {
+            // NaN counts as the worst possible violation.
+            let v = if v.is_nan() { f64::INFINITY } else { v };
+            if v > worst.0 {
+                worst = (v, Some(i));
+            }
+        }
+        self.checks.push(Check { name, meaning, worst_relative: worst.0, slot: worst.1 });
+    }
+}
+
+fn flight(c: &mut Collector, scene: &Scene, slots: &[Slot], uav: &Uav, pos: fn(&Slot) -> [f64; 3], vel: fn(&Slot) -> [f64; 3], names: [&'static str; 6]) {
+    let n = slots.len();
+    let q: Vec<nalgebra::Vector3<f64>> = slots.iter().map(|s| pos(s).into()).collect();
+    let v: Vec<nalgebra::Vector3<f64>> = slots.iter().map(|s| vel(s).into()).collect();
+    let scale_pos = uav.v_max_mps * scene.slot_s;
+    c.add(names[0], "q[1] = q[N] = start; metres / (v_max·δt)", (0..n).map(|i| {
+        if i == 0 || i == n - 1 { (q[i] - uav.start).norm() / scale_pos } else { 0.0 }
+    }));
+    c.add(names[1], "fixed altitude and inside the zone; metres / R_o", q.iter().map(|p| {
+        let out = scene.horizontal_distance_from_ap(p) - scene.zone_radius_m;
+        out.max((p.z - uav.start.z).abs()) / scene.zone_radius_m
+    }));
+    c.add(names[2], "q[n+1] = q[n] + v[n]δt; metres / (v_max·δt)", (0..n).map(|i| {
+        if i + 1 < n { (q[i + 1] - q[i] - v[i] * scene.slot_s).norm() / scale_pos } else { 0.0 }
+    }));
+    c.add(names[3], "‖v[n]‖ ≤ v_max; relative to v_max", v.iter().map(|x| (x.norm() - uav.v_max_mps) / uav.v_max_mps));
+    let dv = uav.a_max_mps2 * scene.slot_s;
+    c.add(names[4], "‖v[n+1] − v[n]‖ ≤ a_max·δt (E1); relative to a_max·δt", (0..n).map(|i| {
+        if i + 1 < n { ((v[i + 1] - v[i]).norm() - dv) / dv } else { 0.0 }
+    }));
+    c.add(names[5], "no vertical velocity (fixed altitude); relative to v_max", v.iter().map(|x| x.z.abs() / uav.v_max_mps));
+}
+
+/// Checks every constraint of the slots (not the objective).
+pub fn check_slots(scene: &Scene, slots: &[Slot]) -> Verification {
+    let mut c = Collector { checks: Vec::new() };
+    let k = scene.ues.len();
+    let l = scene.irs.elements();
+    c.add("slot count", "one slot per δt of the mission", [if slots.len() == scene.slots { 0.0 } else { f64::INFINITY }]);
+    flight(&mut c, scene, slots, &scene.uirs, |s| s.q_r, |s| s.v_r, ["C1 UIRS start/end", "C1 UIRS zone", "C1 UIRS dynamics", "C1 UIRS speed", "C1 UIRS acceleration", "C1 UIRS altitude"]);
+    flight(&mut c, scene, slots, &scene.ucj, |s| s.q_j, |s| s.v_j, ["C2 UCJ start/end", "C2 UCJ zone", "C2 UCJ dynamics", "C2 UCJ speed", "C2 UCJ acceleration", "C2 UCJ altitude"]);
+    c.add("C3 safety distance", "‖q_r − q_j‖ ≥ D_s; relative to D_s", slots.iter().map(|s| {
+        (scene.safety_distance_m - (s.q_r() - s.q_j()).norm()) / scene.safety_distance_m.max(1e-9)
+    }));
+    c.add("C4/E7 one UE per slot", "a valid UE index in every slot", slots.iter().map(|s| if s.ue < k { 0.0 } else { f64::INFINITY }));
+    c.add("C5 IRS phases", "L finite phases in [0, 2π]", slots.iter().map(|s| {
+        let ok = s.irs_phases.len() == l && s.irs_phases.iter().all(|p| p.is_finite() && (0.0..=2.0 * std::f64::consts::PI).contains(p));
+        if ok { 0.0 } else { f64::INFINITY }
+    }));
+    let pw = &scene.power;
+    c.add("C6 p_a range", "0 ≤ p_a ≤ p_a^max; relative to p_a^max", slots.iter().map(|s| (s.p_a - pw.p_a_max_w).max(-s.p_a) / pw.p_a_max_w));
+    c.add("C6 p̂_j range", "0 ≤ p̂_j ≤ p_j^max; relative to p_j^max", slots.iter().map(|s| (s.p_j_hat - pw.p_j_max_w).max(-s.p_j_hat) / pw.p_j_max_w));
+    let total: f64 = slots.iter().map(|s| s.p_a + s.p_j_hat).sum();
+    c.add("C6 total power", "Σ(p_a + p̂_j) ≤ p_tot; relative to p_tot", [(total - pw.p_total_w) / pw.p_total_w]);
+
+    // Covertness: every Willie's ζ* ≥ 1 − ε, with the plan's phases (exact array factor) and
+    // with the planner's L² bound (C7~). Violations are relative to ε.
+    let (mut exact, mut bound) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
+    for s in slots {
+        if s.ue >= k || s.irs_phases.len() != l {
+            exact.push(f64::INFINITY);
+            bound.push(f64::INFINITY);
+            continue;
+        }
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let worst = |f: &dyn Fn(usize) -> f64| {
+            (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)
+        };
+        exact.push(worst(&|m| gains.willie_exact(scene, m, s.p_a, s.p_j_hat).zeta_star()));
+        bound.push(worst(&|m| gains.willie_bound(scene, m, s.p_a, s.p_j_hat).zeta_star()));
+    }
+    c.add("C7 covertness (exact array)", "min_m ζ* ≥ 1 − ε with the plan's phases; relative to ε", exact);
+    c.add("C7~ covertness (L² bound)", "min_m ζ* ≥ 1 − ε with |e_mᴴΦe_a|² ≤ L²; relative to ε", bound);
+    let passed = c.checks.iter().all(|x| x.worst_relative <= TOLERANCE);
+    Verification { checks: c.checks, passed }
+}
+
+/// Checks a plan: every constraint, and that its stated metrics are the true ones.
+pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
+    let mut v = check_slots(scene, &plan.slots);
+    let truth = metrics(scene, &plan.slots);
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
+    let mut c = Collector { checks: std::mem::take(&mut v.checks) };
+    c.add("objective mAEE", "the plan's mAEE equals the recomputed one; relative", [rel(plan.metrics.maee, truth.maee)]);
+    c.add("objective mACT", "the plan's mACT equals the recomputed one; relative", [rel(plan.metrics.mact_bps, truth.mact_bps)]);
+    c.add("objective APC", "the plan's APC equals the recomputed one; relative", [rel(plan.metrics.apc_w, truth.apc_w)]);
+    c.add("epsilon", "the plan was made for the scene's ε", [rel(plan.epsilon, scene.epsilon)]);
+    let passed = c.checks.iter().all(|x| x.worst_relative <= TOLERANCE);
+    Verification { checks: c.checks, passed }
+}
