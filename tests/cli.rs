@@ -46,3 +46,50 @@ fn bad_scene_gives_one_line_error_and_nonzero_exit() {
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/scene.toml"));
 }
+
+/// A 40-slot version of the paper scene that plans in well under a second.
+fn small_scene_file(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(root().join("scenes/paper.toml")).unwrap()
+        .replace("duration_s = 30.0", "duration_s = 10.0")
+        .replace("slot_s = 0.1 ", "slot_s = 0.25 ")
+        .replace("start_m = [100.0, 0.0, 50.0]", "start_m = [14.0, 0.0, 50.0]")
+        .replace("start_m = [80.0, 0.0, 50.0]", "start_m = [3.0, 0.0, 50.0]")
+        .replace("p_total_w = 40.0", "p_total_w = 5.0");
+    let path = dir.join("small.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn plan_then_verify_and_tampered_plan_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_scene_file(dir.path());
+    let plan = dir.path().join("plan.json");
+    let out = bin().arg("plan").arg(&scene).args(["--scheme", "jtcd", "--out"]).arg(&plan).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("verify: passed"));
+    // Progress goes to stderr as plain lines when not on a terminal.
+    assert!(String::from_utf8_lossy(&out.stderr).contains("iteration 1"));
+    let ok = bin().arg("verify").arg(&scene).arg(&plan).output().unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stdout));
+    assert!(String::from_utf8_lossy(&ok.stdout).contains("all constraints hold"));
+
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&plan).unwrap()).unwrap();
+    v["slots"][3]["p_a"] = serde_json::json!(0.9);
+    let tampered = dir.path().join("tampered.json");
+    std::fs::write(&tampered, serde_json::to_vec(&v).unwrap()).unwrap();
+    let bad = bin().arg("verify").arg(&scene).arg(&tampered).output().unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stdout).contains("VIOLATED"));
+
+    // A plan for another scene (slot count differs) is a clear one-line error.
+    let other = bin().arg("verify").arg(root().join("scenes/paper.toml")).arg(&plan).output().unwrap();
+    assert!(!other.status.success());
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert!(err.contains("40 slots") && err.contains("300"), "{err}");
+    // Not a plan at all.
+    let junk = dir.path().join("junk.json");
+    std::fs::write(&junk, "{\"slots\": 3}").unwrap();
+    let j = bin().arg("verify").arg(&scene).arg(&junk).output().unwrap();
+    assert!(!j.status.success() && String::from_utf8_lossy(&j.stderr).contains("not a plan"));
+}

@@ -65,7 +65,8 @@ impl Irs {
     /// Exact array gain |e_kᴴ Φ e_a|² = |Σ_l ρ_l e^{j(φ_l + β_l^k − θ_l)}|² toward a UE at `q_k`
     /// for unit-amplitude phases `phases` (eq. `cascadedchannelgain`).
     pub fn array_gain(&self, phases: &[f64], q_a: &Vector3<f64>, q_r: &Vector3<f64>, q_k: &Vector3<f64>, wavelength_m: f64) -> f64 {
-        debug_assert_eq!(phases.len(), self.elements(), "one phase per IRS element");
+        // A wrong number of phases (a malformed plan) sums over the shorter list; the
+        // verifier reports the length itself.
         let theta = self.steering_phases(&(q_r - q_a), wavelength_m);
         let beta = self.steering_phases(&(q_k - q_r), wavelength_m);
         let sum: Complex<f64> = phases

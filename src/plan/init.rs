@@ -115,6 +115,16 @@ pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
         }
     }
     beam::align(scene, &mut slots);
+    // The circles themselves must be flyable and safe; say which constraint they break.
+    let check = super::verify::check_slots(scene, &slots);
+    if let Some(c) = check.failures().next() {
+        return Err(PlanError::Infeasible(format!(
+            "the initial circles through the UAV starts break `{}` (slot {}, {:.3e} relative): one lap per mission must respect it",
+            c.name,
+            c.slot.map_or("-".into(), |s| s.to_string()),
+            c.worst_relative
+        )));
+    }
     Ok(slots)
 }
 

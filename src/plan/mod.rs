@@ -23,7 +23,7 @@ use crate::scene::Scene;
 pub use bsca::{plan, Block, Event, Observer};
 
 /// Which blocks the planner runs (Section V's schemes).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Scheme {
     /// Joint trajectory and communication design: every block.
@@ -153,7 +153,11 @@ impl Plan {
 }
 
 /// Bob's rate lower bound R^lb in one slot, with the slot's own IRS phases.
+/// A slot that names no valid UE carries no rate (the verifier reports it).
 pub fn slot_rate(scene: &Scene, slot: &Slot) -> f64 {
+    if slot.ue >= scene.ues.len() {
+        return 0.0;
+    }
     let gains = SlotGains::with_phases(scene, &slot.q_r(), &slot.q_j(), &slot.irs_phases);
     gains.bob(scene, slot.ue, slot.p_a, slot.p_j_hat).rate_lower_bound(scene.radio.bandwidth_hz)
 }

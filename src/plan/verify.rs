@@ -67,9 +67,8 @@ fn flight(c: &mut Collector, scene: &Scene, slots: &[Slot], uav: &Uav, pos: fn(&
     c.add(names[0], "q[1] = q[N] = start; metres / (v_max·δt)", (0..n).map(|i| {
         if i == 0 || i == n - 1 { (q[i] - uav.start).norm() / scale_pos } else { 0.0 }
     }));
-    c.add(names[1], "fixed altitude and inside the zone; metres / R_o", q.iter().map(|p| {
-        let out = scene.horizontal_distance_from_ap(p) - scene.zone_radius_m;
-        out.max((p.z - uav.start.z).abs()) / scene.zone_radius_m
+    c.add(names[1], "inside the permitted zone; metres / R_o", q.iter().map(|p| {
+        (scene.horizontal_distance_from_ap(p) - scene.zone_radius_m) / scene.zone_radius_m
     }));
     c.add(names[2], "q[n+1] = q[n] + v[n]δt; metres / (v_max·δt)", (0..n).map(|i| {
         if i + 1 < n { (q[i + 1] - q[i] - v[i] * scene.slot_s).norm() / scale_pos } else { 0.0 }
@@ -79,7 +78,9 @@ fn flight(c: &mut Collector, scene: &Scene, slots: &[Slot], uav: &Uav, pos: fn(&
     c.add(names[4], "‖v[n+1] − v[n]‖ ≤ a_max·δt (E1); relative to a_max·δt", (0..n).map(|i| {
         if i + 1 < n { ((v[i + 1] - v[i]).norm() - dv) / dv } else { 0.0 }
     }));
-    c.add(names[5], "no vertical velocity (fixed altitude); relative to v_max", v.iter().map(|x| x.z.abs() / uav.v_max_mps));
+    c.add(names[5], "fixed altitude: z = H and no vertical velocity; metres / (v_max·δt)", (0..n).map(|i| {
+        (q[i].z - uav.start.z).abs().max(v[i].z.abs() * scene.slot_s) / scale_pos
+    }));
 }
 
 /// Checks every constraint of the slots (not the objective).

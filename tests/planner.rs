@@ -1,0 +1,182 @@
+//! The planner on small scenes: every block's proposal is feasible and does not lower the
+//! true mAEE, the schemes are ordered, the verifier catches planted violations, and plans
+//! round-trip through JSON.
+
+use std::path::Path;
+
+use covert_twin::links::SlotGains;
+use covert_twin::plan::trajectory::Craft;
+use covert_twin::plan::{self, init, metrics, power, schedule, trajectory, verify, Plan, Scheme, Slot};
+use covert_twin::Scene;
+
+/// The paper scene shrunk to N = 40 slots of 0.25 s with circles a 10 s lap can fly (14 m and 3 m).
+fn small_scene(epsilon: f64) -> Scene {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper.toml")).unwrap();
+    let text = text
+        .replace("duration_s = 30.0", "duration_s = 10.0")
+        .replace("slot_s = 0.1 ", "slot_s = 0.25 ")
+        .replace("start_m = [100.0, 0.0, 50.0]", "start_m = [14.0, 0.0, 50.0]")
+        .replace("start_m = [80.0, 0.0, 50.0]", "start_m = [3.0, 0.0, 50.0]")
+        .replace("p_total_w = 40.0", "p_total_w = 5.0")
+        .replace("epsilon = 0.01", &format!("epsilon = {epsilon}"));
+    Scene::from_toml_str(&text, Path::new("small.toml")).unwrap()
+}
+
+fn assert_feasible(scene: &Scene, slots: &[Slot], what: &str) {
+    let v = verify::check_slots(scene, slots);
+    for c in v.failures() {
+        panic!("{what}: {} violated by {:.3e} at slot {:?}", c.name, c.worst_relative, c.slot);
+    }
+}
+
+#[test]
+fn initial_point_is_feasible_and_serves_every_ue() {
+    let scene = small_scene(0.01);
+    let slots = init::initial_slots(&scene).unwrap();
+    assert_feasible(&scene, &slots, "IFTR");
+    for k in 0..scene.ues.len() {
+        assert!(slots.iter().any(|s| s.ue == k), "UE {k} has no slot");
+    }
+    assert!(metrics(&scene, &slots).maee > 0.0);
+    // E2: per-slot initial powers sum within the budget.
+    let total: f64 = slots.iter().map(|s| s.p_a + s.p_j_hat).sum();
+    assert!(total <= scene.power.p_total_w * (1.0 + 1e-12));
+}
+
+#[test]
+fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
+    let scene = small_scene(0.01);
+    let start = init::initial_slots(&scene).unwrap();
+    let base = metrics(&scene, &start).maee;
+    let (sched, _) = schedule::optimise(&scene, &start).unwrap();
+    assert_feasible(&scene, &sched, "P1");
+    assert!(sched.iter().all(|s| s.ue < scene.ues.len()));
+    assert!(metrics(&scene, &sched).maee >= base * (1.0 - 1e-9), "P1 lowered mAEE");
+    let (pow, _) = power::optimise(&scene, &sched).unwrap();
+    assert_feasible(&scene, &pow, "P2");
+    let after_power = metrics(&scene, &pow).maee;
+    assert!(after_power >= metrics(&scene, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
+    // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot.
+    for s in &pow {
+        let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(&scene, s.ue);
+        assert!(s.p_a <= cap * s.p_j_hat && s.p_a >= cap * s.p_j_hat * (1.0 - 1e-6) - 1e-15);
+    }
+    for craft in [Craft::Ucj, Craft::Uirs] {
+        let (moved, _) = trajectory::optimise(&scene, &start, craft).unwrap();
+        assert_feasible(&scene, &moved, "trajectory");
+        assert!(metrics(&scene, &moved).maee >= base, "{craft:?} lowered mAEE");
+    }
+}
+
+#[test]
+fn schemes_are_ordered_and_histories_never_decrease() {
+    let scene = small_scene(0.01);
+    let mut maee = std::collections::HashMap::new();
+    for scheme in [Scheme::Iftr, Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
+        let p = plan::plan(&scene, scheme, &mut []).unwrap();
+        let v = verify::verify(&scene, &p);
+        assert!(v.passed, "{scheme:?}: {:?}", v.failures().collect::<Vec<_>>());
+        for w in p.history.windows(2) {
+            assert!(w[1].maee >= w[0].maee, "{scheme:?}: history decreased");
+        }
+        maee.insert(scheme, p.metrics.maee);
+    }
+    assert!(maee[&Scheme::Jtcd] >= maee[&Scheme::Cd]);
+    assert!(maee[&Scheme::Cd] >= maee[&Scheme::Iftr]);
+    assert!(maee[&Scheme::Td] >= maee[&Scheme::Iftr]);
+    assert!(maee[&Scheme::Cd] > maee[&Scheme::Iftr] * 1.5, "CD should improve on IFTR");
+}
+
+#[test]
+fn plan_json_round_trips() {
+    let scene = small_scene(0.01);
+    let p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let text = serde_json::to_string(&p).unwrap();
+    let back: Plan = serde_json::from_str(&text).unwrap();
+    assert_eq!(p, back);
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for key in ["scheme", "epsilon", "slots", "history", "metrics"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    for key in ["ue", "p_a", "p_j_hat", "q_r", "v_r", "q_j", "v_j"] {
+        assert!(v["slots"][0].get(key).is_some(), "slot lacks {key}");
+    }
+    assert_eq!(v["scheme"], "cd");
+    assert!(v["history"][0].get("iteration").is_some() && v["history"][0].get("maee").is_some());
+    for key in ["maee", "mact_bps", "apc_w"] {
+        assert!(v["metrics"][key].is_number());
+    }
+}
+
+#[test]
+fn same_scene_gives_the_same_plan() {
+    let scene = small_scene(0.01);
+    let a = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let b = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    assert_eq!(a.slots, b.slots);
+    assert_eq!(a.metrics, b.metrics);
+}
+
+/// One planted violation per constraint kind; the verifier must name it.
+#[test]
+fn verifier_catches_each_kind_of_violation() {
+    let scene = small_scene(0.01);
+    let good = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    assert!(verify::verify(&scene, &good).passed);
+    let n = good.slots.len();
+    type Plant = Box<dyn Fn(&mut Plan)>;
+    let cases: Vec<(&str, Plant)> = vec![
+        ("C1 UIRS start/end", Box::new(|p| p.slots[0].q_r[0] += 1.0)),
+        ("C1 UIRS zone", Box::new(move |p| p.slots[n / 2].q_r = [250.0, 0.0, 50.0])),
+        ("C1 UIRS dynamics", Box::new(move |p| p.slots[n / 2].v_r[1] += 2.0)),
+        ("C1 UIRS speed", Box::new(move |p| p.slots[n - 1].v_r = [30.0, 0.0, 0.0])),
+        ("C1 UIRS altitude", Box::new(move |p| p.slots[3].q_r[2] = 40.0)),
+        ("C2 UCJ acceleration", Box::new(move |p| p.slots[n - 1].v_j[0] += 5.0)),
+        ("C3 safety distance", Box::new(move |p| p.slots[5].q_j = p.slots[5].q_r)),
+        ("C4/E7 one UE per slot", Box::new(|p| p.slots[2].ue = 99)),
+        ("C5 IRS phases", Box::new(|p| p.slots[1].irs_phases.pop().map(|_| ()).unwrap_or(()))),
+        ("C6 p_a range", Box::new(|p| p.slots[4].p_a = 2.0)),
+        ("C6 p̂_j range", Box::new(|p| p.slots[4].p_j_hat = -0.1)),
+        ("C6 total power", Box::new(|p| p.slots.iter_mut().for_each(|s| s.p_j_hat = 0.9))),
+        ("C7 covertness (exact array)", Box::new(|p| p.slots[6].p_a *= 50.0)),
+        ("C7~ covertness (L² bound)", Box::new(|p| p.slots[6].p_a *= 1.01)),
+        ("objective mAEE", Box::new(|p| p.metrics.maee *= 1.1)),
+    ];
+    for (name, plant) in cases {
+        let mut bad = good.clone();
+        plant(&mut bad);
+        let v = verify::verify(&scene, &bad);
+        assert!(!v.passed, "{name}: not caught");
+        assert!(v.failures().any(|c| c.name == name), "{name}: reported {:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
+    }
+}
+
+/// A scene whose paper-style initial point would starve UEs: at ε = 0.0005 the initial ratio
+/// p_a/p̂_j = 1/2 hides no UE from every Willie, so the uniform draw among covert UEs finds
+/// none; the initial point lowers p_a instead and every UE still gets slots.
+#[test]
+fn starving_initial_point_still_gives_a_positive_verified_plan() {
+    let scene = small_scene(0.0005);
+    let (q_r, _) = init::circle(&scene, &scene.uirs);
+    let (q_j, _) = init::circle(&scene, &scene.ucj);
+    let ratio = 0.5;
+    let starved: Vec<usize> = (0..scene.ues.len())
+        .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k).covert_cap(&scene, k) < ratio))
+        .collect();
+    assert!(!starved.is_empty(), "the scene should starve some UE at the paper's initial powers");
+    for scheme in [Scheme::Iftr, Scheme::Jtcd] {
+        let p = plan::plan(&scene, scheme, &mut []).unwrap();
+        assert!(p.metrics.maee > 0.0, "{scheme:?}: mAEE = 0");
+        assert!(verify::verify(&scene, &p).passed, "{scheme:?} fails verify");
+    }
+}
+
+#[test]
+fn unflyable_initial_circle_is_a_clear_error() {
+    // One lap of a 15 m circle in 1 s needs 94 m/s.
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper.toml")).unwrap();
+    let text = text.replace("duration_s = 30.0", "duration_s = 1.0");
+    let scene = Scene::from_toml_str(&text, Path::new("fast.toml")).unwrap();
+    let err = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap_err().to_string();
+    assert!(err.contains("initial circles") && err.contains("speed"), "{err}");
+}
