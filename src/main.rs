@@ -149,9 +149,10 @@ impl Observer for Progress {
     fn observe(&mut self, event: &Event<'_>) {
         match event {
             Event::Start { scheme, initial } => self.say(format!("{}: initial mAEE {:.2} bits/J", scheme.name(), initial.maee)),
-            Event::BlockDone { iteration, block, maee, accepted, wall_s } => self.say(format!(
-                "iteration {iteration}: {block} {} in {wall_s:.2} s, mAEE {maee:.2} bits/J",
-                if *accepted { "kept" } else { "rejected" }
+            Event::BlockDone { iteration, block, maee, accepted, wall_s, steps } => self.say(format!(
+                "iteration {iteration}: {block} {} in {wall_s:.2} s{}, mAEE {maee:.2} bits/J",
+                if *accepted { "kept" } else { "rejected" },
+                if steps.is_empty() { String::new() } else { format!(" ({} SCA steps)", steps.len()) }
             )),
             Event::IterationDone(it) => {
                 let line = format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w);

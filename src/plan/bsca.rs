@@ -7,7 +7,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::trajectory::Craft;
-use super::{init, metrics, power, schedule, trajectory, BlockTimes, Iteration, Metrics, Plan, PlanError, Scheme, Slot};
+use super::{init, metrics, power, schedule, trajectory, BlockTimes, InnerStep, Iteration, Metrics, Plan, PlanError, Scheme, Slot};
 use crate::scene::Scene;
 
 /// A block of variables (Section III's sub-problems).
@@ -35,7 +35,7 @@ impl std::fmt::Display for Block {
 #[derive(Debug, Clone)]
 pub enum Event<'a> {
     Start { scheme: Scheme, initial: &'a Metrics },
-    BlockDone { iteration: usize, block: Block, maee: f64, accepted: bool, wall_s: f64 },
+    BlockDone { iteration: usize, block: Block, maee: f64, accepted: bool, wall_s: f64, steps: &'a [InnerStep] },
     IterationDone(&'a Iteration),
     Finished(&'a Plan),
 }
@@ -82,12 +82,18 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
             match block {
                 Block::Schedule => times.schedule_s += wall,
                 Block::Power => times.power_s += wall,
-                Block::Ucj => times.ucj_s += wall,
-                Block::Uirs => times.uirs_s += wall,
+                Block::Ucj => {
+                    times.ucj_s += wall;
+                    times.ucj_steps += outcome.steps.len();
+                }
+                Block::Uirs => {
+                    times.uirs_s += wall;
+                    times.uirs_steps += outcome.steps.len();
+                }
             }
             times.solver_s += outcome.solver_s;
             times.conic_solves += outcome.solves;
-            notify(Event::BlockDone { iteration: it, block, maee: current.maee, accepted: keep, wall_s: wall });
+            notify(Event::BlockDone { iteration: it, block, maee: current.maee, accepted: keep, wall_s: wall, steps: &outcome.steps });
         }
         let record = iteration_record(it, &current, accepted, times, &slots);
         notify(Event::IterationDone(&record));

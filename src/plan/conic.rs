@@ -107,18 +107,19 @@ impl Mul<f64> for Var {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Cone {
-    Zero(usize),
-    Nonnegative(usize),
     SecondOrder(usize),
     Exponential,
     Power(f64),
 }
 
-/// A conic program under construction.
+/// A conic program under construction. Equalities and inequalities are gathered into one
+/// zero cone and one nonnegative cone at solve time; the other cones keep their order.
 #[derive(Debug, Default)]
 pub struct Program {
     n: usize,
     objective: Vec<(usize, f64)>,
+    zeros: Vec<Affine>,
+    nonnegatives: Vec<Affine>,
     rows: Vec<Affine>,
     cones: Vec<Cone>,
 }
@@ -139,12 +140,36 @@ pub struct Solution {
     /// Whether clarabel reached only its reduced accuracy.
     pub almost: bool,
     pub iterations: u32,
+    pub rows: usize,
+    pub cones: usize,
     /// clarabel's own solve time, and the wall time of assembly plus solve.
     pub solver_s: f64,
     pub wall_s: f64,
 }
 
+/// What one solve cost, for benchmarks.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SolveStats {
+    pub variables: usize,
+    pub rows: usize,
+    pub cones: usize,
+    pub iterations: u32,
+    pub solver_s: f64,
+    pub wall_s: f64,
+}
+
 impl Solution {
+    pub fn stats(&self) -> SolveStats {
+        SolveStats {
+            variables: self.x.len(),
+            rows: self.rows,
+            cones: self.cones,
+            iterations: self.iterations,
+            solver_s: self.solver_s,
+            wall_s: self.wall_s,
+        }
+    }
+
     pub fn get(&self, v: Var) -> f64 {
         self.x[v.0]
     }
@@ -179,12 +204,12 @@ impl Program {
 
     /// e = 0.
     pub fn eq(&mut self, e: Affine) {
-        self.push_scalar(e, true);
+        self.zeros.push(e);
     }
 
     /// e ≥ 0.
     pub fn nonneg(&mut self, e: Affine) {
-        self.push_scalar(e, false);
+        self.nonnegatives.push(e);
     }
 
     /// a ≤ b.
@@ -224,21 +249,14 @@ impl Program {
         self.exp_cone(r, 1.0, e);
     }
 
-    fn push_scalar(&mut self, e: Affine, zero: bool) {
-        match (self.cones.last_mut(), zero) {
-            (Some(Cone::Zero(n)), true) | (Some(Cone::Nonnegative(n)), false) => *n += 1,
-            _ => self.cones.push(if zero { Cone::Zero(1) } else { Cone::Nonnegative(1) }),
-        }
-        self.rows.push(e);
-    }
-
     /// Solves with clarabel's defaults tightened for the planner.
     pub fn solve(&self) -> Result<Solution, ConicError> {
         let start = Instant::now();
-        let m = self.rows.len();
+        let all = self.zeros.iter().chain(&self.nonnegatives).chain(&self.rows);
+        let m = self.zeros.len() + self.nonnegatives.len() + self.rows.len();
         let (mut ii, mut jj, mut vv) = (Vec::new(), Vec::new(), Vec::new());
         let mut b = Vec::with_capacity(m);
-        for (r, row) in self.rows.iter().enumerate() {
+        for (r, row) in all.enumerate() {
             for &(j, c) in &row.terms {
                 if c != 0.0 {
                     ii.push(r);
@@ -254,17 +272,18 @@ impl Program {
         for &(i, c) in &self.objective {
             q[i] += c;
         }
-        let cones: Vec<SupportedConeT<f64>> = self
-            .cones
-            .iter()
-            .map(|c| match *c {
-                Cone::Zero(n) => SupportedConeT::ZeroConeT(n),
-                Cone::Nonnegative(n) => SupportedConeT::NonnegativeConeT(n),
+        let mut cones: Vec<SupportedConeT<f64>> = Vec::with_capacity(self.cones.len() + 2);
+        if !self.zeros.is_empty() {
+            cones.push(SupportedConeT::ZeroConeT(self.zeros.len()));
+        }
+        if !self.nonnegatives.is_empty() {
+            cones.push(SupportedConeT::NonnegativeConeT(self.nonnegatives.len()));
+        }
+        cones.extend(self.cones.iter().map(|c| match *c {
                 Cone::SecondOrder(n) => SupportedConeT::SecondOrderConeT(n),
                 Cone::Exponential => SupportedConeT::ExponentialConeT(),
                 Cone::Power(a) => SupportedConeT::PowerConeT(a),
-            })
-            .collect();
+            }));
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .max_iter(200)
@@ -290,6 +309,8 @@ impl Program {
             x: solver.solution.x.clone(),
             almost,
             iterations: solver.solution.iterations,
+            rows: m,
+            cones: cones.len(),
             solver_s: solver.solution.solve_time,
             wall_s: start.elapsed().as_secs_f64(),
         })

@@ -114,6 +114,9 @@ pub struct BlockTimes {
     /// clarabel's own solve time, summed over the iteration's conic programs.
     pub solver_s: f64,
     pub conic_solves: usize,
+    /// SCA steps taken by the trajectory blocks (kept and rejected).
+    pub ucj_steps: usize,
+    pub uirs_steps: usize,
 }
 
 /// One outer BSCA iteration.
@@ -189,10 +192,22 @@ pub fn metrics(scene: &Scene, slots: &[Slot]) -> Metrics {
 }
 
 /// What a block's conic solves cost, for the history.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct Outcome {
     pub solver_s: f64,
     pub solves: usize,
+    /// The SCA steps of a trajectory block (Algorithms 2 and 3).
+    pub steps: Vec<InnerStep>,
+}
+
+/// One SCA step of a trajectory block.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct InnerStep {
+    /// Trust region of the step, m.
+    pub trust_m: f64,
+    /// The true mAEE after the step, if it was kept.
+    pub maee: Option<f64>,
+    pub accepted: bool,
 }
 
 /// Why planning failed.

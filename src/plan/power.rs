@@ -109,5 +109,5 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
             s.p_j_hat *= f;
         }
     }
-    Ok((out, Outcome { solver_s: sol.solver_s, solves: 1 }))
+    Ok((out, Outcome { solver_s: sol.solver_s, solves: 1, ..Outcome::default() }))
 }

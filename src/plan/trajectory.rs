@@ -19,8 +19,8 @@
 
 use nalgebra::Vector3;
 
-use super::conic::{Affine, Program, Var};
-use super::{beam, metrics, verify, Block, Outcome, PlanError, Slot};
+use super::conic::{Affine, Program, SolveStats, Var};
+use super::{beam, metrics, verify, Block, InnerStep, Outcome, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::{Scene, Uav};
 
@@ -104,6 +104,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot], craft: Craft) -> Result<(Vec<Slot
     let mut outcome = Outcome::default();
     for _ in 0..scene.solver.max_inner_iterations {
         let step = sca_step(scene, &current, craft, trust);
+        let step = step.map(|(c, sol)| (c, sol.solver_s));
         let candidate = match step {
             Ok((c, solver_s)) => {
                 outcome.solver_s += solver_s;
@@ -121,6 +122,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot], craft: Craft) -> Result<(Vec<Slot
             let v = metrics(scene, &c).maee;
             (ok && v >= value).then_some((c, v))
         });
+        outcome.steps.push(InnerStep { trust_m: trust, maee: accepted.as_ref().map(|a| a.1), accepted: accepted.is_some() });
         match accepted {
             Some((c, v)) => {
                 let gain = (v - value) / value.abs().max(f64::MIN_POSITIVE);
@@ -148,8 +150,8 @@ struct Local {
     v: Vec<Vector3<f64>>,
 }
 
-/// One convex step at the local point `slots`; returns the candidate slots.
-fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, f64), PlanError> {
+/// One convex step of (P4.2)/(P5.2) at the local point `slots`: the candidate slots, unchecked.
+pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), PlanError> {
     let n = slots.len();
     let uav = craft.uav(scene);
     let lo = Local { q: slots.iter().map(|s| craft.position(s)).collect(), v: slots.iter().map(|s| craft.velocity(s)).collect() };
@@ -273,7 +275,7 @@ fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
         let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(scene, s.ue);
         s.p_a = s.p_a.min(cap * s.p_j_hat * (1.0 - 1e-9));
     }
-    Ok((out, sol.solver_s))
+    Ok((out, sol.stats()))
 }
 
 /// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
