@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use covert_twin::plan::power::PowerForm;
 use covert_twin::plan::{self, verify, Event, Observer, Plan, Scheme};
 use covert_twin::summary::SceneSummary;
 use covert_twin::Scene;
@@ -35,6 +36,9 @@ enum Command {
         /// Where to write the plan (JSON).
         #[arg(long, default_value = "plan.json")]
         out: PathBuf,
+        /// Override the scene's `solver.power_form`.
+        #[arg(long, value_enum)]
+        power_form: Option<PowerForm>,
     },
     /// Recompute every constraint and the objective of a plan; exit 1 if any is violated.
     Verify {
@@ -79,8 +83,11 @@ fn run(cli: Cli) -> Result<bool, String> {
             }
             Ok(true)
         }
-        Command::Plan { scene, scheme, out } => {
-            let scene = load_scene(&scene)?;
+        Command::Plan { scene, scheme, out, power_form } => {
+            let mut scene = load_scene(&scene)?;
+            if let Some(form) = power_form {
+                scene.solver.power_form = form;
+            }
             let mut progress = Progress::new();
             let plan = plan::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
             covert_twin::io::write_json(&out, &plan).map_err(|e| format!("{}: {e}", out.display()))?;

@@ -230,6 +230,8 @@ pub struct SolverSettings {
     pub max_inner_iterations: usize,
     /// Seed of the initial point's random schedule (E13).
     pub seed: u64,
+    /// Sub-problem II: `"exact"` (one solve) or `"paper"` ((P2.2) SCA).
+    pub power_form: crate::plan::power::PowerForm,
 }
 
 impl SolverSettings {
@@ -248,6 +250,7 @@ impl Default for SolverSettings {
             max_outer_iterations: Self::DEFAULT_MAX_OUTER_ITERATIONS,
             max_inner_iterations: Self::DEFAULT_MAX_INNER_ITERATIONS,
             seed: 1,
+            power_form: crate::plan::power::PowerForm::Exact,
         }
     }
 }

@@ -180,3 +180,18 @@ fn unflyable_initial_circle_is_a_clear_error() {
     let err = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap_err().to_string();
     assert!(err.contains("initial circles") && err.contains("speed"), "{err}");
 }
+
+#[test]
+fn paper_power_form_reaches_the_exact_forms_point() {
+    let mut scene = small_scene(0.01);
+    let start = init::initial_slots(&scene).unwrap();
+    let (exact, one) = power::optimise(&scene, &start).unwrap();
+    scene.solver.power_form = power::PowerForm::Paper;
+    let (paper, many) = power::optimise(&scene, &start).unwrap();
+    assert_feasible(&scene, &paper, "P2.2");
+    let (e, p) = (metrics(&scene, &exact).maee, metrics(&scene, &paper).maee);
+    assert!(p >= metrics(&scene, &start).maee);
+    assert!((p - e).abs() <= 1e-3 * e, "paper form {p} vs exact {e}");
+    assert_eq!(one.solves, 1);
+    assert!(many.solves > 1, "the SCA should need several steps");
+}

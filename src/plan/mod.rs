@@ -216,6 +216,7 @@ pub enum PlanError {
     /// No UE can be served covertly at any power in some slot of the initial point.
     #[error("covertness cannot be met: {0}")]
     Infeasible(String),
-    #[error("{block} block, slot {slot}: {problem}")]
-    Block { block: Block, slot: usize, problem: String },
+    /// A block that could not produce a point; `slot` where one slot is to blame.
+    #[error("{block} block{}: {problem}", slot.map_or(String::new(), |s| format!(", slot {s}")))]
+    Block { block: Block, slot: Option<usize>, problem: String },
 }

@@ -12,27 +12,51 @@
 //! it is not: with p̂ = x_ref·x̂ and ℓ ≤ ln(x̂ + 1/(β x_ref)) (so e^{−ℓ} ≥ 1/(β p̂ + 1)/(β x_ref)⁻¹),
 //!   e^{r} + (M/(β x_ref))·e^{−ℓ} ≤ 1 + M   ⇔   r ≤ ln(1 + s),
 //! three exponential cones per slot with O(1) variables.
-use super::conic::{Affine, Program};
-use super::{Block, Outcome, PlanError, Slot};
+//!
+//! The paper's own (P2.2) is offered too ([`PowerForm::Paper`]): SCA on
+//! ln(1 + B p_a + C p̂) − ln(1 + C p̂) with the second term linearised at p̂^lo (f₂), α binary
+//! so the covertness is linear (E8) and 1/N counted once (E15). It reaches the exact form's
+//! point only slowly, because C·p̂ ≫ 1 makes each linearised step tiny.
+use serde::{Deserialize, Serialize};
+
+use super::conic::{Affine, Program, Var};
+use super::{metrics, Block, Outcome, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::Scene;
 
-/// Proposes new (p_a, p̂_j) for every slot with schedule, positions and phases fixed.
-pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+/// Which formulation of sub-problem II the planner solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum PowerForm {
+    /// p_a = cap·p̂_j substituted: one concave program, one solve.
+    #[default]
+    Exact,
+    /// The paper's (P2.2) SCA.
+    Paper,
+}
+
+/// SCA steps of the paper's form, at most, and its stopping rule on the true mAEE.
+pub const PAPER_FORM_MAX_STEPS: usize = 300;
+pub const PAPER_FORM_TOLERANCE: f64 = 1e-6;
+
+/// Per-slot constants of (P2).
+struct Coef {
+    /// The covert cap on p_a/p̂_j.
+    cap: f64,
+    /// Bob's cascaded gain with the slot's phases, and his jamming gain.
+    signal_gain: f64,
+    jam_gain: f64,
+    /// Upper bound on p̂_j: its own cap, and p_a^max/cap.
+    x_max: f64,
+    /// Scale of p̂_j in the programs.
+    x_ref: f64,
+    /// Weight of ln(1 + SINR) in mAEE: W/(N ln 2 (P_r + P_j)), in Mb/s per 100 W.
+    a: f64,
+}
+
+fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
     let n = slots.len();
-    let k = scene.ues.len();
-    let noise = scene.radio.noise_w;
-    let budget = scene.power.p_total_w;
-    // Per slot: cap, β, M, the p̂ bound, A_n (Mb/s per 100 W and per nat).
-    struct Coef {
-        cap: f64,
-        beta: f64,
-        m: f64,
-        x_max: f64,
-        x_ref: f64,
-        a: f64,
-    }
-    let x_mean = budget / (2.0 * n as f64);
+    let x_mean = scene.power.p_total_w / (2.0 * n as f64);
     let mut coefs = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
         let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
@@ -40,74 +64,155 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         let signal_gain = gains.cascaded[s.ue] * gains.array[s.ue];
         let jam_gain = gains.jam[s.ue];
         if !(cap > 0.0) || !(signal_gain > 0.0) || !(jam_gain > 0.0) {
-            return Err(PlanError::Block { block: Block::Power, slot: i, problem: format!("degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})") });
+            return Err(PlanError::Block { block: Block::Power, slot: Some(i), problem: format!("degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})") });
         }
-        // With no Willie (cap = ∞) only p_a's own limit binds; p̂_j then only hurts Bob.
+        // With no Willie (cap = ∞) only p_a's own limit binds.
         let cap = cap.min(1e12);
         let x_max = scene.power.p_j_max_w.min(scene.power.p_a_max_w / cap);
-        let beta = jam_gain / (2.0 * noise);
-        let power_100w = super::slot_power(scene, s) / 100.0;
         coefs.push(Coef {
             cap,
-            beta,
-            m: 2.0 * cap * signal_gain / jam_gain,
+            signal_gain,
+            jam_gain,
             x_max,
             x_ref: x_mean.min(x_max),
-            a: scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / power_100w / n as f64,
+            a: scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (super::slot_power(scene, s) / 100.0) / n as f64,
         });
     }
+    Ok(coefs)
+}
 
-    let mut prog = Program::new();
+/// Maximises min_k of the per-UE sums (ties broken toward their mean, so that slots of UEs
+/// that do not bind still get sensible power) and solves.
+fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<Affine>) -> Result<super::conic::Solution, PlanError> {
     let t = prog.var();
+    let served: Vec<usize> = (0..scene.ues.len()).filter(|&b| slots.iter().any(|s| s.ue == b)).collect();
+    let mut objective = Affine::from(t);
+    for &b in &served {
+        prog.le(t, per_ue[b].clone());
+        objective = objective + per_ue[b].clone() * (1e-3 / served.len() as f64);
+    }
+    prog.maximize(objective);
+    prog.solve().map_err(|e| PlanError::Block { block: Block::Power, slot: None, problem: e.to_string() })
+}
+
+/// Proposes new (p_a, p̂_j) for every slot with schedule, positions and phases fixed.
+pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    let coefs = coefficients(scene, slots)?;
+    match scene.solver.power_form {
+        PowerForm::Exact => exact(scene, slots, &coefs),
+        PowerForm::Paper => paper(scene, slots, &coefs),
+    }
+}
+
+fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    let noise = scene.radio.noise_w;
+    let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);
-    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); k];
-    let mut x_vars = Vec::with_capacity(n);
+    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
+    let mut x_vars = Vec::with_capacity(coefs.len());
     for (i, c) in coefs.iter().enumerate() {
+        let beta = c.jam_gain / (2.0 * noise);
+        let m = 2.0 * c.cap * c.signal_gain / c.jam_gain;
         let x = prog.var(); // p̂ / x_ref
         let ell = prog.var(); // ≤ ln(β p̂ + 1) − ln(β x_ref)
         let e_neg = prog.var(); // ≥ e^{−ℓ}
         let e_pos = prog.var(); // ≥ e^{r}
         let r = prog.var(); // ≤ ln(1 + s)
-        let x_ref = c.x_ref;
         prog.nonneg(x.into());
-        prog.le(x, c.x_max / x_ref);
-        spend = spend + x * ((1.0 + c.cap) * x_ref);
-        let delta = 1.0 / (c.beta * x_ref);
+        prog.le(x, c.x_max / c.x_ref);
+        spend = spend + x * ((1.0 + c.cap) * c.x_ref);
+        let delta = 1.0 / (beta * c.x_ref);
         prog.log_le(ell, x + delta);
         prog.exp_cone(-Affine::from(ell), 1.0, e_neg);
         prog.exp_cone(r, 1.0, e_pos);
-        prog.le(e_pos + e_neg * (c.m * delta), 1.0 + c.m);
+        prog.le(e_pos + e_neg * (m * delta), 1.0 + m);
         per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * c.a;
         x_vars.push(x);
     }
-    prog.le(spend, budget);
-    let served: Vec<usize> = (0..k).filter(|&b| slots.iter().any(|s| s.ue == b)).collect();
-    for &b in &served {
-        prog.le(t, per_ue[b].clone());
-    }
-    // Max-min, ties broken toward the sum so slots of non-binding UEs still get sensible power.
-    let mut objective = Affine::from(t);
-    for &b in &served {
-        objective = objective + per_ue[b].clone() * (1e-3 / served.len() as f64);
-    }
-    prog.maximize(objective);
-    let sol = prog.solve().map_err(|e| PlanError::Block { block: Block::Power, slot: 0, problem: e.to_string() })?;
+    prog.le(spend, scene.power.p_total_w);
+    let sol = solve_max_min(prog, scene, slots, per_ue)?;
+    let powers: Vec<(f64, f64)> = coefs
+        .iter()
+        .zip(&x_vars)
+        .map(|(c, &x)| {
+            let p_j = (sol.get(x) * c.x_ref).clamp(0.0, c.x_max);
+            (c.cap * p_j * (1.0 - 1e-9), p_j)
+        })
+        .collect();
+    Ok((with_powers(scene, slots, &powers), Outcome { solver_s: sol.solver_s, solves: 1, ..Outcome::default() }))
+}
 
-    let mut out = slots.to_vec();
-    let mut spent = 0.0;
-    for (i, c) in coefs.iter().enumerate() {
-        let x = (sol.get(x_vars[i]) * c.x_ref).clamp(0.0, c.x_max);
-        out[i].p_j_hat = x;
-        out[i].p_a = c.cap * x * (1.0 - 1e-9);
-        spent += out[i].p_a + x;
-    }
-    // Solver tolerance can overspend the budget by a hair: scale back (restrictive).
-    if spent > budget {
-        let f = budget / spent * (1.0 - 1e-12);
-        for s in &mut out {
-            s.p_a *= f;
-            s.p_j_hat *= f;
+fn paper(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    let noise = scene.radio.noise_w;
+    let mut current = slots.to_vec();
+    let mut value = metrics(scene, &current).maee;
+    let mut outcome = Outcome::default();
+    for _ in 0..PAPER_FORM_MAX_STEPS {
+        let mut prog = Program::new();
+        let mut spend = Affine::constant(0.0);
+        let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
+        let mut vars: Vec<(Var, Var)> = Vec::with_capacity(coefs.len());
+        for (i, c) in coefs.iter().enumerate() {
+            let b = c.signal_gain / noise;
+            let cc = c.jam_gain / (2.0 * noise);
+            let x_lo = current[i].p_j_hat;
+            let d = 1.0 + cc * x_lo;
+            let (pa, pj, r) = (prog.var(), prog.var(), prog.var()); // p_a/x_ref, p̂/x_ref, ≤ ln((1 + B p_a + C p̂)/D)
+            prog.nonneg(pa.into());
+            prog.nonneg(pj.into());
+            prog.le(pa, scene.power.p_a_max_w / c.x_ref);
+            prog.le(pj, scene.power.p_j_max_w / c.x_ref);
+            // C7 with α binary (E8): p_a ≤ cap·p̂_j.
+            prog.le(pa, pj * c.cap);
+            spend = spend + (pa + pj) * c.x_ref;
+            prog.log_le(r, Affine::constant(1.0 / d) + pa * (b * c.x_ref / d) + pj * (cc * c.x_ref / d));
+            // ln(1 + B p_a + C p̂) − f₂(p̂, p̂^lo): the ln D terms cancel.
+            let term = Affine::from(r) - (Affine::from(pj) * c.x_ref - x_lo) * (cc / d);
+            per_ue[current[i].ue] = per_ue[current[i].ue].clone() + term * c.a;
+            vars.push((pa, pj));
+        }
+        prog.le(spend, scene.power.p_total_w);
+        let sol = match solve_max_min(prog, scene, &current, per_ue) {
+            Ok(s) => s,
+            Err(e) if outcome.solves == 0 => return Err(e),
+            Err(_) => break,
+        };
+        outcome.solves += 1;
+        outcome.solver_s += sol.solver_s;
+        let powers: Vec<(f64, f64)> = coefs
+            .iter()
+            .zip(&vars)
+            .map(|(c, &(pa, pj))| {
+                let p_j = (sol.get(pj) * c.x_ref).clamp(0.0, scene.power.p_j_max_w);
+                let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(c.cap * p_j * (1.0 - 1e-9));
+                (p_a, p_j)
+            })
+            .collect();
+        let candidate = with_powers(scene, &current, &powers);
+        let v = metrics(scene, &candidate).maee;
+        if v < value {
+            break;
+        }
+        let gain = (v - value) / value.abs().max(f64::MIN_POSITIVE);
+        current = candidate;
+        value = v;
+        if gain <= PAPER_FORM_TOLERANCE {
+            break;
         }
     }
-    Ok((out, Outcome { solver_s: sol.solver_s, solves: 1, ..Outcome::default() }))
+    Ok((current, outcome))
+}
+
+/// The slots with new powers, scaled back by a hair where solver tolerance overspent the
+/// budget (restrictive).
+fn with_powers(scene: &Scene, slots: &[Slot], powers: &[(f64, f64)]) -> Vec<Slot> {
+    let budget = scene.power.p_total_w;
+    let spent: f64 = powers.iter().map(|(a, j)| a + j).sum();
+    let f = if spent > budget { budget / spent * (1.0 - 1e-12) } else { 1.0 };
+    let mut out = slots.to_vec();
+    for (s, &(p_a, p_j)) in out.iter_mut().zip(powers) {
+        s.p_a = p_a * f;
+        s.p_j_hat = p_j * f;
+    }
+    out
 }

@@ -72,7 +72,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
                 }
             }
             if vrow.iter().all(Option::is_none) {
-                return Err(PlanError::Block { block: Block::Schedule, slot: i, problem: "no UE is covert at this slot's powers".into() });
+                return Err(PlanError::Block { block: Block::Schedule, slot: Some(i), problem: "no UE is covert at this slot's powers".into() });
             }
             prog.eq(one);
             vars.push(vrow);
@@ -83,7 +83,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         prog.le(penalty, eta);
         prog.nonneg(eta.into());
         prog.maximize(psi - eta * mu);
-        let sol = prog.solve().map_err(|e| PlanError::Block { block: Block::Schedule, slot: 0, problem: e.to_string() })?;
+        let sol = prog.solve().map_err(|e| PlanError::Block { block: Block::Schedule, slot: None, problem: e.to_string() })?;
         outcome.solver_s += sol.solver_s;
         outcome.solves += 1;
         let mut fractional = 0.0;

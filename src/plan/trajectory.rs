@@ -246,7 +246,7 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         }
     }
     prog.maximize(eta.into());
-    let sol = prog.solve().map_err(|e| PlanError::Block { block: craft.block(), slot: 0, problem: e.to_string() })?;
+    let sol = prog.solve().map_err(|e| PlanError::Block { block: craft.block(), slot: None, problem: e.to_string() })?;
 
     let mut out = slots.to_vec();
     let q: Vec<Vector3<f64>> = (0..n)
