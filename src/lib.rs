@@ -10,5 +10,6 @@ pub mod model;
 pub mod plan;
 pub mod scene;
 pub mod summary;
+pub mod twin;
 
 pub use scene::{Scene, SceneError};

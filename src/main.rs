@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use covert_twin::plan::power::PowerForm;
 use covert_twin::plan::{self, verify, Event, Observer, Plan, Scheme};
 use covert_twin::summary::SceneSummary;
+use covert_twin::twin::{self, flight::Flight, Report};
 use covert_twin::Scene;
 
 #[derive(Parser)]
@@ -39,6 +40,33 @@ enum Command {
         /// Override the scene's `solver.power_form`.
         #[arg(long, value_enum)]
         power_form: Option<PowerForm>,
+    },
+    /// Fly a plan in the twin and evaluate its links and the Willies' radiometers.
+    Simulate {
+        scene: PathBuf,
+        plan: PathBuf,
+        /// Where to write the report (JSON).
+        #[arg(long, default_value = "report.json")]
+        out: PathBuf,
+        /// Monte-Carlo trials per hypothesis, per Willie, per slot (default: the scene's).
+        #[arg(long)]
+        trials: Option<usize>,
+        /// Seed of every random draw (default: the scene's).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// Plan, simulate and record: writes plan.json and report.json in DIR.
+    Run {
+        scene: PathBuf,
+        #[arg(long, value_enum, default_value = "jtcd")]
+        scheme: Scheme,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        #[arg(long)]
+        trials: Option<usize>,
+        #[arg(long)]
+        seed: Option<u64>,
     },
     /// Recompute every constraint and the objective of a plan; exit 1 if any is violated.
     Verify {
@@ -105,6 +133,31 @@ fn run(cli: Cli) -> Result<bool, String> {
             );
             Ok(v.passed)
         }
+        Command::Simulate { scene, plan, out, trials, seed } => {
+            let scene = load_scene(&scene)?;
+            let plan_value = load_plan(&plan)?;
+            let (report, _flight) = simulate(&scene, &plan_value, trials, seed, &plan)?;
+            covert_twin::io::write_json(&out, &report).map_err(|e| format!("{}: {e}", out.display()))?;
+            print!("{}", summary_table(&report));
+            println!("wrote {}", out.display());
+            Ok(true)
+        }
+        Command::Run { scene, scheme, out, trials, seed } => {
+            let scene = load_scene(&scene)?;
+            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+            let mut progress = Progress::new();
+            let plan_value = plan::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
+            let plan_path = out.join("plan.json");
+            covert_twin::io::write_json(&plan_path, &plan_value).map_err(|e| format!("{}: {e}", plan_path.display()))?;
+            let v = verify::verify(&scene, &plan_value);
+            let (report, _flight) = simulate(&scene, &plan_value, trials, seed, &plan_path)?;
+            let report_path = out.join("report.json");
+            covert_twin::io::write_json(&report_path, &report).map_err(|e| format!("{}: {e}", report_path.display()))?;
+            println!("plan: {} iterations in {:.2} s, verify {}", plan_value.history.len() - 1, plan_value.wall_s, if v.passed { "passed" } else { "FAILED" });
+            print!("{}", summary_table(&report));
+            println!("wrote {} and {}", plan_path.display(), report_path.display());
+            Ok(v.passed)
+        }
         Command::Verify { scene, plan, json } => {
             let scene = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
@@ -126,6 +179,38 @@ fn run(cli: Cli) -> Result<bool, String> {
             Ok(v.passed)
         }
     }
+}
+
+fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>, path: &Path) -> Result<(Report, Flight), String> {
+    let start = std::time::Instant::now();
+    let options = twin::Options { trials, seed, ..twin::Options::default() };
+    let out = twin::simulate(scene, plan, options).map_err(|e| format!("{}: {e}", path.display()))?;
+    eprintln!("simulated {} slots in {:.2} s", scene.slots, start.elapsed().as_secs_f64());
+    Ok(out)
+}
+
+/// The short table `simulate` and `run` print.
+fn summary_table(r: &Report) -> String {
+    let s = &r.summary;
+    let mut t = String::new();
+    let mut row = |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
+    row("", "planned".into(), "flown".into());
+    row("mAEE (bits/J)", format!("{:.2}", s.maee_planned), format!("{:.2}", s.maee_flown));
+    row("mACT (Mb/s)", format!("{:.4}", s.mact_planned_bps / 1e6), format!("{:.4}", s.mact_flown_bps / 1e6));
+    row("APC (W)", format!("{:.2}", s.apc_planned_w), format!("{:.2}", s.apc_flown_w));
+    t.push_str(&format!(
+        "covert slots {:.1} % (ε = {}), ζ* matched in {:.1} % of (slot, Willie) pairs, {} trials, ℵ {:?}\n",
+        100.0 * s.covert_slot_fraction, r.epsilon, 100.0 * s.zeta_match_fraction, r.trials, r.channel_uses
+    ));
+    t.push_str(&format!(
+        "max speed {:.4} m/s, max acceleration {:.4} m/s², max tracking error {:.4} m, min separation {:.3} m\n",
+        s.max_speed_mps, s.max_accel_mps2, s.max_tracking_error_m, s.min_uav_separation_m
+    ));
+    t.push_str(&format!("{} violations, {} blocked-link intervals\n", s.violations.len(), s.blocked_links.len()));
+    for v in s.violations.iter().take(10) {
+        t.push_str(&format!("  {:?} {} {:.2}–{:.2} s: {}\n", v.kind, v.uav, v.start_s, v.end_s, v.detail));
+    }
+    t
 }
 
 /// Progress of the BSCA loop: a spinner on a terminal, plain lines otherwise.

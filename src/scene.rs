@@ -137,6 +137,7 @@ struct SimulationFile {
     channel_uses: ChannelUsesFile,
     trials: usize,
     seed: u64,
+    wind: Option<Wind>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -255,6 +256,20 @@ impl Default for SolverSettings {
     }
 }
 
+/// A wind disturbance on both UAVs: a constant mean plus seeded gusts (a first-order
+/// Gauss–Markov process per axis), acting through linear drag a = k·(w − v).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Wind {
+    pub mean_mps: [f64; 3],
+    /// Standard deviation of the gust speed per horizontal axis (vertical: a third of it).
+    pub gust_std_mps: f64,
+    /// Correlation time of the gusts.
+    pub gust_time_constant_s: f64,
+    /// k, per second: how strongly the air drags a UAV toward the wind's velocity.
+    pub drag_per_s: f64,
+}
+
 /// Settings of the time-stepped twin.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct SimulationSettings {
@@ -265,6 +280,7 @@ pub struct SimulationSettings {
     /// Monte-Carlo trials per hypothesis, per Willie, per slot.
     pub trials: usize,
     pub seed: u64,
+    pub wind: Option<Wind>,
 }
 
 /// An axis-aligned box obstacle.
@@ -626,11 +642,25 @@ impl Validator<'_> {
         if s.trials < 2 {
             return Err(self.err("simulation.trials", format!("needs at least 2 trials per hypothesis, got {}", s.trials)));
         }
+        let wind = match &s.wind {
+            None => None,
+            Some(w) => {
+                self.point("simulation.wind.mean_mps", w.mean_mps)?;
+                self.non_negative("simulation.wind.gust_std_mps", w.gust_std_mps)?;
+                self.positive("simulation.wind.gust_time_constant_s", w.gust_time_constant_s)?;
+                self.non_negative("simulation.wind.drag_per_s", w.drag_per_s)?;
+                Some(*w)
+            }
+        };
+        if s.trials > 10_000_000 {
+            return Err(self.err("simulation.trials", format!("{} trials per hypothesis is more than the 10⁷ this tool allows", s.trials)));
+        }
         Ok(SimulationSettings {
             physics_substeps: self.count("simulation.physics_substeps", s.physics_substeps)?,
             channel_uses,
             trials: s.trials,
             seed: s.seed,
+            wind,
         })
     }
 

@@ -1,5 +1,7 @@
 //! The `covert-twin` binary as a user runs it.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -47,16 +49,9 @@ fn bad_scene_gives_one_line_error_and_nonzero_exit() {
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/scene.toml"));
 }
 
-/// A 40-slot version of the paper scene that plans in well under a second.
 fn small_scene_file(dir: &Path) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(root().join("scenes/paper.toml")).unwrap()
-        .replace("duration_s = 30.0", "duration_s = 10.0")
-        .replace("slot_s = 0.1 ", "slot_s = 0.25 ")
-        .replace("start_m = [100.0, 0.0, 50.0]", "start_m = [14.0, 0.0, 50.0]")
-        .replace("start_m = [80.0, 0.0, 50.0]", "start_m = [3.0, 0.0, 50.0]")
-        .replace("p_total_w = 40.0", "p_total_w = 5.0");
     let path = dir.join("small.toml");
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, common::small_scene_text(0.01)).unwrap();
     path
 }
 
@@ -92,4 +87,33 @@ fn plan_then_verify_and_tampered_plan_fails() {
     std::fs::write(&junk, "{\"slots\": 3}").unwrap();
     let j = bin().arg("verify").arg(&scene).arg(&junk).output().unwrap();
     assert!(!j.status.success() && String::from_utf8_lossy(&j.stderr).contains("not a plan"));
+}
+
+#[test]
+fn run_writes_plan_and_report_and_simulate_refuses_foreign_plans() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_scene_file(dir.path());
+    let out = dir.path().join("out");
+    let r = bin().arg("run").arg(&scene).args(["--scheme", "cd", "--trials", "500", "--out"]).arg(&out).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("mAEE (bits/J)") && stdout.contains("covert slots"), "{stdout}");
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    for key in ["maee_planned", "maee_flown", "covert_slot_fraction", "max_accel_mps2", "max_speed_mps", "min_uav_separation_m", "violations"] {
+        assert!(report["summary"].get(key).is_some(), "summary lacks {key}");
+    }
+    assert!(report["summary"]["violations"].is_array());
+    assert_eq!(report["trials"], 500);
+    assert!(out.join("plan.json").exists());
+    // No temporary files are left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    assert!(leftovers.is_empty());
+
+    let s = bin().arg("simulate").arg(&scene).arg(out.join("plan.json")).args(["--trials", "200", "--seed", "5", "--out"]).arg(dir.path().join("r2.json")).output().unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    let foreign = bin().arg("simulate").arg(root().join("scenes/paper.toml")).arg(out.join("plan.json")).output().unwrap();
+    assert!(!foreign.status.success());
+    let err = String::from_utf8_lossy(&foreign.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("does not belong to the scene"), "{err}");
 }

@@ -171,7 +171,8 @@ fn monte_carlo_radiometer_matches_zeta_star_within_a_binomial_bound() {
     // Willie's best threshold on the samples can only do a little better than ζ*.
     let best = radiometer::best_threshold(&h0, &h1);
     assert!(best.error() <= fixed.error() + 1e-12);
-    assert!((best.error() - zeta).abs() < 6.0 * sigma + best.error_half_width_95(), "best {} vs {zeta}", best.error());
+    let ci = best.error_ci95();
+    assert!(zeta <= ci[1] + 6.0 * sigma, "best {} vs {zeta}", best.error());
     let re = radiometer::evaluate_threshold(&h0, &h1, best.threshold);
     assert!((re.error() - best.error()).abs() < 1e-12, "the sweep reports its own threshold's rates");
 }
@@ -197,7 +198,7 @@ fn finite_blocklength_paths_agree_and_only_help_the_covert_side() {
     let h0 = draw(Hypothesis::H0, Sampling::Gamma);
     let h1 = draw(Hypothesis::H1, Sampling::Gamma);
     let best = radiometer::best_threshold(&h0, &h1);
-    assert!(best.error() >= w.zeta_star() - best.error_half_width_95(), "{} vs {}", best.error(), w.zeta_star());
+    assert!(best.error_ci95()[1] >= w.zeta_star(), "{} vs {}", best.error(), w.zeta_star());
 }
 
 #[test]

@@ -2,25 +2,15 @@
 //! true mAEE, the schemes are ordered, the verifier catches planted violations, and plans
 //! round-trip through JSON.
 
+mod common;
+
 use std::path::Path;
 
+use common::small_scene;
 use covert_twin::links::SlotGains;
 use covert_twin::plan::trajectory::Craft;
 use covert_twin::plan::{self, init, metrics, power, schedule, trajectory, verify, Plan, Scheme, Slot};
 use covert_twin::Scene;
-
-/// The paper scene shrunk to N = 40 slots of 0.25 s with circles a 10 s lap can fly (14 m and 3 m).
-fn small_scene(epsilon: f64) -> Scene {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper.toml")).unwrap();
-    let text = text
-        .replace("duration_s = 30.0", "duration_s = 10.0")
-        .replace("slot_s = 0.1 ", "slot_s = 0.25 ")
-        .replace("start_m = [100.0, 0.0, 50.0]", "start_m = [14.0, 0.0, 50.0]")
-        .replace("start_m = [80.0, 0.0, 50.0]", "start_m = [3.0, 0.0, 50.0]")
-        .replace("p_total_w = 40.0", "p_total_w = 5.0")
-        .replace("epsilon = 0.01", &format!("epsilon = {epsilon}"));
-    Scene::from_toml_str(&text, Path::new("small.toml")).unwrap()
-}
 
 fn assert_feasible(scene: &Scene, slots: &[Slot], what: &str) {
     let v = verify::check_slots(scene, slots);

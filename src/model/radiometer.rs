@@ -85,18 +85,38 @@ impl EmpiricalDetection {
         self.false_alarm + self.missed_detection
     }
 
-    /// Normal-approximation 95 % half-width of FA + MD, from the two independent binomials;
-    /// floored by the rule-of-three bound so that an empirical 0 or 1 still has a width.
-    pub fn error_half_width_95(&self) -> f64 {
-        let var = binomial_variance(self.false_alarm, self.trials_h0)
-            + binomial_variance(self.missed_detection, self.trials_h1);
-        let floor = 3.0 / self.trials_h0.min(self.trials_h1).max(1) as f64;
-        (1.96 * var.sqrt()).max(floor)
+    /// 95 % Wilson score interval of the false-alarm rate.
+    pub fn false_alarm_ci95(&self) -> [f64; 2] {
+        wilson(self.false_alarm, self.trials_h0, Z_95)
+    }
+
+    /// 95 % Wilson score interval of the missed-detection rate.
+    pub fn missed_detection_ci95(&self) -> [f64; 2] {
+        wilson(self.missed_detection, self.trials_h1, Z_95)
+    }
+
+    /// A confidence interval of FA + MD with coverage of at least 95 %: 97.5 % Wilson
+    /// intervals of the two independent rates, summed (Bonferroni). A plain normal interval of
+    /// the sum covers only about 94 % here, since most Willies sit at FA + MD ≈ 1 where one
+    /// rate is near 0 or 1.
+    pub fn error_ci95(&self) -> [f64; 2] {
+        let fa = wilson(self.false_alarm, self.trials_h0, Z_975);
+        let md = wilson(self.missed_detection, self.trials_h1, Z_975);
+        [fa[0] + md[0], fa[1] + md[1]]
     }
 }
 
-fn binomial_variance(p: f64, n: usize) -> f64 {
-    p * (1.0 - p) / n.max(1) as f64
+/// Two-sided normal quantiles for 95 % and 97.5 % coverage.
+pub const Z_95: f64 = 1.959963984540054;
+pub const Z_975: f64 = 2.241402727604947;
+
+/// Wilson score interval of a binomial proportion p̂ from n trials.
+pub fn wilson(p: f64, n: usize, z: f64) -> [f64; 2] {
+    let n = n.max(1) as f64;
+    let z2 = z * z;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = z / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
 }
 
 /// FA and MD of the test "decide H1 when Ξ ≥ threshold".

@@ -185,14 +185,38 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
             prog.le(p[i][c], centre + trust_m / LENGTH_M);
             prog.le(centre - trust_m / LENGTH_M, p[i][c]);
         }
-        // C3 linearised at the local point (E14): 2 d_loᵀ(q − o) − ‖d_lo‖² + Δz² ≥ D_s².
-        let other = craft.other_position(&slots[i]);
-        let d_lo = lo.q[i].xy() - other.xy();
+    }
+    // C3 linearised at the local point (E14): 2 d_loᵀ(q − o) − ‖d_lo‖² + Δz² ≥ D², at every
+    // slot instant and, beyond the paper, at every slot's midpoint: the UAVs fly between the
+    // instants, where two chords that are D_s apart at both ends come closer. D adds what the
+    // flown path can lose: the chord's dip between a knot and the midpoint, and the twin's
+    // velocity ramps, which leave the reference up to ‖Δv‖δt/8 from each knot.
+    let other_a_max = match craft {
+        Craft::Uirs => scene.ucj.a_max_mps2,
+        Craft::Ucj => scene.uirs.a_max_mps2,
+    };
+    let ramp = (uav.a_max_mps2 + other_a_max) * dt * dt / 8.0;
+    let d_s = scene.safety_distance_m;
+    let safety = |prog: &mut Program, here: [Affine; 2], here_lo: Vector3<f64>, other: Vector3<f64>, dip: f64| {
+        let d_lo = here_lo.xy() - other.xy();
         let dz = alt - other.z;
-        let ds2 = scene.safety_distance_m.powi(2) * (1.0 + MARGIN);
-        let lhs = (p[i][0] * LENGTH_M - other.x) * (2.0 * d_lo.x) + (p[i][1] * LENGTH_M - other.y) * (2.0 * d_lo.y)
-            + (dz * dz - d_lo.norm_squared());
-        prog.le(ds2 / LENGTH_M / LENGTH_M, lhs * (1.0 / LENGTH_M / LENGTH_M));
+        let need = (d_s + ramp + dip).powi(2) * (1.0 + MARGIN);
+        let [hx, hy] = here;
+        let lhs = (hx * LENGTH_M - other.x) * (2.0 * d_lo.x) + (hy * LENGTH_M - other.y) * (2.0 * d_lo.y) + (dz * dz - d_lo.norm_squared());
+        prog.le(need / LENGTH_M / LENGTH_M, lhs * (1.0 / LENGTH_M / LENGTH_M));
+    };
+    let rel = |i: usize| lo.q[i] - craft.other_position(&slots[i]);
+    for i in 0..n - 1 {
+        // Relative displacement over the slot at the local point: the chord's dip is at most
+        // D − √(D² − (ℓ/4)²) between a knot and the midpoint.
+        let ell = (rel(i + 1) - rel(i)).xy().norm();
+        let dip = d_s - (d_s * d_s - (ell / 4.0).powi(2)).max(0.0).sqrt();
+        let mid = |k: usize| (Affine::from(p[i][k]) + p[i + 1][k]) * 0.5;
+        let other_mid = (craft.other_position(&slots[i]) + craft.other_position(&slots[i + 1])) * 0.5;
+        safety(&mut prog, [mid(0), mid(1)], (lo.q[i] + lo.q[i + 1]) * 0.5, other_mid, dip);
+        if i > 0 {
+            safety(&mut prog, [p[i][0].into(), p[i][1].into()], lo.q[i], craft.other_position(&slots[i]), dip);
+        }
     }
 
     // --- Propulsion epigraph, per slot (in 100 W): g = [P_o(1 + c0‖v‖²) + c1‖v‖³ + P_i t + P_other]/100.

@@ -1,0 +1,196 @@
+//! Safety and line-of-sight checks with parry3d: the UAV–UAV distance against D_s and the
+//! bodies' clearance at every physics step, the permitted zone, rapier's contacts with the
+//! buildings and the ground, and ray casts AP→UIRS, UIRS→UE and UCJ→UE through the buildings.
+//! Every finding goes into a [`Violations`] collector that merges consecutive steps.
+
+use nalgebra::Vector3;
+use parry3d_f64::math::{Pose, Vector as GVec};
+use parry3d_f64::query::{self, Ray, RayCast};
+use parry3d_f64::shape::{Cuboid, Cylinder};
+use serde::Serialize;
+
+use super::flight::{Contact, Craft, Flight, World};
+use crate::scene::Scene;
+
+/// What went wrong.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViolationKind {
+    /// Centre distance below the safety distance D_s.
+    Separation,
+    /// The two bodies touch (parry3d clearance ≤ 0).
+    UavCollision,
+    /// rapier reported a contact with a building.
+    BuildingContact,
+    /// rapier reported a contact with the ground.
+    GroundContact,
+    /// Outside the permitted zone.
+    Zone,
+    /// Achieved speed above v_max.
+    Speed,
+    /// Achieved acceleration above a_max.
+    Acceleration,
+}
+
+/// One violation over an interval of time.
+#[derive(Debug, Clone, Serialize)]
+pub struct Violation {
+    pub kind: ViolationKind,
+    /// `uirs`, `ucj` or `both`.
+    pub uav: &'static str,
+    pub start_s: f64,
+    pub end_s: f64,
+    /// The worst value seen (metres, m/s, m/s², as the kind says) and the limit it broke.
+    pub worst: f64,
+    pub limit: f64,
+    pub detail: String,
+}
+
+/// Collects violations, merging a kind's consecutive steps into one interval.
+#[derive(Debug, Default)]
+pub struct Violations {
+    pub list: Vec<Violation>,
+    open: Vec<(ViolationKind, &'static str, usize, usize)>,
+}
+
+impl Violations {
+    /// Records that at `time_s` (step `step`) `kind` holds with value `value`; `worse` says
+    /// whether larger values are worse.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(&mut self, kind: ViolationKind, uav: &'static str, step: usize, time_s: f64, value: f64, limit: f64, larger_is_worse: bool, detail: impl FnOnce() -> String) {
+        if let Some(slot) = self.open.iter_mut().find(|o| o.0 == kind && o.1 == uav && o.3 + 1 == step) {
+            slot.3 = step;
+            let v = &mut self.list[slot.2];
+            v.end_s = time_s;
+            if (larger_is_worse && value > v.worst) || (!larger_is_worse && value < v.worst) {
+                v.worst = value;
+            }
+            return;
+        }
+        self.open.retain(|o| !(o.0 == kind && o.1 == uav));
+        self.open.push((kind, uav, self.list.len(), step));
+        self.list.push(Violation { kind, uav, start_s: time_s, end_s: time_s, worst: value, limit, detail: detail() });
+    }
+}
+
+/// Checks the flight step by step; `contacts` are rapier's events.
+pub fn check_flight(scene: &Scene, world: &World, flight: &Flight, contacts: &[Contact]) -> (Violations, FlightChecks) {
+    let mut v = Violations::default();
+    let cyl = |c: Craft| {
+        let u = c.uav(scene);
+        Cylinder::new(0.5 * u.body_height_m, u.body_radius_m)
+    };
+    let shapes = [cyl(Craft::Uirs), cyl(Craft::Ucj)];
+    // parry's cylinders stand along y; the UAVs' along z.
+    let upright = GVec::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0);
+    let mut checks = FlightChecks { min_separation_m: f64::INFINITY, min_clearance_m: f64::INFINITY, ..FlightChecks::default() };
+    for (k, &t) in flight.time_s.iter().enumerate() {
+        let (r, j) = (&flight.uirs[k], &flight.ucj[k]);
+        let (qr, qj) = (Vector3::from(r.q), Vector3::from(j.q));
+        let separation = (qr - qj).norm();
+        checks.min_separation_m = checks.min_separation_m.min(separation);
+        if separation < scene.safety_distance_m * (1.0 - 1e-9) {
+            v.record(ViolationKind::Separation, "both", k, t, separation, scene.safety_distance_m, false, || format!("UAVs {separation:.3} m apart, closer than D_s"));
+        }
+        let pr = Pose::new(GVec::new(qr.x, qr.y, qr.z), upright);
+        let pj = Pose::new(GVec::new(qj.x, qj.y, qj.z), upright);
+        let clearance = query::distance(&pr, &shapes[0], &pj, &shapes[1]).map(|d| d.distance).unwrap_or(separation);
+        checks.min_clearance_m = checks.min_clearance_m.min(clearance);
+        if clearance <= 0.0 {
+            v.record(ViolationKind::UavCollision, "both", k, t, clearance, 0.0, false, || "the UAV bodies touch".into());
+        }
+        for (craft, s) in [(Craft::Uirs, r), (Craft::Ucj, j)] {
+            let uav = craft.uav(scene);
+            let q = Vector3::from(s.q);
+            let out = scene.horizontal_distance_from_ap(&q);
+            if out > scene.zone_radius_m * (1.0 + 1e-9) {
+                v.record(ViolationKind::Zone, craft.name(), k, t, out, scene.zone_radius_m, true, || format!("{:.3} m from the AP", out));
+            }
+            let speed = Vector3::from(s.v).norm();
+            let accel = Vector3::from(s.a).norm();
+            checks.max_speed_mps = checks.max_speed_mps.max(speed);
+            checks.max_accel_mps2 = checks.max_accel_mps2.max(accel);
+            checks.max_tracking_error_m = checks.max_tracking_error_m.max(s.tracking_error_m);
+            if speed > uav.v_max_mps * (1.0 + 1e-6) {
+                v.record(ViolationKind::Speed, craft.name(), k, t, speed, uav.v_max_mps, true, || "flown speed above v_max".into());
+            }
+            if accel > uav.a_max_mps2 * (1.0 + 1e-6) {
+                v.record(ViolationKind::Acceleration, craft.name(), k, t, accel, uav.a_max_mps2, true, || "flown acceleration above a_max".into());
+            }
+        }
+    }
+    // rapier's contact events: intervals from Started to Stopped.
+    for (i, c) in contacts.iter().enumerate().filter(|(_, c)| c.started) {
+        let Some(ui) = world.uav_colliders.iter().position(|&h| h == c.collider1 || h == c.collider2) else { continue };
+        let other = if world.uav_colliders[ui] == c.collider1 { c.collider2 } else { c.collider1 };
+        let kind = if other == world.ground {
+            ViolationKind::GroundContact
+        } else if world.buildings.contains(&other) {
+            ViolationKind::BuildingContact
+        } else {
+            ViolationKind::UavCollision
+        };
+        let end = contacts[i + 1..]
+            .iter()
+            .find(|d| !d.started && ((d.collider1 == c.collider1 && d.collider2 == c.collider2) || (d.collider1 == c.collider2 && d.collider2 == c.collider1)))
+            .map_or(flight.time_s.len() - 1, |d| d.step);
+        let building = world.buildings.iter().position(|&b| b == other);
+        let t0 = flight.time_s[c.step.min(flight.time_s.len() - 1)];
+        v.list.push(Violation {
+            kind,
+            uav: Craft::BOTH[ui].name(),
+            start_s: t0,
+            end_s: flight.time_s[end.min(flight.time_s.len() - 1)],
+            worst: 0.0,
+            limit: 0.0,
+            detail: match building {
+                Some(b) => format!("contact with buildings[{b}]"),
+                None if kind == ViolationKind::GroundContact => "contact with the ground".into(),
+                None => "contact between the UAVs".into(),
+            },
+        });
+    }
+    v.list.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+    (v, checks)
+}
+
+/// Extremes of the flight.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct FlightChecks {
+    pub min_separation_m: f64,
+    pub min_clearance_m: f64,
+    pub max_speed_mps: f64,
+    pub max_accel_mps2: f64,
+    pub max_tracking_error_m: f64,
+}
+
+/// The buildings as parry3d shapes, for line-of-sight casts.
+pub struct Obstacles {
+    boxes: Vec<(Pose, Cuboid)>,
+}
+
+impl Obstacles {
+    pub fn new(scene: &Scene) -> Obstacles {
+        let boxes = scene
+            .buildings
+            .iter()
+            .map(|b| {
+                let half = GVec::new(0.5 * (b.max_m[0] - b.min_m[0]), 0.5 * (b.max_m[1] - b.min_m[1]), 0.5 * (b.max_m[2] - b.min_m[2]));
+                let centre = GVec::new(0.5 * (b.max_m[0] + b.min_m[0]), 0.5 * (b.max_m[1] + b.min_m[1]), 0.5 * (b.max_m[2] + b.min_m[2]));
+                (Pose::from_translation(centre), Cuboid::new(half))
+            })
+            .collect();
+        Obstacles { boxes }
+    }
+
+    /// The building that blocks the segment a→b, if any.
+    pub fn blocker(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<usize> {
+        let d = b - a;
+        let len = d.norm();
+        if len == 0.0 {
+            return None;
+        }
+        let ray = Ray::new(GVec::new(a.x, a.y, a.z), GVec::new(d.x / len, d.y / len, d.z / len));
+        self.boxes.iter().position(|(pose, shape)| shape.cast_ray(pose, &ray, len, true).is_some())
+    }
+}

@@ -1,0 +1,346 @@
+//! Flying the plan: the UIRS and the UCJ as rapier3d rigid bodies (double precision), a
+//! tracking controller with feed-forward that limits the commanded acceleration to a_max and
+//! the speed to v_max, optional wind, and the flown state at every physics step.
+//!
+//! nalgebra is the model's type; glam (rapier's) appears only in this file's `World`.
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rapier3d_f64::math::Vector as GVec;
+use rapier3d_f64::prelude::*;
+use serde::Serialize;
+
+use crate::plan::Plan;
+use crate::scene::{Scene, Uav, Wind};
+
+/// Natural frequency and damping of the position loop (critically damped).
+pub const TRACKING_OMEGA_RAD_S: f64 = 3.0;
+pub const TRACKING_DAMPING: f64 = 1.0;
+const GRAVITY_MPS2: f64 = 9.81;
+
+fn g(v: &Vector3<f64>) -> GVec {
+    GVec::new(v.x, v.y, v.z)
+}
+
+fn n(v: GVec) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// The reference a UAV tracks: the flyable curve of the plan. The plan moves with constant
+/// velocity v[n] through slot n (q[n+1] = q[n] + v[n]δt), which would need velocity jumps at
+/// the slot instants; the reference instead ramps the velocity linearly from v[n−1] to v[n]
+/// over [t_n − δt/2, t_n + δt/2], i.e. with constant acceleration (v[n] − v[n−1])/δt ≤ a_max
+/// (E1). It passes through every slot's midpoint q[n] + v[n]δt/2 exactly and lies within
+/// ‖v[n] − v[n−1]‖·δt/8 of q[n] at the slot instants.
+#[derive(Debug, Clone)]
+pub struct Reference {
+    q: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+    slot_s: f64,
+}
+
+impl Reference {
+    pub fn new(q: Vec<Vector3<f64>>, v: Vec<Vector3<f64>>, slot_s: f64) -> Reference {
+        Reference { q, v, slot_s }
+    }
+
+    /// Position and velocity at time t.
+    pub fn at(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let h = self.slot_s;
+        let last = self.q.len() - 1;
+        if t <= 0.5 * h {
+            return (self.q[0] + self.v[0] * t, self.v[0]);
+        }
+        // The ramp that starts at slot n's midpoint.
+        let n = (((t - 0.5 * h) / h).floor() as usize).min(last);
+        let tau = t - (n as f64 + 0.5) * h;
+        let mid = self.q[n] + self.v[n] * (0.5 * h);
+        if n == last {
+            return (mid + self.v[n] * tau, self.v[n]);
+        }
+        let a = (self.v[n + 1] - self.v[n]) / h;
+        (mid + self.v[n] * tau + a * (0.5 * tau * tau), self.v[n] + a * tau)
+    }
+
+    /// The reference as the integrator sees it at step k of length `step`: the position at
+    /// t_k, the mean velocity over the step that ended there and the acceleration that
+    /// carries the semi-implicit Euler integrator exactly onto the next position (a second
+    /// difference, so never more than the curve's own acceleration).
+    pub fn discrete(&self, k: usize, step: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let t = k as f64 * step;
+        let x0 = self.at(t).0;
+        let x_next = self.at(t + step).0;
+        let x_prev = if k == 0 { x0 - self.v[0] * step } else { self.at(t - step).0 };
+        ((x0), (x0 - x_prev) / step, (x_next - 2.0 * x0 + x_prev) / (step * step))
+    }
+}
+
+/// Which UAV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Craft {
+    Uirs,
+    Ucj,
+}
+
+impl Craft {
+    pub const BOTH: [Craft; 2] = [Craft::Uirs, Craft::Ucj];
+    pub fn name(self) -> &'static str {
+        match self {
+            Craft::Uirs => "uirs",
+            Craft::Ucj => "ucj",
+        }
+    }
+    pub fn uav(self, scene: &Scene) -> &Uav {
+        match self {
+            Craft::Uirs => &scene.uirs,
+            Craft::Ucj => &scene.ucj,
+        }
+    }
+}
+
+/// The flown state of one UAV at one physics step.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct State {
+    pub q: [f64; 3],
+    pub v: [f64; 3],
+    /// Achieved acceleration over the step that ended here, from the velocity change.
+    pub a: [f64; 3],
+    /// The controller's commanded acceleration for the next step (within a_max).
+    pub a_cmd: [f64; 3],
+    pub tracking_error_m: f64,
+    pub power_w: f64,
+}
+
+/// Everything flown, at every physics step (index 0 is t = 0).
+#[derive(Debug, Clone, Serialize)]
+pub struct Flight {
+    pub step_s: f64,
+    pub substeps: usize,
+    pub time_s: Vec<f64>,
+    pub uirs: Vec<State>,
+    pub ucj: Vec<State>,
+    /// Propulsion energy of both UAVs from the flown velocities, J.
+    pub energy_j: f64,
+}
+
+impl Flight {
+    pub fn states(&self, craft: Craft) -> &[State] {
+        match craft {
+            Craft::Uirs => &self.uirs,
+            Craft::Ucj => &self.ucj,
+        }
+    }
+
+    /// Index of the physics step at slot instant n·δt.
+    pub fn slot_index(&self, slot: usize) -> usize {
+        (slot * self.substeps).min(self.time_s.len() - 1)
+    }
+}
+
+/// The controller: PD on position and velocity error plus the reference's acceleration,
+/// then the acceleration clipped to a_max and the next velocity kept within v_max.
+pub fn command(uav: &Uav, q: &Vector3<f64>, v: &Vector3<f64>, reference: (Vector3<f64>, Vector3<f64>, Vector3<f64>), h: f64) -> Vector3<f64> {
+    let (q_ref, v_ref, a_ref) = reference;
+    let kp = TRACKING_OMEGA_RAD_S * TRACKING_OMEGA_RAD_S;
+    let kd = 2.0 * TRACKING_DAMPING * TRACKING_OMEGA_RAD_S;
+    let mut a = a_ref + (q_ref - q) * kp + (v_ref - v) * kd;
+    // Speed: the velocity after the step stays inside the v_max ball. Since the current
+    // velocity is inside it too, scaling the acceleration down keeps it inside (convexity).
+    let v_next = v + a * h;
+    let limit = uav.v_max_mps * (1.0 - 1e-9);
+    if v_next.norm() > limit {
+        a = (v_next * (limit / v_next.norm()) - v) / h;
+    }
+    let a_lim = uav.a_max_mps2 * (1.0 - 1e-9);
+    if a.norm() > a_lim {
+        a *= a_lim / a.norm();
+    }
+    a
+}
+
+/// Seeded gusts: per axis, x ← x·e^{−h/τ} + σ√(1 − e^{−2h/τ})·N(0, 1).
+struct Gusts {
+    wind: Wind,
+    state: Vector3<f64>,
+    rng: ChaCha8Rng,
+}
+
+impl Gusts {
+    fn new(wind: Wind, seed: u64) -> Gusts {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(0x77696e64); // "wind"
+        Gusts { wind, state: Vector3::zeros(), rng }
+    }
+
+    fn advance(&mut self, h: f64) -> Vector3<f64> {
+        let rho = (-h / self.wind.gust_time_constant_s).exp();
+        let kick = (1.0 - rho * rho).sqrt();
+        let sd = [self.wind.gust_std_mps, self.wind.gust_std_mps, self.wind.gust_std_mps / 3.0];
+        for (i, s) in sd.iter().enumerate() {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            self.state[i] = self.state[i] * rho + s * kick * z;
+        }
+        Vector3::from(self.wind.mean_mps) + self.state
+    }
+}
+
+/// A contact the physics engine reported between a UAV and something else.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    pub step: usize,
+    pub collider1: ColliderHandle,
+    pub collider2: ColliderHandle,
+    pub started: bool,
+}
+
+/// Collects rapier's collision events (rapier calls it from the step; hence the lock).
+#[derive(Default)]
+struct ContactCollector {
+    events: std::sync::Mutex<Vec<CollisionEvent>>,
+}
+
+impl EventHandler for ContactCollector {
+    fn handle_collision_event(&self, _: &RigidBodySet, _: &ColliderSet, event: CollisionEvent, _: Option<&ContactPair>) {
+        if let Ok(mut e) = self.events.lock() {
+            e.push(event);
+        }
+    }
+    fn handle_contact_force_event(&self, _: Real, _: &RigidBodySet, _: &ColliderSet, _: &ContactPair, _: Real) {}
+    fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
+}
+
+/// The physics world: two bodies, the ground and the buildings.
+pub struct World {
+    pub physics: PhysicsWorld,
+    pub bodies: [RigidBodyHandle; 2],
+    pub uav_colliders: [ColliderHandle; 2],
+    pub ground: ColliderHandle,
+    pub buildings: Vec<ColliderHandle>,
+}
+
+impl World {
+    pub fn new(scene: &Scene, step_s: f64) -> World {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = GVec::new(0.0, 0.0, -GRAVITY_MPS2);
+        physics.integration_parameters.dt = step_s;
+        // One solver iteration makes rapier's integrator plain semi-implicit Euler
+        // (v += a·h, then x += v·h), which the controller's feed-forward inverts exactly;
+        // with its default substeps x would advance by v·h + (s+1)/(2s)·a·h². Contacts only
+        // ever mean a violation here, so their resolution quality does not matter.
+        physics.integration_parameters.num_solver_iterations = 1;
+        let mut handles = Vec::new();
+        for craft in Craft::BOTH {
+            let uav = craft.uav(scene);
+            let body = RigidBodyBuilder::dynamic().translation(g(&uav.start)).lock_rotations().ccd_enabled(true).build();
+            let handle = physics.bodies.insert(body);
+            // A cylinder about the vertical axis (parry's cylinders stand along y).
+            let collider = ColliderBuilder::cylinder(0.5 * uav.body_height_m, uav.body_radius_m)
+                .rotation(GVec::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0))
+                .mass(uav.mass_kg)
+                .active_events(ActiveEvents::COLLISION_EVENTS)
+                .build();
+            let ch = physics.colliders.insert_with_parent(collider, handle, &mut physics.bodies);
+            handles.push((handle, ch));
+        }
+        let ground = physics.colliders.insert(ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(GVec::Z)).build());
+        let buildings = scene
+            .buildings
+            .iter()
+            .map(|b| {
+                let min = Vector3::from(b.min_m);
+                let max = Vector3::from(b.max_m);
+                let half = (max - min) * 0.5;
+                let centre = (max + min) * 0.5;
+                physics.colliders.insert(ColliderBuilder::cuboid(half.x, half.y, half.z).translation(g(&centre)).build())
+            })
+            .collect();
+        World {
+            physics,
+            bodies: [handles[0].0, handles[1].0],
+            uav_colliders: [handles[0].1, handles[1].1],
+            ground,
+            buildings,
+        }
+    }
+
+    pub fn state(&self, i: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let b = &self.physics.bodies[self.bodies[i]];
+        (n(b.translation()), n(b.linvel()))
+    }
+}
+
+/// Flies `plan` in `scene`. Returns the flight and the contacts rapier reported.
+pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
+    let substeps = scene.simulation.physics_substeps;
+    let h = scene.slot_s / substeps as f64;
+    let total = scene.slots * substeps;
+    let refs = [
+        Reference::new(plan.slots.iter().map(|s| s.q_r()).collect(), plan.slots.iter().map(|s| s.v_r()).collect(), scene.slot_s),
+        Reference::new(plan.slots.iter().map(|s| s.q_j()).collect(), plan.slots.iter().map(|s| s.v_j()).collect(), scene.slot_s),
+    ];
+    let mut world = World::new(scene, h);
+    for (i, r) in refs.iter().enumerate() {
+        let v0 = r.discrete(0, h).1;
+        world.physics.bodies[world.bodies[i]].set_linvel(g(&v0), true);
+    }
+    let mut gusts = scene.simulation.wind.map(|w| Gusts::new(w, scene.simulation.seed));
+    let collector = ContactCollector::default();
+    let mut contacts = Vec::new();
+    let mut flight = Flight { step_s: h, substeps, time_s: Vec::with_capacity(total + 1), uirs: Vec::new(), ucj: Vec::new(), energy_j: 0.0 };
+    let mut last_v = [world.state(0).1, world.state(1).1];
+    for k in 0..=total {
+        let t = k as f64 * h;
+        let wind = gusts.as_mut().map(|g| g.advance(h));
+        let mut a_cmd = [Vector3::zeros(); 2];
+        for (i, craft) in Craft::BOTH.into_iter().enumerate() {
+            let uav = craft.uav(scene);
+            let (q, v) = world.state(i);
+            let reference = refs[i].discrete(k, h);
+            a_cmd[i] = command(uav, &q, &v, reference, h);
+            let achieved = if k == 0 { Vector3::zeros() } else { (v - last_v[i]) / h };
+            last_v[i] = v;
+            let power = uav.propulsion.power(v.norm());
+            let state = State {
+                q: q.into(),
+                v: v.into(),
+                a: achieved.into(),
+                a_cmd: a_cmd[i].into(),
+                tracking_error_m: (q - reference.0).norm(),
+                power_w: power,
+            };
+            if k < total {
+                flight.energy_j += power * h;
+            }
+            match craft {
+                Craft::Uirs => flight.uirs.push(state),
+                Craft::Ucj => flight.ucj.push(state),
+            }
+        }
+        flight.time_s.push(t);
+        if k == total {
+            break;
+        }
+        for (i, craft) in Craft::BOTH.into_iter().enumerate() {
+            let uav = craft.uav(scene);
+            let body = &mut world.physics.bodies[world.bodies[i]];
+            let v = n(body.linvel());
+            // Thrust balances gravity and delivers the commanded acceleration; wind drags.
+            let mut force = (a_cmd[i] + Vector3::new(0.0, 0.0, GRAVITY_MPS2)) * uav.mass_kg;
+            if let (Some(w), Some(wind_cfg)) = (wind, scene.simulation.wind) {
+                force += (w - v) * (wind_cfg.drag_per_s * uav.mass_kg);
+            }
+            body.reset_forces(true);
+            body.add_force(g(&force), true);
+        }
+        world.physics.step_with_events(&(), &collector);
+        if let Ok(mut events) = collector.events.lock() {
+            for e in events.drain(..) {
+                contacts.push(Contact { step: k + 1, collider1: e.collider1(), collider2: e.collider2(), started: e.started() });
+            }
+        }
+    }
+    (flight, contacts)
+}

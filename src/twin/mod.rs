@@ -1,0 +1,328 @@
+//! The digital twin: flies a plan in rapier3d, checks collisions and line of sight with
+//! parry3d, evaluates every slot's THz links from the flown positions and Monte-Carlo Willie
+//! radiometers, and reports where the plan's promises hold and where they break.
+//!
+//! scene + plan → [`flight::fly`] → [`collide::check_flight`] → per-slot links and
+//! radiometers → [`Report`]. Every random draw comes from a ChaCha stream fixed by the seed,
+//! the slot and the Willie, so the report does not depend on the number of threads.
+
+pub mod collide;
+pub mod flight;
+pub mod link;
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::model::radiometer::{self, ChannelUses, EmpiricalDetection, Hypothesis, Sampling};
+use crate::plan::{self, Plan, Scheme};
+use crate::scene::Scene;
+use collide::{Obstacles, Violation};
+use flight::Flight;
+use link::Link;
+
+/// A plan that does not belong to the scene.
+#[derive(Debug, thiserror::Error)]
+pub enum TwinError {
+    #[error("the plan does not belong to the scene: {0}")]
+    Mismatch(String),
+}
+
+/// Overrides of the scene's simulation settings.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Options {
+    pub trials: Option<usize>,
+    pub seed: Option<u64>,
+    pub channel_uses: Option<ChannelUses>,
+    pub sampling: Option<Sampling>,
+}
+
+/// Willie's detection in one slot, analytical and empirical.
+#[derive(Debug, Clone, Serialize)]
+pub struct WillieRow {
+    pub ue: usize,
+    /// ζ* with the planner's L² bound at the flown positions.
+    pub zeta_bound: f64,
+    /// ζ* with the exact array factor of the plan's phases, at the flown positions.
+    pub zeta_exact: f64,
+    /// Willie's best threshold, learned on one set of samples (`trials` per hypothesis)...
+    pub threshold_w: f64,
+    /// ...and its error rates on a second, independent set: unbiased for the error of the
+    /// threshold Willie would actually use.
+    pub false_alarm: f64,
+    /// 95 % Wilson intervals of the two rates.
+    pub false_alarm_ci: [f64; 2],
+    pub missed_detection: f64,
+    pub missed_detection_ci: [f64; 2],
+    pub detection_error: f64,
+    /// Interval of `detection_error` with at least 95 % coverage (97.5 % Wilson intervals of
+    /// the two independent rates, summed).
+    pub error_ci: [f64; 2],
+    /// FA + MD of the best threshold on the learning samples themselves: optimistic, since
+    /// the threshold was chosen to fit them.
+    pub detection_error_in_sample: f64,
+    /// The CI reaches 1 − ε: this Willie cannot be shown to beat the covertness requirement.
+    pub covert: bool,
+}
+
+/// One slot of the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct SlotRow {
+    pub slot: usize,
+    pub time_s: f64,
+    pub ue: usize,
+    pub q_r_planned: [f64; 3],
+    pub q_r_flown: [f64; 3],
+    pub q_j_planned: [f64; 3],
+    pub q_j_flown: [f64; 3],
+    /// R^lb as planned, and as flown (flown positions, blocked links carry nothing).
+    pub rate_planned_bps: f64,
+    pub rate_flown_bps: f64,
+    /// E[W log2(1 + SINR)] over p_j ~ U[0, p̂_j], as flown.
+    pub mean_rate_flown_bps: f64,
+    /// Both UAVs' mean propulsion power over the slot, flown.
+    pub power_flown_w: f64,
+    pub willies: Vec<WillieRow>,
+    /// `blocked:…`, `not_covert:ue…`, `rate_loss` (flown rate below 99 % of planned).
+    pub flags: Vec<String>,
+}
+
+/// A blocked link over a run of slots.
+#[derive(Debug, Clone, Serialize)]
+pub struct BlockedLink {
+    #[serde(flatten)]
+    pub link: Link,
+    pub building: usize,
+    pub start_slot: usize,
+    pub end_slot: usize,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+/// The report's summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub maee_planned: f64,
+    pub maee_flown: f64,
+    pub mact_planned_bps: f64,
+    pub mact_flown_bps: f64,
+    pub apc_planned_w: f64,
+    pub apc_flown_w: f64,
+    /// Slots whose every Willie's empirical error reaches 1 − ε within its CI.
+    pub covert_slot_fraction: f64,
+    /// (slot, Willie) pairs whose empirical error lies within its CI of ζ* (exact).
+    pub zeta_match_fraction: f64,
+    /// Pairs whose empirical error reaches ζ* (exact) within its CI.
+    pub zeta_at_least_fraction: f64,
+    pub max_tracking_error_m: f64,
+    pub max_accel_mps2: f64,
+    pub max_speed_mps: f64,
+    pub min_uav_separation_m: f64,
+    pub min_uav_clearance_m: f64,
+    pub violations: Vec<Violation>,
+    pub blocked_links: Vec<BlockedLink>,
+}
+
+/// What the twin measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub scene: String,
+    pub scheme: Scheme,
+    pub epsilon: f64,
+    pub trials: usize,
+    pub channel_uses: ChannelUses,
+    pub seed: u64,
+    pub physics_step_s: f64,
+    pub summary: Summary,
+    pub slots: Vec<SlotRow>,
+}
+
+/// Refuses a plan made for another scene.
+pub fn check_plan_fits(scene: &Scene, plan: &Plan) -> Result<(), TwinError> {
+    if plan.slots.len() != scene.slots {
+        return Err(TwinError::Mismatch(format!("{} slots, the scene has {}", plan.slots.len(), scene.slots)));
+    }
+    if (plan.slot_s - scene.slot_s).abs() > 1e-12 * scene.slot_s {
+        return Err(TwinError::Mismatch(format!("slot length {} s, the scene's is {} s", plan.slot_s, scene.slot_s)));
+    }
+    let l = scene.irs.elements();
+    for (n, s) in plan.slots.iter().enumerate() {
+        if s.ue >= scene.ues.len() {
+            return Err(TwinError::Mismatch(format!("slot {n} schedules UE {}, the scene has {} UEs", s.ue, scene.ues.len())));
+        }
+        if s.irs_phases.len() != l {
+            return Err(TwinError::Mismatch(format!("slot {n} has {} IRS phases, the scene's IRS has {l} elements", s.irs_phases.len())));
+        }
+        let finite = s.q_r.iter().chain(&s.q_j).chain(&s.v_r).chain(&s.v_j).chain(&s.irs_phases).all(|x| x.is_finite())
+            && s.p_a.is_finite()
+            && s.p_j_hat.is_finite();
+        if !finite {
+            return Err(TwinError::Mismatch(format!("slot {n} holds a non-finite value")));
+        }
+    }
+    Ok(())
+}
+
+/// Flies and evaluates `plan`. Returns the report and the flight (for the recording).
+pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report, Flight), TwinError> {
+    check_plan_fits(scene, plan)?;
+    let trials = options.trials.unwrap_or(scene.simulation.trials).max(2);
+    let seed = options.seed.unwrap_or(scene.simulation.seed);
+    let uses = options.channel_uses.unwrap_or(scene.simulation.channel_uses);
+    let sampling = options.sampling.unwrap_or(Sampling::Gamma);
+
+    let (flight, contacts) = flight::fly(scene, plan);
+    let world = flight::World::new(scene, flight.step_s);
+    let (violations, checks) = collide::check_flight(scene, &world, &flight, &contacts);
+    let obstacles = Obstacles::new(scene);
+    let k = scene.ues.len();
+    let bandwidth = scene.radio.bandwidth_hz;
+
+    // Per slot: flown gains, Bob's link, and the Willies' radiometers (in parallel, one RNG
+    // stream per slot and Willie).
+    let rows: Vec<(SlotRow, Vec<(Link, usize)>)> = (0..scene.slots)
+        .into_par_iter()
+        .map(|n| {
+            let s = &plan.slots[n];
+            let i = flight.slot_index(n);
+            let q_r = Vector3::from(flight.uirs[i].q);
+            let q_j = Vector3::from(flight.ucj[i].q);
+            let (gains, blocked) = link::flown_gains(scene, s, &q_r, &q_j, &obstacles);
+            let bob = gains.bob(scene, s.ue, s.p_a, s.p_j_hat);
+            let end = (i + flight.substeps).min(flight.time_s.len() - 1);
+            let steps = (end - i).max(1);
+            let power_flown_w = (i..i + steps).map(|x| flight.uirs[x].power_w + flight.ucj[x].power_w).sum::<f64>() / steps as f64;
+            let willies: Vec<WillieRow> = (0..k)
+                .filter(|&m| m != s.ue)
+                .map(|m| {
+                    let exact = gains.willie_exact(scene, m, s.p_a, s.p_j_hat);
+                    let bound = gains.willie_bound(scene, m, s.p_a, s.p_j_hat);
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                    rng.set_stream((n * k + m) as u64);
+                    let mut draw = |h| -> Vec<f64> { (0..trials).map(|_| radiometer::sample_statistic(&exact, h, uses, sampling, &mut rng)).collect() };
+                    let (learn0, learn1) = (draw(Hypothesis::H0), draw(Hypothesis::H1));
+                    let (test0, test1) = (draw(Hypothesis::H0), draw(Hypothesis::H1));
+                    let learned: EmpiricalDetection = radiometer::best_threshold(&learn0, &learn1);
+                    let e = radiometer::evaluate_threshold(&test0, &test1, learned.threshold);
+                    let ci = e.error_ci95();
+                    WillieRow {
+                        ue: m,
+                        zeta_bound: bound.zeta_star(),
+                        zeta_exact: exact.zeta_star(),
+                        threshold_w: learned.threshold,
+                        false_alarm: e.false_alarm,
+                        false_alarm_ci: e.false_alarm_ci95(),
+                        missed_detection: e.missed_detection,
+                        missed_detection_ci: e.missed_detection_ci95(),
+                        detection_error: e.error(),
+                        error_ci: ci,
+                        detection_error_in_sample: learned.error(),
+                        covert: ci[1] >= 1.0 - scene.epsilon,
+                    }
+                })
+                .collect();
+            let rate_planned_bps = plan::slot_rate(scene, s);
+            let rate_flown_bps = bob.rate_lower_bound(bandwidth);
+            let mut flags: Vec<String> = blocked.iter().map(|(l, b)| format!("blocked:{}:buildings[{b}]", link_name(l))).collect();
+            flags.extend(willies.iter().filter(|w| !w.covert).map(|w| format!("not_covert:ue{}", w.ue)));
+            if rate_flown_bps < 0.99 * rate_planned_bps {
+                flags.push("rate_loss".into());
+            }
+            let row = SlotRow {
+                slot: n,
+                time_s: flight.time_s[i],
+                ue: s.ue,
+                q_r_planned: s.q_r,
+                q_r_flown: q_r.into(),
+                q_j_planned: s.q_j,
+                q_j_flown: q_j.into(),
+                rate_planned_bps,
+                rate_flown_bps,
+                mean_rate_flown_bps: bob.mean_rate(bandwidth),
+                power_flown_w,
+                willies,
+                flags,
+            };
+            (row, blocked)
+        })
+        .collect();
+
+    let planned = plan.evaluate(scene);
+    let n = scene.slots as f64;
+    let mut aee = vec![0.0; k];
+    let mut act = vec![0.0; k];
+    for (r, _) in &rows {
+        aee[r.ue] += r.rate_flown_bps / r.power_flown_w / n;
+        act[r.ue] += r.rate_flown_bps / n;
+    }
+    let pairs: Vec<&WillieRow> = rows.iter().flat_map(|(r, _)| &r.willies).collect();
+    let fraction = |f: &dyn Fn(&WillieRow) -> bool| {
+        if pairs.is_empty() {
+            1.0
+        } else {
+            pairs.iter().filter(|w| f(w)).count() as f64 / pairs.len() as f64
+        }
+    };
+    let zeta_match_fraction = fraction(&|w| w.error_ci[0] <= w.zeta_exact && w.zeta_exact <= w.error_ci[1]);
+    let zeta_at_least_fraction = fraction(&|w| w.error_ci[1] >= w.zeta_exact);
+    let covert_slot_fraction = rows.iter().filter(|(r, _)| r.willies.iter().all(|w| w.covert)).count() as f64 / n;
+    let blocked_links = merge_blocked(scene, &rows);
+    let summary = Summary {
+        maee_planned: planned.maee,
+        maee_flown: aee.iter().copied().fold(f64::INFINITY, f64::min),
+        mact_planned_bps: planned.mact_bps,
+        mact_flown_bps: act.iter().copied().fold(f64::INFINITY, f64::min),
+        apc_planned_w: planned.apc_w,
+        apc_flown_w: flight.energy_j / scene.duration_s,
+        covert_slot_fraction,
+        zeta_match_fraction,
+        zeta_at_least_fraction,
+        max_tracking_error_m: checks.max_tracking_error_m,
+        max_accel_mps2: checks.max_accel_mps2,
+        max_speed_mps: checks.max_speed_mps,
+        min_uav_separation_m: checks.min_separation_m,
+        min_uav_clearance_m: checks.min_clearance_m,
+        violations: violations.list,
+        blocked_links,
+    };
+    let report = Report {
+        scene: scene.name.clone(),
+        scheme: plan.scheme,
+        epsilon: scene.epsilon,
+        trials,
+        channel_uses: uses,
+        seed,
+        physics_step_s: flight.step_s,
+        summary,
+        slots: rows.into_iter().map(|(r, _)| r).collect(),
+    };
+    Ok((report, flight))
+}
+
+fn link_name(l: &Link) -> String {
+    match l {
+        Link::ApUirs => "ap-uirs".into(),
+        Link::UirsUe { ue } => format!("uirs-ue{ue}"),
+        Link::UcjUe { ue } => format!("ucj-ue{ue}"),
+    }
+}
+
+/// Blocked links merged over consecutive slots.
+fn merge_blocked(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> Vec<BlockedLink> {
+    let mut out: Vec<BlockedLink> = Vec::new();
+    for (r, blocked) in rows {
+        for &(link, building) in blocked {
+            match out.iter_mut().rev().find(|b| b.link == link && b.building == building && b.end_slot + 1 == r.slot) {
+                Some(b) => {
+                    b.end_slot = r.slot;
+                    b.end_s = scene.slot_time(r.slot);
+                }
+                None => out.push(BlockedLink { link, building, start_slot: r.slot, end_slot: r.slot, start_s: r.time_s, end_s: r.time_s }),
+            }
+        }
+    }
+    out.sort_by_key(|b| b.start_slot);
+    out
+}

@@ -1,0 +1,181 @@
+//! The twin: limits and tracking when flying a plan, radiometers against ζ*, blocked links,
+//! planted collisions, plans that do not fit, and determinism across thread counts.
+
+mod common;
+
+use std::path::Path;
+
+use common::{root, small_scene, small_scene_text};
+use covert_twin::links::SlotGains;
+use covert_twin::model::radiometer::{ChannelUses, Sampling};
+use covert_twin::plan::{self, Plan, Scheme};
+use covert_twin::twin::collide::ViolationKind;
+use covert_twin::twin::{self, Options};
+use covert_twin::Scene;
+
+fn jtcd(scene: &Scene) -> Plan {
+    plan::plan(scene, Scheme::Jtcd, &mut []).unwrap()
+}
+
+#[test]
+fn flying_a_plan_respects_the_limits_and_tracks_it() {
+    let scene = small_scene(0.01);
+    let p = jtcd(&scene);
+    let (report, flight) = twin::simulate(&scene, &p, Options::default()).unwrap();
+    let s = &report.summary;
+    assert!(s.max_accel_mps2 <= scene.uirs.a_max_mps2.max(scene.ucj.a_max_mps2) + 1e-6, "{}", s.max_accel_mps2);
+    assert!(s.max_speed_mps <= scene.uirs.v_max_mps.max(scene.ucj.v_max_mps) + 1e-6, "{}", s.max_speed_mps);
+    // The feed-forward inverts the integrator: the flown path is the reference to rounding.
+    assert!(s.max_tracking_error_m < 1e-6, "tracking error {}", s.max_tracking_error_m);
+    assert!(s.violations.is_empty(), "{:?}", s.violations);
+    assert!(s.min_uav_separation_m >= scene.safety_distance_m);
+    // The reference is within ‖Δv‖δt/8 of the plan at slot instants, so the flown mAEE is the planned one.
+    assert!((s.maee_flown / s.maee_planned - 1.0).abs() < 0.02, "{} vs {}", s.maee_flown, s.maee_planned);
+    assert_eq!(flight.time_s.len(), scene.slots * scene.simulation.physics_substeps + 1);
+    assert_eq!(report.slots.len(), scene.slots);
+}
+
+#[test]
+fn infinite_blocklength_radiometers_match_zeta_star() {
+    let scene = small_scene(0.01);
+    let p = jtcd(&scene);
+    let (report, _) = twin::simulate(&scene, &p, Options { channel_uses: Some(ChannelUses::Infinite), ..Options::default() }).unwrap();
+    assert!(report.summary.zeta_match_fraction >= 0.95, "{}", report.summary.zeta_match_fraction);
+    // The planned covertness holds empirically.
+    assert!(report.summary.covert_slot_fraction >= 0.95, "{}", report.summary.covert_slot_fraction);
+}
+
+#[test]
+fn finite_blocklength_only_makes_willie_worse() {
+    // A loud plan (p_a where the strongest Willie's exact ζ* is 0.7) and a small ℵ so that
+    // the radiometer's own noise shows.
+    let scene = small_scene(0.01);
+    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    for s in &mut p.slots {
+        let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let ratio = (0..scene.ues.len()).filter(|&m| m != s.ue).map(|m| g.cascaded[m] * g.array[m] / (g.jam[m] * s.p_j_hat)).fold(0.0, f64::max);
+        s.p_a = 0.3 / ratio;
+    }
+    let run = |uses| twin::simulate(&scene, &p, Options { channel_uses: Some(uses), trials: Some(3000), ..Options::default() }).unwrap().0;
+    let (finite, infinite) = (run(ChannelUses::Finite(2)), run(ChannelUses::Infinite));
+    assert!(finite.summary.zeta_at_least_fraction >= 0.95, "{}", finite.summary.zeta_at_least_fraction);
+    let loud: Vec<(f64, f64, f64)> = finite
+        .slots
+        .iter()
+        .zip(&infinite.slots)
+        .flat_map(|(f, i)| f.willies.iter().zip(&i.willies).map(|(a, b)| (a.zeta_exact, a.detection_error, b.detection_error)))
+        .filter(|x| x.0 < 0.9)
+        .collect();
+    assert!(!loud.is_empty(), "the loud plan should leave some Willie below ζ* = 0.9");
+    let mean = |f: fn(&(f64, f64, f64)) -> f64| loud.iter().map(f).sum::<f64>() / loud.len() as f64;
+    let (zeta, finite_err, infinite_err) = (mean(|x| x.0), mean(|x| x.1), mean(|x| x.2));
+    assert!((infinite_err - zeta).abs() < 0.01, "ℵ → ∞ should give ζ*: {infinite_err} vs {zeta}");
+    assert!(finite_err > zeta + 0.05, "ℵ = 2 should hide more: {finite_err} vs ζ* {zeta}");
+}
+
+#[test]
+fn gamma_and_per_channel_use_paths_agree() {
+    let scene = small_scene(0.2);
+    let p = jtcd(&scene);
+    let run = |sampling| {
+        let opts = Options { channel_uses: Some(ChannelUses::Finite(16)), sampling: Some(sampling), trials: Some(3000), ..Options::default() };
+        twin::simulate(&scene, &p, opts).unwrap().0
+    };
+    let (a, b) = (run(Sampling::Gamma), run(Sampling::PerChannelUse));
+    let mut within = 0;
+    let mut total = 0;
+    for (ra, rb) in a.slots.iter().zip(&b.slots) {
+        for (wa, wb) in ra.willies.iter().zip(&rb.willies) {
+            total += 1;
+            // Two independent estimates of the same quantity: their intervals overlap.
+            if wa.error_ci[0] <= wb.error_ci[1] && wb.error_ci[0] <= wa.error_ci[1] {
+                within += 1;
+            }
+        }
+    }
+    assert!(within as f64 >= 0.95 * total as f64, "{within}/{total}");
+}
+
+#[test]
+fn same_seed_gives_byte_identical_reports_with_one_and_two_threads() {
+    let scene = small_scene(0.01);
+    let p = jtcd(&scene);
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| serde_json::to_string(&twin::simulate(&scene, &p, Options::default()).unwrap().0).unwrap())
+    };
+    assert_eq!(run(1), run(2));
+    let other = serde_json::to_string(&twin::simulate(&scene, &p, Options { seed: Some(99), ..Options::default() }).unwrap().0).unwrap();
+    assert_ne!(run(1), other, "the seed must matter");
+}
+
+#[test]
+fn urban_buildings_block_links_and_the_report_lists_them() {
+    let scene = Scene::load(&root().join("scenes/urban.toml")).unwrap();
+    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(200), ..Options::default() }).unwrap();
+    let blocked = &report.summary.blocked_links;
+    assert!(!blocked.is_empty());
+    assert!(blocked.iter().all(|b| b.building < scene.buildings.len() && b.start_slot <= b.end_slot));
+    // A slot whose Bob is shadowed from the UIRS carries no rate, and says so.
+    let shadowed = report.slots.iter().find(|s| s.flags.iter().any(|f| f.starts_with(&format!("blocked:uirs-ue{}:", s.ue)))).expect("some Bob is shadowed");
+    assert_eq!(shadowed.rate_flown_bps, 0.0);
+    assert!(shadowed.flags.iter().any(|f| f == "rate_loss"));
+}
+
+#[test]
+fn a_plan_flown_into_a_building_is_a_violation() {
+    // A 60 m tower on the UIRS circle's far side.
+    let text = small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
+    let scene = Scene::from_toml_str(&text, Path::new("tower.toml")).unwrap();
+    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let hit = report.summary.violations.iter().find(|v| v.kind == ViolationKind::BuildingContact).expect("building contact reported");
+    assert_eq!(hit.uav, "uirs");
+    assert!(hit.detail.contains("buildings[0]"));
+    // The lap reaches the far side (x < 0) about halfway through the 10 s mission.
+    assert!(hit.start_s > 2.0 && hit.start_s < 8.0, "{}", hit.start_s);
+}
+
+#[test]
+fn a_plan_flown_too_close_to_the_other_uav_is_a_violation() {
+    let scene = small_scene(0.01);
+    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    // The UCJ shadows the UIRS 2 m away from slot 10 to 20 (its start and end stay put).
+    for n in 10..=20 {
+        let (q, v) = (p.slots[n].q_r, p.slots[n].v_r);
+        p.slots[n].q_j = [q[0] + 2.0, q[1], q[2]];
+        p.slots[n].v_j = v;
+    }
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let v = report.summary.violations.iter().find(|v| v.kind == ViolationKind::Separation).expect("separation reported");
+    assert!(v.worst < scene.safety_distance_m && v.start_s > 0.5 && v.end_s < 7.0, "{v:?}");
+    assert!(report.summary.min_uav_separation_m < scene.safety_distance_m);
+}
+
+#[test]
+fn a_plan_for_another_scene_is_refused() {
+    let scene = small_scene(0.01);
+    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let paper = Scene::load(&root().join("scenes/paper.toml")).unwrap();
+    let err = twin::simulate(&paper, &p, Options::default()).unwrap_err().to_string();
+    assert!(err.contains("40 slots") && err.contains("300"), "{err}");
+    let mut bad = p.clone();
+    bad.slots[7].ue = 12;
+    let err = twin::simulate(&scene, &bad, Options::default()).unwrap_err().to_string();
+    assert!(err.contains("slot 7") && err.contains("UE 12"), "{err}");
+}
+
+#[test]
+fn wind_degrades_tracking_deterministically() {
+    let text = small_scene_text(0.01) + "\n[simulation.wind]\nmean_mps = [4.0, 0.0, 0.0]\ngust_std_mps = 2.0\ngust_time_constant_s = 2.0\ndrag_per_s = 0.3\n";
+    let text = text.replace("[simulation]\n", "[simulation]\n").replace("seed = 1\n\n[simulation.wind]", "seed = 1\n\n[simulation.wind]");
+    let scene = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
+    assert!(scene.simulation.wind.is_some());
+    let p = jtcd(&scene);
+    let a = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap().0;
+    let b = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap().0;
+    assert!(a.summary.max_tracking_error_m > 1e-3, "wind should push the UAVs off the reference");
+    assert!(a.summary.max_tracking_error_m < 20.0);
+    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+}
