@@ -6,7 +6,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use covert_twin::plan::trajectory::{self, Craft};
+use covert_twin::plan::trajectory;
+use covert_twin::scene::Craft;
 use covert_twin::plan::{self, init, power, schedule, Scheme};
 use covert_twin::Scene;
 

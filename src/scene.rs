@@ -196,6 +196,41 @@ impl Uav {
     }
 }
 
+/// Which of the two UAVs: the one carrying the IRS, or the cooperative jammer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Craft {
+    Uirs,
+    Ucj,
+}
+
+impl Craft {
+    pub const BOTH: [Craft; 2] = [Craft::Uirs, Craft::Ucj];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Craft::Uirs => "uirs",
+            Craft::Ucj => "ucj",
+        }
+    }
+
+    pub fn other(self) -> Craft {
+        match self {
+            Craft::Uirs => Craft::Ucj,
+            Craft::Ucj => Craft::Uirs,
+        }
+    }
+}
+
+impl Scene {
+    pub fn uav(&self, craft: Craft) -> &Uav {
+        match craft {
+            Craft::Uirs => &self.uirs,
+            Craft::Ucj => &self.ucj,
+        }
+    }
+}
+
 /// Radio parameters; κ resolved from the atmosphere where one was given.
 #[derive(Debug, Clone, Serialize)]
 pub struct Radio {

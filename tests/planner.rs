@@ -8,7 +8,7 @@ use std::path::Path;
 
 use common::small_scene;
 use covert_twin::links::SlotGains;
-use covert_twin::plan::trajectory::Craft;
+use covert_twin::scene::Craft;
 use covert_twin::plan::{self, init, metrics, power, schedule, trajectory, verify, Plan, Scheme, Slot};
 use covert_twin::Scene;
 

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::trajectory::Craft;
+use crate::scene::Craft;
 use super::{init, metrics, power, schedule, trajectory, BlockTimes, InnerStep, Iteration, Metrics, Plan, PlanError, Scheme, Slot};
 use crate::scene::Scene;
 

@@ -18,7 +18,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::links::SlotGains;
-use crate::scene::Scene;
+use crate::scene::{Craft, Scene};
 
 pub use bsca::{plan, Block, Event, Observer};
 
@@ -87,6 +87,26 @@ impl Slot {
     }
     pub fn v_j(&self) -> Vector3<f64> {
         Vector3::from(self.v_j)
+    }
+    pub fn position(&self, craft: Craft) -> Vector3<f64> {
+        match craft {
+            Craft::Uirs => self.q_r(),
+            Craft::Ucj => self.q_j(),
+        }
+    }
+    pub fn velocity(&self, craft: Craft) -> Vector3<f64> {
+        match craft {
+            Craft::Uirs => self.v_r(),
+            Craft::Ucj => self.v_j(),
+        }
+    }
+    pub fn set_state(&mut self, craft: Craft, q: Vector3<f64>, v: Vector3<f64>) {
+        let (qs, vs) = match craft {
+            Craft::Uirs => (&mut self.q_r, &mut self.v_r),
+            Craft::Ucj => (&mut self.q_j, &mut self.v_j),
+        };
+        *qs = q.into();
+        *vs = v.into();
     }
 }
 

@@ -22,7 +22,7 @@ use nalgebra::Vector3;
 use super::conic::{Affine, Program, SolveStats, Var};
 use super::{beam, metrics, verify, Block, InnerStep, Outcome, PlanError, Slot};
 use crate::links::SlotGains;
-use crate::scene::{Scene, Uav};
+use crate::scene::{Craft, Scene};
 
 const LENGTH_M: f64 = 100.0;
 const SPEED_MPS: f64 = 10.0;
@@ -33,62 +33,17 @@ pub const MIN_TRUST_M: f64 = 0.05;
 /// Relative margin by which linearised covertness and safety are tightened.
 const MARGIN: f64 = 1e-6;
 
-/// Which UAV the block moves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Craft {
-    Uirs,
-    Ucj,
+fn block(craft: Craft) -> Block {
+    match craft {
+        Craft::Uirs => Block::Uirs,
+        Craft::Ucj => Block::Ucj,
+    }
 }
 
-impl Craft {
-    fn block(self) -> Block {
-        match self {
-            Craft::Uirs => Block::Uirs,
-            Craft::Ucj => Block::Ucj,
-        }
-    }
-    fn uav(self, scene: &Scene) -> &Uav {
-        match self {
-            Craft::Uirs => &scene.uirs,
-            Craft::Ucj => &scene.ucj,
-        }
-    }
-    fn position(self, s: &Slot) -> Vector3<f64> {
-        match self {
-            Craft::Uirs => s.q_r(),
-            Craft::Ucj => s.q_j(),
-        }
-    }
-    fn velocity(self, s: &Slot) -> Vector3<f64> {
-        match self {
-            Craft::Uirs => s.v_r(),
-            Craft::Ucj => s.v_j(),
-        }
-    }
-    fn other_position(self, s: &Slot) -> Vector3<f64> {
-        match self {
-            Craft::Uirs => s.q_j(),
-            Craft::Ucj => s.q_r(),
-        }
-    }
-    fn other_power(self, scene: &Scene, s: &Slot) -> f64 {
-        match self {
-            Craft::Uirs => scene.ucj.propulsion.power(s.v_j().norm()),
-            Craft::Ucj => scene.uirs.propulsion.power(s.v_r().norm()),
-        }
-    }
-    fn set(self, s: &mut Slot, q: Vector3<f64>, v: Vector3<f64>) {
-        match self {
-            Craft::Uirs => {
-                s.q_r = q.into();
-                s.v_r = v.into();
-            }
-            Craft::Ucj => {
-                s.q_j = q.into();
-                s.v_j = v.into();
-            }
-        }
-    }
+/// The other UAV's propulsion power in a slot (fixed in this block).
+fn other_power(scene: &Scene, s: &Slot, craft: Craft) -> f64 {
+    let other = craft.other();
+    scene.uav(other).propulsion.power(s.velocity(other).norm())
 }
 
 /// Algorithm 2 (UCJ) or 3 (UIRS): SCA steps of (P4.2)/(P5.2) until the true mAEE changes by
@@ -153,8 +108,8 @@ struct Local {
 /// One convex step of (P4.2)/(P5.2) at the local point `slots`: the candidate slots, unchecked.
 pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), PlanError> {
     let n = slots.len();
-    let uav = craft.uav(scene);
-    let lo = Local { q: slots.iter().map(|s| craft.position(s)).collect(), v: slots.iter().map(|s| craft.velocity(s)).collect() };
+    let uav = scene.uav(craft);
+    let lo = Local { q: slots.iter().map(|s| s.position(craft)).collect(), v: slots.iter().map(|s| s.velocity(craft)).collect() };
     let alt = uav.start.z;
     let dt = scene.slot_s;
     let prop = &uav.propulsion;
@@ -191,11 +146,7 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
     // instants, where two chords that are D_s apart at both ends come closer. D adds what the
     // flown path can lose: the chord's dip between a knot and the midpoint, and the twin's
     // velocity ramps, which leave the reference up to ‖Δv‖δt/8 from each knot.
-    let other_a_max = match craft {
-        Craft::Uirs => scene.ucj.a_max_mps2,
-        Craft::Ucj => scene.uirs.a_max_mps2,
-    };
-    let ramp = (uav.a_max_mps2 + other_a_max) * dt * dt / 8.0;
+    let ramp = (uav.a_max_mps2 + scene.uav(craft.other()).a_max_mps2) * dt * dt / 8.0;
     let d_s = scene.safety_distance_m;
     let safety = |prog: &mut Program, here: [Affine; 2], here_lo: Vector3<f64>, other: Vector3<f64>, dip: f64| {
         let d_lo = here_lo.xy() - other.xy();
@@ -205,17 +156,17 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         let lhs = (hx * LENGTH_M - other.x) * (2.0 * d_lo.x) + (hy * LENGTH_M - other.y) * (2.0 * d_lo.y) + (dz * dz - d_lo.norm_squared());
         prog.le(need / LENGTH_M / LENGTH_M, lhs * (1.0 / LENGTH_M / LENGTH_M));
     };
-    let rel = |i: usize| lo.q[i] - craft.other_position(&slots[i]);
+    let rel = |i: usize| lo.q[i] - slots[i].position(craft.other());
     for i in 0..n - 1 {
         // Relative displacement over the slot at the local point: the chord's dip is at most
         // D − √(D² − (ℓ/4)²) between a knot and the midpoint.
         let ell = (rel(i + 1) - rel(i)).xy().norm();
         let dip = d_s - (d_s * d_s - (ell / 4.0).powi(2)).max(0.0).sqrt();
         let mid = |k: usize| (Affine::from(p[i][k]) + p[i + 1][k]) * 0.5;
-        let other_mid = (craft.other_position(&slots[i]) + craft.other_position(&slots[i + 1])) * 0.5;
+        let other_mid = (slots[i].position(craft.other()) + slots[i + 1].position(craft.other())) * 0.5;
         safety(&mut prog, [mid(0), mid(1)], (lo.q[i] + lo.q[i + 1]) * 0.5, other_mid, dip);
         if i > 0 {
-            safety(&mut prog, [p[i][0].into(), p[i][1].into()], lo.q[i], craft.other_position(&slots[i]), dip);
+            safety(&mut prog, [p[i][0].into(), p[i][1].into()], lo.q[i], slots[i].position(craft.other()), dip);
         }
     }
 
@@ -236,7 +187,7 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         let y = t * (2.0 * t_lo) - t_lo * t_lo
             + (w[i][0] * (2.0 * v_lo.x * SPEED_MPS) + w[i][1] * (2.0 * v_lo.y * SPEED_MPS) - v_lo.norm_squared()) * (2.0 * prop.c2);
         prog.pow_cone(y, t, 1.0, 1.0 / 3.0);
-        let other = craft.other_power(scene, &slots[i]);
+        let other = other_power(scene, &slots[i], craft);
         let gi = (e * (prop.blade_profile_w * prop.c0 * SPEED_MPS * SPEED_MPS)
             + h * (prop.c1 * SPEED_MPS.powi(3))
             + t * prop.induced_w
@@ -257,7 +208,7 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
             Craft::Uirs => uirs_link(scene, &mut prog, s, &gains, &lo.q[i], q3(&p[i]), interior, nats_to_mbps),
         };
         // Lemma 2 (E16): f/g ≥ 2γ√f − γ²g, tight at γ = √f/g.
-        let g_lo = (uav.propulsion.power(lo.v[i].norm()) + craft.other_power(scene, s)) / 100.0;
+        let g_lo = (uav.propulsion.power(lo.v[i].norm()) + other_power(scene, s, craft)) / 100.0;
         let gamma = f_lo.max(0.0).sqrt() / g_lo;
         let root = prog.var();
         prog.rotated_soc(f_lb, 1.0, vec![root.into()]);
@@ -270,7 +221,7 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         }
     }
     prog.maximize(eta.into());
-    let sol = prog.solve().map_err(|e| PlanError::Block { block: craft.block(), slot: None, problem: e.to_string() })?;
+    let sol = prog.solve().map_err(|e| PlanError::Block { block: block(craft), slot: None, problem: e.to_string() })?;
 
     let mut out = slots.to_vec();
     let q: Vec<Vector3<f64>> = (0..n)
@@ -288,7 +239,7 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         } else {
             Vector3::new(sol.get(w[i][0]) * SPEED_MPS, sol.get(w[i][1]) * SPEED_MPS, 0.0)
         };
-        craft.set(&mut out[i], q[i], v);
+        out[i].set_state(craft, q[i], v);
     }
     if craft == Craft::Uirs {
         beam::align(scene, &mut out);
@@ -330,14 +281,9 @@ fn ucj_link(
     let slope = -a * b * c / ((c * w_lo + 1.0) * (c * w_lo + 1.0 + b));
     let omega = prog.var(); // w / w_lo
     let ln_omega = prog.var();
-    let dist = prog.var(); // ≤ ‖q_j − q_k‖, in 100 m
-    let ln_dist = prog.var();
-    // (p41_cst2_cvx), first order at the local point (E14): ‖x‖ ≥ x_loᵀx/‖x_lo‖.
-    let u = (q_lo - q_k) / d_lo;
-    let lin = (q[0].clone() - q_k.x) * u.x + (q[1].clone() - q_k.y) * u.y + (q[2].clone() - q_k.z) * u.z;
-    prog.le(Affine::from(dist) * LENGTH_M, lin);
     prog.log_le(ln_omega, omega);
-    prog.log_le(ln_dist, dist);
+    // (p41_cst2_cvx), first order at the local point (E14).
+    let (dist, ln_dist) = lower_distance(prog, &q, q_lo, &q_k);
     // (p41_cond1): ln w + ρ ln d + κ d ≥ 0.
     prog.nonneg(ln_omega + w_lo.ln() + (ln_dist + LENGTH_M.ln()) * rho + Affine::from(dist) * (kappa * LENGTH_M));
     let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
@@ -389,20 +335,10 @@ fn uirs_link(
     let f_lb = ((Affine::from(x) * LENGTH_M - x_lo) * dx + (Affine::from(y) * LENGTH_M - y_lo) * dy + ups_lo) * nats_to_mbps;
 
     if interior {
-        // u ≤ ‖q_r − q_a‖, first order (E5).
-        let lower_distance = |prog: &mut Program, centre: Vector3<f64>| -> (Var, Var) {
-            let d0 = (q_lo - centre).norm();
-            let dir = (q_lo - centre) / d0;
-            let lin = (q[0].clone() - centre.x) * dir.x + (q[1].clone() - centre.y) * dir.y + (q[2].clone() - centre.z) * dir.z;
-            let d = prog.var();
-            let ln_d = prog.var();
-            prog.le(Affine::from(d) * LENGTH_M, lin);
-            prog.log_le(ln_d, d);
-            (d, ln_d)
-        };
-        let (u, ln_u) = lower_distance(prog, q_a);
+        // u ≤ ‖q_r − q_a‖ and z_m ≤ ‖q_r − q_m‖, first order (E5).
+        let (u, ln_u) = lower_distance(prog, &q, q_lo, &q_a);
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
-            let (z, ln_z) = lower_distance(prog, scene.ues[m]);
+            let (z, ln_z) = lower_distance(prog, &q, q_lo, &scene.ues[m]);
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a L² c_r / (ε p̂ g_jm)).
             let rhs = (s.p_a * l2 * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + MARGIN;
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
@@ -410,6 +346,18 @@ fn uirs_link(
         }
     }
     (f_lb, ups_lo * nats_to_mbps)
+}
+
+/// A lower bound d ≤ ‖q − c‖ (in 100 m) and ln d, through the first-order bound of the norm
+/// at the local point, ‖x‖ ≥ x_loᵀx/‖x_lo‖ (Cauchy–Schwarz, so restrictive).
+fn lower_distance(prog: &mut Program, q: &[Affine; 3], q_lo: &Vector3<f64>, c: &Vector3<f64>) -> (Var, Var) {
+    let dir = (q_lo - c) / (q_lo - c).norm();
+    let lin = (0..3).fold(Affine::constant(0.0), |acc, i| acc + (q[i].clone() - c[i]) * dir[i]);
+    let d = prog.var();
+    let ln_d = prog.var();
+    prog.le(Affine::from(d) * LENGTH_M, lin);
+    prog.log_le(ln_d, d);
+    (d, ln_d)
 }
 
 /// (q − c)/100 m, coordinate by coordinate, for a norm constraint.

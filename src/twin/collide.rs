@@ -9,8 +9,8 @@ use parry3d_f64::query::{self, Ray, RayCast};
 use parry3d_f64::shape::{Cuboid, Cylinder};
 use serde::Serialize;
 
-use super::flight::{Contact, Craft, Flight, World};
-use crate::scene::Scene;
+use super::flight::{Contact, Flight, World};
+use crate::scene::{Craft, Scene};
 
 /// What went wrong.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -77,7 +77,7 @@ impl Violations {
 pub fn check_flight(scene: &Scene, world: &World, flight: &Flight, contacts: &[Contact]) -> (Violations, FlightChecks) {
     let mut v = Violations::default();
     let cyl = |c: Craft| {
-        let u = c.uav(scene);
+        let u = scene.uav(c);
         Cylinder::new(0.5 * u.body_height_m, u.body_radius_m)
     };
     let shapes = [cyl(Craft::Uirs), cyl(Craft::Ucj)];
@@ -100,7 +100,7 @@ pub fn check_flight(scene: &Scene, world: &World, flight: &Flight, contacts: &[C
             v.record(ViolationKind::UavCollision, "both", k, t, clearance, 0.0, false, || "the UAV bodies touch".into());
         }
         for (craft, s) in [(Craft::Uirs, r), (Craft::Ucj, j)] {
-            let uav = craft.uav(scene);
+            let uav = scene.uav(craft);
             let q = Vector3::from(s.q);
             let out = scene.horizontal_distance_from_ap(&q);
             if out > scene.zone_radius_m * (1.0 + 1e-9) {

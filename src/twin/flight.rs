@@ -13,7 +13,7 @@ use rapier3d_f64::prelude::*;
 use serde::Serialize;
 
 use crate::plan::Plan;
-use crate::scene::{Scene, Uav, Wind};
+use crate::scene::{Craft, Scene, Uav, Wind};
 
 /// Natural frequency and damping of the position loop (critically damped).
 pub const TRACKING_OMEGA_RAD_S: f64 = 3.0;
@@ -74,30 +74,6 @@ impl Reference {
         let x_next = self.at(t + step).0;
         let x_prev = if k == 0 { x0 - self.v[0] * step } else { self.at(t - step).0 };
         ((x0), (x0 - x_prev) / step, (x_next - 2.0 * x0 + x_prev) / (step * step))
-    }
-}
-
-/// Which UAV.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Craft {
-    Uirs,
-    Ucj,
-}
-
-impl Craft {
-    pub const BOTH: [Craft; 2] = [Craft::Uirs, Craft::Ucj];
-    pub fn name(self) -> &'static str {
-        match self {
-            Craft::Uirs => "uirs",
-            Craft::Ucj => "ucj",
-        }
-    }
-    pub fn uav(self, scene: &Scene) -> &Uav {
-        match self {
-            Craft::Uirs => &scene.uirs,
-            Craft::Ucj => &scene.ucj,
-        }
     }
 }
 
@@ -233,7 +209,7 @@ impl World {
         physics.integration_parameters.num_solver_iterations = 1;
         let mut handles = Vec::new();
         for craft in Craft::BOTH {
-            let uav = craft.uav(scene);
+            let uav = scene.uav(craft);
             let body = RigidBodyBuilder::dynamic().translation(g(&uav.start)).lock_rotations().ccd_enabled(true).build();
             let handle = physics.bodies.insert(body);
             // A cylinder about the vertical axis (parry's cylinders stand along y).
@@ -296,7 +272,7 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
         let wind = gusts.as_mut().map(|g| g.advance(h));
         let mut a_cmd = [Vector3::zeros(); 2];
         for (i, craft) in Craft::BOTH.into_iter().enumerate() {
-            let uav = craft.uav(scene);
+            let uav = scene.uav(craft);
             let (q, v) = world.state(i);
             let reference = refs[i].discrete(k, h);
             a_cmd[i] = command(uav, &q, &v, reference, h);
@@ -324,7 +300,7 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
             break;
         }
         for (i, craft) in Craft::BOTH.into_iter().enumerate() {
-            let uav = craft.uav(scene);
+            let uav = scene.uav(craft);
             let body = &mut world.physics.bodies[world.bodies[i]];
             let v = n(body.linvel());
             // Thrust balances gravity and delivers the commanded acceleration; wind drags.
