@@ -8,6 +8,8 @@ pub mod io;
 pub mod links;
 pub mod model;
 pub mod plan;
+#[cfg(feature = "record")]
+pub mod record;
 pub mod scene;
 pub mod summary;
 pub mod twin;

@@ -54,8 +54,14 @@ enum Command {
         /// Seed of every random draw (default: the scene's).
         #[arg(long)]
         seed: Option<u64>,
+        /// Also write a Rerun recording here.
+        #[arg(long)]
+        rrd: Option<PathBuf>,
+        /// Also stream the recording to a Rerun viewer (spawned if none is running).
+        #[arg(long)]
+        spawn: bool,
     },
-    /// Plan, simulate and record: writes plan.json and report.json in DIR.
+    /// Plan, simulate and record: writes plan.json, report.json and recording.rrd in DIR.
     Run {
         scene: PathBuf,
         #[arg(long, value_enum, default_value = "jtcd")]
@@ -67,6 +73,15 @@ enum Command {
         trials: Option<usize>,
         #[arg(long)]
         seed: Option<u64>,
+        /// Also stream the recording to a Rerun viewer (spawned if none is running).
+        #[arg(long)]
+        spawn: bool,
+    },
+    /// Read a Rerun recording back and list its entities and timelines.
+    Inspect {
+        rrd: PathBuf,
+        #[arg(long)]
+        json: bool,
     },
     /// Recompute every constraint and the objective of a plan; exit 1 if any is violated.
     Verify {
@@ -133,16 +148,23 @@ fn run(cli: Cli) -> Result<bool, String> {
             );
             Ok(v.passed)
         }
-        Command::Simulate { scene, plan, out, trials, seed } => {
+        Command::Simulate { scene, plan, out, trials, seed, rrd, spawn } => {
             let scene = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
-            let (report, _flight) = simulate(&scene, &plan_value, trials, seed, &plan)?;
+            let (report, flight) = simulate(&scene, &plan_value, trials, seed, &plan)?;
             covert_twin::io::write_json(&out, &report).map_err(|e| format!("{}: {e}", out.display()))?;
             print!("{}", summary_table(&report));
             println!("wrote {}", out.display());
+            if let Some(path) = rrd {
+                record(Some(&path), &scene, &plan_value, &flight, &report)?;
+            }
+            if spawn {
+                record(None, &scene, &plan_value, &flight, &report)?;
+            }
             Ok(true)
         }
-        Command::Run { scene, scheme, out, trials, seed } => {
+        Command::Inspect { rrd, json } => inspect(&rrd, json),
+        Command::Run { scene, scheme, out, trials, seed, spawn } => {
             let scene = load_scene(&scene)?;
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
             let mut progress = Progress::new();
@@ -150,12 +172,20 @@ fn run(cli: Cli) -> Result<bool, String> {
             let plan_path = out.join("plan.json");
             covert_twin::io::write_json(&plan_path, &plan_value).map_err(|e| format!("{}: {e}", plan_path.display()))?;
             let v = verify::verify(&scene, &plan_value);
-            let (report, _flight) = simulate(&scene, &plan_value, trials, seed, &plan_path)?;
+            let (report, flight) = simulate(&scene, &plan_value, trials, seed, &plan_path)?;
             let report_path = out.join("report.json");
             covert_twin::io::write_json(&report_path, &report).map_err(|e| format!("{}: {e}", report_path.display()))?;
             println!("plan: {} iterations in {:.2} s, verify {}", plan_value.history.len() - 1, plan_value.wall_s, if v.passed { "passed" } else { "FAILED" });
             print!("{}", summary_table(&report));
             println!("wrote {} and {}", plan_path.display(), report_path.display());
+            if cfg!(feature = "record") {
+                record(Some(&out.join("recording.rrd")), &scene, &plan_value, &flight, &report)?;
+            } else {
+                println!("(built without the `record` feature: no recording)");
+            }
+            if spawn {
+                record(None, &scene, &plan_value, &flight, &report)?;
+            }
             Ok(v.passed)
         }
         Command::Verify { scene, plan, json } => {
@@ -187,6 +217,47 @@ fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>
     let out = twin::simulate(scene, plan, options).map_err(|e| format!("{}: {e}", path.display()))?;
     eprintln!("simulated {} slots in {:.2} s", scene.slots, start.elapsed().as_secs_f64());
     Ok(out)
+}
+
+/// Records to a file (`Some`) or a spawned viewer (`None`).
+#[cfg(feature = "record")]
+fn record(path: Option<&Path>, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), String> {
+    use covert_twin::record::{self, Sink};
+    let start = std::time::Instant::now();
+    let sink = path.map_or(Sink::Spawn, Sink::File);
+    record::record(sink, scene, plan, flight, report).map_err(|e| e.to_string())?;
+    match path {
+        Some(p) => println!("wrote {} in {:.2} s (open it with `rerun {}`)", p.display(), start.elapsed().as_secs_f64(), p.display()),
+        None => println!("streamed the recording to a Rerun viewer"),
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "record"))]
+fn record(_: Option<&Path>, _: &Scene, _: &Plan, _: &Flight, _: &Report) -> Result<(), String> {
+    Err("this build has no Rerun recording: rebuild with the default `record` feature".into())
+}
+
+#[cfg(feature = "record")]
+fn inspect(path: &Path, json: bool) -> Result<bool, String> {
+    let c = covert_twin::record::inspect(path).map_err(|e| e.to_string())?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&c).map_err(|e| e.to_string())?);
+    } else {
+        println!("{}: {} messages", path.display(), c.messages);
+        for (t, n) in &c.timelines {
+            println!("timeline {t:<16} {n} distinct times");
+        }
+        for (e, n) in &c.entities {
+            println!("{e:<40} {n} rows");
+        }
+    }
+    Ok(true)
+}
+
+#[cfg(not(feature = "record"))]
+fn inspect(_: &Path, _: bool) -> Result<bool, String> {
+    Err("this build has no Rerun support: rebuild with the default `record` feature".into())
 }
 
 /// The short table `simulate` and `run` print.

@@ -1,0 +1,310 @@
+//! The Rerun recording: the whole mission as a 3D scene with timelines, written headless.
+//!
+//! Timelines: `sim_time` (seconds, every physics step), `slot` (the plan's slots) and
+//! `bsca_iteration` (the planner's outer iterations). Entities:
+//! - `world/…` the 3D scene: ground, zone, buildings, AP, UEs (coloured per slot: Bob in
+//!   green, Willies from green to red by their empirical detection error against 1 − ε), both
+//!   UAVs as models with their poses, planned trajectories per BSCA iteration, flown trails,
+//!   the AP→UIRS→Bob link and the jamming links (width and colour by received power);
+//! - `plots/…` time series: p_a, p̂_j, each UE's ζ* and empirical detection error, speeds,
+//!   propulsion power, Bob's rate, mAEE per BSCA iteration;
+//! - `summary` a Markdown document with the scene, the scheme and the report's summary.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use rerun::archetypes::{Asset3D, Boxes3D, LineStrips3D, Points3D, Scalars, SeriesLines, TextDocument, Transform3D, ViewCoordinates};
+use rerun::components::{Color, MediaType, Radius};
+use rerun::{RecordingStream, RecordingStreamBuilder};
+
+use crate::plan::Plan;
+use crate::scene::Scene;
+use crate::twin::flight::Flight;
+use crate::twin::Report;
+
+/// The application id the viewer groups recordings under.
+pub const APPLICATION_ID: &str = "covert-twin";
+
+/// The UAV models (made by `examples/make_assets.rs`), compiled in so that a recording never
+/// depends on the working directory.
+const UIRS_OBJ: &[u8] = include_bytes!("../assets/uirs.obj");
+const UCJ_OBJ: &[u8] = include_bytes!("../assets/ucj.obj");
+
+/// Why a recording could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("rerun: {0}")]
+    Rerun(String),
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("cannot stream to a viewer: {0} (install one with `pip install rerun-sdk==0.36.3`, the version this build speaks)")]
+    NoViewer(String),
+}
+
+fn rr<E: std::fmt::Display>(e: E) -> RecordError {
+    RecordError::Rerun(e.to_string())
+}
+
+/// Where the recording goes.
+pub enum Sink<'a> {
+    /// A `.rrd` file, written whole (temporary file, then rename).
+    File(&'a Path),
+    /// A viewer spawned (or already running) on this machine.
+    Spawn,
+}
+
+/// Records the mission to `sink`.
+pub fn record(sink: Sink<'_>, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), RecordError> {
+    // A recording id from what was recorded and no wall-clock timeline, so that the same scene,
+    // plan and seed give the same recorded data (`rerun rrd compare` agrees); the chunk and
+    // row ids inside the file are rerun's own and differ between runs.
+    let id = format!("{APPLICATION_ID}-{}-{}-seed{}", scene.name, plan.scheme.name(), report.seed);
+    // The batcher flushes on size only, never on a clock, so chunks split the same way every run.
+    let builder = RecordingStreamBuilder::new(APPLICATION_ID).recording_id(id).batcher_config(rerun::log::ChunkBatcherConfig::NEVER);
+    match sink {
+        Sink::File(path) => {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "recording.rrd".into());
+            let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+            let result = (|| {
+                let rec = builder.save(&tmp).map_err(rr)?;
+                rec.set_log_time_enabled(false);
+                log_all(&rec, scene, plan, flight, report)?;
+                rec.flush_blocking().map_err(rr)?;
+                drop(rec);
+                std::fs::rename(&tmp, path).map_err(|source| RecordError::Io { path: path.to_path_buf(), source })
+            })();
+            if result.is_err() {
+                let _ = std::fs::remove_file(&tmp);
+            }
+            result
+        }
+        Sink::Spawn => {
+            let rec = builder.spawn().map_err(|e| RecordError::NoViewer(e.to_string()))?;
+            rec.set_log_time_enabled(false);
+            log_all(&rec, scene, plan, flight, report)?;
+            rec.flush_blocking().map_err(rr)
+        }
+    }
+}
+
+fn p3(v: &Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+fn a3(v: &[f64; 3]) -> [f32; 3] {
+    [v[0] as f32, v[1] as f32, v[2] as f32]
+}
+
+/// Green at `good` and above, red at `bad` and below.
+fn traffic_light(x: f64, bad: f64, good: f64) -> Color {
+    let t = ((x - bad) / (good - bad)).clamp(0.0, 1.0);
+    Color::from_rgb((230.0 * (1.0 - t)) as u8 + 25, (200.0 * t) as u8 + 25, 40)
+}
+
+const UIRS_COLOUR: [u8; 3] = [60, 140, 255];
+const UCJ_COLOUR: [u8; 3] = [255, 140, 40];
+
+fn log_all(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), RecordError> {
+    log_static_scene(rec, scene)?;
+    log_iterations(rec, plan)?;
+    log_flight(rec, scene, flight)?;
+    log_slots(rec, scene, plan, report)?;
+    rec.log_static("summary", &TextDocument::from_markdown(summary_markdown(scene, plan, report))).map_err(rr)?;
+    Ok(())
+}
+
+fn log_static_scene(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> {
+    rec.log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP()).map_err(rr)?;
+    let r = scene.zone_radius_m as f32;
+    rec.log_static(
+        "world/ground",
+        &Boxes3D::from_centers_and_half_sizes([[scene.ap.x as f32, scene.ap.y as f32, -0.05]], [[r * 1.1, r * 1.1, 0.05]]).with_colors([Color::from_unmultiplied_rgba(90, 110, 90, 80)]),
+    )
+    .map_err(rr)?;
+    let circle: Vec<[f32; 3]> = (0..=128)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / 128.0;
+            [(scene.ap.x + scene.zone_radius_m * a.cos()) as f32, (scene.ap.y + scene.zone_radius_m * a.sin()) as f32, 0.0]
+        })
+        .collect();
+    rec.log_static("world/zone", &LineStrips3D::new([circle]).with_colors([Color::from_rgb(200, 200, 60)]).with_radii([Radius::new_ui_points(1.5)])).map_err(rr)?;
+    if !scene.buildings.is_empty() {
+        let centres: Vec<[f32; 3]> = scene.buildings.iter().map(|b| [0.5 * (b.min_m[0] + b.max_m[0]) as f32, 0.5 * (b.min_m[1] + b.max_m[1]) as f32, 0.5 * (b.min_m[2] + b.max_m[2]) as f32]).collect();
+        let halves: Vec<[f32; 3]> = scene.buildings.iter().map(|b| [0.5 * (b.max_m[0] - b.min_m[0]) as f32, 0.5 * (b.max_m[1] - b.min_m[1]) as f32, 0.5 * (b.max_m[2] - b.min_m[2]) as f32]).collect();
+        let labels: Vec<String> = (0..scene.buildings.len()).map(|i| format!("buildings[{i}]")).collect();
+        rec.log_static("world/buildings", &Boxes3D::from_centers_and_half_sizes(centres, halves).with_labels(labels).with_colors([Color::from_unmultiplied_rgba(170, 170, 180, 200)])).map_err(rr)?;
+    }
+    rec.log_static("world/ap", &Points3D::new([p3(&scene.ap)]).with_labels(["AP"]).with_colors([Color::from_rgb(255, 255, 255)]).with_radii([Radius::new_ui_points(8.0)])).map_err(rr)?;
+    let labels: Vec<String> = (0..scene.ues.len()).map(|k| format!("UE {k}")).collect();
+    rec.log_static("world/ues", &Points3D::new(scene.ues.iter().map(p3)).with_labels(labels).with_radii([Radius::new_ui_points(7.0)])).map_err(rr)?;
+    for (name, obj, colour) in [("uirs", UIRS_OBJ, UIRS_COLOUR), ("ucj", UCJ_OBJ, UCJ_COLOUR)] {
+        rec.log_static(
+            format!("world/{name}/model"),
+            &Asset3D::from_file_contents(obj.to_vec(), Some(MediaType::obj())).with_albedo_factor(rerun::datatypes::Rgba32::from_rgb(colour[0], colour[1], colour[2])),
+        )
+        .map_err(rr)?;
+        // The models are a metre across in a 400 m scene: a marker keeps them findable.
+        rec.log_static(format!("world/{name}/marker"), &Points3D::new([[0.0f32, 0.0, 0.0]]).with_labels([name.to_uppercase()]).with_colors([Color::from_rgb(colour[0], colour[1], colour[2])]).with_radii([Radius::new_ui_points(5.0)])).map_err(rr)?;
+    }
+    for (path, name, colour) in [
+        ("plots/speed_mps/uirs", "UIRS speed", UIRS_COLOUR),
+        ("plots/speed_mps/ucj", "UCJ speed", UCJ_COLOUR),
+        ("plots/propulsion_w/uirs", "UIRS propulsion", UIRS_COLOUR),
+        ("plots/propulsion_w/ucj", "UCJ propulsion", UCJ_COLOUR),
+    ] {
+        rec.log_static(path, &SeriesLines::new().with_names([name]).with_colors([Color::from_rgb(colour[0], colour[1], colour[2])])).map_err(rr)?;
+    }
+    Ok(())
+}
+
+/// Planned trajectories and mAEE per outer BSCA iteration.
+fn log_iterations(rec: &RecordingStream, plan: &Plan) -> Result<(), RecordError> {
+    rec.log_static("plots/maee_bits_per_j", &SeriesLines::new().with_names(["mAEE"])).map_err(rr)?;
+    for it in &plan.history {
+        rec.set_time_sequence("bsca_iteration", it.iteration as i64);
+        rec.log("plots/maee_bits_per_j", &Scalars::new([it.maee])).map_err(rr)?;
+        rec.log("world/plan/uirs", &LineStrips3D::new([it.q_r.iter().map(a3).collect::<Vec<_>>()]).with_colors([Color::from_rgb(UIRS_COLOUR[0], UIRS_COLOUR[1], UIRS_COLOUR[2])]).with_radii([Radius::new_ui_points(1.0)])).map_err(rr)?;
+        rec.log("world/plan/ucj", &LineStrips3D::new([it.q_j.iter().map(a3).collect::<Vec<_>>()]).with_colors([Color::from_rgb(UCJ_COLOUR[0], UCJ_COLOUR[1], UCJ_COLOUR[2])]).with_radii([Radius::new_ui_points(1.0)])).map_err(rr)?;
+    }
+    rec.reset_time();
+    Ok(())
+}
+
+/// Poses, speeds and propulsion power at every physics step; trails once per slot.
+fn log_flight(rec: &RecordingStream, scene: &Scene, flight: &Flight) -> Result<(), RecordError> {
+    let mut trails: [Vec<[f32; 3]>; 2] = [Vec::new(), Vec::new()];
+    for (k, &t) in flight.time_s.iter().enumerate() {
+        rec.set_duration_secs("sim_time", t);
+        for (i, (name, states)) in [("uirs", &flight.uirs), ("ucj", &flight.ucj)].into_iter().enumerate() {
+            let s = &states[k];
+            rec.log(format!("world/{name}"), &Transform3D::from_translation(a3(&s.q))).map_err(rr)?;
+            rec.log(format!("plots/speed_mps/{name}"), &Scalars::new([Vector3::from(s.v).norm()])).map_err(rr)?;
+            rec.log(format!("plots/propulsion_w/{name}"), &Scalars::new([s.power_w])).map_err(rr)?;
+            if k % flight.substeps == 0 {
+                trails[i].push(a3(&s.q));
+                let colour = if i == 0 { UIRS_COLOUR } else { UCJ_COLOUR };
+                rec.log(format!("world/trail/{name}"), &LineStrips3D::new([trails[i].clone()]).with_colors([Color::from_unmultiplied_rgba(colour[0], colour[1], colour[2], 160)]).with_radii([Radius::new_ui_points(2.0)])).map_err(rr)?;
+            }
+        }
+    }
+    let _ = scene;
+    rec.reset_time();
+    Ok(())
+}
+
+/// Per slot: powers, Bob, the links, the Willies' detection.
+fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report) -> Result<(), RecordError> {
+    let k = scene.ues.len();
+    for (path, name) in [("plots/p_a_w", "p_a"), ("plots/p_j_hat_w", "p̂_j"), ("plots/rate_bps/planned", "R^lb planned"), ("plots/rate_bps/flown", "R^lb flown")] {
+        rec.log_static(path, &SeriesLines::new().with_names([name])).map_err(rr)?;
+    }
+    for m in 0..k {
+        rec.log_static(format!("plots/zeta_star/ue{m}"), &SeriesLines::new().with_names([format!("ζ* UE {m}")])).map_err(rr)?;
+        rec.log_static(format!("plots/detection_error/ue{m}"), &SeriesLines::new().with_names([format!("empirical FA+MD UE {m}")])).map_err(rr)?;
+    }
+    let floor = 1.0 - scene.epsilon;
+    for (row, slot) in report.slots.iter().zip(&plan.slots) {
+        rec.set_time_sequence("slot", row.slot as i64);
+        rec.set_duration_secs("sim_time", row.time_s);
+        rec.log("plots/p_a_w", &Scalars::new([slot.p_a])).map_err(rr)?;
+        rec.log("plots/p_j_hat_w", &Scalars::new([slot.p_j_hat])).map_err(rr)?;
+        rec.log("plots/rate_bps/planned", &Scalars::new([row.rate_planned_bps])).map_err(rr)?;
+        rec.log("plots/rate_bps/flown", &Scalars::new([row.rate_flown_bps])).map_err(rr)?;
+        // UEs: Bob green and large; Willies by how far their detection error stays above 1 − ε.
+        let mut colours = vec![Color::from_rgb(40, 220, 80); k];
+        let mut radii = vec![Radius::new_ui_points(6.0); k];
+        radii[row.ue] = Radius::new_ui_points(11.0);
+        for w in &row.willies {
+            colours[w.ue] = traffic_light(w.error_ci[1], floor - scene.epsilon, floor + 0.5 * scene.epsilon);
+            rec.log(format!("plots/zeta_star/ue{}", w.ue), &Scalars::new([w.zeta_exact])).map_err(rr)?;
+            rec.log(format!("plots/detection_error/ue{}", w.ue), &Scalars::new([w.detection_error])).map_err(rr)?;
+        }
+        colours[row.ue] = Color::from_rgb(40, 255, 255);
+        rec.log("world/ues", &Points3D::new(scene.ues.iter().map(p3)).with_colors(colours).with_radii(radii)).map_err(rr)?;
+        // The link AP → UIRS → Bob, and the jamming toward every UE (width by received power).
+        let q_r = a3(&row.q_r_flown);
+        let q_j = a3(&row.q_j_flown);
+        rec.log("world/links/signal", &LineStrips3D::new([vec![p3(&scene.ap), q_r, p3(&scene.ues[row.ue])]]).with_colors([Color::from_rgb(40, 255, 255)]).with_radii([Radius::new_ui_points(2.5)])).map_err(rr)?;
+        let prop = &scene.radio.propagation;
+        let jam: Vec<f64> = scene.ues.iter().map(|q| slot.p_j_hat * prop.direct_gain_between(&Vector3::from(row.q_j_flown), q)).collect();
+        let top = jam.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
+        let strips: Vec<Vec<[f32; 3]>> = scene.ues.iter().map(|q| vec![q_j, p3(q)]).collect();
+        let widths: Vec<Radius> = jam.iter().map(|j| Radius::new_ui_points((0.5 + 3.5 * j / top) as f32)).collect();
+        let shades: Vec<Color> = jam.iter().map(|j| Color::from_unmultiplied_rgba(255, 120, 20, (60.0 + 195.0 * j / top) as u8)).collect();
+        rec.log("world/links/jamming", &LineStrips3D::new(strips).with_radii(widths).with_colors(shades)).map_err(rr)?;
+    }
+    rec.reset_time();
+    Ok(())
+}
+
+fn summary_markdown(scene: &Scene, plan: &Plan, report: &Report) -> String {
+    let s = &report.summary;
+    let mut md = format!(
+        "# {} — {}\n\nScene `{}`: N = {} slots of {} s, K = {} UEs, L = {} IRS elements, ε = {}, κ = {:.4e} 1/m, {} buildings.\n\n",
+        scene.name,
+        plan.scheme.name().to_uppercase(),
+        scene.source.display(),
+        scene.slots,
+        scene.slot_s,
+        scene.ues.len(),
+        scene.irs.elements(),
+        scene.epsilon,
+        scene.radio.propagation.kappa_per_m,
+        scene.buildings.len()
+    );
+    md += &format!("Plan: {} outer BSCA iterations.\n\n| | planned | flown |\n|---|---:|---:|\n", plan.history.len().saturating_sub(1));
+    md += &format!("| mAEE (bits/J) | {:.2} | {:.2} |\n| mACT (Mb/s) | {:.4} | {:.4} |\n| APC (W) | {:.2} | {:.2} |\n\n", s.maee_planned, s.maee_flown, s.mact_planned_bps / 1e6, s.mact_flown_bps / 1e6, s.apc_planned_w, s.apc_flown_w);
+    md += &format!(
+        "Covert slots: {:.1} %. ζ* inside the empirical interval in {:.1} % of (slot, Willie) pairs ({} trials, ℵ {:?}, seed {}).\n\n",
+        100.0 * s.covert_slot_fraction,
+        100.0 * s.zeta_match_fraction,
+        report.trials,
+        report.channel_uses,
+        report.seed
+    );
+    md += &format!(
+        "Max speed {:.4} m/s, max acceleration {:.4} m/s², max tracking error {:.2e} m, least separation {:.3} m.\n\n{} violations, {} blocked-link intervals.\n",
+        s.max_speed_mps,
+        s.max_accel_mps2,
+        s.max_tracking_error_m,
+        s.min_uav_separation_m,
+        s.violations.len(),
+        s.blocked_links.len()
+    );
+    for v in &s.violations {
+        md += &format!("- {:?} ({}) {:.2}–{:.2} s: {}\n", v.kind, v.uav, v.start_s, v.end_s, v.detail);
+    }
+    md
+}
+
+/// What a recording holds, read back from the file (for checks and `covert-twin inspect`).
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Contents {
+    /// Entity path → number of rows logged to it.
+    pub entities: std::collections::BTreeMap<String, usize>,
+    /// Timeline → number of distinct times it carries.
+    pub timelines: std::collections::BTreeMap<String, usize>,
+    pub messages: usize,
+}
+
+/// Decodes a `.rrd` file with rerun's own decoder.
+pub fn inspect(path: &Path) -> Result<Contents, RecordError> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    let file = std::fs::File::open(path).map_err(|source| RecordError::Io { path: path.to_path_buf(), source })?;
+    let mut out = Contents::default();
+    let mut times: std::collections::BTreeMap<String, std::collections::BTreeSet<i64>> = Default::default();
+    for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        let msg = msg.map_err(|e| RecordError::Rerun(format!("{}: {e}", path.display())))?;
+        out.messages += 1;
+        if let LogMsg::ArrowMsg(_, arrow) = &msg {
+            let chunk = Chunk::from_arrow_msg(arrow).map_err(rr)?;
+            *out.entities.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
+            for (name, column) in chunk.timelines() {
+                times.entry(name.to_string()).or_default().extend(column.times_raw().iter().copied());
+            }
+        }
+    }
+    out.timelines = times.into_iter().map(|(k, v)| (k, v.len())).collect();
+    Ok(out)
+}

@@ -1,0 +1,60 @@
+//! The Rerun recording, decoded with rerun's own decoder: entity paths, timelines, and one
+//! logged row per slot.
+#![cfg(feature = "record")]
+
+mod common;
+
+use common::{root, small_scene};
+use covert_twin::plan::{self, Scheme};
+use covert_twin::record::{self, Sink};
+use covert_twin::twin::{self, Options};
+
+#[test]
+fn recording_decodes_with_the_expected_entities_timelines_and_slots() {
+    let scene = small_scene(0.01);
+    let p = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(300), ..Options::default() }).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("recording.rrd");
+    record::record(Sink::File(&path), &scene, &p, &flight, &report).unwrap();
+    // Written whole: no temporary file is left beside it.
+    let names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, vec!["recording.rrd".to_string()]);
+
+    let c = record::inspect(&path).unwrap();
+    for entity in [
+        "/world", "/world/ground", "/world/zone", "/world/ap", "/world/ues", "/world/uirs", "/world/uirs/model", "/world/ucj", "/world/ucj/model",
+        "/world/plan/uirs", "/world/plan/ucj", "/world/trail/uirs", "/world/trail/ucj", "/world/links/signal", "/world/links/jamming",
+        "/plots/p_a_w", "/plots/p_j_hat_w", "/plots/rate_bps/flown", "/plots/speed_mps/uirs", "/plots/propulsion_w/ucj", "/plots/maee_bits_per_j",
+        "/plots/zeta_star/ue0", "/plots/detection_error/ue0", "/summary",
+    ] {
+        assert!(c.entities.contains_key(entity), "missing {entity}; have {:?}", c.entities.keys().collect::<Vec<_>>());
+    }
+    let n = scene.slots;
+    assert_eq!(c.timelines.get("slot"), Some(&n), "{:?}", c.timelines);
+    assert_eq!(c.timelines.get("sim_time"), Some(&(flight.time_s.len())), "{:?}", c.timelines);
+    assert_eq!(c.timelines.get("bsca_iteration"), Some(&p.history.len()));
+    assert!(!c.timelines.contains_key("log_time"), "wall-clock time would make recordings differ");
+    // One p_a per slot (plus the static series style), one pose per physics step.
+    assert_eq!(c.entities["/plots/p_a_w"], n + 1);
+    assert_eq!(c.entities["/world/links/signal"], n);
+    assert_eq!(c.entities["/world/uirs"], flight.time_s.len());
+}
+
+#[test]
+fn inspect_refuses_a_file_that_is_not_a_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("junk.rrd");
+    std::fs::write(&path, b"definitely not an rrd").unwrap();
+    let err = record::inspect(&path).unwrap_err().to_string();
+    assert!(err.contains("junk.rrd"), "{err}");
+}
+
+/// The Rust crate and the Python viewer/CLI that CI installs must speak the same version.
+#[test]
+fn rerun_versions_agree() {
+    let pinned = std::fs::read_to_string(root().join(".ci/rerun-version")).unwrap().trim().to_string();
+    let cargo = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let line = cargo.lines().find(|l| l.starts_with("rerun = ")).unwrap();
+    assert!(line.contains(&format!("\"={pinned}\"")), "Cargo.toml pins `{line}`, .ci/rerun-version says {pinned}");
+}
