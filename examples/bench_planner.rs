@@ -36,8 +36,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (t, (powered, out)) = time(repeats, || power::optimise(&scene, &sched).expect("P2"));
     println!("| P2 power (exact, one solve) | {:.2} | {:.2} | – | – | – | – |", t * 1e3, out.solver_s * 1e3);
     for (name, craft) in [("P4.2 UCJ step", Craft::Ucj), ("P5.2 UIRS step", Craft::Uirs)] {
-        let (t, (_, s)) = time(repeats, || trajectory::sca_step(&scene, &powered, craft, trajectory::INITIAL_TRUST_M).expect("step"));
-        println!("| {name} (one SCA solve) | {:.2} | {:.2} | {} | {} | {} | {} |", t * 1e3, s.solver_s * 1e3, s.iterations, s.variables, s.rows, s.cones);
+        match time(repeats, || trajectory::sca_step(&scene, &powered, craft, trajectory::INITIAL_TRUST_M)) {
+            (t, Ok((_, s))) => println!("| {name} (one SCA solve) | {:.2} | {:.2} | {} | {} | {} | {} |", t * 1e3, s.solver_s * 1e3, s.iterations, s.variables, s.rows, s.cones),
+            (t, Err(e)) => println!("| {name} (one SCA solve) | {:.2} | failed: {e} | | | | |", t * 1e3),
+        }
     }
     println!();
     println!("| scheme | wall s | clarabel s | conic solves | outer iterations | mAEE bits/J |");

@@ -37,7 +37,7 @@ pub enum RecordError {
     Rerun(String),
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
-    #[error("cannot stream to a viewer: {0} (install one with `pip install rerun-sdk==0.36.3`, the version this build speaks)")]
+    #[error("cannot stream to a viewer: {0} (install one with `pip install rerun-sdk==0.36.3`, the version in .ci/rerun-version)")]
     NoViewer(String),
 }
 
@@ -60,7 +60,10 @@ pub fn record(sink: Sink<'_>, scene: &Scene, plan: &Plan, flight: &Flight, repor
     // row ids inside the file are rerun's own and differ between runs.
     let id = format!("{APPLICATION_ID}-{}-{}-seed{}", scene.name, plan.scheme.name(), report.seed);
     // The batcher flushes on size only, never on a clock, so chunks split the same way every run.
-    let builder = RecordingStreamBuilder::new(APPLICATION_ID).recording_id(id).batcher_config(rerun::log::ChunkBatcherConfig::NEVER);
+    let builder = RecordingStreamBuilder::new(APPLICATION_ID)
+        .recording_id(id)
+        .batcher_config(rerun::log::ChunkBatcherConfig::NEVER)
+        .with_default_blueprint(layout());
     match sink {
         Sink::File(path) => {
             let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "recording.rrd".into());
@@ -79,12 +82,32 @@ pub fn record(sink: Sink<'_>, scene: &Scene, plan: &Plan, flight: &Flight, repor
             result
         }
         Sink::Spawn => {
-            let rec = builder.spawn().map_err(|e| RecordError::NoViewer(e.to_string()))?;
+            let rec = builder.spawn().map_err(|e| RecordError::NoViewer(e.to_string().lines().next().unwrap_or_default().trim().to_string()))?;
             rec.set_log_time_enabled(false);
             log_all(&rec, scene, plan, flight, report)?;
             rec.flush_blocking().map_err(rr)
         }
     }
+}
+
+/// The viewer's default layout: the 3D mission beside the plots that explain it.
+fn layout() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{Blueprint, ContainerLike, Horizontal, Spatial3DView, Tabs, TextDocumentView, TimeSeriesView, Vertical};
+    let series = |name: &str, contents: &[&str]| -> ContainerLike { TimeSeriesView::new(name).with_contents(contents.iter().map(|c| c.to_string())).into() };
+    let right: ContainerLike = Vertical::new([
+        series("Powers (W)", &["/plots/p_a_w", "/plots/p_j_hat_w"]),
+        series("Willies: ζ* and empirical FA + MD", &["/plots/zeta_star/**", "/plots/detection_error/**"]),
+        Tabs::new([
+            series("Bob's rate (bit/s)", &["/plots/rate_bps/**"]),
+            series("Speed (m/s)", &["/plots/speed_mps/**"]),
+            series("Propulsion (W)", &["/plots/propulsion_w/**"]),
+            series("mAEE per BSCA iteration", &["/plots/maee_bits_per_j"]),
+            TextDocumentView::new("Summary").with_origin("/summary").into(),
+        ])
+        .into(),
+    ])
+    .into();
+    Blueprint::new(Horizontal::new([Spatial3DView::new("Mission").with_origin("/world").into(), right]).with_column_shares([0.6, 0.4]))
 }
 
 fn p3(v: &Vector3<f64>) -> [f32; 3] {
@@ -107,7 +130,7 @@ const UCJ_COLOUR: [u8; 3] = [255, 140, 40];
 fn log_all(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), RecordError> {
     log_static_scene(rec, scene)?;
     log_iterations(rec, plan)?;
-    log_flight(rec, scene, flight)?;
+    log_flight(rec, flight)?;
     log_slots(rec, scene, plan, report)?;
     rec.log_static("summary", &TextDocument::from_markdown(summary_markdown(scene, plan, report))).map_err(rr)?;
     Ok(())
@@ -171,7 +194,7 @@ fn log_iterations(rec: &RecordingStream, plan: &Plan) -> Result<(), RecordError>
 }
 
 /// Poses, speeds and propulsion power at every physics step; trails once per slot.
-fn log_flight(rec: &RecordingStream, scene: &Scene, flight: &Flight) -> Result<(), RecordError> {
+fn log_flight(rec: &RecordingStream, flight: &Flight) -> Result<(), RecordError> {
     let mut trails: [Vec<[f32; 3]>; 2] = [Vec::new(), Vec::new()];
     for (k, &t) in flight.time_s.iter().enumerate() {
         rec.set_duration_secs("sim_time", t);
@@ -187,7 +210,6 @@ fn log_flight(rec: &RecordingStream, scene: &Scene, flight: &Flight) -> Result<(
             }
         }
     }
-    let _ = scene;
     rec.reset_time();
     Ok(())
 }

@@ -63,7 +63,7 @@ pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
             Some(&b) => (b, p_a0),
             None => {
                 let b = (0..k).max_by(|&x, &y| caps[i][x].total_cmp(&caps[i][y])).unwrap_or(0);
-                (b, covert_p_a(caps[i][b], p_j0))
+                (b, super::capped_p_a(caps[i][b], p_j0))
             }
         };
         slots.push(Slot {
@@ -99,7 +99,7 @@ pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
                 continue;
             }
             slots[i].ue = b;
-            slots[i].p_a = slots[i].p_a.min(covert_p_a(caps[i][b], p_j0));
+            slots[i].p_a = slots[i].p_a.min(super::capped_p_a(caps[i][b], p_j0));
             need -= 1;
         }
         if need > 0 {
@@ -128,7 +128,3 @@ pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
     Ok(slots)
 }
 
-/// p_a that meets the covert cap with a little room for rounding.
-fn covert_p_a(cap: f64, p_j_hat: f64) -> f64 {
-    cap * p_j_hat * (1.0 - 1e-9)
-}

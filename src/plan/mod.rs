@@ -211,6 +211,16 @@ pub fn metrics(scene: &Scene, slots: &[Slot]) -> Metrics {
     Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }
 }
 
+/// Where the planner puts p_a at its covert cap, it stays this fraction below: the trajectory
+/// blocks tighten their linearised covertness by less (their `MARGIN`), so the point they
+/// start from is strictly inside and their conic programs keep an interior.
+pub const COVERT_SLACK: f64 = 1e-4;
+
+/// p_a at the covert cap `cap`·p̂_j, less the slack.
+pub fn capped_p_a(cap: f64, p_j_hat: f64) -> f64 {
+    cap * p_j_hat * (1.0 - COVERT_SLACK)
+}
+
 /// What a block's conic solves cost, for the history.
 #[derive(Debug, Clone, Default)]
 pub struct Outcome {

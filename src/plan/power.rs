@@ -136,7 +136,7 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
         .zip(&x_vars)
         .map(|(c, &x)| {
             let p_j = (sol.get(x) * c.x_ref).clamp(0.0, c.x_max);
-            (c.cap * p_j * (1.0 - 1e-9), p_j)
+            (super::capped_p_a(c.cap, p_j), p_j)
         })
         .collect();
     Ok((with_powers(scene, slots, &powers), Outcome { solver_s: sol.solver_s, solves: 1, ..Outcome::default() }))
@@ -184,7 +184,7 @@ fn paper(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
             .zip(&vars)
             .map(|(c, &(pa, pj))| {
                 let p_j = (sol.get(pj) * c.x_ref).clamp(0.0, scene.power.p_j_max_w);
-                let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(c.cap * p_j * (1.0 - 1e-9));
+                let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(super::capped_p_a(c.cap, p_j));
                 (p_a, p_j)
             })
             .collect();

@@ -248,7 +248,9 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
     // (restrictive; the true mAEE check that follows sees the cost).
     for s in &mut out {
         let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(scene, s.ue);
-        s.p_a = s.p_a.min(cap * s.p_j_hat * (1.0 - 1e-9));
+        if s.p_a > cap * s.p_j_hat {
+            s.p_a = super::capped_p_a(cap, s.p_j_hat);
+        }
     }
     Ok((out, sol.stats()))
 }
