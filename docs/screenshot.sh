@@ -5,6 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rrd="${1:-out/recording.rrd}"
+rerun() { python3 -m rerun "$@"; }  # the pinned CLI, whatever the PATH holds
 rerun analytics disable >/dev/null
 rerun --serve-web --web-viewer-port 9090 --port 9876 "$rrd" > /tmp/covert-twin-web.log 2>&1 &
 server=$!
