@@ -319,7 +319,11 @@ pub fn inspect(path: &Path) -> Result<Contents, RecordError> {
     for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
         let msg = msg.map_err(|e| RecordError::Rerun(format!("{}: {e}", path.display())))?;
         out.messages += 1;
-        if let LogMsg::ArrowMsg(_, arrow) = &msg {
+        // The blueprint (the viewer's layout) is a store of its own: only the recording counts.
+        if let LogMsg::ArrowMsg(store, arrow) = &msg {
+            if store.kind() != rerun::StoreKind::Recording {
+                continue;
+            }
             let chunk = Chunk::from_arrow_msg(arrow).map_err(rr)?;
             *out.entities.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
             for (name, column) in chunk.timelines() {

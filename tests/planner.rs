@@ -46,10 +46,11 @@ fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     assert_feasible(&scene, &pow, "P2");
     let after_power = metrics(&scene, &pow).maee;
     assert!(after_power >= metrics(&scene, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
-    // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot.
+    // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot, less the slack.
     for s in &pow {
         let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(&scene, s.ue);
-        assert!(s.p_a <= cap * s.p_j_hat && s.p_a >= cap * s.p_j_hat * (1.0 - 1e-6) - 1e-15);
+        assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
+        assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * plan::COVERT_SLACK) - 1e-15, "p_a well below the cap");
     }
     for craft in [Craft::Ucj, Craft::Uirs] {
         let (moved, _) = trajectory::optimise(&scene, &start, craft).unwrap();
