@@ -48,18 +48,11 @@ enum Command {
         /// Where to write the report (JSON).
         #[arg(long, default_value = "report.json")]
         out: PathBuf,
-        /// Monte-Carlo trials per hypothesis, per Willie, per slot (default: the scene's).
-        #[arg(long)]
-        trials: Option<usize>,
-        /// Seed of every random draw (default: the scene's).
-        #[arg(long)]
-        seed: Option<u64>,
         /// Also write a Rerun recording here.
         #[arg(long)]
         rrd: Option<PathBuf>,
-        /// Also stream the recording to a Rerun viewer (spawned if none is running).
-        #[arg(long)]
-        spawn: bool,
+        #[command(flatten)]
+        twin: TwinArgs,
     },
     /// Plan, simulate and record: writes plan.json, report.json and recording.rrd in DIR.
     Run {
@@ -69,13 +62,8 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        #[arg(long)]
-        trials: Option<usize>,
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Also stream the recording to a Rerun viewer (spawned if none is running).
-        #[arg(long)]
-        spawn: bool,
+        #[command(flatten)]
+        twin: TwinArgs,
     },
     /// Read a Rerun recording back and list its entities and timelines.
     Inspect {
@@ -91,6 +79,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// What `simulate` and `run` share.
+#[derive(clap::Args)]
+struct TwinArgs {
+    /// Monte-Carlo trials per hypothesis, per Willie, per slot (default: the scene's).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Seed of every random draw (default: the scene's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Also stream the recording to a Rerun viewer (spawned if none is running).
+    #[arg(long)]
+    spawn: bool,
 }
 
 fn main() -> ExitCode {
@@ -148,7 +150,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             );
             Ok(v.passed)
         }
-        Command::Simulate { scene, plan, out, trials, seed, rrd, spawn } => {
+        Command::Simulate { scene, plan, out, rrd, twin: TwinArgs { trials, seed, spawn } } => {
             let scene = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
             let (report, flight) = simulate(&scene, &plan_value, trials, seed, &plan)?;
@@ -164,7 +166,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             Ok(true)
         }
         Command::Inspect { rrd, json } => inspect(&rrd, json),
-        Command::Run { scene, scheme, out, trials, seed, spawn } => {
+        Command::Run { scene, scheme, out, twin: TwinArgs { trials, seed, spawn } } => {
             let scene = load_scene(&scene)?;
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
             let mut progress = Progress::new();

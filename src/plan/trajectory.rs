@@ -203,9 +203,10 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
         let q3 = |pv: &[Var; 2]| [pv[0] * LENGTH_M, pv[1] * LENGTH_M, Affine::constant(alt)];
         let interior = i > 0 && i < n - 1;
+        let at = SlotPoint { slot: s, gains: &gains, q_lo: lo.q[i], q: q3(&p[i]), interior, nats_to_mbps };
         let (f_lb, f_lo) = match craft {
-            Craft::Ucj => ucj_link(scene, &mut prog, s, &gains, &lo.q[i], q3(&p[i]), interior, nats_to_mbps),
-            Craft::Uirs => uirs_link(scene, &mut prog, s, &gains, &lo.q[i], q3(&p[i]), interior, nats_to_mbps),
+            Craft::Ucj => ucj_link(scene, &mut prog, &at),
+            Craft::Uirs => uirs_link(scene, &mut prog, &at),
         };
         // Lemma 2 (E16): f/g ≥ 2γ√f − γ²g, tight at γ = √f/g.
         let g_lo = (uav.propulsion.power(lo.v[i].norm()) + other_power(scene, s, craft)) / 100.0;
@@ -255,19 +256,23 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
     Ok((out, sol.stats()))
 }
 
-/// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
-/// inside the ball where its jamming keeps ζ* ≥ 1 − ε. Returns (f_lb, f at the local point).
-#[allow(clippy::too_many_arguments)]
-fn ucj_link(
-    scene: &Scene,
-    prog: &mut Program,
-    s: &Slot,
-    gains: &SlotGains,
-    q_lo: &Vector3<f64>,
+/// One slot as the link models see it: the slot's data, the moving UAV's local point and its
+/// position as affine expressions of the program's variables.
+struct SlotPoint<'a> {
+    slot: &'a Slot,
+    gains: &'a SlotGains,
+    q_lo: Vector3<f64>,
     q: [Affine; 3],
+    /// Slots 1 and N are pinned: their covertness is a constant and stays out.
     interior: bool,
     nats_to_mbps: f64,
-) -> (Affine, f64) {
+}
+
+/// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
+/// inside the ball where its jamming keeps ζ* ≥ 1 − ε. Returns (f_lb, f at the local point).
+fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
+    let SlotPoint { slot: s, gains, q_lo, q, interior, nats_to_mbps } = at;
+    let (q_lo, interior, nats_to_mbps) = (*q_lo, *interior, *nats_to_mbps);
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
     let c_j = (prop.wavelength_m / (4.0 * std::f64::consts::PI)).powi(2);
@@ -285,7 +290,7 @@ fn ucj_link(
     let ln_omega = prog.var();
     prog.log_le(ln_omega, omega);
     // (p41_cst2_cvx), first order at the local point (E14).
-    let (dist, ln_dist) = lower_distance(prog, &q, q_lo, &q_k);
+    let (dist, ln_dist) = lower_distance(prog, q, &q_lo, &q_k);
     // (p41_cond1): ln w + ρ ln d + κ d ≥ 0.
     prog.nonneg(ln_omega + w_lo.ln() + (ln_dist + LENGTH_M.ln()) * rho + Affine::from(dist) * (kappa * LENGTH_M));
     let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
@@ -304,17 +309,9 @@ fn ucj_link(
 
 /// UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ; each Willie's
 /// covertness through lower bounds of the two distances (E5).
-#[allow(clippy::too_many_arguments)]
-fn uirs_link(
-    scene: &Scene,
-    prog: &mut Program,
-    s: &Slot,
-    gains: &SlotGains,
-    q_lo: &Vector3<f64>,
-    q: [Affine; 3],
-    interior: bool,
-    nats_to_mbps: f64,
-) -> (Affine, f64) {
+fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
+    let SlotPoint { slot: s, gains, q_lo, q, interior, nats_to_mbps } = at;
+    let (q_lo, interior, nats_to_mbps) = (*q_lo, *interior, *nats_to_mbps);
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
     let c_r = (prop.wavelength_m / (8.0 * std::f64::consts::PI.powf(1.5))).powi(2);
@@ -338,9 +335,9 @@ fn uirs_link(
 
     if interior {
         // u ≤ ‖q_r − q_a‖ and z_m ≤ ‖q_r − q_m‖, first order (E5).
-        let (u, ln_u) = lower_distance(prog, &q, q_lo, &q_a);
+        let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a);
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
-            let (z, ln_z) = lower_distance(prog, &q, q_lo, &scene.ues[m]);
+            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m]);
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a L² c_r / (ε p̂ g_jm)).
             let rhs = (s.p_a * l2 * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + MARGIN;
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
