@@ -687,8 +687,11 @@ impl Validator<'_> {
                 Some(*w)
             }
         };
-        if s.trials > 10_000_000 {
-            return Err(self.err("simulation.trials", format!("{} trials per hypothesis is more than the 10⁷ this tool allows", s.trials)));
+        if s.trials > crate::twin::MAX_TRIALS {
+            return Err(self.err("simulation.trials", format!("{} trials per hypothesis is more than the {} this tool allows", s.trials, crate::twin::MAX_TRIALS)));
+        }
+        if s.physics_substeps > 1000 {
+            return Err(self.err("simulation.physics_substeps", format!("{} steps per slot is more than the 1000 this tool allows", s.physics_substeps)));
         }
         Ok(SimulationSettings {
             physics_substeps: self.count("simulation.physics_substeps", s.physics_substeps)?,

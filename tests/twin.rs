@@ -160,6 +160,8 @@ fn a_plan_for_another_scene_is_refused() {
     let paper = Scene::load(&root().join("scenes/paper.toml")).unwrap();
     let err = twin::simulate(&paper, &p, Options::default()).unwrap_err().to_string();
     assert!(err.contains("40 slots") && err.contains("300"), "{err}");
+    let err = twin::simulate(&scene, &p, Options { trials: Some(1), ..Options::default() }).unwrap_err().to_string();
+    assert!(err.contains("trials"), "{err}");
     let mut bad = p.clone();
     bad.slots[7].ue = 12;
     let err = twin::simulate(&scene, &bad, Options::default()).unwrap_err().to_string();

@@ -28,7 +28,12 @@ use link::Link;
 pub enum TwinError {
     #[error("the plan does not belong to the scene: {0}")]
     Mismatch(String),
+    #[error("trials: {0}")]
+    Trials(String),
 }
+
+/// The most Monte-Carlo trials per hypothesis the twin takes (the scene's own limit too).
+pub const MAX_TRIALS: usize = 10_000_000;
 
 /// Overrides of the scene's simulation settings.
 #[derive(Debug, Clone, Copy, Default)]
@@ -168,7 +173,10 @@ pub fn check_plan_fits(scene: &Scene, plan: &Plan) -> Result<(), TwinError> {
 /// Flies and evaluates `plan`. Returns the report and the flight (for the recording).
 pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report, Flight), TwinError> {
     check_plan_fits(scene, plan)?;
-    let trials = options.trials.unwrap_or(scene.simulation.trials).max(2);
+    let trials = options.trials.unwrap_or(scene.simulation.trials);
+    if !(2..=MAX_TRIALS).contains(&trials) {
+        return Err(TwinError::Trials(format!("{trials} per hypothesis; the twin takes 2 to {MAX_TRIALS}")));
+    }
     let seed = options.seed.unwrap_or(scene.simulation.seed);
     let uses = options.channel_uses.unwrap_or(scene.simulation.channel_uses);
     let sampling = options.sampling.unwrap_or(Sampling::Gamma);
