@@ -71,7 +71,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
                 Block::Uirs => trajectory::optimise(scene, &slots, Craft::Uirs)?,
             };
             let m = metrics(scene, &proposal);
-            let feasible = super::verify::check_slots(scene, &proposal).worst_relative() <= 1e-7;
+            let feasible = super::verify::check_slots(scene, &proposal).worst_relative() <= super::STEP_TOLERANCE;
             let keep = feasible && m.maee >= current.maee;
             if keep {
                 slots = proposal;

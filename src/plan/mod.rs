@@ -211,6 +211,10 @@ pub fn metrics(scene: &Scene, slots: &[Slot]) -> Metrics {
     Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }
 }
 
+/// A proposal is kept only if the verifier's checks hold to this (relative; the verifier's own
+/// pass mark is 10⁻⁶, so kept plans pass it with room).
+pub const STEP_TOLERANCE: f64 = 1e-7;
+
 /// Where the planner puts p_a at its covert cap, it stays this fraction below: the trajectory
 /// blocks tighten their linearised covertness by less (their `MARGIN`), so the point they
 /// start from is strictly inside and their conic programs keep an interior.

@@ -20,7 +20,7 @@
 use nalgebra::Vector3;
 
 use super::conic::{Affine, Program, SolveStats, Var};
-use super::{beam, metrics, verify, Block, InnerStep, Outcome, PlanError, Slot};
+use super::{beam, metrics, verify, Block, InnerStep, Outcome, PlanError, Slot, STEP_TOLERANCE};
 use crate::links::SlotGains;
 use crate::scene::{Craft, Scene};
 
@@ -58,22 +58,14 @@ pub fn optimise(scene: &Scene, slots: &[Slot], craft: Craft) -> Result<(Vec<Slot
     let mut trust = INITIAL_TRUST_M;
     let mut outcome = Outcome::default();
     for _ in 0..scene.solver.max_inner_iterations {
-        let step = sca_step(scene, &current, craft, trust);
-        let step = step.map(|(c, sol)| (c, sol.solver_s));
-        let candidate = match step {
-            Ok((c, solver_s)) => {
-                outcome.solver_s += solver_s;
-                outcome.solves += 1;
-                Some(c)
-            }
-            // A numerically failed step is treated as a rejected one: shrink and retry.
-            Err(_) => {
-                outcome.solves += 1;
-                None
-            }
-        };
+        outcome.solves += 1;
+        // A numerically failed step counts as a rejected one: the trust region shrinks.
+        let candidate = sca_step(scene, &current, craft, trust).ok().map(|(c, stats)| {
+            outcome.solver_s += stats.solver_s;
+            c
+        });
         let accepted = candidate.and_then(|c| {
-            let ok = verify::check_slots(scene, &c).worst_relative() <= 1e-7;
+            let ok = verify::check_slots(scene, &c).worst_relative() <= STEP_TOLERANCE;
             let v = metrics(scene, &c).maee;
             (ok && v >= value).then_some((c, v))
         });
