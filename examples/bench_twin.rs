@@ -26,8 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let fly_s = t.elapsed().as_secs_f64();
     println!("| physics loop (rapier, controller) | 1 | {fly_s:.3} ({:.1} µs per step) |", 1e6 * fly_s / steps as f64);
     let t = Instant::now();
-    let world = flight::World::new(&scene, f.step_s);
-    let _ = collide::check_flight(&scene, &world, &f, &contacts);
+    let _ = collide::check_flight(&scene, &f, &contacts);
     println!("| flight checks (parry3d distance, zone, limits) | 1 | {:.3} |", t.elapsed().as_secs_f64());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     for (name, uses) in [("ℵ → ∞", ChannelUses::Infinite), ("ℵ = 10⁶", ChannelUses::Finite(1_000_000))] {

@@ -9,7 +9,7 @@ use parry3d_f64::query::{self, Ray, RayCast};
 use parry3d_f64::shape::{Cuboid, Cylinder};
 use serde::Serialize;
 
-use super::flight::{Contact, Flight, World};
+use super::flight::{Contact, Flight, Touched};
 use crate::scene::{Craft, Scene};
 
 /// What went wrong.
@@ -74,7 +74,7 @@ impl Violations {
 }
 
 /// Checks the flight step by step; `contacts` are rapier's events.
-pub fn check_flight(scene: &Scene, world: &World, flight: &Flight, contacts: &[Contact]) -> (Violations, FlightChecks) {
+pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Violations, FlightChecks) {
     let mut v = Violations::default();
     let cyl = |c: Craft| {
         let u = scene.uav(c);
@@ -120,34 +120,22 @@ pub fn check_flight(scene: &Scene, world: &World, flight: &Flight, contacts: &[C
         }
     }
     // rapier's contact events: intervals from Started to Stopped.
+    let last = flight.time_s.len() - 1;
     for (i, c) in contacts.iter().enumerate().filter(|(_, c)| c.started) {
-        let Some(ui) = world.uav_colliders.iter().position(|&h| h == c.collider1 || h == c.collider2) else { continue };
-        let other = if world.uav_colliders[ui] == c.collider1 { c.collider2 } else { c.collider1 };
-        let kind = if other == world.ground {
-            ViolationKind::GroundContact
-        } else if world.buildings.contains(&other) {
-            ViolationKind::BuildingContact
-        } else {
-            ViolationKind::UavCollision
+        let end = contacts[i + 1..].iter().find(|d| !d.started && d.uav == c.uav && d.touched == c.touched).map_or(last, |d| d.step);
+        let (kind, detail) = match c.touched {
+            Touched::Ground => (ViolationKind::GroundContact, "contact with the ground".to_string()),
+            Touched::Building(b) => (ViolationKind::BuildingContact, format!("contact with buildings[{b}]")),
+            Touched::OtherUav => (ViolationKind::UavCollision, "contact between the UAVs".to_string()),
         };
-        let end = contacts[i + 1..]
-            .iter()
-            .find(|d| !d.started && ((d.collider1 == c.collider1 && d.collider2 == c.collider2) || (d.collider1 == c.collider2 && d.collider2 == c.collider1)))
-            .map_or(flight.time_s.len() - 1, |d| d.step);
-        let building = world.buildings.iter().position(|&b| b == other);
-        let t0 = flight.time_s[c.step.min(flight.time_s.len() - 1)];
         v.list.push(Violation {
             kind,
-            uav: Craft::BOTH[ui].name(),
-            start_s: t0,
-            end_s: flight.time_s[end.min(flight.time_s.len() - 1)],
+            uav: c.uav.name(),
+            start_s: flight.time_s[c.step.min(last)],
+            end_s: flight.time_s[end.min(last)],
             worst: 0.0,
             limit: 0.0,
-            detail: match building {
-                Some(b) => format!("contact with buildings[{b}]"),
-                None if kind == ViolationKind::GroundContact => "contact with the ground".into(),
-                None => "contact between the UAVs".into(),
-            },
+            detail,
         });
     }
     v.list.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));

@@ -163,12 +163,22 @@ impl Gusts {
     }
 }
 
-/// A contact the physics engine reported between a UAV and something else.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What a UAV touched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Touched {
+    Ground,
+    /// An index into the scene's buildings.
+    Building(usize),
+    OtherUav,
+}
+
+/// A contact rapier reported between a UAV and something else: it started (or stopped) at
+/// physics step `step`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Contact {
     pub step: usize,
-    pub collider1: ColliderHandle,
-    pub collider2: ColliderHandle,
+    pub uav: Craft,
+    pub touched: Touched,
     pub started: bool,
 }
 
@@ -242,6 +252,21 @@ impl World {
         }
     }
 
+    /// Names the two colliders of a rapier event from a UAV's side (None if no UAV is in it).
+    fn classify(&self, event: &CollisionEvent, step: usize) -> Option<Contact> {
+        let (a, b) = (event.collider1(), event.collider2());
+        let i = self.uav_colliders.iter().position(|&h| h == a || h == b)?;
+        let other = if self.uav_colliders[i] == a { b } else { a };
+        let touched = if other == self.ground {
+            Touched::Ground
+        } else if let Some(k) = self.buildings.iter().position(|&h| h == other) {
+            Touched::Building(k)
+        } else {
+            Touched::OtherUav
+        };
+        Some(Contact { step, uav: Craft::BOTH[i], touched, started: event.started() })
+    }
+
     pub fn state(&self, i: usize) -> (Vector3<f64>, Vector3<f64>) {
         let b = &self.physics.bodies[self.bodies[i]];
         (n(b.translation()), n(b.linvel()))
@@ -313,9 +338,7 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
         }
         world.physics.step_with_events(&(), &collector);
         if let Ok(mut events) = collector.events.lock() {
-            for e in events.drain(..) {
-                contacts.push(Contact { step: k + 1, collider1: e.collider1(), collider2: e.collider2(), started: e.started() });
-            }
+            contacts.extend(events.drain(..).filter_map(|e| world.classify(&e, k + 1)));
         }
     }
     (flight, contacts)

@@ -182,8 +182,7 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
     let sampling = options.sampling.unwrap_or(Sampling::Gamma);
 
     let (flight, contacts) = flight::fly(scene, plan);
-    let world = flight::World::new(scene, flight.step_s);
-    let (violations, checks) = collide::check_flight(scene, &world, &flight, &contacts);
+    let (violations, checks) = collide::check_flight(scene, &flight, &contacts);
     let obstacles = Obstacles::new(scene);
     let k = scene.ues.len();
     let bandwidth = scene.radio.bandwidth_hz;
