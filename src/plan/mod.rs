@@ -130,7 +130,6 @@ pub struct BlockTimes {
     pub power_s: f64,
     pub ucj_s: f64,
     pub uirs_s: f64,
-    pub beam_s: f64,
     /// clarabel's own solve time, summed over the iteration's conic programs.
     pub solver_s: f64,
     pub conic_solves: usize,
