@@ -191,23 +191,28 @@ pub fn slot_power(scene: &Scene, slot: &Slot) -> f64 {
 
 /// mAEE, mACT and APC of a list of slots, from the true formulas.
 pub fn metrics(scene: &Scene, slots: &[Slot]) -> Metrics {
-    let k = scene.ues.len();
-    let n = slots.len().max(1) as f64;
-    let mut aee = vec![0.0; k];
-    let mut act = vec![0.0; k];
-    let mut power = 0.0;
-    for s in slots {
-        let rate = slot_rate(scene, s);
-        let p = slot_power(scene, s);
-        if s.ue < k {
-            aee[s.ue] += rate / p / n;
-            act[s.ue] += rate / n;
+    Metrics::of_slots(scene.ues.len(), slots.iter().map(|s| (s.ue, slot_rate(scene, s), slot_power(scene, s))))
+}
+
+impl Metrics {
+    /// mAEE, mACT and APC of `ues` UEs from each slot's (Bob, rate in bit/s, both UAVs'
+    /// propulsion power in W); the planner's and the twin's figures both come from here.
+    pub fn of_slots(ues: usize, slots: impl ExactSizeIterator<Item = (usize, f64, f64)>) -> Metrics {
+        let n = slots.len().max(1) as f64;
+        let mut aee = vec![0.0; ues];
+        let mut act = vec![0.0; ues];
+        let mut power = 0.0;
+        for (ue, rate, p) in slots {
+            if ue < ues {
+                aee[ue] += rate / p / n;
+                act[ue] += rate / n;
+            }
+            power += p / n;
         }
-        power += p / n;
+        let (worst_ue, maee) = aee.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 0.0));
+        let mact_bps = act.iter().copied().fold(f64::INFINITY, f64::min);
+        Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }
     }
-    let (worst_ue, maee) = aee.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 0.0));
-    let mact_bps = act.iter().copied().fold(f64::INFINITY, f64::min);
-    Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }
 }
 
 /// A proposal is kept only if the verifier's checks hold to this (relative; the verifier's own

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::model::radiometer::{self, ChannelUses, EmpiricalDetection, Hypothesis, Sampling};
-use crate::plan::{self, Plan, Scheme};
+use crate::plan::{self, Metrics, Plan, Scheme};
 use crate::scene::Scene;
 use collide::{Obstacles, Violation};
 use flight::Flight;
@@ -257,13 +257,8 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
         .collect();
 
     let planned = plan.evaluate(scene);
+    let flown = Metrics::of_slots(k, rows.iter().map(|(r, _)| (r.ue, r.rate_flown_bps, r.power_flown_w)));
     let n = scene.slots as f64;
-    let mut aee = vec![0.0; k];
-    let mut act = vec![0.0; k];
-    for (r, _) in &rows {
-        aee[r.ue] += r.rate_flown_bps / r.power_flown_w / n;
-        act[r.ue] += r.rate_flown_bps / n;
-    }
     let pairs: Vec<&WillieRow> = rows.iter().flat_map(|(r, _)| &r.willies).collect();
     let fraction = |f: &dyn Fn(&WillieRow) -> bool| {
         if pairs.is_empty() {
@@ -278,10 +273,11 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
     let blocked_links = merge_blocked(scene, &rows);
     let summary = Summary {
         maee_planned: planned.maee,
-        maee_flown: aee.iter().copied().fold(f64::INFINITY, f64::min),
+        maee_flown: flown.maee,
         mact_planned_bps: planned.mact_bps,
-        mact_flown_bps: act.iter().copied().fold(f64::INFINITY, f64::min),
+        mact_flown_bps: flown.mact_bps,
         apc_planned_w: planned.apc_w,
+        // From the energy of every physics step, not the slot means.
         apc_flown_w: flight.energy_j / scene.duration_s,
         covert_slot_fraction,
         zeta_match_fraction,
