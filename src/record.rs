@@ -248,7 +248,11 @@ fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report)
         let q_j = a3(&row.q_j_flown);
         rec.log("world/links/signal", &LineStrips3D::new([vec![p3(&scene.ap), q_r, p3(&scene.ues[row.ue])]]).with_colors([Color::from_rgb(40, 255, 255)]).with_radii([Radius::new_ui_points(2.5)])).map_err(rr)?;
         let prop = &scene.radio.propagation;
-        let jam: Vec<f64> = scene.ues.iter().map(|q| slot.p_j_hat * prop.direct_gain_between(&Vector3::from(row.q_j_flown), q)).collect();
+        // As the twin evaluated it: a link a building blocks carries nothing.
+        let blocked = |m: usize| row.flags.iter().any(|f| f.starts_with(&format!("blocked:ucj-ue{m}:")));
+        let jam: Vec<f64> = (0..k)
+            .map(|m| if blocked(m) { 0.0 } else { slot.p_j_hat * prop.direct_gain_between(&Vector3::from(row.q_j_flown), &scene.ues[m]) })
+            .collect();
         let top = jam.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
         let strips: Vec<Vec<[f32; 3]>> = scene.ues.iter().map(|q| vec![q_j, p3(q)]).collect();
         let widths: Vec<Radius> = jam.iter().map(|j| Radius::new_ui_points((0.5 + 3.5 * j / top) as f32)).collect();
