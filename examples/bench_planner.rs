@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (t, (powered, out)) = time(repeats, || power::optimise(&scene, &sched).expect("P2"));
     println!("| P2 power (exact, one solve) | {:.2} | {:.2} | – | – | – | – |", t * 1e3, out.solver_s * 1e3);
     for (name, craft) in [("P4.2 UCJ step", Craft::Ucj), ("P5.2 UIRS step", Craft::Uirs)] {
-        match time(repeats, || trajectory::sca_step(&scene, &powered, craft, trajectory::INITIAL_TRUST_M)) {
+        match time(repeats, || trajectory::sca_step(&scene, &powered, craft, scene.solver.trust_initial_m)) {
             (t, Ok((_, s))) => println!("| {name} (one SCA solve) | {:.2} | {:.2} | {} | {} | {} | {} |", t * 1e3, s.solver_s * 1e3, s.iterations, s.variables, s.rows, s.cones),
             (t, Err(e)) => println!("| {name} (one SCA solve) | {:.2} | failed: {e} | | | | |", t * 1e3),
         }
@@ -46,8 +46,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("|---|---:|---:|---:|---:|---:|");
     for scheme in [Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
         let p = plan::plan(&scene, scheme, &mut [])?;
-        let solver: f64 = p.history.iter().map(|h| h.times.solver_s).sum();
-        let solves: usize = p.history.iter().map(|h| h.times.conic_solves).sum();
+        let solver: f64 = p.history.iter().map(|h| h.solver_s()).sum();
+        let solves: usize = p.history.iter().map(|h| h.conic_solves()).sum();
         println!("| {} | {:.2} | {:.2} | {} | {} | {:.1} |", scheme.name(), p.wall_s, solver, solves, p.history.len() - 1, p.metrics.maee);
     }
     Ok(())

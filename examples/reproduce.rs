@@ -54,9 +54,9 @@ fn main() -> ExitCode {
             };
             let (rmax, rmean) = moved(&circle_r, |s| s.q_r);
             let (jmax, jmean) = moved(&circle_j, |s| s.q_j);
-            let solver: f64 = p.history.iter().map(|h| h.times.solver_s).sum();
-            let steps_j: usize = p.history.iter().map(|h| h.times.ucj_steps).sum();
-            let steps_r: usize = p.history.iter().map(|h| h.times.uirs_steps).sum();
+            let solver: f64 = p.history.iter().map(|h| h.solver_s()).sum();
+            let steps_j: usize = p.history.iter().map(|h| h.sca_steps(plan::Block::Ucj)).sum();
+            let steps_r: usize = p.history.iter().map(|h| h.sca_steps(plan::Block::Uirs)).sum();
             println!(
                 "| {} | {:.1} | {:.2} | {:.3} | {:.2} | {} | {}/{} | {:.2} | {:.2} | {:.1} / {:.1} | {:.1} / {:.1} | {} |",
                 scheme.name().to_uppercase(),

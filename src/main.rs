@@ -5,10 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-use covert_twin::plan::power::PowerForm;
-use covert_twin::plan::{self, verify, Event, Observer, Plan, Scheme};
+use covert_twin::plan::{self, verify, BlockForm, Event, Observer, Plan, PowerForm, Scheme};
 use covert_twin::summary::SceneSummary;
 use covert_twin::twin::{self, flight::Flight, Report};
 use covert_twin::Scene;
@@ -37,9 +36,8 @@ enum Command {
         /// Where to write the plan (JSON).
         #[arg(long, default_value = "plan.json")]
         out: PathBuf,
-        /// Override the scene's `solver.power_form`.
-        #[arg(long, value_enum)]
-        power_form: Option<PowerForm>,
+        #[command(flatten)]
+        planner: PlannerArgs,
     },
     /// Fly a plan in the twin and evaluate its links and the Willies' radiometers.
     Simulate {
@@ -63,6 +61,8 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
         #[command(flatten)]
+        planner: PlannerArgs,
+        #[command(flatten)]
         twin: TwinArgs,
     },
     /// Read a Rerun recording back and list its entities and timelines.
@@ -79,6 +79,38 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Overrides of the scene's `[solver]` that `plan` and `run` share.
+#[derive(clap::Args)]
+struct PlannerArgs {
+    /// Override `solver.power_form`.
+    #[arg(long, value_enum)]
+    power_form: Option<PowerForm>,
+    /// Override `solver.blocks`: `joint` trajectory–power blocks or the paper's.
+    #[arg(long, value_enum)]
+    blocks: Option<BlockForm>,
+    /// Override `solver.starts`: initial points planned from in parallel.
+    #[arg(long)]
+    starts: Option<usize>,
+}
+
+impl PlannerArgs {
+    fn apply(&self, scene: &mut Scene) -> Result<(), String> {
+        if let Some(form) = self.power_form {
+            scene.solver.power_form = form;
+        }
+        if let Some(blocks) = self.blocks {
+            scene.solver.blocks = blocks;
+        }
+        if let Some(n) = self.starts {
+            if n == 0 || n > plan::settings::MAX_STARTS {
+                return Err(format!("--starts must lie in 1..={}, got {n}", plan::settings::MAX_STARTS));
+            }
+            scene.solver.starts = n;
+        }
+        Ok(())
+    }
 }
 
 /// What `simulate` and `run` share.
@@ -128,11 +160,9 @@ fn run(cli: Cli) -> Result<bool, String> {
             }
             Ok(true)
         }
-        Command::Plan { scene, scheme, out, power_form } => {
+        Command::Plan { scene, scheme, out, planner } => {
             let mut scene = load_scene(&scene)?;
-            if let Some(form) = power_form {
-                scene.solver.power_form = form;
-            }
+            planner.apply(&mut scene)?;
             let mut progress = Progress::new();
             let plan = plan::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
             covert_twin::io::write_json(&out, &plan).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -166,8 +196,9 @@ fn run(cli: Cli) -> Result<bool, String> {
             Ok(true)
         }
         Command::Inspect { rrd, json } => inspect(&rrd, json),
-        Command::Run { scene, scheme, out, twin: TwinArgs { trials, seed, spawn } } => {
-            let scene = load_scene(&scene)?;
+        Command::Run { scene, scheme, out, planner, twin: TwinArgs { trials, seed, spawn } } => {
+            let mut scene = load_scene(&scene)?;
+            planner.apply(&mut scene)?;
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
             let mut progress = Progress::new();
             let plan_value = plan::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
@@ -287,25 +318,22 @@ fn summary_table(r: &Report) -> String {
 }
 
 /// Progress of the BSCA loop: a spinner on a terminal, plain lines otherwise.
+/// Progress on stderr: a line per start on a terminal (several starts run at once), plain
+/// lines otherwise.
 struct Progress {
-    bar: Option<ProgressBar>,
+    multi: Option<MultiProgress>,
+    bars: std::collections::BTreeMap<usize, ProgressBar>,
 }
 
 impl Progress {
     fn new() -> Progress {
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let b = ProgressBar::new_spinner();
-            b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
-            b.enable_steady_tick(std::time::Duration::from_millis(120));
-            b
-        });
-        Progress { bar }
+        Progress { multi: std::io::stderr().is_terminal().then(MultiProgress::new), bars: Default::default() }
     }
 
-    fn say(&self, line: String) {
-        match &self.bar {
-            Some(b) => b.set_message(line),
-            None => eprintln!("{line}"),
+    fn say(&mut self, start: usize, line: String) {
+        match (&self.multi, self.bars.get(&start)) {
+            (Some(_), Some(b)) => b.set_message(line),
+            _ => eprintln!("[start {start}] {line}"),
         }
     }
 }
@@ -313,23 +341,46 @@ impl Progress {
 impl Observer for Progress {
     fn observe(&mut self, event: &Event<'_>) {
         match event {
-            Event::Start { scheme, initial } => self.say(format!("{}: initial mAEE {:.2} bits/J", scheme.name(), initial.maee)),
-            Event::BlockDone { iteration, block, maee, accepted, wall_s, steps } => self.say(format!(
-                "iteration {iteration}: {block} {} in {wall_s:.2} s{}, mAEE {maee:.2} bits/J",
-                if *accepted { "kept" } else { "rejected" },
-                if steps.is_empty() { String::new() } else { format!(" ({} SCA steps)", steps.len()) }
-            )),
-            Event::IterationDone(it) => {
-                let line = format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w);
-                match &self.bar {
-                    Some(b) => b.println(line),
-                    None => eprintln!("{line}"),
+            Event::Start { start, starts, label, scheme, initial } => {
+                if let Some(m) = &self.multi {
+                    let b = m.add(ProgressBar::new_spinner());
+                    b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {prefix} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+                    b.set_prefix(format!("start {}/{starts} ({label}):", start + 1));
+                    b.enable_steady_tick(std::time::Duration::from_millis(120));
+                    self.bars.insert(*start, b);
+                }
+                self.say(*start, format!("{}: {label}, initial mAEE {:.2} bits/J", scheme.name(), initial.maee));
+            }
+            Event::BlockDone { start, iteration, run } => self.say(
+                *start,
+                format!(
+                    "iteration {iteration}: {} {} in {:.2} s{}, mAEE {:.2} bits/J",
+                    run.block,
+                    if run.accepted { "kept" } else { "rejected" },
+                    run.wall_s,
+                    if run.sca_steps == 0 { String::new() } else { format!(" ({} SCA steps)", run.sca_steps) },
+                    run.maee
+                ),
+            ),
+            Event::IterationDone { start, iteration: it } => self.say(
+                *start,
+                format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w),
+            ),
+            Event::StartDone { start, result } => {
+                let line = match (&result.maee, &result.error) {
+                    (Some(v), _) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
+                    (None, e) => format!("failed: {}", e.clone().unwrap_or_default()),
+                };
+                match self.bars.remove(start) {
+                    Some(b) => b.finish_with_message(line),
+                    None => eprintln!("[start {start}] {line}"),
                 }
             }
-            Event::Finished(_) => {
-                if let Some(b) = &self.bar {
-                    b.finish_and_clear();
+            Event::Finished(p) => {
+                if let Some(m) = &self.multi {
+                    let _ = m.clear();
                 }
+                eprintln!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee);
             }
         }
     }

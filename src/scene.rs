@@ -252,44 +252,7 @@ pub struct PowerBudget {
     pub p_total_w: f64,
 }
 
-/// Planner tolerances and limits, each with a named default.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SolverSettings {
-    /// ε_o: stop the outer BSCA loop when mAEE grows by less than this fraction.
-    pub outer_tolerance: f64,
-    /// ε_r: stop Algorithm 3 (UIRS trajectory) at this relative change.
-    pub uirs_tolerance: f64,
-    /// ε_j: stop Algorithm 2 (UCJ trajectory) at this relative change.
-    pub ucj_tolerance: f64,
-    pub max_outer_iterations: usize,
-    pub max_inner_iterations: usize,
-    /// Seed of the initial point's random schedule (E13).
-    pub seed: u64,
-    /// Sub-problem II: `"exact"` (one solve) or `"paper"` ((P2.2) SCA).
-    pub power_form: crate::plan::power::PowerForm,
-}
-
-impl SolverSettings {
-    pub const DEFAULT_OUTER_TOLERANCE: f64 = 0.1;
-    pub const DEFAULT_INNER_TOLERANCE: f64 = 1e-3;
-    pub const DEFAULT_MAX_OUTER_ITERATIONS: usize = 20;
-    pub const DEFAULT_MAX_INNER_ITERATIONS: usize = 30;
-}
-
-impl Default for SolverSettings {
-    fn default() -> Self {
-        SolverSettings {
-            outer_tolerance: Self::DEFAULT_OUTER_TOLERANCE,
-            uirs_tolerance: Self::DEFAULT_INNER_TOLERANCE,
-            ucj_tolerance: Self::DEFAULT_INNER_TOLERANCE,
-            max_outer_iterations: Self::DEFAULT_MAX_OUTER_ITERATIONS,
-            max_inner_iterations: Self::DEFAULT_MAX_INNER_ITERATIONS,
-            seed: 1,
-            power_form: crate::plan::power::PowerForm::Exact,
-        }
-    }
-}
+pub use crate::plan::settings::SolverSettings;
 
 /// A wind disturbance on both UAVs: a constant mean plus seeded gusts (a first-order
 /// Gauss–Markov process per axis), acting through linear drag a = k·(w − v).
@@ -660,6 +623,37 @@ impl Validator<'_> {
         self.positive("solver.ucj_tolerance", s.ucj_tolerance)?;
         self.count("solver.max_outer_iterations", s.max_outer_iterations)?;
         self.count("solver.max_inner_iterations", s.max_inner_iterations)?;
+        self.count("solver.starts", s.starts)?;
+        if s.starts > crate::plan::settings::MAX_STARTS {
+            return Err(self.err("solver.starts", format!("{} starts is more than the {} this tool allows", s.starts, crate::plan::settings::MAX_STARTS)));
+        }
+        self.positive("solver.trust_initial_m", s.trust_initial_m)?;
+        self.positive("solver.trust_min_m", s.trust_min_m)?;
+        if !(s.trust_max_m >= s.trust_initial_m && s.trust_initial_m >= s.trust_min_m) {
+            return Err(self.err("solver.trust_max_m", format!("needs trust_min_m ≤ trust_initial_m ≤ trust_max_m, got {} ≤ {} ≤ {}", s.trust_min_m, s.trust_initial_m, s.trust_max_m)));
+        }
+        if !(s.trust_grow >= 1.0 && s.trust_grow.is_finite()) {
+            return Err(self.err("solver.trust_grow", format!("must be at least 1, got {}", s.trust_grow)));
+        }
+        if !(s.trust_shrink > 0.0 && s.trust_shrink < 1.0) {
+            return Err(self.err("solver.trust_shrink", format!("must lie in (0, 1), got {}", s.trust_shrink)));
+        }
+        self.positive("solver.trust_log_power", s.trust_log_power)?;
+        for (field, v) in [("solver.covert_slack", s.covert_slack), ("solver.linear_margin", s.linear_margin)] {
+            if !(v > 0.0 && v < 0.1) {
+                return Err(self.err(field, format!("must lie in (0, 0.1), got {v}")));
+            }
+        }
+        self.positive("solver.penalty_start", s.penalty_start)?;
+        if !(s.penalty_growth > 1.0 && s.penalty_growth.is_finite()) {
+            return Err(self.err("solver.penalty_growth", format!("must be more than 1, got {}", s.penalty_growth)));
+        }
+        self.positive("solver.binary_tolerance", s.binary_tolerance)?;
+        self.count("solver.max_penalty_steps", s.max_penalty_steps)?;
+        self.positive("solver.paper_power_tolerance", s.paper_power_tolerance)?;
+        self.count("solver.clarabel_max_iter", s.clarabel_max_iter as usize)?;
+        self.positive("solver.clarabel_tol_feas", s.clarabel_tol_feas)?;
+        self.positive("solver.clarabel_tol_gap", s.clarabel_tol_gap)?;
         Ok(s)
     }
 

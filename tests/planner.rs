@@ -50,7 +50,7 @@ fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     for s in &pow {
         let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(&scene, s.ue);
         assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
-        assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * plan::COVERT_SLACK) - 1e-15, "p_a well below the cap");
+        assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * scene.solver.covert_slack) - 1e-15, "p_a well below the cap");
     }
     for craft in [Craft::Ucj, Craft::Uirs] {
         let (moved, _) = trajectory::optimise(&scene, &start, craft).unwrap();

@@ -1,14 +1,20 @@
-//! The outer BSCA loop (Algorithm 4): runs the scheme's blocks in order, keeps a block's
-//! proposal only if the true mAEE does not decrease, stops when an iteration's fractional
-//! gain falls below ε_o, and reports every step to observers.
+//! The outer BSCA loop (Algorithm 4), run from several initial points in parallel.
+//!
+//! From each start the scheme's blocks run in order; a block's proposal is kept only under the
+//! one acceptance rule ([`sca::accept`]), and the loop stops when an iteration's fractional
+//! gain falls below ε_o. The best start's plan wins (ties to the lower index), so the result
+//! does not depend on how many threads ran the starts. Observers see every step, tagged with
+//! its start.
 
+use std::sync::Mutex;
 use std::time::Instant;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::scene::Craft;
-use super::{init, metrics, power, schedule, trajectory, BlockTimes, InnerStep, Iteration, Metrics, Plan, PlanError, Scheme, Slot};
-use crate::scene::Scene;
+use super::sca::{self, Outcome};
+use super::{metrics, power, schedule, starts, trajectory, BlockRun, Iteration, Metrics, Plan, PlanError, Scheme, Slot, StartRun};
+use crate::scene::{Craft, Scene};
 
 /// A block of variables (Section III's sub-problems).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -31,78 +37,96 @@ impl std::fmt::Display for Block {
     }
 }
 
-/// What the loop reports.
+impl Block {
+    /// The block's proposal from `slots`: its sub-problem solved with the other blocks fixed.
+    pub fn propose(self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        match self {
+            Block::Schedule => schedule::optimise(scene, slots),
+            Block::Power => power::optimise(scene, slots),
+            Block::Ucj => trajectory::optimise(scene, slots, Craft::Ucj),
+            Block::Uirs => trajectory::optimise(scene, slots, Craft::Uirs),
+        }
+    }
+}
+
+/// What the loop reports; `start` is the index of the initial point.
 #[derive(Debug, Clone)]
 pub enum Event<'a> {
-    Start { scheme: Scheme, initial: &'a Metrics },
-    BlockDone { iteration: usize, block: Block, maee: f64, accepted: bool, wall_s: f64, steps: &'a [InnerStep] },
-    IterationDone(&'a Iteration),
+    Start { start: usize, starts: usize, label: &'a str, scheme: Scheme, initial: &'a Metrics },
+    BlockDone { start: usize, iteration: usize, run: &'a BlockRun },
+    IterationDone { start: usize, iteration: &'a Iteration },
+    StartDone { start: usize, result: &'a StartRun },
     Finished(&'a Plan),
 }
 
-/// Watches the loop (progress bars, logging); never changes it.
-pub trait Observer {
+/// Watches the loop (progress bars, logging); never changes it. Starts run on several
+/// threads, so an observer is shared between them.
+pub trait Observer: Send {
     fn observe(&mut self, event: &Event<'_>);
 }
 
-/// Plans `scene` with `scheme`.
+/// Plans `scene` with `scheme`: the BSCA from each of the scene's starts (IFTR: the circles
+/// only), the best verified plan kept.
 pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) -> Result<Plan, PlanError> {
-    let start = Instant::now();
-    let mut notify = |e: Event<'_>| {
-        for o in observers.iter_mut() {
+    let clock = Instant::now();
+    let observers = Mutex::new(observers);
+    let notify = |e: Event<'_>| {
+        let mut obs = observers.lock().unwrap_or_else(|p| p.into_inner());
+        for o in obs.iter_mut() {
             o.observe(&e);
         }
     };
-    let mut slots = init::initial_slots(scene)?;
-    let mut current = metrics(scene, &slots);
-    notify(Event::Start { scheme, initial: &current });
-    let mut history = vec![iteration_record(0, &current, Vec::new(), BlockTimes::default(), &slots)];
-    let blocks = scheme.blocks();
-    for it in 1..=if blocks.is_empty() { 0 } else { scene.solver.max_outer_iterations } {
-        let before = current.maee;
-        let mut times = BlockTimes::default();
-        let mut accepted = Vec::new();
-        for &block in blocks {
+    let count = if scheme == Scheme::Iftr { 1 } else { scene.solver.starts };
+    let initial = starts::initial_points(scene, count)?;
+    let total = initial.len();
+    let runs: Vec<(StartRun, Option<(Vec<Slot>, Vec<Iteration>, Metrics)>)> = initial
+        .into_par_iter()
+        .enumerate()
+        .map(|(index, start)| {
             let t0 = Instant::now();
-            let (proposal, outcome) = match block {
-                Block::Schedule => schedule::optimise(scene, &slots)?,
-                Block::Power => power::optimise(scene, &slots)?,
-                Block::Ucj => trajectory::optimise(scene, &slots, Craft::Ucj)?,
-                Block::Uirs => trajectory::optimise(scene, &slots, Craft::Uirs)?,
+            let result = start.slots.and_then(|slots| {
+                let m = metrics(scene, &slots);
+                notify(Event::Start { start: index, starts: total, label: &start.label, scheme, initial: &m });
+                run_from(scene, scheme, slots, index, &notify).map(|r| (m, r))
+            });
+            let (initial_maee, outcome, error) = match result {
+                Ok((m0, r)) => (Some(m0.maee), Some(r), None),
+                Err(e) => (None, None, Some(e.to_string())),
             };
-            let m = metrics(scene, &proposal);
-            let feasible = super::verify::check_slots(scene, &proposal).worst_relative() <= super::STEP_TOLERANCE;
-            let keep = feasible && m.maee >= current.maee;
-            if keep {
-                slots = proposal;
-                current = m;
-                accepted.push(block);
-            }
-            let wall = t0.elapsed().as_secs_f64();
-            match block {
-                Block::Schedule => times.schedule_s += wall,
-                Block::Power => times.power_s += wall,
-                Block::Ucj => {
-                    times.ucj_s += wall;
-                    times.ucj_steps += outcome.steps.len();
-                }
-                Block::Uirs => {
-                    times.uirs_s += wall;
-                    times.uirs_steps += outcome.steps.len();
-                }
-            }
-            times.solver_s += outcome.solver_s;
-            times.conic_solves += outcome.solves;
-            notify(Event::BlockDone { iteration: it, block, maee: current.maee, accepted: keep, wall_s: wall, steps: &outcome.steps });
-        }
-        let record = iteration_record(it, &current, accepted, times, &slots);
-        notify(Event::IterationDone(&record));
-        history.push(record);
-        let gain = (current.maee - before) / before.abs().max(f64::MIN_POSITIVE);
-        if gain < scene.solver.outer_tolerance {
-            break;
-        }
-    }
+            let history = outcome.as_ref().map(|r| &r.1);
+            let run = StartRun {
+                index,
+                label: start.label,
+                initial_maee,
+                maee: outcome.as_ref().map(|r| r.2.maee),
+                error,
+                outer_iterations: history.map_or(0, |h| h.len() - 1),
+                wall_s: t0.elapsed().as_secs_f64(),
+                solver_s: history.map_or(0.0, |h| h.iter().map(Iteration::solver_s).sum()),
+                conic_solves: history.map_or(0, |h| h.iter().map(Iteration::conic_solves).sum()),
+                ipm_iterations: history.map_or(0, |h| h.iter().map(Iteration::ipm_iterations).sum()),
+            };
+            notify(Event::StartDone { start: index, result: &run });
+            (run, outcome)
+        })
+        .collect();
+
+    // The best start, ties to the lower index; every start's plan passed the acceptance rule.
+    let best = runs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, (_, r))| r.as_ref().map(|r| (i, r.2.maee)))
+        .fold(None, |acc: Option<(usize, f64)>, (i, v)| match acc {
+            Some((_, best)) if best >= v => acc,
+            _ => Some((i, v)),
+        });
+    let (starts_record, mut outcomes): (Vec<StartRun>, Vec<_>) = runs.into_iter().unzip();
+    let Some((winner, _)) = best else {
+        // Every start failed: the first one's reason is the plan's.
+        let reason = starts_record.iter().find_map(|s| s.error.clone()).unwrap_or_default();
+        return Err(PlanError::Infeasible(if total == 1 { reason } else { format!("all {total} starts failed; the first: {reason}") }));
+    };
+    let (slots, history, metrics) = outcomes[winner].take().expect("the winner has a plan");
     let plan = Plan {
         scene: scene.name.clone(),
         scheme,
@@ -110,21 +134,71 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
         slot_s: scene.slot_s,
         slots,
         history,
-        metrics: current,
-        wall_s: start.elapsed().as_secs_f64(),
+        metrics,
+        solver: scene.solver,
+        start: winner,
+        starts: starts_record,
+        wall_s: clock.elapsed().as_secs_f64(),
     };
     notify(Event::Finished(&plan));
     Ok(plan)
 }
 
-fn iteration_record(iteration: usize, m: &Metrics, accepted: Vec<Block>, times: BlockTimes, slots: &[Slot]) -> Iteration {
+/// The BSCA from one initial point.
+fn run_from(
+    scene: &Scene,
+    scheme: Scheme,
+    mut slots: Vec<Slot>,
+    start: usize,
+    notify: &(impl Fn(Event<'_>) + Sync),
+) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
+    let mut current = metrics(scene, &slots);
+    let mut history = vec![iteration_record(0, &current, Vec::new(), &slots)];
+    let blocks = scheme.blocks();
+    let iterations = if blocks.is_empty() { 0 } else { scene.solver.max_outer_iterations };
+    for it in 1..=iterations {
+        let before = current.maee;
+        let mut runs = Vec::with_capacity(blocks.len());
+        for &block in blocks {
+            let t0 = Instant::now();
+            let (proposal, outcome) = block.propose(scene, &slots)?;
+            let kept = sca::accept(scene, current.maee, &proposal);
+            if let Some(m) = kept {
+                slots = proposal;
+                current = m;
+            }
+            let run = BlockRun {
+                block,
+                accepted: kept.is_some(),
+                termination: outcome.termination,
+                wall_s: t0.elapsed().as_secs_f64(),
+                solver_s: outcome.solver_s,
+                conic_solves: outcome.solves,
+                ipm_iterations: outcome.ipm_iterations,
+                inexact_solves: outcome.inexact,
+                sca_steps: outcome.steps.len(),
+                maee: current.maee,
+            };
+            notify(Event::BlockDone { start, iteration: it, run: &run });
+            runs.push(run);
+        }
+        let record = iteration_record(it, &current, runs, &slots);
+        notify(Event::IterationDone { start, iteration: &record });
+        history.push(record);
+        if sca::relative_gain(before, current.maee) < scene.solver.outer_tolerance {
+            break;
+        }
+    }
+    Ok((slots, history, current))
+}
+
+fn iteration_record(iteration: usize, m: &Metrics, blocks: Vec<BlockRun>, slots: &[Slot]) -> Iteration {
     Iteration {
         iteration,
         maee: m.maee,
         mact_bps: m.mact_bps,
         apc_w: m.apc_w,
-        accepted,
-        times,
+        blocks,
         q_r: slots.iter().map(|s| s.q_r).collect(),
         q_j: slots.iter().map(|s| s.q_j).collect(),
     }

@@ -133,6 +133,20 @@ pub enum ConicError {
     Status(String),
 }
 
+/// clarabel's iteration cap and tolerances for one solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    pub max_iter: u32,
+    pub tol_feas: f64,
+    pub tol_gap: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits { max_iter: 200, tol_feas: 1e-8, tol_gap: 1e-8 }
+    }
+}
+
 /// A solved program.
 #[derive(Debug, Clone)]
 pub struct Solution {
@@ -156,6 +170,7 @@ pub struct SolveStats {
     pub iterations: u32,
     pub solver_s: f64,
     pub wall_s: f64,
+    pub almost: bool,
 }
 
 impl Solution {
@@ -167,6 +182,7 @@ impl Solution {
             iterations: self.iterations,
             solver_s: self.solver_s,
             wall_s: self.wall_s,
+            almost: self.almost,
         }
     }
 
@@ -249,8 +265,8 @@ impl Program {
         self.exp_cone(r, 1.0, e);
     }
 
-    /// Solves with clarabel's defaults tightened for the planner.
-    pub fn solve(&self) -> Result<Solution, ConicError> {
+    /// Solves with clarabel, within `limits`.
+    pub fn solve(&self, limits: &Limits) -> Result<Solution, ConicError> {
         let start = Instant::now();
         let all = self.zeros.iter().chain(&self.nonnegatives).chain(&self.rows);
         let m = self.zeros.len() + self.nonnegatives.len() + self.rows.len();
@@ -286,7 +302,10 @@ impl Program {
             }));
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
-            .max_iter(200)
+            .max_iter(limits.max_iter)
+            .tol_feas(limits.tol_feas)
+            .tol_gap_abs(limits.tol_gap)
+            .tol_gap_rel(limits.tol_gap)
             .build()
             .map_err(|e| ConicError::Setup(format!("{e:?}")))?;
         let mut solver =

@@ -13,23 +13,32 @@ use crate::links::SlotGains;
 use crate::scene::{Scene, Uav};
 use crate::summary::initial_powers;
 
-/// Samples the circle through the UAV's start about the AP: N points with q[0] = q[N−1] =
-/// start, v[n] = (q[n+1] − q[n])/δt and v[N−1] = v[0] (the lap repeats).
+/// Samples the lap through the UAV's start: N points with q[0] = q[N−1] = start,
+/// v[n] = (q[n+1] − q[n])/δt and v[N−1] = v[0] (the lap repeats).
 ///
-/// The start fixes the circle: its radius is the start's horizontal distance from the AP.
-/// The paper scene's starts lie at 100 m and 80 m, E11's radii.
+/// The paper's lap is the circle about the AP through the start (its radius the start's
+/// horizontal distance from the AP: the paper scene's starts give E11's 100 m and 80 m). Where
+/// that lap is too long or too tight to fly in T at v_max and a_max, the lap is the largest
+/// flyable circle through the start whose centre lies toward the AP (inside the first circle,
+/// so inside the zone).
 pub fn circle(scene: &Scene, uav: &Uav) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
     let n = scene.slots;
     let rel = uav.start.xy() - scene.ap.xy();
-    let radius = rel.norm();
-    let phase0 = rel.y.atan2(rel.x);
+    let distance = rel.norm();
+    let radius = distance.min(flyable_radius(scene, uav));
+    let (centre, phase0) = if distance > 0.0 {
+        let centre = uav.start.xy() - rel * (radius / distance);
+        (centre, rel.y.atan2(rel.x))
+    } else {
+        (scene.ap.xy(), 0.0)
+    };
     let q: Vec<Vector3<f64>> = (0..n)
         .map(|i| {
             if i == n - 1 || radius == 0.0 {
                 return uav.start;
             }
             let a = phase0 + 2.0 * std::f64::consts::PI * i as f64 / (n - 1) as f64;
-            Vector3::new(scene.ap.x + radius * a.cos(), scene.ap.y + radius * a.sin(), uav.start.z)
+            Vector3::new(centre.x + radius * a.cos(), centre.y + radius * a.sin(), uav.start.z)
         })
         .collect();
     let mut v: Vec<Vector3<f64>> = (0..n - 1).map(|i| (q[i + 1] - q[i]) / scene.slot_s).collect();
@@ -37,13 +46,52 @@ pub fn circle(scene: &Scene, uav: &Uav) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>
     (q, v)
 }
 
-/// The initial feasible point.
+/// The largest radius of a one-lap circle of N − 1 chords that keeps ‖v‖ ≤ v_max and
+/// ‖Δv‖ ≤ a_max·δt, with a margin of 1 %.
+fn flyable_radius(scene: &Scene, uav: &Uav) -> f64 {
+    let chords = (scene.slots.max(2) - 1) as f64;
+    // A chord of a circle of radius r is 2r·sin(π/chords) long and the velocity turns by
+    // 2π/chords per slot, so ‖Δv‖ = 2‖v‖sin(π/chords).
+    let half_turn = (std::f64::consts::PI / chords).sin();
+    let max_speed = uav.v_max_mps.min(uav.a_max_mps2 * scene.slot_s / (2.0 * half_turn));
+    0.99 * max_speed * scene.slot_s / (2.0 * half_turn)
+}
+
+/// Both UAVs hover at their starts for the whole mission: always flyable, and C3 holds
+/// because the starts are D_s apart.
+pub fn hover(scene: &Scene, uav: &Uav) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    (vec![uav.start; scene.slots], vec![Vector3::zeros(); scene.slots])
+}
+
+/// The initial feasible point: the laps of [`circle`], or hovering where the two laps
+/// together break a flight constraint (say, C3 where shrunken laps cross).
 pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
+    initial_point(scene).map(|(_, slots)| slots)
+}
+
+/// The initial feasible point and what its trajectories are (`circles` or `hover`).
+pub fn initial_point(scene: &Scene) -> Result<(&'static str, Vec<Slot>), PlanError> {
+    let laps = [circle(scene, &scene.uirs), circle(scene, &scene.ucj)];
+    match on_paths(scene, &laps[0], &laps[1]) {
+        Ok(slots) => Ok(("circles", slots)),
+        Err(PlanError::Infeasible(why)) if why.starts_with(FLIGHT) => {
+            on_paths(scene, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj)).map(|s| ("hover", s))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+const FLIGHT: &str = "the initial trajectories";
+
+type Path = (Vec<Vector3<f64>>, Vec<Vector3<f64>>);
+
+/// IFTR's schedule and powers (E2, E13) on given trajectories.
+fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanError> {
     let n = scene.slots;
     let k = scene.ues.len();
     let (p_a0, p_j0) = initial_powers(scene);
-    let (q_r, v_r) = circle(scene, &scene.uirs);
-    let (q_j, v_j) = circle(scene, &scene.ucj);
+    let (q_r, v_r) = uirs;
+    let (q_j, v_j) = ucj;
     let mut rng = ChaCha8Rng::seed_from_u64(scene.solver.seed);
 
     // cap[n][k]: the largest p_a/p̂_j that keeps Bob k covert in slot n.
@@ -63,7 +111,7 @@ pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
             Some(&b) => (b, p_a0),
             None => {
                 let b = (0..k).max_by(|&x, &y| caps[i][x].total_cmp(&caps[i][y])).unwrap_or(0);
-                (b, super::capped_p_a(caps[i][b], p_j0))
+                (b, super::capped_p_a(scene, caps[i][b], p_j0))
             }
         };
         slots.push(Slot {
@@ -99,7 +147,7 @@ pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
                 continue;
             }
             slots[i].ue = b;
-            slots[i].p_a = slots[i].p_a.min(super::capped_p_a(caps[i][b], p_j0));
+            slots[i].p_a = slots[i].p_a.min(super::capped_p_a(scene, caps[i][b], p_j0));
             need -= 1;
         }
         if need > 0 {
@@ -115,11 +163,11 @@ pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
         }
     }
     beam::align(scene, &mut slots);
-    // The circles themselves must be flyable and safe; say which constraint they break.
+    // The trajectories themselves must be flyable and safe; say which constraint they break.
     let check = super::verify::check_slots(scene, &slots);
     if let Some(c) = check.failures().next() {
         return Err(PlanError::Infeasible(format!(
-            "the initial circles through the UAV starts break `{}` (slot {}, {:.3e} relative): one lap per mission must respect it",
+            "{FLIGHT} break `{}` (slot {}, {:.3e} relative)",
             c.name,
             c.slot.map_or("-".into(), |s| s.to_string()),
             c.worst_relative

@@ -9,8 +9,12 @@ pub mod beam;
 pub mod bsca;
 pub mod conic;
 pub mod init;
+pub mod joint;
 pub mod power;
+pub mod sca;
 pub mod schedule;
+pub mod settings;
+pub mod starts;
 pub mod trajectory;
 pub mod verify;
 
@@ -21,6 +25,8 @@ use crate::links::SlotGains;
 use crate::scene::{Craft, Scene};
 
 pub use bsca::{plan, Block, Event, Observer};
+pub use sca::{InnerStep, Outcome, Termination, STEP_TOLERANCE};
+pub use settings::{BlockForm, PowerForm, SolverSettings};
 
 /// Which blocks the planner runs (Section V's schemes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -123,19 +129,24 @@ pub struct Metrics {
     pub worst_ue: usize,
 }
 
-/// Wall time of each block in one outer iteration, and clarabel's share of it.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct BlockTimes {
-    pub schedule_s: f64,
-    pub power_s: f64,
-    pub ucj_s: f64,
-    pub uirs_s: f64,
-    /// clarabel's own solve time, summed over the iteration's conic programs.
+/// One block's run in an outer iteration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BlockRun {
+    pub block: Block,
+    /// Whether its proposal was kept.
+    pub accepted: bool,
+    pub termination: Termination,
+    pub wall_s: f64,
+    /// clarabel's own solve time, summed over the block's conic programs.
     pub solver_s: f64,
     pub conic_solves: usize,
-    /// SCA steps taken by the trajectory blocks (kept and rejected).
-    pub ucj_steps: usize,
-    pub uirs_steps: usize,
+    pub ipm_iterations: u64,
+    /// Solves that reached only clarabel's reduced accuracy.
+    pub inexact_solves: usize,
+    /// SCA steps taken (kept and rejected); 0 for one-solve blocks.
+    pub sca_steps: usize,
+    /// The true mAEE after the block (the previous one where it was rejected).
+    pub maee: f64,
 }
 
 /// One outer BSCA iteration.
@@ -146,12 +157,46 @@ pub struct Iteration {
     pub maee: f64,
     pub mact_bps: f64,
     pub apc_w: f64,
-    /// Blocks whose proposal was kept in this iteration.
-    pub accepted: Vec<Block>,
-    pub times: BlockTimes,
+    pub blocks: Vec<BlockRun>,
     /// Planned trajectories after this iteration (for the recording's `bsca_iteration`).
     pub q_r: Vec<[f64; 3]>,
     pub q_j: Vec<[f64; 3]>,
+}
+
+impl Iteration {
+    pub fn solver_s(&self) -> f64 {
+        self.blocks.iter().map(|b| b.solver_s).sum()
+    }
+    pub fn conic_solves(&self) -> usize {
+        self.blocks.iter().map(|b| b.conic_solves).sum()
+    }
+    pub fn ipm_iterations(&self) -> u64 {
+        self.blocks.iter().map(|b| b.ipm_iterations).sum()
+    }
+    /// SCA steps of one block in this iteration.
+    pub fn sca_steps(&self, block: Block) -> usize {
+        self.blocks.iter().filter(|b| b.block == block).map(|b| b.sca_steps).sum()
+    }
+    pub fn accepted(&self) -> impl Iterator<Item = Block> + '_ {
+        self.blocks.iter().filter(|b| b.accepted).map(|b| b.block)
+    }
+}
+
+/// One initial point the planner started from, and where it ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StartRun {
+    pub index: usize,
+    /// What the start is: `circles`, or a tour of the UEs' best positions.
+    pub label: String,
+    /// mAEE of the initial point and of the start's final plan (None where it failed).
+    pub initial_maee: Option<f64>,
+    pub maee: Option<f64>,
+    pub error: Option<String>,
+    pub outer_iterations: usize,
+    pub wall_s: f64,
+    pub solver_s: f64,
+    pub conic_solves: usize,
+    pub ipm_iterations: u64,
 }
 
 /// An optimised schedule: what the twin flies.
@@ -162,8 +207,15 @@ pub struct Plan {
     pub epsilon: f64,
     pub slot_s: f64,
     pub slots: Vec<Slot>,
+    /// The winning start's outer iterations.
     pub history: Vec<Iteration>,
     pub metrics: Metrics,
+    /// The settings it was planned with.
+    pub solver: SolverSettings,
+    /// The index of the start that won (best verified mAEE, ties to the lower index), and
+    /// every start's result.
+    pub start: usize,
+    pub starts: Vec<StartRun>,
     pub wall_s: f64,
 }
 
@@ -215,37 +267,15 @@ impl Metrics {
     }
 }
 
-/// A proposal is kept only if the verifier's checks hold to this (relative; the verifier's own
-/// pass mark is 10⁻⁶, so kept plans pass it with room).
-pub const STEP_TOLERANCE: f64 = 1e-7;
-
-/// Where the planner puts p_a at its covert cap, it stays this fraction below: the trajectory
-/// blocks tighten their linearised covertness by less (their `MARGIN`), so the point they
-/// start from is strictly inside and their conic programs keep an interior.
-pub const COVERT_SLACK: f64 = 1e-4;
-
-/// p_a at the covert cap `cap`·p̂_j, less the slack.
-pub fn capped_p_a(cap: f64, p_j_hat: f64) -> f64 {
-    cap * p_j_hat * (1.0 - COVERT_SLACK)
+/// p_a at the covert cap `cap`·p̂_j, less the scene's covert slack.
+pub fn capped_p_a(scene: &Scene, cap: f64, p_j_hat: f64) -> f64 {
+    cap * p_j_hat * (1.0 - scene.solver.covert_slack)
 }
 
-/// What a block's conic solves cost, for the history.
-#[derive(Debug, Clone, Default)]
-pub struct Outcome {
-    pub solver_s: f64,
-    pub solves: usize,
-    /// The SCA steps of a trajectory block (Algorithms 2 and 3).
-    pub steps: Vec<InnerStep>,
-}
-
-/// One SCA step of a trajectory block.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct InnerStep {
-    /// Trust region of the step, m.
-    pub trust_m: f64,
-    /// The true mAEE after the step, if it was kept.
-    pub maee: Option<f64>,
-    pub accepted: bool,
+/// clarabel's limits from the scene's solver settings.
+pub fn limits(scene: &Scene) -> conic::Limits {
+    let s = &scene.solver;
+    conic::Limits { max_iter: s.clarabel_max_iter, tol_feas: s.clarabel_tol_feas, tol_gap: s.clarabel_tol_gap }
 }
 
 /// Why planning failed.

@@ -17,27 +17,16 @@
 //! ln(1 + B p_a + C p̂) − ln(1 + C p̂) with the second term linearised at p̂^lo (f₂), α binary
 //! so the covertness is linear (E8) and 1/N counted once (E15). It reaches the exact form's
 //! point only slowly, because C·p̂ ≫ 1 makes each linearised step tiny.
-use serde::{Deserialize, Serialize};
-
 use super::conic::{Affine, Program, Var};
-use super::{metrics, Block, Outcome, PlanError, Slot};
+use super::sca::{self, Loop};
+use super::{Block, Outcome, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::Scene;
 
-/// Which formulation of sub-problem II the planner solves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum PowerForm {
-    /// p_a = cap·p̂_j substituted: one concave program, one solve.
-    #[default]
-    Exact,
-    /// The paper's (P2.2) SCA.
-    Paper,
-}
+pub use super::settings::PowerForm;
 
-/// SCA steps of the paper's form, at most, and its stopping rule on the true mAEE.
+/// SCA steps of the paper's form, at most (it stops at `paper_power_tolerance`).
 pub const PAPER_FORM_MAX_STEPS: usize = 300;
-pub const PAPER_FORM_TOLERANCE: f64 = 1e-6;
 
 /// Per-slot constants of (P2).
 struct Coef {
@@ -92,7 +81,7 @@ fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<A
         objective = objective + per_ue[b].clone() * (1e-3 / served.len() as f64);
     }
     prog.maximize(objective);
-    prog.solve().map_err(|e| PlanError::Block { block: Block::Power, slot: None, problem: e.to_string() })
+    prog.solve(&super::limits(scene)).map_err(|e| PlanError::Block { block: Block::Power, slot: None, problem: e.to_string() })
 }
 
 /// Proposes new (p_a, p̂_j) for every slot with schedule, positions and phases fixed.
@@ -136,76 +125,68 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
         .zip(&x_vars)
         .map(|(c, &x)| {
             let p_j = (sol.get(x) * c.x_ref).clamp(0.0, c.x_max);
-            (super::capped_p_a(c.cap, p_j), p_j)
+            (super::capped_p_a(scene, c.cap, p_j), p_j)
         })
         .collect();
-    Ok((with_powers(scene, slots, &powers), Outcome { solver_s: sol.solver_s, solves: 1, ..Outcome::default() }))
+    let mut outcome = Outcome::default();
+    outcome.count(&sol.stats());
+    Ok((with_powers(scene, slots, &powers), outcome))
 }
 
 fn paper(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    // The first step's failure is the block's; later ones end the SCA at the last kept point.
+    let first = paper_step(scene, slots, coefs)?;
+    let mut first = Some(first);
+    let how = Loop { trust: None, tolerance: scene.solver.paper_power_tolerance, max_steps: PAPER_FORM_MAX_STEPS };
+    Ok(sca::run(scene, slots, how, |current, _| match first.take() {
+        Some(step) => Ok(step),
+        None => paper_step(scene, current, coefs),
+    }))
+}
+
+/// One step of (P2.2) at the local point `current`.
+fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, super::conic::SolveStats), PlanError> {
     let noise = scene.radio.noise_w;
-    let mut current = slots.to_vec();
-    let mut value = metrics(scene, &current).maee;
-    let mut outcome = Outcome::default();
-    for _ in 0..PAPER_FORM_MAX_STEPS {
-        let mut prog = Program::new();
-        let mut spend = Affine::constant(0.0);
-        let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
-        let mut vars: Vec<(Var, Var)> = Vec::with_capacity(coefs.len());
-        for (i, c) in coefs.iter().enumerate() {
-            let b = c.signal_gain / noise;
-            let cc = c.jam_gain / (2.0 * noise);
-            let x_lo = current[i].p_j_hat;
-            let d = 1.0 + cc * x_lo;
-            let (pa, pj, r) = (prog.var(), prog.var(), prog.var()); // p_a/x_ref, p̂/x_ref, ≤ ln((1 + B p_a + C p̂)/D)
-            prog.nonneg(pa.into());
-            prog.nonneg(pj.into());
-            prog.le(pa, scene.power.p_a_max_w / c.x_ref);
-            prog.le(pj, scene.power.p_j_max_w / c.x_ref);
-            // C7 with α binary (E8): p_a ≤ cap·p̂_j.
-            prog.le(pa, pj * c.cap);
-            spend = spend + (pa + pj) * c.x_ref;
-            prog.log_le(r, Affine::constant(1.0 / d) + pa * (b * c.x_ref / d) + pj * (cc * c.x_ref / d));
-            // ln(1 + B p_a + C p̂) − f₂(p̂, p̂^lo): the ln D terms cancel.
-            let term = Affine::from(r) - (Affine::from(pj) * c.x_ref - x_lo) * (cc / d);
-            per_ue[current[i].ue] = per_ue[current[i].ue].clone() + term * c.a;
-            vars.push((pa, pj));
-        }
-        prog.le(spend, scene.power.p_total_w);
-        let sol = match solve_max_min(prog, scene, &current, per_ue) {
-            Ok(s) => s,
-            Err(e) if outcome.solves == 0 => return Err(e),
-            Err(_) => break,
-        };
-        outcome.solves += 1;
-        outcome.solver_s += sol.solver_s;
-        let powers: Vec<(f64, f64)> = coefs
-            .iter()
-            .zip(&vars)
-            .map(|(c, &(pa, pj))| {
-                let p_j = (sol.get(pj) * c.x_ref).clamp(0.0, scene.power.p_j_max_w);
-                let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(super::capped_p_a(c.cap, p_j));
-                (p_a, p_j)
-            })
-            .collect();
-        let candidate = with_powers(scene, &current, &powers);
-        let v = metrics(scene, &candidate).maee;
-        if v < value {
-            break;
-        }
-        let gain = (v - value) / value.abs().max(f64::MIN_POSITIVE);
-        current = candidate;
-        value = v;
-        if gain <= PAPER_FORM_TOLERANCE {
-            break;
-        }
+    let mut prog = Program::new();
+    let mut spend = Affine::constant(0.0);
+    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
+    let mut vars: Vec<(Var, Var)> = Vec::with_capacity(coefs.len());
+    for (i, c) in coefs.iter().enumerate() {
+        let b = c.signal_gain / noise;
+        let cc = c.jam_gain / (2.0 * noise);
+        let x_lo = current[i].p_j_hat;
+        let d = 1.0 + cc * x_lo;
+        let (pa, pj, r) = (prog.var(), prog.var(), prog.var()); // p_a/x_ref, p̂/x_ref, ≤ ln((1 + B p_a + C p̂)/D)
+        prog.nonneg(pa.into());
+        prog.nonneg(pj.into());
+        prog.le(pa, scene.power.p_a_max_w / c.x_ref);
+        prog.le(pj, scene.power.p_j_max_w / c.x_ref);
+        // C7 with α binary (E8): p_a ≤ cap·p̂_j.
+        prog.le(pa, pj * c.cap);
+        spend = spend + (pa + pj) * c.x_ref;
+        prog.log_le(r, Affine::constant(1.0 / d) + pa * (b * c.x_ref / d) + pj * (cc * c.x_ref / d));
+        // ln(1 + B p_a + C p̂) − f₂(p̂, p̂^lo): the ln D terms cancel.
+        let term = Affine::from(r) - (Affine::from(pj) * c.x_ref - x_lo) * (cc / d);
+        per_ue[current[i].ue] = per_ue[current[i].ue].clone() + term * c.a;
+        vars.push((pa, pj));
     }
-    Ok((current, outcome))
+    prog.le(spend, scene.power.p_total_w);
+    let sol = solve_max_min(prog, scene, current, per_ue)?;
+    let powers: Vec<(f64, f64)> = coefs
+        .iter()
+        .zip(&vars)
+        .map(|(c, &(pa, pj))| {
+            let p_j = (sol.get(pj) * c.x_ref).clamp(0.0, scene.power.p_j_max_w);
+            let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(super::capped_p_a(scene, c.cap, p_j));
+            (p_a, p_j)
+        })
+        .collect();
+    Ok((with_powers(scene, current, &powers), sol.stats()))
 }
 
 /// The slots with new powers, scaled back by a hair where solver tolerance overspent the
 /// budget (restrictive).
-fn with_powers(scene: &Scene, slots: &[Slot], powers: &[(f64, f64)]) -> Vec<Slot> {
+pub fn with_powers(scene: &Scene, slots: &[Slot], powers: &[(f64, f64)]) -> Vec<Slot> {
     let budget = scene.power.p_total_w;
     let spent: f64 = powers.iter().map(|(a, j)| a + j).sum();
     let f = if spent > budget { budget / spent * (1.0 - 1e-12) } else { 1.0 };

@@ -7,15 +7,9 @@
 //! μ grows each step until the relaxed α is binary; the result is rounded per slot.
 
 use super::conic::{Affine, Program, Var};
-use super::{beam, slot_power, Block, Outcome, PlanError, Slot};
+use super::{beam, slot_power, Block, Outcome, PlanError, Slot, Termination};
 use crate::links::SlotGains;
 use crate::scene::Scene;
-
-/// Penalty schedule of the PSCA: μ₀, growth, and the binary tolerance.
-pub const PENALTY_START: f64 = 1e-2;
-pub const PENALTY_GROWTH: f64 = 3.0;
-pub const BINARY_TOLERANCE: f64 = 1e-6;
-pub const MAX_PENALTY_STEPS: usize = 25;
 
 /// Proposes a new schedule with powers and trajectories fixed; phases follow the new Bob.
 pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
@@ -45,8 +39,10 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
 
     let mut alpha: Vec<Vec<f64>> = slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
     let mut outcome = Outcome::default();
+    let settings = &scene.solver;
+    outcome.termination = Termination::IterationCap;
     let mut mu = 0.0;
-    for step in 0..=MAX_PENALTY_STEPS {
+    for step in 0..=settings.max_penalty_steps {
         let mut prog = Program::new();
         let psi = prog.var();
         let eta = prog.var();
@@ -83,9 +79,8 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         prog.le(penalty, eta);
         prog.nonneg(eta.into());
         prog.maximize(psi - eta * mu);
-        let sol = prog.solve().map_err(|e| PlanError::Block { block: Block::Schedule, slot: None, problem: e.to_string() })?;
-        outcome.solver_s += sol.solver_s;
-        outcome.solves += 1;
+        let sol = prog.solve(&super::limits(scene)).map_err(|e| PlanError::Block { block: Block::Schedule, slot: None, problem: e.to_string() })?;
+        outcome.count(&sol.stats());
         let mut fractional = 0.0;
         for (i, vrow) in vars.iter().enumerate() {
             for (b, v) in vrow.iter().enumerate() {
@@ -94,10 +89,11 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
                 fractional += x - x * x;
             }
         }
-        if fractional < BINARY_TOLERANCE && step > 0 {
+        if fractional < settings.binary_tolerance && step > 0 {
+            outcome.termination = Termination::Converged;
             break;
         }
-        mu = if mu == 0.0 { PENALTY_START } else { mu * PENALTY_GROWTH };
+        mu = if mu == 0.0 { settings.penalty_start } else { mu * settings.penalty_growth };
     }
 
     let mut out = slots.to_vec();

@@ -19,24 +19,21 @@
 
 use nalgebra::Vector3;
 
-use super::conic::{Affine, Program, SolveStats, Var};
-use super::{beam, metrics, verify, Block, InnerStep, Outcome, PlanError, Slot, STEP_TOLERANCE};
+use super::conic::{Affine, Program, SolveStats, Solution, Var};
+use super::sca::{self, Loop, TrustRegion};
+use super::{beam, joint, BlockForm, Outcome, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::{Craft, Scene};
 
-const LENGTH_M: f64 = 100.0;
-const SPEED_MPS: f64 = 10.0;
-/// Trust region on each coordinate of each position per inner step, m.
-pub const INITIAL_TRUST_M: f64 = 40.0;
-pub const MAX_TRUST_M: f64 = 120.0;
-pub const MIN_TRUST_M: f64 = 0.05;
-/// Relative margin by which linearised covertness and safety are tightened.
-const MARGIN: f64 = 1e-6;
+/// Program units: positions in 100 m, velocities in 10 m/s, powers in 100 W, rates in Mb/s.
+pub const LENGTH_M: f64 = 100.0;
+pub const SPEED_MPS: f64 = 10.0;
 
-fn block(craft: Craft) -> Block {
+/// The block of a UAV's trajectory.
+pub fn block(craft: Craft) -> super::Block {
     match craft {
-        Craft::Uirs => Block::Uirs,
-        Craft::Ucj => Block::Ucj,
+        Craft::Uirs => super::Block::Uirs,
+        Craft::Ucj => super::Block::Ucj,
     }
 }
 
@@ -46,69 +43,63 @@ fn other_power(scene: &Scene, s: &Slot, craft: Craft) -> f64 {
     scene.uav(other).propulsion.power(s.velocity(other).norm())
 }
 
-/// Algorithm 2 (UCJ) or 3 (UIRS): SCA steps of (P4.2)/(P5.2) until the true mAEE changes by
-/// less than the scene's tolerance.
+/// Algorithm 2 (UCJ) or 3 (UIRS), or their joint forms: SCA steps until the true mAEE
+/// changes by less than the scene's tolerance.
 pub fn optimise(scene: &Scene, slots: &[Slot], craft: Craft) -> Result<(Vec<Slot>, Outcome), PlanError> {
     let tolerance = match craft {
         Craft::Uirs => scene.solver.uirs_tolerance,
         Craft::Ucj => scene.solver.ucj_tolerance,
     };
-    let mut current = slots.to_vec();
-    let mut value = metrics(scene, &current).maee;
-    let mut trust = INITIAL_TRUST_M;
-    let mut outcome = Outcome::default();
-    for _ in 0..scene.solver.max_inner_iterations {
-        outcome.solves += 1;
-        // A numerically failed step counts as a rejected one: the trust region shrinks.
-        let candidate = sca_step(scene, &current, craft, trust).ok().map(|(c, stats)| {
-            outcome.solver_s += stats.solver_s;
-            c
-        });
-        let accepted = candidate.and_then(|c| {
-            let ok = verify::check_slots(scene, &c).worst_relative() <= STEP_TOLERANCE;
-            let v = metrics(scene, &c).maee;
-            (ok && v >= value).then_some((c, v))
-        });
-        outcome.steps.push(InnerStep { trust_m: trust, maee: accepted.as_ref().map(|a| a.1), accepted: accepted.is_some() });
-        match accepted {
-            Some((c, v)) => {
-                let gain = (v - value) / value.abs().max(f64::MIN_POSITIVE);
-                current = c;
-                value = v;
-                trust = (trust * 1.5).min(MAX_TRUST_M);
-                if gain <= tolerance {
-                    break;
-                }
-            }
-            None => {
-                trust *= 0.5;
-                if trust < MIN_TRUST_M {
-                    break;
-                }
-            }
-        }
-    }
-    Ok((current, outcome))
+    let how = Loop { trust: Some(TrustRegion::of(scene)), tolerance, max_steps: scene.solver.max_inner_iterations };
+    Ok(sca::run(scene, slots, how, |current, trust| sca_step(scene, current, craft, trust)))
 }
 
-/// Per-slot data of the local point.
-struct Local {
-    q: Vec<Vector3<f64>>,
-    v: Vec<Vector3<f64>>,
-}
-
-/// One convex step of (P4.2)/(P5.2) at the local point `slots`: the candidate slots, unchecked.
+/// One convex step of the scene's trajectory block at the local point `slots`: the
+/// candidate slots, unchecked.
 pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), PlanError> {
+    match scene.solver.blocks {
+        BlockForm::Paper => paper_step(scene, slots, craft, trust_m),
+        BlockForm::Joint => joint::step(scene, slots, craft, trust_m),
+    }
+}
+
+/// The moving UAV's variables in one trajectory program: positions p (100 m) and velocities
+/// w (10 m/s) per slot, and its propulsion power g (100 W, both UAVs) per slot.
+pub struct Flight {
+    pub p: Vec<[Var; 2]>,
+    pub w: Vec<[Var; 2]>,
+    pub g: Vec<Affine>,
+    /// Local point: positions and velocities of the moving UAV.
+    pub q_lo: Vec<Vector3<f64>>,
+    pub v_lo: Vec<Vector3<f64>>,
+    pub altitude_m: f64,
+}
+
+impl Flight {
+    /// Slot i's position as affine expressions in metres.
+    pub fn q(&self, i: usize) -> [Affine; 3] {
+        [self.p[i][0] * LENGTH_M, self.p[i][1] * LENGTH_M, Affine::constant(self.altitude_m)]
+    }
+
+    /// Both UAVs' propulsion power at the local point, 100 W.
+    pub fn g_lo(&self, scene: &Scene, slots: &[Slot], craft: Craft, i: usize) -> f64 {
+        (scene.uav(craft).propulsion.power(self.v_lo[i].norm()) + other_power(scene, &slots[i], craft)) / 100.0
+    }
+}
+
+/// The flight constraints of (P4.2)/(P5.2): C1/C2 with E1, the zone, the trust region, C3
+/// linearised at the local point (E14), and the propulsion epigraph with E4.
+pub fn flight(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Flight {
+    flight_with(prog, scene, slots, craft, trust_m, true)
+}
+
+/// [`flight`], with or without C3 (the tour starts impose it only where it is needed).
+pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64, with_safety: bool) -> Flight {
     let n = slots.len();
     let uav = scene.uav(craft);
-    let lo = Local { q: slots.iter().map(|s| s.position(craft)).collect(), v: slots.iter().map(|s| s.velocity(craft)).collect() };
-    let alt = uav.start.z;
+    let q_lo: Vec<Vector3<f64>> = slots.iter().map(|s| s.position(craft)).collect();
+    let v_lo: Vec<Vector3<f64>> = slots.iter().map(|s| s.velocity(craft)).collect();
     let dt = scene.slot_s;
-    let prop = &uav.propulsion;
-    let mut prog = Program::new();
-    let eta = prog.var();
-
-    // --- Flight: positions p (100 m), velocities w (10 m/s).
     let p: Vec<[Var; 2]> = (0..n).map(|_| [prog.var(), prog.var()]).collect();
     let w: Vec<[Var; 2]> = (0..n).map(|_| [prog.var(), prog.var()]).collect();
     for &i in &[0, n - 1] {
@@ -128,27 +119,40 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         // Zone: ‖q[n] − q_a‖ (horizontal) ≤ R_o.
         prog.soc(scene.zone_radius_m / LENGTH_M, vec![p[i][0] - scene.ap.x / LENGTH_M, p[i][1] - scene.ap.y / LENGTH_M]);
         for c in 0..2 {
-            let centre = lo.q[i][c] / LENGTH_M;
+            let centre = q_lo[i][c] / LENGTH_M;
             prog.le(p[i][c], centre + trust_m / LENGTH_M);
             prog.le(centre - trust_m / LENGTH_M, p[i][c]);
         }
     }
-    // C3 linearised at the local point (E14): 2 d_loᵀ(q − o) − ‖d_lo‖² + Δz² ≥ D², at every
-    // slot instant and, beyond the paper, at every slot's midpoint: the UAVs fly between the
-    // instants, where two chords that are D_s apart at both ends come closer. D adds what the
-    // flown path can lose: the chord's dip between a knot and the midpoint, and the twin's
-    // velocity ramps, which leave the reference up to ‖Δv‖δt/8 from each knot.
+    if with_safety {
+        safety(prog, scene, slots, craft, &p, &q_lo);
+    }
+    let g = propulsion(prog, scene, slots, craft, &w, &v_lo);
+    Flight { p, w, g, q_lo, v_lo, altitude_m: uav.start.z }
+}
+
+/// C3 linearised at the local point (E14): 2 d_loᵀ(q − o) − ‖d_lo‖² + Δz² ≥ D², at every
+/// slot instant and, beyond the paper, at every slot's midpoint: the UAVs fly between the
+/// instants, where two chords that are D_s apart at both ends come closer. D adds what the
+/// flown path can lose: the chord's dip between a knot and the midpoint, and the twin's
+/// velocity ramps, which leave the reference up to ‖Δv‖δt/8 from each knot.
+fn safety(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, p: &[[Var; 2]], q_lo: &[Vector3<f64>]) {
+    let n = slots.len();
+    let uav = scene.uav(craft);
+    let alt = uav.start.z;
+    let dt = scene.slot_s;
+    let margin = scene.solver.linear_margin;
     let ramp = (uav.a_max_mps2 + scene.uav(craft.other()).a_max_mps2) * dt * dt / 8.0;
     let d_s = scene.safety_distance_m;
-    let safety = |prog: &mut Program, here: [Affine; 2], here_lo: Vector3<f64>, other: Vector3<f64>, dip: f64| {
+    let constrain = |prog: &mut Program, here: [Affine; 2], here_lo: Vector3<f64>, other: Vector3<f64>, dip: f64| {
         let d_lo = here_lo.xy() - other.xy();
         let dz = alt - other.z;
-        let need = (d_s + ramp + dip).powi(2) * (1.0 + MARGIN);
+        let need = (d_s + ramp + dip).powi(2) * (1.0 + margin);
         let [hx, hy] = here;
         let lhs = (hx * LENGTH_M - other.x) * (2.0 * d_lo.x) + (hy * LENGTH_M - other.y) * (2.0 * d_lo.y) + (dz * dz - d_lo.norm_squared());
         prog.le(need / LENGTH_M / LENGTH_M, lhs * (1.0 / LENGTH_M / LENGTH_M));
     };
-    let rel = |i: usize| lo.q[i] - slots[i].position(craft.other());
+    let rel = |i: usize| q_lo[i] - slots[i].position(craft.other());
     for i in 0..n - 1 {
         // Relative displacement over the slot at the local point: the chord's dip is at most
         // D − √(D² − (ℓ/4)²) between a knot and the midpoint.
@@ -156,15 +160,19 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         let dip = d_s - (d_s * d_s - (ell / 4.0).powi(2)).max(0.0).sqrt();
         let mid = |k: usize| (Affine::from(p[i][k]) + p[i + 1][k]) * 0.5;
         let other_mid = (slots[i].position(craft.other()) + slots[i + 1].position(craft.other())) * 0.5;
-        safety(&mut prog, [mid(0), mid(1)], (lo.q[i] + lo.q[i + 1]) * 0.5, other_mid, dip);
+        constrain(prog, [mid(0), mid(1)], (q_lo[i] + q_lo[i + 1]) * 0.5, other_mid, dip);
         if i > 0 {
-            safety(&mut prog, [p[i][0].into(), p[i][1].into()], lo.q[i], slots[i].position(craft.other()), dip);
+            constrain(prog, [p[i][0].into(), p[i][1].into()], q_lo[i], slots[i].position(craft.other()), dip);
         }
     }
+}
 
-    // --- Propulsion epigraph, per slot (in 100 W): g = [P_o(1 + c0‖v‖²) + c1‖v‖³ + P_i t + P_other]/100.
-    let mut g: Vec<Affine> = Vec::with_capacity(n);
-    for i in 0..n {
+/// The propulsion epigraph, per slot (in 100 W): g = [P_o(1 + c0‖v‖²) + c1‖v‖³ + P_i t + P_other]/100.
+fn propulsion(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, w: &[[Var; 2]], v_lo: &[Vector3<f64>]) -> Vec<Affine> {
+    let uav = scene.uav(craft);
+    let prop = &uav.propulsion;
+    let mut g: Vec<Affine> = Vec::with_capacity(slots.len());
+    for (i, s) in slots.iter().enumerate() {
         let sigma = prog.var(); // ≥ ‖v‖ / 10
         let e = prog.var(); // ≥ σ²
         let h = prog.var(); // ≥ σ³
@@ -174,39 +182,37 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         prog.rotated_soc(e, 1.0, vec![sigma.into()]);
         prog.pow_cone(h, 1.0, sigma, 1.0 / 3.0);
         // (p41_cst3_cvx)/(P52_cond2) with E4: 2t t_lo − t_lo² + 2c2(2v_loᵀv − ‖v_lo‖²) ≥ 1/t².
-        let v_lo = lo.v[i].xy();
-        let t_lo = prop.induced_factor(v_lo.norm());
+        let v = v_lo[i].xy();
+        let t_lo = prop.induced_factor(v.norm());
         let y = t * (2.0 * t_lo) - t_lo * t_lo
-            + (w[i][0] * (2.0 * v_lo.x * SPEED_MPS) + w[i][1] * (2.0 * v_lo.y * SPEED_MPS) - v_lo.norm_squared()) * (2.0 * prop.c2);
+            + (w[i][0] * (2.0 * v.x * SPEED_MPS) + w[i][1] * (2.0 * v.y * SPEED_MPS) - v.norm_squared()) * (2.0 * prop.c2);
         prog.pow_cone(y, t, 1.0, 1.0 / 3.0);
-        let other = other_power(scene, &slots[i], craft);
-        let gi = (e * (prop.blade_profile_w * prop.c0 * SPEED_MPS * SPEED_MPS)
-            + h * (prop.c1 * SPEED_MPS.powi(3))
-            + t * prop.induced_w
-            + (prop.blade_profile_w + other))
-            * 0.01;
-        g.push(gi);
+        let other = other_power(scene, s, craft);
+        g.push(
+            (e * (prop.blade_profile_w * prop.c0 * SPEED_MPS * SPEED_MPS)
+                + h * (prop.c1 * SPEED_MPS.powi(3))
+                + t * prop.induced_w
+                + (prop.blade_profile_w + other))
+                * 0.01,
+        );
     }
+    g
+}
 
-    // --- Bob's rate lower bound f_lb (Mb/s) and the Willies' covertness, per slot.
+/// The objective of (P4.2)/(P5.2): max η with η ≤ each served UE's (1/N) Σ of Lemma 2's
+/// (E16) bound f/g ≥ 2γ√f − γ²g, tight at γ = √f/g, on its slots. `rate[i]` is slot i's
+/// concave lower bound on the rate (Mb/s) and its value at the local point.
+pub fn max_min_efficiency(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, flight: &Flight, rate: Vec<(Affine, f64)>) {
+    let n = slots.len();
+    let eta = prog.var();
     let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
-    let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
-    for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
-        let q3 = |pv: &[Var; 2]| [pv[0] * LENGTH_M, pv[1] * LENGTH_M, Affine::constant(alt)];
-        let interior = i > 0 && i < n - 1;
-        let at = SlotPoint { slot: s, gains: &gains, q_lo: lo.q[i], q: q3(&p[i]), interior, nats_to_mbps };
-        let (f_lb, f_lo) = match craft {
-            Craft::Ucj => ucj_link(scene, &mut prog, &at),
-            Craft::Uirs => uirs_link(scene, &mut prog, &at),
-        };
-        // Lemma 2 (E16): f/g ≥ 2γ√f − γ²g, tight at γ = √f/g.
-        let g_lo = (uav.propulsion.power(lo.v[i].norm()) + other_power(scene, s, craft)) / 100.0;
-        let gamma = f_lo.max(0.0).sqrt() / g_lo;
+    for (i, (f_lb, f_lo)) in rate.into_iter().enumerate() {
+        let gamma = f_lo.max(0.0).sqrt() / flight.g_lo(scene, slots, craft, i);
         let root = prog.var();
         prog.rotated_soc(f_lb, 1.0, vec![root.into()]);
-        let term = root * (2.0 * gamma) - g[i].clone() * (gamma * gamma);
-        per_ue[s.ue] = per_ue[s.ue].clone() + term * (1.0 / n as f64);
+        let term = root * (2.0 * gamma) - flight.g[i].clone() * (gamma * gamma);
+        let ue = slots[i].ue;
+        per_ue[ue] = per_ue[ue].clone() + term * (1.0 / n as f64);
     }
     for (b, e) in per_ue.into_iter().enumerate() {
         if slots.iter().any(|s| s.ue == b) {
@@ -214,37 +220,67 @@ pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Re
         }
     }
     prog.maximize(eta.into());
-    let sol = prog.solve().map_err(|e| PlanError::Block { block: block(craft), slot: None, problem: e.to_string() })?;
+}
 
-    let mut out = slots.to_vec();
+/// The solved trajectory into the slots: positions, velocities from C1 (the last slot's
+/// from the program), and the phases re-aligned where the UIRS moved.
+pub fn with_trajectory(scene: &Scene, slots: &[Slot], craft: Craft, flight: &Flight, sol: &Solution) -> Vec<Slot> {
+    let n = slots.len();
+    let uav = scene.uav(craft);
     let q: Vec<Vector3<f64>> = (0..n)
         .map(|i| {
             if i == 0 || i == n - 1 {
                 uav.start
             } else {
-                Vector3::new(sol.get(p[i][0]) * LENGTH_M, sol.get(p[i][1]) * LENGTH_M, alt)
+                Vector3::new(sol.get(flight.p[i][0]) * LENGTH_M, sol.get(flight.p[i][1]) * LENGTH_M, flight.altitude_m)
             }
         })
         .collect();
+    let mut out = slots.to_vec();
     for i in 0..n {
         let v = if i + 1 < n {
-            (q[i + 1] - q[i]) / dt
+            (q[i + 1] - q[i]) / scene.slot_s
         } else {
-            Vector3::new(sol.get(w[i][0]) * SPEED_MPS, sol.get(w[i][1]) * SPEED_MPS, 0.0)
+            Vector3::new(sol.get(flight.w[i][0]) * SPEED_MPS, sol.get(flight.w[i][1]) * SPEED_MPS, 0.0)
         };
         out[i].set_state(craft, q[i], v);
     }
     if craft == Craft::Uirs {
         beam::align(scene, &mut out);
     }
-    // Solver tolerance can leave a covertness constraint short by ~1e-8: lower p_a to the cap
-    // (restrictive; the true mAEE check that follows sees the cost).
-    for s in &mut out {
+    out
+}
+
+/// Where solver tolerance left a covertness constraint short (by ~1e-8), p_a drops to the
+/// cap (restrictive; the true mAEE check that follows sees the cost).
+pub fn clip_to_covert_cap(scene: &Scene, slots: &mut [Slot]) {
+    for s in slots {
         let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(scene, s.ue);
         if s.p_a > cap * s.p_j_hat {
-            s.p_a = super::capped_p_a(cap, s.p_j_hat);
+            s.p_a = super::capped_p_a(scene, cap, s.p_j_hat);
         }
     }
+}
+
+/// One step of the paper's (P4.2)/(P5.2) at the local point, powers fixed.
+fn paper_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), PlanError> {
+    let mut prog = Program::new();
+    let flight = flight(&mut prog, scene, slots, craft, trust_m);
+    let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
+    let n = slots.len();
+    let mut rate = Vec::with_capacity(n);
+    for (i, s) in slots.iter().enumerate() {
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), interior: i > 0 && i < n - 1, nats_to_mbps };
+        rate.push(match craft {
+            Craft::Ucj => ucj_link(scene, &mut prog, &at),
+            Craft::Uirs => uirs_link(scene, &mut prog, &at),
+        });
+    }
+    max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
+    let sol = prog.solve(&super::limits(scene)).map_err(|e| PlanError::Block { block: block(craft), slot: None, problem: e.to_string() })?;
+    let mut out = with_trajectory(scene, slots, craft, &flight, &sol);
+    clip_to_covert_cap(scene, &mut out);
     Ok((out, sol.stats()))
 }
 
@@ -292,7 +328,7 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
             // (p4_cond2): g_jm ≥ τ = p_a L² |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ).
             let tau = s.p_a * l2 * gains.cascaded[m] / (scene.epsilon * s.p_j_hat);
-            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - MARGIN);
+            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - scene.solver.linear_margin);
             prog.soc(d_max / LENGTH_M, offset_scaled(&q, &scene.ues[m]));
         }
     }
@@ -331,7 +367,7 @@ fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, 
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
             let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m]);
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a L² c_r / (ε p̂ g_jm)).
-            let rhs = (s.p_a * l2 * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + MARGIN;
+            let rhs = (s.p_a * l2 * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + scene.solver.linear_margin;
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
             prog.le(rhs, lhs);
         }
@@ -341,7 +377,7 @@ fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, 
 
 /// A lower bound d ≤ ‖q − c‖ (in 100 m) and ln d, through the first-order bound of the norm
 /// at the local point, ‖x‖ ≥ x_loᵀx/‖x_lo‖ (Cauchy–Schwarz, so restrictive).
-fn lower_distance(prog: &mut Program, q: &[Affine; 3], q_lo: &Vector3<f64>, c: &Vector3<f64>) -> (Var, Var) {
+pub fn lower_distance(prog: &mut Program, q: &[Affine; 3], q_lo: &Vector3<f64>, c: &Vector3<f64>) -> (Var, Var) {
     let dir = (q_lo - c) / (q_lo - c).norm();
     let lin = (0..3).fold(Affine::constant(0.0), |acc, i| acc + (q[i].clone() - c[i]) * dir[i]);
     let d = prog.var();
@@ -352,7 +388,7 @@ fn lower_distance(prog: &mut Program, q: &[Affine; 3], q_lo: &Vector3<f64>, c: &
 }
 
 /// (q − c)/100 m, coordinate by coordinate, for a norm constraint.
-fn offset_scaled(q: &[Affine; 3], c: &Vector3<f64>) -> Vec<Affine> {
+pub fn offset_scaled(q: &[Affine; 3], c: &Vector3<f64>) -> Vec<Affine> {
     (0..3).map(|i| (q[i].clone() - c[i]) * (1.0 / LENGTH_M)).collect()
 }
 

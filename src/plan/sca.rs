@@ -1,0 +1,171 @@
+//! The one acceptance rule and the one SCA loop of the planner.
+//!
+//! Every block's proposal, and every inner SCA step, is kept only if the true formulas say it
+//! is feasible and the true mAEE did not drop ([`accept`]). The trajectory blocks (Algorithms 2
+//! and 3, and the joint blocks) and the paper's power SCA (P2.2) all run [`run`]: one convex
+//! step at the local point, the acceptance rule, a trust region that grows on a kept step and
+//! shrinks on a rejected one, and a recorded reason for stopping.
+
+use serde::{Deserialize, Serialize};
+
+use super::conic::SolveStats;
+use super::{metrics, verify, Metrics, PlanError, Slot};
+use crate::scene::Scene;
+
+/// A proposal is kept only if the verifier's checks hold to this (relative; the verifier's own
+/// pass mark is 10⁻⁶, so kept plans pass it with room).
+pub const STEP_TOLERANCE: f64 = 1e-7;
+
+/// Why a block stopped (as argmin's `TerminationReason`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// The relative gain of a kept step fell to the block's tolerance (or a one-solve block
+    /// solved).
+    Converged,
+    /// The step cap was reached.
+    IterationCap,
+    /// Rejected steps shrank the trust region below its floor.
+    TrustCollapsed,
+    /// A step without a trust region was rejected: nothing smaller to try.
+    NoProgress,
+    /// The conic solver failed on a step (counted as a rejection where a trust region can
+    /// shrink).
+    SolverFailure,
+}
+
+/// What a block's solves cost and how it ended, for the history.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub solver_s: f64,
+    pub solves: usize,
+    pub ipm_iterations: u64,
+    /// Solves that reached only clarabel's reduced accuracy (every such point is still
+    /// checked with the true formulas before it is kept).
+    pub inexact: usize,
+    /// The SCA steps of an iterative block.
+    pub steps: Vec<InnerStep>,
+    pub termination: Termination,
+}
+
+impl Default for Outcome {
+    fn default() -> Outcome {
+        Outcome { solver_s: 0.0, solves: 0, ipm_iterations: 0, inexact: 0, steps: Vec::new(), termination: Termination::Converged }
+    }
+}
+
+impl Outcome {
+    /// Counts one conic solve.
+    pub fn count(&mut self, stats: &SolveStats) {
+        self.solves += 1;
+        self.solver_s += stats.solver_s;
+        self.ipm_iterations += stats.iterations as u64;
+        self.inexact += stats.almost as usize;
+    }
+}
+
+/// One SCA step of an iterative block.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct InnerStep {
+    /// Trust region of the step, m (0 for a block without one).
+    pub trust_m: f64,
+    /// The true mAEE after the step, if it was kept.
+    pub maee: Option<f64>,
+    pub accepted: bool,
+}
+
+/// The acceptance rule: the true metrics of `proposal` if every constraint holds to
+/// [`STEP_TOLERANCE`] and its true mAEE is at least `value`.
+pub fn accept(scene: &Scene, value: f64, proposal: &[Slot]) -> Option<Metrics> {
+    if verify::check_slots(scene, proposal).worst_relative() > STEP_TOLERANCE {
+        return None;
+    }
+    let m = metrics(scene, proposal);
+    (m.maee >= value).then_some(m)
+}
+
+/// Relative gain from `before` to `after`.
+pub fn relative_gain(before: f64, after: f64) -> f64 {
+    (after - before) / before.abs().max(f64::MIN_POSITIVE)
+}
+
+/// A trust region: its first, largest and smallest size and the factors on a kept and a
+/// rejected step.
+#[derive(Debug, Clone, Copy)]
+pub struct TrustRegion {
+    pub initial: f64,
+    pub max: f64,
+    pub min: f64,
+    pub grow: f64,
+    pub shrink: f64,
+}
+
+impl TrustRegion {
+    pub fn of(scene: &Scene) -> TrustRegion {
+        let s = &scene.solver;
+        TrustRegion { initial: s.trust_initial_m, max: s.trust_max_m, min: s.trust_min_m, grow: s.trust_grow, shrink: s.trust_shrink }
+    }
+}
+
+/// How an SCA loop runs.
+#[derive(Debug, Clone, Copy)]
+pub struct Loop {
+    /// Without one, the first rejected step ends the loop.
+    pub trust: Option<TrustRegion>,
+    /// Stop when a kept step gains less than this fraction.
+    pub tolerance: f64,
+    pub max_steps: usize,
+}
+
+/// SCA from `start`: `step(local point, trust)` proposes the next point from one convex
+/// program; kept points never lower the true mAEE. Returns the last kept point.
+pub fn run(
+    scene: &Scene,
+    start: &[Slot],
+    how: Loop,
+    mut step: impl FnMut(&[Slot], f64) -> Result<(Vec<Slot>, SolveStats), PlanError>,
+) -> (Vec<Slot>, Outcome) {
+    let mut current = start.to_vec();
+    let mut value = metrics(scene, &current).maee;
+    let mut trust = how.trust.map_or(0.0, |t| t.initial);
+    let mut outcome = Outcome { termination: Termination::IterationCap, ..Outcome::default() };
+    for _ in 0..how.max_steps {
+        let (kept, failed) = match step(&current, trust) {
+            Ok((candidate, stats)) => {
+                outcome.count(&stats);
+                (accept(scene, value, &candidate).map(|m| (candidate, m.maee)), false)
+            }
+            Err(_) => {
+                outcome.solves += 1;
+                (None, true)
+            }
+        };
+        outcome.steps.push(InnerStep { trust_m: trust, maee: kept.as_ref().map(|k| k.1), accepted: kept.is_some() });
+        match (kept, how.trust) {
+            (Some((candidate, v)), t) => {
+                let gain = relative_gain(value, v);
+                current = candidate;
+                value = v;
+                if let Some(t) = t {
+                    trust = (trust * t.grow).min(t.max);
+                }
+                if gain <= how.tolerance {
+                    outcome.termination = Termination::Converged;
+                    break;
+                }
+            }
+            (None, Some(t)) => {
+                trust *= t.shrink;
+                if trust < t.min {
+                    outcome.termination = if failed { Termination::SolverFailure } else { Termination::TrustCollapsed };
+                    break;
+                }
+            }
+            (None, None) => {
+                outcome.termination = if failed { Termination::SolverFailure } else { Termination::NoProgress };
+                break;
+            }
+        }
+    }
+    (current, outcome)
+}

@@ -1,0 +1,120 @@
+//! The planner's settings (`[solver]` in a scene): every tolerance, schedule and factor the
+//! planner uses, each with a named default. Plain data: nothing here knows the planner.
+
+use serde::{Deserialize, Serialize};
+
+/// Which formulation of sub-problem II the planner solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum PowerForm {
+    /// p_a = cap·p̂_j substituted: one concave program, one solve.
+    #[default]
+    Exact,
+    /// The paper's (P2.2) SCA.
+    Paper,
+}
+
+/// Which trajectory blocks the planner runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum BlockForm {
+    /// Each trajectory block also carries both log-powers, so a UAV may move where the covert
+    /// cap rises and take the power with it (beyond the paper).
+    #[default]
+    Joint,
+    /// The paper's (P4.2)/(P5.2) with the powers held fixed.
+    Paper,
+}
+
+/// Planner tolerances and limits, each with a named default.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSettings {
+    /// ε_o: stop the outer BSCA loop when mAEE grows by less than this fraction.
+    pub outer_tolerance: f64,
+    /// ε_r: stop Algorithm 3 (UIRS trajectory) at this relative change.
+    pub uirs_tolerance: f64,
+    /// ε_j: stop Algorithm 2 (UCJ trajectory) at this relative change.
+    pub ucj_tolerance: f64,
+    pub max_outer_iterations: usize,
+    /// SCA steps per trajectory block (and per paper-form power block), at most.
+    pub max_inner_iterations: usize,
+    /// Seed of the initial point's random schedule (E13).
+    pub seed: u64,
+    /// Sub-problem II: `"exact"` (one solve) or `"paper"` ((P2.2) SCA).
+    pub power_form: PowerForm,
+    /// Trajectory blocks: `"joint"` (with the log-powers) or `"paper"` ((P4.2)/(P5.2)).
+    pub blocks: BlockForm,
+    /// Initial points planned from, in parallel: the circles first, then tours.
+    pub starts: usize,
+    /// Trust region of the trajectory blocks on each coordinate, m: first, largest, smallest.
+    pub trust_initial_m: f64,
+    pub trust_max_m: f64,
+    pub trust_min_m: f64,
+    /// Factors applied to the trust region after a kept and after a rejected step.
+    pub trust_grow: f64,
+    pub trust_shrink: f64,
+    /// Trust region of the joint blocks on ln p_a and ln p̂_j at `trust_initial_m`; it scales
+    /// with the position trust region.
+    pub trust_log_power: f64,
+    /// Where the planner puts p_a at its covert cap, it stays this fraction below, so the
+    /// next block starts strictly inside and its conic program keeps an interior.
+    pub covert_slack: f64,
+    /// Relative margin by which the linearised covertness and safety constraints of the
+    /// trajectory blocks are tightened.
+    pub linear_margin: f64,
+    /// Scheduling (P1.1) penalty: μ₀, growth per step, binary tolerance, steps at most.
+    pub penalty_start: f64,
+    pub penalty_growth: f64,
+    pub binary_tolerance: f64,
+    pub max_penalty_steps: usize,
+    /// The paper-form power SCA stops at this relative gain.
+    pub paper_power_tolerance: f64,
+    /// clarabel: interior-point iterations at most, and its feasibility and gap tolerances.
+    pub clarabel_max_iter: u32,
+    pub clarabel_tol_feas: f64,
+    pub clarabel_tol_gap: f64,
+}
+
+impl SolverSettings {
+    pub const DEFAULT_OUTER_TOLERANCE: f64 = 0.1;
+    pub const DEFAULT_INNER_TOLERANCE: f64 = 1e-3;
+    pub const DEFAULT_MAX_OUTER_ITERATIONS: usize = 20;
+    pub const DEFAULT_MAX_INNER_ITERATIONS: usize = 30;
+    pub const DEFAULT_STARTS: usize = 6;
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            outer_tolerance: Self::DEFAULT_OUTER_TOLERANCE,
+            uirs_tolerance: Self::DEFAULT_INNER_TOLERANCE,
+            ucj_tolerance: Self::DEFAULT_INNER_TOLERANCE,
+            max_outer_iterations: Self::DEFAULT_MAX_OUTER_ITERATIONS,
+            max_inner_iterations: Self::DEFAULT_MAX_INNER_ITERATIONS,
+            seed: 1,
+            power_form: PowerForm::Exact,
+            blocks: BlockForm::Joint,
+            starts: Self::DEFAULT_STARTS,
+            trust_initial_m: 40.0,
+            trust_max_m: 120.0,
+            trust_min_m: 0.05,
+            trust_grow: 1.5,
+            trust_shrink: 0.5,
+            trust_log_power: 1.0,
+            covert_slack: 1e-4,
+            linear_margin: 1e-6,
+            penalty_start: 1e-2,
+            penalty_growth: 3.0,
+            binary_tolerance: 1e-6,
+            max_penalty_steps: 25,
+            paper_power_tolerance: 1e-6,
+            clarabel_max_iter: 200,
+            clarabel_tol_feas: 1e-8,
+            clarabel_tol_gap: 1e-8,
+        }
+    }
+}
+
+/// Most starts a scene may ask for (each is a whole BSCA run).
+pub const MAX_STARTS: usize = 64;

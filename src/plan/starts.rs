@@ -1,0 +1,286 @@
+//! Initial points for the multi-start planner: the paper's circles (IFTR) first, then tours.
+//!
+//! In the covert regime Bob's SINR is ≈ 2ε·Γ with Γ a ratio of path gains (UIRS near Bob and
+//! far from the binding Willie, UCJ nearer that Willie than Bob), so geometry is the lever. A
+//! tour flies both UAVs, phase by phase, toward each UE's best static UIRS and UCJ positions
+//! (found by a grid search over the zone), as one convex tracking program per UAV with the
+//! exact flight constraints (C1/C2 with E1, a_max, v_max, start = end), and serves that UE in
+//! its phase. Starts differ in phase order (either way round the AP), phase lengths (equal, or
+//! ∝ 1/R_k* so that weak UEs get more time) and an energy weight.
+
+use nalgebra::{Vector2, Vector3};
+
+use super::conic::{Affine, Program};
+use super::trajectory;
+use super::{beam, init, verify, PlanError, Slot};
+use crate::links::SlotGains;
+use crate::scene::{Craft, Scene};
+use crate::summary::initial_powers;
+
+/// One initial point, or why it could not be made.
+pub struct Start {
+    pub label: String,
+    pub slots: Result<Vec<Slot>, PlanError>,
+}
+
+/// `count` starts: the circles (or the flyable lap or hover of [`init`]), then tours.
+pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanError> {
+    let mut out = Vec::with_capacity(count);
+    let first = init::initial_point(scene);
+    let (label, first) = match first {
+        Ok((label, slots)) => (label.to_string(), Ok(slots)),
+        Err(e) => ("circles".to_string(), Err(e)),
+    };
+    let base = first.as_ref().ok().cloned();
+    out.push(Start { label, slots: first });
+    if count > 1 && scene.ues.len() > 1 {
+        let best = best_positions(scene);
+        for variant in 0..count - 1 {
+            let tour = Tour::variant(scene, &best, variant);
+            let slots = match &base {
+                Some(b) => tour.fly(scene, b),
+                None => tour.fly(scene, &hover_slots(scene)),
+            };
+            out.push(Start { label: tour.label(), slots });
+        }
+    }
+    Ok(out)
+}
+
+/// Both UAVs hovering, as the local point of the first tracking program.
+fn hover_slots(scene: &Scene) -> Vec<Slot> {
+    let (q_r, v_r) = init::hover(scene, &scene.uirs);
+    let (q_j, v_j) = init::hover(scene, &scene.ucj);
+    (0..scene.slots)
+        .map(|i| Slot { ue: 0, p_a: 0.0, p_j_hat: 0.0, q_r: q_r[i].into(), v_r: v_r[i].into(), q_j: q_j[i].into(), v_j: v_j[i].into(), irs_phases: Vec::new() })
+        .collect()
+}
+
+/// A UE's best static positions and Bob's SINR there at the covert cap.
+#[derive(Debug, Clone, Copy)]
+pub struct Best {
+    pub q_r: Vector3<f64>,
+    pub q_j: Vector3<f64>,
+    pub sinr: f64,
+}
+
+/// Bob k's SINR with the UAVs at (q_r, q_j), p̂_j at its typical value and p_a at the covert
+/// cap (within its own limit): ≈ 2ε·Γ where jamming dominates the noise.
+fn sinr_at_cap(scene: &Scene, k: usize, q_r: &Vector3<f64>, q_j: &Vector3<f64>, p_j: f64) -> f64 {
+    let prop = &scene.radio.propagation;
+    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+    let cascaded: Vec<f64> = scene.ues.iter().map(|u| prop.cascaded_gain_via(&scene.ap, q_r, u)).collect();
+    let jam: Vec<f64> = scene.ues.iter().map(|u| prop.direct_gain_between(q_j, u)).collect();
+    sinr_from(scene, k, &cascaded, &jam, l2, p_j)
+}
+
+fn sinr_from(scene: &Scene, k: usize, cascaded: &[f64], jam: &[f64], l2: f64, p_j: f64) -> f64 {
+    let cap = (0..cascaded.len()).filter(|&m| m != k).map(|m| scene.epsilon * jam[m] / (l2 * cascaded[m])).fold(f64::INFINITY, f64::min);
+    let p_a = (cap * p_j).min(scene.power.p_a_max_w);
+    p_a * l2 * cascaded[k] / (0.5 * p_j * jam[k] + scene.radio.noise_w)
+}
+
+/// Points of the zone on a square grid of `step_m`, at altitude `z`.
+fn grid(scene: &Scene, z: f64, step_m: f64) -> Vec<Vector3<f64>> {
+    let r = scene.zone_radius_m;
+    let count = (r / step_m).floor() as i64;
+    let mut out = Vec::new();
+    for i in -count..=count {
+        for j in -count..=count {
+            let p = Vector2::new(i as f64 * step_m, j as f64 * step_m);
+            if p.norm() <= r * (1.0 - 1e-9) {
+                out.push(Vector3::new(scene.ap.x + p.x, scene.ap.y + p.y, z));
+            }
+        }
+    }
+    out
+}
+
+/// Each UE's best static (q_r, q_j): a coarse grid over the zone for both, then finer grids
+/// about the best pair, one UAV at a time; the two stay at least 2·D_s apart.
+pub fn best_positions(scene: &Scene) -> Vec<Best> {
+    let prop = &scene.radio.propagation;
+    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+    let (_, p_j) = initial_powers(scene);
+    let k = scene.ues.len();
+    let apart = 2.0 * scene.safety_distance_m;
+    let coarse = (scene.zone_radius_m / 20.0).max(1.0);
+    let gr = grid(scene, scene.uirs.start.z, coarse);
+    let gj = grid(scene, scene.ucj.start.z, coarse);
+    let cascaded: Vec<Vec<f64>> = gr.iter().map(|q| scene.ues.iter().map(|u| prop.cascaded_gain_via(&scene.ap, q, u)).collect()).collect();
+    let jam: Vec<Vec<f64>> = gj.iter().map(|q| scene.ues.iter().map(|u| prop.direct_gain_between(q, u)).collect()).collect();
+    (0..k)
+        .map(|b| {
+            let mut best = (0usize, 0usize, f64::NEG_INFINITY);
+            for (i, c) in cascaded.iter().enumerate() {
+                for (j, g) in jam.iter().enumerate() {
+                    if (gr[i] - gj[j]).norm() < apart {
+                        continue;
+                    }
+                    let s = sinr_from(scene, b, c, g, l2, p_j);
+                    if s > best.2 {
+                        best = (i, j, s);
+                    }
+                }
+            }
+            let (mut q_r, mut q_j, mut sinr) = (gr[best.0], gj[best.1], best.2);
+            // Refine one UAV at a time on grids about the current best.
+            for scale in [coarse / 4.0, coarse / 16.0] {
+                for craft in [Craft::Uirs, Craft::Ucj, Craft::Uirs, Craft::Ucj] {
+                    let centre = if craft == Craft::Uirs { q_r } else { q_j };
+                    for di in -4..=4 {
+                        for dj in -4..=4 {
+                            let c = centre + Vector3::new(di as f64 * scale, dj as f64 * scale, 0.0);
+                            if scene.horizontal_distance_from_ap(&c) > scene.zone_radius_m * (1.0 - 1e-9) {
+                                continue;
+                            }
+                            let (r, j) = if craft == Craft::Uirs { (c, q_j) } else { (q_r, c) };
+                            if (r - j).norm() < apart {
+                                continue;
+                            }
+                            let s = sinr_at_cap(scene, b, &r, &j, p_j);
+                            if s > sinr {
+                                (q_r, q_j, sinr) = (r, j, s);
+                            }
+                        }
+                    }
+                }
+            }
+            Best { q_r, q_j, sinr }
+        })
+        .collect()
+}
+
+/// A tour: the order of the UEs, each phase's length in slots, and the energy weight.
+pub struct Tour {
+    order: Vec<usize>,
+    lengths: Vec<usize>,
+    targets: Vec<Best>,
+    /// Weight of both UAVs' propulsion (per 100 W) against the tracking distance (per 100 m).
+    energy_weight: f64,
+    name: String,
+}
+
+impl Tour {
+    /// The `variant`-th tour: direction (counter-clockwise first), then phase lengths (equal,
+    /// ∝ 1/R_k*), then the energy weight (none, some), then which UE comes first.
+    pub fn variant(scene: &Scene, best: &[Best], variant: usize) -> Tour {
+        let k = scene.ues.len();
+        let angle = |p: &Vector3<f64>| (p.y - scene.ap.y).atan2(p.x - scene.ap.x);
+        // UEs by angle about the AP, beginning with the one nearest the UIRS start's angle.
+        let a0 = angle(&scene.uirs.start);
+        let mut order: Vec<usize> = (0..k).collect();
+        let rel = |b: usize| (angle(&scene.ues[b]) - a0).rem_euclid(2.0 * std::f64::consts::PI);
+        order.sort_by(|&x, &y| rel(x).total_cmp(&rel(y)));
+        let clockwise = variant % 2 == 1;
+        if clockwise {
+            order[1..].reverse();
+        }
+        order.rotate_left((variant / 8) % k);
+        let inverse_rate = (variant / 2) % 2 == 1;
+        let energy_weight = if (variant / 4) % 2 == 1 { 0.5 } else { 0.0 };
+        let weights: Vec<f64> = order
+            .iter()
+            .map(|&b| if inverse_rate { 1.0 / best[b].sinr.max(1e-12).ln_1p() } else { 1.0 })
+            .collect();
+        let total: f64 = weights.iter().sum();
+        let n = scene.slots;
+        let mut lengths: Vec<usize> = weights.iter().map(|w| ((w / total) * n as f64).floor().max(1.0) as usize).collect();
+        let assigned: usize = lengths.iter().sum();
+        // Hand out what rounding left, first phase first; a phase never shrinks below one slot.
+        let mut i = 0;
+        let mut rest = n as i64 - assigned as i64;
+        while rest != 0 {
+            let at = i % k;
+            if rest > 0 {
+                lengths[at] += 1;
+                rest -= 1;
+            } else if lengths[at] > 1 {
+                lengths[at] -= 1;
+                rest += 1;
+            }
+            i += 1;
+        }
+        let name = format!(
+            "tour {} {}{}",
+            order.iter().map(|b| b.to_string()).collect::<Vec<_>>().join("-"),
+            if inverse_rate { "lengths ∝ 1/R*" } else { "equal lengths" },
+            if energy_weight > 0.0 { ", energy-weighted" } else { "" }
+        );
+        Tour { order, lengths, targets: best.to_vec(), energy_weight, name }
+    }
+
+    pub fn label(&self) -> String {
+        self.name.clone()
+    }
+
+    /// The UE of each slot.
+    fn schedule(&self) -> Vec<usize> {
+        self.order.iter().zip(&self.lengths).flat_map(|(&b, &len)| std::iter::repeat_n(b, len)).collect()
+    }
+
+    /// Flies the tour from the local point `base` (whose trajectories linearise the
+    /// propulsion) and gives it IFTR's powers, capped where covertness needs it.
+    pub fn fly(&self, scene: &Scene, base: &[Slot]) -> Result<Vec<Slot>, PlanError> {
+        let ues = self.schedule();
+        let mut slots = base.to_vec();
+        for (s, &b) in slots.iter_mut().zip(&ues) {
+            s.ue = b;
+        }
+        // Each UAV tracks its targets on its own; then C3, linearised at the tracks, is
+        // imposed on the UCJ until it holds at every instant and midpoint.
+        for craft in [Craft::Uirs, Craft::Ucj] {
+            slots = self.track(scene, &slots, craft, false)?;
+        }
+        for _ in 0..4 {
+            if separated(scene, &slots) {
+                break;
+            }
+            slots = self.track(scene, &slots, Craft::Ucj, true)?;
+        }
+        let (p_a0, p_j0) = initial_powers(scene);
+        for s in &mut slots {
+            let cap = SlotGains::aligned(scene, &s.q_r(), &s.q_j(), s.ue).covert_cap(scene, s.ue);
+            s.p_j_hat = p_j0;
+            s.p_a = p_a0.min(super::capped_p_a(scene, cap, p_j0));
+        }
+        beam::align(scene, &mut slots);
+        let check = verify::check_slots(scene, &slots);
+        let failure = check.failures().next().map(|c| format!("{} breaks `{}` (slot {})", self.name, c.name, c.slot.map_or("-".into(), |s| s.to_string())));
+        match failure {
+            None => Ok(slots),
+            Some(why) => Err(PlanError::Infeasible(why)),
+        }
+    }
+
+    /// One tracking program for `craft`: minimise Σ‖q[n] − target[n]‖ (+ the energy weight
+    /// times the propulsion power) under the exact flight constraints.
+    fn track(&self, scene: &Scene, slots: &[Slot], craft: Craft, with_safety: bool) -> Result<Vec<Slot>, PlanError> {
+        let mut prog = Program::new();
+        // A trust region as large as the zone leaves the positions free.
+        let flight = trajectory::flight_with(&mut prog, scene, slots, craft, 4.0 * scene.zone_radius_m, with_safety);
+        let mut cost = Affine::constant(0.0);
+        for (i, s) in slots.iter().enumerate() {
+            let b = s.ue;
+            let target = if craft == Craft::Uirs { self.targets[b].q_r } else { self.targets[b].q_j };
+            let r = prog.var();
+            prog.soc(r, trajectory::offset_scaled(&flight.q(i), &target));
+            cost = cost + r + flight.g[i].clone() * self.energy_weight;
+        }
+        prog.maximize(-cost);
+        let sol = prog
+            .solve(&super::limits(scene))
+            .map_err(|e| PlanError::Infeasible(format!("{}: the tracking program failed: {e}", self.name)))?;
+        Ok(trajectory::with_trajectory(scene, slots, craft, &flight, &sol))
+    }
+}
+
+/// C3 with room at every instant and slot midpoint (the trajectory blocks keep the same).
+fn separated(scene: &Scene, slots: &[Slot]) -> bool {
+    let need = scene.safety_distance_m * 1.05 + (scene.uirs.a_max_mps2 + scene.ucj.a_max_mps2) * scene.slot_s * scene.slot_s;
+    slots.windows(2).all(|w| {
+        let d0 = w[0].q_r() - w[0].q_j();
+        let d1 = w[1].q_r() - w[1].q_j();
+        d0.norm() >= need && ((d0 + d1) * 0.5).norm() >= need
+    })
+}
