@@ -639,7 +639,7 @@ impl Validator<'_> {
             return Err(self.err("solver.trust_shrink", format!("must lie in (0, 1), got {}", s.trust_shrink)));
         }
         self.positive("solver.trust_log_power", s.trust_log_power)?;
-        for (field, v) in [("solver.covert_slack", s.covert_slack), ("solver.linear_margin", s.linear_margin)] {
+        for (field, v) in [("solver.covert_slack", s.covert_slack), ("solver.linear_margin", s.linear_margin), ("solver.kinematic_margin", s.kinematic_margin)] {
             if !(v > 0.0 && v < 0.1) {
                 return Err(self.err(field, format!("must lie in (0, 0.1), got {v}")));
             }

@@ -162,14 +162,18 @@ fn starving_initial_point_still_gives_a_positive_verified_plan() {
     }
 }
 
+/// Once a clear error ("the initial circles … break C1 UIRS speed"); now the initial point
+/// flies the largest lap the limits allow, so a scene with a feasible plan always plans.
 #[test]
-fn unflyable_initial_circle_is_a_clear_error() {
-    // One lap of a 15 m circle in 1 s needs 94 m/s.
+fn unflyable_initial_circle_flies_a_smaller_lap() {
+    // One lap of the paper's 100 m circle in 1 s would need 700 m/s.
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper.toml")).unwrap();
     let text = text.replace("duration_s = 30.0", "duration_s = 1.0");
     let scene = Scene::from_toml_str(&text, Path::new("fast.toml")).unwrap();
-    let err = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap_err().to_string();
-    assert!(err.contains("initial circles") && err.contains("speed"), "{err}");
+    let (label, slots) = init::initial_point(&scene).unwrap();
+    assert_feasible(&scene, &slots, label);
+    let p = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    assert!(verify::verify(&scene, &p).passed);
 }
 
 #[test]

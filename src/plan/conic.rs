@@ -153,6 +153,8 @@ pub struct Solution {
     pub x: Vec<f64>,
     /// Whether clarabel reached only its reduced accuracy.
     pub almost: bool,
+    /// The maximised objective's value (without the ignored constant).
+    pub objective: f64,
     pub iterations: u32,
     pub rows: usize,
     pub cones: usize,
@@ -171,6 +173,8 @@ pub struct SolveStats {
     pub solver_s: f64,
     pub wall_s: f64,
     pub almost: bool,
+    /// The maximised objective's value (without the ignored constant).
+    pub objective: f64,
 }
 
 impl Solution {
@@ -183,6 +187,7 @@ impl Solution {
             solver_s: self.solver_s,
             wall_s: self.wall_s,
             almost: self.almost,
+            objective: self.objective,
         }
     }
 
@@ -327,6 +332,7 @@ impl Program {
         Ok(Solution {
             x: solver.solution.x.clone(),
             almost,
+            objective: -solver.solution.obj_val,
             iterations: solver.solution.iterations,
             rows: m,
             cones: cones.len(),

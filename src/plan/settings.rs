@@ -63,6 +63,9 @@ pub struct SolverSettings {
     /// Relative margin by which the linearised covertness and safety constraints of the
     /// trajectory blocks are tightened.
     pub linear_margin: f64,
+    /// Relative margin by which the trajectory programs tighten v_max and a_max, so that
+    /// velocities recomputed from solved positions keep within the limits.
+    pub kinematic_margin: f64,
     /// Scheduling (P1.1) penalty: μ₀, growth per step, binary tolerance, steps at most.
     pub penalty_start: f64,
     pub penalty_growth: f64,
@@ -81,7 +84,7 @@ impl SolverSettings {
     pub const DEFAULT_INNER_TOLERANCE: f64 = 1e-3;
     pub const DEFAULT_MAX_OUTER_ITERATIONS: usize = 20;
     pub const DEFAULT_MAX_INNER_ITERATIONS: usize = 30;
-    pub const DEFAULT_STARTS: usize = 6;
+    pub const DEFAULT_STARTS: usize = 4;
 }
 
 impl Default for SolverSettings {
@@ -104,14 +107,15 @@ impl Default for SolverSettings {
             trust_log_power: 1.0,
             covert_slack: 1e-4,
             linear_margin: 1e-6,
+            kinematic_margin: 1e-4,
             penalty_start: 1e-2,
             penalty_growth: 3.0,
             binary_tolerance: 1e-6,
             max_penalty_steps: 25,
             paper_power_tolerance: 1e-6,
             clarabel_max_iter: 200,
-            clarabel_tol_feas: 1e-8,
-            clarabel_tol_gap: 1e-8,
+            clarabel_tol_feas: 1e-6,
+            clarabel_tol_gap: 1e-6,
         }
     }
 }

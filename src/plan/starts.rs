@@ -9,6 +9,7 @@
 //! ∝ 1/R_k* so that weak UEs get more time) and an energy weight.
 
 use nalgebra::{Vector2, Vector3};
+use rayon::prelude::*;
 
 use super::conic::{Affine, Program};
 use super::trajectory;
@@ -31,18 +32,20 @@ pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanErr
         Ok((label, slots)) => (label.to_string(), Ok(slots)),
         Err(e) => ("circles".to_string(), Err(e)),
     };
-    let base = first.as_ref().ok().cloned();
     out.push(Start { label, slots: first });
     if count > 1 && scene.ues.len() > 1 {
+        // Tours whose tracks cannot be kept D_s apart are skipped: twice as many candidates
+        // are made (in parallel), the first that fly are kept, in variant order.
         let best = best_positions(scene);
-        for variant in 0..count - 1 {
-            let tour = Tour::variant(scene, &best, variant);
-            let slots = match &base {
-                Some(b) => tour.fly(scene, b),
-                None => tour.fly(scene, &hover_slots(scene)),
-            };
-            out.push(Start { label: tour.label(), slots });
-        }
+        let candidates: Vec<Start> = (0..2 * (count - 1))
+            .into_par_iter()
+            .map(|variant| {
+                let tour = Tour::variant(scene, &best, variant);
+                Start { label: tour.label(), slots: tour.fly(scene, &hover_slots(scene)) }
+            })
+            .collect();
+        let (good, bad): (Vec<Start>, Vec<Start>) = candidates.into_iter().partition(|s| s.slots.is_ok());
+        out.extend(good.into_iter().chain(bad).take(count - 1));
     }
     Ok(out)
 }
@@ -151,6 +154,26 @@ pub fn best_positions(scene: &Scene) -> Vec<Best> {
         .collect()
 }
 
+/// One UCJ position for the whole mission: the grid point that maximises the worst UE's SINR
+/// with the UIRS at that UE's best position (it saves the UCJ the longest legs of a tour).
+pub fn central_jammer(scene: &Scene, best: &[Best]) -> Vector3<f64> {
+    let (_, p_j) = initial_powers(scene);
+    let apart = 2.0 * scene.safety_distance_m;
+    let step = (scene.zone_radius_m / 40.0).max(1.0);
+    grid(scene, scene.ucj.start.z, step)
+        .into_iter()
+        .map(|q| {
+            let worst = best
+                .iter()
+                .enumerate()
+                .map(|(k, b)| if (b.q_r - q).norm() < apart { 0.0 } else { sinr_at_cap(scene, k, &b.q_r, &q, p_j) })
+                .fold(f64::INFINITY, f64::min);
+            (q, worst)
+        })
+        .fold((scene.ucj.start, f64::NEG_INFINITY), |acc, x| if x.1 > acc.1 { x } else { acc })
+        .0
+}
+
 /// A tour: the order of the UEs, each phase's length in slots, and the energy weight.
 pub struct Tour {
     order: Vec<usize>,
@@ -176,9 +199,11 @@ impl Tour {
         if clockwise {
             order[1..].reverse();
         }
-        order.rotate_left((variant / 8) % k);
-        let inverse_rate = (variant / 2) % 2 == 1;
-        let energy_weight = if (variant / 4) % 2 == 1 { 0.5 } else { 0.0 };
+        order.rotate_left((variant / 16) % k);
+        let central = (variant / 2) % 2 == 1;
+        // Some weight always: it bounds the propulsion epigraph's variables.
+        let energy_weight = if (variant / 4) % 2 == 1 { 0.05 } else { 0.5 };
+        let inverse_rate = (variant / 8) % 2 == 1;
         let weights: Vec<f64> = order
             .iter()
             .map(|&b| if inverse_rate { 1.0 / best[b].sinr.max(1e-12).ln_1p() } else { 1.0 })
@@ -202,12 +227,20 @@ impl Tour {
             i += 1;
         }
         let name = format!(
-            "tour {} {}{}",
+            "tour {} {}{}{}",
             order.iter().map(|b| b.to_string()).collect::<Vec<_>>().join("-"),
             if inverse_rate { "lengths ∝ 1/R*" } else { "equal lengths" },
-            if energy_weight > 0.0 { ", energy-weighted" } else { "" }
+            if central { ", central UCJ" } else { "" },
+            if energy_weight > 0.1 { ", energy-weighted" } else { "" }
         );
-        Tour { order, lengths, targets: best.to_vec(), energy_weight, name }
+        let mut targets = best.to_vec();
+        if central {
+            let q_j = central_jammer(scene, best);
+            for t in &mut targets {
+                t.q_j = q_j;
+            }
+        }
+        Tour { order, lengths, targets, energy_weight, name }
     }
 
     pub fn label(&self) -> String {
@@ -219,8 +252,9 @@ impl Tour {
         self.order.iter().zip(&self.lengths).flat_map(|(&b, &len)| std::iter::repeat_n(b, len)).collect()
     }
 
-    /// Flies the tour from the local point `base` (whose trajectories linearise the
-    /// propulsion) and gives it IFTR's powers, capped where covertness needs it.
+    /// Flies the tour from the local point `base` (whose velocities linearise the induced
+    /// power: hovering keeps that bound valid at every speed) and gives it IFTR's powers,
+    /// capped where covertness needs it.
     pub fn fly(&self, scene: &Scene, base: &[Slot]) -> Result<Vec<Slot>, PlanError> {
         let ues = self.schedule();
         let mut slots = base.to_vec();
@@ -236,7 +270,11 @@ impl Tour {
             if separated(scene, &slots) {
                 break;
             }
-            slots = self.track(scene, &slots, Craft::Ucj, true)?;
+            // The UCJ gives way; where it cannot (near its pinned ends), the UIRS does.
+            slots = match self.track(scene, &apart(scene, &slots, Craft::Ucj), Craft::Ucj, true) {
+                Ok(s) => s,
+                Err(_) => self.track(scene, &apart(scene, &slots, Craft::Uirs), Craft::Uirs, true)?,
+            };
         }
         let (p_a0, p_j0) = initial_powers(scene);
         for s in &mut slots {
@@ -270,7 +308,7 @@ impl Tour {
         prog.maximize(-cost);
         let sol = prog
             .solve(&super::limits(scene))
-            .map_err(|e| PlanError::Infeasible(format!("{}: the tracking program failed: {e}", self.name)))?;
+            .map_err(|e| PlanError::Infeasible(format!("{}: the {} tracking program failed: {e}", self.name, craft.name())))?;
         Ok(trajectory::with_trajectory(scene, slots, craft, &flight, &sol))
     }
 }
@@ -283,4 +321,26 @@ fn separated(scene: &Scene, slots: &[Slot]) -> bool {
         let d1 = w[1].q_r() - w[1].q_j();
         d0.norm() >= need && ((d0 + d1) * 0.5).norm() >= need
     })
+}
+
+/// The local point of a C3 pass for `craft`: hovering (so the induced-power bound holds at
+/// any speed), and pushed 1.5·D_s away from the other UAV where the tracks come closer, so
+/// that C3's linearisation is a half-plane beside the other UAV rather than an empty one.
+fn apart(scene: &Scene, slots: &[Slot], craft: Craft) -> Vec<Slot> {
+    let want = 1.5 * scene.safety_distance_m;
+    let mut out = slots.to_vec();
+    for s in &mut out {
+        let (me, other) = (s.position(craft), s.position(craft.other()));
+        let d = (me - other).xy();
+        let dir = if d.norm() > 1e-6 {
+            d / d.norm()
+        } else {
+            // Coincident: step aside, perpendicular to the other's velocity (or along x).
+            let v = s.velocity(craft.other()).xy();
+            if v.norm() > 1e-9 { Vector2::new(-v.y, v.x) / v.norm() } else { Vector2::new(1.0, 0.0) }
+        };
+        let q = if d.norm() < want { Vector3::new(other.x + dir.x * want, other.y + dir.y * want, me.z) } else { me };
+        s.set_state(craft, q, Vector3::zeros());
+    }
+    out
 }

@@ -107,13 +107,15 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Cra
         prog.eq(p[i][1] - uav.start.y / LENGTH_M);
     }
     let step = SPEED_MPS * dt / LENGTH_M;
+    let kinematic = scene.solver.kinematic_margin;
     for i in 0..n - 1 {
         for c in 0..2 {
             // C1: q[n+1] = q[n] + v[n] δt.
             prog.eq(p[i + 1][c] - p[i][c] - w[i][c] * step);
         }
-        // C1 with E1: ‖v[n+1] − v[n]‖ ≤ a_max δt.
-        prog.soc(uav.a_max_mps2 * dt / SPEED_MPS, vec![w[i + 1][0] - w[i][0], w[i + 1][1] - w[i][1]]);
+        // C1 with E1: ‖v[n+1] − v[n]‖ ≤ a_max δt, with room for the solver's residuals,
+        // which the velocities from C1 amplify by 1/δt.
+        prog.soc(uav.a_max_mps2 * dt / SPEED_MPS * (1.0 - kinematic), vec![w[i + 1][0] - w[i][0], w[i + 1][1] - w[i][1]]);
     }
     for i in 1..n - 1 {
         // Zone: ‖q[n] − q_a‖ (horizontal) ≤ R_o.
@@ -178,7 +180,7 @@ fn propulsion(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, w
         let h = prog.var(); // ≥ σ³
         let t = prog.var(); // ≥ induced factor t(v)
         prog.soc(sigma, vec![w[i][0].into(), w[i][1].into()]);
-        prog.le(sigma, uav.v_max_mps / SPEED_MPS);
+        prog.le(sigma, uav.v_max_mps / SPEED_MPS * (1.0 - scene.solver.kinematic_margin));
         prog.rotated_soc(e, 1.0, vec![sigma.into()]);
         prog.pow_cone(h, 1.0, sigma, 1.0 / 3.0);
         // (p41_cst3_cvx)/(P52_cond2) with E4: 2t t_lo − t_lo² + 2c2(2v_loᵀv − ‖v_lo‖²) ≥ 1/t².

@@ -1,0 +1,164 @@
+//! The joint trajectory–power blocks and the multi-start planner: every bound is restrictive
+//! and tight at the local point, checked numerically; a scene whose paper circle cannot be
+//! flown still plans; the plan does not depend on the thread count.
+
+mod common;
+
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use common::{root, small_scene, small_scene_text};
+use covert_twin::plan::joint::{sigmoid, softplus, PathExponent};
+use covert_twin::plan::{self, init, joint, metrics, starts, verify, BlockForm, Scheme, Slot};
+use covert_twin::scene::Craft;
+use covert_twin::Scene;
+
+fn assert_feasible(scene: &Scene, slots: &[Slot], what: &str) {
+    for c in verify::check_slots(scene, slots).failures() {
+        panic!("{what}: {} violated by {:.3e} at slot {:?}", c.name, c.worst_relative, c.slot);
+    }
+}
+
+#[test]
+fn path_exponent_tangent_bounds_phi_from_above() {
+    let scene = small_scene(0.01);
+    let phi = PathExponent::of(&scene);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for _ in 0..10_000 {
+        let d0 = rng.random_range(1.0..600.0);
+        let d = rng.random_range(0.5..1200.0);
+        let tangent = phi.tangent(d0, d / 100.0).value(&[]);
+        assert!(phi.value(d) <= tangent + 1e-12 * tangent.abs(), "φ({d}) above its tangent at {d0}");
+        let at = phi.tangent(d0, d0 / 100.0).value(&[]);
+        assert!((at - phi.value(d0)).abs() <= 1e-12 * at.abs().max(1.0), "tangent not tight at {d0}");
+    }
+}
+
+#[test]
+fn softplus_tangent_is_a_global_lower_bound() {
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    for _ in 0..10_000 {
+        let s0: f64 = rng.random_range(-40.0..40.0);
+        let s: f64 = rng.random_range(-60.0..60.0);
+        let lin = softplus(s0) + sigmoid(s0) * (s - s0);
+        assert!(lin <= softplus(s) + 1e-12 * softplus(s).max(1.0), "tangent at {s0} above ln(1+e^s) at {s}");
+        // ln(1 + e^s) ≥ max(0, s), and the derivative is the logistic function.
+        assert!(softplus(s0) >= s0.max(0.0) && softplus(s0) <= s0.max(0.0) + std::f64::consts::LN_2 + 1e-15);
+        let h = 1e-6;
+        let numeric = (softplus(s0 + h) - softplus(s0 - h)) / (2.0 * h);
+        assert!((numeric - sigmoid(s0)).abs() <= 1e-6, "σ({s0}) = {} vs {numeric}", sigmoid(s0));
+    }
+}
+
+/// A random local point: the IFTR circles with every interior slot nudged and the powers
+/// scaled, kept only where it stays feasible.
+fn perturbed_start(scene: &Scene, seed: u64) -> Vec<Slot> {
+    let base = init::initial_slots(scene).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let scale: f64 = rng.random_range(0.3..1.0);
+    let mut slots = base.clone();
+    for s in &mut slots {
+        s.p_a *= scale;
+        s.p_j_hat *= rng.random_range(0.8..1.0);
+    }
+    // Keep powers covert (lowering p_a is restrictive).
+    covert_twin::plan::trajectory::clip_to_covert_cap(scene, &mut slots);
+    assert_feasible(scene, &slots, "perturbed start");
+    slots
+}
+
+/// Every joint step is feasible for the true constraints, its true mAEE is at least the value
+/// the convex program promised (all bounds restrictive), and with a vanishing trust region the
+/// promise equals the local point's true mAEE (all bounds tight there).
+#[test]
+fn joint_steps_are_restrictive_and_tight() {
+    let scene = small_scene(0.01);
+    for seed in 0..3 {
+        let start = perturbed_start(&scene, seed);
+        let here = metrics(&scene, &start).maee;
+        for craft in [Craft::Uirs, Craft::Ucj] {
+            for trust in [40.0, 5.0] {
+                let (next, stats) = joint::step(&scene, &start, craft, trust).unwrap();
+                assert_feasible(&scene, &next, "joint step");
+                let promised = stats.objective * 1e4; // Mb/s per 100 W → bits/J
+                let truth = metrics(&scene, &next).maee;
+                assert!(truth >= promised * (1.0 - 1e-6), "{craft:?} seed {seed}: true {truth} below promised {promised}");
+                assert!(promised >= here * (1.0 - 1e-6), "{craft:?} seed {seed}: the local point is not feasible for the step ({promised} < {here})");
+            }
+            let (_, stats) = joint::step(&scene, &start, craft, 1e-4).unwrap();
+            let promised = stats.objective * 1e4;
+            assert!((promised - here).abs() <= 1e-3 * here, "{craft:?} seed {seed}: not tight: {promised} vs {here}");
+        }
+    }
+}
+
+#[test]
+fn joint_blocks_beat_the_paper_blocks_on_the_small_scene() {
+    let mut scene = small_scene(0.01);
+    scene.solver.starts = 1;
+    scene.solver.blocks = BlockForm::Paper;
+    let paper = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    scene.solver.blocks = BlockForm::Joint;
+    let joint = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    assert!(verify::verify(&scene, &joint).passed);
+    assert!(joint.metrics.maee >= paper.metrics.maee, "joint {} < paper {}", joint.metrics.maee, paper.metrics.maee);
+}
+
+/// The example: T = 20 s, v_max = 20 m/s, the UIRS 72 m from the AP. One lap of the
+/// paper's circle needs 22.7 m/s; the planner flies a smaller lap instead.
+#[test]
+fn a_scene_whose_circle_is_unflyable_plans() {
+    let text = std::fs::read_to_string(root().join("scenes/paper.toml"))
+        .unwrap()
+        .replace("duration_s = 30.0", "duration_s = 20.0")
+        .replace("v_max_mps = 25.0", "v_max_mps = 20.0")
+        .replace("start_m = [100.0, 0.0, 50.0]", "start_m = [72.0, 0.0, 50.0]")
+        .replace("start_m = [80.0, 0.0, 50.0]", "start_m = [52.0, 0.0, 50.0]");
+    let mut scene = Scene::from_toml_str(&text, Path::new("unflyable.toml")).unwrap();
+    scene.solver.starts = 2;
+    let slots = init::initial_slots(&scene).unwrap();
+    assert_feasible(&scene, &slots, "flyable lap");
+    let p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    assert!(verify::verify(&scene, &p).passed);
+    assert!(p.metrics.maee > 0.0);
+}
+
+#[test]
+fn tour_starts_are_feasible_and_serve_every_ue() {
+    let scene = small_scene(0.01);
+    let points = starts::initial_points(&scene, 4).unwrap();
+    assert_eq!(points.len(), 4);
+    assert!(points.iter().filter(|s| s.slots.is_ok()).count() >= 2, "too few tours fly");
+    for s in points {
+        if let Ok(slots) = s.slots {
+            assert_feasible(&scene, &slots, &s.label);
+            for k in 0..scene.ues.len() {
+                assert!(slots.iter().any(|x| x.ue == k), "{}: UE {k} has no slot", s.label);
+            }
+        }
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_plan() {
+    let mut scene = Scene::from_toml_str(&small_scene_text(0.01), Path::new("small.toml")).unwrap();
+    scene.solver.starts = 3;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.slots, two.slots);
+    assert_eq!(one.start, two.start);
+    assert_eq!(one.metrics, two.metrics);
+    let maee = |p: &plan::Plan| p.starts.iter().map(|s| s.maee).collect::<Vec<_>>();
+    assert_eq!(maee(&one), maee(&two));
+    // The winner is the best start, and no start's history decreases.
+    let best = one.starts.iter().filter_map(|s| s.maee).fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(one.metrics.maee, best);
+    for w in one.history.windows(2) {
+        assert!(w[1].maee >= w[0].maee);
+    }
+}
