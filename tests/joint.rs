@@ -162,3 +162,19 @@ fn one_and_two_threads_give_the_same_plan() {
         assert!(w[1].maee >= w[0].maee);
     }
 }
+
+/// Regression: the twin flies the last slot on to N·δt, past the last knot, and a tour start
+/// once brought the UAVs 8.9 m apart there (D_s = 10 m) with no planner constraint to see it.
+#[test]
+fn last_slot_end_keeps_the_safety_distance() {
+    let scene = small_scene(0.01);
+    let p = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let last = p.slots.last().unwrap();
+    let end = (last.q_r() + last.v_r() * scene.slot_s) - (last.q_j() + last.v_j() * scene.slot_s);
+    assert!(end.norm() >= scene.safety_distance_m, "{} m apart at the mission's end", end.norm());
+    for s in starts::initial_points(&scene, 4).unwrap().into_iter().filter_map(|s| s.slots.ok()) {
+        let last = s.last().unwrap();
+        let end = (last.q_r() + last.v_r() * scene.slot_s) - (last.q_j() + last.v_j() * scene.slot_s);
+        assert!(end.norm() >= scene.safety_distance_m);
+    }
+}

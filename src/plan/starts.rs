@@ -313,14 +313,14 @@ impl Tour {
     }
 }
 
-/// C3 with room at every instant and slot midpoint (the trajectory blocks keep the same).
+/// C3 with room at every instant, slot midpoint and the last slot's end (the trajectory
+/// blocks keep the same).
 fn separated(scene: &Scene, slots: &[Slot]) -> bool {
     let need = scene.safety_distance_m * 1.05 + (scene.uirs.a_max_mps2 + scene.ucj.a_max_mps2) * scene.slot_s * scene.slot_s;
-    slots.windows(2).all(|w| {
-        let d0 = w[0].q_r() - w[0].q_j();
-        let d1 = w[1].q_r() - w[1].q_j();
-        d0.norm() >= need && ((d0 + d1) * 0.5).norm() >= need
-    })
+    let last = &slots[slots.len() - 1];
+    let end = (last.q_r() + last.v_r() * scene.slot_s) - (last.q_j() + last.v_j() * scene.slot_s);
+    let rel: Vec<Vector3<f64>> = slots.iter().map(|s| s.q_r() - s.q_j()).chain([end]).collect();
+    rel.windows(2).all(|w| w[0].norm() >= need && w[1].norm() >= need && ((w[0] + w[1]) * 0.5).norm() >= need)
 }
 
 /// The local point of a C3 pass for `craft`: hovering (so the induced-power bound holds at

@@ -127,18 +127,18 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Cra
         }
     }
     if with_safety {
-        safety(prog, scene, slots, craft, &p, &q_lo);
+        safety(prog, scene, slots, craft, (&p, &w), (&q_lo, &v_lo));
     }
     let g = propulsion(prog, scene, slots, craft, &w, &v_lo);
     Flight { p, w, g, q_lo, v_lo, altitude_m: uav.start.z }
 }
 
 /// C3 linearised at the local point (E14): 2 d_loᵀ(q − o) − ‖d_lo‖² + Δz² ≥ D², at every
-/// slot instant and, beyond the paper, at every slot's midpoint: the UAVs fly between the
+/// slot instant (and where the last slot ends) and, beyond the paper, at every slot's midpoint: the UAVs fly between the
 /// instants, where two chords that are D_s apart at both ends come closer. D adds what the
 /// flown path can lose: the chord's dip between a knot and the midpoint, and the twin's
 /// velocity ramps, which leave the reference up to ‖Δv‖δt/8 from each knot.
-fn safety(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, p: &[[Var; 2]], q_lo: &[Vector3<f64>]) {
+fn safety(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, (p, w): (&[[Var; 2]], &[[Var; 2]]), (q_lo, v_lo): (&[Vector3<f64>], &[Vector3<f64>])) {
     let n = slots.len();
     let uav = scene.uav(craft);
     let alt = uav.start.z;
@@ -154,17 +154,27 @@ fn safety(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, p: &[
         let lhs = (hx * LENGTH_M - other.x) * (2.0 * d_lo.x) + (hy * LENGTH_M - other.y) * (2.0 * d_lo.y) + (dz * dz - d_lo.norm_squared());
         prog.le(need / LENGTH_M / LENGTH_M, lhs * (1.0 / LENGTH_M / LENGTH_M));
     };
-    let rel = |i: usize| q_lo[i] - slots[i].position(craft.other());
-    for i in 0..n - 1 {
+    // Knots 0..n, where knot n = q[N−1] + v[N−1]δt is where the twin's last slot ends.
+    let step = SPEED_MPS * dt / LENGTH_M;
+    let here = |i: usize, k: usize| -> Affine {
+        if i < n { p[i][k].into() } else { Affine::from(p[n - 1][k]) + w[n - 1][k] * step }
+    };
+    let here_lo = |i: usize| if i < n { q_lo[i] } else { q_lo[n - 1] + v_lo[n - 1] * dt };
+    let other = |i: usize| {
+        let o = craft.other();
+        if i < n { slots[i].position(o) } else { slots[n - 1].position(o) + slots[n - 1].velocity(o) * dt }
+    };
+    let rel = |i: usize| here_lo(i) - other(i);
+    for i in 0..n {
         // Relative displacement over the slot at the local point: the chord's dip is at most
         // D − √(D² − (ℓ/4)²) between a knot and the midpoint.
         let ell = (rel(i + 1) - rel(i)).xy().norm();
         let dip = d_s - (d_s * d_s - (ell / 4.0).powi(2)).max(0.0).sqrt();
-        let mid = |k: usize| (Affine::from(p[i][k]) + p[i + 1][k]) * 0.5;
-        let other_mid = (slots[i].position(craft.other()) + slots[i + 1].position(craft.other())) * 0.5;
-        constrain(prog, [mid(0), mid(1)], (q_lo[i] + q_lo[i + 1]) * 0.5, other_mid, dip);
-        if i > 0 {
-            constrain(prog, [p[i][0].into(), p[i][1].into()], q_lo[i], slots[i].position(craft.other()), dip);
+        let mid = |k: usize| (here(i, k) + here(i + 1, k)) * 0.5;
+        constrain(prog, [mid(0), mid(1)], (here_lo(i) + here_lo(i + 1)) * 0.5, (other(i) + other(i + 1)) * 0.5, dip);
+        // Knot i + 1, unless it is pinned (the last slot's start is a constant).
+        if i + 1 != n - 1 {
+            constrain(prog, [here(i + 1, 0), here(i + 1, 1)], here_lo(i + 1), other(i + 1), dip);
         }
     }
 }
