@@ -1,14 +1,18 @@
-//! Reproduces Section V's comparison: every scheme on the given scenes, each plan verified,
-//! with mAEE, mACT, APC, outer iterations, wall time, and how far the trajectories moved
-//! from the initial circles. Prints Markdown; exits non-zero if a plan fails `verify`, a
-//! history decreases, or the schemes are out of order (JTCD ≥ CD ≥ IFTR, TD ≥ IFTR).
+//! Reproduces Section V's comparison: every scheme on the given scenes, with the paper's
+//! trajectory blocks from the circles, the joint blocks from the circles, and the defaults
+//! (joint blocks from every start), each plan verified; mAEE, × IFTR, × CD (the CD of the same
+//! planner, and the CD from the winning start), mACT, APC, iterations, solves, wall time and
+//! how far the trajectories moved from the initial circles. Prints Markdown; exits non-zero if
+//! a plan fails `verify`, a history decreases, or the schemes are out of order (JTCD ≥ CD ≥
+//! IFTR, TD ≥ IFTR).
 //!
 //!     cargo run --release --example reproduce -- scenes/paper.toml scenes/paper_eps003.toml
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use covert_twin::plan::{self, init, verify, Scheme};
+use covert_twin::plan::{self, bsca, init, starts, verify, BlockForm, Scheme};
 use covert_twin::Scene;
 
 fn main() -> ExitCode {
@@ -16,73 +20,92 @@ fn main() -> ExitCode {
     let paths = if paths.is_empty() { vec!["scenes/paper.toml".into(), "scenes/paper_eps003.toml".into()] } else { paths };
     let mut failures = Vec::new();
     for path in &paths {
-        let scene = match Scene::load(path) {
+        let base = match Scene::load(path) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("error: {e}");
                 return ExitCode::FAILURE;
             }
         };
-        println!("### {} (ε = {})\n", scene.name, scene.epsilon);
-        println!("| scheme | mAEE bits/J | × IFTR | mACT Mb/s | APC W | outer it. | SCA steps P4/P5 | wall s | clarabel s | UIRS moved max/mean m | UCJ moved max/mean m | verify |");
-        println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
-        let (circle_r, _) = init::circle(&scene, &scene.uirs);
-        let (circle_j, _) = init::circle(&scene, &scene.ucj);
-        let mut maee = std::collections::HashMap::new();
-        let mut iftr = f64::NAN;
-        for scheme in [Scheme::Iftr, Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
-            let p = match plan::plan(&scene, scheme, &mut []) {
-                Ok(p) => p,
-                Err(e) => {
-                    failures.push(format!("{}/{}: {e}", scene.name, scheme.name()));
-                    continue;
+        println!("### {} (ε = {})\n", base.name, base.epsilon);
+        println!("| planner | scheme | mAEE bits/J | × IFTR | × CD | × CD same start | mACT Mb/s | APC W | outer it. | SCA steps P4/P5 | conic solves | wall s | clarabel s | winning start | UIRS moved max/mean m | UCJ moved max/mean m | verify |");
+        println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|");
+        let (circle_r, _) = init::circle(&base, &base.uirs);
+        let (circle_j, _) = init::circle(&base, &base.ucj);
+        let configs = [("paper, 1 start", BlockForm::Paper, 1), ("joint, 1 start", BlockForm::Joint, 1), ("joint, N starts (default)", BlockForm::Joint, base.solver.starts)];
+        for (name, blocks, count) in configs {
+            let mut scene = base.clone();
+            scene.solver.blocks = blocks;
+            scene.solver.starts = count;
+            let mut maee = HashMap::new();
+            let tag = format!("{}/{name}", scene.name);
+            for scheme in [Scheme::Iftr, Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
+                let p = match plan::plan(&scene, scheme, &mut []) {
+                    Ok(p) => p,
+                    Err(e) => {
+                        failures.push(format!("{tag}/{}: {e}", scheme.name()));
+                        continue;
+                    }
+                };
+                let v = verify::verify(&scene, &p);
+                if !v.passed {
+                    failures.push(format!("{tag}/{}: verify failed: {:?}", scheme.name(), v.failures().map(|c| c.name).collect::<Vec<_>>()));
                 }
-            };
-            let v = verify::verify(&scene, &p);
-            if !v.passed {
-                failures.push(format!("{}/{}: verify failed: {:?}", scene.name, scheme.name(), v.failures().map(|c| c.name).collect::<Vec<_>>()));
+                if p.history.windows(2).any(|w| w[1].maee < w[0].maee) {
+                    failures.push(format!("{tag}/{}: mAEE history decreased", scheme.name()));
+                }
+                maee.insert(scheme, p.metrics.maee);
+                // CD from the start that won (the circles for one start).
+                let cd_same = if scheme == Scheme::Cd || scheme == Scheme::Iftr {
+                    None
+                } else {
+                    let points = starts::initial_points(&scene, count).ok();
+                    points
+                        .and_then(|mut s| s.swap_remove(p.start).slots.ok())
+                        .and_then(|slots| bsca::run_from(&scene, Scheme::Cd, slots, p.start, &|_| {}).ok())
+                        .map(|r| r.2.maee)
+                };
+                let moved = |circle: &[nalgebra::Vector3<f64>], pick: fn(&plan::Slot) -> [f64; 3]| {
+                    let d: Vec<f64> = p.slots.iter().zip(circle).map(|(s, c)| (nalgebra::Vector3::from(pick(s)) - c).xy().norm()).collect();
+                    (d.iter().copied().fold(0.0, f64::max), d.iter().sum::<f64>() / d.len() as f64)
+                };
+                let (rmax, rmean) = moved(&circle_r, |s| s.q_r);
+                let (jmax, jmean) = moved(&circle_j, |s| s.q_j);
+                let solver: f64 = p.starts.iter().map(|s| s.solver_s).sum();
+                let solves: usize = p.starts.iter().map(|s| s.conic_solves).sum();
+                let steps_j: usize = p.history.iter().map(|h| h.sca_steps(plan::Block::Ucj)).sum();
+                let steps_r: usize = p.history.iter().map(|h| h.sca_steps(plan::Block::Uirs)).sum();
+                let ratio = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{:.2}", p.metrics.maee / x));
+                println!(
+                    "| {name} | {} | {:.1} | {} | {} | {} | {:.3} | {:.2} | {} | {}/{} | {} | {:.2} | {:.2} | {} | {:.1} / {:.1} | {:.1} / {:.1} | {} |",
+                    scheme.name().to_uppercase(),
+                    p.metrics.maee,
+                    ratio(maee.get(&Scheme::Iftr).copied()),
+                    if scheme == Scheme::Cd { "1.00".into() } else { ratio(maee.get(&Scheme::Cd).copied()) },
+                    ratio(cd_same),
+                    p.metrics.mact_bps / 1e6,
+                    p.metrics.apc_w,
+                    p.history.len() - 1,
+                    steps_j,
+                    steps_r,
+                    solves,
+                    p.wall_s,
+                    solver,
+                    p.starts[p.start].label,
+                    rmax,
+                    rmean,
+                    jmax,
+                    jmean,
+                    if v.passed { "passed" } else { "FAILED" }
+                );
             }
-            if p.history.windows(2).any(|w| w[1].maee < w[0].maee) {
-                failures.push(format!("{}/{}: mAEE history decreased", scene.name, scheme.name()));
+            let get = |s| maee.get(&s).copied().unwrap_or(f64::NAN);
+            let ordered = get(Scheme::Jtcd) >= get(Scheme::Cd) && get(Scheme::Cd) >= get(Scheme::Iftr) && get(Scheme::Td) >= get(Scheme::Iftr);
+            if !ordered {
+                failures.push(format!("{tag}: schemes out of order"));
             }
-            if scheme == Scheme::Iftr {
-                iftr = p.metrics.maee;
-            }
-            let moved = |circle: &[nalgebra::Vector3<f64>], pick: fn(&plan::Slot) -> [f64; 3]| {
-                let d: Vec<f64> = p.slots.iter().zip(circle).map(|(s, c)| (nalgebra::Vector3::from(pick(s)) - c).xy().norm()).collect();
-                (d.iter().copied().fold(0.0, f64::max), d.iter().sum::<f64>() / d.len() as f64)
-            };
-            let (rmax, rmean) = moved(&circle_r, |s| s.q_r);
-            let (jmax, jmean) = moved(&circle_j, |s| s.q_j);
-            let solver: f64 = p.history.iter().map(|h| h.solver_s()).sum();
-            let steps_j: usize = p.history.iter().map(|h| h.sca_steps(plan::Block::Ucj)).sum();
-            let steps_r: usize = p.history.iter().map(|h| h.sca_steps(plan::Block::Uirs)).sum();
-            println!(
-                "| {} | {:.1} | {:.2} | {:.3} | {:.2} | {} | {}/{} | {:.2} | {:.2} | {:.1} / {:.1} | {:.1} / {:.1} | {} |",
-                scheme.name().to_uppercase(),
-                p.metrics.maee,
-                p.metrics.maee / iftr,
-                p.metrics.mact_bps / 1e6,
-                p.metrics.apc_w,
-                p.history.len() - 1,
-                steps_j,
-                steps_r,
-                p.wall_s,
-                solver,
-                rmax,
-                rmean,
-                jmax,
-                jmean,
-                if v.passed { "passed" } else { "FAILED" }
-            );
-            maee.insert(scheme, p.metrics.maee);
         }
         println!();
-        let get = |s| maee.get(&s).copied().unwrap_or(f64::NAN);
-        let ordered = get(Scheme::Jtcd) >= get(Scheme::Cd) && get(Scheme::Cd) >= get(Scheme::Iftr) && get(Scheme::Td) >= get(Scheme::Iftr);
-        if !ordered {
-            failures.push(format!("{}: schemes out of order", scene.name));
-        }
     }
     if failures.is_empty() {
         ExitCode::SUCCESS

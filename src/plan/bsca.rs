@@ -144,8 +144,8 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     Ok(plan)
 }
 
-/// The BSCA from one initial point.
-fn run_from(
+/// The BSCA from one initial point: the final slots, the history and the true metrics.
+pub fn run_from(
     scene: &Scene,
     scheme: Scheme,
     mut slots: Vec<Slot>,
