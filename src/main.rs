@@ -125,6 +125,10 @@ struct TwinArgs {
     /// Also stream the recording to a Rerun viewer (spawned if none is running).
     #[arg(long)]
     spawn: bool,
+    /// Fly a plan that fails `verify` instead of refusing it; the report lists its
+    /// violations and the summary says so first.
+    #[arg(long)]
+    allow_violations: bool,
 }
 
 fn main() -> ExitCode {
@@ -180,10 +184,10 @@ fn run(cli: Cli) -> Result<bool, String> {
             );
             Ok(v.passed)
         }
-        Command::Simulate { scene, plan, out, rrd, twin: TwinArgs { trials, seed, spawn } } => {
+        Command::Simulate { scene, plan, out, rrd, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
             let scene = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
-            let (report, flight) = simulate(&scene, &plan_value, trials, seed, &plan)?;
+            let (report, flight) = simulate(&scene, &plan_value, trials, seed, allow_violations, &plan)?;
             covert_twin::io::write_json(&out, &report).map_err(|e| format!("{}: {e}", out.display()))?;
             print!("{}", summary_table(&report));
             println!("wrote {}", out.display());
@@ -196,7 +200,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             Ok(true)
         }
         Command::Inspect { rrd, json } => inspect(&rrd, json),
-        Command::Run { scene, scheme, out, planner, twin: TwinArgs { trials, seed, spawn } } => {
+        Command::Run { scene, scheme, out, planner, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
             let mut scene = load_scene(&scene)?;
             planner.apply(&mut scene)?;
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -205,7 +209,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             let plan_path = out.join("plan.json");
             covert_twin::io::write_json(&plan_path, &plan_value).map_err(|e| format!("{}: {e}", plan_path.display()))?;
             let v = verify::verify(&scene, &plan_value);
-            let (report, flight) = simulate(&scene, &plan_value, trials, seed, &plan_path)?;
+            let (report, flight) = simulate(&scene, &plan_value, trials, seed, allow_violations, &plan_path)?;
             let report_path = out.join("report.json");
             covert_twin::io::write_json(&report_path, &report).map_err(|e| format!("{}: {e}", report_path.display()))?;
             println!("plan: {} iterations in {:.2} s, verify {}", plan_value.history.len() - 1, plan_value.wall_s, if v.passed { "passed" } else { "FAILED" });
@@ -244,9 +248,9 @@ fn run(cli: Cli) -> Result<bool, String> {
     }
 }
 
-fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>, path: &Path) -> Result<(Report, Flight), String> {
+fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, path: &Path) -> Result<(Report, Flight), String> {
     let start = std::time::Instant::now();
-    let options = twin::Options { trials, seed, ..twin::Options::default() };
+    let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
     let out = twin::simulate(scene, plan, options).map_err(|e| format!("{}: {e}", path.display()))?;
     eprintln!("simulated {} slots in {:.2} s", scene.slots, start.elapsed().as_secs_f64());
     Ok(out)
@@ -297,6 +301,12 @@ fn inspect(_: &Path, _: bool) -> Result<bool, String> {
 fn summary_table(r: &Report) -> String {
     let s = &r.summary;
     let mut t = String::new();
+    if !r.plan_violations.is_empty() {
+        t.push_str(&format!("WARNING: this plan FAILS verify ({} violations); the figures below are not a verdict on a valid plan:\n", r.plan_violations.len()));
+        for v in &r.plan_violations {
+            t.push_str(&format!("  {v}\n"));
+        }
+    }
     let mut row = |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
     row("", "planned".into(), "flown".into());
     row("mAEE (bits/J)", format!("{:.2}", s.maee_planned), format!("{:.2}", s.maee_flown));

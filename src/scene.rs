@@ -101,6 +101,8 @@ struct UavFile {
     body_radius_m: f64,
     body_height_m: f64,
     mass_kg: f64,
+    #[serde(default)]
+    max_thrust_accel_mps2: Option<f64>,
     propulsion: Propulsion,
 }
 
@@ -187,6 +189,11 @@ pub struct Uav {
     pub body_radius_m: f64,
     pub body_height_m: f64,
     pub mass_kg: f64,
+    /// The twin's thrust authority: the largest horizontal acceleration the vehicle's thrust
+    /// can give, drag compensation included (a_max is the plan's kinematic limit). None: the
+    /// twin's default, a_max plus the drag at v_max in the scene's wind (see
+    /// `twin::flight::thrust_authority`).
+    pub max_thrust_accel_mps2: Option<f64>,
     pub propulsion: Propulsion,
 }
 
@@ -571,6 +578,11 @@ impl Validator<'_> {
             body_radius_m: self.positive(&f("body_radius_m"), u.body_radius_m)?,
             body_height_m: self.positive(&f("body_height_m"), u.body_height_m)?,
             mass_kg: self.positive(&f("mass_kg"), u.mass_kg)?,
+            max_thrust_accel_mps2: match u.max_thrust_accel_mps2 {
+                None => None,
+                Some(x) if x.is_finite() && x >= u.a_max_mps2 => Some(x),
+                Some(x) => return Err(self.err(&f("max_thrust_accel_mps2"), format!("must be finite and at least a_max_mps2 = {}, got {x}", u.a_max_mps2))),
+            },
             propulsion,
         })
     }

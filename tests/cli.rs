@@ -117,3 +117,29 @@ fn run_writes_plan_and_report_and_simulate_refuses_foreign_plans() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("does not belong to the scene"), "{err}");
 }
+
+/// `simulate` refuses a plan that fails verify, listing the violations one per line, and
+/// with --allow-violations flies it and says so before anything else.
+#[test]
+fn simulate_refuses_violating_plans_unless_allowed() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("small.toml");
+    std::fs::write(&scene, common::small_scene_text(0.01)).unwrap();
+    let plan = dir.path().join("plan.json");
+    let out = bin().arg("plan").arg(&scene).args(["--scheme", "iftr", "--out"]).arg(&plan).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&plan).unwrap()).unwrap();
+    v["slots"][3]["p_j_hat"] = serde_json::json!(-0.5);
+    std::fs::write(&plan, serde_json::to_vec(&v).unwrap()).unwrap();
+    let report = dir.path().join("report.json");
+    let out = bin().arg("simulate").arg(&scene).arg(&plan).arg("--out").arg(&report).args(["--trials", "50"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("C6 p̂_j range") && err.contains("--allow-violations"), "{err}");
+    assert!(!report.exists(), "a refused plan leaves no report");
+    let out = bin().arg("simulate").arg(&scene).arg(&plan).arg("--out").arg(&report).args(["--trials", "50", "--allow-violations"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.starts_with("WARNING: this plan FAILS verify"), "{text}");
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert!(!r["plan_violations"].as_array().unwrap().is_empty());
+}

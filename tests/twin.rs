@@ -56,7 +56,7 @@ fn finite_blocklength_only_makes_willie_worse() {
         let ratio = (0..scene.ues.len()).filter(|&m| m != s.ue).map(|m| g.cascaded[m] * g.array[m] / (g.jam[m] * s.p_j_hat)).fold(0.0, f64::max);
         s.p_a = 0.3 / ratio;
     }
-    let run = |uses| twin::simulate(&scene, &p, Options { channel_uses: Some(uses), trials: Some(3000), ..Options::default() }).unwrap().0;
+    let run = |uses| twin::simulate(&scene, &p, Options { channel_uses: Some(uses), trials: Some(3000), allow_violations: true, ..Options::default() }).unwrap().0;
     let (finite, infinite) = (run(ChannelUses::Finite(2)), run(ChannelUses::Infinite));
     assert!(finite.summary.zeta_at_least_fraction >= 0.95, "{}", finite.summary.zeta_at_least_fraction);
     let loud: Vec<(f64, f64, f64)> = finite
@@ -147,7 +147,7 @@ fn a_plan_flown_too_close_to_the_other_uav_is_a_violation() {
         p.slots[n].q_j = [q[0] + 2.0, q[1], q[2]];
         p.slots[n].v_j = v;
     }
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
     let v = report.summary.violations.iter().find(|v| v.kind == ViolationKind::Separation).expect("separation reported");
     assert!(v.worst < scene.safety_distance_m && v.start_s > 0.5 && v.end_s < 7.0, "{v:?}");
     assert!(report.summary.min_uav_separation_m < scene.safety_distance_m);
@@ -180,4 +180,73 @@ fn wind_degrades_tracking_deterministically() {
     assert!(a.summary.max_tracking_error_m > 1e-3, "wind should push the UAVs off the reference");
     assert!(a.summary.max_tracking_error_m < 20.0);
     assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+}
+
+fn refusal(scene: &Scene, p: &Plan) -> String {
+    match twin::simulate(scene, p, Options { trials: Some(100), ..Options::default() }) {
+        Ok(_) => panic!("the twin flew a plan that fails verify"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// Regression: `simulate` once flew a plan with p̂_j < 0 and reported 100 % covert slots.
+#[test]
+fn simulate_refuses_negative_p_j_hat() {
+    let scene = small_scene(0.01);
+    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    p.slots[5].p_j_hat = -0.01;
+    let err = refusal(&scene, &p);
+    assert!(err.contains("C6 p̂_j range") && err.contains("--allow-violations"), "{err}");
+}
+
+/// Regression: a plan made for ε = 0.03 flown in the ε = 0.01 scene got 3× the mAEE and
+/// "100 % covert".
+#[test]
+fn simulate_refuses_a_plan_made_for_another_epsilon() {
+    let loose = small_scene(0.03);
+    let p = plan::plan(&loose, Scheme::Cd, &mut []).unwrap();
+    let err = refusal(&small_scene(0.01), &p);
+    assert!(err.contains("epsilon") && err.contains("covertness"), "{err}");
+}
+
+/// Regression: powers ×1000 passed.
+#[test]
+fn simulate_refuses_powers_times_1000() {
+    let scene = small_scene(0.01);
+    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    for s in &mut p.slots {
+        s.p_a *= 1000.0;
+        s.p_j_hat *= 1000.0;
+    }
+    let err = refusal(&scene, &p);
+    assert!(err.contains("C6 total power"), "{err}");
+}
+
+#[test]
+fn allowed_violations_fly_and_are_in_the_report() {
+    let scene = small_scene(0.01);
+    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    p.slots[5].p_j_hat = -0.01;
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
+    assert!(report.plan_violations.iter().any(|v| v.starts_with("C6 p̂_j range")), "{:?}", report.plan_violations);
+    let good = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (report, _) = twin::simulate(&scene, &good, Options { trials: Some(100), ..Options::default() }).unwrap();
+    assert!(report.plan_violations.is_empty());
+}
+
+/// Regression: drag acted on the airspeed but the controller clipped its whole command, drag
+/// compensation included, at the plan's a_max, which optimised plans use fully; in still air
+/// with drag 0.05/s the paper plan flew 8.4 m off with 18 violations.
+#[test]
+fn still_air_drag_is_compensated() {
+    for drag in [0.05, 0.5] {
+        let text = small_scene_text(0.01) + &format!("\n[simulation.wind]\nmean_mps = [0.0, 0.0, 0.0]\ngust_std_mps = 0.0\ngust_time_constant_s = 2.0\ndrag_per_s = {drag}\n");
+        let scene = Scene::from_toml_str(&text, Path::new("still.toml")).unwrap();
+        let p = jtcd(&scene);
+        let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+        let s = &report.summary;
+        assert!(s.max_tracking_error_m < 1e-6, "drag {drag}: tracking error {}", s.max_tracking_error_m);
+        assert!(s.violations.is_empty(), "drag {drag}: {:?}", s.violations);
+        assert!((s.maee_flown / s.maee_planned - 1.0).abs() < 0.02);
+    }
 }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::sca::{self, Outcome};
-use super::{metrics, power, schedule, starts, trajectory, BlockRun, Iteration, Metrics, Plan, PlanError, Scheme, Slot, StartRun};
+use super::{metrics, power, schedule, starts, trajectory, BlockForm, BlockRun, Iteration, Metrics, Plan, PlanError, Scheme, Slot, StartRun};
 use crate::scene::{Craft, Scene};
 
 /// A block of variables (Section III's sub-problems).
@@ -69,6 +69,17 @@ pub trait Observer: Send {
 /// only), the best verified plan kept.
 pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) -> Result<Plan, PlanError> {
     let clock = Instant::now();
+    // TD keeps the initial schedule and powers by definition: its trajectory blocks are the
+    // paper's, whose powers are fixed, whatever the settings say.
+    let td_scene;
+    let scene = if scheme == Scheme::Td && scene.solver.blocks != BlockForm::Paper {
+        let mut s = scene.clone();
+        s.solver.blocks = BlockForm::Paper;
+        td_scene = s;
+        &td_scene
+    } else {
+        scene
+    };
     let observers = Mutex::new(observers);
     let notify = |e: Event<'_>| {
         let mut obs = observers.lock().unwrap_or_else(|p| p.into_inner());
@@ -154,7 +165,7 @@ pub fn run_from(
 ) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
     let mut current = metrics(scene, &slots);
     let mut history = vec![iteration_record(0, &current, Vec::new(), &slots)];
-    let blocks = scheme.blocks();
+    let blocks = scheme.blocks(scene.solver.blocks);
     let iterations = if blocks.is_empty() { 0 } else { scene.solver.max_outer_iterations };
     for it in 1..=iterations {
         let before = current.maee;

@@ -43,12 +43,19 @@ pub enum Scheme {
 }
 
 impl Scheme {
-    pub fn blocks(self) -> &'static [Block] {
-        match self {
-            Scheme::Jtcd => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
-            Scheme::Cd => &[Block::Schedule, Block::Power],
-            Scheme::Td => &[Block::Ucj, Block::Uirs],
-            Scheme::Iftr => &[],
+    /// The blocks of one outer iteration, in order. With the paper's blocks, Algorithm 4's
+    /// order (P1, P2, P4, P5). With the joint blocks the trajectories come first: from an
+    /// initial point whose powers leave covertness slack they move the geometry and the
+    /// powers together, where a power block run first would put p_a at the covert cap of the
+    /// initial geometry and leave the trajectory blocks a narrower climb (on the paper scene
+    /// 41 158 bits/J against 56 250 with trajectories first, both from the same starts).
+    pub fn blocks(self, form: BlockForm) -> &'static [Block] {
+        match (self, form) {
+            (Scheme::Jtcd, BlockForm::Paper) => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
+            (Scheme::Jtcd, BlockForm::Joint) => &[Block::Ucj, Block::Uirs, Block::Schedule, Block::Power],
+            (Scheme::Cd, _) => &[Block::Schedule, Block::Power],
+            (Scheme::Td, _) => &[Block::Ucj, Block::Uirs],
+            (Scheme::Iftr, _) => &[],
         }
     }
 

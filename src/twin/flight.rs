@@ -137,6 +137,17 @@ pub fn command(uav: &Uav, q: &Vector3<f64>, v: &Vector3<f64>, reference: (Vector
     a
 }
 
+/// The largest acceleration the vehicle's thrust can give beyond gravity: the scene's
+/// `max_thrust_accel_mps2`, or by default a_max plus the drag at v_max against the mean wind
+/// and three gust deviations (so that compensating still-air drag never eats into a_max).
+pub fn thrust_authority(scene: &Scene, uav: &Uav) -> f64 {
+    uav.max_thrust_accel_mps2.unwrap_or_else(|| {
+        let w = scene.simulation.wind;
+        let airspeed = uav.v_max_mps + w.map_or(0.0, |w| Vector3::from(w.mean_mps).norm() + 3.0 * w.gust_std_mps);
+        uav.a_max_mps2 + w.map_or(0.0, |w| w.drag_per_s) * airspeed
+    })
+}
+
 /// Seeded gusts: per axis, x ← x·e^{−h/τ} + σ√(1 − e^{−2h/τ})·N(0, 1).
 struct Gusts {
     wind: Wind,
@@ -328,10 +339,18 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
             let uav = scene.uav(craft);
             let body = &mut world.physics.bodies[world.bodies[i]];
             let v = n(body.linvel());
-            // Thrust balances gravity and delivers the commanded acceleration; wind drags.
-            let mut force = (a_cmd[i] + Vector3::new(0.0, 0.0, GRAVITY_MPS2)) * uav.mass_kg;
-            if let (Some(w), Some(wind_cfg)) = (wind, scene.simulation.wind) {
-                force += (w - v) * (wind_cfg.drag_per_s * uav.mass_kg);
+            // Thrust balances gravity, delivers the commanded (kinematic, ≤ a_max) acceleration
+            // and cancels the known still-air drag −k·v, within the vehicle's own authority;
+            // drag acts on the airspeed, so only the wind remains as a disturbance.
+            let drag = scene.simulation.wind.map_or(0.0, |w| w.drag_per_s);
+            let mut thrust = a_cmd[i] + v * drag;
+            let authority = thrust_authority(scene, uav);
+            if thrust.norm() > authority {
+                thrust *= authority / thrust.norm();
+            }
+            let mut force = (thrust + Vector3::new(0.0, 0.0, GRAVITY_MPS2)) * uav.mass_kg;
+            if let Some(w) = wind {
+                force += (w - v) * (drag * uav.mass_kg);
             }
             body.reset_forces(true);
             body.add_force(g(&force), true);

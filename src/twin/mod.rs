@@ -30,6 +30,9 @@ pub enum TwinError {
     Mismatch(String),
     #[error("trials: {0}")]
     Trials(String),
+    /// The verifier found violations and the caller did not allow them.
+    #[error("the plan breaks {} of its constraints (fly it anyway with --allow-violations):\n{}", .0.len(), .0.join("\n"))]
+    PlanViolations(Vec<String>),
 }
 
 /// The most Monte-Carlo trials per hypothesis the twin takes (the scene's own limit too).
@@ -42,6 +45,9 @@ pub struct Options {
     pub seed: Option<u64>,
     pub channel_uses: Option<ChannelUses>,
     pub sampling: Option<Sampling>,
+    /// Fly a plan that fails `verify` (its violations go into the report) instead of
+    /// refusing it.
+    pub allow_violations: bool,
 }
 
 /// Willie's detection in one slot, analytical and empirical.
@@ -140,6 +146,9 @@ pub struct Report {
     pub channel_uses: ChannelUses,
     pub seed: u64,
     pub physics_step_s: f64,
+    /// What `verify` found wrong with the plan (one line each); empty for a verified plan.
+    /// A report with any is a report on a plan that breaks its own constraints.
+    pub plan_violations: Vec<String>,
     pub summary: Summary,
     pub slots: Vec<SlotRow>,
 }
@@ -173,6 +182,15 @@ pub fn check_plan_fits(scene: &Scene, plan: &Plan) -> Result<(), TwinError> {
 /// Flies and evaluates `plan`. Returns the report and the flight (for the recording).
 pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report, Flight), TwinError> {
     check_plan_fits(scene, plan)?;
+    // The twin flies only what the verifier passes, unless told otherwise: its verdicts on
+    // an unverified plan would say "covert" about a plan that is not.
+    let plan_violations: Vec<String> = crate::plan::verify::verify(scene, plan)
+        .failures()
+        .map(|c| format!("{}: {:.3e} relative at slot {} ({})", c.name, c.worst_relative, c.slot.map_or("-".into(), |s| s.to_string()), c.meaning))
+        .collect();
+    if !plan_violations.is_empty() && !options.allow_violations {
+        return Err(TwinError::PlanViolations(plan_violations));
+    }
     let trials = options.trials.unwrap_or(scene.simulation.trials);
     if !(2..=MAX_TRIALS).contains(&trials) {
         return Err(TwinError::Trials(format!("{trials} per hypothesis; the twin takes 2 to {MAX_TRIALS}")));
@@ -291,6 +309,7 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
         blocked_links,
     };
     let report = Report {
+        plan_violations,
         scene: scene.name.clone(),
         scheme: plan.scheme,
         epsilon: scene.epsilon,
