@@ -101,7 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
         let text = std::fs::read_to_string(&path)?;
         let ues = |k: usize| format!("count = {k}\ninner_radius_m = 100.0\nouter_radius_m = 200.0\nseed = 3\n");
-        let positions = text.find("positions_m").and_then(|a| text[a..].find("]\n]").map(|b| text[a..a + b + 3].to_string()));
+        let positions = text.find("positions_m").and_then(|a| text[a..].find("\n]").map(|b| text[a..a + b + 2].to_string()));
         let Some(positions) = positions else {
             println!("(the scene gives no `positions_m` list to replace)");
             return Ok(());

@@ -61,8 +61,9 @@ fn main() -> ExitCode {
                 } else {
                     let points = starts::initial_points(&scene, count).ok();
                     points
-                        .and_then(|mut s| s.swap_remove(p.start).slots.ok())
-                        .and_then(|slots| bsca::run_from(&scene, Scheme::Cd, slots, p.start, &|_| {}).ok())
+                        .map(|mut s| s.swap_remove(p.start))
+                        .and_then(|s| s.slots.ok().map(|slots| (slots, s.random_schedule)))
+                        .and_then(|(slots, random)| bsca::run_from(&scene, Scheme::Cd, slots, random, p.start, &|_| {}).ok())
                         .map(|r| r.2.maee)
                 };
                 let moved = |circle: &[nalgebra::Vector3<f64>], pick: fn(&plan::Slot) -> [f64; 3]| {
@@ -90,7 +91,7 @@ fn main() -> ExitCode {
                     steps_r,
                     solves,
                     p.wall_s,
-                    solver,
+                    solver.abs(),
                     p.starts[p.start].label,
                     rmax,
                     rmean,

@@ -466,6 +466,17 @@ impl Validator<'_> {
         }
         let solver = self.solver(f.solver)?;
         let simulation = self.simulation(&f.simulation)?;
+        // The twin's controller (PD at ω rad/s on a semi-implicit Euler step) tracks only with
+        // ω·h small; a coarser step once flew 160 m off the plan with "0 violations".
+        let step_s = slot_s / simulation.physics_substeps as f64;
+        let max_step_s = crate::twin::flight::MAX_PHYSICS_STEP_S;
+        if step_s > max_step_s * (1.0 + 1e-12) {
+            let need = (slot_s / max_step_s).ceil();
+            return Err(self.err(
+                "simulation.physics_substeps",
+                format!("a physics step of slot_s/physics_substeps = {step_s} s is too coarse for the twin's controller (at most {max_step_s} s): use at least {need} physics_substeps"),
+            ));
+        }
         let name = f.name.unwrap_or_else(|| {
             self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
         });

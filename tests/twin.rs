@@ -250,3 +250,17 @@ fn still_air_drag_is_compensated() {
         assert!((s.maee_flown / s.maee_planned - 1.0).abs() < 0.02);
     }
 }
+
+/// A vehicle whose thrust cannot cover its drag falls behind the plan, and the twin says so
+/// (the tracking limit is D_s/4) instead of judging a plan it did not fly.
+#[test]
+fn low_thrust_authority_reports_tracking_violations() {
+    let text = small_scene_text(0.01).replacen("mass_kg = 4.0", "mass_kg = 4.0\nmax_thrust_accel_mps2 = 6.0", 1)
+        + "\n[simulation.wind]\nmean_mps = [0.0, 0.0, 0.0]\ngust_std_mps = 0.0\ngust_time_constant_s = 2.0\ndrag_per_s = 2.0\n";
+    let scene = Scene::from_toml_str(&text, Path::new("weak.toml")).unwrap();
+    let p = jtcd(&scene);
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let v = report.summary.violations.iter().find(|v| v.kind == ViolationKind::Tracking).expect("tracking violation");
+    assert_eq!(v.uav, "uirs");
+    assert!(v.worst > twin::collide::tracking_limit_m(&scene));
+}

@@ -92,13 +92,14 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     let total = initial.len();
     let runs: Vec<(StartRun, Option<(Vec<Slot>, Vec<Iteration>, Metrics)>)> = initial
         .into_par_iter()
+        .with_max_len(1) // one start per job: starts differ in length, let idle threads steal
         .enumerate()
         .map(|(index, start)| {
             let t0 = Instant::now();
             let result = start.slots.and_then(|slots| {
                 let m = metrics(scene, &slots);
                 notify(Event::Start { start: index, starts: total, label: &start.label, scheme, initial: &m });
-                run_from(scene, scheme, slots, index, &notify).map(|r| (m, r))
+                run_from(scene, scheme, slots, start.random_schedule, index, &notify).map(|r| (m, r))
             });
             let (initial_maee, outcome, error) = match result {
                 Ok((m0, r)) => (Some(m0.maee), Some(r), None),
@@ -160,12 +161,13 @@ pub fn run_from(
     scene: &Scene,
     scheme: Scheme,
     mut slots: Vec<Slot>,
+    random_schedule: bool,
     start: usize,
     notify: &(impl Fn(Event<'_>) + Sync),
 ) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
     let mut current = metrics(scene, &slots);
     let mut history = vec![iteration_record(0, &current, Vec::new(), &slots)];
-    let blocks = scheme.blocks(scene.solver.blocks);
+    let blocks = scheme.blocks(scene.solver.blocks, random_schedule);
     let iterations = if blocks.is_empty() { 0 } else { scene.solver.max_outer_iterations };
     for it in 1..=iterations {
         let before = current.maee;

@@ -44,14 +44,17 @@ pub enum Scheme {
 
 impl Scheme {
     /// The blocks of one outer iteration, in order. With the paper's blocks, Algorithm 4's
-    /// order (P1, P2, P4, P5). With the joint blocks the trajectories come first: from an
-    /// initial point whose powers leave covertness slack they move the geometry and the
-    /// powers together, where a power block run first would put p_a at the covert cap of the
-    /// initial geometry and leave the trajectory blocks a narrower climb (on the paper scene
-    /// 41 158 bits/J against 56 250 with trajectories first, both from the same starts).
-    pub fn blocks(self, form: BlockForm) -> &'static [Block] {
+    /// order (P1, P2, P4, P5). With the joint blocks from a tour, the trajectories come
+    /// first: from a start whose schedule follows the geometry and whose powers leave
+    /// covertness slack they move the UAVs and the powers together, where a power block run
+    /// first would put p_a at the covert cap of the initial geometry and leave them a narrower
+    /// climb (paper scene: 41 158 bits/J against 56 309 from the same tours). From the circles,
+    /// whose schedule is IFTR's random draw (E13), scheduling comes first, so the UAVs follow a
+    /// schedule worth following (30 338 against 21 586).
+    pub fn blocks(self, form: BlockForm, random_schedule: bool) -> &'static [Block] {
         match (self, form) {
             (Scheme::Jtcd, BlockForm::Paper) => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
+            (Scheme::Jtcd, BlockForm::Joint) if random_schedule => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
             (Scheme::Jtcd, BlockForm::Joint) => &[Block::Ucj, Block::Uirs, Block::Schedule, Block::Power],
             (Scheme::Cd, _) => &[Block::Schedule, Block::Power],
             (Scheme::Td, _) => &[Block::Ucj, Block::Uirs],

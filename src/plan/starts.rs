@@ -22,6 +22,8 @@ use crate::summary::initial_powers;
 pub struct Start {
     pub label: String,
     pub slots: Result<Vec<Slot>, PlanError>,
+    /// Whether the schedule is IFTR's random draw (E13) rather than a tour's phases.
+    pub random_schedule: bool,
 }
 
 /// `count` starts: the circles (or the flyable lap or hover of [`init`]), then tours.
@@ -32,7 +34,7 @@ pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanErr
         Ok((label, slots)) => (label.to_string(), Ok(slots)),
         Err(e) => ("circles".to_string(), Err(e)),
     };
-    out.push(Start { label, slots: first });
+    out.push(Start { label, slots: first, random_schedule: true });
     if count > 1 && scene.ues.len() > 1 {
         // Tours whose tracks cannot be kept D_s apart are skipped: twice as many candidates
         // are made (in parallel), the first that fly are kept, in variant order.
@@ -41,7 +43,7 @@ pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanErr
             .into_par_iter()
             .map(|variant| {
                 let tour = Tour::variant(scene, &best, variant);
-                Start { label: tour.label(), slots: tour.fly(scene, &hover_slots(scene)) }
+                Start { label: tour.label(), slots: tour.fly(scene, &hover_slots(scene)), random_schedule: false }
             })
             .collect();
         let (good, bad): (Vec<Start>, Vec<Start>) = candidates.into_iter().partition(|s| s.slots.is_ok());

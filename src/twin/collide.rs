@@ -30,6 +30,16 @@ pub enum ViolationKind {
     Speed,
     /// Achieved acceleration above a_max.
     Acceleration,
+    /// Farther from the plan's reference than [`tracking_limit_m`]: the twin no longer flies
+    /// the plan it evaluates.
+    Tracking,
+}
+
+/// How far a UAV may stray from the plan's reference: a quarter of D_s. Beyond it the
+/// planner's C3 margin no longer covers the flown path, and the flown links and radiometers
+/// describe another plan than the one being judged.
+pub fn tracking_limit_m(scene: &Scene) -> f64 {
+    0.25 * scene.safety_distance_m
 }
 
 /// One violation over an interval of time.
@@ -116,6 +126,11 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
             }
             if accel > uav.a_max_mps2 * (1.0 + 1e-6) {
                 v.record(ViolationKind::Acceleration, craft.name(), k, t, accel, uav.a_max_mps2, true, || "flown acceleration above a_max".into());
+            }
+            let limit = tracking_limit_m(scene);
+            if s.tracking_error_m > limit {
+                let e = s.tracking_error_m;
+                v.record(ViolationKind::Tracking, craft.name(), k, t, e, limit, true, || format!("{e:.3} m off the plan's reference (limit D_s/4)"));
             }
         }
     }

@@ -1,0 +1,39 @@
+//! How a plan flies in wind: tracking error, violations, flown mAEE and the empirical covert
+//! fraction against gust strength (no mean wind) and against a mean wind along x (no gusts),
+//! with the scene's drag coefficient (or 0.1/s where the scene has no wind).
+//!
+//!     cargo run --release --example wind -- scenes/paper.toml PLAN.json [trials]
+
+use std::path::PathBuf;
+
+use covert_twin::plan::Plan;
+use covert_twin::scene::Wind;
+use covert_twin::twin::{self, Options};
+use covert_twin::Scene;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let scene = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
+    let plan: Plan = serde_json::from_str(&std::fs::read_to_string(args.next().ok_or("give a plan.json")?)?)?;
+    let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(2000);
+    let drag = scene.simulation.wind.map_or(0.1, |w| w.drag_per_s);
+    println!("scene {}, plan mAEE {:.1} bits/J, drag {drag}/s, {trials} trials, gust time constant 2 s, thrust authority by default\n", scene.name, plan.metrics.maee);
+    println!("| mean wind m/s | gust σ m/s | max tracking error m | violations | flown mAEE bits/J | flown / planned | covert slots |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    let cases = [(0.0, 0.0), (0.0, 1.0), (0.0, 2.0), (0.0, 3.0), (0.0, 5.0), (2.0, 0.0), (5.0, 0.0), (10.0, 0.0)];
+    for (mean, gust) in cases {
+        let mut s = scene.clone();
+        s.simulation.wind = Some(Wind { mean_mps: [mean, 0.0, 0.0], gust_std_mps: gust, gust_time_constant_s: 2.0, drag_per_s: drag });
+        let (report, _) = twin::simulate(&s, &plan, Options { trials: Some(trials), ..Options::default() })?;
+        let r = &report.summary;
+        println!(
+            "| {mean} | {gust} | {:.3} | {} | {:.1} | {:.4} | {:.1} % |",
+            r.max_tracking_error_m,
+            r.violations.len(),
+            r.maee_flown,
+            r.maee_flown / r.maee_planned,
+            100.0 * r.covert_slot_fraction
+        );
+    }
+    Ok(())
+}
