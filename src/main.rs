@@ -228,9 +228,7 @@ fn run(cli: Cli) -> Result<bool, String> {
         Command::Verify { scene, plan, json } => {
             let scene = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
-            if plan_value.slots.len() != scene.slots {
-                return Err(format!("{}: has {} slots, the scene {} has {}", plan.display(), plan_value.slots.len(), scene.source.display(), scene.slots));
-            }
+            verify::fits(&scene, &plan_value).map_err(|e| format!("{} does not belong to {}: {e}", plan.display(), scene.source.display()))?;
             let v = verify::verify(&scene, &plan_value);
             if json {
                 println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);

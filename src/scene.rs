@@ -180,6 +180,55 @@ pub struct Scene {
     pub buildings: Vec<Building>,
 }
 
+impl Scene {
+    /// What a plan depends on, as dotted paths to values (`uirs.v_max_mps`, `ues[3]`, …):
+    /// every validated field but the name, the source file, `[solver]` (how the plan was
+    /// found, recorded in the plan itself) and `[simulation]` (so that one plan can be flown
+    /// under other wind, trials or seeds).
+    pub fn plan_inputs(&self) -> std::collections::BTreeMap<String, serde_json::Value> {
+        let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
+        if let Some(map) = v.as_object_mut() {
+            for key in ["name", "source", "solver", "simulation"] {
+                map.remove(key);
+            }
+        }
+        let mut out = std::collections::BTreeMap::new();
+        flatten(String::new(), &v, &mut out);
+        out
+    }
+
+    /// A fingerprint of [`Scene::plan_inputs`]: FNV-1a (64 bit) of their canonical JSON, in
+    /// hex. Not cryptographic: it tells plans of one scene from another's.
+    pub fn fingerprint(&self) -> String {
+        let text = serde_json::to_string(&self.plan_inputs()).unwrap_or_default();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}
+
+fn flatten(prefix: String, v: &serde_json::Value, out: &mut std::collections::BTreeMap<String, serde_json::Value>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                flatten(if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, x, out);
+            }
+        }
+        // Arrays of numbers (positions) stay whole; arrays of tables are indexed.
+        serde_json::Value::Array(a) if a.iter().any(|x| x.is_object() || x.is_array()) => {
+            for (i, x) in a.iter().enumerate() {
+                flatten(format!("{prefix}[{i}]"), x, out);
+            }
+        }
+        _ => {
+            out.insert(prefix, v.clone());
+        }
+    }
+}
+
 /// One rotorcraft at fixed altitude (the altitude is the start's z).
 #[derive(Debug, Clone, Serialize)]
 pub struct Uav {
@@ -662,10 +711,13 @@ impl Validator<'_> {
             return Err(self.err("solver.trust_shrink", format!("must lie in (0, 1), got {}", s.trust_shrink)));
         }
         self.positive("solver.trust_log_power", s.trust_log_power)?;
-        for (field, v) in [("solver.covert_slack", s.covert_slack), ("solver.linear_margin", s.linear_margin), ("solver.kinematic_margin", s.kinematic_margin)] {
+        for (field, v) in [("solver.covert_slack", s.covert_slack), ("solver.linear_margin", s.linear_margin), ] {
             if !(v > 0.0 && v < 0.1) {
                 return Err(self.err(field, format!("must lie in (0, 0.1), got {v}")));
             }
+        }
+        if !(s.kinematic_margin > 0.0 && s.kinematic_margin < 0.5) {
+            return Err(self.err("solver.kinematic_margin", format!("must lie in (0, 0.5), got {}", s.kinematic_margin)));
         }
         self.positive("solver.penalty_start", s.penalty_start)?;
         if !(s.penalty_growth > 1.0 && s.penalty_growth.is_finite()) {

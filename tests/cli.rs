@@ -77,11 +77,11 @@ fn plan_then_verify_and_tampered_plan_fails() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stdout).contains("VIOLATED"));
 
-    // A plan for another scene (slot count differs) is a clear one-line error.
+    // A plan for another scene is a clear error that names the fields that differ.
     let other = bin().arg("verify").arg(root().join("scenes/paper.toml")).arg(&plan).output().unwrap();
     assert!(!other.status.success());
     let err = String::from_utf8_lossy(&other.stderr);
-    assert!(err.contains("40 slots") && err.contains("300"), "{err}");
+    assert!(err.contains("another scene") && err.contains("slots (plan: 40, scene: 300)"), "{err}");
     // Not a plan at all.
     let junk = dir.path().join("junk.json");
     std::fs::write(&junk, "{\"slots\": 3}").unwrap();

@@ -159,7 +159,7 @@ fn a_plan_for_another_scene_is_refused() {
     let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     let paper = Scene::load(&root().join("scenes/paper.toml")).unwrap();
     let err = twin::simulate(&paper, &p, Options::default()).unwrap_err().to_string();
-    assert!(err.contains("40 slots") && err.contains("300"), "{err}");
+    assert!(err.contains("another scene") && err.contains("slots (plan: 40, scene: 300)"), "{err}");
     let err = twin::simulate(&scene, &p, Options { trials: Some(1), ..Options::default() }).unwrap_err().to_string();
     assert!(err.contains("trials"), "{err}");
     let mut bad = p.clone();
@@ -206,7 +206,24 @@ fn simulate_refuses_a_plan_made_for_another_epsilon() {
     let loose = small_scene(0.03);
     let p = plan::plan(&loose, Scheme::Cd, &mut []).unwrap();
     let err = refusal(&small_scene(0.01), &p);
-    assert!(err.contains("epsilon") && err.contains("covertness"), "{err}");
+    assert!(err.contains("another scene") && err.contains("epsilon (plan: 0.03, scene: 0.01)"), "{err}");
+}
+
+/// A plan knows its scene: its fingerprint leaves out `[simulation]`, so the same plan flies
+/// under other wind, trials or seeds, and `[solver]`, which only says how it was found.
+#[test]
+fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
+    let scene = small_scene(0.01);
+    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let text = small_scene_text(0.01).replace("trials = 4000", "trials = 300")
+        + "\n[simulation.wind]\nmean_mps = [1.0, 0.0, 0.0]\ngust_std_mps = 0.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
+    let mut windy = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
+    windy.solver.starts = 2;
+    assert_eq!(scene.fingerprint(), windy.fingerprint());
+    assert!(twin::simulate(&windy, &p, Options::default()).is_ok());
+    let moved = Scene::from_toml_str(&small_scene_text(0.01).replace("[-150.7, 56.8]", "[-150.0, 56.8]"), Path::new("moved.toml")).unwrap();
+    let err = twin::simulate(&moved, &p, Options::default()).unwrap_err().to_string();
+    assert!(err.contains("ues[0] (plan: [-150.7,56.8,0.0], scene: [-150.0,56.8,0.0])"), "{err}");
 }
 
 /// Regression: powers ×1000 passed.

@@ -141,6 +141,8 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     let (slots, history, metrics) = outcomes[winner].take().expect("the winner has a plan");
     let plan = Plan {
         scene: scene.name.clone(),
+        scene_fingerprint: scene.fingerprint(),
+        scene_inputs: scene.plan_inputs(),
         scheme,
         epsilon: scene.epsilon,
         slot_s: scene.slot_s,

@@ -213,6 +213,12 @@ pub struct StartRun {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
     pub scene: String,
+    /// `Scene::fingerprint` of the scene it was planned for, and that scene's plan inputs
+    /// (so that a mismatch can name the fields that differ).
+    #[serde(default)]
+    pub scene_fingerprint: String,
+    #[serde(default)]
+    pub scene_inputs: std::collections::BTreeMap<String, serde_json::Value>,
     pub scheme: Scheme,
     pub epsilon: f64,
     pub slot_s: f64,

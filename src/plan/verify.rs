@@ -140,3 +140,54 @@ pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
     let passed = c.checks.iter().all(|x| x.worst_relative <= TOLERANCE);
     Verification { checks: c.checks, passed }
 }
+
+/// Whether `plan` was made for `scene` and has its shape: the scene fingerprint (naming the
+/// fields that differ), the slot length and count, valid UEs, L phases and finite numbers in
+/// every slot. `verify` and the twin refuse a plan that does not fit before checking it.
+pub fn fits(scene: &Scene, plan: &Plan) -> Result<(), String> {
+    if plan.scene_fingerprint.is_empty() {
+        return Err("the plan records no scene fingerprint (made by an older version?): plan it again".into());
+    }
+    if plan.scene_fingerprint != scene.fingerprint() {
+        let mine = scene.plan_inputs();
+        let differ: Vec<String> = mine
+            .keys()
+            .chain(plan.scene_inputs.keys())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .filter(|k| mine.get(*k) != plan.scene_inputs.get(*k))
+            .map(|k| {
+                let show = |v: Option<&serde_json::Value>| v.map_or("absent".to_string(), |v| v.to_string());
+                format!("{k} (plan: {}, scene: {})", show(plan.scene_inputs.get(k)), show(mine.get(k)))
+            })
+            .collect();
+        let list = if differ.is_empty() { "the fingerprint differs".to_string() } else { differ.iter().take(8).cloned().collect::<Vec<_>>().join("; ") };
+        let more = if differ.len() > 8 { format!(" and {} more", differ.len() - 8) } else { String::new() };
+        return Err(format!("it was planned for another scene (`{}`): {list}{more}", plan.scene));
+    }
+    if plan.slots.len() != scene.slots {
+        return Err(format!("{} slots, the scene has {}", plan.slots.len(), scene.slots));
+    }
+    if (plan.slot_s - scene.slot_s).abs() > 1e-12 * scene.slot_s {
+        return Err(format!("slot length {} s, the scene's is {} s", plan.slot_s, scene.slot_s));
+    }
+    if plan.metrics.worst_ue >= scene.ues.len() {
+        return Err(format!("metrics.worst_ue = {} is not one of the scene's {} UEs", plan.metrics.worst_ue, scene.ues.len()));
+    }
+    let l = scene.irs.elements();
+    for (n, s) in plan.slots.iter().enumerate() {
+        if s.ue >= scene.ues.len() {
+            return Err(format!("slot {n} schedules UE {}, the scene has {} UEs", s.ue, scene.ues.len()));
+        }
+        if s.irs_phases.len() != l {
+            return Err(format!("slot {n} has {} IRS phases, the scene's IRS has {l} elements", s.irs_phases.len()));
+        }
+        let finite = s.q_r.iter().chain(&s.q_j).chain(&s.v_r).chain(&s.v_j).chain(&s.irs_phases).all(|x| x.is_finite())
+            && s.p_a.is_finite()
+            && s.p_j_hat.is_finite();
+        if !finite {
+            return Err(format!("slot {n} holds a non-finite value"));
+        }
+    }
+    Ok(())
+}

@@ -153,30 +153,9 @@ pub struct Report {
     pub slots: Vec<SlotRow>,
 }
 
-/// Refuses a plan made for another scene.
+/// Refuses a plan made for another scene (or of another shape).
 pub fn check_plan_fits(scene: &Scene, plan: &Plan) -> Result<(), TwinError> {
-    if plan.slots.len() != scene.slots {
-        return Err(TwinError::Mismatch(format!("{} slots, the scene has {}", plan.slots.len(), scene.slots)));
-    }
-    if (plan.slot_s - scene.slot_s).abs() > 1e-12 * scene.slot_s {
-        return Err(TwinError::Mismatch(format!("slot length {} s, the scene's is {} s", plan.slot_s, scene.slot_s)));
-    }
-    let l = scene.irs.elements();
-    for (n, s) in plan.slots.iter().enumerate() {
-        if s.ue >= scene.ues.len() {
-            return Err(TwinError::Mismatch(format!("slot {n} schedules UE {}, the scene has {} UEs", s.ue, scene.ues.len())));
-        }
-        if s.irs_phases.len() != l {
-            return Err(TwinError::Mismatch(format!("slot {n} has {} IRS phases, the scene's IRS has {l} elements", s.irs_phases.len())));
-        }
-        let finite = s.q_r.iter().chain(&s.q_j).chain(&s.v_r).chain(&s.v_j).chain(&s.irs_phases).all(|x| x.is_finite())
-            && s.p_a.is_finite()
-            && s.p_j_hat.is_finite();
-        if !finite {
-            return Err(TwinError::Mismatch(format!("slot {n} holds a non-finite value")));
-        }
-    }
-    Ok(())
+    crate::plan::verify::fits(scene, plan).map_err(TwinError::Mismatch)
 }
 
 /// Flies and evaluates `plan`. Returns the report and the flight (for the recording).
