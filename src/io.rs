@@ -1,16 +1,102 @@
 //! Whole-file writes: a crash never leaves a half-written plan, report or recording.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
-/// Writes `bytes` to a temporary file beside `path`, syncs it, then renames it over `path`.
+/// Paths to remove if the process is interrupted: the temporary files being written and the
+/// staging folder of `run`.
+static PARTIAL: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Registers a staging folder to remove on SIGINT/SIGTERM.
+pub fn remove_on_interrupt(path: &Path) {
+    PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).push(path.to_path_buf());
+}
+
+/// Forgets every registered path (the work that wrote them is done).
+pub fn forget_on_interrupt() {
+    PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).clear();
+}
+
+/// Blocks SIGINT and SIGTERM in this thread (and every thread it starts later) and waits for
+/// them on a thread of their own, which removes the registered partial outputs and exits
+/// with 128 + the signal. Call first thing in `main`, before any other thread starts.
+#[cfg(unix)]
+pub fn clean_up_on_signals() {
+    // SAFETY: plain libc calls on a signal set owned by this function; sigwait runs in an
+    // ordinary thread, so the clean-up may lock and allocate.
+    unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        libc::sigaddset(&mut set, libc::SIGINT);
+        libc::sigaddset(&mut set, libc::SIGTERM);
+        if libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut()) != 0 {
+            return;
+        }
+        let waiting = set;
+        std::thread::spawn(move || {
+            let mut sig: libc::c_int = 0;
+            if libc::sigwait(&waiting, &mut sig) == 0 {
+                remove_registered();
+                eprintln!("interrupted: partial outputs removed");
+                std::process::exit(128 + sig);
+            }
+        });
+    }
+}
+
+#[cfg(not(unix))]
+pub fn clean_up_on_signals() {}
+
+/// Removes every registered path (on a signal).
+pub fn remove_registered() {
+    for p in PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).drain(..) {
+        if p.is_dir() {
+            let _ = std::fs::remove_dir_all(&p);
+        } else {
+            let _ = std::fs::remove_file(&p);
+        }
+    }
+}
+
+/// Where an output file really goes: through a symlink to its target; an existing path that
+/// is not a regular file (a directory, a device node, a FIFO) is refused, never replaced.
+pub fn output_target(path: &Path) -> std::io::Result<std::path::PathBuf> {
+    let target = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(path).or_else(|_| std::fs::read_link(path))?,
+        _ => path.to_path_buf(),
+    };
+    match std::fs::metadata(&target) {
+        Ok(m) if !m.is_file() => Err(std::io::Error::other("exists and is not a regular file: refusing to replace it")),
+        _ => Ok(target),
+    }
+}
+
+/// Checks, before any long work, that `path` can be written: its target is not a special
+/// file and its folder takes a new file.
+pub fn check_writable(path: &Path) -> std::io::Result<()> {
+    let target = output_target(path)?;
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let probe = dir.join(format!(".covert-twin-probe{}", std::process::id()));
+    std::fs::File::create(&probe)?;
+    std::fs::remove_file(&probe)
+}
+
+/// Writes `bytes` to a temporary file beside `path`, syncs it, then renames it over `path`
+/// (through a symlink to its target; a special file is refused).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let target = output_target(path)?;
+    let path = target.as_path();
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).push(tmp.clone());
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -20,6 +106,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).retain(|p| p != &tmp);
     result
 }
 
@@ -28,4 +115,106 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Resul
     let mut text = serde_json::to_vec_pretty(value).map_err(std::io::Error::other)?;
     text.push(b'\n');
     write_atomic(path, &text)
+}
+
+/// Reads a text file of at most `limit` bytes; a longer one (or an endless one, such as
+/// /dev/zero) is an error, not a read until memory runs out.
+pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?.take(limit + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::other(format!("larger than the {} MiB this tool reads", limit >> 20)));
+    }
+    String::from_utf8(bytes).map_err(|_| std::io::Error::other("not UTF-8 text"))
+}
+
+/// A folder of outputs published together: written into a staging folder beside it, then
+/// swapped in with one atomic exchange, so a crash leaves either the old set or the new one.
+pub struct Staged {
+    /// The folder the user named, and the staging folder being filled.
+    pub target: std::path::PathBuf,
+    pub staging: std::path::PathBuf,
+}
+
+fn staging_prefix(target: &Path) -> String {
+    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    format!(".{name}.staging-")
+}
+
+impl Staged {
+    /// Makes the staging folder (so a folder that cannot be written fails before any work)
+    /// and removes staging folders that crashed runs left behind. `target` must be a folder
+    /// or absent; a symlink is refused (give the folder itself).
+    pub fn begin(target: &Path) -> std::io::Result<Staged> {
+        match std::fs::symlink_metadata(target) {
+            Ok(m) if m.file_type().is_symlink() => return Err(std::io::Error::other("is a symlink: give the folder itself")),
+            Ok(m) if !m.is_dir() => return Err(std::io::Error::other("exists and is not a folder")),
+            _ => {}
+        }
+        let parent = match target.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => std::path::PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent)?;
+        let prefix = staging_prefix(target);
+        // Stale staging folders: their process is gone.
+        for entry in std::fs::read_dir(&parent)?.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if let Some(pid) = name.strip_prefix(&prefix).and_then(|p| p.parse::<u32>().ok()) {
+                if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+                    let _ = std::fs::remove_dir_all(entry.path());
+                }
+            }
+        }
+        let staging = parent.join(format!("{prefix}{}", std::process::id()));
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging)?;
+        }
+        std::fs::create_dir(&staging)?;
+        Ok(Staged { target: target.to_path_buf(), staging })
+    }
+
+    /// A file of the set, in the staging folder.
+    pub fn path(&self, name: &str) -> std::path::PathBuf {
+        self.staging.join(name)
+    }
+
+    /// Swaps the staging folder in for the target (renameat2 RENAME_EXCHANGE where the target
+    /// exists), then removes the old set.
+    pub fn publish(self) -> std::io::Result<()> {
+        let swapped = if self.target.exists() { exchange(&self.staging, &self.target) } else { std::fs::rename(&self.staging, &self.target) };
+        // The staging folder now holds the old set, or (on failure) the new one: either goes.
+        self.abandon();
+        swapped
+    }
+
+    /// Removes the staging folder (on an error or a signal).
+    pub fn abandon(&self) {
+        let _ = std::fs::remove_dir_all(&self.staging);
+    }
+}
+
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    let ca = std::ffi::CString::new(a.as_os_str().as_bytes()).map_err(std::io::Error::other)?;
+    let cb = std::ffi::CString::new(b.as_os_str().as_bytes()).map_err(std::io::Error::other)?;
+    // SAFETY: two valid NUL-terminated paths; renameat2 reads them and returns a status.
+    let rc = unsafe { libc::renameat2(libc::AT_FDCWD, ca.as_ptr(), libc::AT_FDCWD, cb.as_ptr(), libc::RENAME_EXCHANGE) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    // Without an atomic exchange: move the old set aside first, so that a crash in between
+    // leaves it whole beside the new one.
+    let aside = b.with_extension("old");
+    std::fs::rename(b, &aside)?;
+    std::fs::rename(a, b)?;
+    std::fs::rename(&aside, a)
 }

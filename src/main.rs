@@ -133,6 +133,8 @@ struct TwinArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // On SIGINT/SIGTERM, remove the temporary files and staging folder being written.
+    covert_twin::io::clean_up_on_signals();
     match run(cli) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,
@@ -148,7 +150,9 @@ fn load_scene(path: &Path) -> Result<Scene, String> {
 }
 
 fn load_plan(path: &Path) -> Result<Plan, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    // A plan holds at most MAX_PLAN_PHASES phases, ~20 bytes each in JSON.
+    let limit = (covert_twin::scene::MAX_PLAN_PHASES as u64) * 24 + (64 << 20);
+    let text = covert_twin::io::read_limited(path, limit).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: not a plan: {e}", path.display()))
 }
 
@@ -167,6 +171,7 @@ fn run(cli: Cli) -> Result<bool, String> {
         Command::Plan { scene, scheme, out, planner } => {
             let mut scene = load_scene(&scene)?;
             planner.apply(&mut scene)?;
+            covert_twin::io::check_writable(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
             let mut progress = Progress::new();
             let plan = plan::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
             covert_twin::io::write_json(&out, &plan).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -203,27 +208,22 @@ fn run(cli: Cli) -> Result<bool, String> {
         Command::Run { scene, scheme, out, planner, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
             let mut scene = load_scene(&scene)?;
             planner.apply(&mut scene)?;
-            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-            let mut progress = Progress::new();
-            let plan_value = plan::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
-            let plan_path = out.join("plan.json");
-            covert_twin::io::write_json(&plan_path, &plan_value).map_err(|e| format!("{}: {e}", plan_path.display()))?;
-            let v = verify::verify(&scene, &plan_value);
-            let (report, flight) = simulate(&scene, &plan_value, trials, seed, allow_violations, &plan_path)?;
-            let report_path = out.join("report.json");
-            covert_twin::io::write_json(&report_path, &report).map_err(|e| format!("{}: {e}", report_path.display()))?;
-            println!("plan: {} iterations in {:.2} s, verify {}", plan_value.history.len() - 1, plan_value.wall_s, if v.passed { "passed" } else { "FAILED" });
-            print!("{}", summary_table(&report));
-            println!("wrote {} and {}", plan_path.display(), report_path.display());
-            if cfg!(feature = "record") {
-                record(Some(&out.join("recording.rrd")), &scene, &plan_value, &flight, &report)?;
-            } else {
-                println!("(built without the `record` feature: no recording)");
-            }
-            if spawn {
-                record(None, &scene, &plan_value, &flight, &report)?;
-            }
-            Ok(v.passed)
+            // The three outputs are built in a staging folder beside `out` and swapped in
+            // together; a folder that cannot be written fails here, before any planning.
+            let staged = covert_twin::io::Staged::begin(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
+            covert_twin::io::remove_on_interrupt(&staged.staging);
+            // Whatever fails, the old set stays as it was and no staging folder is left.
+            let published = match run_into(&scene, scheme, &staged, trials, seed, allow_violations, spawn) {
+                Ok(passed) => staged.publish().map(|_| passed).map_err(|e| format!("{}: cannot publish the outputs: {e}", out.display())),
+                Err(e) => {
+                    staged.abandon();
+                    Err(e)
+                }
+            };
+            covert_twin::io::forget_on_interrupt();
+            let passed = published?;
+            println!("published {}/plan.json, report.json{}", out.display(), if cfg!(feature = "record") { " and recording.rrd" } else { "" });
+            Ok(passed)
         }
         Command::Verify { scene, plan, json } => {
             let scene = load_scene(&scene)?;
@@ -244,6 +244,29 @@ fn run(cli: Cli) -> Result<bool, String> {
             Ok(v.passed)
         }
     }
+}
+
+/// `run`'s work, its outputs written into the staging folder.
+fn run_into(scene: &Scene, scheme: Scheme, staged: &covert_twin::io::Staged, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, spawn: bool) -> Result<bool, String> {
+    let mut progress = Progress::new();
+    let plan_value = plan::plan(scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
+    let plan_path = staged.path("plan.json");
+    covert_twin::io::write_json(&plan_path, &plan_value).map_err(|e| format!("{}: {e}", plan_path.display()))?;
+    let v = verify::verify(scene, &plan_value);
+    let (report, flight) = simulate(scene, &plan_value, trials, seed, allow_violations, &plan_path)?;
+    let report_path = staged.path("report.json");
+    covert_twin::io::write_json(&report_path, &report).map_err(|e| format!("{}: {e}", report_path.display()))?;
+    println!("plan: {} iterations in {:.2} s, verify {}", plan_value.history.len() - 1, plan_value.wall_s, if v.passed { "passed" } else { "FAILED" });
+    print!("{}", summary_table(&report));
+    if cfg!(feature = "record") {
+        record(Some(&staged.path("recording.rrd")), scene, &plan_value, &flight, &report)?;
+    } else {
+        println!("(built without the `record` feature: no recording)");
+    }
+    if spawn {
+        record(None, scene, &plan_value, &flight, &report)?;
+    }
+    Ok(v.passed)
 }
 
 fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, path: &Path) -> Result<(Report, Flight), String> {

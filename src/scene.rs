@@ -77,6 +77,7 @@ struct ZoneFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ApFile {
+    #[serde(deserialize_with = "coords::exact")]
     position_m: [f64; 3],
 }
 
@@ -85,6 +86,7 @@ struct ApFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct UesFile {
+    #[serde(default, deserialize_with = "coords::exact_list")]
     positions_m: Option<Vec<[f64; 2]>>,
     count: Option<usize>,
     inner_radius_m: Option<f64>,
@@ -95,6 +97,7 @@ struct UesFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct UavFile {
+    #[serde(deserialize_with = "coords::exact")]
     start_m: [f64; 3],
     v_max_mps: f64,
     a_max_mps2: f64,
@@ -147,6 +150,41 @@ struct SimulationFile {
 enum ChannelUsesFile {
     Count(i64),
     Word(String),
+}
+
+/// Limits a 24 GiB machine plans and flies within: slots, IRS size (per side, in all, and
+/// phases in one plan), UAV body size, and the size of a scene file.
+pub const MAX_SLOTS: usize = 100_000;
+pub const MAX_UES: usize = 1000;
+pub const MAX_IRS_SIDE: usize = 1024;
+pub const MAX_IRS_ELEMENTS: usize = 10_000;
+pub const MAX_PLAN_PHASES: usize = 20_000_000;
+pub const MAX_BODY_M: f64 = 50.0;
+pub const MAX_SCENE_BYTES: u64 = 16 << 20;
+
+/// Coordinates read strictly: an array of any other length is an error, where serde's fixed
+/// arrays would drop the extra elements (a UE at `[x, y, 30]` once became `[x, y]`).
+mod coords {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer};
+
+    fn fixed<E: Error, const N: usize>(v: Vec<f64>) -> Result<[f64; N], E> {
+        let len = v.len();
+        v.try_into().map_err(|_| E::custom(format!("expected {N} numbers, got {len}")))
+    }
+
+    pub fn exact<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+        fixed(Vec::<f64>::deserialize(d)?)
+    }
+
+    pub fn exact_list<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Option<Vec<[f64; N]>>, D::Error> {
+        let list = Vec::<Vec<f64>>::deserialize(d)?;
+        list.into_iter()
+            .enumerate()
+            .map(|(i, v)| fixed(v).map_err(|e: D::Error| D::Error::custom(format!("entry {i}: {e}"))))
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -315,6 +353,7 @@ pub use crate::plan::settings::SolverSettings;
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Wind {
+    #[serde(deserialize_with = "coords::exact")]
     pub mean_mps: [f64; 3],
     /// Standard deviation of the gust speed per horizontal axis (vertical: a third of it).
     pub gust_std_mps: f64,
@@ -341,7 +380,9 @@ pub struct SimulationSettings {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Building {
+    #[serde(deserialize_with = "coords::exact")]
     pub min_m: [f64; 3],
+    #[serde(deserialize_with = "coords::exact")]
     pub max_m: [f64; 3],
 }
 
@@ -355,7 +396,7 @@ impl Building {
 impl Scene {
     /// Reads and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
+        let text = crate::io::read_limited(path, MAX_SCENE_BYTES)
             .map_err(|source| SceneError::Io { file: path.to_path_buf(), source })?;
         Scene::from_toml_str(&text, path)
     }
@@ -456,8 +497,8 @@ impl Validator<'_> {
                 format!("T = {duration_s} s is not a whole number of slots of {slot_s} s (T/δt = {ratio})"),
             ));
         }
-        if slots < 3.0 || slots > 1e6 {
-            return Err(self.err("mission.slot_s", format!("gives {slots} slots; need between 3 and 10⁶")));
+        if !(3.0..=MAX_SLOTS as f64).contains(&slots) {
+            return Err(self.err("mission.slot_s", format!("gives {slots} slots; this tool plans between 3 and {MAX_SLOTS}")));
         }
         let slots = slots as usize;
         let safety_distance_m = self.non_negative("mission.safety_distance_m", f.mission.safety_distance_m)?;
@@ -497,6 +538,18 @@ impl Validator<'_> {
             }
         }
 
+        for (field, n) in [("irs.lx", f.irs.lx), ("irs.ly", f.irs.ly)] {
+            if n > MAX_IRS_SIDE {
+                return Err(self.err(field, format!("{n} elements per side is more than the {MAX_IRS_SIDE} this tool allows")));
+            }
+        }
+        let elements = f.irs.lx * f.irs.ly;
+        if elements > MAX_IRS_ELEMENTS {
+            return Err(self.err("irs.ly", format!("an IRS of {} × {} = {elements} elements is more than the {MAX_IRS_ELEMENTS} this tool allows", f.irs.lx, f.irs.ly)));
+        }
+        if elements.saturating_mul(slots) > MAX_PLAN_PHASES {
+            return Err(self.err("irs.ly", format!("{elements} elements × {slots} slots = {} IRS phases in a plan is more than the {MAX_PLAN_PHASES} this tool writes", elements * slots)));
+        }
         let irs = Irs {
             lx: self.count("irs.lx", f.irs.lx)?,
             ly: self.count("irs.ly", f.irs.ly)?,
@@ -551,6 +604,14 @@ impl Validator<'_> {
         })
     }
 
+    fn at_most(&self, field: &str, x: f64, max: f64) -> Result<f64, SceneError> {
+        if x <= max {
+            Ok(x)
+        } else {
+            Err(self.err(field, format!("{x} is more than the {max} this tool allows")))
+        }
+    }
+
     fn count(&self, field: &str, n: usize) -> Result<usize, SceneError> {
         if n == 0 {
             Err(self.err(field, "must be at least 1"))
@@ -569,6 +630,9 @@ impl Validator<'_> {
                 return Err(self.err("ues", "missing: give `positions_m`, or `count`, `inner_radius_m`, `outer_radius_m` and `seed`"))
             }
             (Some(list), false) => {
+                if list.len() > MAX_UES {
+                    return Err(self.err("ues.positions_m", format!("{} UEs is more than the {MAX_UES} this tool plans for", list.len())));
+                }
                 let mut out = Vec::with_capacity(list.len());
                 for (k, p) in list.iter().enumerate() {
                     let field = format!("ues.positions_m[{k}]");
@@ -589,8 +653,8 @@ impl Validator<'_> {
                 if outer > zone {
                     return Err(self.err("ues.outer_radius_m", format!("{outer} m reaches outside zone.radius_m = {zone} m")));
                 }
-                if count > 1000 {
-                    return Err(self.err("ues.count", format!("{count} UEs is more than the 1000 this tool plans for")));
+                if count > MAX_UES {
+                    return Err(self.err("ues.count", format!("{count} UEs is more than the {MAX_UES} this tool plans for")));
                 }
                 draw_annulus(count, inner, outer, seed).into_iter().map(|p| Vector3::new(ap.x + p[0], ap.y + p[1], 0.0)).collect()
             }
@@ -635,8 +699,8 @@ impl Validator<'_> {
             start,
             v_max_mps: self.positive(&f("v_max_mps"), u.v_max_mps)?,
             a_max_mps2: self.positive(&f("a_max_mps2"), u.a_max_mps2)?,
-            body_radius_m: self.positive(&f("body_radius_m"), u.body_radius_m)?,
-            body_height_m: self.positive(&f("body_height_m"), u.body_height_m)?,
+            body_radius_m: self.at_most(&f("body_radius_m"), self.positive(&f("body_radius_m"), u.body_radius_m)?, MAX_BODY_M)?,
+            body_height_m: self.at_most(&f("body_height_m"), self.positive(&f("body_height_m"), u.body_height_m)?, MAX_BODY_M)?,
             mass_kg: self.positive(&f("mass_kg"), u.mass_kg)?,
             max_thrust_accel_mps2: match u.max_thrust_accel_mps2 {
                 None => None,

@@ -143,3 +143,87 @@ fn simulate_refuses_violating_plans_unless_allowed() {
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert!(!r["plan_violations"].as_array().unwrap().is_empty());
 }
+
+/// Regression: `check /dev/zero` read until memory ran out.
+#[test]
+fn check_refuses_endless_input() {
+    let out = bin().args(["check", "/dev/zero"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("/dev/zero") && err.contains("larger than"), "{err}");
+}
+
+/// `run` publishes plan, report and recording together: a run that fails after planning
+/// leaves the previous set untouched, and no staging folder (not even one a crashed run left
+/// behind) stays beside it.
+#[test]
+fn run_publishes_plan_report_and_recording_together() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("small.toml");
+    std::fs::write(&scene, common::small_scene_text(0.01)).unwrap();
+    let out = dir.path().join("out");
+    let stale = dir.path().join(".out.staging-999999999");
+    std::fs::create_dir(&stale).unwrap();
+    let run = |extra: &[&str]| bin().arg("run").arg(&scene).arg("--out").arg(&out).args(["--starts", "1", "--trials", "50"]).args(extra).output().unwrap();
+    let first = run(&[]);
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    let names = ["plan.json", "report.json", "recording.rrd"];
+    let before: Vec<Vec<u8>> = names.iter().map(|n| std::fs::read(out.join(n)).unwrap()).collect();
+    assert!(!stale.exists(), "a crashed run's staging folder is removed");
+    // Fails in the twin, after planning: one trial per hypothesis is refused.
+    let failed = bin().arg("run").arg(&scene).arg("--out").arg(&out).args(["--starts", "1", "--trials", "1"]).output().unwrap();
+    assert!(!failed.status.success());
+    let after: Vec<Vec<u8>> = names.iter().map(|n| std::fs::read(out.join(n)).unwrap()).collect();
+    assert_eq!(before, after, "the old set must stay whole");
+    let leftovers: Vec<String> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n.starts_with('.')).collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// `--out` never replaces a directory or a FIFO, and says so before planning.
+#[test]
+fn out_never_replaces_a_directory_or_a_fifo() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("small.toml");
+    std::fs::write(&scene, common::small_scene_text(0.01)).unwrap();
+    let folder = dir.path().join("a_folder");
+    std::fs::create_dir(&folder).unwrap();
+    let fifo = dir.path().join("a_fifo");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    for target in [&folder, &fifo] {
+        let t0 = std::time::Instant::now();
+        let out = bin().arg("plan").arg(&scene).arg("--out").arg(target).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("not a regular file"), "{err}");
+        assert!(t0.elapsed().as_secs_f64() < 5.0, "refused only after planning");
+    }
+    assert!(folder.is_dir());
+    let plan_in_file = dir.path().join("run_target_file");
+    std::fs::write(&plan_in_file, "keep").unwrap();
+    let out = bin().arg("run").arg(&scene).arg("--out").arg(&plan_in_file).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not a folder"));
+    assert_eq!(std::fs::read_to_string(&plan_in_file).unwrap(), "keep");
+}
+
+/// SIGINT or SIGTERM during `run` removes the staging folder being filled: temporary outputs
+/// never pile up.
+#[test]
+fn interrupted_run_leaves_no_partial_outputs() {
+    for signal in ["-INT", "-TERM"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let mut child = bin().arg("run").arg(root().join("scenes/paper.toml")).arg("--out").arg(&out).stderr(std::process::Stdio::null()).stdout(std::process::Stdio::null()).spawn().unwrap();
+        // Planning the paper scene takes tens of seconds: the staging folder exists by now.
+        let staging = dir.path().join(format!(".out.staging-{}", child.id()));
+        let t0 = std::time::Instant::now();
+        while !staging.exists() && t0.elapsed().as_secs() < 20 {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        assert!(staging.exists(), "no staging folder appeared");
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        assert!(Command::new("kill").arg(signal).arg(child.id().to_string()).status().unwrap().success());
+        let status = child.wait().unwrap();
+        assert!(!status.success());
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
+        assert!(left.is_empty(), "{signal}: left {left:?}");
+    }
+}
