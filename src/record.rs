@@ -37,6 +37,9 @@ pub enum RecordError {
     Rerun(String),
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
+    /// The file is not a whole recording: empty, truncated, or with a damaged frame.
+    #[error("{path}: not a whole recording: {problem}")]
+    Damaged { path: PathBuf, problem: String },
     #[error("cannot stream to a viewer: {0} (install one with `pip install rerun-sdk==0.36.3`, the version in .ci/rerun-version)")]
     NoViewer(String),
 }
@@ -313,11 +316,63 @@ pub struct Contents {
     pub messages: usize,
 }
 
+/// Walks the RRD framing before anything is decoded: every stream is its 12-byte header
+/// ("RRF2"), frames of a 16-byte header (kind, length) and payload, an end-of-stream frame
+/// and the 32-byte stream footer ("RRF2FOOT"). Every frame's length is checked against the
+/// bytes that remain, so a flipped byte cannot make the decoder allocate petabytes, and a
+/// truncated or footless file is refused instead of listed as if whole.
+fn check_frames(b: &[u8]) -> Result<(), String> {
+    const STREAM_HEADER: usize = 12;
+    const FRAME_HEADER: usize = 16;
+    const STREAM_FOOTER: usize = 32;
+    if b.is_empty() {
+        return Err("the file is empty".into());
+    }
+    let mut pos = 0usize;
+    let mut streams = 0;
+    while pos < b.len() {
+        if b.len() - pos < STREAM_HEADER || &b[pos..pos + 4] != b"RRF2" {
+            return Err(format!("no RRD stream header at byte {pos}"));
+        }
+        pos += STREAM_HEADER;
+        loop {
+            if b.len() - pos < FRAME_HEADER {
+                return Err(format!("truncated: the stream ends at byte {} inside a frame header, with no end-of-stream frame", b.len()));
+            }
+            let kind = u64::from_le_bytes(b[pos..pos + 8].try_into().expect("8 bytes"));
+            let len = u64::from_le_bytes(b[pos + 8..pos + 16].try_into().expect("8 bytes"));
+            let left = (b.len() - pos - FRAME_HEADER) as u64;
+            if kind > 3 {
+                return Err(format!("damaged: unknown frame kind {kind} at byte {pos}"));
+            }
+            if len > left {
+                return Err(format!("damaged or truncated: the frame at byte {pos} claims {len} bytes, {left} remain"));
+            }
+            pos += FRAME_HEADER + len as usize;
+            if kind == 0 {
+                break;
+            }
+        }
+        if b.len() - pos < STREAM_FOOTER || &b[pos + STREAM_FOOTER - 12..pos + STREAM_FOOTER - 4] != b"RRF2FOOT" {
+            return Err(format!("truncated: the stream footer is missing after byte {pos}"));
+        }
+        pos += STREAM_FOOTER;
+        streams += 1;
+    }
+    if streams == 0 {
+        return Err("no stream".into());
+    }
+    Ok(())
+}
+
 /// Decodes a `.rrd` file with rerun's own decoder.
 pub fn inspect(path: &Path) -> Result<Contents, RecordError> {
     use rerun::external::re_log_encoding::DecoderApp;
     use rerun::log::{Chunk, LogMsg};
-    let file = std::fs::File::open(path).map_err(|source| RecordError::Io { path: path.to_path_buf(), source })?;
+    let io = |source| RecordError::Io { path: path.to_path_buf(), source };
+    let bytes = std::fs::read(path).map_err(io)?;
+    check_frames(&bytes).map_err(|problem| RecordError::Damaged { path: path.to_path_buf(), problem })?;
+    let file = std::fs::File::open(path).map_err(io)?;
     let mut out = Contents::default();
     let mut times: std::collections::BTreeMap<String, std::collections::BTreeSet<i64>> = Default::default();
     for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {

@@ -58,3 +58,34 @@ fn rerun_versions_agree() {
     let line = cargo.lines().find(|l| l.starts_with("rerun = ")).unwrap();
     assert!(line.contains(&format!("\"={pinned}\"")), "Cargo.toml pins `{line}`, .ci/rerun-version says {pinned}");
 }
+
+/// Regression: a recording missing 10 % of its bytes listed exactly like the whole one, and
+/// one flipped byte in a length field made `inspect` try to allocate 28 PB. Damaged files are
+/// refused with a clear line, and every allocation is bounded by the file's size.
+#[test]
+fn inspect_refuses_damaged_recordings() {
+    let scene = small_scene(0.01);
+    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole.rrd");
+    record::record(Sink::File(&whole), &scene, &p, &flight, &report).unwrap();
+    let bytes = std::fs::read(&whole).unwrap();
+    assert!(record::inspect(&whole).is_ok());
+    let mut flipped = bytes.clone();
+    // The first frame's length field (after the 12-byte stream header and the 8-byte kind).
+    flipped[12 + 8 + 6] ^= 0x40;
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("empty", Vec::new(), "empty"),
+        ("truncated", bytes[..bytes.len() * 9 / 10].to_vec(), "truncated"),
+        ("no_footer", bytes[..bytes.len() - 32].to_vec(), "footer"),
+        ("flipped", flipped, "claims"),
+        ("not_rrd", b"hello, this is not a recording at all".to_vec(), "no RRD stream header"),
+    ];
+    for (name, data, want) in cases {
+        let path = dir.path().join(format!("{name}.rrd"));
+        std::fs::write(&path, data).unwrap();
+        let err = record::inspect(&path).expect_err(name).to_string();
+        assert!(err.contains("not a whole recording") && err.contains(want), "{name}: {err}");
+    }
+}
