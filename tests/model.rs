@@ -243,3 +243,16 @@ fn exact_mean_rate_matches_quadrature_and_monte_carlo() {
         assert!((mc / exact - 1.0).abs() < 0.02, "{mc} vs {exact}");
     }
 }
+
+/// Regression (found by the property tests): when declaring everything H1 was Willie's best
+/// choice, his threshold was −∞ and the report carried `null`.
+#[test]
+fn best_threshold_is_finite_when_everything_is_declared_h1() {
+    // Every H1 sample below every H0 sample: the best rule declares everything H1.
+    let h0 = [5.0, 6.0, 7.0];
+    let h1 = [1.0, 2.0, 3.0];
+    let d = covert_twin::model::radiometer::best_threshold(&h0, &h1);
+    assert!(d.threshold.is_finite(), "{}", d.threshold);
+    let again = covert_twin::model::radiometer::evaluate_threshold(&h0, &h1, d.threshold);
+    assert_eq!((again.false_alarm, again.missed_detection), (d.false_alarm, d.missed_detection));
+}

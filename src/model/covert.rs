@@ -74,14 +74,19 @@ pub struct BobLink {
 
 impl BobLink {
     /// R^lb = W log2(1 + p_a g_ark / (p̂_j g_jk / 2 + σ²)), eq. `rk_lb` (Jensen over p_j).
+    /// A negative power (a plan that breaks C6, flown with `--allow-violations`) transmits
+    /// nothing: the rate is 0, never NaN.
     pub fn rate_lower_bound(&self, bandwidth_hz: f64) -> f64 {
-        bandwidth_hz * (self.signal_w / (0.5 * self.jam_peak_w + self.noise_w)).ln_1p()
-            / std::f64::consts::LN_2
+        self.rate_at(bandwidth_hz, 0.5 * self.jam_peak_w)
     }
 
     /// The rate at one jamming draw p_j·g_jk = `jam_w`.
     pub fn rate_at(&self, bandwidth_hz: f64, jam_w: f64) -> f64 {
-        bandwidth_hz * (self.signal_w / (jam_w + self.noise_w)).ln_1p() / std::f64::consts::LN_2
+        let interference = jam_w.max(0.0) + self.noise_w;
+        if !(self.signal_w > 0.0 && interference > 0.0) {
+            return 0.0;
+        }
+        bandwidth_hz * (self.signal_w / interference).ln_1p() / std::f64::consts::LN_2
     }
 
     /// Exact mean rate E[W log2(1 + S/(J·U + σ²))], U ~ U[0, 1], in closed form.
@@ -89,8 +94,8 @@ impl BobLink {
     /// With a = S/J and c = σ²/J, (1/J)∫₀ᴶ ln(1 + S/(x+σ²))dx = G(1+a+c) − G(a+c) − G(1+c) + G(c)
     /// with G(x) = x ln x; regrouped below so that no two large terms cancel.
     pub fn mean_rate(&self, bandwidth_hz: f64) -> f64 {
-        let (s, j, n) = (self.signal_w, self.jam_peak_w, self.noise_w);
-        if s <= 0.0 {
+        let (s, j, n) = (self.signal_w, self.jam_peak_w.max(0.0), self.noise_w);
+        if !(s > 0.0) {
             return 0.0;
         }
         // Jamming negligible against noise: the rate hardly varies over U.

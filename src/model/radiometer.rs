@@ -132,9 +132,11 @@ pub fn best_threshold(h0: &[f64], h1: &[f64]) -> EmpiricalDetection {
     let (m0, m1) = (h0.len().max(1) as f64, h1.len().max(1) as f64);
     let mut all: Vec<(f64, bool)> = h0.iter().map(|&x| (x, false)).chain(h1.iter().map(|&x| (x, true))).collect();
     all.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // Threshold below every sample: everything is declared H1.
+    // Threshold at the smallest sample: everything is declared H1 (a finite threshold, so
+    // the report never carries −∞; any lower one gives the same error on these samples).
     let (mut fa, mut md) = (h0.len() as f64, 0.0);
-    let mut best = (fa / m0 + md / m1, f64::NEG_INFINITY, fa, md);
+    let lowest = all.first().map_or(0.0, |x| x.0);
+    let mut best = (fa / m0 + md / m1, lowest, fa, md);
     let mut i = 0;
     while i < all.len() {
         let value = all[i].0;

@@ -188,6 +188,16 @@ pub fn fits(scene: &Scene, plan: &Plan) -> Result<(), String> {
         if !finite {
             return Err(format!("slot {n} holds a non-finite value"));
         }
+        // Values no constraint could excuse: the twin cannot fly them, even when violations
+        // are allowed (a UAV 10¹⁰ m out overflows the physics).
+        let reach = 10.0 * (scene.zone_radius_m + scene.ap.abs().max()) + 1e3;
+        let fast = 100.0 * scene.uirs.v_max_mps.max(scene.ucj.v_max_mps);
+        let far = s.q_r.iter().chain(&s.q_j).any(|x| x.abs() > reach);
+        let quick = s.v_r.iter().chain(&s.v_j).any(|x| x.abs() > fast);
+        let loud = s.p_a.abs().max(s.p_j_hat.abs()) > 1e3 * scene.power.p_total_w;
+        if far || quick || loud || s.irs_phases.iter().any(|x| x.abs() > 1e3) {
+            return Err(format!("slot {n} holds a position, speed, power or phase far outside the scene (beyond {reach:.0} m, {fast:.0} m/s or {:.3e} W)", 1e3 * scene.power.p_total_w));
+        }
     }
     Ok(())
 }
