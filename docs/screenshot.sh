@@ -7,9 +7,11 @@ cd "$(dirname "$0")/.."
 rrd="${1:-out/recording.rrd}"
 rerun() { python3 -m rerun "$@"; }  # the pinned CLI, whatever the PATH holds
 rerun analytics disable >/dev/null
-rerun --serve-web --web-viewer-port 9090 --port 9876 "$rrd" > /tmp/covert-twin-web.log 2>&1 &
+# In a session of its own, so that the server and the binary the Python CLI starts are one
+# process group, stopped by its id (never by a name pattern that could match other processes).
+setsid python3 -m rerun --serve-web --web-viewer-port 9090 --port 9876 "$rrd" > /tmp/covert-twin-web.log 2>&1 &
 server=$!
-trap 'kill $server 2>/dev/null; pkill -f "rerun --serve-web --web-viewer-port 9090" || true' EXIT
+trap 'kill -- -"$server" 2>/dev/null || true' EXIT
 sleep 5
 # The viewer's wasm bundle takes a while to compile under the software rasteriser: try until
 # the page shows more than the loading screen (a few kB of PNG).

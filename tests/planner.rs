@@ -190,3 +190,19 @@ fn paper_power_form_reaches_the_exact_forms_point() {
     assert_eq!(one.solves, 1);
     assert!(many.solves > 1, "the SCA should need several steps");
 }
+
+/// Regression: a plausible scene with `noise_dbm = 0` ended in "clarabel ended with status
+/// InsufficientProgress"; the link budget is now judged in the user's terms first.
+#[test]
+fn hopeless_link_budget_is_refused_in_the_users_terms() {
+    let text = common::small_scene_text(0.01).replace("noise_dbm = -180.0", "noise_dbm = 0.0");
+    let scene = Scene::from_toml_str(&text, Path::new("loud.toml")).unwrap();
+    let err = plan::plan(&scene, Scheme::Cd, &mut []).unwrap_err().to_string();
+    assert!(err.contains("link budget") && err.contains("radio.noise_dbm = 0 dBm") && err.contains("dB"), "{err}");
+    assert!(!err.contains("clarabel"), "{err}");
+    // A noisy but workable scene still plans.
+    let text = common::small_scene_text(0.01).replace("noise_dbm = -180.0", "noise_dbm = -90.0");
+    let scene = Scene::from_toml_str(&text, Path::new("noisy.toml")).unwrap();
+    let p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    assert!(verify::verify(&scene, &p).passed);
+}

@@ -90,7 +90,8 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     let count = if scheme == Scheme::Iftr { 1 } else { scene.solver.starts };
     let initial = starts::initial_points(scene, count)?;
     let total = initial.len();
-    let runs: Vec<(StartRun, Option<(Vec<Slot>, Vec<Iteration>, Metrics)>)> = initial
+    type Outcome = Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError>;
+    let runs: Vec<(StartRun, Outcome)> = initial
         .into_par_iter()
         .with_max_len(1) // one start per job: starts differ in length, let idle threads steal
         .enumerate()
@@ -102,15 +103,15 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
                 run_from(scene, scheme, slots, start.random_schedule, index, &notify).map(|r| (m, r))
             });
             let (initial_maee, outcome, error) = match result {
-                Ok((m0, r)) => (Some(m0.maee), Some(r), None),
-                Err(e) => (None, None, Some(e.to_string())),
+                Ok((m0, r)) => (Some(m0.maee), Ok(r), None),
+                Err(e) => (None, Err(e.clone()), Some(e.to_string())),
             };
-            let history = outcome.as_ref().map(|r| &r.1);
+            let history = outcome.as_ref().ok().map(|r| &r.1);
             let run = StartRun {
                 index,
                 label: start.label,
                 initial_maee,
-                maee: outcome.as_ref().map(|r| r.2.maee),
+                maee: outcome.as_ref().ok().map(|r| r.2.maee),
                 error,
                 outer_iterations: history.map_or(0, |h| h.len() - 1),
                 wall_s: t0.elapsed().as_secs_f64(),
@@ -127,7 +128,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     let best = runs
         .iter()
         .enumerate()
-        .filter_map(|(i, (_, r))| r.as_ref().map(|r| (i, r.2.maee)))
+        .filter_map(|(i, (_, r))| r.as_ref().ok().map(|r| (i, r.2.maee)))
         .fold(None, |acc: Option<(usize, f64)>, (i, v)| match acc {
             Some((_, best)) if best >= v => acc,
             _ => Some((i, v)),
@@ -135,10 +136,10 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     let (starts_record, mut outcomes): (Vec<StartRun>, Vec<_>) = runs.into_iter().unzip();
     let Some((winner, _)) = best else {
         // Every start failed: the first one's reason is the plan's.
-        let reason = starts_record.iter().find_map(|s| s.error.clone()).unwrap_or_default();
-        return Err(PlanError::Infeasible(if total == 1 { reason } else { format!("all {total} starts failed; the first: {reason}") }));
+        let first = outcomes.into_iter().find_map(Result::err).unwrap_or_else(|| PlanError::Start("no start".into()));
+        return Err(if total == 1 { first } else { PlanError::AllStarts { count: total, first: Box::new(first) } });
     };
-    let (slots, history, metrics) = outcomes[winner].take().expect("the winner has a plan");
+    let (slots, history, metrics) = std::mem::replace(&mut outcomes[winner], Err(PlanError::Start(String::new()))).expect("the winner has a plan");
     let plan = Plan {
         scene: scene.name.clone(),
         scene_fingerprint: scene.fingerprint(),

@@ -74,14 +74,10 @@ pub fn initial_point(scene: &Scene) -> Result<(&'static str, Vec<Slot>), PlanErr
     let laps = [circle(scene, &scene.uirs), circle(scene, &scene.ucj)];
     match on_paths(scene, &laps[0], &laps[1]) {
         Ok(slots) => Ok(("circles", slots)),
-        Err(PlanError::Infeasible(why)) if why.starts_with(FLIGHT) => {
-            on_paths(scene, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj)).map(|s| ("hover", s))
-        }
+        Err(PlanError::Start(_)) => on_paths(scene, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj)).map(|s| ("hover", s)),
         Err(e) => Err(e),
     }
 }
-
-const FLIGHT: &str = "the initial trajectories";
 
 type Path = (Vec<Vector3<f64>>, Vec<Vector3<f64>>);
 
@@ -166,8 +162,8 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
     // The trajectories themselves must be flyable and safe; say which constraint they break.
     let check = super::verify::check_slots(scene, &slots);
     if let Some(c) = check.failures().next() {
-        return Err(PlanError::Infeasible(format!(
-            "{FLIGHT} break `{}` (slot {}, {:.3e} relative)",
+        return Err(PlanError::Start(format!(
+            "the initial trajectories break `{}` (slot {}, {:.3e} relative)",
             c.name,
             c.slot.map_or("-".into(), |s| s.to_string()),
             c.worst_relative

@@ -1,4 +1,4 @@
-//! Sub-problem II, power allocation, in its exact form (DESIGN "Useful facts").
+//! Sub-problem II, power allocation, in its exact form.
 //!
 //! With α binary, C7 is p_a[n] ≤ cap_n·p̂_j[n] (erratum E8) and the rate grows with p_a, so
 //! p_a = cap_n·p̂_j is optimal (with p̂_j ≤ p_a^max/cap_n so that p_a stays within its cap).

@@ -28,6 +28,7 @@ pub struct Start {
 
 /// `count` starts: the circles (or the flyable lap or hover of [`init`]), then tours.
 pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanError> {
+    link_budget(scene)?;
     let mut out = Vec::with_capacity(count);
     let first = init::initial_point(scene);
     let (label, first) = match first {
@@ -50,6 +51,32 @@ pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanErr
         out.extend(good.into_iter().chain(bad).take(count - 1));
     }
     Ok(out)
+}
+
+/// Refuses a scene whose Bob can carry no rate wherever the UIRS flies: the best SNR of
+/// some UE, at p_a^max with the IRS aligned and no jamming, over the zone at the UIRS's
+/// altitude, below −120 dB (a rate under a bit per second per GHz and per 10⁶ s).
+fn link_budget(scene: &Scene) -> Result<(), PlanError> {
+    let prop = &scene.radio.propagation;
+    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+    let spots = grid(scene, scene.uirs.start.z, (scene.zone_radius_m / 20.0).max(1.0));
+    for (k, q_k) in scene.ues.iter().enumerate() {
+        // Right above the UE is where the cascaded gain is largest for a far AP; the grid
+        // covers the rest.
+        let above = Vector3::new(q_k.x, q_k.y, scene.uirs.start.z);
+        let best = spots.iter().chain([&above]).map(|q| prop.cascaded_gain_via(&scene.ap, q, q_k)).fold(0.0, f64::max);
+        let snr = scene.power.p_a_max_w * l2 * best / scene.radio.noise_w;
+        if !(snr >= 1e-12) {
+            return Err(PlanError::LinkBudget(format!(
+                "UE {k}'s best SNR is {:.1} dB (p_a_max_w = {} W, L = {}, radio.noise_dbm = {} dBm, the zone at the UIRS altitude): raise the power or the IRS, or lower the noise",
+                10.0 * snr.log10(),
+                scene.power.p_a_max_w,
+                scene.irs.elements(),
+                scene.radio.noise_dbm
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Both UAVs hovering, as the local point of the first tracking program.
@@ -289,7 +316,7 @@ impl Tour {
         let failure = check.failures().next().map(|c| format!("{} breaks `{}` (slot {})", self.name, c.name, c.slot.map_or("-".into(), |s| s.to_string())));
         match failure {
             None => Ok(slots),
-            Some(why) => Err(PlanError::Infeasible(why)),
+            Some(why) => Err(PlanError::Start(why)),
         }
     }
 
@@ -310,7 +337,7 @@ impl Tour {
         prog.maximize(-cost);
         let sol = prog
             .solve(&super::limits(scene))
-            .map_err(|e| PlanError::Infeasible(format!("{}: the {} tracking program failed: {e}", self.name, craft.name())))?;
+            .map_err(|e| PlanError::Start(format!("{}: the {} tracking program failed: {e}", self.name, craft.name())))?;
         Ok(trajectory::with_trajectory(scene, slots, craft, &flight, &sol))
     }
 }
