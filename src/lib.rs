@@ -11,6 +11,7 @@ pub mod plan;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod scene;
+pub mod settings;
 pub mod summary;
 pub mod twin;
 

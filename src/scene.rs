@@ -161,6 +161,11 @@ pub const MAX_IRS_ELEMENTS: usize = 10_000;
 pub const MAX_PLAN_PHASES: usize = 20_000_000;
 pub const MAX_BODY_M: f64 = 50.0;
 pub const MAX_SCENE_BYTES: u64 = 16 << 20;
+/// Monte-Carlo trials per hypothesis the twin takes at most.
+pub const MAX_TRIALS: usize = 10_000_000;
+/// The coarsest physics step (slot_s / physics_substeps) the twin's controller tracks with
+/// (it checks its own gains against it).
+pub const MAX_PHYSICS_STEP_S: f64 = 0.1;
 
 /// Each numeric field's physical range, as (field as the user wrote it, value, [min, max]):
 /// the README's table. Kept wide: what a THz UAV mission could be, not what the paper chose.
@@ -408,7 +413,7 @@ pub struct PowerBudget {
     pub p_total_w: f64,
 }
 
-pub use crate::plan::settings::SolverSettings;
+pub use crate::settings::SolverSettings;
 
 /// A wind disturbance on both UAVs: a constant mean plus seeded gusts (a first-order
 /// Gauss–Markov process per axis), acting through linear drag a = k·(w − v).
@@ -633,7 +638,7 @@ impl Validator<'_> {
         // The twin's controller (PD at ω rad/s on a semi-implicit Euler step) tracks only with
         // ω·h small; a coarser step once flew 160 m off the plan with "0 violations".
         let step_s = slot_s / simulation.physics_substeps as f64;
-        let max_step_s = crate::twin::flight::MAX_PHYSICS_STEP_S;
+        let max_step_s = MAX_PHYSICS_STEP_S;
         if step_s > max_step_s * (1.0 + 1e-12) {
             let need = (slot_s / max_step_s).ceil();
             return Err(self.err(
@@ -836,8 +841,8 @@ impl Validator<'_> {
         self.count("solver.max_outer_iterations", s.max_outer_iterations)?;
         self.count("solver.max_inner_iterations", s.max_inner_iterations)?;
         self.count("solver.starts", s.starts)?;
-        if s.starts > crate::plan::settings::MAX_STARTS {
-            return Err(self.err("solver.starts", format!("{} starts is more than the {} this tool allows", s.starts, crate::plan::settings::MAX_STARTS)));
+        if s.starts > crate::settings::MAX_STARTS {
+            return Err(self.err("solver.starts", format!("{} starts is more than the {} this tool allows", s.starts, crate::settings::MAX_STARTS)));
         }
         self.positive("solver.trust_initial_m", s.trust_initial_m)?;
         self.positive("solver.trust_min_m", s.trust_min_m)?;
@@ -896,8 +901,8 @@ impl Validator<'_> {
                 Some(*w)
             }
         };
-        if s.trials > crate::twin::MAX_TRIALS {
-            return Err(self.err("simulation.trials", format!("{} trials per hypothesis is more than the {} this tool allows", s.trials, crate::twin::MAX_TRIALS)));
+        if s.trials > MAX_TRIALS {
+            return Err(self.err("simulation.trials", format!("{} trials per hypothesis is more than the {} this tool allows", s.trials, MAX_TRIALS)));
         }
         if s.physics_substeps > 1000 {
             return Err(self.err("simulation.physics_substeps", format!("{} steps per slot is more than the 1000 this tool allows", s.physics_substeps)));

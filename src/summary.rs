@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use crate::plan::init::initial_powers;
 use crate::links::SlotGains;
 use crate::scene::{Scene, Uav};
 
@@ -55,14 +56,6 @@ pub struct LinkBudget {
     pub worst_zeta_exact: Option<f64>,
     /// The Willie that attains `worst_zeta_bound`.
     pub strongest_willie: Option<usize>,
-}
-
-/// IFTR per-slot powers (erratum E2), capped by the per-slot limits.
-pub fn initial_powers(scene: &Scene) -> (f64, f64) {
-    let n = scene.slots as f64;
-    let p_a = (scene.power.p_total_w / (4.0 * n)).min(scene.power.p_a_max_w);
-    let p_j = (scene.power.p_total_w / (2.0 * n)).min(scene.power.p_j_max_w);
-    (p_a, p_j)
 }
 
 fn uav_summary(name: &str, uav: &Uav) -> UavSummary {

@@ -11,7 +11,6 @@ use rand_chacha::ChaCha8Rng;
 use super::{beam, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::{Scene, Uav};
-use crate::summary::initial_powers;
 
 /// Samples the lap through the UAV's start: N points with q[0] = q[N−1] = start,
 /// v[n] = (q[n+1] − q[n])/δt and v[N−1] = v[0] (the lap repeats).
@@ -61,6 +60,14 @@ fn flyable_radius(scene: &Scene, uav: &Uav) -> f64 {
 /// because the starts are D_s apart.
 pub fn hover(scene: &Scene, uav: &Uav) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
     (vec![uav.start; scene.slots], vec![Vector3::zeros(); scene.slots])
+}
+
+/// IFTR per-slot powers (erratum E2), capped by the per-slot limits.
+pub fn initial_powers(scene: &Scene) -> (f64, f64) {
+    let n = scene.slots as f64;
+    let p_a = (scene.power.p_total_w / (4.0 * n)).min(scene.power.p_a_max_w);
+    let p_j = (scene.power.p_total_w / (2.0 * n)).min(scene.power.p_j_max_w);
+    (p_a, p_j)
 }
 
 /// The initial feasible point: the laps of [`circle`], or hovering where the two laps

@@ -13,7 +13,7 @@ pub mod joint;
 pub mod power;
 pub mod sca;
 pub mod schedule;
-pub mod settings;
+pub use crate::settings;
 pub mod starts;
 pub mod trajectory;
 pub mod verify;

@@ -16,7 +16,7 @@ use super::trajectory;
 use super::{beam, init, verify, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::{Craft, Scene};
-use crate::summary::initial_powers;
+use super::init::initial_powers;
 
 /// One initial point, or why it could not be made.
 pub struct Start {

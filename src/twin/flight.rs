@@ -18,8 +18,9 @@ use crate::scene::{Craft, Scene, Uav, Wind};
 /// Natural frequency and damping of the position loop (critically damped).
 pub const TRACKING_OMEGA_RAD_S: f64 = 3.0;
 pub const TRACKING_DAMPING: f64 = 1.0;
-/// The coarsest physics step the controller tracks with: ω·h ≤ 0.3.
-pub const MAX_PHYSICS_STEP_S: f64 = 0.3 / TRACKING_OMEGA_RAD_S;
+// The scene refuses physics steps coarser than MAX_PHYSICS_STEP_S; the controller tracks
+// with ω·h ≤ 0.3.
+const _: () = assert!(TRACKING_OMEGA_RAD_S * crate::scene::MAX_PHYSICS_STEP_S <= 0.3 + 1e-12);
 const GRAVITY_MPS2: f64 = 9.81;
 
 fn g(v: &Vector3<f64>) -> GVec {

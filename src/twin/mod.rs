@@ -36,7 +36,7 @@ pub enum TwinError {
 }
 
 /// The most Monte-Carlo trials per hypothesis the twin takes (the scene's own limit too).
-pub const MAX_TRIALS: usize = 10_000_000;
+pub use crate::scene::MAX_TRIALS;
 
 /// Overrides of the scene's simulation settings.
 #[derive(Debug, Clone, Copy, Default)]

@@ -1,5 +1,6 @@
 //! The planner's settings (`[solver]` in a scene): every tolerance, schedule and factor the
-//! planner uses, each with a named default. Plain data: nothing here knows the planner.
+//! planner uses, each with a named default. Plain data below the scene: nothing here knows
+//! the planner.
 
 use serde::{Deserialize, Serialize};
 
