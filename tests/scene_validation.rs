@@ -1,39 +1,85 @@
-//! Every malformed scene in `tests/scenes/bad_*.toml` is refused with an error that names the
-//! file and the field; its first lines (`# expect: …`) say what the message must contain.
+//! Every malformed scene of `tests/scenes/malformed.toml` (edits of the paper scene) is
+//! refused with a one-line error that names the file and the field and says what is wrong.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use serde::Deserialize;
 
 use covert_twin::Scene;
 
-fn bad_scenes() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("tests/scenes exists")
-        .map(|e| e.expect("readable entry").path())
-        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("bad_")))
-        .collect();
-    files.sort();
-    files
+#[derive(Deserialize)]
+struct Cases {
+    case: Vec<Case>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Case {
+    name: String,
+    expect: Vec<String>,
+    #[serde(default)]
+    edit: Vec<Edit>,
+    #[serde(default)]
+    append: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Edit {
+    from: String,
+    to: String,
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The paper scene with a case's edits; each `from` must occur exactly once.
+fn apply(base: &str, case: &Case) -> String {
+    let mut text = base.to_string();
+    for e in &case.edit {
+        let from = format!("{}\n", e.from);
+        assert_eq!(text.matches(&from).count(), 1, "case {}: `{}` must occur once in scenes/paper.toml", case.name, e.from);
+        let to = if e.to.is_empty() { String::new() } else { format!("{}\n", e.to) };
+        text = text.replacen(&from, &to, 1);
+    }
+    text + &case.append
+}
+
+fn assert_refused(name: &str, text: &str, expects: &[String]) {
+    let origin = format!("bad_{name}.toml");
+    let err = match Scene::from_toml_str(text, Path::new(&origin)) {
+        Ok(_) => panic!("case {name} was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(err.starts_with(&origin), "{err}: does not name the file");
+    assert!(!err.contains('\n'), "{err}: not one line");
+    assert!(err.len() < 600, "{err}: not readable");
+    for e in expects {
+        assert!(err.contains(e.as_str()), "case {name}: message `{err}` lacks `{e}`");
+    }
 }
 
 #[test]
 fn every_malformed_scene_is_refused_naming_file_and_field() {
-    let files = bad_scenes();
-    assert!(files.len() >= 30, "expected the malformed-scene corpus, found {}", files.len());
-    for path in files {
-        let text = std::fs::read_to_string(&path).unwrap();
-        let expects: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("# expect: ")).collect();
-        assert!(!expects.is_empty(), "{} has no `# expect:` line", path.display());
-        let err = match Scene::load(&path) {
-            Ok(_) => panic!("{} was accepted", path.display()),
-            Err(e) => e.to_string(),
-        };
-        assert!(err.starts_with(&path.display().to_string()), "{err}: does not name the file");
-        assert!(!err.contains('\n'), "{err}: not one line");
-        for e in expects {
-            assert!(err.contains(e), "{}: message `{err}` lacks `{e}`", path.display());
-        }
+    let base = std::fs::read_to_string(root().join("scenes/paper.toml")).unwrap();
+    let cases: Cases = toml::from_str(&std::fs::read_to_string(root().join("tests/scenes/malformed.toml")).unwrap()).unwrap();
+    assert!(cases.case.len() >= 40, "expected the malformed-scene corpus, found {}", cases.case.len());
+    for case in &cases.case {
+        assert!(!case.expect.is_empty(), "case {} expects nothing", case.name);
+        assert_refused(&case.name, &apply(&base, case), &case.expect);
     }
+}
+
+/// 1 001 UEs given as positions (the cap once held for `count` only).
+#[test]
+fn too_many_ue_positions_are_refused() {
+    let base = std::fs::read_to_string(root().join("scenes/paper.toml")).unwrap();
+    let a = base.find("positions_m = [").unwrap();
+    let b = a + base[a..].find("\n]").unwrap() + 2;
+    let ues: String = (0..1001).map(|i| format!("  [{:.2}, 10.0],\n", 100.0 + 0.05 * i as f64)).collect();
+    let text = format!("{}positions_m = [\n{ues}]{}", &base[..a], &base[b..]);
+    assert_refused("too_many_ue_positions", &text, &["ues.positions_m".into(), "1001 UEs is more than the 1000".into()]);
 }
 
 #[test]
