@@ -38,7 +38,9 @@ fn check_prints_text() {
 
 #[test]
 fn bad_scene_gives_one_line_error_and_nonzero_exit() {
-    let path = root().join("tests/scenes/bad_epsilon_one.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad_epsilon_one.toml");
+    std::fs::write(&path, common::small_scene_text(0.01).replace("epsilon = 0.01", "epsilon = 1.0")).unwrap();
     let out = bin().arg("check").arg(&path).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
