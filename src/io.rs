@@ -85,29 +85,32 @@ pub fn check_writable(path: &Path) -> std::io::Result<()> {
     std::fs::remove_file(&probe)
 }
 
-/// Writes `bytes` to a temporary file beside `path`, syncs it, then renames it over `path`
-/// (through a symlink to its target; a special file is refused).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let target = output_target(path)?;
-    let path = target.as_path();
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
+/// The one whole-file write: `fill` writes a temporary file beside `path` (registered for
+/// removal on SIGINT/SIGTERM), which is synced and renamed over `path` (through a symlink to
+/// its target; a special file is refused); on any error the temporary file goes.
+pub fn write_whole<E>(path: &Path, fill: impl FnOnce(&Path) -> Result<(), E>, io: impl Fn(std::io::Error) -> E) -> Result<(), E> {
+    let target = output_target(path).map_err(&io)?;
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
     };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).push(tmp.clone());
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
+    let result = fill(&tmp).and_then(|()| {
+        std::fs::File::open(&tmp).and_then(|f| f.sync_all()).map_err(&io)?;
+        std::fs::rename(&tmp, &target).map_err(&io)
+    });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).retain(|p| p != &tmp);
     result
+}
+
+/// Writes `bytes` whole (see [`write_whole`]).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_whole(path, |tmp| std::fs::File::create(tmp).and_then(|mut f| f.write_all(bytes)), |e| e)
 }
 
 /// Serialises `value` as pretty JSON and writes it whole.

@@ -197,7 +197,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             print!("{}", summary_table(&report));
             println!("wrote {}", out.display());
             if let Some(path) = rrd {
-                record(Some(&path), &scene, &plan_value, &flight, &report)?;
+                record(Some((&path, &path)), &scene, &plan_value, &flight, &report)?;
             }
             if spawn {
                 record(None, &scene, &plan_value, &flight, &report)?;
@@ -259,7 +259,7 @@ fn run_into(scene: &Scene, scheme: Scheme, staged: &covert_twin::io::Staged, tri
     println!("plan: {} iterations in {:.2} s, verify {}", plan_value.history.len() - 1, plan_value.wall_s, if v.passed { "passed" } else { "FAILED" });
     print!("{}", summary_table(&report));
     if cfg!(feature = "record") {
-        record(Some(&staged.path("recording.rrd")), scene, &plan_value, &flight, &report)?;
+        record(Some((&staged.path("recording.rrd"), &staged.target.join("recording.rrd"))), scene, &plan_value, &flight, &report)?;
     } else {
         println!("(built without the `record` feature: no recording)");
     }
@@ -277,22 +277,23 @@ fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>
     Ok(out)
 }
 
-/// Records to a file (`Some`) or a spawned viewer (`None`).
+/// Records to a file (`Some((written, shown))`: written at one path, named in the message by
+/// the path it will have, e.g. after `run` publishes its staging folder) or a spawned viewer.
 #[cfg(feature = "record")]
-fn record(path: Option<&Path>, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), String> {
+fn record(path: Option<(&Path, &Path)>, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), String> {
     use covert_twin::record::{self, Sink};
     let start = std::time::Instant::now();
-    let sink = path.map_or(Sink::Spawn, Sink::File);
+    let sink = path.map_or(Sink::Spawn, |(p, _)| Sink::File(p));
     record::record(sink, scene, plan, flight, report).map_err(|e| e.to_string())?;
     match path {
-        Some(p) => println!("wrote {} in {:.2} s (open it with `rerun {}`)", p.display(), start.elapsed().as_secs_f64(), p.display()),
+        Some((_, shown)) => println!("wrote {} in {:.2} s (open it with `rerun {}`)", shown.display(), start.elapsed().as_secs_f64(), shown.display()),
         None => println!("streamed the recording to a Rerun viewer"),
     }
     Ok(())
 }
 
 #[cfg(not(feature = "record"))]
-fn record(_: Option<&Path>, _: &Scene, _: &Plan, _: &Flight, _: &Report) -> Result<(), String> {
+fn record(_: Option<(&Path, &Path)>, _: &Scene, _: &Plan, _: &Flight, _: &Report) -> Result<(), String> {
     Err("this build has no Rerun recording: rebuild with the default `record` feature".into())
 }
 

@@ -69,20 +69,14 @@ pub fn record(sink: Sink<'_>, scene: &Scene, plan: &Plan, flight: &Flight, repor
         .with_default_blueprint(layout());
     match sink {
         Sink::File(path) => {
-            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "recording.rrd".into());
-            let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-            let result = (|| {
-                let rec = builder.save(&tmp).map_err(rr)?;
+            let io = |source| RecordError::Io { path: path.to_path_buf(), source };
+            crate::io::write_whole(path, |tmp| {
+                let rec = builder.save(tmp).map_err(rr)?;
                 rec.set_log_time_enabled(false);
                 log_all(&rec, scene, plan, flight, report)?;
                 rec.flush_blocking().map_err(rr)?;
-                drop(rec);
-                std::fs::rename(&tmp, path).map_err(|source| RecordError::Io { path: path.to_path_buf(), source })
-            })();
-            if result.is_err() {
-                let _ = std::fs::remove_file(&tmp);
-            }
-            result
+                Ok(())
+            }, io)
         }
         Sink::Spawn => {
             let rec = builder.spawn().map_err(|e| RecordError::NoViewer(e.to_string().lines().next().unwrap_or_default().trim().to_string()))?;
@@ -155,8 +149,9 @@ fn log_static_scene(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordEr
         .collect();
     rec.log_static("world/zone", &LineStrips3D::new([circle]).with_colors([Color::from_rgb(200, 200, 60)]).with_radii([Radius::new_ui_points(1.5)])).map_err(rr)?;
     if !scene.buildings.is_empty() {
-        let centres: Vec<[f32; 3]> = scene.buildings.iter().map(|b| [0.5 * (b.min_m[0] + b.max_m[0]) as f32, 0.5 * (b.min_m[1] + b.max_m[1]) as f32, 0.5 * (b.min_m[2] + b.max_m[2]) as f32]).collect();
-        let halves: Vec<[f32; 3]> = scene.buildings.iter().map(|b| [0.5 * (b.max_m[0] - b.min_m[0]) as f32, 0.5 * (b.max_m[1] - b.min_m[1]) as f32, 0.5 * (b.max_m[2] - b.min_m[2]) as f32]).collect();
+        let boxes: Vec<_> = scene.buildings.iter().map(|b| b.centre_and_half()).collect();
+        let centres: Vec<[f32; 3]> = boxes.iter().map(|(c, _)| p3(c)).collect();
+        let halves: Vec<[f32; 3]> = boxes.iter().map(|(_, h)| p3(h)).collect();
         let labels: Vec<String> = (0..scene.buildings.len()).map(|i| format!("buildings[{i}]")).collect();
         rec.log_static("world/buildings", &Boxes3D::from_centers_and_half_sizes(centres, halves).with_labels(labels).with_colors([Color::from_unmultiplied_rgba(170, 170, 180, 200)])).map_err(rr)?;
     }
@@ -250,12 +245,8 @@ fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report)
         let q_r = a3(&row.q_r_flown);
         let q_j = a3(&row.q_j_flown);
         rec.log("world/links/signal", &LineStrips3D::new([vec![p3(&scene.ap), q_r, p3(&scene.ues[row.ue])]]).with_colors([Color::from_rgb(40, 255, 255)]).with_radii([Radius::new_ui_points(2.5)])).map_err(rr)?;
-        let prop = &scene.radio.propagation;
-        // As the twin evaluated it: a link a building blocks carries nothing.
-        let blocked = |m: usize| row.flags.iter().any(|f| f.starts_with(&format!("blocked:ucj-ue{m}:")));
-        let jam: Vec<f64> = (0..k)
-            .map(|m| if blocked(m) { 0.0 } else { slot.p_j_hat * prop.direct_gain_between(&Vector3::from(row.q_j_flown), &scene.ues[m]) })
-            .collect();
+        // The twin's own flown jamming: a link a building blocks carries nothing.
+        let jam = &row.jam_received_w;
         let top = jam.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
         let strips: Vec<Vec<[f32; 3]>> = scene.ues.iter().map(|q| vec![q_j, p3(q)]).collect();
         let widths: Vec<Radius> = jam.iter().map(|j| Radius::new_ui_points((0.5 + 3.5 * j / top) as f32)).collect();

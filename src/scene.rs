@@ -454,6 +454,13 @@ pub struct Building {
 }
 
 impl Building {
+    /// The box as centre and half extents: the one conversion the twin's colliders, its
+    /// line-of-sight casts and the recording share.
+    pub fn centre_and_half(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let (min, max) = (Vector3::from(self.min_m), Vector3::from(self.max_m));
+        ((max + min) * 0.5, (max - min) * 0.5)
+    }
+
     /// Whether the point lies inside the box grown by `margin` in every direction.
     pub fn contains(&self, p: &Vector3<f64>, margin: f64) -> bool {
         (0..3).all(|i| p[i] >= self.min_m[i] - margin && p[i] <= self.max_m[i] + margin)

@@ -178,9 +178,8 @@ impl Obstacles {
             .buildings
             .iter()
             .map(|b| {
-                let half = GVec::new(0.5 * (b.max_m[0] - b.min_m[0]), 0.5 * (b.max_m[1] - b.min_m[1]), 0.5 * (b.max_m[2] - b.min_m[2]));
-                let centre = GVec::new(0.5 * (b.max_m[0] + b.min_m[0]), 0.5 * (b.max_m[1] + b.min_m[1]), 0.5 * (b.max_m[2] + b.min_m[2]));
-                (Pose::from_translation(centre), Cuboid::new(half))
+                let (centre, half) = b.centre_and_half();
+                (Pose::from_translation(GVec::new(centre.x, centre.y, centre.z)), Cuboid::new(GVec::new(half.x, half.y, half.z)))
             })
             .collect();
         Obstacles { boxes }

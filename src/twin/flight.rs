@@ -250,10 +250,7 @@ impl World {
             .buildings
             .iter()
             .map(|b| {
-                let min = Vector3::from(b.min_m);
-                let max = Vector3::from(b.max_m);
-                let half = (max - min) * 0.5;
-                let centre = (max + min) * 0.5;
+                let (centre, half) = b.centre_and_half();
                 physics.colliders.insert(ColliderBuilder::cuboid(half.x, half.y, half.z).translation(g(&centre)).build())
             })
             .collect();

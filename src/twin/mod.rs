@@ -95,9 +95,22 @@ pub struct SlotRow {
     pub mean_rate_flown_bps: f64,
     /// Both UAVs' mean propulsion power over the slot, flown.
     pub power_flown_w: f64,
+    /// Peak jamming received by every UE, p̂_j·g_jk at the flown positions (0 where a building
+    /// blocks the UCJ's link), W.
+    pub jam_received_w: Vec<f64>,
+    /// The links buildings blocked in this slot, and by which building.
+    pub blocked: Vec<BlockedIn>,
     pub willies: Vec<WillieRow>,
     /// `blocked:…`, `not_covert:ue…`, `rate_loss` (flown rate below 99 % of planned).
     pub flags: Vec<String>,
+}
+
+/// A link a building blocked in one slot.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct BlockedIn {
+    #[serde(flatten)]
+    pub link: Link,
+    pub building: usize,
 }
 
 /// A blocked link over a run of slots.
@@ -246,6 +259,8 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
                 rate_flown_bps,
                 mean_rate_flown_bps: bob.mean_rate(bandwidth),
                 power_flown_w,
+                jam_received_w: gains.jam.iter().map(|g| g * s.p_j_hat).collect(),
+                blocked: blocked.iter().map(|&(link, building)| BlockedIn { link, building }).collect(),
                 willies,
                 flags,
             };
