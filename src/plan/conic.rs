@@ -129,8 +129,9 @@ pub struct Program {
 pub enum ConicError {
     #[error("clarabel could not set up the problem: {0}")]
     Setup(String),
-    #[error("clarabel ended with status {0}")]
-    Status(String),
+    /// The solve ran and failed; what it cost still counts.
+    #[error("clarabel ended with status {status}")]
+    Status { status: String, stats: SolveStats },
 }
 
 /// clarabel's iteration cap and tolerances for one solve.
@@ -147,6 +148,16 @@ impl Default for Limits {
     }
 }
 
+impl ConicError {
+    /// What the failed solve cost (nothing for a setup error).
+    pub fn stats(&self) -> SolveStats {
+        match self {
+            ConicError::Status { stats, .. } => *stats,
+            ConicError::Setup(_) => SolveStats::default(),
+        }
+    }
+}
+
 /// A solved program.
 #[derive(Debug, Clone)]
 pub struct Solution {
@@ -158,7 +169,7 @@ pub struct Solution {
     pub iterations: u32,
     pub rows: usize,
     pub cones: usize,
-    /// clarabel's own solve time, and the wall time of assembly plus solve.
+    /// clarabel's own time (setup and solve), and the wall time of assembly plus solve.
     pub solver_s: f64,
     pub wall_s: f64,
 }
@@ -313,8 +324,12 @@ impl Program {
             .tol_gap_rel(limits.tol_gap)
             .build()
             .map_err(|e| ConicError::Setup(format!("{e:?}")))?;
+        let setup = Instant::now();
         let mut solver =
             DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| ConicError::Setup(format!("{e:?}")))?;
+        // clarabel's setup (equilibration, ordering, symbolic factorisation) is its own work
+        // too: it counts with the solve.
+        let setup_s = setup.elapsed().as_secs_f64();
         solver.solve();
         let status = solver.solution.status;
         // Short of full accuracy, a point is still usable when it is nearly primal feasible:
@@ -327,7 +342,19 @@ impl Program {
             {
                 true
             }
-            other => return Err(ConicError::Status(format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim))),
+            other => {
+                let stats = SolveStats {
+                    variables: self.n,
+                    rows: m,
+                    cones: cones.len(),
+                    iterations: solver.solution.iterations,
+                    solver_s: setup_s + solver.solution.solve_time,
+                    wall_s: start.elapsed().as_secs_f64(),
+                    almost: false,
+                    objective: f64::NAN,
+                };
+                return Err(ConicError::Status { status: format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim), stats });
+            }
         };
         Ok(Solution {
             x: solver.solution.x.clone(),
@@ -336,7 +363,7 @@ impl Program {
             iterations: solver.solution.iterations,
             rows: m,
             cones: cones.len(),
-            solver_s: solver.solution.solve_time,
+            solver_s: setup_s + solver.solution.solve_time,
             wall_s: start.elapsed().as_secs_f64(),
         })
     }

@@ -28,7 +28,8 @@ use nalgebra::Vector3;
 
 use super::conic::{Affine, Program, SolveStats, Var};
 use super::trajectory::{self, Flight, LENGTH_M};
-use super::{power, PlanError, Slot};
+use super::sca::Failed;
+use super::{power, Slot};
 use crate::links::SlotGains;
 use crate::scene::{Craft, Scene};
 
@@ -155,7 +156,7 @@ fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q:
 
 /// One convex step of the joint block of `craft` at the local point `slots`: the candidate
 /// slots (trajectory, powers, phases), unchecked.
-pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), PlanError> {
+pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let mut prog = Program::new();
     let flight: Flight = trajectory::flight(&mut prog, scene, slots, craft, trust_m);
     let trust_log = scene.solver.trust_log_power * trust_m / scene.solver.trust_initial_m;
@@ -188,7 +189,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     trajectory::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
     let sol = prog
         .solve(&super::limits(scene))
-        .map_err(|e| PlanError::Block { block: trajectory::block(craft), slot: None, problem: e.to_string() })?;
+        .map_err(|e| Failed::solve(trajectory::block(craft), e))?;
     let moved = trajectory::with_trajectory(scene, slots, craft, &flight, &sol);
     let p: Vec<(f64, f64)> = (0..slots.len())
         .map(|i| {

@@ -18,7 +18,7 @@
 //! so the covertness is linear (E8) and 1/N counted once (E15). It reaches the exact form's
 //! point only slowly, because C·p̂ ≫ 1 makes each linearised step tiny.
 use super::conic::{Affine, Program, Var};
-use super::sca::{self, Loop};
+use super::sca::{self, Failed, Loop};
 use super::{Block, Outcome, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::Scene;
@@ -72,7 +72,7 @@ fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
 
 /// Maximises min_k of the per-UE sums (ties broken toward their mean, so that slots of UEs
 /// that do not bind still get sensible power) and solves.
-fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<Affine>) -> Result<super::conic::Solution, PlanError> {
+fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<Affine>) -> Result<super::conic::Solution, Failed> {
     let t = prog.var();
     let served: Vec<usize> = (0..scene.ues.len()).filter(|&b| slots.iter().any(|s| s.ue == b)).collect();
     let mut objective = Affine::from(t);
@@ -81,7 +81,7 @@ fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<A
         objective = objective + per_ue[b].clone() * (1e-3 / served.len() as f64);
     }
     prog.maximize(objective);
-    prog.solve(&super::limits(scene)).map_err(|e| PlanError::Block { block: Block::Power, slot: None, problem: e.to_string() })
+    prog.solve(&super::limits(scene)).map_err(|e| Failed::solve(Block::Power, e))
 }
 
 /// Proposes new (p_a, p̂_j) for every slot with schedule, positions and phases fixed.
@@ -119,7 +119,7 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
         x_vars.push(x);
     }
     prog.le(spend, scene.power.p_total_w);
-    let sol = solve_max_min(prog, scene, slots, per_ue)?;
+    let sol = solve_max_min(prog, scene, slots, per_ue).map_err(|f| f.error)?;
     let powers: Vec<(f64, f64)> = coefs
         .iter()
         .zip(&x_vars)
@@ -135,7 +135,7 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
 
 fn paper(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     // The first step's failure is the block's; later ones end the SCA at the last kept point.
-    let first = paper_step(scene, slots, coefs)?;
+    let first = paper_step(scene, slots, coefs).map_err(|f| f.error)?;
     let mut first = Some(first);
     let how = Loop { trust: None, tolerance: scene.solver.paper_power_tolerance, max_steps: PAPER_FORM_MAX_STEPS };
     Ok(sca::run(scene, slots, how, |current, _| match first.take() {
@@ -145,7 +145,7 @@ fn paper(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
 }
 
 /// One step of (P2.2) at the local point `current`.
-fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, super::conic::SolveStats), PlanError> {
+fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, super::conic::SolveStats), Failed> {
     let noise = scene.radio.noise_w;
     let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);

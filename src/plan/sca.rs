@@ -8,9 +8,29 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::conic::SolveStats;
-use super::{metrics, verify, Metrics, PlanError, Slot};
+use super::conic::{ConicError, SolveStats};
+use super::{metrics, verify, Block, Metrics, PlanError, Slot};
 use crate::scene::Scene;
+
+/// A step that could not propose a point, and what its failed solve cost.
+#[derive(Debug, Clone)]
+pub struct Failed {
+    pub error: PlanError,
+    pub stats: SolveStats,
+}
+
+impl Failed {
+    /// A failed conic solve of `block`.
+    pub fn solve(block: Block, e: ConicError) -> Failed {
+        Failed { stats: e.stats(), error: PlanError::Block { block, slot: None, problem: e.to_string() } }
+    }
+}
+
+impl std::fmt::Display for Failed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error.fmt(f)
+    }
+}
 
 /// A proposal is kept only if the verifier's checks hold to this (relative; the verifier's own
 /// pass mark is 10⁻⁶, so kept plans pass it with room).
@@ -123,7 +143,7 @@ pub fn run(
     scene: &Scene,
     start: &[Slot],
     how: Loop,
-    mut step: impl FnMut(&[Slot], f64) -> Result<(Vec<Slot>, SolveStats), PlanError>,
+    mut step: impl FnMut(&[Slot], f64) -> Result<(Vec<Slot>, SolveStats), Failed>,
 ) -> (Vec<Slot>, Outcome) {
     let mut current = start.to_vec();
     let mut value = metrics(scene, &current).maee;
@@ -135,8 +155,9 @@ pub fn run(
                 outcome.count(&stats);
                 (accept(scene, value, &candidate).map(|m| (candidate, m.maee)), false)
             }
-            Err(_) => {
-                outcome.solves += 1;
+            Err(failed) => {
+                // A failed solve costs what it cost.
+                outcome.count(&failed.stats);
                 (None, true)
             }
         };

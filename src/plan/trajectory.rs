@@ -20,7 +20,7 @@
 use nalgebra::Vector3;
 
 use super::conic::{Affine, Program, SolveStats, Solution, Var};
-use super::sca::{self, Loop, TrustRegion};
+use super::sca::{self, Failed, Loop, TrustRegion};
 use super::{beam, joint, BlockForm, Outcome, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::{Craft, Scene};
@@ -56,7 +56,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot], craft: Craft) -> Result<(Vec<Slot
 
 /// One convex step of the scene's trajectory block at the local point `slots`: the
 /// candidate slots, unchecked.
-pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), PlanError> {
+pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
     match scene.solver.blocks {
         BlockForm::Paper => paper_step(scene, slots, craft, trust_m),
         BlockForm::Joint => joint::step(scene, slots, craft, trust_m),
@@ -275,7 +275,7 @@ pub fn clip_to_covert_cap(scene: &Scene, slots: &mut [Slot]) {
 }
 
 /// One step of the paper's (P4.2)/(P5.2) at the local point, powers fixed.
-fn paper_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), PlanError> {
+fn paper_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let mut prog = Program::new();
     let flight = flight(&mut prog, scene, slots, craft, trust_m);
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
@@ -290,7 +290,7 @@ fn paper_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Resu
         });
     }
     max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
-    let sol = prog.solve(&super::limits(scene)).map_err(|e| PlanError::Block { block: block(craft), slot: None, problem: e.to_string() })?;
+    let sol = prog.solve(&super::limits(scene)).map_err(|e| Failed::solve(block(craft), e))?;
     let mut out = with_trajectory(scene, slots, craft, &flight, &sol);
     clip_to_covert_cap(scene, &mut out);
     Ok((out, sol.stats()))
