@@ -281,3 +281,36 @@ fn low_thrust_authority_reports_tracking_violations() {
     assert_eq!(v.uav, "uirs");
     assert!(v.worst > twin::collide::tracking_limit_m(&scene));
 }
+
+/// The planner's C3 and the twin's separation check agree on the boundary: UAVs held just
+/// inside and just outside the verifier's pass mark around D_s pass both or neither.
+#[test]
+fn c3_boundary_agrees_between_verifier_and_twin() {
+    // The UCJ starts exactly D_s east of the UIRS; both hover, the UCJ edging closer mid-mission.
+    let text = small_scene_text(0.01).replace("start_m = [3.0, 0.0, 50.0]", "start_m = [24.0, 0.0, 50.0]");
+    let scene = Scene::from_toml_str(&text, Path::new("boundary.toml")).unwrap();
+    let verifier = covert_twin::plan::verify::TOLERANCE;
+    let mut verdicts = Vec::new();
+    for factor in [1.0 - 0.5 * verifier, 1.0 - 2.0 * verifier] {
+        let mut q = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+        for (n, s) in q.slots.iter_mut().enumerate() {
+            let (r, j) = (scene.uirs.start, scene.ucj.start);
+            s.q_r = r.into();
+            s.v_r = [0.0; 3];
+            let x = if (10..30).contains(&n) { r.x + scene.safety_distance_m * factor } else { j.x };
+            s.q_j = [x, j.y, j.z];
+            s.v_j = [0.0; 3];
+        }
+        for n in 0..q.slots.len() - 1 {
+            let dv = [0, 1, 2].map(|c| (q.slots[n + 1].q_j[c] - q.slots[n].q_j[c]) / scene.slot_s);
+            q.slots[n].v_j = dv;
+        }
+        let c3 = covert_twin::plan::verify::check_slots(&scene, &q.slots).checks.into_iter().find(|c| c.name == "C3 safety distance").unwrap();
+        let verified = c3.worst_relative <= verifier;
+        let (report, _) = twin::simulate(&scene, &q, Options { trials: Some(20), allow_violations: true, ..Options::default() }).unwrap();
+        let flown = !report.summary.violations.iter().any(|v| v.kind == ViolationKind::Separation);
+        assert_eq!(verified, flown, "at {factor}·D_s the verifier says {verified}, the twin {flown}: {:?}", report.summary.violations);
+        verdicts.push(verified);
+    }
+    assert_eq!(verdicts, [true, false], "one case inside the pass mark, one outside");
+}

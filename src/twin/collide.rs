@@ -99,7 +99,10 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
         let (qr, qj) = (Vector3::from(r.q), Vector3::from(j.q));
         let separation = (qr - qj).norm();
         checks.min_separation_m = checks.min_separation_m.min(separation);
-        if separation < scene.safety_distance_m * (1.0 - 1e-9) {
+        // The verifier's own pass mark on every limit: a plan at exactly D_s (or the zone's
+        // edge, v_max, a_max) passes both or neither.
+        let tol = crate::plan::verify::TOLERANCE;
+        if separation < scene.safety_distance_m * (1.0 - tol) {
             v.record(ViolationKind::Separation, "both", k, t, separation, scene.safety_distance_m, false, || format!("UAVs {separation:.3} m apart, closer than D_s"));
         }
         let pr = Pose::new(GVec::new(qr.x, qr.y, qr.z), upright);
@@ -113,7 +116,7 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
             let uav = scene.uav(craft);
             let q = Vector3::from(s.q);
             let out = scene.horizontal_distance_from_ap(&q);
-            if out > scene.zone_radius_m * (1.0 + 1e-9) {
+            if out > scene.zone_radius_m * (1.0 + tol) {
                 v.record(ViolationKind::Zone, craft.name(), k, t, out, scene.zone_radius_m, true, || format!("{:.3} m from the AP", out));
             }
             let speed = Vector3::from(s.v).norm();
@@ -121,10 +124,10 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
             checks.max_speed_mps = checks.max_speed_mps.max(speed);
             checks.max_accel_mps2 = checks.max_accel_mps2.max(accel);
             checks.max_tracking_error_m = checks.max_tracking_error_m.max(s.tracking_error_m);
-            if speed > uav.v_max_mps * (1.0 + 1e-6) {
+            if speed > uav.v_max_mps * (1.0 + tol) {
                 v.record(ViolationKind::Speed, craft.name(), k, t, speed, uav.v_max_mps, true, || "flown speed above v_max".into());
             }
-            if accel > uav.a_max_mps2 * (1.0 + 1e-6) {
+            if accel > uav.a_max_mps2 * (1.0 + tol) {
                 v.record(ViolationKind::Acceleration, craft.name(), k, t, accel, uav.a_max_mps2, true, || "flown acceleration above a_max".into());
             }
             let limit = tracking_limit_m(scene);
