@@ -272,7 +272,22 @@ fn run_into(scene: &Scene, scheme: Scheme, staged: &covert_twin::io::Staged, tri
 fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, path: &Path) -> Result<(Report, Flight), String> {
     let start = std::time::Instant::now();
     let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
-    let out = twin::simulate(scene, plan, options).map_err(|e| format!("{}: {e}", path.display()))?;
+    // A bar on a terminal: with many trials the radiometers take long.
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::new(scene.slots as u64);
+        b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] twin: slot {pos}/{len} {bar:30}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b
+    });
+    let tick = |done: usize, _: usize| {
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+        }
+    };
+    let out = twin::simulate_with_progress(scene, plan, options, &tick).map_err(|e| format!("{}: {e}", path.display()));
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let out = out?;
     eprintln!("simulated {} slots in {:.2} s", scene.slots, start.elapsed().as_secs_f64());
     Ok(out)
 }

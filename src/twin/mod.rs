@@ -173,6 +173,12 @@ pub fn check_plan_fits(scene: &Scene, plan: &Plan) -> Result<(), TwinError> {
 
 /// Flies and evaluates `plan`. Returns the report and the flight (for the recording).
 pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report, Flight), TwinError> {
+    simulate_with_progress(scene, plan, options, &|_, _| {})
+}
+
+/// [`simulate`], calling `progress(slots done, slots)` as the radiometer slots finish (from
+/// any thread; long runs of many trials show progress this way).
+pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(Report, Flight), TwinError> {
     check_plan_fits(scene, plan)?;
     // The twin flies only what the verifier passes, unless told otherwise: its verdicts on
     // an unverified plan would say "covert" about a plan that is not.
@@ -199,6 +205,7 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
 
     // Per slot: flown gains, Bob's link, and the Willies' radiometers (in parallel, one RNG
     // stream per slot and Willie).
+    let done = std::sync::atomic::AtomicUsize::new(0);
     let rows: Vec<(SlotRow, Vec<(Link, usize)>)> = (0..scene.slots)
         .into_par_iter()
         .map(|n| {
@@ -264,6 +271,7 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
                 willies,
                 flags,
             };
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, scene.slots);
             (row, blocked)
         })
         .collect();
