@@ -214,8 +214,9 @@ pub struct Tour {
 }
 
 impl Tour {
-    /// The `variant`-th tour: direction (counter-clockwise first), then phase lengths (equal,
-    /// ∝ 1/R_k*), then the energy weight (none, some), then which UE comes first.
+    /// The `variant`-th tour, by its bits: direction (counter-clockwise first), the jammer's
+    /// targets (per UE, or one central position), the energy weight (0.5 first, then 0.05),
+    /// the phase lengths (equal, then ∝ 1/R_k*), and above those which UE comes first.
     pub fn variant(scene: &Scene, best: &[Best], variant: usize) -> Tour {
         let k = scene.ues.len();
         let angle = |p: &Vector3<f64>| (p.y - scene.ap.y).atan2(p.x - scene.ap.x);
