@@ -8,14 +8,32 @@ use std::sync::Mutex;
 /// staging folder of `run`.
 static PARTIAL: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// Registers a staging folder to remove on SIGINT/SIGTERM.
-pub fn remove_on_interrupt(path: &Path) {
-    PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).push(path.to_path_buf());
+fn partial() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    PARTIAL.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// Forgets every registered path (the work that wrote them is done).
-pub fn forget_on_interrupt() {
-    PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).clear();
+/// Registers a partial output (a temporary file or a staging folder) to remove on
+/// SIGINT/SIGTERM.
+fn remove_on_interrupt(path: &Path) {
+    partial().push(path.to_path_buf());
+}
+
+/// Forgets a partial output: it was published or removed.
+fn forget_on_interrupt(path: &Path) {
+    partial().retain(|p| p != path);
+}
+
+/// The folder a path's file lives in ("." for a bare name).
+fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// A path's file name, or `fallback`.
+fn name_of(path: &Path, fallback: &str) -> String {
+    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| fallback.into())
 }
 
 /// Blocks SIGINT and SIGTERM in this thread (and every thread it starts later) and waits for
@@ -49,8 +67,8 @@ pub fn clean_up_on_signals() {
 pub fn clean_up_on_signals() {}
 
 /// Removes every registered path (on a signal).
-pub fn remove_registered() {
-    for p in PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).drain(..) {
+fn remove_registered() {
+    for p in partial().drain(..) {
         if p.is_dir() {
             let _ = std::fs::remove_dir_all(&p);
         } else {
@@ -61,7 +79,7 @@ pub fn remove_registered() {
 
 /// Where an output file really goes: through a symlink to its target; an existing path that
 /// is not a regular file (a directory, a device node, a FIFO) is refused, never replaced.
-pub fn output_target(path: &Path) -> std::io::Result<std::path::PathBuf> {
+pub fn output_target(path: &Path) -> std::io::Result<PathBuf> {
     let target = match std::fs::symlink_metadata(path) {
         Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(path).or_else(|_| std::fs::read_link(path))?,
         _ => path.to_path_buf(),
@@ -76,11 +94,7 @@ pub fn output_target(path: &Path) -> std::io::Result<std::path::PathBuf> {
 /// file and its folder takes a new file.
 pub fn check_writable(path: &Path) -> std::io::Result<()> {
     let target = output_target(path)?;
-    let dir = match target.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let probe = dir.join(format!(".covert-twin-probe{}", std::process::id()));
+    let probe = folder_of(&target).join(format!(".covert-twin-probe{}", std::process::id()));
     std::fs::File::create(&probe)?;
     std::fs::remove_file(&probe)
 }
@@ -90,13 +104,8 @@ pub fn check_writable(path: &Path) -> std::io::Result<()> {
 /// its target; a special file is refused); on any error the temporary file goes.
 pub fn write_whole<E>(path: &Path, fill: impl FnOnce(&Path) -> Result<(), E>, io: impl Fn(std::io::Error) -> E) -> Result<(), E> {
     let target = output_target(path).map_err(&io)?;
-    let dir = match target.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).push(tmp.clone());
+    let tmp = folder_of(&target).join(format!(".{}.tmp{}", name_of(&target, "out"), std::process::id()));
+    remove_on_interrupt(&tmp);
     let result = fill(&tmp).and_then(|()| {
         std::fs::File::open(&tmp).and_then(|f| f.sync_all()).map_err(&io)?;
         std::fs::rename(&tmp, &target).map_err(&io)
@@ -104,7 +113,7 @@ pub fn write_whole<E>(path: &Path, fill: impl FnOnce(&Path) -> Result<(), E>, io
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    PARTIAL.lock().unwrap_or_else(|p| p.into_inner()).retain(|p| p != &tmp);
+    forget_on_interrupt(&tmp);
     result
 }
 
@@ -136,31 +145,23 @@ pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<String> {
 /// swapped in with one atomic exchange, so a crash leaves either the old set or the new one.
 pub struct Staged {
     /// The folder the user named, and the staging folder being filled.
-    pub target: std::path::PathBuf,
-    pub staging: std::path::PathBuf,
-}
-
-fn staging_prefix(target: &Path) -> String {
-    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    format!(".{name}.staging-")
+    pub target: PathBuf,
+    pub staging: PathBuf,
 }
 
 impl Staged {
-    /// Makes the staging folder (so a folder that cannot be written fails before any work)
-    /// and removes staging folders that crashed runs left behind. `target` must be a folder
-    /// or absent; a symlink is refused (give the folder itself).
+    /// Makes the staging folder (so a folder that cannot be written fails before any work;
+    /// removed on SIGINT/SIGTERM) and removes staging folders that crashed runs left behind.
+    /// `target` must be a folder or absent; a symlink is refused (give the folder itself).
     pub fn begin(target: &Path) -> std::io::Result<Staged> {
         match std::fs::symlink_metadata(target) {
             Ok(m) if m.file_type().is_symlink() => return Err(std::io::Error::other("is a symlink: give the folder itself")),
             Ok(m) if !m.is_dir() => return Err(std::io::Error::other("exists and is not a folder")),
             _ => {}
         }
-        let parent = match target.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => std::path::PathBuf::from("."),
-        };
+        let parent = folder_of(target);
         std::fs::create_dir_all(&parent)?;
-        let prefix = staging_prefix(target);
+        let prefix = format!(".{}.staging-", name_of(target, "out"));
         // Stale staging folders: their process is gone.
         for entry in std::fs::read_dir(&parent)?.flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
@@ -175,11 +176,12 @@ impl Staged {
             std::fs::remove_dir_all(&staging)?;
         }
         std::fs::create_dir(&staging)?;
+        remove_on_interrupt(&staging);
         Ok(Staged { target: target.to_path_buf(), staging })
     }
 
     /// A file of the set, in the staging folder.
-    pub fn path(&self, name: &str) -> std::path::PathBuf {
+    pub fn path(&self, name: &str) -> PathBuf {
         self.staging.join(name)
     }
 
@@ -195,6 +197,7 @@ impl Staged {
     /// Removes the staging folder (on an error or a signal).
     pub fn abandon(&self) {
         let _ = std::fs::remove_dir_all(&self.staging);
+        forget_on_interrupt(&self.staging);
     }
 }
 

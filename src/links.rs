@@ -70,10 +70,16 @@ impl SlotGains {
     /// planner's L² bound (C7~, erratum E8): ε·min_m g_jm / (L² |h̃_arm|²). Infinite with no
     /// Willie.
     pub fn covert_cap(&self, scene: &Scene, bob: usize) -> f64 {
-        let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
-        (0..scene.ues.len())
-            .filter(|&m| m != bob)
-            .map(|m| scene.epsilon * self.jam[m] / (l2 * self.cascaded[m]))
-            .fold(f64::INFINITY, f64::min)
+        covert_cap(scene, bob, &self.cascaded, &self.jam)
     }
+}
+
+/// [`SlotGains::covert_cap`] from the cascaded gains |h̃_arm|² and jamming gains g_jm alone
+/// (the array factor does not enter: the bound is L²), for searches over many positions.
+pub fn covert_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64]) -> f64 {
+    let l2 = scene.irs.max_array_gain();
+    (0..cascaded.len())
+        .filter(|&m| m != bob)
+        .map(|m| scene.epsilon * jam[m] / (l2 * cascaded[m]))
+        .fold(f64::INFINITY, f64::min)
 }

@@ -104,10 +104,7 @@ impl PlannerArgs {
             scene.solver.blocks = blocks;
         }
         if let Some(n) = self.starts {
-            if n == 0 || n > plan::settings::MAX_STARTS {
-                return Err(format!("--starts must lie in 1..={}, got {n}", plan::settings::MAX_STARTS));
-            }
-            scene.solver.starts = n;
+            scene.solver.starts = plan::settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;
         }
         Ok(())
     }
@@ -211,7 +208,6 @@ fn run(cli: Cli) -> Result<bool, String> {
             // The three outputs are built in a staging folder beside `out` and swapped in
             // together; a folder that cannot be written fails here, before any planning.
             let staged = covert_twin::io::Staged::begin(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
-            covert_twin::io::remove_on_interrupt(&staged.staging);
             // Whatever fails, the old set stays as it was and no staging folder is left.
             let published = match run_into(&scene, scheme, &staged, trials, seed, allow_violations, spawn) {
                 Ok(passed) => staged.publish().map(|_| passed).map_err(|e| format!("{}: cannot publish the outputs: {e}", out.display())),
@@ -220,7 +216,6 @@ fn run(cli: Cli) -> Result<bool, String> {
                     Err(e)
                 }
             };
-            covert_twin::io::forget_on_interrupt();
             let passed = published?;
             println!("published {}/plan.json, report.json{}", out.display(), if cfg!(feature = "record") { " and recording.rrd" } else { "" });
             Ok(passed)

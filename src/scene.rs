@@ -847,10 +847,7 @@ impl Validator<'_> {
         self.positive("solver.ucj_tolerance", s.ucj_tolerance)?;
         self.count("solver.max_outer_iterations", s.max_outer_iterations)?;
         self.count("solver.max_inner_iterations", s.max_inner_iterations)?;
-        self.count("solver.starts", s.starts)?;
-        if s.starts > crate::settings::MAX_STARTS {
-            return Err(self.err("solver.starts", format!("{} starts is more than the {} this tool allows", s.starts, crate::settings::MAX_STARTS)));
-        }
+        crate::settings::check_starts(s.starts).map_err(|e| self.err("solver.starts", e))?;
         self.positive("solver.trust_initial_m", s.trust_initial_m)?;
         self.positive("solver.trust_min_m", s.trust_min_m)?;
         if !(s.trust_max_m >= s.trust_initial_m && s.trust_initial_m >= s.trust_min_m) {

@@ -123,3 +123,12 @@ impl Default for SolverSettings {
 
 /// Most starts a scene may ask for (each is a whole BSCA run).
 pub const MAX_STARTS: usize = 64;
+
+/// Whether `n` starts may be asked for (the scene's `solver.starts` and `--starts` alike).
+pub fn check_starts(n: usize) -> Result<usize, String> {
+    if (1..=MAX_STARTS).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("must lie in 1..={MAX_STARTS}, got {n}"))
+    }
+}

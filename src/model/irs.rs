@@ -20,6 +20,12 @@ impl Irs {
         self.lx * self.ly
     }
 
+    /// L², the array factor's largest value |e_kᴴΦe_a|² (the phases co-phased toward k): the
+    /// planner's bound on every Willie's leakage (C7~).
+    pub fn max_array_gain(&self) -> f64 {
+        (self.elements() * self.elements()) as f64
+    }
+
     /// Offsets Δr_l of every element from the first one, in the paper's order
     /// l = (l_x−1)·L_y + l_y.
     pub fn offsets(&self) -> Vec<Vector3<f64>> {

@@ -62,15 +62,25 @@ pub struct Propagation {
 impl Propagation {
     /// Direct-link power gain g = (λ/4π)² d^-ρ e^{-κd} (UCJ→UE, the square of `h_jk`).
     pub fn direct_gain(&self, distance_m: f64) -> f64 {
+        self.direct_constant() * distance_m.powf(-self.path_loss_exponent) * (-self.kappa_per_m * distance_m).exp()
+    }
+
+    /// (λ/4π)², the direct gain's constant.
+    pub fn direct_constant(&self) -> f64 {
         let c = self.wavelength_m / (4.0 * std::f64::consts::PI);
-        c * c * distance_m.powf(-self.path_loss_exponent) * (-self.kappa_per_m * distance_m).exp()
+        c * c
+    }
+
+    /// (λ/(8π√π))², the cascaded gain's constant.
+    pub fn cascaded_constant(&self) -> f64 {
+        let c = self.wavelength_m / (8.0 * std::f64::consts::PI.powf(1.5));
+        c * c
     }
 
     /// Cascaded power gain before the array factor, |h̃_ark|² =
     /// (λ/(8π√π))² (d₁d₂)^-ρ e^{-κ(d₁+d₂)}; the total gain is this times |e_kᴴΦe_a|².
     pub fn cascaded_gain(&self, d_ap_irs_m: f64, d_irs_ue_m: f64) -> f64 {
-        let c = self.wavelength_m / (8.0 * std::f64::consts::PI.powf(1.5));
-        c * c
+        self.cascaded_constant()
             * (d_ap_irs_m * d_irs_ue_m).powf(-self.path_loss_exponent)
             * (-self.kappa_per_m * (d_ap_irs_m + d_irs_ue_m)).exp()
     }

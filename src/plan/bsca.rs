@@ -139,7 +139,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
         let first = outcomes.into_iter().find_map(Result::err).unwrap_or_else(|| PlanError::Start("no start".into()));
         return Err(if total == 1 { first } else { PlanError::AllStarts { count: total, first: Box::new(first) } });
     };
-    let (slots, history, metrics) = std::mem::replace(&mut outcomes[winner], Err(PlanError::Start(String::new()))).expect("the winner has a plan");
+    let (slots, history, metrics) = outcomes.swap_remove(winner).expect("the winner has a plan");
     let plan = Plan {
         scene: scene.name.clone(),
         scene_fingerprint: scene.fingerprint(),

@@ -142,12 +142,6 @@ pub struct Limits {
     pub tol_gap: f64,
 }
 
-impl Default for Limits {
-    fn default() -> Limits {
-        Limits { max_iter: 200, tol_feas: 1e-8, tol_gap: 1e-8 }
-    }
-}
-
 impl ConicError {
     /// What the failed solve cost (nothing for a setup error).
     pub fn stats(&self) -> SolveStats {
@@ -162,44 +156,28 @@ impl ConicError {
 #[derive(Debug, Clone)]
 pub struct Solution {
     pub x: Vec<f64>,
-    /// Whether clarabel reached only its reduced accuracy.
-    pub almost: bool,
-    /// The maximised objective's value (without the ignored constant).
-    pub objective: f64,
-    pub iterations: u32,
-    pub rows: usize,
-    pub cones: usize,
-    /// clarabel's own time (setup and solve), and the wall time of assembly plus solve.
-    pub solver_s: f64,
-    pub wall_s: f64,
+    pub stats: SolveStats,
 }
 
-/// What one solve cost, for benchmarks.
+/// What one solve cost (for benchmarks and the history), and how it ended.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SolveStats {
     pub variables: usize,
     pub rows: usize,
     pub cones: usize,
     pub iterations: u32,
+    /// clarabel's own time (setup and solve), and the wall time of assembly plus solve.
     pub solver_s: f64,
     pub wall_s: f64,
+    /// Whether clarabel reached only its reduced accuracy.
     pub almost: bool,
-    /// The maximised objective's value (without the ignored constant).
+    /// The maximised objective's value (without the ignored constant); NaN for a failed solve.
     pub objective: f64,
 }
 
 impl Solution {
     pub fn stats(&self) -> SolveStats {
-        SolveStats {
-            variables: self.x.len(),
-            rows: self.rows,
-            cones: self.cones,
-            iterations: self.iterations,
-            solver_s: self.solver_s,
-            wall_s: self.wall_s,
-            almost: self.almost,
-            objective: self.objective,
-        }
+        self.stats
     }
 
     pub fn get(&self, v: Var) -> f64 {
@@ -332,9 +310,19 @@ impl Program {
         let setup_s = setup.elapsed().as_secs_f64();
         solver.solve();
         let status = solver.solution.status;
+        let mut stats = SolveStats {
+            variables: self.n,
+            rows: m,
+            cones: cones.len(),
+            iterations: solver.solution.iterations,
+            solver_s: setup_s + solver.solution.solve_time,
+            wall_s: start.elapsed().as_secs_f64(),
+            almost: false,
+            objective: f64::NAN,
+        };
         // Short of full accuracy, a point is still usable when it is nearly primal feasible:
         // every caller re-checks its proposal with the true formulas before keeping it.
-        let almost = match status {
+        stats.almost = match status {
             SolverStatus::Solved => false,
             SolverStatus::AlmostSolved => true,
             SolverStatus::InsufficientProgress | SolverStatus::MaxIterations | SolverStatus::MaxTime
@@ -342,29 +330,9 @@ impl Program {
             {
                 true
             }
-            other => {
-                let stats = SolveStats {
-                    variables: self.n,
-                    rows: m,
-                    cones: cones.len(),
-                    iterations: solver.solution.iterations,
-                    solver_s: setup_s + solver.solution.solve_time,
-                    wall_s: start.elapsed().as_secs_f64(),
-                    almost: false,
-                    objective: f64::NAN,
-                };
-                return Err(ConicError::Status { status: format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim), stats });
-            }
+            other => return Err(ConicError::Status { status: format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim), stats }),
         };
-        Ok(Solution {
-            x: solver.solution.x.clone(),
-            almost,
-            objective: -solver.solution.obj_val,
-            iterations: solver.solution.iterations,
-            rows: m,
-            cones: cones.len(),
-            solver_s: setup_s + solver.solution.solve_time,
-            wall_s: start.elapsed().as_secs_f64(),
-        })
+        stats.objective = -solver.solution.obj_val;
+        Ok(Solution { x: solver.solution.x.clone(), stats })
     }
 }

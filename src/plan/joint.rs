@@ -71,12 +71,6 @@ pub fn sigmoid(s: f64) -> f64 {
     1.0 / (1.0 + (-s).exp())
 }
 
-/// (c_r, c_j): the constants of the cascaded and the direct gain.
-fn gain_constants(scene: &Scene) -> (f64, f64) {
-    let lambda = scene.radio.propagation.wavelength_m;
-    ((lambda / (8.0 * std::f64::consts::PI.powf(1.5))).powi(2), (lambda / (4.0 * std::f64::consts::PI)).powi(2))
-}
-
 /// The log-powers of every slot, with the budget, the boxes and the trust region.
 struct LogPowers {
     a: Vec<Var>,
@@ -115,8 +109,8 @@ struct SlotBounds {
 /// UIRS moving: s⁻ = ln(L²c_r) − φ̄(x) − φ̄(y); covertness through u ≤ d_a, z ≤ d_m.
 fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine) -> SlotBounds {
     let phi = PathExponent::of(scene);
-    let (c_r, _) = gain_constants(scene);
-    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+    let c_r = scene.radio.propagation.cascaded_constant();
+    let l2 = scene.irs.max_array_gain();
     let (q_a, q_k) = (scene.ap, scene.ues[s.ue]);
     let x = prog.var();
     let y = prog.var();
@@ -138,8 +132,8 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q
 /// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D).
 fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine) -> SlotBounds {
     let phi = PathExponent::of(scene);
-    let (_, c_j) = gain_constants(scene);
-    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+    let c_j = scene.radio.propagation.direct_constant();
+    let l2 = scene.irs.max_array_gain();
     let q_k = scene.ues[s.ue];
     let (u, ln_u) = trajectory::lower_distance(prog, q, q_lo, &q_k);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);

@@ -187,9 +187,6 @@ impl Iteration {
     pub fn sca_steps(&self, block: Block) -> usize {
         self.blocks.iter().filter(|b| b.block == block).map(|b| b.sca_steps).sum()
     }
-    pub fn accepted(&self) -> impl Iterator<Item = Block> + '_ {
-        self.blocks.iter().filter(|b| b.accepted).map(|b| b.block)
-    }
 }
 
 /// One initial point the planner started from, and where it ended.

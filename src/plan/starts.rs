@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use super::conic::{Affine, Program};
 use super::trajectory;
 use super::{beam, init, verify, PlanError, Slot};
-use crate::links::SlotGains;
+use crate::links::{self, SlotGains};
 use crate::scene::{Craft, Scene};
 use super::init::initial_powers;
 
@@ -40,10 +40,11 @@ pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanErr
         // Tours whose tracks cannot be kept D_s apart are skipped: twice as many candidates
         // are made (in parallel), the first that fly are kept, in variant order.
         let best = best_positions(scene);
+        let central = central_jammer(scene, &best);
         let candidates: Vec<Start> = (0..2 * (count - 1))
             .into_par_iter()
             .map(|variant| {
-                let tour = Tour::variant(scene, &best, variant);
+                let tour = Tour::variant(scene, &best, central, variant);
                 Start { label: tour.label(), slots: tour.fly(scene, &hover_slots(scene)), random_schedule: false }
             })
             .collect();
@@ -58,7 +59,7 @@ pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanErr
 /// altitude, below −120 dB (a rate under a bit per second per GHz and per 10⁶ s).
 fn link_budget(scene: &Scene) -> Result<(), PlanError> {
     let prop = &scene.radio.propagation;
-    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+    let l2 = scene.irs.max_array_gain();
     let spots = grid(scene, scene.uirs.start.z, (scene.zone_radius_m / 20.0).max(1.0));
     for (k, q_k) in scene.ues.iter().enumerate() {
         // Right above the UE is where the cascaded gain is largest for a far AP; the grid
@@ -100,16 +101,14 @@ pub struct Best {
 /// cap (within its own limit): ≈ 2ε·Γ where jamming dominates the noise.
 fn sinr_at_cap(scene: &Scene, k: usize, q_r: &Vector3<f64>, q_j: &Vector3<f64>, p_j: f64) -> f64 {
     let prop = &scene.radio.propagation;
-    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
     let cascaded: Vec<f64> = scene.ues.iter().map(|u| prop.cascaded_gain_via(&scene.ap, q_r, u)).collect();
     let jam: Vec<f64> = scene.ues.iter().map(|u| prop.direct_gain_between(q_j, u)).collect();
-    sinr_from(scene, k, &cascaded, &jam, l2, p_j)
+    sinr_from(scene, k, &cascaded, &jam, p_j)
 }
 
-fn sinr_from(scene: &Scene, k: usize, cascaded: &[f64], jam: &[f64], l2: f64, p_j: f64) -> f64 {
-    let cap = (0..cascaded.len()).filter(|&m| m != k).map(|m| scene.epsilon * jam[m] / (l2 * cascaded[m])).fold(f64::INFINITY, f64::min);
-    let p_a = (cap * p_j).min(scene.power.p_a_max_w);
-    p_a * l2 * cascaded[k] / (0.5 * p_j * jam[k] + scene.radio.noise_w)
+fn sinr_from(scene: &Scene, k: usize, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
+    let p_a = (links::covert_cap(scene, k, cascaded, jam) * p_j).min(scene.power.p_a_max_w);
+    p_a * scene.irs.max_array_gain() * cascaded[k] / (0.5 * p_j * jam[k] + scene.radio.noise_w)
 }
 
 /// Points of the zone on a square grid of `step_m`, at altitude `z`.
@@ -132,7 +131,6 @@ fn grid(scene: &Scene, z: f64, step_m: f64) -> Vec<Vector3<f64>> {
 /// about the best pair, one UAV at a time; the two stay at least 2·D_s apart.
 pub fn best_positions(scene: &Scene) -> Vec<Best> {
     let prop = &scene.radio.propagation;
-    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
     let (_, p_j) = initial_powers(scene);
     let k = scene.ues.len();
     let apart = 2.0 * scene.safety_distance_m;
@@ -149,7 +147,7 @@ pub fn best_positions(scene: &Scene) -> Vec<Best> {
                     if (gr[i] - gj[j]).norm() < apart {
                         continue;
                     }
-                    let s = sinr_from(scene, b, c, g, l2, p_j);
+                    let s = sinr_from(scene, b, c, g, p_j);
                     if s > best.2 {
                         best = (i, j, s);
                     }
@@ -217,7 +215,7 @@ impl Tour {
     /// The `variant`-th tour, by its bits: direction (counter-clockwise first), the jammer's
     /// targets (per UE, or one central position), the energy weight (0.5 first, then 0.05),
     /// the phase lengths (equal, then ∝ 1/R_k*), and above those which UE comes first.
-    pub fn variant(scene: &Scene, best: &[Best], variant: usize) -> Tour {
+    pub fn variant(scene: &Scene, best: &[Best], central_q_j: Vector3<f64>, variant: usize) -> Tour {
         let k = scene.ues.len();
         let angle = |p: &Vector3<f64>| (p.y - scene.ap.y).atan2(p.x - scene.ap.x);
         // UEs by angle about the AP, beginning with the one nearest the UIRS start's angle.
@@ -265,9 +263,8 @@ impl Tour {
         );
         let mut targets = best.to_vec();
         if central {
-            let q_j = central_jammer(scene, best);
             for t in &mut targets {
-                t.q_j = q_j;
+                t.q_j = central_q_j;
             }
         }
         Tour { order, lengths, targets, energy_weight, name }

@@ -315,7 +315,7 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
     let (q_lo, interior, nats_to_mbps) = (*q_lo, *interior, *nats_to_mbps);
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
-    let c_j = (prop.wavelength_m / (4.0 * std::f64::consts::PI)).powi(2);
+    let c_j = prop.direct_constant();
     let noise = scene.radio.noise_w;
     let q_k = scene.ues[s.ue];
     let d_lo = (q_lo - q_k).norm();
@@ -336,7 +336,7 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
     let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
 
     if interior {
-        let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+        let l2 = scene.irs.max_array_gain();
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
             // (p4_cond2): g_jm ≥ τ = p_a L² |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ).
             let tau = s.p_a * l2 * gains.cascaded[m] / (scene.epsilon * s.p_j_hat);
@@ -354,8 +354,8 @@ fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, 
     let (q_lo, interior, nats_to_mbps) = (*q_lo, *interior, *nats_to_mbps);
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
-    let c_r = (prop.wavelength_m / (8.0 * std::f64::consts::PI.powf(1.5))).powi(2);
-    let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+    let c_r = prop.cascaded_constant();
+    let l2 = scene.irs.max_array_gain();
     let q_a = scene.ap;
     let q_k = scene.ues[s.ue];
     let (x_lo, y_lo) = ((q_lo - q_a).norm(), (q_lo - q_k).norm());
