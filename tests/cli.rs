@@ -125,8 +125,7 @@ fn run_writes_plan_and_report_and_simulate_refuses_foreign_plans() {
 #[test]
 fn simulate_refuses_violating_plans_unless_allowed() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("small.toml");
-    std::fs::write(&scene, common::small_scene_text(0.01)).unwrap();
+    let scene = small_scene_file(dir.path());
     let plan = dir.path().join("plan.json");
     let out = bin().arg("plan").arg(&scene).args(["--scheme", "iftr", "--out"]).arg(&plan).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -161,8 +160,7 @@ fn check_refuses_endless_input() {
 #[test]
 fn run_publishes_plan_report_and_recording_together() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("small.toml");
-    std::fs::write(&scene, common::small_scene_text(0.01)).unwrap();
+    let scene = small_scene_file(dir.path());
     let out = dir.path().join("out");
     let stale = dir.path().join(".out.staging-999999999");
     std::fs::create_dir(&stale).unwrap();
@@ -185,8 +183,7 @@ fn run_publishes_plan_report_and_recording_together() {
 #[test]
 fn out_never_replaces_a_directory_or_a_fifo() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("small.toml");
-    std::fs::write(&scene, common::small_scene_text(0.01)).unwrap();
+    let scene = small_scene_file(dir.path());
     let folder = dir.path().join("a_folder");
     std::fs::create_dir(&folder).unwrap();
     let fifo = dir.path().join("a_fifo");

@@ -9,14 +9,20 @@ use covert_twin::plan::{self, Scheme};
 use covert_twin::record::{self, Sink};
 use covert_twin::twin::{self, Options};
 
+/// Plans the small scene with `scheme`, flies it with `trials` and records it to `path`.
+fn record_small_scene(scheme: Scheme, trials: usize, path: &std::path::Path) -> (covert_twin::Scene, plan::Plan, covert_twin::twin::flight::Flight) {
+    let scene = small_scene(0.01);
+    let p = plan::plan(&scene, scheme, &mut []).unwrap();
+    let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(trials), ..Options::default() }).unwrap();
+    record::record(Sink::File(path), &scene, &p, &flight, &report).unwrap();
+    (scene, p, flight)
+}
+
 #[test]
 fn recording_decodes_with_the_expected_entities_timelines_and_slots() {
-    let scene = small_scene(0.01);
-    let p = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
-    let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(300), ..Options::default() }).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("recording.rrd");
-    record::record(Sink::File(&path), &scene, &p, &flight, &report).unwrap();
+    let (scene, p, flight) = record_small_scene(Scheme::Jtcd, 300, &path);
     // Written whole: no temporary file is left beside it.
     let names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert_eq!(names, vec!["recording.rrd".to_string()]);
@@ -64,12 +70,9 @@ fn rerun_versions_agree() {
 /// refused with a clear line, and every allocation is bounded by the file's size.
 #[test]
 fn inspect_refuses_damaged_recordings() {
-    let scene = small_scene(0.01);
-    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
-    let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let whole = dir.path().join("whole.rrd");
-    record::record(Sink::File(&whole), &scene, &p, &flight, &report).unwrap();
+    record_small_scene(Scheme::Iftr, 100, &whole);
     let bytes = std::fs::read(&whole).unwrap();
     assert!(record::inspect(&whole).is_ok());
     let mut flipped = bytes.clone();
