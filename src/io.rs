@@ -224,3 +224,13 @@ fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
     std::fs::rename(a, b)?;
     std::fs::rename(&aside, a)
 }
+
+/// FNV-1a (64 bit) of a text, in hex: tells one input from another; not cryptographic.
+pub fn fnv1a_hex(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}

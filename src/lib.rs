@@ -13,6 +13,7 @@ pub mod record;
 pub mod scene;
 pub mod settings;
 pub mod summary;
+pub mod sweep;
 pub mod twin;
 
 pub use scene::{Scene, SceneError};

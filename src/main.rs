@@ -71,6 +71,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Plan (and fly) every point of a sweep: `sweep SWEEP.toml --out DIR`, or join shard
+    /// folders with `sweep merge DIR... --out DIR`.
+    Sweep(SweepArgs),
     /// Recompute every constraint and the objective of a plan; exit 1 if any is violated.
     Verify {
         scene: PathBuf,
@@ -78,6 +81,39 @@ enum Command {
         /// Print the verification as JSON.
         #[arg(long)]
         json: bool,
+    },
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    merge: Option<SweepCommand>,
+    /// The sweep file (TOML): base scene, schemes, action and axes.
+    #[arg(required = true)]
+    file: Option<PathBuf>,
+    /// Output folder (`points/`, `results.csv`, `timings.csv`, `sweep.json`).
+    #[arg(long, required = true)]
+    out: Option<PathBuf>,
+    /// Run only every N-th point from I (`I/N`), e.g. one task of a Slurm array.
+    #[arg(long)]
+    shard: Option<covert_twin::sweep::Shard>,
+    /// Points planned at once (default: the machine's cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Use the file's `[quick.axes]` (fewer points).
+    #[arg(long)]
+    quick: bool,
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Join the outputs of a sweep's shards into one folder, as the one-machine run writes it.
+    Merge {
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -220,6 +256,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             println!("published {}/plan.json, report.json{}", out.display(), if cfg!(feature = "record") { " and recording.rrd" } else { "" });
             Ok(passed)
         }
+        Command::Sweep(args) => sweep(args),
         Command::Verify { scene, plan, json } => {
             let scene = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
@@ -239,6 +276,55 @@ fn run(cli: Cli) -> Result<bool, String> {
             Ok(v.passed)
         }
     }
+}
+
+fn sweep(args: SweepArgs) -> Result<bool, String> {
+    use covert_twin::sweep::{self, PointResult};
+    let (results, out) = match args.merge {
+        Some(SweepCommand::Merge { dirs, out }) => (sweep::merge(&dirs, &out).map_err(|e| e.to_string())?, out),
+        None => {
+            let (Some(file), Some(out)) = (args.file, args.out) else { return Err("sweep: give SWEEP.toml and --out DIR".into()) };
+            let s = sweep::Sweep::load(&file, args.quick).map_err(|e| e.to_string())?;
+            let jobs = match args.jobs {
+                Some(0) => return Err("--jobs: give at least 1".into()),
+                Some(j) => j,
+                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            };
+            let total = s.points().iter().filter(|p| args.shard.is_none_or(|sh| p.index % sh.count == sh.index)).count();
+            let bar = std::io::stderr().is_terminal().then(|| {
+                let b = ProgressBar::new(total as u64);
+                b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] sweep: point {pos}/{len} {bar:30} eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+                b
+            });
+            let line = |r: &PointResult| {
+                let cells: Vec<String> = r
+                    .rows
+                    .iter()
+                    .map(|row| match (&row.error, row.maee) {
+                        (None, Some(m)) => format!("{} {m:.2} bits/J", row.scheme.name()),
+                        (e, _) => format!("{} error: {}", row.scheme.name(), e.clone().unwrap_or_default()),
+                    })
+                    .collect();
+                format!("point {:04} ({}): {}", r.index, r.values.join(", "), cells.join("; "))
+            };
+            let progress = |p: sweep::Progress<'_>| match &bar {
+                Some(b) => {
+                    b.set_position(p.done as u64);
+                    b.println(line(p.result));
+                }
+                None => eprintln!("[{}/{}] {}{}", p.done, p.total, line(p.result), if p.resumed { " (resumed)" } else { "" }),
+            };
+            let results = sweep::run(&s, &out, args.shard, jobs, &progress).map_err(|e| e.to_string())?;
+            if let Some(b) = &bar {
+                b.finish_and_clear();
+            }
+            (results, out)
+        }
+    };
+    let rows: usize = results.iter().map(|r| r.rows.len()).sum();
+    let errors: usize = results.iter().flat_map(|r| &r.rows).filter(|row| row.error.is_some()).count();
+    println!("{} points, {rows} rows ({errors} errors): wrote {}", results.len(), out.join("results.csv").display());
+    Ok(true)
 }
 
 /// `run`'s work, its outputs written into the staging folder.

@@ -305,13 +305,7 @@ impl Scene {
     /// A fingerprint of [`Scene::plan_inputs`]: FNV-1a (64 bit) of their canonical JSON, in
     /// hex. Not cryptographic: it tells plans of one scene from another's.
     pub fn fingerprint(&self) -> String {
-        let text = serde_json::to_string(&self.plan_inputs()).unwrap_or_default();
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in text.bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        crate::io::fnv1a_hex(&serde_json::to_string(&self.plan_inputs()).unwrap_or_default())
     }
 }
 

@@ -1,0 +1,136 @@
+//! The sweep engine: results.csv independent of jobs and sharding, error rows, resume.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use covert_twin::sweep::{self, Shard, Sweep};
+
+/// A folder with the small scene and a sweep over it: 3 ε values (one invalid) × 2 IRS sizes.
+fn sweep_folder(action: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("small.toml"), common::small_scene_text(0.01)).unwrap();
+    let file = dir.path().join("sweep.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"scene = "small.toml"
+schemes = ["cd", "jtcd"]
+do = "{action}"
+[axes]
+"covertness.epsilon" = [0.01, 1.5, 0.03]
+"irs" = [{{lx = 5, ly = 6}}, {{lx = 3, ly = 3}}]
+"solver.starts" = [1]
+"simulation.trials" = [400]
+[quick.axes]
+"covertness.epsilon" = [0.02]
+"#
+        ),
+    )
+    .unwrap();
+    (dir, file)
+}
+
+fn quiet(_: sweep::Progress<'_>) {}
+
+fn csv(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("results.csv")).unwrap()
+}
+
+#[test]
+fn results_csv_is_the_same_with_one_or_two_jobs_and_as_merged_shards() {
+    let (dir, file) = sweep_folder("plan");
+    let s = Sweep::load(&file, false).unwrap();
+    assert_eq!(s.points().len(), 6);
+    let one = dir.path().join("one");
+    let two = dir.path().join("two");
+    sweep::run(&s, &one, None, 1, &quiet).unwrap();
+    sweep::run(&s, &two, None, 2, &quiet).unwrap();
+    assert_eq!(csv(&one), csv(&two));
+    let shards: Vec<PathBuf> = (0..2).map(|i| dir.path().join(format!("shard{i}"))).collect();
+    for (i, d) in shards.iter().enumerate() {
+        let r = sweep::run(&s, d, Some(Shard { index: i, count: 2 }), 1, &quiet).unwrap();
+        assert!(r.iter().all(|p| p.index % 2 == i));
+    }
+    let merged = dir.path().join("merged");
+    sweep::merge(&shards, &merged).unwrap();
+    assert_eq!(csv(&one), csv(&merged));
+    // The merged folder is complete: every point's plans were copied.
+    assert!(merged.join("points/0001/jtcd.plan.json").is_file());
+
+    // 12 rows plus the header; the ε = 1.5 points are error rows naming the field.
+    let text = csv(&one);
+    assert_eq!(text.lines().count(), 13);
+    assert!(text.starts_with("point,scheme,covertness.epsilon,irs,simulation.trials,solver.starts,status,error,maee,"), "{text}");
+    let errors: Vec<&str> = text.lines().skip(1).filter(|l| l.contains(",error,")).collect();
+    assert_eq!(errors.len(), 4, "{text}");
+    assert!(errors.iter().all(|l| l.contains("1.5") && l.contains("covertness.epsilon")), "{errors:?}");
+    // Every other row is a verified plan; JTCD is never worse than CD at a point.
+    for point in ["0000", "0001", "0004", "0005"] {
+        let maee = |scheme: &str| -> f64 {
+            let line = text.lines().find(|l| l.starts_with(&format!("{point},{scheme},"))).unwrap();
+            assert!(line.ends_with(",true"), "{line}");
+            line.split(',').rev().nth(4).unwrap().parse().unwrap()
+        };
+        assert!(maee("jtcd") >= maee("cd") * (1.0 - 1e-9), "point {point}");
+    }
+}
+
+#[test]
+fn merge_refuses_missing_points_and_other_sweeps() {
+    let (dir, file) = sweep_folder("plan");
+    let mut s = Sweep::load(&file, false).unwrap();
+    let a = dir.path().join("a");
+    sweep::run(&s, &a, Some(Shard { index: 0, count: 2 }), 1, &quiet).unwrap();
+    let e = sweep::merge(&[a.clone()], &dir.path().join("m")).unwrap_err().to_string();
+    assert!(e.contains("3 of 6 points") && e.contains("0001"), "{e}");
+    // A shard of a sweep with other schemes is not merged in.
+    s.schemes.pop();
+    let b = dir.path().join("b");
+    sweep::run(&s, &b, Some(Shard { index: 1, count: 2 }), 1, &quiet).unwrap();
+    let e = sweep::merge(&[a, b], &dir.path().join("m")).unwrap_err().to_string();
+    assert!(e.contains("another sweep"), "{e}");
+}
+
+#[test]
+fn a_rerun_resumes_complete_points_and_redoes_broken_ones() {
+    let (dir, file) = sweep_folder("plan+simulate");
+    let s = Sweep::load(&file, true).unwrap();
+    // --quick: ε from [quick.axes], the other axes as in the file.
+    assert_eq!(s.points().len(), 2);
+    let out = dir.path().join("out");
+    sweep::run(&s, &out, None, 2, &quiet).unwrap();
+    let first = csv(&out);
+    assert!(first.lines().skip(1).all(|l| l.contains(",ok,,") && l.ends_with(",1,true")), "simulated and covert: {first}");
+    // A crash mid-write of point 1 (a truncated result.json): only that point runs again.
+    std::fs::write(out.join("points/0001/result.json"), "{\"index\": 1, ").unwrap();
+    let resumed = Mutex::new(Vec::new());
+    sweep::run(&s, &out, None, 1, &|p: sweep::Progress<'_>| resumed.lock().unwrap().push((p.result.index, p.resumed))).unwrap();
+    let mut seen = resumed.into_inner().unwrap();
+    seen.sort();
+    assert_eq!(seen, vec![(0, true), (1, false)]);
+    assert_eq!(csv(&out), first);
+}
+
+#[test]
+fn bad_sweep_files_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("small.toml"), common::small_scene_text(0.01)).unwrap();
+    let cases = [
+        ("scene = \"small.toml\"\nschemes = []\n", "schemes"),
+        ("scene = \"small.toml\"\nschemes = [\"cd\"]\n[axes]\n\"irs.lx\" = 5\n", "axes.\"irs.lx\""),
+        ("scene = \"small.toml\"\nschemes = [\"xd\"]\n", "schemes"),
+        ("scene = \"none.toml\"\nschemes = [\"cd\"]\n", "scene"),
+        ("scene = \"small.toml\"\nschemes = [\"cd\"]\ndo = \"fly\"\n", "do"),
+    ];
+    for (text, field) in cases {
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, text).unwrap();
+        let e = Sweep::load(&file, false).unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains(field), "{text}: {e}");
+    }
+    let file = dir.path().join("bad.toml");
+    std::fs::write(&file, "scene = \"small.toml\"\nschemes = [\"cd\"]\n").unwrap();
+    assert!(Sweep::load(&file, true).unwrap_err().to_string().contains("quick"));
+}
