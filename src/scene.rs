@@ -812,10 +812,16 @@ impl Validator<'_> {
                 }
                 self.positive("radio.atmosphere.temperature_k", a.temperature_k)?;
                 self.positive("radio.atmosphere.pressure_pa", a.pressure_pa)?;
-                if !(275e9..=400e9).contains(&carrier_hz) {
+                let valid = a.model.valid_hz();
+                if !valid.contains(&carrier_hz) {
                     return Err(self.err(
                         "radio.carrier_hz",
-                        format!("the absorption model of [radio.atmosphere] holds for 275–400 GHz; got {carrier_hz} Hz (give kappa_per_m instead)"),
+                        format!(
+                            "the absorption model `{}` of [radio.atmosphere] holds for {}–{} GHz; got {carrier_hz} Hz (choose model = \"itu-p676\" or give kappa_per_m)",
+                            a.model.name(),
+                            valid.start() / 1e9,
+                            valid.end() / 1e9
+                        ),
                     ));
                 }
                 let k = thz::kappa(carrier_hz, a);

@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const PAPER_ATMOSPHERE: Atmosphere = Atmosphere { humidity_percent: 0.6, temperature_k: 296.0, pressure_pa: 101325.0 };
+const PAPER_ATMOSPHERE: Atmosphere = Atmosphere { model: covert_twin::model::thz::AtmosphereModel::Paper, humidity_percent: 0.6, temperature_k: 296.0, pressure_pa: 101325.0 };
 
 fn paper_propagation() -> Propagation {
     Propagation { wavelength_m: thz::wavelength(0.3e12), path_loss_exponent: 2.3, kappa_per_m: 3.2094e-4 }
@@ -38,6 +38,25 @@ fn kappa_at_fifty_percent_humidity() {
     assert!((k - 5.7996e-4).abs() < 1e-7, "κ = {k}");
     // Absorption grows with humidity.
     assert!(k > thz::kappa(0.3e12, &PAPER_ATMOSPHERE));
+}
+
+#[test]
+fn itu_p676_carries_the_recommendations_lines_and_its_values() {
+    use covert_twin::model::{p676, thz::AtmosphereModel};
+    assert_eq!(p676::line_counts(), (44, 35));
+    let itu = |f_hz: f64, humidity_percent: f64| thz::kappa(f_hz, &Atmosphere { model: AtmosphereModel::ItuP676, humidity_percent, ..PAPER_ATMOSPHERE });
+    // Values of the Python `itur` package (P.676-12), which CI compares at 1 086 points.
+    for (f, h, want) in [(0.3e12, 0.6, 2.0769e-5), (0.3e12, 50.0, 1.5655e-3), (0.55e12, 50.0, 0.94132)] {
+        let k = itu(f, h);
+        assert!((k / want - 1.0).abs() < 1e-4, "κ({f} Hz, {h} %) = {k}, itur {want}");
+    }
+    // The paper's fit is 15× ITU at the paper's 0.6 %: its humidity-independent term dominates.
+    assert!(thz::kappa(0.3e12, &PAPER_ATMOSPHERE) / itu(0.3e12, 0.6) > 10.0);
+    // The 557 GHz water line: more absorption on it than at 500 GHz or at 600 GHz.
+    assert!(itu(557e9, 50.0) > 10.0 * itu(500e9, 50.0) && itu(557e9, 50.0) > 10.0 * itu(600e9, 50.0));
+    // P.453: saturation over water at 20 °C, 1013.25 hPa is 23.4 hPa (tables: 23.39 × EF 1.0045).
+    let e = p676::vapour_pressure_hpa(100.0, 293.15, 1013.25);
+    assert!((e - 23.49).abs() < 0.05, "e_s = {e}");
 }
 
 #[test]

@@ -3,6 +3,7 @@
 
 pub mod covert;
 pub mod irs;
+pub mod p676;
 pub mod propulsion;
 pub mod radiometer;
 pub mod thz;

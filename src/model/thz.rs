@@ -7,10 +7,47 @@ use serde::{Deserialize, Serialize};
 /// Speed of light, as the paper rounds it (C ≈ 3·10⁸ m/s).
 pub const SPEED_OF_LIGHT_MPS: f64 = 3.0e8;
 
-/// Atmospheric state from which the water-vapour mixing ratio μ is computed.
+/// Which absorption model turns an [`Atmosphere`] into κ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AtmosphereModel {
+    /// The paper's eq. (kappa): a fit for 275–400 GHz.
+    #[default]
+    #[serde(rename = "paper")]
+    Paper,
+    /// ITU-R P.676-12 Annex 1, line by line (1–1000 GHz).
+    #[serde(rename = "itu-p676")]
+    ItuP676,
+}
+
+impl AtmosphereModel {
+    fn is_paper(&self) -> bool {
+        *self == AtmosphereModel::Paper
+    }
+
+    /// The carrier frequencies the model holds for, in Hz.
+    pub fn valid_hz(self) -> std::ops::RangeInclusive<f64> {
+        match self {
+            AtmosphereModel::Paper => 275e9..=400e9,
+            AtmosphereModel::ItuP676 => super::p676::VALID_HZ,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            AtmosphereModel::Paper => "paper",
+            AtmosphereModel::ItuP676 => "itu-p676",
+        }
+    }
+}
+
+/// Atmospheric state from which the absorption coefficient is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Atmosphere {
+    /// The absorption model; the paper's unless told (and then left out of the plan's
+    /// inputs, so that plans of scenes written before the choice existed still fit).
+    #[serde(default, skip_serializing_if = "AtmosphereModel::is_paper")]
+    pub model: AtmosphereModel,
     /// Relative humidity φ, in percent.
     pub humidity_percent: f64,
     /// Temperature in kelvin (the paper's formula takes °C; converted here).
@@ -29,11 +66,19 @@ impl Atmosphere {
     }
 }
 
+/// Absorption coefficient κ in m⁻¹ at `carrier_hz` by the atmosphere's model.
+pub fn kappa(carrier_hz: f64, atmosphere: &Atmosphere) -> f64 {
+    match atmosphere.model {
+        AtmosphereModel::Paper => paper_kappa(carrier_hz, atmosphere),
+        AtmosphereModel::ItuP676 => super::p676::kappa(carrier_hz, atmosphere.humidity_percent, atmosphere.temperature_k, atmosphere.pressure_pa),
+    }
+}
+
 /// Molecular absorption coefficient κ(f, μ) in m⁻¹, eq. `kappa_eq` (valid for 275–400 GHz).
 ///
 /// Erratum E3: the paper's κ = 3.2094e-4 m⁻¹ at 0.3 THz comes out of this formula with
 /// φ = 0.6 % at 296 K and 101325 Pa.
-pub fn kappa(carrier_hz: f64, atmosphere: &Atmosphere) -> f64 {
+pub fn paper_kappa(carrier_hz: f64, atmosphere: &Atmosphere) -> f64 {
     let mu = atmosphere.mixing_ratio();
     let f = carrier_hz;
     // f/(100c) is the wavenumber in cm⁻¹ (10 at 0.3 THz).
