@@ -400,6 +400,10 @@ fn inspect(path: &Path, json: bool) -> Result<bool, String> {
         println!("{}", serde_json::to_string_pretty(&c).map_err(|e| e.to_string())?);
     } else {
         println!("{}: {} messages", path.display(), c.messages);
+        match c.blueprint_activation {
+            Some([active, default]) => println!("blueprint: {}{}", if active { "active" } else { "not active" }, if default { ", default" } else { "" }),
+            None => println!("blueprint: none"),
+        }
         for (t, n) in &c.timelines {
             println!("timeline {t:<16} {n} distinct times");
         }

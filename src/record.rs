@@ -63,10 +63,14 @@ pub fn record(sink: Sink<'_>, scene: &Scene, plan: &Plan, flight: &Flight, repor
     // row ids inside the file are rerun's own and differ between runs.
     let id = format!("{APPLICATION_ID}-{}-{}-seed{}", scene.name, plan.scheme.name(), report.seed);
     // The batcher flushes on size only, never on a clock, so chunks split the same way every run.
+    // The layout is sent as active, not only as the default: a viewer that shows the
+    // recording before the blueprint arrives (connected first, or faster than the file
+    // loads) fills an active blueprint of its own with heuristics, and a default arriving
+    // after that is never shown (docs/viewer/README.md has the screenshots of each path).
     let builder = RecordingStreamBuilder::new(APPLICATION_ID)
         .recording_id(id)
         .batcher_config(rerun::log::ChunkBatcherConfig::NEVER)
-        .with_default_blueprint(layout());
+        .with_blueprint(layout());
     match sink {
         Sink::File(path) => {
             let io = |source| RecordError::Io { path: path.to_path_buf(), source };
@@ -305,6 +309,9 @@ pub struct Contents {
     /// Timeline → number of distinct times it carries.
     pub timelines: std::collections::BTreeMap<String, usize>,
     pub messages: usize,
+    /// How the recording's blueprint is sent: `[make_active, make_default]` of its activation
+    /// command, or None without one.
+    pub blueprint_activation: Option<[bool; 2]>,
 }
 
 /// Walks the RRD framing before anything is decoded: every stream is its 12-byte header
@@ -369,6 +376,9 @@ pub fn inspect(path: &Path) -> Result<Contents, RecordError> {
     for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
         let msg = msg.map_err(|e| RecordError::Rerun(format!("{}: {e}", path.display())))?;
         out.messages += 1;
+        if let LogMsg::BlueprintActivationCommand(cmd) = &msg {
+            out.blueprint_activation = Some([cmd.make_active, cmd.make_default]);
+        }
         // The blueprint (the viewer's layout) is a store of its own: only the recording counts.
         if let LogMsg::ArrowMsg(store, arrow) = &msg {
             if store.kind() != rerun::StoreKind::Recording {

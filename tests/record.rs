@@ -47,6 +47,17 @@ fn recording_decodes_with_the_expected_entities_timelines_and_slots() {
     assert_eq!(c.entities["/world/uirs"], flight.time_s.len());
 }
 
+/// Regression: the layout went as the default blueprint only, and a viewer that showed the
+/// recording before the blueprint arrived (connected before the data, as with `--spawn` or a
+/// fast `--web-viewer`) kept its own heuristic grid (docs/viewer/live-default-only.png).
+#[test]
+fn recording_activates_its_blueprint_so_a_viewer_connected_first_shows_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("recording.rrd");
+    record_small_scene(Scheme::Cd, 100, &path);
+    assert_eq!(record::inspect(&path).unwrap().blueprint_activation, Some([true, true]), "[make_active, make_default]");
+}
+
 #[test]
 fn inspect_refuses_a_file_that_is_not_a_recording() {
     let dir = tempfile::tempdir().unwrap();
