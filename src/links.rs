@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use crate::model::{BobLink, WillieLink};
 use crate::scene::Scene;
+use crate::settings::Covertness;
 
 /// Power gains toward every UE in one slot.
 #[derive(Debug, Clone, Serialize)]
@@ -66,16 +67,28 @@ impl SlotGains {
         }
     }
 
-    /// The largest p_a/p̂_j that keeps every Willie's ζ* ≥ 1 − ε with Bob `bob`, under the
-    /// planner's L² bound (C7~, erratum E8): ε·min_m g_jm / (L² |h̃_arm|²). Infinite with no
-    /// Willie.
+    /// The IRS leakage toward Willie m that the covertness constraint takes: L² (C7~) or,
+    /// with `solver.covertness = "exact"`, the array factor of these phases.
+    pub fn leakage(&self, scene: &Scene, m: usize) -> f64 {
+        match scene.solver.covertness {
+            Covertness::Bound => scene.irs.max_array_gain(),
+            Covertness::Exact => self.array[m],
+        }
+    }
+
+    /// The largest p_a/p̂_j that keeps every Willie's ζ* ≥ 1 − ε with Bob `bob` (erratum
+    /// E8): ε·min_m g_jm / (A_m |h̃_arm|²), A_m the [`SlotGains::leakage`] (L² under the
+    /// planner's bound, C7~). Infinite with no Willie.
     pub fn covert_cap(&self, scene: &Scene, bob: usize) -> f64 {
-        covert_cap(scene, bob, &self.cascaded, &self.jam)
+        (0..self.cascaded.len())
+            .filter(|&m| m != bob)
+            .map(|m| scene.epsilon * self.jam[m] / (self.leakage(scene, m) * self.cascaded[m]))
+            .fold(f64::INFINITY, f64::min)
     }
 }
 
-/// [`SlotGains::covert_cap`] from the cascaded gains |h̃_arm|² and jamming gains g_jm alone
-/// (the array factor does not enter: the bound is L²), for searches over many positions.
+/// The covert cap under the L² bound from the cascaded gains |h̃_arm|² and jamming gains g_jm
+/// alone (no phases needed), for searches over many positions; never above the exact cap.
 pub fn covert_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64]) -> f64 {
     let l2 = scene.irs.max_array_gain();
     (0..cascaded.len())

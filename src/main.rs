@@ -129,6 +129,10 @@ struct PlannerArgs {
     /// Override `solver.starts`: initial points planned from in parallel.
     #[arg(long)]
     starts: Option<usize>,
+    /// Override `solver.covertness`: the L² `bound` on the IRS leakage or the `exact` array
+    /// factor toward each Willie.
+    #[arg(long, value_enum)]
+    covertness: Option<covert_twin::settings::Covertness>,
 }
 
 impl PlannerArgs {
@@ -138,6 +142,9 @@ impl PlannerArgs {
         }
         if let Some(blocks) = self.blocks {
             scene.solver.blocks = blocks;
+        }
+        if let Some(c) = self.covertness {
+            scene.solver.covertness = c;
         }
         if let Some(n) = self.starts {
             scene.solver.starts = plan::settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;
@@ -267,7 +274,11 @@ fn run(cli: Cli) -> Result<bool, String> {
             } else {
                 println!("{:<32} {:>12}  {:>5}  meaning", "constraint", "worst (rel.)", "slot");
                 for c in &v.checks {
-                    let flag = if c.worst_relative > verify::TOLERANCE { "  VIOLATED" } else { "" };
+                    let flag = match (c.worst_relative > verify::TOLERANCE, c.required) {
+                        (true, true) => "  VIOLATED",
+                        (true, false) => "  (exceeded; not required)",
+                        _ => "",
+                    };
                     let slot = c.slot.map_or("-".to_string(), |s| s.to_string());
                     println!("{:<32} {:>12.3e}  {:>5}  {}{flag}", c.name, c.worst_relative, slot, c.meaning);
                 }

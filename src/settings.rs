@@ -27,6 +27,20 @@ pub enum BlockForm {
     Paper,
 }
 
+/// What the covertness constraint (C7) takes for the IRS leakage toward each Willie.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Covertness {
+    /// The paper's bound |e_mᴴΦe_a|² ≤ L² (C7~): holds for any phases and any Willie
+    /// position error.
+    #[default]
+    Bound,
+    /// The exact array factor |e_mᴴΦe_a|² of the slot's phases toward each Willie, from the
+    /// Willies' known positions in the far field; held fixed within a trajectory block and
+    /// re-evaluated after it.
+    Exact,
+}
+
 /// Planner tolerances and limits, each with a named default.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -48,6 +62,8 @@ pub struct SolverSettings {
     pub blocks: BlockForm,
     /// Initial points planned from, in parallel: the circles first, then tours.
     pub starts: usize,
+    /// The IRS leakage in the covertness constraint: `"bound"` (L²) or `"exact"`.
+    pub covertness: Covertness,
     /// Trust region of the trajectory blocks on each coordinate, m: first, largest, smallest.
     pub trust_initial_m: f64,
     pub trust_max_m: f64,
@@ -100,6 +116,7 @@ impl Default for SolverSettings {
             power_form: PowerForm::Exact,
             blocks: BlockForm::Joint,
             starts: Self::DEFAULT_STARTS,
+            covertness: Covertness::Bound,
             trust_initial_m: 40.0,
             trust_max_m: 120.0,
             trust_min_m: 0.05,

@@ -206,3 +206,51 @@ fn hopeless_link_budget_is_refused_in_the_users_terms() {
     let p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
 }
+
+/// The exact leakage: the plan verifies under C7 with the exact array factor (and breaks the
+/// L² bound it no longer promises), beats the bound's plan, and the twin finds it covert.
+#[test]
+fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
+    use covert_twin::settings::Covertness;
+    let bound_scene = small_scene(0.01);
+    let mut exact_scene = bound_scene.clone();
+    exact_scene.solver.covertness = Covertness::Exact;
+    let bound = plan::plan(&bound_scene, Scheme::Cd, &mut []).unwrap();
+    let exact = plan::plan(&exact_scene, Scheme::Cd, &mut []).unwrap();
+    assert_eq!(exact.solver.covertness, Covertness::Exact);
+    // verify takes the covertness the plan claims, whatever the scene's [solver] says.
+    let v = verify::verify(&bound_scene, &exact);
+    assert!(v.passed, "{:?}", v.failures().collect::<Vec<_>>());
+    let c7 = |name: &str| v.checks.iter().find(|c| c.name == name).unwrap().clone();
+    assert!(c7("C7 covertness (exact array)").required);
+    assert!(!c7("C7~ covertness (L² bound)").required && c7("C7~ covertness (L² bound)").worst_relative > 1.0);
+    assert!(exact.metrics.maee > 2.0 * bound.metrics.maee, "exact {} vs bound {}", exact.metrics.maee, bound.metrics.maee);
+    let (report, _) = covert_twin::twin::simulate(&bound_scene, &exact, covert_twin::twin::Options { trials: Some(2000), ..Default::default() }).unwrap();
+    assert!(report.plan_violations.is_empty());
+    assert!(report.summary.covert_slot_fraction >= 0.99, "{}", report.summary.covert_slot_fraction);
+}
+
+/// An exact-covertness plan whose p_a sits 1 % above its exact covert cap in one slot is
+/// rejected by verify (and the same plan claimed under the bound fails C7~ as well).
+#[test]
+fn exact_covertness_plan_one_percent_over_its_cap_in_one_slot_is_rejected() {
+    use covert_twin::settings::Covertness;
+    let mut scene = small_scene(0.01);
+    scene.solver.covertness = Covertness::Exact;
+    let mut p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    assert!(verify::verify(&scene, &p).passed);
+    let n = 7;
+    let s = &p.slots[n];
+    let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(&scene, s.ue);
+    let (p_a, p_j) = (s.p_a, s.p_j_hat);
+    p.slots[n].p_a = 1.01 * cap * p_j;
+    assert!(p.slots[n].p_a > p_a);
+    p.metrics = p.evaluate(&scene);
+    let v = verify::verify(&scene, &p);
+    assert!(!v.passed);
+    let failed: Vec<&str> = v.failures().map(|c| c.name).collect();
+    assert!(failed.contains(&"C7 covertness (exact array)"), "{failed:?}");
+    assert_eq!(v.checks.iter().find(|c| c.name == "C7 covertness (exact array)").unwrap().slot, Some(n));
+    // p_a above p_a_max would fail C6 too: the cap here is below it, so C7 alone fails.
+    assert!(p.slots[n].p_a <= scene.power.p_a_max_w, "{} W", p.slots[n].p_a);
+}

@@ -121,7 +121,7 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q
     let tighten = (1.0 - scene.solver.covert_slack).ln();
     for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
         let (z, ln_z) = trajectory::lower_distance(prog, q, q_lo, &scene.ues[m]);
-        let c = (scene.epsilon * gains.jam[m] / (l2 * c_r)).ln() + tighten;
+        let c = (scene.epsilon * gains.jam[m] / (gains.leakage(scene, m) * c_r)).ln() + tighten;
         // φ(u) + φ(z) with u, z in 100 m: ρ(ln u + ln z + 2 ln 100) + 100κ(u + z).
         let phis = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * phi.rho + (u + z) * (phi.kappa * LENGTH_M);
         prog.le(a_minus_b.clone(), phis + c);
@@ -133,7 +133,6 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q
 fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine) -> SlotBounds {
     let phi = PathExponent::of(scene);
     let c_j = scene.radio.propagation.direct_constant();
-    let l2 = scene.irs.max_array_gain();
     let q_k = scene.ues[s.ue];
     let (u, ln_u) = trajectory::lower_distance(prog, q, q_lo, &q_k);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);
@@ -142,7 +141,7 @@ fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q:
         let q_m = scene.ues[m];
         let d = prog.var();
         prog.soc(d, trajectory::offset_scaled(q, &q_m));
-        let c = (scene.epsilon * c_j / (l2 * gains.cascaded[m])).ln() + tighten;
+        let c = (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.cascaded[m])).ln() + tighten;
         prog.le(a_minus_b.clone(), Affine::constant(c) - phi.tangent((q_lo - q_m).norm(), d));
     }
     SlotBounds { ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()), ln_jam }

@@ -28,6 +28,9 @@ pub use super::settings::PowerForm;
 /// SCA steps of the paper's form, at most (it stops at `paper_power_tolerance`).
 pub const PAPER_FORM_MAX_STEPS: usize = 300;
 
+/// Bob's SINR ceiling M above which the exact form's rate rows are divided by 1 + M.
+const ROW_SCALE_ABOVE: f64 = 1e2;
+
 /// Per-slot constants of (P2).
 struct Coef {
     /// The covert cap on p_a/p̂_j.
@@ -113,8 +116,13 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
         let delta = 1.0 / (beta * c.x_ref);
         prog.log_le(ell, x + delta);
         prog.exp_cone(-Affine::from(ell), 1.0, e_neg);
-        prog.exp_cone(r, 1.0, e_pos);
-        prog.le(e_pos + e_neg * (m * delta), 1.0 + m);
+        // e^{r} + Mδ e^{−ℓ} ≤ 1 + M. Where M is large (the exact leakage makes it reach 10⁸)
+        // the row is divided by 1 + M, or clarabel ends short of progress; below (the L²
+        // bound keeps M under 100 on the paper scenes) it is left as it is, which keeps
+        // those plans bit for bit as they were.
+        let ln_scale = if m > ROW_SCALE_ABOVE { m.ln_1p() } else { 0.0 };
+        prog.exp_cone(Affine::from(r) - ln_scale, 1.0, e_pos);
+        prog.le(e_pos + e_neg * (m * delta * (-ln_scale).exp()), (1.0 + m) * (-ln_scale).exp());
         per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * c.a;
         x_vars.push(x);
     }

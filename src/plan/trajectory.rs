@@ -336,10 +336,10 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
     let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
 
     if interior {
-        let l2 = scene.irs.max_array_gain();
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
-            // (p4_cond2): g_jm ≥ τ = p_a L² |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ).
-            let tau = s.p_a * l2 * gains.cascaded[m] / (scene.epsilon * s.p_j_hat);
+            // (p4_cond2): g_jm ≥ τ = p_a A_m |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ),
+            // A_m = L² (C7~) or the exact leakage held at the local point.
+            let tau = s.p_a * gains.leakage(scene, m) * gains.cascaded[m] / (scene.epsilon * s.p_j_hat);
             let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - scene.solver.linear_margin);
             prog.soc(d_max / LENGTH_M, offset_scaled(&q, &scene.ues[m]));
         }
@@ -378,8 +378,8 @@ fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, 
         let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a);
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
             let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m]);
-            // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a L² c_r / (ε p̂ g_jm)).
-            let rhs = (s.p_a * l2 * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + scene.solver.linear_margin;
+            // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)).
+            let rhs = (s.p_a * gains.leakage(scene, m) * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + scene.solver.linear_margin;
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
             prog.le(rhs, lhs);
         }

@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::{metrics, Plan, Slot};
 use crate::links::SlotGains;
 use crate::scene::{Scene, Uav};
+use crate::settings::Covertness;
 
 /// Relative violation above which `verify` fails.
 pub const TOLERANCE: f64 = 1e-6;
@@ -21,6 +22,8 @@ pub struct Check {
     pub worst_relative: f64,
     /// The slot where it is worst, if any slot violates.
     pub slot: Option<usize>,
+    /// Whether it counts toward `passed` (a check listed for information does not).
+    pub required: bool,
 }
 
 /// Every check, in the order of the paper's constraints.
@@ -31,13 +34,16 @@ pub struct Verification {
 }
 
 impl Verification {
+    /// The largest violation of a required check.
     pub fn worst_relative(&self) -> f64 {
-        self.checks.iter().map(|c| c.worst_relative).fold(0.0, f64::max)
+        self.checks.iter().filter(|c| c.required).map(|c| c.worst_relative).fold(0.0, f64::max)
     }
 
+    /// The required checks that fail.
     pub fn failures(&self) -> impl Iterator<Item = &Check> {
-        self.checks.iter().filter(|c| c.worst_relative > TOLERANCE)
+        self.checks.iter().filter(|c| c.required && c.worst_relative > TOLERANCE)
     }
+
 }
 
 struct Collector {
@@ -47,6 +53,15 @@ struct Collector {
 impl Collector {
     /// Records `violations[n]` (already divided by the scale) under `name`.
     fn add(&mut self, name: &'static str, meaning: &'static str, violations: impl IntoIterator<Item = f64>) {
+        self.record(name, meaning, violations, true);
+    }
+
+    /// Records a check for information only: it does not decide `passed`.
+    fn note(&mut self, name: &'static str, meaning: &'static str, violations: impl IntoIterator<Item = f64>) {
+        self.record(name, meaning, violations, false);
+    }
+
+    fn record(&mut self, name: &'static str, meaning: &'static str, violations: impl IntoIterator<Item = f64>, required: bool) {
         let mut worst = (0.0, None);
         for (i, v) in violations.into_iter().enumerate() {
             // NaN counts as the worst possible violation.
@@ -55,7 +70,7 @@ impl Collector {
                 worst = (v, Some(i));
             }
         }
-        self.checks.push(Check { name, meaning, worst_relative: worst.0, slot: worst.1 });
+        self.checks.push(Check { name, meaning, worst_relative: worst.0, slot: worst.1, required });
     }
 }
 
@@ -83,8 +98,16 @@ fn flight(c: &mut Collector, scene: &Scene, slots: &[Slot], uav: &Uav, pos: fn(&
     }));
 }
 
-/// Checks every constraint of the slots (not the objective).
+/// Checks every constraint of the slots (not the objective), covertness as the scene's
+/// solver settings take it.
 pub fn check_slots(scene: &Scene, slots: &[Slot]) -> Verification {
+    check_slots_with(scene, slots, scene.solver.covertness)
+}
+
+/// [`check_slots`] with covertness taken as `covertness` says: under the L² bound both C7
+/// with the exact array factor and C7~ must hold; an exact-covertness plan is held to C7
+/// (and C7~ is listed, not required).
+pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness) -> Verification {
     let mut c = Collector { checks: Vec::new() };
     let k = scene.ues.len();
     let l = scene.irs.elements();
@@ -122,14 +145,17 @@ pub fn check_slots(scene: &Scene, slots: &[Slot]) -> Verification {
         bound.push(worst(&|m| gains.willie_bound(scene, m, s.p_a, s.p_j_hat).zeta_star()));
     }
     c.add("C7 covertness (exact array)", "min_m ζ* ≥ 1 − ε with the plan's phases; relative to ε", exact);
-    c.add("C7~ covertness (L² bound)", "min_m ζ* ≥ 1 − ε with |e_mᴴΦe_a|² ≤ L²; relative to ε", bound);
-    let passed = c.checks.iter().all(|x| x.worst_relative <= TOLERANCE);
+    match covertness {
+        Covertness::Bound => c.add("C7~ covertness (L² bound)", "min_m ζ* ≥ 1 − ε with |e_mᴴΦe_a|² ≤ L²; relative to ε", bound),
+        Covertness::Exact => c.note("C7~ covertness (L² bound)", "not required: the plan was made for exact covertness (C7); relative to ε", bound),
+    }
+    let passed = c.checks.iter().all(|x| !x.required || x.worst_relative <= TOLERANCE);
     Verification { checks: c.checks, passed }
 }
 
 /// Checks a plan: every constraint, and that its stated metrics are the true ones.
 pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
-    let mut v = check_slots(scene, &plan.slots);
+    let mut v = check_slots_with(scene, &plan.slots, plan.solver.covertness);
     let truth = metrics(scene, &plan.slots);
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
     let mut c = Collector { checks: std::mem::take(&mut v.checks) };
@@ -137,7 +163,7 @@ pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
     c.add("objective mACT", "the plan's mACT equals the recomputed one; relative", [rel(plan.metrics.mact_bps, truth.mact_bps)]);
     c.add("objective APC", "the plan's APC equals the recomputed one; relative", [rel(plan.metrics.apc_w, truth.apc_w)]);
     c.add("epsilon", "the plan was made for the scene's ε", [rel(plan.epsilon, scene.epsilon)]);
-    let passed = c.checks.iter().all(|x| x.worst_relative <= TOLERANCE);
+    let passed = c.checks.iter().all(|x| !x.required || x.worst_relative <= TOLERANCE);
     Verification { checks: c.checks, passed }
 }
 
