@@ -1,5 +1,6 @@
-//! How a plan flies in wind: tracking error, violations, flown mAEE and the empirical covert
-//! fraction against gust strength (no mean wind) and against a mean wind along x (no gusts),
+//! How a plan flies in wind: tracking error, violations, flown mAEE, the empirical covert
+//! fraction and the exact ζ* at the flown positions against gust strength (no mean wind) and
+//! against a mean wind along x (no gusts),
 //! with the scene's drag coefficient (or 0.1/s where the scene has no wind).
 //!
 //!     cargo run --release --example wind -- scenes/paper.toml PLAN.json [trials]
@@ -18,21 +19,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(2000);
     let drag = scene.simulation.wind.map_or(0.1, |w| w.drag_per_s);
     println!("scene {}, plan mAEE {:.1} bits/J, drag {drag}/s, {trials} trials, gust time constant 2 s, thrust authority by default\n", scene.name, plan.metrics.maee);
-    println!("| mean wind m/s | gust σ m/s | max tracking error m | violations | flown mAEE bits/J | flown / planned | covert slots |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|");
-    let cases = [(0.0, 0.0), (0.0, 1.0), (0.0, 2.0), (0.0, 3.0), (0.0, 5.0), (2.0, 0.0), (5.0, 0.0), (10.0, 0.0)];
+    // ζ* with the exact array factor of the plan's phases at the flown positions: what the
+    // position error does to covertness, free of the Monte-Carlo noise of the covert verdict.
+    println!("| mean wind m/s | gust σ m/s | max tracking error m | violations | flown mAEE bits/J | flown / planned | covert slots | min exact ζ* flown | slots with exact ζ* < 1 − ε |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let cases = [(0.0, 0.0), (0.0, 0.25), (0.0, 0.5), (0.0, 1.0), (0.0, 2.0), (0.0, 3.0), (0.0, 5.0), (2.0, 0.0), (5.0, 0.0), (10.0, 0.0)];
     for (mean, gust) in cases {
         let mut s = scene.clone();
         s.simulation.wind = Some(Wind { mean_mps: [mean, 0.0, 0.0], gust_std_mps: gust, gust_time_constant_s: 2.0, drag_per_s: drag });
         let (report, _) = twin::simulate(&s, &plan, Options { trials: Some(trials), ..Options::default() })?;
         let r = &report.summary;
+        let exact = |row: &twin::SlotRow| row.willies.iter().map(|w| w.zeta_exact).fold(f64::INFINITY, f64::min);
+        let min_zeta = report.slots.iter().map(exact).fold(f64::INFINITY, f64::min);
+        let below = report.slots.iter().filter(|row| exact(row) < 1.0 - scene.epsilon).count();
         println!(
-            "| {mean} | {gust} | {:.3} | {} | {:.1} | {:.4} | {:.1} % |",
+            "| {mean} | {gust} | {:.3} | {} | {:.1} | {:.4} | {:.1} % | {min_zeta:.5} | {below} of {} |",
             r.max_tracking_error_m,
             r.violations.len(),
             r.maee_flown,
             r.maee_flown / r.maee_planned,
-            100.0 * r.covert_slot_fraction
+            100.0 * r.covert_slot_fraction,
+            report.slots.len()
         );
     }
     Ok(())
