@@ -133,6 +133,9 @@ struct PlannerArgs {
     /// factor toward each Willie.
     #[arg(long, value_enum)]
     covertness: Option<covert_twin::settings::Covertness>,
+    /// Override `solver.beam`: `aligned` phases in closed form, or `sdr` (Algorithm 1).
+    #[arg(long, value_enum)]
+    beam: Option<covert_twin::settings::Beam>,
 }
 
 impl PlannerArgs {
@@ -145,6 +148,9 @@ impl PlannerArgs {
         }
         if let Some(c) = self.covertness {
             scene.solver.covertness = c;
+        }
+        if let Some(b) = self.beam {
+            scene.solver.beam = b;
         }
         if let Some(n) = self.starts {
             scene.solver.starts = plan::settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;

@@ -41,6 +41,18 @@ pub enum Covertness {
     Exact,
 }
 
+/// How sub-problem III chooses the IRS phases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Beam {
+    /// Co-phased toward Bob in closed form (eq. IRSbeamforming_opt), inside every block.
+    #[default]
+    Aligned,
+    /// Also a beam block per outer iteration: the SDR of P3 with the rank-penalty SCA of
+    /// Algorithm 1, Willie-aware (needs the `sdr` build feature).
+    Sdr,
+}
+
 /// Planner tolerances and limits, each with a named default.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -64,6 +76,16 @@ pub struct SolverSettings {
     pub starts: usize,
     /// The IRS leakage in the covertness constraint: `"bound"` (L²) or `"exact"`.
     pub covertness: Covertness,
+    /// Sub-problem III: `"aligned"` (closed form) or `"sdr"` (Algorithm 1).
+    pub beam: Beam,
+    /// Algorithm 1: the rank penalty μ₀, its growth ϱ per step and its cap μ_max; the
+    /// rank-one tolerance on λ_{L−1}/λ_L; steps at most; Gaussian draws when it stays open.
+    pub beam_penalty_start: f64,
+    pub beam_penalty_growth: f64,
+    pub beam_penalty_max: f64,
+    pub beam_rank_tolerance: f64,
+    pub beam_max_steps: usize,
+    pub beam_randomisations: usize,
     /// Trust region of the trajectory blocks on each coordinate, m: first, largest, smallest.
     pub trust_initial_m: f64,
     pub trust_max_m: f64,
@@ -117,6 +139,13 @@ impl Default for SolverSettings {
             blocks: BlockForm::Joint,
             starts: Self::DEFAULT_STARTS,
             covertness: Covertness::Bound,
+            beam: Beam::Aligned,
+            beam_penalty_start: 0.01,
+            beam_penalty_growth: 3.0,
+            beam_penalty_max: 100.0,
+            beam_rank_tolerance: 1e-4,
+            beam_max_steps: 4,
+            beam_randomisations: 64,
             trust_initial_m: 40.0,
             trust_max_m: 120.0,
             trust_min_m: 0.05,

@@ -24,6 +24,8 @@ pub enum Block {
     Power,
     Ucj,
     Uirs,
+    /// The IRS phases by Algorithm 1 (`beam = "sdr"`), then the powers for them.
+    Beam,
 }
 
 impl std::fmt::Display for Block {
@@ -33,6 +35,7 @@ impl std::fmt::Display for Block {
             Block::Power => "power (P2)",
             Block::Ucj => "UCJ trajectory (P4)",
             Block::Uirs => "UIRS trajectory (P5)",
+            Block::Beam => "IRS beamforming (P3, SDR)",
         })
     }
 }
@@ -45,6 +48,7 @@ impl Block {
             Block::Power => power::optimise(scene, slots),
             Block::Ucj => trajectory::optimise(scene, slots, Craft::Ucj),
             Block::Uirs => trajectory::optimise(scene, slots, Craft::Uirs),
+            Block::Beam => super::beam::optimise(scene, slots),
         }
     }
 }
@@ -170,12 +174,12 @@ pub fn run_from(
 ) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
     let mut current = metrics(scene, &slots);
     let mut history = vec![iteration_record(0, &current, Vec::new(), &slots)];
-    let blocks = scheme.blocks(scene.solver.blocks, random_schedule);
+    let blocks = scheme.blocks(&scene.solver, random_schedule);
     let iterations = if blocks.is_empty() { 0 } else { scene.solver.max_outer_iterations };
     for it in 1..=iterations {
         let before = current.maee;
         let mut runs = Vec::with_capacity(blocks.len());
-        for &block in blocks {
+        for &block in &blocks {
             let t0 = Instant::now();
             let (proposal, outcome) = block.propose(scene, &slots)?;
             let kept = sca::accept(scene, current.maee, &proposal);
@@ -194,6 +198,7 @@ pub fn run_from(
                 inexact_solves: outcome.inexact,
                 sca_steps: outcome.steps.len(),
                 maee: current.maee,
+                beam: outcome.beam,
             };
             notify(Event::BlockDone { start, iteration: it, run: &run });
             runs.push(run);

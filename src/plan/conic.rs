@@ -110,6 +110,9 @@ enum Cone {
     SecondOrder(usize),
     Exponential,
     Power(f64),
+    /// An n×n symmetric matrix ⪰ 0, as its scaled upper triangle (needs the `sdr` feature).
+    #[cfg_attr(not(feature = "sdr"), allow(dead_code))]
+    Psd(usize),
 }
 
 /// A conic program under construction. Equalities and inequalities are gathered into one
@@ -122,6 +125,16 @@ pub struct Program {
     nonnegatives: Vec<Affine>,
     rows: Vec<Affine>,
     cones: Vec<Cone>,
+}
+
+/// clarabel's LDL: faer's supernodal one for the dense KKT systems of PSD cones, QDLDL for
+/// everything else (its default without faer, so the other programs solve as before).
+fn ldl_method(cones: &[Cone]) -> &'static str {
+    if cones.iter().any(|c| matches!(c, Cone::Psd(_))) {
+        "faer"
+    } else {
+        "qdldl"
+    }
 }
 
 /// Why a conic solve did not give a usable point.
@@ -254,6 +267,19 @@ impl Program {
         self.rows.extend([x.into(), y.into(), z.into()]);
     }
 
+    /// The symmetric n×n matrix of entries `entry(row, col)` is PSD. clarabel's triangle
+    /// form: the upper triangle column by column, off-diagonal entries times √2.
+    #[cfg(feature = "sdr")]
+    pub fn psd(&mut self, n: usize, entry: impl Fn(usize, usize) -> Affine) {
+        self.cones.push(Cone::Psd(n));
+        for col in 0..n {
+            for row in 0..=col {
+                let e = entry(row, col);
+                self.rows.push(if row == col { e } else { e * std::f64::consts::SQRT_2 });
+            }
+        }
+    }
+
     /// r ≤ ln(e), through the exponential cone: exp(r) ≤ e.
     pub fn log_le(&mut self, r: impl Into<Affine>, e: impl Into<Affine>) {
         self.exp_cone(r, 1.0, e);
@@ -293,6 +319,10 @@ impl Program {
                 Cone::SecondOrder(n) => SupportedConeT::SecondOrderConeT(n),
                 Cone::Exponential => SupportedConeT::ExponentialConeT(),
                 Cone::Power(a) => SupportedConeT::PowerConeT(a),
+                #[cfg(feature = "sdr")]
+                Cone::Psd(n) => SupportedConeT::PSDTriangleConeT(n),
+                #[cfg(not(feature = "sdr"))]
+                Cone::Psd(_) => unreachable!("PSD cones are only built with the `sdr` feature"),
             }));
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
@@ -300,6 +330,7 @@ impl Program {
             .tol_feas(limits.tol_feas)
             .tol_gap_abs(limits.tol_gap)
             .tol_gap_rel(limits.tol_gap)
+            .direct_solve_method(ldl_method(&self.cones).into())
             .build()
             .map_err(|e| ConicError::Setup(format!("{e:?}")))?;
         let setup = Instant::now();
@@ -310,6 +341,7 @@ impl Program {
         let setup_s = setup.elapsed().as_secs_f64();
         solver.solve();
         let status = solver.solution.status;
+        let has_psd = self.cones.iter().any(|c| matches!(c, Cone::Psd(_)));
         let mut stats = SolveStats {
             variables: self.n,
             rows: m,
@@ -330,6 +362,9 @@ impl Program {
             {
                 true
             }
+            // The dense PSD programs of the SDR can end in a numerical error next to the
+            // optimum; their candidates are checked with the true formulas like any other.
+            SolverStatus::NumericalError if has_psd && solver.solution.r_prim < 1e-6 => true,
             other => return Err(ConicError::Status { status: format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim), stats }),
         };
         stats.objective = -solver.solution.obj_val;

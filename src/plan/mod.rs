@@ -13,6 +13,8 @@ pub mod joint;
 pub mod power;
 pub mod sca;
 pub mod schedule;
+#[cfg(feature = "sdr")]
+pub mod sdr;
 pub use crate::settings;
 pub mod starts;
 pub mod trajectory;
@@ -51,7 +53,19 @@ impl Scheme {
     /// climb (paper scene: 41 158 bits/J against 56 309 from the same tours). From the circles,
     /// whose schedule is IFTR's random draw (E13), scheduling comes first, so the UAVs follow a
     /// schedule worth following (30 338 against 21 586).
-    pub fn blocks(self, form: BlockForm, random_schedule: bool) -> &'static [Block] {
+    ///
+    /// With `beam = "sdr"`, JTCD and CD end each iteration with the beam block: the blocks
+    /// before it re-align the phases to their own proposals, so P3 goes last for its phases
+    /// to stand.
+    pub fn blocks(self, solver: &SolverSettings, random_schedule: bool) -> Vec<Block> {
+        let mut blocks = self.base_blocks(solver.blocks, random_schedule).to_vec();
+        if solver.beam == settings::Beam::Sdr && matches!(self, Scheme::Jtcd | Scheme::Cd) {
+            blocks.push(Block::Beam);
+        }
+        blocks
+    }
+
+    fn base_blocks(self, form: BlockForm, random_schedule: bool) -> &'static [Block] {
         match (self, form) {
             (Scheme::Jtcd, BlockForm::Paper) => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
             (Scheme::Jtcd, BlockForm::Joint) if random_schedule => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
@@ -157,6 +171,9 @@ pub struct BlockRun {
     pub sca_steps: usize,
     /// The true mAEE after the block (the previous one where it was rejected).
     pub maee: f64,
+    /// The beam block's per-slot gaps and extractions.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub beam: Vec<beam::BeamSlot>,
 }
 
 /// One outer BSCA iteration.

@@ -66,15 +66,26 @@ pub struct Outcome {
     /// The SCA steps of an iterative block.
     pub steps: Vec<InnerStep>,
     pub termination: Termination,
+    /// The beam block's per-slot report (empty for the other blocks).
+    pub beam: Vec<super::beam::BeamSlot>,
 }
 
 impl Default for Outcome {
     fn default() -> Outcome {
-        Outcome { solver_s: 0.0, solves: 0, ipm_iterations: 0, inexact: 0, steps: Vec::new(), termination: Termination::Converged }
+        Outcome { solver_s: 0.0, solves: 0, ipm_iterations: 0, inexact: 0, steps: Vec::new(), termination: Termination::Converged, beam: Vec::new() }
     }
 }
 
 impl Outcome {
+    /// Adds another outcome's solves (a block made of sub-blocks).
+    pub fn absorb(&mut self, other: &Outcome) {
+        self.solver_s += other.solver_s;
+        self.solves += other.solves;
+        self.ipm_iterations += other.ipm_iterations;
+        self.inexact += other.inexact;
+        self.steps.extend(other.steps.iter().copied());
+    }
+
     /// Counts one conic solve.
     pub fn count(&mut self, stats: &SolveStats) {
         self.solves += 1;

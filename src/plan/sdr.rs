@@ -1,0 +1,420 @@
+//! Sub-problem III by semidefinite relaxation (the paper's P3.2.1) and the rank-penalty SCA of
+//! its Algorithm 1, slot by slot, on clarabel's PSD cone.
+//!
+//! With u_l = e^{jφ_l}, the array gain toward a UE is |cᵀu|² with c_l = e^{j(β_l − θ_l)}, i.e.
+//! tr(A W) with A = c̄cᵀ and W = uuᴴ. The complex Hermitian W = R + jS (R symmetric, S
+//! antisymmetric) is carried as its real symmetric embedding X = [[R, −S], [S, R]], and
+//! X ⪰ 0 ⇔ W ⪰ 0; tr(AW) = Σ_ij Re(A_ij) R_ij + Im(A_ij) S_ij is linear in (R, S).
+//!
+//! What is maximised per slot, with Bob k and the Willies m ≠ k:
+//! - under the L² bound (C7~) the leakage does not enter covertness, so Bob's gain tr(A_k W)
+//!   with diag(W) = 1 and W ⪰ 0; every Willie's leakage is kept at most the aligned phases'.
+//! - with the exact leakage, the covert cap is ε g_jm/(tr(B_m W)|h̃_arm|²) and, jamming-
+//!   limited, Bob's covert SINR grows with tr(A_k W)·cap: the ratio of Bob's gain to the
+//!   largest weighted leakage. Charnes–Cooper makes it an SDP in W̃ = tW: maximise tr(A_k W̃)
+//!   s.t. ŵ_m tr(B_m W̃) ≤ 1, tr(B_m W̃) ≤ t·ℓ_m (the aligned phases' leakage), diag(W̃) = t.
+//!   The weights ŵ_m are scaled so that the aligned phases sit at t = 1.
+//!
+//! Rank one (Lemma 1): W is rank one iff the L − 1 smallest eigenvalues vanish, i.e. iff
+//! Vᴴ W V = 0 for V their eigenvectors. Algorithm 1 penalises ψ ≥ that part with a weight μ
+//! that grows by ϱ per step, V taken from the previous step. Here ψ ≥ tr(Vᴴ W̃ V) = tr W̃ −
+//! v_Lᴴ W̃ v_L: it vanishes exactly when ψI − VᴴW̃V ⪰ 0 does with ψ = 0 (VᴴW̃V ⪰ 0), as one
+//! linear row instead of an (L−1)² LMI whose coefficients alone are O(L⁴). The steps stop when
+//! λ_{L−1}/λ_L is below `beam_rank_tolerance`; the phases are those of the top eigenvector,
+//! or, if the gap stays open, the best of `beam_randomisations` Gaussian draws ξ ~ CN(0, W);
+//! a slot keeps the aligned phases when neither does better on its objective.
+
+use nalgebra::{Complex, DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+use super::beam::{BeamSlot, Extraction};
+use super::conic::{Affine, Program, Var};
+use super::sca::Outcome;
+use super::{Block, PlanError, Slot};
+use crate::links::SlotGains;
+use crate::scene::Scene;
+use crate::settings::Covertness;
+
+/// c_l = e^{j(β_l − θ_l)}: the array gain toward `q` is |cᵀu|², u_l = e^{jφ_l}.
+pub fn gain_vector(scene: &Scene, q_r: &nalgebra::Vector3<f64>, q: &nalgebra::Vector3<f64>) -> Vec<Complex<f64>> {
+    let lambda = scene.radio.propagation.wavelength_m;
+    let theta = scene.irs.steering_phases(&(q_r - scene.ap), lambda);
+    let beta = scene.irs.steering_phases(&(q - q_r), lambda);
+    theta.iter().zip(&beta).map(|(t, b)| Complex::from_polar(1.0, b - t)).collect()
+}
+
+/// |cᵀu|² for phases φ.
+pub fn gain(c: &[Complex<f64>], phases: &[f64]) -> f64 {
+    c.iter().zip(phases).map(|(c, p)| c * Complex::from_polar(1.0, *p)).sum::<Complex<f64>>().norm_sqr()
+}
+
+/// The real symmetric 2L×2L embedding [[Re W, −Im W], [Im W, Re W]] of a Hermitian W.
+pub fn embed(w: &DMatrix<Complex<f64>>) -> DMatrix<f64> {
+    let l = w.nrows();
+    DMatrix::from_fn(2 * l, 2 * l, |r, c| {
+        let (i, j) = (r % l, c % l);
+        match (r < l, c < l) {
+            (true, true) | (false, false) => w[(i, j)].re,
+            (true, false) => -w[(i, j)].im,
+            (false, true) => w[(i, j)].im,
+        }
+    })
+}
+
+/// Eigenvalues (ascending) and eigenvectors of a Hermitian matrix.
+pub fn eigen(w: &DMatrix<Complex<f64>>) -> (Vec<f64>, DMatrix<Complex<f64>>) {
+    let e = nalgebra::SymmetricEigen::new(w.clone());
+    let mut order: Vec<usize> = (0..w.nrows()).collect();
+    order.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
+    let values = order.iter().map(|&i| e.eigenvalues[i]).collect();
+    let vectors = DMatrix::from_fn(w.nrows(), w.nrows(), |r, c| e.eigenvectors[(r, order[c])]);
+    (values, vectors)
+}
+
+/// Lemma 1's rank-one gap λ_{L−1}/λ_L (eigenvalues clipped at 0): 0 iff W is rank one.
+pub fn rank_one_gap(w: &DMatrix<Complex<f64>>) -> f64 {
+    let (values, _) = eigen(w);
+    let n = values.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let top = values[n - 1].max(0.0);
+    if top <= 0.0 {
+        return f64::INFINITY;
+    }
+    values[n - 2].max(0.0) / top
+}
+
+/// Lemma 1 literally: with V the eigenvectors of the L − 1 smallest eigenvalues, whether
+/// ψI − VᴴWV ⪰ 0 holds at ψ = 0 (to `tol` relative to λ_L).
+pub fn lemma1_rank_one(w: &DMatrix<Complex<f64>>, tol: f64) -> bool {
+    let (values, vectors) = eigen(w);
+    let n = values.len();
+    let v = vectors.columns(0, n - 1).into_owned();
+    let m = v.adjoint() * w * &v;
+    let (inner, _) = eigen(&m);
+    let scale = values[n - 1].abs().max(f64::MIN_POSITIVE);
+    inner.iter().all(|&x| -x >= -tol * scale)
+}
+
+/// The Hermitian matrix variable of one slot: R (upper triangle with the diagonal) and the
+/// strict upper triangle of S.
+struct HermitianVar {
+    l: usize,
+    r: Vec<Var>,
+    s: Vec<Var>,
+}
+
+impl HermitianVar {
+    fn new(prog: &mut Program, l: usize) -> HermitianVar {
+        HermitianVar { l, r: prog.vars(l * (l + 1) / 2), s: prog.vars(l * (l - 1) / 2) }
+    }
+
+    fn tri(i: usize, j: usize) -> usize {
+        // Column-major upper triangle, i ≤ j.
+        j * (j + 1) / 2 + i
+    }
+
+    fn strict(i: usize, j: usize) -> usize {
+        // Column-major strict upper triangle, i < j.
+        j * (j - 1) / 2 + i
+    }
+
+    fn re(&self, i: usize, j: usize) -> Affine {
+        let (a, b) = if i <= j { (i, j) } else { (j, i) };
+        self.r[Self::tri(a, b)].into()
+    }
+
+    fn im(&self, i: usize, j: usize) -> Affine {
+        match i.cmp(&j) {
+            std::cmp::Ordering::Less => self.s[Self::strict(i, j)].into(),
+            std::cmp::Ordering::Greater => Affine::from(self.s[Self::strict(j, i)]) * -1.0,
+            std::cmp::Ordering::Equal => Affine::constant(0.0),
+        }
+    }
+
+    /// tr(c̄cᵀ W) = |cᵀu|² for W = uuᴴ, as an affine expression.
+    fn quad(&self, c: &[Complex<f64>]) -> Affine {
+        let mut terms: Vec<(Var, f64)> = Vec::with_capacity(self.l * self.l);
+        for j in 0..self.l {
+            for i in 0..=j {
+                let a = c[i].conj() * c[j];
+                if i == j {
+                    terms.push((self.r[Self::tri(i, i)], a.re));
+                } else {
+                    terms.push((self.r[Self::tri(i, j)], 2.0 * a.re));
+                    terms.push((self.s[Self::strict(i, j)], 2.0 * a.im));
+                }
+            }
+        }
+        Affine::sum(terms)
+    }
+
+    /// X = [[R, −S], [S, R]] ⪰ 0.
+    fn psd(&self, prog: &mut Program) {
+        let l = self.l;
+        let entry = |row: usize, col: usize| -> Affine {
+            let (i, j) = (row % l, col % l);
+            match (row < l, col < l) {
+                (true, true) | (false, false) => self.re(i, j),
+                (true, false) => self.im(i, j) * -1.0,
+                (false, true) => self.im(i, j),
+            }
+        };
+        prog.psd(2 * l, entry);
+    }
+
+    fn value(&self, x: &super::conic::Solution) -> DMatrix<Complex<f64>> {
+        DMatrix::from_fn(self.l, self.l, |i, j| Complex::new(x.eval(&self.re(i, j)), x.eval(&self.im(i, j))))
+    }
+}
+
+/// One slot's problem: Bob's and the Willies' gain vectors and the slot's objective.
+pub struct SlotObjective {
+    bob: Vec<Complex<f64>>,
+    /// Per Willie: its gain vector, the aligned phases' leakage ℓ_m and the weight ŵ_m
+    /// (exact covertness only).
+    willies: Vec<(Vec<Complex<f64>>, f64, f64)>,
+    exact: bool,
+    /// The most the covert cap may usefully grow: until p_a reaches p_a^max at the slot's
+    /// p̂_j. Without it the ratio is unbounded wherever the relaxation can null every Willie.
+    t_max: f64,
+}
+
+impl SlotObjective {
+    pub fn new(scene: &Scene, s: &Slot) -> SlotObjective {
+        let q_r = s.q_r();
+        let aligned = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
+        let aligned = &aligned[..];
+        let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
+        let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned);
+        let mut willies: Vec<(Vec<Complex<f64>>, f64, f64)> = (0..scene.ues.len())
+            .filter(|&m| m != s.ue)
+            .map(|m| {
+                let c = gain_vector(scene, &q_r, &scene.ues[m]);
+                let leak = gain(&c, aligned);
+                // 1/cap's factor for Willie m: |h̃_arm|²/(ε g_jm).
+                let w = gains.cascaded[m] / (scene.epsilon * gains.jam[m]);
+                (c, leak, w)
+            })
+            .collect();
+        // Scale the weights so that the aligned phases have max_m ŵ_m ℓ_m = 1.
+        let worst = willies.iter().map(|(_, leak, w)| leak * w).fold(0.0, f64::max);
+        if worst > 0.0 {
+            for x in &mut willies {
+                x.2 /= worst;
+            }
+        }
+        let t_max = (scene.power.p_a_max_w / s.p_a.max(f64::MIN_POSITIVE)).max(1.0);
+        SlotObjective { bob, willies, exact: scene.solver.covertness == Covertness::Exact, t_max }
+    }
+
+    /// The slot's objective for phases: Bob's gain, or (exact) its ratio to the largest
+    /// weighted leakage; None where a leakage exceeds the aligned phases'.
+    pub fn value(&self, phases: &[f64]) -> Option<f64> {
+        let bob = gain(&self.bob, phases);
+        let mut worst: f64 = 0.0;
+        for (c, leak, w) in &self.willies {
+            let l = gain(c, phases);
+            if l > leak * (1.0 + 1e-9) + 1e-12 {
+                return None;
+            }
+            worst = worst.max(w * l);
+        }
+        Some(self.ratio(bob, worst))
+    }
+
+    /// Bob's gain per unit of the largest weighted leakage, the leakage counted no lower
+    /// than 1/t_max (below that p_a is at p_a^max and a lower leakage gains nothing).
+    fn ratio(&self, bob: f64, worst: f64) -> f64 {
+        if self.exact {
+            bob / worst.max(1.0 / self.t_max)
+        } else {
+            bob
+        }
+    }
+
+    /// The objective of a relaxed (not necessarily rank-one) W with diag(W) = 1.
+    fn relaxed(&self, w: &DMatrix<Complex<f64>>) -> f64 {
+        let bob = trace_gain(&self.bob, w);
+        let worst = self.willies.iter().map(|(c, _, weight)| weight * trace_gain(c, w)).fold(0.0, f64::max);
+        self.ratio(bob, worst)
+    }
+
+    /// The relaxation, with the rank penalty μ·ψ, ψ ≥ tr W̃ − v_topᴴ W̃ v_top, where a top
+    /// eigenvector is given.
+    fn solve(&self, scene: &Scene, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, super::conic::SolveStats), String> {
+        let l = self.bob.len();
+        let mut prog = Program::new();
+        let w = HermitianVar::new(&mut prog, l);
+        // t = 1 under the bound; a variable (Charnes–Cooper) with the exact leakage.
+        let t: Affine = if self.exact {
+            let t = prog.var();
+            prog.nonneg(t.into());
+            prog.le(t, self.t_max);
+            t.into()
+        } else {
+            Affine::constant(1.0)
+        };
+        for i in 0..l {
+            prog.eq(w.re(i, i) - t.clone());
+        }
+        for (c, leak, weight) in &self.willies {
+            let q = w.quad(c);
+            prog.le(q.clone(), t.clone() * *leak);
+            if self.exact {
+                prog.le(q * *weight, 1.0);
+            }
+        }
+        w.psd(&mut prog);
+        // Objectives are of order L²: scaled to O(1).
+        let scale = 1.0 / (l * l) as f64;
+        let mut objective = w.quad(&self.bob) * scale;
+        if let Some((mu, top)) = penalty {
+            let psi = prog.var();
+            let conj_top: Vec<Complex<f64>> = top.iter().map(|z| z.conj()).collect();
+            let trace = (0..l).fold(Affine::constant(0.0), |acc, i| acc + w.re(i, i));
+            prog.le((trace - w.quad(&conj_top)) * scale, psi);
+            objective = objective - Affine::from(psi) * mu;
+        }
+        prog.maximize(objective);
+        let sol = prog.solve(&super::limits(scene)).map_err(|e| e.to_string())?;
+        let mut wv = w.value(&sol);
+        let t_value = sol.eval(&t);
+        if t_value > 0.0 {
+            wv /= Complex::new(t_value, 0.0);
+        }
+        Ok((wv, sol.stats()))
+    }
+}
+
+/// Phases of a complex vector, wrapped to [0, 2π).
+fn phases_of(v: impl Iterator<Item = Complex<f64>>) -> Vec<f64> {
+    v.map(|z| z.arg().rem_euclid(2.0 * std::f64::consts::PI)).collect()
+}
+
+/// Algorithm 1 for one slot: the SDR, the rank-penalty steps, the extraction.
+pub fn slot(scene: &Scene, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<(Vec<f64>, BeamSlot), String> {
+    let aligned = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
+    let problem = SlotObjective::new(scene, s);
+    let settings = &scene.solver;
+    let (mut w, stats) = match problem.solve(scene, None) {
+        Ok(x) => x,
+        // The relaxation itself failed: the slot keeps the aligned phases, and says so.
+        Err(_) => {
+            let v = problem.value(&aligned).unwrap_or(0.0);
+            let report = BeamSlot { slot: n, gap: None, steps: 0, extraction: Extraction::Aligned, bob_gain: gain(&problem.bob, &aligned), sdr_bob_gain: None, sdr_objective: None, objective: v, aligned_objective: v };
+            return Ok((aligned, report));
+        }
+    };
+    outcome.count(&stats);
+    let sdr_bob_gain = trace_gain(&problem.bob, &w);
+    let sdr_objective = problem.relaxed(&w);
+    let mut mu = settings.beam_penalty_start;
+    let mut steps = 0;
+    let mut gap = rank_one_gap(&w);
+    while gap > settings.beam_rank_tolerance && steps < settings.beam_max_steps {
+        let (_, vectors) = eigen(&w);
+        let top = vectors.column(vectors.ncols() - 1).into_owned();
+        match problem.solve(scene, Some((mu, &top))) {
+            Ok((next, stats)) => {
+                outcome.count(&stats);
+                w = next;
+            }
+            // A penalised step that fails ends the steps at the last solution.
+            Err(_) => break,
+        }
+        steps += 1;
+        gap = rank_one_gap(&w);
+        mu = (mu * settings.beam_penalty_growth).min(settings.beam_penalty_max);
+    }
+    let aligned_objective = problem.value(&aligned).unwrap_or(0.0);
+    let (values, vectors) = eigen(&w);
+    let top = vectors.column(vectors.ncols() - 1);
+    let mut best = (aligned.clone(), aligned_objective, Extraction::Aligned);
+    let eigen_phases = phases_of(top.iter().copied());
+    if let Some(v) = problem.value(&eigen_phases) {
+        if v > best.1 {
+            best = (eigen_phases, v, Extraction::Eigenvector);
+        }
+    }
+    if gap > settings.beam_rank_tolerance {
+        // ξ = U Λ^{1/2} r, r ~ CN(0, I): a draw with covariance W.
+        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ (n as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let l = values.len();
+        let scaled = DMatrix::from_fn(l, l, |r, c| vectors[(r, c)] * values[c].max(0.0).sqrt());
+        for _ in 0..settings.beam_randomisations {
+            let r = DVector::from_fn(l, |_, _| Complex::new(rng.sample::<f64, _>(StandardNormal), rng.sample::<f64, _>(StandardNormal)));
+            let xi = &scaled * r;
+            let candidate = phases_of(xi.iter().copied());
+            if let Some(v) = problem.value(&candidate) {
+                if v > best.1 {
+                    best = (candidate, v, Extraction::Randomisation);
+                }
+            }
+        }
+    }
+    let (phases, objective, extraction) = best;
+    let report = BeamSlot {
+        slot: n,
+        gap: gap.is_finite().then_some(gap),
+        steps,
+        extraction,
+        bob_gain: gain(&problem.bob, &phases),
+        sdr_bob_gain: Some(sdr_bob_gain),
+        sdr_objective: Some(sdr_objective),
+        objective,
+        aligned_objective,
+    };
+    Ok((phases, report))
+}
+
+/// tr(c̄cᵀ W) = cᵀ W c̄: the gain toward c of a relaxed W (|cᵀu|² for W = uuᴴ).
+fn trace_gain(c: &[Complex<f64>], w: &DMatrix<Complex<f64>>) -> f64 {
+    let cv = DVector::from_column_slice(c);
+    (cv.transpose() * w * cv.map(|z| z.conj()))[(0, 0)].re
+}
+
+/// The beam block: every slot's phases by Algorithm 1 (slots in parallel), then the powers
+/// re-optimised for them (P2), so that a lower leakage shows as a higher covert cap.
+pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    use rayon::prelude::*;
+    // Under the L² bound the leakage does not enter P3: its optimum is Bob's gain L², which
+    // the aligned phases reach (tests/sdr.rs checks that the SDP agrees), so the block keeps
+    // them without solving the 2L×2L programs.
+    if scene.solver.covertness == Covertness::Bound {
+        let l2 = scene.irs.max_array_gain();
+        let mut outcome = Outcome::default();
+        outcome.beam = (0..slots.len())
+            .map(|n| BeamSlot { slot: n, gap: Some(0.0), steps: 0, extraction: Extraction::Aligned, bob_gain: l2, sdr_bob_gain: Some(l2), sdr_objective: Some(l2), objective: l2, aligned_objective: l2 })
+            .collect();
+        let mut out = slots.to_vec();
+        super::beam::align(scene, &mut out);
+        return Ok((out, outcome));
+    }
+    let results: Vec<Result<(Vec<f64>, BeamSlot, Outcome), PlanError>> = slots
+        .par_iter()
+        .enumerate()
+        .with_max_len(1)
+        .map(|(n, s)| {
+            let mut outcome = Outcome::default();
+            let (phases, report) = slot(scene, n, s, &mut outcome).map_err(|problem| PlanError::Block { block: Block::Beam, slot: Some(n), problem })?;
+            Ok((phases, report, outcome))
+        })
+        .collect();
+    let mut out = slots.to_vec();
+    let mut outcome = Outcome::default();
+    let mut reports = Vec::with_capacity(slots.len());
+    for (s, r) in out.iter_mut().zip(results) {
+        let (phases, report, o) = r?;
+        s.irs_phases = phases;
+        outcome.absorb(&o);
+        reports.push(report);
+    }
+    let (out, power) = super::power::optimise(scene, &out)?;
+    outcome.absorb(&power);
+    outcome.beam = reports;
+    Ok((out, outcome))
+}
