@@ -36,30 +36,55 @@ fn name_of(path: &Path, fallback: &str) -> String {
     path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| fallback.into())
 }
 
-/// Blocks SIGINT and SIGTERM in this thread (and every thread it starts later) and waits for
-/// them on a thread of their own, which removes the registered partial outputs and exits
-/// with 128 + the signal. Call first thing in `main`, before any other thread starts.
+/// The write end of the pipe the signal handler reports on (-1 before it is set up).
+#[cfg(unix)]
+static SIGNAL_PIPE: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(-1);
+
+#[cfg(unix)]
+extern "C" fn on_signal(sig: libc::c_int) {
+    // Only async-signal-safe work here: one byte down the pipe.
+    let fd = SIGNAL_PIPE.load(std::sync::atomic::Ordering::Relaxed);
+    let byte = sig as u8;
+    // SAFETY: write(2) is async-signal-safe; the byte lives on this frame.
+    unsafe {
+        libc::write(fd, (&byte as *const u8).cast(), 1);
+    }
+}
+
+/// On SIGINT or SIGTERM, whichever thread receives it, a thread of its own removes the
+/// registered partial outputs and exits with 128 + the signal. A handler (not a blocked mask)
+/// catches the signals, because libraries start threads of their own before `main` (OpenBLAS
+/// does, in its constructor), and a signal delivered to one of those with the default action
+/// would end the process without the clean-up. Call first thing in `main`.
 #[cfg(unix)]
 pub fn clean_up_on_signals() {
-    // SAFETY: plain libc calls on a signal set owned by this function; sigwait runs in an
-    // ordinary thread, so the clean-up may lock and allocate.
+    // SAFETY: plain libc calls on descriptors and a sigaction owned by this function; the
+    // handler only writes to the pipe; the clean-up runs in an ordinary thread.
     unsafe {
-        let mut set: libc::sigset_t = std::mem::zeroed();
-        libc::sigemptyset(&mut set);
-        libc::sigaddset(&mut set, libc::SIGINT);
-        libc::sigaddset(&mut set, libc::SIGTERM);
-        if libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut()) != 0 {
+        let mut fds = [0 as libc::c_int; 2];
+        if libc::pipe(fds.as_mut_ptr()) != 0 {
             return;
         }
-        let waiting = set;
+        for fd in fds {
+            libc::fcntl(fd, libc::F_SETFD, libc::FD_CLOEXEC);
+        }
+        SIGNAL_PIPE.store(fds[1], std::sync::atomic::Ordering::Relaxed);
+        let read_end = fds[0];
         std::thread::spawn(move || {
-            let mut sig: libc::c_int = 0;
-            if libc::sigwait(&waiting, &mut sig) == 0 {
+            let mut byte = 0u8;
+            if libc::read(read_end, (&mut byte as *mut u8).cast(), 1) == 1 {
                 remove_registered();
                 eprintln!("interrupted: partial outputs removed");
-                std::process::exit(128 + sig);
+                std::process::exit(128 + byte as i32);
             }
         });
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = on_signal as *const () as usize;
+        action.sa_flags = libc::SA_RESTART;
+        libc::sigemptyset(&mut action.sa_mask);
+        for sig in [libc::SIGINT, libc::SIGTERM] {
+            libc::sigaction(sig, &action, std::ptr::null_mut());
+        }
     }
 }
 

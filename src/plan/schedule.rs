@@ -23,7 +23,13 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         let p = slot_power(scene, s);
         let row: Vec<Option<f64>> = (0..k)
             .map(|b| {
-                let g = SlotGains::aligned(scene, &s.q_r(), &s.q_j(), b);
+                // The slot's own Bob keeps its own phases (those of the beam block, where it
+                // ran); any other UE is judged with the phases aligned to it.
+                let g = if b == s.ue {
+                    SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases)
+                } else {
+                    SlotGains::aligned(scene, &s.q_r(), &s.q_j(), b)
+                };
                 let covert = s.p_a <= g.covert_cap(scene, b) * s.p_j_hat;
                 covert.then(|| g.bob(scene, b, s.p_a, s.p_j_hat).rate_lower_bound(bandwidth) / p)
             })
@@ -98,11 +104,15 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
 
     let mut out = slots.to_vec();
     for (i, s) in out.iter_mut().enumerate() {
-        s.ue = (0..k)
+        let ue = (0..k)
             .filter(|&b| a[i][b].is_some())
             .max_by(|&x, &y| alpha[i][x].total_cmp(&alpha[i][y]))
             .unwrap_or(s.ue);
+        // A slot whose Bob changes is aligned to the new one; the others keep their phases.
+        if ue != s.ue {
+            s.ue = ue;
+            beam::align(scene, std::slice::from_mut(s));
+        }
     }
-    beam::align(scene, &mut out);
     Ok((out, outcome))
 }
