@@ -197,48 +197,37 @@ class Figures:
                 ax.grid(alpha=0.3)
         save(fig, self.out, "fig03_trajectories", ["planner", "scheme", "slot", "time_s", "uirs_x_m", "uirs_y_m", "ucj_x_m", "ucj_y_m", "scheduled_ue"], traj)
 
-        # 4: speeds.
-        fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
-        speeds = []
-        for i, (planner, label, _) in enumerate(PLANNERS):
-            for j, (key, name) in enumerate([("v_r", "UIRS"), ("v_j", "UCJ")]):
-                ax = axes[i][j]
-                for scheme in SCHEMES:
-                    plan = chosen.get((planner, scheme))
-                    if not plan:
-                        continue
-                    t = [n * plan["slot_s"] for n in range(len(plan["slots"]))]
-                    v = [math.hypot(*s[key]) for s in plan["slots"]]
-                    ax.plot(t, v, color=COLOUR[scheme], label=LABEL[scheme])
-                    speeds += [(planner, scheme, name, tt, vv) for tt, vv in zip(t, v)]
-                ax.set_title(f"{name} speed, {label}, ε = 0.01", fontsize=9)
-                ax.set_ylabel("speed (m/s)")
-                ax.set_xlabel("time (s)")
-                ax.grid(alpha=0.3)
-                legend(ax, fontsize=8)
-        save(fig, self.out, "fig04_speed_vs_time", ["planner", "scheme", "uav", "time_s", "speed_mps"], speeds)
+        # 4: speeds; 6: powers.
+        speed = lambda key: lambda s: math.hypot(*s[key])  # noqa: E731
+        power = lambda key: lambda s: s[key]  # noqa: E731
+        self.time_panels(chosen, [(speed("v_r"), "UIRS", "UIRS speed"), (speed("v_j"), "UCJ", "UCJ speed")], "speed (m/s)", False,
+                         "fig04_speed_vs_time", ["planner", "scheme", "uav", "time_s", "speed_mps"])
+        self.time_panels(chosen, [(power("p_a"), "p_a", "AP power p_a"), (power("p_j_hat"), "p_j_hat", "UCJ peak jamming p̂_j")], "power (W)", True,
+                         "fig06_powers_vs_time", ["planner", "scheme", "power", "time_s", "watts"])
 
-        # 6: powers.
-        fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
-        powers = []
+    def time_panels(self, chosen, series, ylabel, log, name, header):
+        """One panel per (planner, series) of a per-slot quantity against time, every scheme."""
+        fig, axes = plt.subplots(len(PLANNERS), len(series), figsize=(12, 7), sharex=True, squeeze=False)
+        data = []
         for i, (planner, label, _) in enumerate(PLANNERS):
-            for j, (key, name) in enumerate([("p_a", "AP power p_a"), ("p_j_hat", "UCJ peak jamming p̂_j")]):
+            for j, (value, tag, title) in enumerate(series):
                 ax = axes[i][j]
                 for scheme in SCHEMES:
                     plan = chosen.get((planner, scheme))
                     if not plan:
                         continue
                     t = [n * plan["slot_s"] for n in range(len(plan["slots"]))]
-                    p = [s[key] for s in plan["slots"]]
-                    ax.plot(t, p, color=COLOUR[scheme], label=LABEL[scheme])
-                    powers += [(planner, scheme, key, tt, pp) for tt, pp in zip(t, p)]
-                ax.set_title(f"{name}, {label}, ε = 0.01", fontsize=9)
-                ax.set_ylabel("power (W)")
+                    y = [value(s) for s in plan["slots"]]
+                    ax.plot(t, y, color=COLOUR[scheme], label=LABEL[scheme])
+                    data += [(planner, scheme, tag, tt, yy) for tt, yy in zip(t, y)]
+                ax.set_title(f"{title}, {label}, ε = 0.01", fontsize=9)
+                ax.set_ylabel(ylabel)
                 ax.set_xlabel("time (s)")
-                ax.set_yscale("log")
+                if log:
+                    ax.set_yscale("log")
                 ax.grid(alpha=0.3)
                 legend(ax, fontsize=8)
-        save(fig, self.out, "fig06_powers_vs_time", ["planner", "scheme", "power", "time_s", "watts"], powers)
+        save(fig, self.out, name, header, data)
 
     # 5: ζ* per UE with the twin's empirical detection error.
     def zeta(self):
@@ -266,24 +255,32 @@ class Figures:
             eps = rep["epsilon"]
             ues = sorted({w["ue"] for s in rep["slots"] for w in s["willies"]})
             for k in ues:
-                t, zb, ze, emp, lo, hi = [], [], [], [], [], []
+                # Every slot, NaN where UE k is Bob (lines and bands break there).
+                t, zb, emp, lo, hi = [], [], [], [], []
                 for s in rep["slots"]:
-                    for w in s["willies"]:
-                        if w["ue"] == k:
-                            t.append(s["time_s"])
-                            zb.append(w["zeta_bound"])
-                            ze.append(w["zeta_exact"])
-                            emp.append(w["detection_error"])
-                            lo.append(w["error_ci"][0])
-                            hi.append(w["error_ci"][1])
-                            data.append((scheme, s["slot"], s["time_s"], k + 1, s["ue"] + 1, w["zeta_bound"], w["zeta_exact"], w["detection_error"], *w["error_ci"]))
+                    w = next((w for w in s["willies"] if w["ue"] == k), None)
+                    t.append(s["time_s"])
+                    if w is None:
+                        zb.append(math.nan), emp.append(math.nan), lo.append(math.nan), hi.append(math.nan)
+                        continue
+                    zb.append(w["zeta_bound"])
+                    emp.append(w["detection_error"])
+                    lo.append(w["error_ci"][0])
+                    hi.append(w["error_ci"][1])
+                    data.append((scheme, s["slot"], s["time_s"], k + 1, s["ue"] + 1, w["zeta_bound"], w["zeta_exact"], w["detection_error"], *w["error_ci"]))
                 c = cmap(k)
                 ax.plot(t, zb, "-", color=c, lw=1.3)
-                # The twin's per-slot estimate is noisy (its CI is ± a few 1e-2): a running
-                # mean over 15 slots shows whether it follows ζ*.
-                w = 15
-                run = [statistics.mean(emp[max(0, i - w // 2): i + w // 2 + 1]) for i in range(len(emp))]
-                ax.plot(t, run, "--", color=c, lw=1.0)
+                # The twin's per-slot estimate is noisy (its interval is ± 0.016 at 10 000
+                # trials): a running mean over 15 slots shows whether it follows ζ*.
+                def mean(xs, w=15):
+                    out = []
+                    for i in range(len(xs)):
+                        window = [x for x in xs[max(0, i - w // 2): i + w // 2 + 1] if not math.isnan(x)]
+                        out.append(statistics.mean(window) if window and not math.isnan(xs[i]) else math.nan)
+                    return out
+                ax.plot(t, mean(emp), "--", color=c, lw=1.0)
+                # Its 95 % interval, averaged over the same window.
+                ax.fill_between(t, mean(lo), mean(hi), color=c, alpha=0.07, lw=0)
             ax.axhline(1 - eps, color="k", ls=":")
             bottom = 1 - 4 * eps
             # The scheduled UE (Bob) of every slot, as a coloured strip along the bottom.
@@ -294,7 +291,7 @@ class Figures:
             handles = [matplotlib.lines.Line2D([], [], color=cmap(k), lw=2, label=f"UE{k + 1}") for k in ues]
             handles += [
                 matplotlib.lines.Line2D([], [], color="k", ls="-", label="ζ* (L² bound, planned)"),
-                matplotlib.lines.Line2D([], [], color="k", ls="--", label="twin's detection error, 15-slot mean"),
+                matplotlib.lines.Line2D([], [], color="k", ls="--", label="twin's detection error, 15-slot mean (band: its 95 % interval)"),
                 matplotlib.lines.Line2D([], [], color="k", ls=":", label="1 − ε"),
                 matplotlib.lines.Line2D([], [], color="grey", marker="|", ls="", ms=10, label="scheduled UE (colour)"),
             ]

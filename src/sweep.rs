@@ -226,7 +226,6 @@ impl Sweep {
     /// Plans (and flies) every scheme at one point. Nothing here fails the sweep: an invalid
     /// scene, a failed plan or a refused flight is an error row.
     pub fn run_point(&self, point: &Point, folder: &Path) -> Result<PointResult, SweepError> {
-        let output = |e: std::io::Error, p: &Path| SweepError::Output(format!("{}: {e}", p.display()));
         std::fs::create_dir_all(folder).map_err(|e| output(e, folder))?;
         let values = point.values.iter().map(value_text).collect();
         let key = self.key(point);
@@ -255,7 +254,6 @@ impl Sweep {
     }
 
     fn run_scheme(&self, scene: &Scene, scheme: Scheme, folder: &Path) -> Result<(Row, Timing), SweepError> {
-        let output = |e: std::io::Error, p: &Path| SweepError::Output(format!("{}: {e}", p.display()));
         let start = std::time::Instant::now();
         let planned = plan::plan(scene, scheme, &mut []);
         let plan_s = start.elapsed().as_secs_f64();
@@ -298,6 +296,11 @@ impl Row {
     }
 }
 
+/// An output that could not be written, named by its path.
+fn output(e: std::io::Error, path: &Path) -> SweepError {
+    SweepError::Output(format!("{}: {e}", path.display()))
+}
+
 /// Which points a run covers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
@@ -332,7 +335,6 @@ pub struct Progress<'a> {
 /// and `timings.csv` of the points covered.
 pub fn run(sweep: &Sweep, out: &Path, shard: Option<Shard>, jobs: usize, progress: &(dyn Fn(Progress<'_>) + Sync)) -> Result<Vec<PointResult>, SweepError> {
     use rayon::prelude::*;
-    let output = |e: std::io::Error, p: &Path| SweepError::Output(format!("{}: {e}", p.display()));
     std::fs::create_dir_all(out.join("points")).map_err(|e| output(e, out))?;
     let manifest = sweep.manifest(shard.map(|s| [s.index, s.count]));
     let path = out.join("sweep.json");
@@ -408,7 +410,6 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Vec<PointResult>, SweepEr
         let shown = missing.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
         return Err(SweepError::Output(format!("sweep merge: {} of {} points have no complete output in the shards given: {shown}{}", missing.len(), first.keys.len(), if missing.len() > 10 { ", …" } else { "" })));
     }
-    let output = |e: std::io::Error, p: &Path| SweepError::Output(format!("{}: {e}", p.display()));
     for (index, (dir, _)) in &owner {
         let from = dir.join("points").join(format!("{index:04}"));
         let to = out.join("points").join(format!("{index:04}"));

@@ -1,5 +1,6 @@
 //! The planning stage: the paper's BSCA (Algorithm 4) over user scheduling (P1), power (P2),
-//! IRS phases (P3, closed form), the UCJ trajectory (P4) and the UIRS trajectory (P5).
+//! IRS phases (P3: closed form, or the SDR of Algorithm 1 with `beam = "sdr"`), the UCJ
+//! trajectory (P4) and the UIRS trajectory (P5).
 //!
 //! Each block is one step that proposes a new [`Plan`]; the loop in [`bsca`] owns acceptance
 //! (a block is kept only if the true mAEE does not decrease), the stopping rule and the
