@@ -13,7 +13,9 @@
 //!   limited, Bob's covert SINR grows with tr(A_k W)·cap: the ratio of Bob's gain to the
 //!   largest weighted leakage. Charnes–Cooper makes it an SDP in W̃ = tW: maximise tr(A_k W̃)
 //!   s.t. ŵ_m tr(B_m W̃) ≤ 1, tr(B_m W̃) ≤ t·ℓ_m (the aligned phases' leakage), diag(W̃) = t.
-//!   The weights ŵ_m are scaled so that the aligned phases sit at t = 1.
+//!   The weights ŵ_m are scaled so that the aligned phases sit at t = 1, and t ≤ p_a^max/p_a:
+//!   beyond that p_a is at its maximum and a lower leakage gains nothing (without the cap the
+//!   ratio is unbounded wherever the relaxation can null every Willie).
 //!
 //! Rank one (Lemma 1): W is rank one iff the L − 1 smallest eigenvalues vanish, i.e. iff
 //! Vᴴ W V = 0 for V their eigenvectors. Algorithm 1 penalises ψ ≥ that part with a weight μ
