@@ -53,11 +53,6 @@ pub fn vapour_pressure_hpa(humidity_percent: f64, t_k: f64, p_hpa: f64) -> f64 {
     humidity_percent / 100.0 * e_s
 }
 
-/// Water-vapour density ρ = 216.7·e/T in g/m³.
-pub fn vapour_density(e_hpa: f64, t_k: f64) -> f64 {
-    216.7 * e_hpa / t_k
-}
-
 /// The line shape F_i of Annex 1 eq. (5).
 fn shape(f: f64, f0: f64, width: f64, delta: f64) -> f64 {
     f / f0 * ((width - delta * (f0 - f)) / ((f0 - f).powi(2) + width * width) + (width - delta * (f0 + f)) / ((f0 + f).powi(2) + width * width))
@@ -104,7 +99,9 @@ pub fn water_vapour_db_per_km(f_ghz: f64, p_hpa: f64, e_hpa: f64, t_k: f64) -> f
 }
 
 /// Absorption coefficient κ in m⁻¹ at carrier `f_hz` for relative humidity, temperature and
-/// total barometric pressure: the specific attenuation γ in dB/km × ln 10/10/1000.
+/// total barometric pressure: the specific attenuation γ in dB/km × ln 10/10/1000. Annex 1
+/// takes e itself (the water-vapour density ρ = 216.7·e/T of other Recommendations is not
+/// needed) and the dry pressure p = total − e.
 pub fn kappa(f_hz: f64, humidity_percent: f64, t_k: f64, pressure_pa: f64) -> f64 {
     let total_hpa = pressure_pa / 100.0;
     let e = vapour_pressure_hpa(humidity_percent, t_k, total_hpa);
