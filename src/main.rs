@@ -307,7 +307,7 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
                 Some(j) => j,
                 None => std::thread::available_parallelism().map_or(1, |n| n.get()),
             };
-            let total = s.points().iter().filter(|p| args.shard.is_none_or(|sh| p.index % sh.count == sh.index)).count();
+            let total = s.points().iter().filter(|p| sweep::Shard::covers(args.shard, p.index)).count();
             let bar = std::io::stderr().is_terminal().then(|| {
                 let b = ProgressBar::new(total as u64);
                 b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] sweep: point {pos}/{len} {bar:30} eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));

@@ -308,6 +308,13 @@ pub struct Shard {
     pub count: usize,
 }
 
+impl Shard {
+    /// Whether a run of this shard (or of the whole sweep, `None`) covers point `index`.
+    pub fn covers(shard: Option<Shard>, index: usize) -> bool {
+        shard.is_none_or(|s| index % s.count == s.index)
+    }
+}
+
 impl std::str::FromStr for Shard {
     type Err = String;
     fn from_str(s: &str) -> Result<Shard, String> {
@@ -339,7 +346,7 @@ pub fn run(sweep: &Sweep, out: &Path, shard: Option<Shard>, jobs: usize, progres
     let manifest = sweep.manifest(shard.map(|s| [s.index, s.count]));
     let path = out.join("sweep.json");
     crate::io::write_json(&path, &manifest).map_err(|e| output(e, &path))?;
-    let points: Vec<Point> = sweep.points().into_iter().filter(|p| shard.is_none_or(|s| p.index % s.count == s.index)).collect();
+    let points: Vec<Point> = sweep.points().into_iter().filter(|p| Shard::covers(shard, p.index)).collect();
     let total = points.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().map_err(|e| SweepError::Output(format!("cannot start {jobs} jobs: {e}")))?;

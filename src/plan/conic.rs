@@ -127,13 +127,10 @@ pub struct Program {
     cones: Vec<Cone>,
 }
 
-/// clarabel's LDL: faer's supernodal one for the dense KKT systems of PSD cones, QDLDL for
-/// everything else (its default without faer, so the other programs solve as before).
-fn ldl_method(cones: &[Cone]) -> &'static str {
-    if cones.iter().any(|c| matches!(c, Cone::Psd(_))) {
-        "faer"
-    } else {
-        "qdldl"
+impl Program {
+    /// Whether the program holds a PSD cone (the SDR's dense programs).
+    fn has_psd(&self) -> bool {
+        self.cones.iter().any(|c| matches!(c, Cone::Psd(_)))
     }
 }
 
@@ -324,13 +321,16 @@ impl Program {
                 #[cfg(not(feature = "sdr"))]
                 Cone::Psd(_) => unreachable!("PSD cones are only built with the `sdr` feature"),
             }));
+        let has_psd = self.has_psd();
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .max_iter(limits.max_iter)
             .tol_feas(limits.tol_feas)
             .tol_gap_abs(limits.tol_gap)
             .tol_gap_rel(limits.tol_gap)
-            .direct_solve_method(ldl_method(&self.cones).into())
+            // clarabel's LDL: faer's supernodal one for the dense KKT systems of PSD cones,
+            // QDLDL for everything else (its default without faer: those solve as before).
+            .direct_solve_method(if has_psd { "faer" } else { "qdldl" }.into())
             .build()
             .map_err(|e| ConicError::Setup(format!("{e:?}")))?;
         let setup = Instant::now();
@@ -341,7 +341,6 @@ impl Program {
         let setup_s = setup.elapsed().as_secs_f64();
         solver.solve();
         let status = solver.solution.status;
-        let has_psd = self.cones.iter().any(|c| matches!(c, Cone::Psd(_)));
         let mut stats = SolveStats {
             variables: self.n,
             rows: m,

@@ -39,12 +39,13 @@ use crate::links::SlotGains;
 use crate::scene::Scene;
 use crate::settings::Covertness;
 
-/// c_l = e^{j(β_l − θ_l)}: the array gain toward `q` is |cᵀu|², u_l = e^{jφ_l}.
+/// c_l = e^{j(β_l − θ_l)} = conj(e_k,l)·e_a,l (the IRS's departure and arrival vectors): the
+/// array gain toward `q` is |cᵀu|², u_l = e^{jφ_l}.
 pub fn gain_vector(scene: &Scene, q_r: &nalgebra::Vector3<f64>, q: &nalgebra::Vector3<f64>) -> Vec<Complex<f64>> {
     let lambda = scene.radio.propagation.wavelength_m;
-    let theta = scene.irs.steering_phases(&(q_r - scene.ap), lambda);
-    let beta = scene.irs.steering_phases(&(q - q_r), lambda);
-    theta.iter().zip(&beta).map(|(t, b)| Complex::from_polar(1.0, b - t)).collect()
+    let e_a = scene.irs.arrival_vector(&scene.ap, q_r, lambda);
+    let e_k = scene.irs.departure_vector(q_r, q, lambda);
+    e_k.iter().zip(&e_a).map(|(k, a)| k.conj() * a).collect()
 }
 
 /// |cᵀu|² for phases φ.
