@@ -136,6 +136,10 @@ struct PlannerArgs {
     /// Override `solver.beam`: `aligned` phases in closed form, or `sdr` (Algorithm 1).
     #[arg(long, value_enum)]
     beam: Option<covert_twin::settings::Beam>,
+    /// Override `solver.schedule_power`: scheduling and power as `separate` blocks (P1.1,
+    /// P2) or one `joint` block (Appendix A).
+    #[arg(long, value_enum)]
+    schedule_power: Option<covert_twin::settings::SchedulePower>,
 }
 
 impl PlannerArgs {
@@ -151,6 +155,9 @@ impl PlannerArgs {
         }
         if let Some(b) = self.beam {
             scene.solver.beam = b;
+        }
+        if let Some(sp) = self.schedule_power {
+            scene.solver.schedule_power = sp;
         }
         if let Some(n) = self.starts {
             scene.solver.starts = plan::settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;

@@ -874,6 +874,8 @@ impl Validator<'_> {
         }
         self.positive("solver.binary_tolerance", s.binary_tolerance)?;
         self.count("solver.max_penalty_steps", s.max_penalty_steps)?;
+        self.count("solver.schedule_power_max_steps", s.schedule_power_max_steps)?;
+        self.positive("solver.schedule_power_tolerance", s.schedule_power_tolerance)?;
         self.positive("solver.paper_power_tolerance", s.paper_power_tolerance)?;
         self.count("solver.clarabel_max_iter", s.clarabel_max_iter as usize)?;
         self.positive("solver.clarabel_tol_feas", s.clarabel_tol_feas)?;

@@ -53,6 +53,18 @@ pub enum Beam {
     Sdr,
 }
 
+/// How user scheduling and the powers are designed in the BSCA loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum SchedulePower {
+    /// Scheduling (P1.1) and power (P2) as two blocks.
+    #[default]
+    Separate,
+    /// One block: Appendix A's joint program (P̃3.1), with Lemma xy's bounds on the bilinear
+    /// terms and the penalty on the relaxed binaries.
+    Joint,
+}
+
 /// Planner tolerances and limits, each with a named default.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -78,6 +90,12 @@ pub struct SolverSettings {
     pub covertness: Covertness,
     /// Sub-problem III: `"aligned"` (closed form) or `"sdr"` (Algorithm 1).
     pub beam: Beam,
+    /// Scheduling and power: `"separate"` (P1.1, then P2) or `"joint"` (Appendix A, P̃3.1).
+    pub schedule_power: SchedulePower,
+    /// P̃3.1's SCA: steps at most, and the relative gain of its objective at which it stops
+    /// once the schedule is binary.
+    pub schedule_power_max_steps: usize,
+    pub schedule_power_tolerance: f64,
     /// Algorithm 1: the rank penalty μ₀, its growth ϱ per step and its cap μ_max; the
     /// rank-one tolerance on λ_{L−1}/λ_L; steps at most; Gaussian draws when it stays open.
     pub beam_penalty_start: f64,
@@ -140,6 +158,9 @@ impl Default for SolverSettings {
             starts: Self::DEFAULT_STARTS,
             covertness: Covertness::Bound,
             beam: Beam::Aligned,
+            schedule_power: SchedulePower::Separate,
+            schedule_power_max_steps: 60,
+            schedule_power_tolerance: 1e-4,
             beam_penalty_start: 0.01,
             beam_penalty_growth: 3.0,
             beam_penalty_max: 100.0,

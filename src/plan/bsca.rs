@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::sca::{self, Outcome};
-use super::{metrics, power, schedule, starts, trajectory, BlockForm, BlockRun, Iteration, Metrics, Plan, PlanError, Scheme, Slot, StartRun};
+use super::{metrics, power, schedule, schedule_power, starts, trajectory, BlockForm, BlockRun, Iteration, Metrics, Plan, PlanError, Scheme, Slot, StartRun};
 use crate::scene::{Craft, Scene};
 
 /// A block of variables (Section III's sub-problems).
@@ -24,6 +24,9 @@ pub enum Block {
     Power,
     Ucj,
     Uirs,
+    /// Scheduling and power together, Appendix A's (P̃3.1) (`schedule_power = "joint"`).
+    #[serde(rename = "schedule_power")]
+    SchedulePower,
     /// The IRS phases by Algorithm 1 (`beam = "sdr"`), then the powers for them.
     Beam,
 }
@@ -35,6 +38,7 @@ impl std::fmt::Display for Block {
             Block::Power => "power (P2)",
             Block::Ucj => "UCJ trajectory (P4)",
             Block::Uirs => "UIRS trajectory (P5)",
+            Block::SchedulePower => "scheduling and power (P̃3.1, Appendix A)",
             Block::Beam => "IRS beamforming (P3, SDR)",
         })
     }
@@ -46,6 +50,7 @@ impl Block {
         match self {
             Block::Schedule => schedule::optimise(scene, slots),
             Block::Power => power::optimise(scene, slots),
+            Block::SchedulePower => schedule_power::optimise(scene, slots),
             Block::Ucj => trajectory::optimise(scene, slots, Craft::Ucj),
             Block::Uirs => trajectory::optimise(scene, slots, Craft::Uirs),
             Block::Beam => super::beam::optimise(scene, slots),

@@ -7,6 +7,7 @@
 //! history, and reports to [`Observer`]s.
 
 pub mod beam;
+pub mod bilinear;
 pub mod bsca;
 pub mod conic;
 pub mod init;
@@ -14,6 +15,7 @@ pub mod joint;
 pub mod power;
 pub mod sca;
 pub mod schedule;
+pub mod schedule_power;
 #[cfg(feature = "sdr")]
 pub mod sdr;
 pub use crate::settings;
@@ -29,7 +31,7 @@ use crate::scene::{Craft, Scene};
 
 pub use bsca::{plan, Block, Event, Observer};
 pub use sca::{InnerStep, Outcome, Termination, STEP_TOLERANCE};
-pub use settings::{BlockForm, PowerForm, SolverSettings};
+pub use settings::{BlockForm, PowerForm, SchedulePower, SolverSettings};
 
 /// Which blocks the planner runs (Section V's schemes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -58,8 +60,18 @@ impl Scheme {
     /// With `beam = "sdr"`, JTCD and CD end each iteration with the beam block: the blocks
     /// before it re-align the phases to their own proposals, so P3 goes last for its phases
     /// to stand.
+    ///
+    /// With `schedule_power = "joint"`, Appendix A's block takes the place of scheduling and
+    /// power (which always run as a pair).
     pub fn blocks(self, solver: &SolverSettings, random_schedule: bool) -> Vec<Block> {
-        let mut blocks = self.base_blocks(solver.blocks, random_schedule).to_vec();
+        let base = self.base_blocks(solver.blocks, random_schedule).iter().copied();
+        let mut blocks: Vec<Block> = match solver.schedule_power {
+            settings::SchedulePower::Separate => base.collect(),
+            settings::SchedulePower::Joint => base
+                .filter(|&b| b != Block::Power)
+                .map(|b| if b == Block::Schedule { Block::SchedulePower } else { b })
+                .collect(),
+        };
         if solver.beam == settings::Beam::Sdr && matches!(self, Scheme::Jtcd | Scheme::Cd) {
             blocks.push(Block::Beam);
         }

@@ -1,0 +1,253 @@
+//! Appendix A: scheduling and power in one block, the paper's (P̃3.1), in place of (P1.1) and
+//! (P2) when `schedule_power = "joint"`.
+//!
+//! (P̃3) writes the problem with slacks w_k[n] ≤ ln(1 + SINR_k[n]), s_k[n] ≤ the covertness
+//! term of (P2), and r[n] ≤ p_a[n]·p̂_j[n]:
+//!
+//!   maximise ψ  s.t.  (1/N) Σ_n A_n α_k[n] w_k[n] ≥ ψ ∀k,  Σ_k α_k[n] s_k[n] ≥ 1 − ε ∀n,
+//!   1 − s_k[n] ≥ D_{k,n} p_a[n]²/r[n] (quadratic over linear: convex), C4 (Σ_k α = 1, E7), C6,
+//!
+//! with D_{k,n} = ε/cap_{k,n} (E8: the tightest Willie's), so that at binary α the covertness
+//! rows are p_a ≤ cap·p̂_j. (P̃3.1) makes it convex at a local point: Lemma xy's lower bound
+//! ([`super::bilinear`]) on α·w, α·s and p_a·p̂_j; ln(1 + B p_a + C p̂) − ln(1 + C p̂) with the
+//! second logarithm linearised at p̂⁰ (as (P2.2)); and the penalty of (P1.1) on the relaxed
+//! binaries, μη with η ≥ Σ (1 − 2α⁰)α + (α⁰)². The next local point takes w and s at their true
+//! values for the solved powers, so it is feasible and the relaxed objective never drops.
+//!
+//! Lemma xy is applied to scaled variables, which keeps it a global bound: w by its local
+//! value per pair, p_a and p̂_j by theirs per slot. Unscaled, p_a ≪ p̂_j under the L² bound, and
+//! the bound's gap ¼(Δp_a + Δp̂_j)² would be ruled by p̂_j's step and stall the SCA.
+//!
+//! A pair's gains are those with the IRS aligned to that UE, except the slot's own Bob, who
+//! keeps the slot's phases (as in (P1.1)); a slot whose Bob changes is re-aligned. Once the
+//! schedule is binary, each step's rounded point is a candidate under the planner's one
+//! acceptance rule, and the best one is the block's proposal.
+
+use super::conic::{Affine, Program, Var};
+use super::sca::{self, InnerStep, Outcome, Termination};
+use super::{beam, bilinear, slot_power, Block, PlanError, Slot};
+use crate::links::SlotGains;
+use crate::scene::Scene;
+
+/// One (UE, slot) pair's constants: SINR = B p_a / (C p̂_j + 1), covertness term 1 − D p_a/p̂_j.
+#[derive(Debug, Clone, Copy)]
+struct Pair {
+    b: f64,
+    c: f64,
+    d: f64,
+}
+
+/// A local point of the SCA: the relaxed schedule, the powers, and w, s at their true values.
+#[derive(Debug, Clone)]
+struct Local {
+    alpha: Vec<Vec<f64>>,
+    p_a: Vec<f64>,
+    p_j: Vec<f64>,
+    w: Vec<Vec<f64>>,
+    s: Vec<Vec<f64>>,
+}
+
+impl Local {
+    fn at(pairs: &[Vec<Pair>], alpha: Vec<Vec<f64>>, p_a: Vec<f64>, p_j: Vec<f64>, floor: f64) -> Local {
+        let w = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| (q.b * p_a[n] / (q.c * p_j[n] + 1.0)).ln_1p()).collect()).collect();
+        let s = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| 1.0 - q.d * p_a[n] / p_j[n].max(floor)).collect()).collect();
+        Local { alpha, p_a, p_j, w, s }
+    }
+
+    /// Σ α(1 − α): zero exactly when the schedule is binary.
+    fn fractional(&self) -> f64 {
+        self.alpha.iter().flatten().map(|a| a * (1.0 - a)).sum()
+    }
+}
+
+/// The variables of one step that the next local point needs.
+struct StepVars {
+    alpha: Vec<Vec<Var>>,
+    p_a: Vec<Var>,
+    p_j: Vec<Var>,
+    /// Their scales: p_a = σ_a x̃, p̂_j = σ_j ỹ.
+    sigma_a: Vec<f64>,
+    sigma_j: Vec<f64>,
+    psi: Var,
+}
+
+/// Proposes a new schedule and powers with positions fixed; phases follow a changed Bob.
+pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    let k = scene.ues.len();
+    let noise = scene.radio.noise_w;
+    let mut pairs = Vec::with_capacity(slots.len());
+    for (i, s) in slots.iter().enumerate() {
+        let row: Vec<Pair> = (0..k)
+            .map(|b| {
+                let g = gains_for(scene, s, b);
+                let cap = g.covert_cap(scene, b);
+                Pair { b: g.cascaded[b] * g.array[b] / noise, c: g.jam[b] / (2.0 * noise), d: scene.epsilon / cap }
+            })
+            .collect();
+        if row.iter().any(|q| !(q.b > 0.0 && q.c > 0.0 && q.d >= 0.0 && q.d.is_finite())) {
+            return Err(PlanError::Block { block: Block::SchedulePower, slot: Some(i), problem: "degenerate gains toward some UE".into() });
+        }
+        pairs.push(row);
+    }
+    // Rate weights A_n/N, in Mb/s per 100 W as in (P2).
+    let n = slots.len() as f64;
+    let a: Vec<f64> = slots.iter().map(|s| scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n).collect();
+    let floor = 1e-9 * scene.power.p_total_w / n;
+
+    let alpha0 = slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
+    let mut local = Local::at(&pairs, alpha0, slots.iter().map(|s| s.p_a).collect(), slots.iter().map(|s| s.p_j_hat).collect(), floor);
+    // ψ's scale: the UEs' mean weighted rate at the start, so that ψ ~ 1 and μ means the same
+    // on every scene.
+    let scale = {
+        let mut per_ue = vec![0.0; k];
+        for (i, s) in slots.iter().enumerate() {
+            per_ue[s.ue] += a[i] * local.w[i][s.ue];
+        }
+        (per_ue.iter().sum::<f64>() / k as f64).max(f64::MIN_POSITIVE)
+    };
+
+    let settings = &scene.solver;
+    let mut outcome = Outcome { termination: Termination::IterationCap, ..Outcome::default() };
+    let mut best: Option<(Vec<Slot>, f64)> = None;
+    let baseline = super::metrics(scene, slots).maee;
+    let mut mu = 0.0;
+    let mut last_psi: Option<f64> = None;
+    for step in 0..settings.schedule_power_max_steps {
+        let (prog, vars) = step_program(scene, &pairs, &a, scale, &local, mu, floor);
+        let sol = match prog.solve(&super::limits(scene)) {
+            Ok(sol) => sol,
+            Err(e) if step == 0 => return Err(PlanError::Block { block: Block::SchedulePower, slot: None, problem: e.to_string() }),
+            Err(e) => {
+                outcome.count(&e.stats());
+                outcome.termination = Termination::SolverFailure;
+                break;
+            }
+        };
+        outcome.count(&sol.stats());
+        let alpha = vars.alpha.iter().map(|row| row.iter().map(|&v| sol.get(v).clamp(0.0, 1.0)).collect()).collect();
+        let p_a = vars.p_a.iter().zip(&vars.sigma_a).map(|(&v, sg)| (sol.get(v) * sg).clamp(0.0, scene.power.p_a_max_w)).collect();
+        let p_j = vars.p_j.iter().zip(&vars.sigma_j).map(|(&v, sg)| (sol.get(v) * sg).clamp(0.0, scene.power.p_j_max_w)).collect();
+        local = Local::at(&pairs, alpha, p_a, p_j, floor);
+        let psi = sol.get(vars.psi);
+        let binary = local.fractional() < settings.binary_tolerance;
+        if binary || step + 1 == settings.schedule_power_max_steps {
+            let candidate = rounded(scene, slots, &local);
+            let value = best.as_ref().map_or(baseline, |b| b.1);
+            let kept = sca::accept(scene, value, &candidate);
+            outcome.steps.push(InnerStep { trust_m: 0.0, maee: kept.map(|m| m.maee), accepted: kept.is_some() });
+            if let Some(m) = kept {
+                best = Some((candidate, m.maee));
+            }
+        }
+        if binary {
+            if last_psi.is_some_and(|p| sca::relative_gain(p, psi) < settings.schedule_power_tolerance) {
+                outcome.termination = Termination::Converged;
+                break;
+            }
+            last_psi = Some(psi);
+        } else {
+            mu = if mu == 0.0 { settings.penalty_start } else { mu * settings.penalty_growth };
+        }
+    }
+    Ok((best.map_or_else(|| slots.to_vec(), |b| b.0), outcome))
+}
+
+/// A UE's gains in a slot: the slot's own phases for its Bob, else aligned to the UE.
+fn gains_for(scene: &Scene, s: &Slot, ue: usize) -> SlotGains {
+    if ue == s.ue {
+        SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases)
+    } else {
+        SlotGains::aligned(scene, &s.q_r(), &s.q_j(), ue)
+    }
+}
+
+/// (P̃3.1) at the local point.
+fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local: &Local, mu: f64, floor: f64) -> (Program, StepVars) {
+    let k = scene.ues.len();
+    let mut prog = Program::new();
+    let psi = prog.var();
+    let eta = prog.var();
+    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); k];
+    let mut penalty = Affine::constant(0.0);
+    let mut spend = Affine::constant(0.0);
+    let mut vars = StepVars { alpha: Vec::new(), p_a: Vec::new(), p_j: Vec::new(), sigma_a: Vec::new(), sigma_j: Vec::new(), psi };
+    for (n, row) in pairs.iter().enumerate() {
+        let (pa0, pj0) = (local.p_a[n], local.p_j[n]);
+        let (sa, sj) = (pa0.max(floor), pj0.max(floor));
+        let (x, y, r) = (prog.var(), prog.var(), prog.var()); // p_a/σ_a, p̂_j/σ_j, r/(σ_a σ_j)
+        prog.nonneg(x.into());
+        prog.nonneg(y.into());
+        prog.le(x, scene.power.p_a_max_w / sa);
+        prog.le(y, scene.power.p_j_max_w / sj);
+        spend = spend + x * sa + y * sj;
+        bilinear::at_most_lower(&mut prog, r, x, y, pa0 / sa, pj0 / sj);
+
+        let mut one = Affine::constant(-1.0);
+        let mut covert = Affine::constant(-(1.0 - scene.epsilon));
+        let mut alpha_row = Vec::with_capacity(k);
+        for (b, q) in row.iter().enumerate() {
+            let (alpha0, w0, s0) = (local.alpha[n][b], local.w[n][b], local.s[n][b]);
+            let alpha = prog.var();
+            prog.nonneg(alpha.into());
+            prog.le(alpha, 1.0);
+            one = one + alpha;
+            penalty = penalty + alpha * (1.0 - 2.0 * alpha0) + alpha0 * alpha0;
+
+            // Rate: w_ref·ŵ ≤ ln(1 + B p_a + C p̂) − [ln d + C(p̂ − p̂⁰)/d], d = 1 + C p̂⁰; the
+            // first logarithm divided by d, as in (P2.2), since C p̂ ≫ 1 on the paper scene.
+            let w_ref = w0.max(1e-6);
+            let (w, ln_rate) = (prog.var(), prog.var());
+            let d = 1.0 + q.c * pj0;
+            prog.log_le(ln_rate, Affine::constant(1.0 / d) + x * (q.b * sa / d) + y * (q.c * sj / d));
+            prog.le(w * w_ref, Affine::from(ln_rate) - (Affine::from(y) * sj - pj0) * (q.c / d));
+            let gain = prog.var(); // ≤ α·ŵ
+            bilinear::at_most_lower(&mut prog, gain, alpha, w, alpha0, w0 / w_ref);
+            per_ue[b] = per_ue[b].clone() + gain * (a[n] * w_ref / scale);
+
+            // Covertness: (1 − s)·r ≥ D p_a² in the scaled variables, and Σ_k α s ≥ 1 − ε.
+            let s = prog.var();
+            prog.rotated_soc(Affine::constant(1.0) - s, r, vec![x * (q.d * sa / sj).sqrt()]);
+            let held = prog.var(); // ≤ α·s
+            bilinear::at_most_lower(&mut prog, held, alpha, s, alpha0, s0);
+            covert = covert + held;
+            alpha_row.push(alpha);
+        }
+        prog.eq(one);
+        prog.nonneg(covert);
+        vars.alpha.push(alpha_row);
+        vars.p_a.push(x);
+        vars.p_j.push(y);
+        vars.sigma_a.push(sa);
+        vars.sigma_j.push(sj);
+    }
+    prog.le(spend, scene.power.p_total_w);
+    // max ψ − μη, ties toward the UEs' mean (as (P2)), so that UEs that do not bind still
+    // get sensible slots and power.
+    let mut objective = Affine::from(psi) - Affine::from(eta) * mu;
+    for e in &per_ue {
+        prog.le(psi, e.clone());
+        objective = objective + e.clone() * (1e-3 / k as f64);
+    }
+    prog.le(penalty, eta);
+    prog.nonneg(eta.into());
+    prog.maximize(objective);
+    (prog, vars)
+}
+
+/// The binary point of `local`: each slot's UE with the largest α, p_a within that UE's covert
+/// cap, the budget kept, the phases re-aligned where the Bob changed.
+fn rounded(scene: &Scene, slots: &[Slot], local: &Local) -> Vec<Slot> {
+    let mut out = slots.to_vec();
+    let mut powers = Vec::with_capacity(slots.len());
+    for (i, s) in out.iter_mut().enumerate() {
+        let ue = (0..scene.ues.len()).max_by(|&x, &y| local.alpha[i][x].total_cmp(&local.alpha[i][y])).unwrap_or(s.ue);
+        if ue != s.ue {
+            s.ue = ue;
+            beam::align(scene, std::slice::from_mut(s));
+        }
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(scene, ue);
+        let p_j = local.p_j[i];
+        powers.push((local.p_a[i].min(super::capped_p_a(scene, cap, p_j)), p_j));
+    }
+    super::power::with_powers(scene, &out, &powers)
+}

@@ -1,0 +1,112 @@
+//! Appendix A: Lemma xy's bilinear bounds, and the joint scheduling–power block (P̃3.1) in the
+//! planner.
+
+mod common;
+
+use common::small_scene;
+use covert_twin::links::SlotGains;
+use covert_twin::plan::conic::{Affine, Program};
+use covert_twin::plan::{self, bilinear, init, metrics, schedule_power, verify, Block, Scheme};
+use covert_twin::settings::{Covertness, SchedulePower};
+use rand::{Rng, SeedableRng};
+
+/// f_lb ≤ xy ≤ f_ub at random points, each bound's gap is the square of Lemma xy's proof,
+/// both touch xy at the local point with xy's gradient there.
+#[test]
+fn lemma_xy_bounds_hold_at_random_points() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    for _ in 0..20_000 {
+        let scale = 10f64.powf(rng.random_range(-3.0..3.0));
+        let mut draw = || scale * rng.random_range(-1.0..1.0);
+        let (x, y, x0, y0) = (draw(), draw(), draw(), draw());
+        let xy = x * y;
+        let tol = 1e-12 * scale * scale;
+        let (lb, ub) = (bilinear::lower(x, y, x0, y0), bilinear::upper(x, y, x0, y0));
+        assert!(lb <= xy + tol, "f_lb({x}, {y}; {x0}, {y0}) = {lb} > xy = {xy}");
+        assert!(ub >= xy - tol, "f_ub({x}, {y}; {x0}, {y0}) = {ub} < xy = {xy}");
+        let (dx, dy) = (x - x0, y - y0);
+        assert!((xy - lb - 0.25 * (dx + dy).powi(2)).abs() <= 8.0 * tol);
+        assert!((ub - xy - 0.25 * (dx - dy).powi(2)).abs() <= 8.0 * tol);
+        // Tight at the local point, with the gradient (y⁰, x⁰) of xy.
+        assert!((bilinear::lower(x0, y0, x0, y0) - x0 * y0).abs() <= tol);
+        assert!((bilinear::upper(x0, y0, x0, y0) - x0 * y0).abs() <= tol);
+        let h = 1e-6 * scale;
+        for bound in [bilinear::lower, bilinear::upper] {
+            let gx = (bound(x0 + h, y0, x0, y0) - bound(x0 - h, y0, x0, y0)) / (2.0 * h);
+            let gy = (bound(x0, y0 + h, x0, y0) - bound(x0, y0 - h, x0, y0)) / (2.0 * h);
+            assert!((gx - y0).abs() <= 1e-6 * scale && (gy - x0).abs() <= 1e-6 * scale, "gradient ({gx}, {gy}) vs ({y0}, {x0})");
+        }
+    }
+}
+
+/// The conic form the planner solves: max t s.t. t ≤ f_lb(x, y; x⁰, y⁰) at fixed x, y gives
+/// f_lb itself.
+#[test]
+fn lemma_xy_lower_bound_as_a_cone_is_the_bound() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(12);
+    for _ in 0..50 {
+        let (x, y, x0, y0): (f64, f64, f64, f64) = (rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+        let mut prog = Program::new();
+        let (vx, vy, t) = (prog.var(), prog.var(), prog.var());
+        prog.eq(vx - x);
+        prog.eq(vy - y);
+        bilinear::at_most_lower(&mut prog, t, vx, vy, x0, y0);
+        prog.maximize(Affine::from(t));
+        let limits = plan::conic::Limits { max_iter: 200, tol_feas: 1e-9, tol_gap: 1e-9 };
+        let sol = prog.solve(&limits).unwrap();
+        let want = bilinear::lower(x, y, x0, y0);
+        assert!((sol.get(t) - want).abs() <= 1e-6 * (1.0 + want.abs()), "t = {} vs f_lb = {want}", sol.get(t));
+    }
+}
+
+/// The joint block from the initial point: a feasible, binary, covert proposal that does not
+/// lower mAEE, with p_a within every slot's covert cap for its (possibly new) Bob.
+#[test]
+fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
+    for covertness in [Covertness::Bound, Covertness::Exact] {
+        let mut scene = small_scene(0.01);
+        scene.solver.covertness = covertness;
+        let start = init::initial_slots(&scene).unwrap();
+        let base = metrics(&scene, &start).maee;
+        let (joint, outcome) = schedule_power::optimise(&scene, &start).unwrap();
+        let v = verify::check_slots(&scene, &joint);
+        assert!(v.worst_relative() <= 1e-7, "{covertness:?}: {:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
+        let after = metrics(&scene, &joint).maee;
+        assert!(after > 1.5 * base, "{covertness:?}: {base} → {after}");
+        assert!(outcome.solves > 1 && outcome.steps.iter().any(|s| s.accepted));
+        for s in &joint {
+            let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(&scene, s.ue);
+            assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
+        }
+        for k in 0..scene.ues.len() {
+            assert!(joint.iter().any(|s| s.ue == k), "{covertness:?}: UE {k} lost its slots");
+        }
+    }
+}
+
+/// `schedule_power = "joint"` swaps (P1.1, P2) for the one block; its plans verify, never
+/// decrease along the history, are deterministic, and fly covert in the twin.
+#[test]
+fn joint_schedule_power_plans_verify_and_fly_covert() {
+    let mut scene = small_scene(0.01);
+    scene.solver.schedule_power = SchedulePower::Joint;
+    let iftr = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap().metrics.maee;
+    for scheme in [Scheme::Cd, Scheme::Jtcd] {
+        let blocks = scheme.blocks(&scene.solver, true);
+        assert!(blocks.contains(&Block::SchedulePower) && !blocks.contains(&Block::Schedule) && !blocks.contains(&Block::Power), "{blocks:?}");
+        let p = plan::plan(&scene, scheme, &mut []).unwrap();
+        assert_eq!(p.solver.schedule_power, SchedulePower::Joint);
+        let v = verify::verify(&scene, &p);
+        assert!(v.passed, "{scheme:?}: {:?}", v.failures().collect::<Vec<_>>());
+        assert!(p.history.iter().skip(1).all(|it| it.blocks.iter().any(|b| b.block == Block::SchedulePower)));
+        for w in p.history.windows(2) {
+            assert!(w[1].maee >= w[0].maee, "{scheme:?}: history decreased");
+        }
+        assert!(p.metrics.maee > 1.5 * iftr, "{scheme:?}: {} vs IFTR {iftr}", p.metrics.maee);
+        let again = plan::plan(&scene, scheme, &mut []).unwrap();
+        assert_eq!(serde_json::to_string(&p.slots).unwrap(), serde_json::to_string(&again.slots).unwrap());
+        let (report, _) = covert_twin::twin::simulate(&scene, &p, covert_twin::twin::Options { trials: Some(2000), ..Default::default() }).unwrap();
+        assert!(report.plan_violations.is_empty());
+        assert!(report.summary.covert_slot_fraction >= 0.99, "{scheme:?}: {}", report.summary.covert_slot_fraction);
+    }
+}
