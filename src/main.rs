@@ -462,6 +462,13 @@ fn summary_table(r: &Report) -> String {
         "covert slots {:.1} % (ε = {}), ζ* matched in {:.1} % of (slot, Willie) pairs, {} trials, ℵ {:?}\n",
         100.0 * s.covert_slot_fraction, r.epsilon, 100.0 * s.zeta_match_fraction, r.trials, r.channel_uses
     ));
+    if s.exact_covert_slot_fraction < 1.0 {
+        t.push_str(&format!(
+            "WARNING: exact ζ* at the flown positions is below 1 − ε in {:.1} % of slots (least {:.5}): covert as planned, not as flown\n",
+            100.0 * (1.0 - s.exact_covert_slot_fraction),
+            s.min_zeta_exact
+        ));
+    }
     t.push_str(&format!(
         "max speed {:.4} m/s, max acceleration {:.4} m/s², max tracking error {:.4} m, min separation {:.3} m\n",
         s.max_speed_mps, s.max_accel_mps2, s.max_tracking_error_m, s.min_uav_separation_m

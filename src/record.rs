@@ -287,6 +287,11 @@ fn summary_markdown(scene: &Scene, plan: &Plan, report: &Report) -> String {
         report.seed
     );
     md += &format!(
+        "Exact ζ* at the flown positions ≥ 1 − ε in {:.1} % of slots (least {:.5}).\n\n",
+        100.0 * s.exact_covert_slot_fraction,
+        s.min_zeta_exact
+    );
+    md += &format!(
         "Max speed {:.4} m/s, max acceleration {:.4} m/s², max tracking error {:.2e} m, least separation {:.3} m.\n\n{} violations, {} blocked-link intervals.\n",
         s.max_speed_mps,
         s.max_accel_mps2,

@@ -136,6 +136,12 @@ pub struct Summary {
     pub apc_flown_w: f64,
     /// Slots whose every Willie's empirical error reaches 1 − ε within its CI.
     pub covert_slot_fraction: f64,
+    /// Slots whose every Willie's exact ζ* at the flown positions reaches 1 − ε: the analytic
+    /// verdict, which sees shortfalls too small for the trials to resolve (an exact-leakage
+    /// plan flown a few mm off its positions).
+    pub exact_covert_slot_fraction: f64,
+    /// The least exact ζ* over every (slot, Willie) pair, flown (1 with no Willie).
+    pub min_zeta_exact: f64,
     /// (slot, Willie) pairs whose empirical error lies within its CI of ζ* (exact).
     pub zeta_match_fraction: f64,
     /// Pairs whose empirical error reaches ζ* (exact) within its CI.
@@ -251,6 +257,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
             let rate_flown_bps = bob.rate_lower_bound(bandwidth);
             let mut flags: Vec<String> = blocked.iter().map(|(l, b)| format!("blocked:{}:buildings[{b}]", link_name(l))).collect();
             flags.extend(willies.iter().filter(|w| !w.covert).map(|w| format!("not_covert:ue{}", w.ue)));
+            flags.extend(willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon).map(|w| format!("zeta_short:ue{}", w.ue)));
             if rate_flown_bps < 0.99 * rate_planned_bps {
                 flags.push("rate_loss".into());
             }
@@ -290,6 +297,8 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
     let zeta_match_fraction = fraction(&|w| w.error_ci[0] <= w.zeta_exact && w.zeta_exact <= w.error_ci[1]);
     let zeta_at_least_fraction = fraction(&|w| w.error_ci[1] >= w.zeta_exact);
     let covert_slot_fraction = rows.iter().filter(|(r, _)| r.willies.iter().all(|w| w.covert)).count() as f64 / n;
+    let exact_covert_slot_fraction = rows.iter().filter(|(r, _)| r.willies.iter().all(|w| w.zeta_exact >= 1.0 - scene.epsilon)).count() as f64 / n;
+    let min_zeta_exact = pairs.iter().map(|w| w.zeta_exact).fold(1.0, f64::min);
     let blocked_links = merge_blocked(scene, &rows);
     let summary = Summary {
         maee_planned: planned.maee,
@@ -300,6 +309,8 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
         // From the energy of every physics step, not the slot means.
         apc_flown_w: flight.energy_j / scene.duration_s,
         covert_slot_fraction,
+        exact_covert_slot_fraction,
+        min_zeta_exact,
         zeta_match_fraction,
         zeta_at_least_fraction,
         max_tracking_error_m: checks.max_tracking_error_m,
