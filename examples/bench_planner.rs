@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use covert_twin::plan::{self, init, power, schedule, trajectory, BlockForm, Plan, Scheme};
+use covert_twin::plan::{self, init, power, schedule, schedule_power, trajectory, BlockForm, Plan, Scheme};
 use covert_twin::scene::Craft;
 use covert_twin::Scene;
 
@@ -67,6 +67,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("| P1.1 scheduling (whole PSCA, {} LPs) | {:.2} | {:.2} | {} | – | – | – |", out.solves, t * 1e3, out.solver_s * 1e3, out.ipm_iterations);
     let (t, (powered, out)) = time(repeats, || power::optimise(&scene, &sched).expect("P2"));
     println!("| P2 power (exact, one solve) | {:.2} | {:.2} | {} | – | – | – |", t * 1e3, out.solver_s * 1e3, out.ipm_iterations);
+    // Appendix A's block takes tens of SCA solves: timed once, without a warm-up.
+    let t0 = Instant::now();
+    let (_, out) = schedule_power::optimise(&scene, &start).expect("P̃3.1");
+    let t = t0.elapsed().as_secs_f64();
+    println!(
+        "| (P̃3.1) joint scheduling–power (whole block, {} SCA solves, one run; per solve {:.0} ms) | {:.2} | {:.2} | {} | – | – | – |",
+        out.solves,
+        t * 1e3 / out.solves.max(1) as f64,
+        t * 1e3,
+        out.solver_s * 1e3,
+        out.ipm_iterations
+    );
     for form in [BlockForm::Paper, BlockForm::Joint] {
         let mut s = scene.clone();
         s.solver.blocks = form;

@@ -17,6 +17,52 @@ pub struct SlotGains {
     pub array: Vec<f64>,
     /// g_jk: UCJ → UE.
     pub jam: Vec<f64>,
+    /// With `solver.position_margin_m` > 0: the worst case of each over that displacement of
+    /// both UAVs, which the covertness constraint then takes.
+    pub worst: Option<Worst>,
+}
+
+/// Gains toward every UE at their worst over displacements of the UIRS and the UCJ by up to
+/// r from the slot's positions: the largest cascaded gain and array factor, the smallest
+/// jamming gain. Rigorous bounds, not samples:
+/// - the array factor: a displacement δ turns the unit directions AP→IRS and IRS→UE by at
+///   most asin(r/d) each, so element l's phase (taken about the array's centre, as |S| does
+///   not see a common phase) moves by Δ_l ≤ (2π/λ)|o_l − o_c|(asin(r/d_a) + asin(r/d_k)), and
+///   |S'| ≤ |S| + Σ_l 2|sin(Δ_l/2)| (triangle inequality), capped at L;
+/// - the path losses d^{−ρ}e^{−κd} fall with distance: the cascaded gain at d_a − r, d_k − r,
+///   the jamming gain at d_jk + r.
+///
+/// The UAVs' attitude, and any error in the UEs' positions, are not covered.
+#[derive(Debug, Clone, Serialize)]
+pub struct Worst {
+    pub cascaded: Vec<f64>,
+    pub array: Vec<f64>,
+    pub jam: Vec<f64>,
+}
+
+impl Worst {
+    pub fn new(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, phases: &[f64], r: f64) -> Worst {
+        let prop = &scene.radio.propagation;
+        let lambda = prop.wavelength_m;
+        let irs = &scene.irs;
+        let offsets = irs.offsets();
+        let centre = offsets.iter().fold(Vector3::zeros(), |a, o| a + o) / offsets.len().max(1) as f64;
+        let turn = |d: f64| if r < d { (r / d).asin() } else { std::f64::consts::PI };
+        let d_a = (q_r - scene.ap).norm();
+        let l = irs.elements() as f64;
+        let (mut cascaded, mut array, mut jam) = (Vec::new(), Vec::new(), Vec::new());
+        for q_k in &scene.ues {
+            let d_k = (q_r - q_k).norm();
+            let k = 2.0 * std::f64::consts::PI / lambda * (turn(d_a) + turn(d_k));
+            let spread: f64 = offsets.iter().map(|o| 2.0 * (0.5 * (k * (o - centre).norm()).min(std::f64::consts::PI)).sin()).sum();
+            let nominal = irs.array_gain(phases, &scene.ap, q_r, q_k, lambda).sqrt();
+            array.push((nominal + spread).min(l).powi(2));
+            let near = |d: f64| (d - r).max(1e-3);
+            cascaded.push(prop.cascaded_gain(near(d_a), near(d_k)));
+            jam.push(prop.direct_gain((q_j - q_k).norm() + r));
+        }
+        Worst { cascaded, array, jam }
+    }
 }
 
 impl SlotGains {
@@ -35,6 +81,7 @@ impl SlotGains {
             cascaded: scene.ues.iter().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
             array: scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect(),
             jam: scene.ues.iter().map(|q_k| prop.direct_gain_between(q_j, q_k)).collect(),
+            worst: (scene.solver.position_margin_m > 0.0).then(|| Worst::new(scene, q_r, q_j, phases, scene.solver.position_margin_m)),
         }
     }
 
@@ -68,21 +115,32 @@ impl SlotGains {
     }
 
     /// The IRS leakage toward Willie m that the covertness constraint takes: L² (C7~) or,
-    /// with `solver.covertness = "exact"`, the array factor of these phases.
+    /// with `solver.covertness = "exact"`, the array factor of these phases (its worst case
+    /// over `solver.position_margin_m`).
     pub fn leakage(&self, scene: &Scene, m: usize) -> f64 {
         match scene.solver.covertness {
             Covertness::Bound => scene.irs.max_array_gain(),
-            Covertness::Exact => self.array[m],
+            Covertness::Exact => self.worst.as_ref().map_or(self.array[m], |w| w.array[m]),
         }
+    }
+
+    /// |h̃_arm|² and g_jm as the covertness constraint takes them (their worst cases over
+    /// `solver.position_margin_m`).
+    fn willie_gains(&self, m: usize) -> (f64, f64) {
+        self.worst.as_ref().map_or((self.cascaded[m], self.jam[m]), |w| (w.cascaded[m], w.jam[m]))
     }
 
     /// The largest p_a/p̂_j that keeps every Willie's ζ* ≥ 1 − ε with Bob `bob` (erratum
     /// E8): ε·min_m g_jm / (A_m |h̃_arm|²), A_m the [`SlotGains::leakage`] (L² under the
-    /// planner's bound, C7~). Infinite with no Willie.
+    /// planner's bound, C7~), every gain at its worst over `solver.position_margin_m`.
+    /// Infinite with no Willie.
     pub fn covert_cap(&self, scene: &Scene, bob: usize) -> f64 {
         (0..self.cascaded.len())
             .filter(|&m| m != bob)
-            .map(|m| scene.epsilon * self.jam[m] / (self.leakage(scene, m) * self.cascaded[m]))
+            .map(|m| {
+                let (cascaded, jam) = self.willie_gains(m);
+                scene.epsilon * jam / (self.leakage(scene, m) * cascaded)
+            })
             .fold(f64::INFINITY, f64::min)
     }
 }

@@ -140,6 +140,10 @@ struct PlannerArgs {
     /// P2) or one `joint` block (Appendix A).
     #[arg(long, value_enum)]
     schedule_power: Option<covert_twin::settings::SchedulePower>,
+    /// Override `solver.position_margin_m`: the UAV position error (m) covertness is planned
+    /// against.
+    #[arg(long)]
+    position_margin: Option<f64>,
 }
 
 impl PlannerArgs {
@@ -158,6 +162,12 @@ impl PlannerArgs {
         }
         if let Some(sp) = self.schedule_power {
             scene.solver.schedule_power = sp;
+        }
+        if let Some(r) = self.position_margin {
+            if !(0.0..=100.0).contains(&r) {
+                return Err(format!("--position-margin must lie in [0, 100] m, got {r}"));
+            }
+            scene.solver.position_margin_m = r;
         }
         if let Some(n) = self.starts {
             scene.solver.starts = plan::settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;
@@ -240,6 +250,13 @@ fn run(cli: Cli) -> Result<bool, String> {
                 if v.passed { "passed" } else { "FAILED" },
                 out.display()
             );
+            let deviation = covert_twin::twin::flight::waypoint_deviation_m(&scene);
+            if scene.solver.covertness == covert_twin::settings::Covertness::Exact && scene.solver.position_margin_m < deviation {
+                println!(
+                    "note: exact covertness with a position margin of {} m: the twin's UAVs pass up to {deviation:.4} m from the waypoints (a_max·δt²/8), where the exact leakage can exceed the planned one; plan with --position-margin {deviation:.4} (or more, for wind) for covertness as flown",
+                    scene.solver.position_margin_m
+                );
+            }
             Ok(v.passed)
         }
         Command::Simulate { scene, plan, out, rrd, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
@@ -464,9 +481,13 @@ fn summary_table(r: &Report) -> String {
     ));
     if s.exact_covert_slot_fraction < 1.0 {
         t.push_str(&format!(
-            "WARNING: exact ζ* at the flown positions is below 1 − ε in {:.1} % of slots (least {:.5}): covert as planned, not as flown\n",
+            "WARNING: exact ζ* at the flown positions is below 1 − ε in {:.1} % of slots (least {:.5}): covert as planned, not as flown; the UAVs flew up to {:.4} m from the waypoints ({:.4} m by the reference's a_max·δt²/8, {:.4} m tracking) and the plan's position margin is {} m\n",
             100.0 * (1.0 - s.exact_covert_slot_fraction),
-            s.min_zeta_exact
+            s.min_zeta_exact,
+            s.waypoint_deviation_m + s.max_tracking_error_m,
+            s.waypoint_deviation_m,
+            s.max_tracking_error_m,
+            s.position_margin_m
         ));
     }
     t.push_str(&format!(

@@ -90,6 +90,10 @@ pub struct SolverSettings {
     pub covertness: Covertness,
     /// Sub-problem III: `"aligned"` (closed form) or `"sdr"` (Algorithm 1).
     pub beam: Beam,
+    /// UAV position error, m, that covertness is planned against: every slot's C7 holds for
+    /// any displacement of both UAVs up to this from the planned positions (worst-case
+    /// array factor and path losses, [`crate::links::Worst`]). 0: as planned.
+    pub position_margin_m: f64,
     /// Scheduling and power: `"separate"` (P1.1, then P2) or `"joint"` (Appendix A, P̃3.1).
     pub schedule_power: SchedulePower,
     /// P̃3.1's SCA: steps at most, and the relative gain of its objective at which it stops
@@ -158,6 +162,7 @@ impl Default for SolverSettings {
             starts: Self::DEFAULT_STARTS,
             covertness: Covertness::Bound,
             beam: Beam::Aligned,
+            position_margin_m: 0.0,
             schedule_power: SchedulePower::Separate,
             schedule_power_max_steps: 60,
             schedule_power_tolerance: 1e-4,

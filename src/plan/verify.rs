@@ -5,7 +5,8 @@
 use serde::Serialize;
 
 use super::{metrics, Plan, Slot};
-use crate::links::SlotGains;
+use crate::links::{SlotGains, Worst};
+use crate::model::WillieLink;
 use crate::scene::{Scene, Uav};
 use crate::settings::Covertness;
 
@@ -101,13 +102,14 @@ fn flight(c: &mut Collector, scene: &Scene, slots: &[Slot], uav: &Uav, pos: fn(&
 /// Checks every constraint of the slots (not the objective), covertness as the scene's
 /// solver settings take it.
 pub fn check_slots(scene: &Scene, slots: &[Slot]) -> Verification {
-    check_slots_with(scene, slots, scene.solver.covertness)
+    check_slots_with(scene, slots, scene.solver.covertness, scene.solver.position_margin_m)
 }
 
 /// [`check_slots`] with covertness taken as `covertness` says: under the L² bound both C7
 /// with the exact array factor and C7~ must hold; an exact-covertness plan is held to C7
-/// (and C7~ is listed, not required).
-pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness) -> Verification {
+/// (and C7~ is listed, not required). A plan made with a position margin is also held to
+/// covertness at its worst over that margin (C7r).
+pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, margin_m: f64) -> Verification {
     let mut c = Collector { checks: Vec::new() };
     let k = scene.ues.len();
     let l = scene.irs.elements();
@@ -130,11 +132,12 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness) -
 
     // Covertness: every Willie's ζ* ≥ 1 − ε, with the plan's phases (exact array factor) and
     // with the planner's L² bound (C7~). Violations are relative to ε.
-    let (mut exact, mut bound) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
+    let (mut exact, mut bound, mut robust) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
     for s in slots {
         if s.ue >= k || s.irs_phases.len() != l {
             exact.push(f64::INFINITY);
             bound.push(f64::INFINITY);
+            robust.push(f64::INFINITY);
             continue;
         }
         let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
@@ -143,11 +146,24 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness) -
         };
         exact.push(worst(&|m| gains.willie_exact(scene, m, s.p_a, s.p_j_hat).zeta_star()));
         bound.push(worst(&|m| gains.willie_bound(scene, m, s.p_a, s.p_j_hat).zeta_star()));
+        if margin_m > 0.0 {
+            let w = Worst::new(scene, &s.q_r(), &s.q_j(), &s.irs_phases, margin_m);
+            robust.push(worst(&|m| {
+                let leak = match covertness {
+                    Covertness::Bound => scene.irs.max_array_gain(),
+                    Covertness::Exact => w.array[m],
+                };
+                WillieLink { signal_w: s.p_a * w.cascaded[m] * leak, jam_peak_w: s.p_j_hat * w.jam[m], noise_w: scene.radio.noise_w }.zeta_star()
+            }));
+        }
     }
     c.add("C7 covertness (exact array)", "min_m ζ* ≥ 1 − ε with the plan's phases; relative to ε", exact);
     match covertness {
         Covertness::Bound => c.add("C7~ covertness (L² bound)", "min_m ζ* ≥ 1 − ε with |e_mᴴΦe_a|² ≤ L²; relative to ε", bound),
         Covertness::Exact => c.note("C7~ covertness (L² bound)", "not required: the plan was made for exact covertness (C7); relative to ε", bound),
+    }
+    if margin_m > 0.0 {
+        c.add("C7r covertness (position margin)", "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the plan's position_margin_m; relative to ε", robust);
     }
     let passed = c.checks.iter().all(|x| !x.required || x.worst_relative <= TOLERANCE);
     Verification { checks: c.checks, passed }
@@ -155,7 +171,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness) -
 
 /// Checks a plan: every constraint, and that its stated metrics are the true ones.
 pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
-    let mut v = check_slots_with(scene, &plan.slots, plan.solver.covertness);
+    let mut v = check_slots_with(scene, &plan.slots, plan.solver.covertness, plan.solver.position_margin_m);
     let truth = metrics(scene, &plan.slots);
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
     let mut c = Collector { checks: std::mem::take(&mut v.checks) };

@@ -142,6 +142,12 @@ pub struct Summary {
     pub exact_covert_slot_fraction: f64,
     /// The least exact ζ* over every (slot, Willie) pair, flown (1 with no Willie).
     pub min_zeta_exact: f64,
+    /// The flown reference passes within this of every planned waypoint (a_max·δt²/8), on
+    /// top of the tracking error: the position error an exact-leakage plan must be planned
+    /// against (`position_margin_m`) to stay covert as flown.
+    pub waypoint_deviation_m: f64,
+    /// The plan's own `position_margin_m`.
+    pub position_margin_m: f64,
     /// (slot, Willie) pairs whose empirical error lies within its CI of ζ* (exact).
     pub zeta_match_fraction: f64,
     /// Pairs whose empirical error reaches ζ* (exact) within its CI.
@@ -311,6 +317,8 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
         covert_slot_fraction,
         exact_covert_slot_fraction,
         min_zeta_exact,
+        waypoint_deviation_m: flight::waypoint_deviation_m(scene),
+        position_margin_m: plan.solver.position_margin_m,
         zeta_match_fraction,
         zeta_at_least_fraction,
         max_tracking_error_m: checks.max_tracking_error_m,
