@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plan: Plan = serde_json::from_str(&std::fs::read_to_string(args.next().ok_or("give a plan.json")?)?)?;
     let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(2000);
     let drag = scene.simulation.wind.map_or(0.1, |w| w.drag_per_s);
-    println!("scene {}, plan mAEE {:.1} bits/J, drag {drag}/s, {trials} trials, gust time constant 2 s, thrust authority by default\n", scene.name, plan.metrics.maee);
+    println!("scene {}, plan mAEE {:.1} bits/J, position margin {} m, drag {drag}/s, {trials} trials, gust time constant 2 s, thrust authority by default\n", scene.name, plan.metrics.maee, plan.solver.position_margin_m);
     // ζ* with the exact array factor of the plan's phases at the flown positions: what the
     // position error does to covertness, free of the Monte-Carlo noise of the covert verdict.
     println!("| mean wind m/s | gust σ m/s | max tracking error m | violations | flown mAEE bits/J | flown / planned | covert slots | min exact ζ* flown | slots with exact ζ* < 1 − ε |");
@@ -29,17 +29,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         s.simulation.wind = Some(Wind { mean_mps: [mean, 0.0, 0.0], gust_std_mps: gust, gust_time_constant_s: 2.0, drag_per_s: drag });
         let (report, _) = twin::simulate(&s, &plan, Options { trials: Some(trials), ..Options::default() })?;
         let r = &report.summary;
-        let exact = |row: &twin::SlotRow| row.willies.iter().map(|w| w.zeta_exact).fold(f64::INFINITY, f64::min);
-        let min_zeta = report.slots.iter().map(exact).fold(f64::INFINITY, f64::min);
-        let below = report.slots.iter().filter(|row| exact(row) < 1.0 - scene.epsilon).count();
+        let n = report.slots.len();
+        let below = ((1.0 - r.exact_covert_slot_fraction) * n as f64).round() as usize;
         println!(
-            "| {mean} | {gust} | {:.3} | {} | {:.1} | {:.4} | {:.1} % | {min_zeta:.5} | {below} of {} |",
+            "| {mean} | {gust} | {:.3} | {} | {:.1} | {:.4} | {:.1} % | {:.5} | {below} of {n} |",
             r.max_tracking_error_m,
             r.violations.len(),
             r.maee_flown,
             r.maee_flown / r.maee_planned,
             100.0 * r.covert_slot_fraction,
-            report.slots.len()
+            r.min_zeta_exact
         );
     }
     Ok(())

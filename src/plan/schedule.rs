@@ -8,7 +8,6 @@
 
 use super::conic::{Affine, Program, Var};
 use super::{beam, slot_power, Block, Outcome, PlanError, Slot, Termination};
-use crate::links::SlotGains;
 use crate::scene::Scene;
 
 /// Proposes a new schedule with powers and trajectories fixed; phases follow the new Bob.
@@ -23,13 +22,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         let p = slot_power(scene, s);
         let row: Vec<Option<f64>> = (0..k)
             .map(|b| {
-                // The slot's own Bob keeps its own phases (those of the beam block, where it
-                // ran); any other UE is judged with the phases aligned to it.
-                let g = if b == s.ue {
-                    SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases)
-                } else {
-                    SlotGains::aligned(scene, &s.q_r(), &s.q_j(), b)
-                };
+                let g = super::gains_toward(scene, s, b);
                 let covert = s.p_a <= g.covert_cap(scene, b) * s.p_j_hat;
                 covert.then(|| g.bob(scene, b, s.p_a, s.p_j_hat).rate_lower_bound(bandwidth) / p)
             })

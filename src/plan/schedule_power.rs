@@ -79,7 +79,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
     for (i, s) in slots.iter().enumerate() {
         let row: Vec<Pair> = (0..k)
             .map(|b| {
-                let g = gains_for(scene, s, b);
+                let g = super::gains_toward(scene, s, b);
                 let cap = g.covert_cap(scene, b);
                 Pair { b: g.cascaded[b] * g.array[b] / noise, c: g.jam[b] / (2.0 * noise), d: scene.epsilon / cap }
             })
@@ -150,15 +150,6 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         }
     }
     Ok((best.map_or_else(|| slots.to_vec(), |b| b.0), outcome))
-}
-
-/// A UE's gains in a slot: the slot's own phases for its Bob, else aligned to the UE.
-fn gains_for(scene: &Scene, s: &Slot, ue: usize) -> SlotGains {
-    if ue == s.ue {
-        SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases)
-    } else {
-        SlotGains::aligned(scene, &s.q_r(), &s.q_j(), ue)
-    }
 }
 
 /// (P̃3.1) at the local point.
