@@ -59,6 +59,25 @@ fn lemma_xy_lower_bound_as_a_cone_is_the_bound() {
     }
 }
 
+/// And the upper bound: min t s.t. t ≥ f_ub(x, y; x⁰, y⁰) gives f_ub.
+#[test]
+fn lemma_xy_upper_bound_as_a_cone_is_the_bound() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(13);
+    for _ in 0..50 {
+        let (x, y, x0, y0): (f64, f64, f64, f64) = (rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+        let mut prog = Program::new();
+        let (vx, vy, t) = (prog.var(), prog.var(), prog.var());
+        prog.eq(vx - x);
+        prog.eq(vy - y);
+        bilinear::at_least_upper(&mut prog, t, vx, vy, x0, y0);
+        prog.maximize(-Affine::from(t));
+        let limits = plan::conic::Limits { max_iter: 200, tol_feas: 1e-9, tol_gap: 1e-9 };
+        let sol = prog.solve(&limits).unwrap();
+        let want = bilinear::upper(x, y, x0, y0);
+        assert!((sol.get(t) - want).abs() <= 1e-6 * (1.0 + want.abs()), "t = {} vs f_ub = {want}", sol.get(t));
+    }
+}
+
 /// The joint block from the initial point: a feasible, binary, covert proposal that does not
 /// lower mAEE, with p_a within every slot's covert cap for its (possibly new) Bob.
 #[test]
@@ -109,4 +128,19 @@ fn joint_schedule_power_plans_verify_and_fly_covert() {
         assert!(report.plan_violations.is_empty());
         assert!(report.summary.covert_slot_fraction >= 0.99, "{scheme:?}: {}", report.summary.covert_slot_fraction);
     }
+}
+
+/// Regression: after the SDR's phases under the exact leakage (small scene, CD, first outer
+/// iteration), the joint block's first program ended in clarabel's InsufficientProgress and
+/// the whole plan failed. The slots are that block's input, saved from the failing run.
+#[test]
+fn joint_block_solves_after_the_sdr_phases() {
+    let mut scene = covert_twin::Scene::load(&common::root().join("scenes/small.toml")).unwrap();
+    scene.solver.covertness = Covertness::Exact;
+    let text = std::fs::read_to_string(common::root().join("tests/fixtures/small_exact_after_sdr.slots.json")).unwrap();
+    let slots: Vec<plan::Slot> = serde_json::from_str(&text).unwrap();
+    let base = metrics(&scene, &slots).maee;
+    let (joint, _) = schedule_power::optimise(&scene, &slots).unwrap();
+    assert!(verify::check_slots(&scene, &joint).worst_relative() <= 1e-7);
+    assert!(metrics(&scene, &joint).maee >= base);
 }

@@ -1,4 +1,4 @@
-//! Lemma `xy` of Appendix A: global bounds on the bilinear f(x, y) = xy from its difference
+//! Lemma `xy` of Appendix A (used by [`super::schedule_power`]): global bounds on the bilinear f(x, y) = xy from its difference
 //! of squares, xy = ¼[(x + y)² − (x − y)²], with one square replaced by its tangent at the
 //! local point (x⁰, y⁰):
 //!
@@ -31,6 +31,17 @@ pub fn at_most_lower(prog: &mut Program, t: impl Into<Affine>, x: impl Into<Affi
     let s0 = x0 + y0;
     let bound = ((x + y) * (2.0 * s0) - square - s0 * s0) * 0.25;
     prog.le(t, bound);
+}
+
+/// Adds t ≥ f_ub(x, y; x⁰, y⁰): the restrictive form of t ≥ xy, one rotated second-order
+/// cone for (x + y)².
+pub fn at_least_upper(prog: &mut Program, t: impl Into<Affine>, x: impl Into<Affine>, y: impl Into<Affine>, x0: f64, y0: f64) {
+    let (x, y) = (x.into(), y.into());
+    let square = prog.var(); // ≥ (x + y)²
+    prog.rotated_soc(square, 1.0, vec![x.clone() + y.clone()]);
+    let d0 = x0 - y0;
+    let bound = (Affine::from(square) - (x - y) * (2.0 * d0) + d0 * d0) * 0.25;
+    prog.le(bound, t);
 }
 
 #[cfg(test)]

@@ -9,13 +9,14 @@
 //!
 //! with D_{k,n} = ε/cap_{k,n} (E8: the tightest Willie's), so that at binary α the covertness
 //! rows are p_a ≤ cap·p̂_j. (P̃3.1) makes it convex at a local point: Lemma xy's lower bound
-//! ([`super::bilinear`]) on α·w, α·s and p_a·p̂_j; ln(1 + B p_a + C p̂) − ln(1 + C p̂) with the
+//! ([`super::bilinear`]) on α·w and p_a·p̂_j, and on α·s (written, identically, as its upper
+//! bound on α·(1 − s), E22); ln(1 + B p_a + C p̂) − ln(1 + C p̂) with the
 //! second logarithm linearised at p̂⁰ (as (P2.2)); and the penalty of (P1.1) on the relaxed
 //! binaries, μη with η ≥ Σ (1 − 2α⁰)α + (α⁰)². The next local point takes w and s at their true
 //! values for the solved powers, so it is feasible and the relaxed objective never drops.
 //!
-//! Lemma xy is applied to scaled variables, which keeps it a global bound: w by its local
-//! value per pair, p_a and p̂_j by theirs per slot. Unscaled, p_a ≪ p̂_j under the L² bound, and
+//! Lemma xy is applied to scaled variables, which keeps it a global bound: w and 1 − s by
+//! their local values per pair, p_a and p̂_j by theirs per slot. Unscaled, p_a ≪ p̂_j under the L² bound, and
 //! the bound's gap ¼(Δp_a + Δp̂_j)² would be ruled by p̂_j's step and stall the SCA.
 //!
 //! A pair's gains are those with the IRS aligned to that UE, except the slot's own Bob, who
@@ -37,21 +38,23 @@ struct Pair {
     d: f64,
 }
 
-/// A local point of the SCA: the relaxed schedule, the powers, and w, s at their true values.
+/// A local point of the SCA: the relaxed schedule, the powers, and w, u = 1 − s at their true
+/// values.
 #[derive(Debug, Clone)]
 struct Local {
     alpha: Vec<Vec<f64>>,
     p_a: Vec<f64>,
     p_j: Vec<f64>,
     w: Vec<Vec<f64>>,
-    s: Vec<Vec<f64>>,
+    /// The detection term D p_a/p̂_j of each pair.
+    u: Vec<Vec<f64>>,
 }
 
 impl Local {
     fn at(pairs: &[Vec<Pair>], alpha: Vec<Vec<f64>>, p_a: Vec<f64>, p_j: Vec<f64>, floor: f64) -> Local {
         let w = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| (q.b * p_a[n] / (q.c * p_j[n] + 1.0)).ln_1p()).collect()).collect();
-        let s = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| 1.0 - q.d * p_a[n] / p_j[n].max(floor)).collect()).collect();
-        Local { alpha, p_a, p_j, w, s }
+        let u = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| q.d * p_a[n] / p_j[n].max(floor)).collect()).collect();
+        Local { alpha, p_a, p_j, w, u }
     }
 
     /// Σ α(1 − α): zero exactly when the schedule is binary.
@@ -174,37 +177,47 @@ fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local
         bilinear::at_most_lower(&mut prog, r, x, y, pa0 / sa, pj0 / sj);
 
         let mut one = Affine::constant(-1.0);
-        let mut covert = Affine::constant(-(1.0 - scene.epsilon));
+        let mut covert = Affine::constant(0.0); // Σ_k α_k u_k ≤ ε
         let mut alpha_row = Vec::with_capacity(k);
         for (b, q) in row.iter().enumerate() {
-            let (alpha0, w0, s0) = (local.alpha[n][b], local.w[n][b], local.s[n][b]);
+            let (alpha0, w0, u0) = (local.alpha[n][b], local.w[n][b], local.u[n][b]);
             let alpha = prog.var();
             prog.nonneg(alpha.into());
             prog.le(alpha, 1.0);
             one = one + alpha;
             penalty = penalty + alpha * (1.0 - 2.0 * alpha0) + alpha0 * alpha0;
 
-            // Rate: w_ref·ŵ ≤ ln(1 + B p_a + C p̂) − [ln d + C(p̂ − p̂⁰)/d], d = 1 + C p̂⁰; the
-            // first logarithm divided by d, as in (P2.2), since C p̂ ≫ 1 on the paper scene.
+            // Rate: w_ref·ŵ ≤ ln(1 + B p_a + C p̂) − [ln d + C(p̂ − p̂⁰)/d], d = 1 + C p̂⁰. The
+            // first logarithm's argument is divided by its value at the local point, d·e⁰
+            // (e⁰ = 1 + SINR⁰), so that its row is O(1) whatever C p̂ (≫ 1 on the paper scene)
+            // and the SINR (10⁸ with the SDR's phases under the exact leakage) are.
             let w_ref = w0.max(1e-6);
-            let (w, ln_rate) = (prog.var(), prog.var());
+            let (w, ln_rate) = (prog.var(), prog.var()); // ln_rate ≤ ln((1 + B p_a + C p̂)/(d e⁰))
             let d = 1.0 + q.c * pj0;
-            prog.log_le(ln_rate, Affine::constant(1.0 / d) + x * (q.b * sa / d) + y * (q.c * sj / d));
-            prog.le(w * w_ref, Affine::from(ln_rate) - (Affine::from(y) * sj - pj0) * (q.c / d));
+            let de = d * (1.0 + q.b * pa0 / d);
+            prog.log_le(ln_rate, Affine::constant(1.0 / de) + x * (q.b * sa / de) + y * (q.c * sj / de));
+            let ln_e0 = (q.b * pa0 / d).ln_1p();
+            prog.le(w * w_ref, Affine::from(ln_rate) + ln_e0 - (Affine::from(y) * sj - pj0) * (q.c / d));
             let gain = prog.var(); // ≤ α·ŵ
             bilinear::at_most_lower(&mut prog, gain, alpha, w, alpha0, w0 / w_ref);
             per_ue[b] = per_ue[b].clone() + gain * (a[n] * w_ref / scale);
 
-            // Covertness: (1 − s)·r ≥ D p_a² in the scaled variables, and Σ_k α s ≥ 1 − ε.
-            let s = prog.var();
-            prog.rotated_soc(Affine::constant(1.0) - s, r, vec![x * (q.d * sa / sj).sqrt()]);
-            let held = prog.var(); // ≤ α·s
-            bilinear::at_most_lower(&mut prog, held, alpha, s, alpha0, s0);
-            covert = covert + held;
+            // Covertness in u = 1 − s (the detection term D p_a/p̂_j), scaled by its local
+            // value u⁰: ũ·r̃ ≥ (D σ_a/(σ_j u⁰))·x̃², 1 at the local point. With Σ_k α_k = 1,
+            // Σ_k α_k s_k ≥ 1 − ε is Σ_k α_k u_k ≤ ε, and Lemma xy's upper bound on α·u is
+            // its lower bound on α·s, gap ¼(Δα − Δu)² in both (E22): written in u, a pair far
+            // from covert (u⁰ ~ 10⁴ after the SDR's phases) carries no ¼(s⁰)² constants that
+            // cancel.
+            let u_ref = u0.max(1e-12);
+            let u = prog.var();
+            prog.rotated_soc(u, r, vec![x * (q.d * sa / (sj * u_ref)).sqrt()]);
+            let heard = prog.var(); // ≥ α·ũ
+            bilinear::at_least_upper(&mut prog, heard, alpha, u, alpha0, u0 / u_ref);
+            covert = covert + heard * u_ref;
             alpha_row.push(alpha);
         }
         prog.eq(one);
-        prog.nonneg(covert);
+        prog.le(covert, scene.epsilon);
         vars.alpha.push(alpha_row);
         vars.p_a.push(x);
         vars.p_j.push(y);
