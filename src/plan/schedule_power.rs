@@ -10,14 +10,14 @@
 //! with D_{k,n} = ε/cap_{k,n} (E8: the tightest Willie's), so that at binary α the covertness
 //! rows are p_a ≤ cap·p̂_j. (P̃3.1) makes it convex at a local point: Lemma xy's lower bound
 //! ([`super::bilinear`]) on α·w and p_a·p̂_j, and on α·s (written, identically, as its upper
-//! bound on α·(1 − s), E22); ln(1 + B p_a + C p̂) − ln(1 + C p̂) with the
-//! second logarithm linearised at p̂⁰ (as (P2.2)); and the penalty of (P1.1) on the relaxed
-//! binaries, μη with η ≥ Σ (1 − 2α⁰)α + (α⁰)². The next local point takes w and s at their true
-//! values for the solved powers, so it is feasible and the relaxed objective never drops.
+//! bound on α·(1 − s), E22); ln(1 + B p_a + C p̂) − ln(1 + C p̂) with the second logarithm
+//! linearised at p̂⁰ (as (P2.2)); and the penalty of (P1.1) on the relaxed binaries, μη with
+//! η ≥ Σ (1 − 2α⁰)α + (α⁰)². The next local point takes w and 1 − s at their true values for
+//! the solved powers, so it is feasible and the relaxed objective never drops.
 //!
 //! Lemma xy is applied to scaled variables, which keeps it a global bound: w and 1 − s by
-//! their local values per pair, p_a and p̂_j by theirs per slot. Unscaled, p_a ≪ p̂_j under the L² bound, and
-//! the bound's gap ¼(Δp_a + Δp̂_j)² would be ruled by p̂_j's step and stall the SCA.
+//! their local values per pair, p_a and p̂_j by theirs per slot. Unscaled, p_a ≪ p̂_j under
+//! the L² bound, and the bound's gap ¼(Δp_a + Δp̂_j)² would be ruled by p̂_j's step.
 //!
 //! A pair's gains are those with the IRS aligned to that UE, except the slot's own Bob, who
 //! keeps the slot's phases (as in (P1.1)); a slot whose Bob changes is re-aligned. Once the
@@ -30,7 +30,8 @@ use super::{beam, bilinear, slot_power, Block, PlanError, Slot};
 use crate::links::SlotGains;
 use crate::scene::Scene;
 
-/// One (UE, slot) pair's constants: SINR = B p_a / (C p̂_j + 1), covertness term 1 − D p_a/p̂_j.
+/// One (UE, slot) pair's constants: SINR = B p_a / (C p̂_j + 1), covertness term
+/// s = 1 − D p_a/p̂_j.
 #[derive(Debug, Clone, Copy)]
 struct Pair {
     b: f64,
