@@ -164,10 +164,7 @@ impl PlannerArgs {
             scene.solver.schedule_power = sp;
         }
         if let Some(r) = self.position_margin {
-            if !(0.0..=100.0).contains(&r) {
-                return Err(format!("--position-margin must lie in [0, 100] m, got {r}"));
-            }
-            scene.solver.position_margin_m = r;
+            scene.solver.position_margin_m = plan::settings::check_position_margin(r).map_err(|e| format!("--position-margin {e}"))?;
         }
         if let Some(n) = self.starts {
             scene.solver.starts = plan::settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;

@@ -874,9 +874,7 @@ impl Validator<'_> {
         }
         self.positive("solver.binary_tolerance", s.binary_tolerance)?;
         self.count("solver.max_penalty_steps", s.max_penalty_steps)?;
-        if !(s.position_margin_m >= 0.0 && s.position_margin_m <= 100.0) {
-            return Err(self.err("solver.position_margin_m", format!("must lie in [0, 100] m, got {}", s.position_margin_m)));
-        }
+        crate::settings::check_position_margin(s.position_margin_m).map_err(|e| self.err("solver.position_margin_m", e))?;
         self.count("solver.schedule_power_max_steps", s.schedule_power_max_steps)?;
         self.positive("solver.schedule_power_tolerance", s.schedule_power_tolerance)?;
         self.positive("solver.paper_power_tolerance", s.paper_power_tolerance)?;

@@ -204,3 +204,16 @@ pub fn check_starts(n: usize) -> Result<usize, String> {
         Err(format!("must lie in 1..={MAX_STARTS}, got {n}"))
     }
 }
+
+/// Largest UAV position margin, m.
+pub const MAX_POSITION_MARGIN_M: f64 = 100.0;
+
+/// Whether `r` may be asked for as `solver.position_margin_m` (the scene's and
+/// `--position-margin` alike).
+pub fn check_position_margin(r: f64) -> Result<f64, String> {
+    if (0.0..=MAX_POSITION_MARGIN_M).contains(&r) {
+        Ok(r)
+    } else {
+        Err(format!("must lie in [0, {MAX_POSITION_MARGIN_M}] m, got {r}"))
+    }
+}
