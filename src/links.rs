@@ -41,7 +41,9 @@ pub struct Worst {
 }
 
 impl Worst {
-    pub fn new(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, phases: &[f64], r: f64) -> Worst {
+    /// From the slot's positions and its nominal array factors |e_kᴴΦe_a|² toward every UE
+    /// (`SlotGains::array` for the same phases).
+    pub fn new(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, array: &[f64], r: f64) -> Worst {
         let prop = &scene.radio.propagation;
         let lambda = prop.wavelength_m;
         let irs = &scene.irs;
@@ -50,18 +52,17 @@ impl Worst {
         let turn = |d: f64| if r < d { (r / d).asin() } else { std::f64::consts::PI };
         let d_a = (q_r - scene.ap).norm();
         let l = irs.elements() as f64;
-        let (mut cascaded, mut array, mut jam) = (Vec::new(), Vec::new(), Vec::new());
-        for q_k in &scene.ues {
+        let (mut cascaded, mut worst_array, mut jam) = (Vec::new(), Vec::new(), Vec::new());
+        for (q_k, nominal) in scene.ues.iter().zip(array) {
             let d_k = (q_r - q_k).norm();
             let k = 2.0 * std::f64::consts::PI / lambda * (turn(d_a) + turn(d_k));
             let spread: f64 = offsets.iter().map(|o| 2.0 * (0.5 * (k * (o - centre).norm()).min(std::f64::consts::PI)).sin()).sum();
-            let nominal = irs.array_gain(phases, &scene.ap, q_r, q_k, lambda).sqrt();
-            array.push((nominal + spread).min(l).powi(2));
+            worst_array.push((nominal.sqrt() + spread).min(l).powi(2));
             let near = |d: f64| (d - r).max(1e-3);
             cascaded.push(prop.cascaded_gain(near(d_a), near(d_k)));
             jam.push(prop.direct_gain((q_j - q_k).norm() + r));
         }
-        Worst { cascaded, array, jam }
+        Worst { cascaded, array: worst_array, jam }
     }
 }
 
@@ -77,11 +78,13 @@ impl SlotGains {
     pub fn with_phases(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, phases: &[f64]) -> SlotGains {
         let prop = &scene.radio.propagation;
         let lambda = prop.wavelength_m;
+        let array: Vec<f64> = scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect();
+        let margin = scene.solver.position_margin_m;
         SlotGains {
             cascaded: scene.ues.iter().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
-            array: scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect(),
+            worst: (margin > 0.0).then(|| Worst::new(scene, q_r, q_j, &array, margin)),
+            array,
             jam: scene.ues.iter().map(|q_k| prop.direct_gain_between(q_j, q_k)).collect(),
-            worst: (scene.solver.position_margin_m > 0.0).then(|| Worst::new(scene, q_r, q_j, phases, scene.solver.position_margin_m)),
         }
     }
 
@@ -118,10 +121,7 @@ impl SlotGains {
     /// with `solver.covertness = "exact"`, the array factor of these phases (its worst case
     /// over `solver.position_margin_m`).
     pub fn leakage(&self, scene: &Scene, m: usize) -> f64 {
-        match scene.solver.covertness {
-            Covertness::Bound => scene.irs.max_array_gain(),
-            Covertness::Exact => self.worst.as_ref().map_or(self.array[m], |w| w.array[m]),
-        }
+        taken_leakage(scene, scene.solver.covertness, self.worst.as_ref().map_or(self.array[m], |w| w.array[m]))
     }
 
     /// |h̃_arm|² and g_jm as the covertness constraint takes them (their worst cases over
@@ -142,6 +142,15 @@ impl SlotGains {
                 scene.epsilon * jam / (self.leakage(scene, m) * cascaded)
             })
             .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The IRS leakage toward a Willie that covertness `covertness` takes, given its exact array
+/// factor: L² under the bound (C7~), the array factor itself when exact.
+pub fn taken_leakage(scene: &Scene, covertness: Covertness, array: f64) -> f64 {
+    match covertness {
+        Covertness::Bound => scene.irs.max_array_gain(),
+        Covertness::Exact => array,
     }
 }
 

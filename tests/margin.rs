@@ -41,8 +41,8 @@ fn worst_case_gains_bound_every_displacement_within_the_margin() {
             (0..scene.irs.elements()).map(|_| rng.random_range(0.0..std::f64::consts::TAU)).collect()
         };
         for r in [0.001, 0.0075, 0.05, 0.5, 5.0] {
-            let worst = Worst::new(&scene, &q_r, &q_j, &phases, r);
             let nominal = SlotGains::with_phases(&scene, &q_r, &q_j, &phases);
+            let worst = Worst::new(&scene, &q_r, &q_j, &nominal.array, r);
             for k in 0..scene.ues.len() {
                 assert!(worst.array[k] >= nominal.array[k] && worst.cascaded[k] >= nominal.cascaded[k] && worst.jam[k] <= nominal.jam[k]);
             }
@@ -56,8 +56,8 @@ fn worst_case_gains_bound_every_displacement_within_the_margin() {
             }
         }
         // No margin, no change.
-        let tiny = Worst::new(&scene, &q_r, &q_j, &phases, 1e-12);
         let nominal = SlotGains::with_phases(&scene, &q_r, &q_j, &phases);
+        let tiny = Worst::new(&scene, &q_r, &q_j, &nominal.array, 1e-12);
         for k in 0..scene.ues.len() {
             assert!((tiny.array[k] - nominal.array[k]).abs() <= 1e-6 * (1.0 + nominal.array[k]));
         }

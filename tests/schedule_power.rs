@@ -5,7 +5,7 @@ mod common;
 
 use common::small_scene;
 use covert_twin::links::SlotGains;
-use covert_twin::plan::conic::{Affine, Program};
+use covert_twin::plan::conic::{Affine, Program, Var};
 use covert_twin::plan::{self, bilinear, init, metrics, schedule_power, verify, Block, Scheme};
 use covert_twin::settings::{Covertness, SchedulePower};
 use rand::{Rng, SeedableRng};
@@ -39,43 +39,36 @@ fn lemma_xy_bounds_hold_at_random_points() {
     }
 }
 
-/// The conic form the planner solves: max t s.t. t ≤ f_lb(x, y; x⁰, y⁰) at fixed x, y gives
-/// f_lb itself.
-#[test]
-fn lemma_xy_lower_bound_as_a_cone_is_the_bound() {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(12);
+/// At 50 random points, the best t the conic form `add` allows with x, y fixed (the
+/// largest if `largest`, else the smallest), against the closed form `bound`.
+fn check_conic_form(seed: u64, add: fn(&mut Program, Var, Var, Var, f64, f64), largest: bool, bound: fn(f64, f64, f64, f64) -> f64) {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     for _ in 0..50 {
         let (x, y, x0, y0): (f64, f64, f64, f64) = (rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
         let mut prog = Program::new();
         let (vx, vy, t) = (prog.var(), prog.var(), prog.var());
         prog.eq(vx - x);
         prog.eq(vy - y);
-        bilinear::at_most_lower(&mut prog, t, vx, vy, x0, y0);
-        prog.maximize(Affine::from(t));
+        add(&mut prog, t, vx, vy, x0, y0);
+        prog.maximize(if largest { Affine::from(t) } else { -Affine::from(t) });
         let limits = plan::conic::Limits { max_iter: 200, tol_feas: 1e-9, tol_gap: 1e-9 };
         let sol = prog.solve(&limits).unwrap();
-        let want = bilinear::lower(x, y, x0, y0);
-        assert!((sol.get(t) - want).abs() <= 1e-6 * (1.0 + want.abs()), "t = {} vs f_lb = {want}", sol.get(t));
+        let want = bound(x, y, x0, y0);
+        assert!((sol.get(t) - want).abs() <= 1e-6 * (1.0 + want.abs()), "t = {} vs the bound {want}", sol.get(t));
     }
+}
+
+/// The conic form the planner solves: max t s.t. t ≤ f_lb(x, y; x⁰, y⁰) at fixed x, y gives
+/// f_lb itself.
+#[test]
+fn lemma_xy_lower_bound_as_a_cone_is_the_bound() {
+    check_conic_form(12, |p, t, x, y, x0, y0| bilinear::at_most_lower(p, t, x, y, x0, y0), true, bilinear::lower);
 }
 
 /// And the upper bound: min t s.t. t ≥ f_ub(x, y; x⁰, y⁰) gives f_ub.
 #[test]
 fn lemma_xy_upper_bound_as_a_cone_is_the_bound() {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(13);
-    for _ in 0..50 {
-        let (x, y, x0, y0): (f64, f64, f64, f64) = (rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
-        let mut prog = Program::new();
-        let (vx, vy, t) = (prog.var(), prog.var(), prog.var());
-        prog.eq(vx - x);
-        prog.eq(vy - y);
-        bilinear::at_least_upper(&mut prog, t, vx, vy, x0, y0);
-        prog.maximize(-Affine::from(t));
-        let limits = plan::conic::Limits { max_iter: 200, tol_feas: 1e-9, tol_gap: 1e-9 };
-        let sol = prog.solve(&limits).unwrap();
-        let want = bilinear::upper(x, y, x0, y0);
-        assert!((sol.get(t) - want).abs() <= 1e-6 * (1.0 + want.abs()), "t = {} vs f_ub = {want}", sol.get(t));
-    }
+    check_conic_form(13, |p, t, x, y, x0, y0| bilinear::at_least_upper(p, t, x, y, x0, y0), false, bilinear::upper);
 }
 
 /// The joint block from the initial point: a feasible, binary, covert proposal that does not

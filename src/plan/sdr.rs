@@ -176,6 +176,8 @@ impl HermitianVar {
 
 /// One slot's problem: Bob's and the Willies' gain vectors and the slot's objective.
 pub struct SlotObjective {
+    /// The phases aligned to Bob: the reference every candidate must not out-leak.
+    aligned: Vec<f64>,
     bob: Vec<Complex<f64>>,
     /// Per Willie: its gain vector, the aligned phases' leakage ℓ_m and the weight ŵ_m
     /// (exact covertness only).
@@ -189,8 +191,8 @@ pub struct SlotObjective {
 impl SlotObjective {
     pub fn new(scene: &Scene, s: &Slot) -> SlotObjective {
         let q_r = s.q_r();
-        let aligned = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
-        let aligned = &aligned[..];
+        let aligned_phases = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
+        let aligned = &aligned_phases[..];
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
         let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned);
         let mut willies: Vec<(Vec<Complex<f64>>, f64, f64)> = (0..scene.ues.len())
@@ -211,7 +213,7 @@ impl SlotObjective {
             }
         }
         let t_max = (scene.power.p_a_max_w / s.p_a.max(f64::MIN_POSITIVE)).max(1.0);
-        SlotObjective { bob, willies, exact: scene.solver.covertness == Covertness::Exact, t_max }
+        SlotObjective { aligned: aligned_phases, bob, willies, exact: scene.solver.covertness == Covertness::Exact, t_max }
     }
 
     /// The slot's objective for phases: Bob's gain, or (exact) its ratio to the largest
@@ -300,8 +302,8 @@ fn phases_of(v: impl Iterator<Item = Complex<f64>>) -> Vec<f64> {
 
 /// Algorithm 1 for one slot: the SDR, the rank-penalty steps, the extraction.
 pub fn slot(scene: &Scene, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<(Vec<f64>, BeamSlot), String> {
-    let aligned = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
     let problem = SlotObjective::new(scene, s);
+    let aligned = problem.aligned.clone();
     let settings = &scene.solver;
     let (mut w, stats) = match problem.solve(scene, None) {
         Ok(x) => x,

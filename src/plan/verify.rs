@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use super::{metrics, Plan, Slot};
-use crate::links::{SlotGains, Worst};
+use crate::links::{taken_leakage, SlotGains, Worst};
 use crate::model::WillieLink;
 use crate::scene::{Scene, Uav};
 use crate::settings::Covertness;
@@ -147,12 +147,9 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
         exact.push(worst(&|m| gains.willie_exact(scene, m, s.p_a, s.p_j_hat).zeta_star()));
         bound.push(worst(&|m| gains.willie_bound(scene, m, s.p_a, s.p_j_hat).zeta_star()));
         if margin_m > 0.0 {
-            let w = Worst::new(scene, &s.q_r(), &s.q_j(), &s.irs_phases, margin_m);
+            let w = Worst::new(scene, &s.q_r(), &s.q_j(), &gains.array, margin_m);
             robust.push(worst(&|m| {
-                let leak = match covertness {
-                    Covertness::Bound => scene.irs.max_array_gain(),
-                    Covertness::Exact => w.array[m],
-                };
+                let leak = taken_leakage(scene, covertness, w.array[m]);
                 WillieLink { signal_w: s.p_a * w.cascaded[m] * leak, jam_peak_w: s.p_j_hat * w.jam[m], noise_w: scene.radio.noise_w }.zeta_star()
             }));
         }
