@@ -166,24 +166,88 @@ pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<String> {
     String::from_utf8(bytes).map_err(|_| std::io::Error::other("not UTF-8 text"))
 }
 
+/// The file `run` writes into every folder it publishes: how a later `run` knows the folder
+/// for one of its own outputs.
+pub const RUN_MARKER: &str = ".covert-twin-run";
+
+/// The files a `run` folder holds: the marker and the three outputs. A later `run` replaces
+/// these and nothing else.
+pub const RUN_FILES: [&str; 4] = [RUN_MARKER, "plan.json", "report.json", "recording.rrd"];
+
 /// A folder of outputs published together: written into a staging folder beside it, then
 /// swapped in with one atomic exchange, so a crash leaves either the old set or the new one.
+/// Only a new folder, an empty one, or an earlier `run`'s (its marker and outputs, nothing
+/// else) is taken: a file this tool did not write is never replaced or removed.
 pub struct Staged {
     /// The folder the user named, and the staging folder being filled.
     pub target: PathBuf,
     pub staging: PathBuf,
 }
 
-impl Staged {
-    /// Makes the staging folder (so a folder that cannot be written fails before any work;
-    /// removed on SIGINT/SIGTERM) and removes staging folders that crashed runs left behind.
-    /// `target` must be a folder or absent; a symlink is refused (give the folder itself).
-    pub fn begin(target: &Path) -> std::io::Result<Staged> {
-        match std::fs::symlink_metadata(target) {
-            Ok(m) if m.file_type().is_symlink() => return Err(std::io::Error::other("is a symlink: give the folder itself")),
-            Ok(m) if !m.is_dir() => return Err(std::io::Error::other("exists and is not a folder")),
-            _ => {}
+/// Why `run --out` refuses a folder.
+#[derive(Debug, thiserror::Error)]
+pub enum OutFolderError {
+    #[error("is a symlink: give the folder itself")]
+    Symlink,
+    #[error("exists and is not a folder")]
+    NotAFolder,
+    #[error("is the current folder or one above it: give a folder of its own (e.g. --out out)")]
+    HoldsCurrentFolder,
+    #[error("holds files this tool did not write ({0}): give a new or empty folder, or one an earlier `run` wrote")]
+    Foreign(String),
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+impl From<OutFolderError> for std::io::Error {
+    fn from(e: OutFolderError) -> std::io::Error {
+        match e {
+            OutFolderError::Io(e) => e,
+            other => std::io::Error::other(other.to_string()),
         }
+    }
+}
+
+/// The entries of `folder` that a `run` did not write: all of them where the marker is
+/// absent, else those outside [`RUN_FILES`]. Names are sorted, so messages are stable.
+fn foreign_entries(folder: &Path) -> std::io::Result<Vec<String>> {
+    let mut names: Vec<String> = std::fs::read_dir(folder)?.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    let ours = names.iter().any(|n| n == RUN_MARKER);
+    names.retain(|n| !ours || !RUN_FILES.contains(&n.as_str()));
+    // Where the marker is present its folder is ours; the entries left are the user's. Where
+    // it is absent, every entry is the user's, even one named plan.json.
+    Ok(names)
+}
+
+/// Checks that `target` may be published into (see [`Staged`]).
+fn check_out_folder(target: &Path) -> Result<(), OutFolderError> {
+    match std::fs::symlink_metadata(target) {
+        Ok(m) if m.file_type().is_symlink() => return Err(OutFolderError::Symlink),
+        Ok(m) if !m.is_dir() => return Err(OutFolderError::NotAFolder),
+        Ok(_) => {}
+        Err(_) => return Ok(()),
+    }
+    // The exchange would move the current folder (or a folder above it) aside.
+    let canonical = std::fs::canonicalize(target)?;
+    if std::env::current_dir().and_then(std::fs::canonicalize).is_ok_and(|cwd| cwd.starts_with(&canonical)) {
+        return Err(OutFolderError::HoldsCurrentFolder);
+    }
+    let foreign = foreign_entries(&canonical)?;
+    if !foreign.is_empty() {
+        let shown: Vec<&str> = foreign.iter().take(3).map(String::as_str).collect();
+        let more = if foreign.len() > 3 { format!(" and {} more", foreign.len() - 3) } else { String::new() };
+        return Err(OutFolderError::Foreign(format!("{}{more}", shown.join(", "))));
+    }
+    Ok(())
+}
+
+impl Staged {
+    /// Checks the target (see [`Staged`]), makes the staging folder with the marker in it (so
+    /// a folder that cannot be written fails before any work; removed on SIGINT/SIGTERM) and
+    /// removes staging folders that crashed runs left behind.
+    pub fn begin(target: &Path) -> Result<Staged, OutFolderError> {
+        check_out_folder(target)?;
         let parent = folder_of(target);
         std::fs::create_dir_all(&parent)?;
         let prefix = format!(".{}.staging-", name_of(target, "out"));
@@ -202,6 +266,7 @@ impl Staged {
         }
         std::fs::create_dir(&staging)?;
         remove_on_interrupt(&staging);
+        std::fs::write(staging.join(RUN_MARKER), "Written by `covert-twin run`: the next run into this folder replaces plan.json, report.json and recording.rrd, and refuses the folder if it holds anything else.\n")?;
         Ok(Staged { target: target.to_path_buf(), staging })
     }
 
@@ -211,10 +276,27 @@ impl Staged {
     }
 
     /// Swaps the staging folder in for the target (renameat2 RENAME_EXCHANGE where the target
-    /// exists), then removes the old set.
+    /// exists), then removes the old set: only the files a `run` writes. Anything else found
+    /// there (a file the user put in while this run planned) is moved into the new folder,
+    /// never removed.
     pub fn publish(self) -> std::io::Result<()> {
         let swapped = if self.target.exists() { exchange(&self.staging, &self.target) } else { std::fs::rename(&self.staging, &self.target) };
-        // The staging folder now holds the old set, or (on failure) the new one: either goes.
+        if swapped.is_ok() && self.staging.exists() {
+            for name in RUN_FILES {
+                let _ = std::fs::remove_file(self.staging.join(name));
+            }
+            for entry in std::fs::read_dir(&self.staging)?.flatten() {
+                let kept = self.target.join(entry.file_name());
+                if !kept.exists() {
+                    std::fs::rename(entry.path(), kept)?;
+                }
+            }
+            // Fails, and leaves the folder, only if an entry could not be moved back.
+            let _ = std::fs::remove_dir(&self.staging);
+            forget_on_interrupt(&self.staging);
+            return Ok(());
+        }
+        // On failure the staging folder holds the new set, which goes.
         self.abandon();
         swapped
     }

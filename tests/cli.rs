@@ -226,3 +226,116 @@ fn interrupted_run_leaves_no_partial_outputs() {
         assert!(left.is_empty(), "{signal}: left {left:?}");
     }
 }
+
+/// Runs `run` on the small scene with `--out OUT` from `cwd`, with HOME set to `home`, through
+/// the shell (so `~` expands as a user's shell expands it).
+fn run_from(cwd: &Path, home: &Path, scene: &Path, out: &str) -> std::process::Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("exec \"$BIN\" run \"$SCENE\" --starts 1 --trials 50 --out {out}"))
+        .env("BIN", env!("CARGO_BIN_EXE_covert-twin"))
+        .env("SCENE", scene)
+        .env("HOME", home)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+/// Every file under `dir`, with its bytes.
+fn tree(dir: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            if e.file_type().unwrap().is_dir() {
+                stack.push(e.path());
+            } else {
+                files.insert(e.path(), std::fs::read(e.path()).unwrap());
+            }
+        }
+    }
+    files
+}
+
+/// Regression (issue 21.1): `run --out DIR` deleted what the user had in DIR, and `--out`
+/// naming the current folder or one above it wiped the tree. A folder holding files this tool
+/// did not write is refused before any planning, and nothing in it changes.
+#[test]
+fn issue_21_run_out_never_deletes_a_users_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_scene_file(dir.path());
+    let home = dir.path().join("home");
+    let work = home.join("work");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::write(home.join(".bashrc"), "keep").unwrap();
+    let user = work.join("u");
+    std::fs::create_dir(&user).unwrap();
+    std::fs::write(user.join("thesis.tex"), "x").unwrap();
+    // A user's own plan.json, in a folder without the marker, is the user's file too.
+    let lookalike = work.join("lookalike");
+    std::fs::create_dir(&lookalike).unwrap();
+    std::fs::write(lookalike.join("plan.json"), "mine").unwrap();
+    let before = tree(dir.path());
+    for out in ["u", "lookalike", ".", "..", "~", "~/work"] {
+        let t0 = std::time::Instant::now();
+        let r = run_from(&work, &home, &scene, out);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success(), "--out {out} was taken: {err}");
+        let expected = if out == "u" || out == "lookalike" { "did not write" } else { "current folder or one above it" };
+        assert!(err.contains(expected) && err.contains("--out"), "--out {out}: {err}");
+        assert!(t0.elapsed().as_secs_f64() < 5.0, "--out {out} refused only after planning");
+        assert_eq!(tree(dir.path()), before, "--out {out} changed the user's files");
+    }
+    // `~` elsewhere than above the current folder: refused for its files all the same.
+    let r = run_from(dir.path(), &home, &scene, "~");
+    assert!(!r.status.success() && String::from_utf8_lossy(&r.stderr).contains("did not write (.bashrc, work)"), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(tree(dir.path()), before);
+}
+
+/// An earlier `run`'s folder (marked) is replaced in place; an empty folder is taken; a file
+/// the user adds to a run folder makes the next run refuse it rather than remove the file.
+#[test]
+fn issue_21_run_out_replaces_only_its_own_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_scene_file(dir.path());
+    let out = dir.path().join("empty");
+    std::fs::create_dir(&out).unwrap();
+    let first = run_from(dir.path(), dir.path(), &scene, "empty");
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    let mut names: Vec<String> = std::fs::read_dir(&out).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    let mut expected: Vec<String> = covert_twin::io::RUN_FILES.iter().map(|s| s.to_string()).collect();
+    if !cfg!(feature = "record") {
+        expected.retain(|n| n != "recording.rrd");
+    }
+    expected.sort();
+    assert_eq!(names, expected);
+    let again = run_from(dir.path(), dir.path(), &scene, "empty");
+    assert!(again.status.success(), "an earlier run's folder is replaced: {}", String::from_utf8_lossy(&again.stderr));
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let refused = run_from(dir.path(), dir.path(), &scene, "empty");
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success() && err.contains("notes.txt"), "{err}");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert!(out.join("plan.json").exists());
+}
+
+/// A file the user puts into the folder while `run` plans is kept: publishing moves it into
+/// the new set instead of removing it with the old one.
+#[test]
+fn issue_21_publish_keeps_a_file_added_while_planning() {
+    use covert_twin::io::Staged;
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("out");
+    let first = Staged::begin(&target).unwrap();
+    std::fs::write(first.path("plan.json"), "old").unwrap();
+    first.publish().unwrap();
+    let second = Staged::begin(&target).unwrap();
+    std::fs::write(second.path("plan.json"), "new").unwrap();
+    std::fs::write(target.join("added.txt"), "mine").unwrap();
+    second.publish().unwrap();
+    assert_eq!(std::fs::read_to_string(target.join("plan.json")).unwrap(), "new");
+    assert_eq!(std::fs::read_to_string(target.join("added.txt")).unwrap(), "mine");
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+}
