@@ -8,7 +8,11 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use covert_twin::plan::{self, init, power, schedule, schedule_power, trajectory, BlockForm, Plan, Scheme};
+use covert_twin::planner;
+use covert_twin::plan::{Plan, Scheme};
+use covert_twin::settings::BlockForm;
+use covert_twin::planner::blocks::{power, schedule, schedule_power, trajectory};
+use covert_twin::planner::starts::circles;
 use covert_twin::scene::Craft;
 use covert_twin::Scene;
 
@@ -31,7 +35,7 @@ fn totals(p: &Plan) -> (f64, usize, u64) {
 }
 
 fn plan_row(name: &str, scene: &Scene, scheme: Scheme) -> Result<(), Box<dyn std::error::Error>> {
-    let p = plan::plan(scene, scheme, &mut [])?;
+    let p = planner::plan(scene, scheme, &mut [])?;
     let (solver, solves, ipm) = totals(&p);
     println!(
         "| {name} | {} | {:.2} | {:.2} | {:.0} % | {solves} | {ipm} | {:.1} |",
@@ -59,9 +63,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("scene {} (N = {}, K = {}), {} threads, {} timed repeats after one warm-up\n", scene.name, scene.slots, scene.ues.len(), rayon::current_num_threads(), repeats - 1);
     println!("| subproblem | wall ms | clarabel ms | IPM iterations | variables | rows | cones |");
     println!("|---|---:|---:|---:|---:|---:|---:|");
-    let (t, start) = time(repeats, || init::initial_slots(&scene).expect("initial point"));
+    let (t, start) = time(repeats, || circles::initial_slots(&scene).expect("initial point"));
     println!("| IFTR initial point | {:.2} | – | – | – | – | – |", t * 1e3);
-    let (t, points) = time(repeats, || plan::starts::initial_points(&scene, scene.solver.starts).expect("starts"));
+    let (t, points) = time(repeats, || planner::starts::initial_points(&scene, scene.solver.starts).expect("starts"));
     println!("| {} starts (tours: best positions, tracking) | {:.2} | – | – | – | – | – |", points.len(), t * 1e3);
     let (t, (sched, out)) = time(repeats, || schedule::optimise(&scene, &start).expect("P1"));
     println!("| P1.1 scheduling (whole PSCA, {} LPs) | {:.2} | {:.2} | {} | – | – | – |", out.solves, t * 1e3, out.solver_s * 1e3, out.ipm_iterations);
@@ -126,7 +130,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut s = Scene::from_toml_str(&t, Path::new("scaling.toml"))?;
             s.solver.blocks = BlockForm::Paper;
             s.solver.starts = 1;
-            match plan::plan(&s, Scheme::Jtcd, &mut []) {
+            match planner::plan(&s, Scheme::Jtcd, &mut []) {
                 Ok(p) => {
                     let (solver, solves, ipm) = totals(&p);
                     println!("| {k} | {} | {} | {:.2} | {:.2} | {solves} | {ipm} | {:.1} |", lx * ly, s.slots, p.wall_s, solver, p.metrics.maee);

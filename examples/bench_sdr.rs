@@ -5,8 +5,9 @@
 
 use std::time::Instant;
 
-use covert_twin::plan::sca::Outcome;
-use covert_twin::plan::{init, sdr};
+use covert_twin::planner::sca::Outcome;
+use covert_twin::planner::blocks::sdr;
+use covert_twin::planner::starts::circles;
 use covert_twin::settings::Covertness;
 use covert_twin::Scene;
 
@@ -17,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.next().as_deref() == Some("exact") {
         scene.solver.covertness = Covertness::Exact;
     }
-    let (_, slots) = init::initial_point(&scene)?;
+    let (_, slots) = circles::initial_point(&scene)?;
     println!("L = {}, covertness {:?}", scene.irs.elements(), scene.solver.covertness);
     println!("| slot | wall s | solves | clarabel s | IPM iterations | steps | gap | extraction | Bob gain / L² |");
     println!("|---:|---:|---:|---:|---:|---:|---:|---|---:|");

@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use covert_twin::model::radiometer::ChannelUses;
-use covert_twin::plan::{self, Scheme};
+use covert_twin::planner;
+use covert_twin::plan::Scheme;
 use covert_twin::twin::{self, collide, flight, Options};
 use covert_twin::Scene;
 
@@ -16,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let scene = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
     let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(10_000);
-    let plan = plan::plan(&scene, Scheme::Jtcd, &mut [])?;
+    let plan = planner::plan(&scene, Scheme::Jtcd, &mut [])?;
     let steps = scene.slots * scene.simulation.physics_substeps;
     println!("scene {} (N = {}, {} physics steps, K = {}), {} trials per hypothesis per Willie per slot\n", scene.name, scene.slots, steps, scene.ues.len(), trials);
     println!("| stage | threads | wall s |");

@@ -12,7 +12,10 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use covert_twin::plan::{self, bsca, init, starts, verify, BlockForm, Scheme};
+use covert_twin::plan::{self, Scheme};
+use covert_twin::verify;
+use covert_twin::settings::BlockForm;
+use covert_twin::planner::{self, bsca, starts, starts::circles};
 use covert_twin::Scene;
 
 fn main() -> ExitCode {
@@ -30,8 +33,8 @@ fn main() -> ExitCode {
         println!("### {} (ε = {})\n", base.name, base.epsilon);
         println!("| planner | scheme | mAEE bits/J | × IFTR | × CD | × CD same start | mACT Mb/s | APC W | outer it. | SCA steps P4/P5 | conic solves | wall s | clarabel s | winning start | UIRS moved max/mean m | UCJ moved max/mean m | verify |");
         println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|");
-        let (circle_r, _) = init::circle(&base, &base.uirs);
-        let (circle_j, _) = init::circle(&base, &base.ucj);
+        let (circle_r, _) = circles::circle(&base, &base.uirs);
+        let (circle_j, _) = circles::circle(&base, &base.ucj);
         let configs = [("paper, 1 start", BlockForm::Paper, 1), ("joint, 1 start", BlockForm::Joint, 1), ("joint, N starts (default)", BlockForm::Joint, base.solver.starts)];
         for (name, blocks, count) in configs {
             let mut scene = base.clone();
@@ -40,7 +43,7 @@ fn main() -> ExitCode {
             let mut maee = HashMap::new();
             let tag = format!("{}/{name}", scene.name);
             for scheme in [Scheme::Iftr, Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
-                let p = match plan::plan(&scene, scheme, &mut []) {
+                let p = match planner::plan(&scene, scheme, &mut []) {
                     Ok(p) => p,
                     Err(e) => {
                         failures.push(format!("{tag}/{}: {e}", scheme.name()));
@@ -74,8 +77,8 @@ fn main() -> ExitCode {
                 let (jmax, jmean) = moved(&circle_j, |s| s.q_j);
                 let solver: f64 = p.starts.iter().map(|s| s.solver_s).sum();
                 let solves: usize = p.starts.iter().map(|s| s.conic_solves).sum();
-                let steps_j: usize = p.history.iter().map(|h| h.sca_steps(plan::Block::Ucj)).sum();
-                let steps_r: usize = p.history.iter().map(|h| h.sca_steps(plan::Block::Uirs)).sum();
+                let steps_j: usize = p.history.iter().map(|h| h.sca_steps(plan::BlockKind::Ucj)).sum();
+                let steps_r: usize = p.history.iter().map(|h| h.sca_steps(plan::BlockKind::Uirs)).sum();
                 let ratio = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{:.2}", p.metrics.maee / x));
                 println!(
                     "| {name} | {} | {:.1} | {} | {} | {} | {:.3} | {:.2} | {} | {}/{} | {} | {:.2} | {:.2} | {} | {:.1} / {:.1} | {:.1} / {:.1} | {} |",

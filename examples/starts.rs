@@ -5,7 +5,8 @@
 
 use std::path::PathBuf;
 
-use covert_twin::plan::{metrics, starts};
+use covert_twin::plan::metrics;
+use covert_twin::planner::starts;
 use covert_twin::Scene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -7,7 +7,10 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-use covert_twin::plan::{self, verify, BlockForm, Event, Observer, Plan, PowerForm, Scheme};
+use covert_twin::plan::{Plan, Scheme};
+use covert_twin::planner::{self, Event, Observer};
+use covert_twin::settings::{self, BlockForm, PowerForm};
+use covert_twin::verify;
 use covert_twin::summary::SceneSummary;
 use covert_twin::twin::{self, flight::Flight, Report};
 use covert_twin::Scene;
@@ -164,10 +167,10 @@ impl PlannerArgs {
             scene.solver.schedule_power = sp;
         }
         if let Some(r) = self.position_margin {
-            scene.solver.position_margin_m = plan::settings::check_position_margin(r).map_err(|e| format!("--position-margin {e}"))?;
+            scene.solver.position_margin_m = settings::check_position_margin(r).map_err(|e| format!("--position-margin {e}"))?;
         }
         if let Some(n) = self.starts {
-            scene.solver.starts = plan::settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;
+            scene.solver.starts = settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;
         }
         Ok(())
     }
@@ -233,7 +236,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             planner.apply(&mut scene)?;
             covert_twin::io::check_writable(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
             let mut progress = Progress::new();
-            let plan = plan::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
+            let plan = planner::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
             covert_twin::io::write_json(&out, &plan).map_err(|e| format!("{}: {e}", out.display()))?;
             let v = verify::verify(&scene, &plan);
             println!(
@@ -368,7 +371,7 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
 /// `run`'s work, its outputs written into the staging folder.
 fn run_into(scene: &Scene, scheme: Scheme, staged: &covert_twin::io::Staged, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, spawn: bool) -> Result<bool, String> {
     let mut progress = Progress::new();
-    let plan_value = plan::plan(scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
+    let plan_value = planner::plan(scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
     let plan_path = staged.path("plan.json");
     covert_twin::io::write_json(&plan_path, &plan_value).map_err(|e| format!("{}: {e}", plan_path.display()))?;
     let v = verify::verify(scene, &plan_value);

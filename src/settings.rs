@@ -141,6 +141,11 @@ pub struct SolverSettings {
 }
 
 impl SolverSettings {
+    /// clarabel's limits.
+    pub fn limits(&self) -> crate::conic::Limits {
+        crate::conic::Limits { max_iter: self.clarabel_max_iter, tol_feas: self.clarabel_tol_feas, tol_gap: self.clarabel_tol_gap }
+    }
+
     pub const DEFAULT_OUTER_TOLERANCE: f64 = 0.1;
     pub const DEFAULT_INNER_TOLERANCE: f64 = 1e-3;
     pub const DEFAULT_MAX_OUTER_ITERATIONS: usize = 20;

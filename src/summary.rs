@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::plan::init::initial_powers;
+use crate::planner::starts::circles::initial_powers;
 use crate::links::SlotGains;
 use crate::scene::{Scene, Uav};
 

@@ -14,7 +14,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::plan::{self, verify, Scheme};
+use crate::plan::Scheme;
+use crate::{planner, verify};
 use crate::scene::{Scene, MAX_SCENE_BYTES};
 use crate::twin;
 
@@ -255,7 +256,7 @@ impl Sweep {
 
     fn run_scheme(&self, scene: &Scene, scheme: Scheme, folder: &Path) -> Result<(Row, Timing), SweepError> {
         let start = std::time::Instant::now();
-        let planned = plan::plan(scene, scheme, &mut []);
+        let planned = planner::plan(scene, scheme, &mut []);
         let plan_s = start.elapsed().as_secs_f64();
         let mut timing = Timing { scheme, plan_s, simulate_s: None };
         let p = match planned {

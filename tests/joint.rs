@@ -10,8 +10,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use common::{root, small_scene, small_scene_text};
-use covert_twin::plan::joint::{sigmoid, softplus, PathExponent};
-use covert_twin::plan::{self, init, joint, metrics, starts, verify, BlockForm, Scheme, Slot};
+use covert_twin::planner::blocks::trajectory_joint::{sigmoid, softplus, PathExponent};
+use covert_twin::plan::{self, metrics, Scheme, Slot};
+use covert_twin::verify;
+use covert_twin::settings::BlockForm;
+use covert_twin::planner::blocks::trajectory_joint;
+use covert_twin::planner::{self, starts, starts::circles};
 use covert_twin::scene::Craft;
 use covert_twin::Scene;
 
@@ -55,7 +59,7 @@ fn softplus_tangent_is_a_global_lower_bound() {
 /// A random local point: the IFTR circles with every interior slot nudged and the powers
 /// scaled, kept only where it stays feasible.
 fn perturbed_start(scene: &Scene, seed: u64) -> Vec<Slot> {
-    let base = init::initial_slots(scene).unwrap();
+    let base = circles::initial_slots(scene).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let scale: f64 = rng.random_range(0.3..1.0);
     let mut slots = base.clone();
@@ -64,7 +68,7 @@ fn perturbed_start(scene: &Scene, seed: u64) -> Vec<Slot> {
         s.p_j_hat *= rng.random_range(0.8..1.0);
     }
     // Keep powers covert (lowering p_a is restrictive).
-    covert_twin::plan::trajectory::clip_to_covert_cap(scene, &mut slots);
+    covert_twin::planner::blocks::flight::clip_to_covert_cap(scene, &mut slots);
     assert_feasible(scene, &slots, "perturbed start");
     slots
 }
@@ -80,14 +84,14 @@ fn joint_steps_are_restrictive_and_tight() {
         let here = metrics(&scene, &start).maee;
         for craft in [Craft::Uirs, Craft::Ucj] {
             for trust in [40.0, 5.0] {
-                let (next, stats) = joint::step(&scene, &start, craft, trust).unwrap();
+                let (next, stats) = trajectory_joint::step(&scene, &start, craft, trust).unwrap();
                 assert_feasible(&scene, &next, "joint step");
                 let promised = stats.objective * 1e4; // Mb/s per 100 W → bits/J
                 let truth = metrics(&scene, &next).maee;
                 assert!(truth >= promised * (1.0 - 1e-6), "{craft:?} seed {seed}: true {truth} below promised {promised}");
                 assert!(promised >= here * (1.0 - 1e-6), "{craft:?} seed {seed}: the local point is not feasible for the step ({promised} < {here})");
             }
-            let (_, stats) = joint::step(&scene, &start, craft, 1e-4).unwrap();
+            let (_, stats) = trajectory_joint::step(&scene, &start, craft, 1e-4).unwrap();
             let promised = stats.objective * 1e4;
             assert!((promised - here).abs() <= 1e-3 * here, "{craft:?} seed {seed}: not tight: {promised} vs {here}");
         }
@@ -99,9 +103,9 @@ fn joint_blocks_beat_the_paper_blocks_on_the_small_scene() {
     let mut scene = small_scene(0.01);
     scene.solver.starts = 1;
     scene.solver.blocks = BlockForm::Paper;
-    let paper = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let paper = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
     scene.solver.blocks = BlockForm::Joint;
-    let joint = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let joint = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
     assert!(verify::verify(&scene, &joint).passed);
     assert!(joint.metrics.maee >= paper.metrics.maee, "joint {} < paper {}", joint.metrics.maee, paper.metrics.maee);
 }
@@ -118,9 +122,9 @@ fn a_scene_whose_circle_is_unflyable_plans() {
         .replace("start_m = [80.0, 0.0, 50.0]", "start_m = [52.0, 0.0, 50.0]");
     let mut scene = Scene::from_toml_str(&text, Path::new("unflyable.toml")).unwrap();
     scene.solver.starts = 2;
-    let slots = init::initial_slots(&scene).unwrap();
+    let slots = circles::initial_slots(&scene).unwrap();
     assert_feasible(&scene, &slots, "flyable lap");
-    let p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
     assert!(p.metrics.maee > 0.0);
 }
@@ -147,7 +151,7 @@ fn one_and_two_threads_give_the_same_plan() {
     scene.solver.starts = 3;
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap())
+        pool.install(|| planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap())
     };
     let (one, two) = (run(1), run(2));
     assert_eq!(one.slots, two.slots);
@@ -168,7 +172,7 @@ fn one_and_two_threads_give_the_same_plan() {
 #[test]
 fn last_slot_end_keeps_the_safety_distance() {
     let scene = small_scene(0.01);
-    let p = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
     let last = p.slots.last().unwrap();
     let end = (last.q_r() + last.v_r() * scene.slot_s) - (last.q_j() + last.v_j() * scene.slot_s);
     assert!(end.norm() >= scene.safety_distance_m, "{} m apart at the mission's end", end.norm());

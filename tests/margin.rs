@@ -6,7 +6,9 @@ mod common;
 
 use common::{root, small_scene};
 use covert_twin::links::{SlotGains, Worst};
-use covert_twin::plan::{self, verify, Scheme};
+use covert_twin::planner;
+use covert_twin::plan::Scheme;
+use covert_twin::verify;
 use covert_twin::settings::Covertness;
 use covert_twin::twin::{self, flight::waypoint_deviation_m, Options};
 use covert_twin::Scene;
@@ -75,7 +77,7 @@ fn exact_plan_with_a_position_margin_stays_covert_as_flown() {
     let deviation = waypoint_deviation_m(&scene);
     let options = Options { trials: Some(500), ..Default::default() };
 
-    let nominal = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let nominal = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
     let (report, _) = twin::simulate(&scene, &nominal, options).unwrap();
     let off = report.slots.iter().map(|s| (Vector3::from(s.q_r_planned) - Vector3::from(s.q_r_flown)).norm()).fold(0.0, f64::max);
     assert!(off <= deviation + report.summary.max_tracking_error_m + 1e-9, "flown {off} m from a waypoint, bound {deviation} m");
@@ -88,7 +90,7 @@ fn exact_plan_with_a_position_margin_stays_covert_as_flown() {
 
     let mut robust_scene = scene.clone();
     robust_scene.solver.position_margin_m = deviation;
-    let robust = plan::plan(&robust_scene, Scheme::Cd, &mut []).unwrap();
+    let robust = planner::plan(&robust_scene, Scheme::Cd, &mut []).unwrap();
     let v = verify::verify(&scene, &robust);
     assert!(v.passed, "{:?}", v.failures().collect::<Vec<_>>());
     assert!(v.checks.iter().any(|c| c.name == "C7r covertness (position margin)" && c.required));

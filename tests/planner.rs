@@ -9,7 +9,11 @@ use std::path::Path;
 use common::small_scene;
 use covert_twin::links::SlotGains;
 use covert_twin::scene::Craft;
-use covert_twin::plan::{self, init, metrics, power, schedule, trajectory, verify, Plan, Scheme, Slot};
+use covert_twin::planner;
+use covert_twin::plan::{metrics, Plan, Scheme, Slot};
+use covert_twin::verify;
+use covert_twin::planner::blocks::{power, schedule, trajectory};
+use covert_twin::planner::starts::circles;
 use covert_twin::Scene;
 
 fn assert_feasible(scene: &Scene, slots: &[Slot], what: &str) {
@@ -22,7 +26,7 @@ fn assert_feasible(scene: &Scene, slots: &[Slot], what: &str) {
 #[test]
 fn initial_point_is_feasible_and_serves_every_ue() {
     let scene = small_scene(0.01);
-    let slots = init::initial_slots(&scene).unwrap();
+    let slots = circles::initial_slots(&scene).unwrap();
     assert_feasible(&scene, &slots, "IFTR");
     for k in 0..scene.ues.len() {
         assert!(slots.iter().any(|s| s.ue == k), "UE {k} has no slot");
@@ -36,7 +40,7 @@ fn initial_point_is_feasible_and_serves_every_ue() {
 #[test]
 fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     let scene = small_scene(0.01);
-    let start = init::initial_slots(&scene).unwrap();
+    let start = circles::initial_slots(&scene).unwrap();
     let base = metrics(&scene, &start).maee;
     let (sched, _) = schedule::optimise(&scene, &start).unwrap();
     assert_feasible(&scene, &sched, "P1");
@@ -64,7 +68,7 @@ fn schemes_are_ordered_and_histories_never_decrease() {
     let scene = small_scene(0.01);
     let mut maee = std::collections::HashMap::new();
     for scheme in [Scheme::Iftr, Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
-        let p = plan::plan(&scene, scheme, &mut []).unwrap();
+        let p = planner::plan(&scene, scheme, &mut []).unwrap();
         let v = verify::verify(&scene, &p);
         assert!(v.passed, "{scheme:?}: {:?}", v.failures().collect::<Vec<_>>());
         for w in p.history.windows(2) {
@@ -81,7 +85,7 @@ fn schemes_are_ordered_and_histories_never_decrease() {
 #[test]
 fn plan_json_round_trips() {
     let scene = small_scene(0.01);
-    let p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
     let text = serde_json::to_string(&p).unwrap();
     let back: Plan = serde_json::from_str(&text).unwrap();
     assert_eq!(p, back);
@@ -102,8 +106,8 @@ fn plan_json_round_trips() {
 #[test]
 fn same_scene_gives_the_same_plan() {
     let scene = small_scene(0.01);
-    let a = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
-    let b = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let a = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let b = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
     assert_eq!(a.slots, b.slots);
     assert_eq!(a.metrics, b.metrics);
 }
@@ -112,7 +116,7 @@ fn same_scene_gives_the_same_plan() {
 #[test]
 fn verifier_catches_each_kind_of_violation() {
     let scene = small_scene(0.01);
-    let good = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let good = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &good).passed);
     let n = good.slots.len();
     type Plant = Box<dyn Fn(&mut Plan)>;
@@ -148,15 +152,15 @@ fn verifier_catches_each_kind_of_violation() {
 #[test]
 fn starving_initial_point_still_gives_a_positive_verified_plan() {
     let scene = small_scene(0.0005);
-    let (q_r, _) = init::circle(&scene, &scene.uirs);
-    let (q_j, _) = init::circle(&scene, &scene.ucj);
+    let (q_r, _) = circles::circle(&scene, &scene.uirs);
+    let (q_j, _) = circles::circle(&scene, &scene.ucj);
     let ratio = 0.5;
     let starved: Vec<usize> = (0..scene.ues.len())
         .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k).covert_cap(&scene, k) < ratio))
         .collect();
     assert!(!starved.is_empty(), "the scene should starve some UE at the paper's initial powers");
     for scheme in [Scheme::Iftr, Scheme::Jtcd] {
-        let p = plan::plan(&scene, scheme, &mut []).unwrap();
+        let p = planner::plan(&scene, scheme, &mut []).unwrap();
         assert!(p.metrics.maee > 0.0, "{scheme:?}: mAEE = 0");
         assert!(verify::verify(&scene, &p).passed, "{scheme:?} fails verify");
     }
@@ -170,16 +174,16 @@ fn unflyable_initial_circle_flies_a_smaller_lap() {
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper.toml")).unwrap();
     let text = text.replace("duration_s = 30.0", "duration_s = 1.0");
     let scene = Scene::from_toml_str(&text, Path::new("fast.toml")).unwrap();
-    let (label, slots) = init::initial_point(&scene).unwrap();
+    let (label, slots) = circles::initial_point(&scene).unwrap();
     assert_feasible(&scene, &slots, label);
-    let p = plan::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
 }
 
 #[test]
 fn paper_power_form_reaches_the_exact_forms_point() {
     let mut scene = small_scene(0.01);
-    let start = init::initial_slots(&scene).unwrap();
+    let start = circles::initial_slots(&scene).unwrap();
     let (exact, one) = power::optimise(&scene, &start).unwrap();
     scene.solver.power_form = power::PowerForm::Paper;
     let (paper, many) = power::optimise(&scene, &start).unwrap();
@@ -197,13 +201,13 @@ fn paper_power_form_reaches_the_exact_forms_point() {
 fn hopeless_link_budget_is_refused_in_the_users_terms() {
     let text = common::small_scene_text(0.01).replace("noise_dbm = -180.0", "noise_dbm = 0.0");
     let scene = Scene::from_toml_str(&text, Path::new("loud.toml")).unwrap();
-    let err = plan::plan(&scene, Scheme::Cd, &mut []).unwrap_err().to_string();
+    let err = planner::plan(&scene, Scheme::Cd, &mut []).unwrap_err().to_string();
     assert!(err.contains("link budget") && err.contains("radio.noise_dbm = 0 dBm") && err.contains("dB"), "{err}");
     assert!(!err.contains("clarabel"), "{err}");
     // A noisy but workable scene still plans.
     let text = common::small_scene_text(0.01).replace("noise_dbm = -180.0", "noise_dbm = -90.0");
     let scene = Scene::from_toml_str(&text, Path::new("noisy.toml")).unwrap();
-    let p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
 }
 
@@ -215,8 +219,8 @@ fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
     let bound_scene = small_scene(0.01);
     let mut exact_scene = bound_scene.clone();
     exact_scene.solver.covertness = Covertness::Exact;
-    let bound = plan::plan(&bound_scene, Scheme::Cd, &mut []).unwrap();
-    let exact = plan::plan(&exact_scene, Scheme::Cd, &mut []).unwrap();
+    let bound = planner::plan(&bound_scene, Scheme::Cd, &mut []).unwrap();
+    let exact = planner::plan(&exact_scene, Scheme::Cd, &mut []).unwrap();
     assert_eq!(exact.solver.covertness, Covertness::Exact);
     // verify takes the covertness the plan claims, whatever the scene's [solver] says.
     let v = verify::verify(&bound_scene, &exact);
@@ -244,7 +248,7 @@ fn exact_covertness_plan_one_percent_over_its_cap_in_one_slot_is_rejected() {
     use covert_twin::settings::Covertness;
     let mut scene = small_scene(0.01);
     scene.solver.covertness = Covertness::Exact;
-    let mut p = plan::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let mut p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
     let n = 7;
     let s = &p.slots[n];

@@ -11,7 +11,10 @@ use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
 
-use covert_twin::plan::{self, init, metrics, verify, Plan, Scheme};
+use covert_twin::planner;
+use covert_twin::plan::{metrics, Plan, Scheme};
+use covert_twin::verify;
+use covert_twin::planner::starts::circles;
 use covert_twin::summary::SceneSummary;
 use covert_twin::twin::{self, Options};
 use covert_twin::Scene;
@@ -85,7 +88,7 @@ proptest! {
                 let text = summary.to_text();
                 prop_assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
                 prop_assert!(all_finite(&serde_json::to_value(&summary).unwrap()));
-                if let Ok(slots) = init::initial_slots(&scene) {
+                if let Ok(slots) = circles::initial_slots(&scene) {
                     let m = metrics(&scene, &slots);
                     prop_assert!(m.maee.is_finite() && m.apc_w.is_finite());
                     let _ = verify::check_slots(&scene, &slots);
@@ -102,7 +105,7 @@ proptest! {
         value in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(-1.0), Just(0.0), Just(1e300), Just(-1e300), (-1e4f64..1e4)],
     ) {
         let scene = common::small_scene(0.01);
-        let mut p: Plan = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+        let mut p: Plan = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
         let s = &mut p.slots[slot];
         match field {
             0 => s.p_a = value,

@@ -5,6 +5,7 @@
 mod common;
 
 use common::{root, small_scene};
+use covert_twin::planner;
 use covert_twin::plan::{self, Scheme};
 use covert_twin::record::{self, Sink};
 use covert_twin::twin::{self, Options};
@@ -12,7 +13,7 @@ use covert_twin::twin::{self, Options};
 /// Plans the small scene with `scheme`, flies it with `trials` and records it to `path`.
 fn record_small_scene(scheme: Scheme, trials: usize, path: &std::path::Path) -> (covert_twin::Scene, plan::Plan, covert_twin::twin::flight::Flight) {
     let scene = small_scene(0.01);
-    let p = plan::plan(&scene, scheme, &mut []).unwrap();
+    let p = planner::plan(&scene, scheme, &mut []).unwrap();
     let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(trials), ..Options::default() }).unwrap();
     record::record(Sink::File(path), &scene, &p, &flight, &report).unwrap();
     (scene, p, flight)

@@ -5,8 +5,12 @@ mod common;
 
 use common::small_scene;
 use covert_twin::links::SlotGains;
-use covert_twin::plan::conic::{Affine, Program, Var};
-use covert_twin::plan::{self, bilinear, init, metrics, schedule_power, verify, Block, Scheme};
+use covert_twin::conic::{Affine, Program, Var};
+use covert_twin::planner;
+use covert_twin::plan::{self, metrics, BlockKind, Scheme};
+use covert_twin::verify;
+use covert_twin::planner::blocks::{bilinear, schedule_power};
+use covert_twin::planner::starts::circles;
 use covert_twin::settings::{Covertness, SchedulePower};
 use rand::{Rng, SeedableRng};
 
@@ -51,7 +55,7 @@ fn check_conic_form(seed: u64, add: fn(&mut Program, Var, Var, Var, f64, f64), l
         prog.eq(vy - y);
         add(&mut prog, t, vx, vy, x0, y0);
         prog.maximize(if largest { Affine::from(t) } else { -Affine::from(t) });
-        let limits = plan::conic::Limits { max_iter: 200, tol_feas: 1e-9, tol_gap: 1e-9 };
+        let limits = covert_twin::conic::Limits { max_iter: 200, tol_feas: 1e-9, tol_gap: 1e-9 };
         let sol = prog.solve(&limits).unwrap();
         let want = bound(x, y, x0, y0);
         assert!((sol.get(t) - want).abs() <= 1e-6 * (1.0 + want.abs()), "t = {} vs the bound {want}", sol.get(t));
@@ -78,7 +82,7 @@ fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     for covertness in [Covertness::Bound, Covertness::Exact] {
         let mut scene = small_scene(0.01);
         scene.solver.covertness = covertness;
-        let start = init::initial_slots(&scene).unwrap();
+        let start = circles::initial_slots(&scene).unwrap();
         let base = metrics(&scene, &start).maee;
         let (joint, outcome) = schedule_power::optimise(&scene, &start).unwrap();
         let v = verify::check_slots(&scene, &joint);
@@ -102,20 +106,20 @@ fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
 fn joint_schedule_power_plans_verify_and_fly_covert() {
     let mut scene = small_scene(0.01);
     scene.solver.schedule_power = SchedulePower::Joint;
-    let iftr = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap().metrics.maee;
+    let iftr = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap().metrics.maee;
     for scheme in [Scheme::Cd, Scheme::Jtcd] {
         let blocks = scheme.blocks(&scene.solver, true);
-        assert!(blocks.contains(&Block::SchedulePower) && !blocks.contains(&Block::Schedule) && !blocks.contains(&Block::Power), "{blocks:?}");
-        let p = plan::plan(&scene, scheme, &mut []).unwrap();
+        assert!(blocks.contains(&BlockKind::SchedulePower) && !blocks.contains(&BlockKind::Schedule) && !blocks.contains(&BlockKind::Power), "{blocks:?}");
+        let p = planner::plan(&scene, scheme, &mut []).unwrap();
         assert_eq!(p.solver.schedule_power, SchedulePower::Joint);
         let v = verify::verify(&scene, &p);
         assert!(v.passed, "{scheme:?}: {:?}", v.failures().collect::<Vec<_>>());
-        assert!(p.history.iter().skip(1).all(|it| it.blocks.iter().any(|b| b.block == Block::SchedulePower)));
+        assert!(p.history.iter().skip(1).all(|it| it.blocks.iter().any(|b| b.block == BlockKind::SchedulePower)));
         for w in p.history.windows(2) {
             assert!(w[1].maee >= w[0].maee, "{scheme:?}: history decreased");
         }
         assert!(p.metrics.maee > 1.5 * iftr, "{scheme:?}: {} vs IFTR {iftr}", p.metrics.maee);
-        let again = plan::plan(&scene, scheme, &mut []).unwrap();
+        let again = planner::plan(&scene, scheme, &mut []).unwrap();
         assert_eq!(serde_json::to_string(&p.slots).unwrap(), serde_json::to_string(&again.slots).unwrap());
         let (report, _) = covert_twin::twin::simulate(&scene, &p, covert_twin::twin::Options { trials: Some(2000), ..Default::default() }).unwrap();
         assert!(report.plan_violations.is_empty());

@@ -7,9 +7,10 @@ use nalgebra::{Complex, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use covert_twin::plan::beam::Extraction;
-use covert_twin::plan::sca::Outcome;
-use covert_twin::plan::{init, sdr};
+use covert_twin::plan::Extraction;
+use covert_twin::planner::sca::Outcome;
+use covert_twin::planner::blocks::sdr;
+use covert_twin::planner::starts::circles;
 use covert_twin::settings::Covertness;
 use covert_twin::Scene;
 
@@ -78,7 +79,7 @@ fn small(covertness: Covertness) -> (Scene, Vec<covert_twin::plan::Slot>) {
     let text = common::small_scene_text(0.01).replace("lx = 5", "lx = 2").replace("ly = 6", "ly = 2");
     let mut scene = Scene::from_toml_str(&text, std::path::Path::new("small.toml")).unwrap();
     scene.solver.covertness = covertness;
-    let (_, slots) = init::initial_point(&scene).unwrap();
+    let (_, slots) = circles::initial_point(&scene).unwrap();
     (scene, slots)
 }
 
@@ -115,7 +116,7 @@ fn the_relaxation_bounds_every_feasible_rank_one_choice() {
 #[test]
 fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
     let scene = Scene::load(&common::root().join("scenes/paper.toml")).unwrap();
-    let (_, slots) = init::initial_point(&scene).unwrap();
+    let (_, slots) = circles::initial_point(&scene).unwrap();
     let problem_scene = scene.clone();
     for n in (0..scene.slots).step_by(50) {
         let s = &slots[n];

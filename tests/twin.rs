@@ -8,13 +8,14 @@ use std::path::Path;
 use common::{root, small_scene, small_scene_text};
 use covert_twin::links::SlotGains;
 use covert_twin::model::radiometer::{ChannelUses, Sampling};
-use covert_twin::plan::{self, Plan, Scheme};
+use covert_twin::planner;
+use covert_twin::plan::{Plan, Scheme};
 use covert_twin::twin::collide::ViolationKind;
 use covert_twin::twin::{self, Options};
 use covert_twin::Scene;
 
 fn jtcd(scene: &Scene) -> Plan {
-    plan::plan(scene, Scheme::Jtcd, &mut []).unwrap()
+    planner::plan(scene, Scheme::Jtcd, &mut []).unwrap()
 }
 
 #[test]
@@ -50,7 +51,7 @@ fn finite_blocklength_only_makes_willie_worse() {
     // A loud plan (p_a where the strongest Willie's exact ζ* is 0.7) and a small ℵ so that
     // the radiometer's own noise shows.
     let scene = small_scene(0.01);
-    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     for s in &mut p.slots {
         let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases);
         let ratio = (0..scene.ues.len()).filter(|&m| m != s.ue).map(|m| g.cascaded[m] * g.array[m] / (g.jam[m] * s.p_j_hat)).fold(0.0, f64::max);
@@ -112,7 +113,7 @@ fn same_seed_gives_byte_identical_reports_with_one_and_two_threads() {
 #[test]
 fn urban_buildings_block_links_and_the_report_lists_them() {
     let scene = Scene::load(&root().join("scenes/urban.toml")).unwrap();
-    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(200), ..Options::default() }).unwrap();
     let blocked = &report.summary.blocked_links;
     assert!(!blocked.is_empty());
@@ -128,7 +129,7 @@ fn a_plan_flown_into_a_building_is_a_violation() {
     // A 60 m tower on the UIRS circle's far side.
     let text = small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
     let scene = Scene::from_toml_str(&text, Path::new("tower.toml")).unwrap();
-    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
     let hit = report.summary.violations.iter().find(|v| v.kind == ViolationKind::BuildingContact).expect("building contact reported");
     assert_eq!(hit.uav, "uirs");
@@ -140,7 +141,7 @@ fn a_plan_flown_into_a_building_is_a_violation() {
 #[test]
 fn a_plan_flown_too_close_to_the_other_uav_is_a_violation() {
     let scene = small_scene(0.01);
-    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     // The UCJ shadows the UIRS 2 m away from slot 10 to 20 (its start and end stay put).
     for n in 10..=20 {
         let (q, v) = (p.slots[n].q_r, p.slots[n].v_r);
@@ -156,7 +157,7 @@ fn a_plan_flown_too_close_to_the_other_uav_is_a_violation() {
 #[test]
 fn a_plan_for_another_scene_is_refused() {
     let scene = small_scene(0.01);
-    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     let paper = Scene::load(&root().join("scenes/paper.toml")).unwrap();
     let err = twin::simulate(&paper, &p, Options::default()).unwrap_err().to_string();
     assert!(err.contains("another scene") && err.contains("slots (plan: 40, scene: 300)"), "{err}");
@@ -193,7 +194,7 @@ fn refusal(scene: &Scene, p: &Plan) -> String {
 #[test]
 fn simulate_refuses_negative_p_j_hat() {
     let scene = small_scene(0.01);
-    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     p.slots[5].p_j_hat = -0.01;
     let err = refusal(&scene, &p);
     assert!(err.contains("C6 p̂_j range") && err.contains("--allow-violations"), "{err}");
@@ -204,7 +205,7 @@ fn simulate_refuses_negative_p_j_hat() {
 #[test]
 fn simulate_refuses_a_plan_made_for_another_epsilon() {
     let loose = small_scene(0.03);
-    let p = plan::plan(&loose, Scheme::Cd, &mut []).unwrap();
+    let p = planner::plan(&loose, Scheme::Cd, &mut []).unwrap();
     let err = refusal(&small_scene(0.01), &p);
     assert!(err.contains("another scene") && err.contains("epsilon (plan: 0.03, scene: 0.01)"), "{err}");
 }
@@ -214,7 +215,7 @@ fn simulate_refuses_a_plan_made_for_another_epsilon() {
 #[test]
 fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
     let scene = small_scene(0.01);
-    let p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     let text = small_scene_text(0.01).replace("trials = 4000", "trials = 300")
         + "\n[simulation.wind]\nmean_mps = [1.0, 0.0, 0.0]\ngust_std_mps = 0.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
     let mut windy = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
@@ -230,7 +231,7 @@ fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
 #[test]
 fn simulate_refuses_powers_times_1000() {
     let scene = small_scene(0.01);
-    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     for s in &mut p.slots {
         s.p_a *= 1000.0;
         s.p_j_hat *= 1000.0;
@@ -242,11 +243,11 @@ fn simulate_refuses_powers_times_1000() {
 #[test]
 fn allowed_violations_fly_and_are_in_the_report() {
     let scene = small_scene(0.01);
-    let mut p = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     p.slots[5].p_j_hat = -0.01;
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
     assert!(report.plan_violations.iter().any(|v| v.starts_with("C6 p̂_j range")), "{:?}", report.plan_violations);
-    let good = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let good = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     let (report, _) = twin::simulate(&scene, &good, Options { trials: Some(100), ..Options::default() }).unwrap();
     assert!(report.plan_violations.is_empty());
 }
@@ -289,10 +290,10 @@ fn c3_boundary_agrees_between_verifier_and_twin() {
     // The UCJ starts exactly D_s east of the UIRS; both hover, the UCJ edging closer mid-mission.
     let text = small_scene_text(0.01).replace("start_m = [3.0, 0.0, 50.0]", "start_m = [24.0, 0.0, 50.0]");
     let scene = Scene::from_toml_str(&text, Path::new("boundary.toml")).unwrap();
-    let verifier = covert_twin::plan::verify::TOLERANCE;
+    let verifier = covert_twin::verify::TOLERANCE;
     let mut verdicts = Vec::new();
     for factor in [1.0 - 0.5 * verifier, 1.0 - 2.0 * verifier] {
-        let mut q = plan::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+        let mut q = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
         for (n, s) in q.slots.iter_mut().enumerate() {
             let (r, j) = (scene.uirs.start, scene.ucj.start);
             s.q_r = r.into();
@@ -305,7 +306,7 @@ fn c3_boundary_agrees_between_verifier_and_twin() {
             let dv = [0, 1, 2].map(|c| (q.slots[n + 1].q_j[c] - q.slots[n].q_j[c]) / scene.slot_s);
             q.slots[n].v_j = dv;
         }
-        let c3 = covert_twin::plan::verify::check_slots(&scene, &q.slots).checks.into_iter().find(|c| c.name == "C3 safety distance").unwrap();
+        let c3 = covert_twin::verify::check_slots(&scene, &q.slots).checks.into_iter().find(|c| c.name == "C3 safety distance").unwrap();
         let verified = c3.worst_relative <= verifier;
         let (report, _) = twin::simulate(&scene, &q, Options { trials: Some(20), allow_violations: true, ..Options::default() }).unwrap();
         let flown = !report.summary.violations.iter().any(|v| v.kind == ViolationKind::Separation);

@@ -1,37 +1,17 @@
-//! The planning stage: the paper's BSCA (Algorithm 4) over user scheduling (P1), power (P2),
-//! IRS phases (P3: closed form, or the SDR of Algorithm 1 with `beam = "sdr"`), the UCJ
-//! trajectory (P4) and the UIRS trajectory (P5).
-//!
-//! Each block is one step that proposes a new [`Plan`]; the loop in [`bsca`] owns acceptance
-//! (a block is kept only if the true mAEE does not decrease), the stopping rule and the
-//! history, and reports to [`Observer`]s.
+//! The plan: what the planner produces and the verifier, the twin and the recording read. Plain
+//! data that serialises, with its true figures of merit; nothing here knows how a plan is
+//! optimised ([`crate::planner`] does).
 
-pub mod beam;
-pub mod bilinear;
-pub mod bsca;
-pub mod conic;
-pub mod init;
-pub mod joint;
-pub mod power;
-pub mod sca;
-pub mod schedule;
-pub mod schedule_power;
-#[cfg(feature = "sdr")]
-pub mod sdr;
-pub use crate::settings;
-pub mod starts;
-pub mod trajectory;
-pub mod verify;
+pub mod history;
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::links::SlotGains;
 use crate::scene::{Craft, Scene};
+use crate::settings::{Beam, BlockForm, SchedulePower, SolverSettings};
 
-pub use bsca::{plan, Block, Event, Observer};
-pub use sca::{InnerStep, Outcome, Termination, STEP_TOLERANCE};
-pub use settings::{BlockForm, PowerForm, SchedulePower, SolverSettings};
+pub use history::{BeamSlot, BlockKind, BlockRun, Extraction, InnerStep, Iteration, StartRun, Termination};
 
 /// Which blocks the planner runs (Section V's schemes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -63,28 +43,28 @@ impl Scheme {
     ///
     /// With `schedule_power = "joint"`, Appendix A's block takes the place of scheduling and
     /// power (which always run as a pair).
-    pub fn blocks(self, solver: &SolverSettings, random_schedule: bool) -> Vec<Block> {
+    pub fn blocks(self, solver: &SolverSettings, random_schedule: bool) -> Vec<BlockKind> {
         let base = self.base_blocks(solver.blocks, random_schedule).iter().copied();
-        let mut blocks: Vec<Block> = match solver.schedule_power {
-            settings::SchedulePower::Separate => base.collect(),
-            settings::SchedulePower::Joint => base
-                .filter(|&b| b != Block::Power)
-                .map(|b| if b == Block::Schedule { Block::SchedulePower } else { b })
+        let mut blocks: Vec<BlockKind> = match solver.schedule_power {
+            SchedulePower::Separate => base.collect(),
+            SchedulePower::Joint => base
+                .filter(|&b| b != BlockKind::Power)
+                .map(|b| if b == BlockKind::Schedule { BlockKind::SchedulePower } else { b })
                 .collect(),
         };
-        if solver.beam == settings::Beam::Sdr && matches!(self, Scheme::Jtcd | Scheme::Cd) {
-            blocks.push(Block::Beam);
+        if solver.beam == Beam::Sdr && matches!(self, Scheme::Jtcd | Scheme::Cd) {
+            blocks.push(BlockKind::Beam);
         }
         blocks
     }
 
-    fn base_blocks(self, form: BlockForm, random_schedule: bool) -> &'static [Block] {
+    fn base_blocks(self, form: BlockForm, random_schedule: bool) -> &'static [BlockKind] {
         match (self, form) {
-            (Scheme::Jtcd, BlockForm::Paper) => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
-            (Scheme::Jtcd, BlockForm::Joint) if random_schedule => &[Block::Schedule, Block::Power, Block::Ucj, Block::Uirs],
-            (Scheme::Jtcd, BlockForm::Joint) => &[Block::Ucj, Block::Uirs, Block::Schedule, Block::Power],
-            (Scheme::Cd, _) => &[Block::Schedule, Block::Power],
-            (Scheme::Td, _) => &[Block::Ucj, Block::Uirs],
+            (Scheme::Jtcd, BlockForm::Paper) => &[BlockKind::Schedule, BlockKind::Power, BlockKind::Ucj, BlockKind::Uirs],
+            (Scheme::Jtcd, BlockForm::Joint) if random_schedule => &[BlockKind::Schedule, BlockKind::Power, BlockKind::Ucj, BlockKind::Uirs],
+            (Scheme::Jtcd, BlockForm::Joint) => &[BlockKind::Ucj, BlockKind::Uirs, BlockKind::Schedule, BlockKind::Power],
+            (Scheme::Cd, _) => &[BlockKind::Schedule, BlockKind::Power],
+            (Scheme::Td, _) => &[BlockKind::Ucj, BlockKind::Uirs],
             (Scheme::Iftr, _) => &[],
         }
     }
@@ -166,76 +146,6 @@ pub struct Metrics {
     pub worst_ue: usize,
 }
 
-/// One block's run in an outer iteration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BlockRun {
-    pub block: Block,
-    /// Whether its proposal was kept.
-    pub accepted: bool,
-    pub termination: Termination,
-    pub wall_s: f64,
-    /// clarabel's own solve time, summed over the block's conic programs.
-    pub solver_s: f64,
-    pub conic_solves: usize,
-    pub ipm_iterations: u64,
-    /// Solves that reached only clarabel's reduced accuracy.
-    pub inexact_solves: usize,
-    /// SCA steps taken (kept and rejected); 0 for one-solve blocks.
-    pub sca_steps: usize,
-    /// The true mAEE after the block (the previous one where it was rejected).
-    pub maee: f64,
-    /// The beam block's per-slot gaps and extractions.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub beam: Vec<beam::BeamSlot>,
-}
-
-/// One outer BSCA iteration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Iteration {
-    /// 0 is the initial point.
-    pub iteration: usize,
-    pub maee: f64,
-    pub mact_bps: f64,
-    pub apc_w: f64,
-    pub blocks: Vec<BlockRun>,
-    /// Planned trajectories after this iteration (for the recording's `bsca_iteration`).
-    pub q_r: Vec<[f64; 3]>,
-    pub q_j: Vec<[f64; 3]>,
-}
-
-impl Iteration {
-    pub fn solver_s(&self) -> f64 {
-        self.blocks.iter().map(|b| b.solver_s).sum()
-    }
-    pub fn conic_solves(&self) -> usize {
-        self.blocks.iter().map(|b| b.conic_solves).sum()
-    }
-    pub fn ipm_iterations(&self) -> u64 {
-        self.blocks.iter().map(|b| b.ipm_iterations).sum()
-    }
-    /// SCA steps of one block in this iteration.
-    pub fn sca_steps(&self, block: Block) -> usize {
-        self.blocks.iter().filter(|b| b.block == block).map(|b| b.sca_steps).sum()
-    }
-}
-
-/// One initial point the planner started from, and where it ended.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StartRun {
-    pub index: usize,
-    /// What the start is: `circles`, or a tour of the UEs' best positions.
-    pub label: String,
-    /// mAEE of the initial point and of the start's final plan (None where it failed).
-    pub initial_maee: Option<f64>,
-    pub maee: Option<f64>,
-    pub error: Option<String>,
-    pub outer_iterations: usize,
-    pub wall_s: f64,
-    pub solver_s: f64,
-    pub conic_solves: usize,
-    pub ipm_iterations: u64,
-}
-
 /// An optimised schedule: what the twin flies.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
@@ -310,44 +220,3 @@ impl Metrics {
     }
 }
 
-/// p_a at the covert cap `cap`·p̂_j, less the scene's covert slack.
-pub fn capped_p_a(scene: &Scene, cap: f64, p_j_hat: f64) -> f64 {
-    cap * p_j_hat * (1.0 - scene.solver.covert_slack)
-}
-
-/// The gains a scheduling block judges UE `ue` by in slot `s`: the slot's own phases for
-/// its Bob (those of the beam block, where it ran), the phases aligned to any other UE (as
-/// they will be if it is scheduled).
-pub fn gains_toward(scene: &Scene, s: &Slot, ue: usize) -> SlotGains {
-    if ue == s.ue {
-        SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases)
-    } else {
-        SlotGains::aligned(scene, &s.q_r(), &s.q_j(), ue)
-    }
-}
-
-/// clarabel's limits from the scene's solver settings.
-pub fn limits(scene: &Scene) -> conic::Limits {
-    let s = &scene.solver;
-    conic::Limits { max_iter: s.clarabel_max_iter, tol_feas: s.clarabel_tol_feas, tol_gap: s.clarabel_tol_gap }
-}
-
-/// Why planning failed.
-#[derive(Debug, Clone, thiserror::Error)]
-pub enum PlanError {
-    /// No UE can be served covertly at any power in some slot of the initial point.
-    #[error("covertness cannot be met: {0}")]
-    Infeasible(String),
-    /// A block that could not produce a point; `slot` where one slot is to blame.
-    #[error("{block} block{}: {problem}", slot.map_or(String::new(), |s| format!(", slot {s}")))]
-    Block { block: Block, slot: Option<usize>, problem: String },
-    /// An initial point that breaks a flight constraint (a lap or a tour that cannot be flown).
-    #[error("no initial point: {0}")]
-    Start(String),
-    /// Bob's link is too weak to carry any rate: nothing to optimise.
-    #[error("the link budget leaves nothing to plan: {0}")]
-    LinkBudget(String),
-    /// Every start failed; the first start's reason.
-    #[error("all {count} starts failed; the first: {first}")]
-    AllStarts { count: usize, first: Box<PlanError> },
-}

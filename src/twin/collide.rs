@@ -101,7 +101,7 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
         checks.min_separation_m = checks.min_separation_m.min(separation);
         // The verifier's own pass mark on every limit: a plan at exactly D_s (or the zone's
         // edge, v_max, a_max) passes both or neither.
-        let tol = crate::plan::verify::TOLERANCE;
+        let tol = crate::verify::TOLERANCE;
         if separation < scene.safety_distance_m * (1.0 - tol) {
             v.record(ViolationKind::Separation, "both", k, t, separation, scene.safety_distance_m, false, || format!("UAVs {separation:.3} m apart, closer than D_s"));
         }

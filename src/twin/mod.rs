@@ -180,7 +180,7 @@ pub struct Report {
 
 /// Refuses a plan made for another scene (or of another shape).
 pub fn check_plan_fits(scene: &Scene, plan: &Plan) -> Result<(), TwinError> {
-    crate::plan::verify::fits(scene, plan).map_err(TwinError::Mismatch)
+    crate::verify::fits(scene, plan).map_err(TwinError::Mismatch)
 }
 
 /// Flies and evaluates `plan`. Returns the report and the flight (for the recording).
@@ -194,7 +194,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
     check_plan_fits(scene, plan)?;
     // The twin flies only what the verifier passes, unless told otherwise: its verdicts on
     // an unverified plan would say "covert" about a plan that is not.
-    let plan_violations: Vec<String> = crate::plan::verify::verify(scene, plan)
+    let plan_violations: Vec<String> = crate::verify::verify(scene, plan)
         .failures()
         .map(|c| format!("{}: {:.3e} relative at slot {} ({})", c.name, c.worst_relative, c.slot.map_or("-".into(), |s| s.to_string()), c.meaning))
         .collect();

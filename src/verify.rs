@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::{metrics, Plan, Slot};
+use crate::plan::{metrics, Plan, Slot};
 use crate::links::{taken_leakage, SlotGains, Worst};
 use crate::model::WillieLink;
 use crate::scene::{Scene, Uav};

@@ -11,12 +11,17 @@
 use nalgebra::{Vector2, Vector3};
 use rayon::prelude::*;
 
-use super::conic::{Affine, Program};
-use super::trajectory;
-use super::{beam, init, verify, PlanError, Slot};
+pub mod circles;
+
+use circles::initial_powers;
+use crate::conic::{Affine, Program};
 use crate::links::{self, SlotGains};
+use crate::plan::Slot;
+use crate::planner::blocks::{beam, flight};
+use crate::planner::covert_cap::capped_p_a;
+use crate::planner::error::PlanError;
 use crate::scene::{Craft, Scene};
-use super::init::initial_powers;
+use crate::verify;
 
 /// One initial point, or why it could not be made.
 pub struct Start {
@@ -26,11 +31,11 @@ pub struct Start {
     pub random_schedule: bool,
 }
 
-/// `count` starts: the circles (or the flyable lap or hover of [`init`]), then tours.
+/// `count` starts: the circles (or the flyable lap or hover of [`circles`]), then tours.
 pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanError> {
     link_budget(scene)?;
     let mut out = Vec::with_capacity(count);
-    let first = init::initial_point(scene);
+    let first = circles::initial_point(scene);
     let (label, first) = match first {
         Ok((label, slots)) => (label.to_string(), Ok(slots)),
         Err(e) => ("circles".to_string(), Err(e)),
@@ -82,8 +87,8 @@ fn link_budget(scene: &Scene) -> Result<(), PlanError> {
 
 /// Both UAVs hovering, as the local point of the first tracking program.
 fn hover_slots(scene: &Scene) -> Vec<Slot> {
-    let (q_r, v_r) = init::hover(scene, &scene.uirs);
-    let (q_j, v_j) = init::hover(scene, &scene.ucj);
+    let (q_r, v_r) = circles::hover(scene, &scene.uirs);
+    let (q_j, v_j) = circles::hover(scene, &scene.ucj);
     (0..scene.slots)
         .map(|i| Slot { ue: 0, p_a: 0.0, p_j_hat: 0.0, q_r: q_r[i].into(), v_r: v_r[i].into(), q_j: q_j[i].into(), v_j: v_j[i].into(), irs_phases: Vec::new() })
         .collect()
@@ -307,7 +312,7 @@ impl Tour {
         for s in &mut slots {
             let cap = SlotGains::aligned(scene, &s.q_r(), &s.q_j(), s.ue).covert_cap(scene, s.ue);
             s.p_j_hat = p_j0;
-            s.p_a = p_a0.min(super::capped_p_a(scene, cap, p_j0));
+            s.p_a = p_a0.min(capped_p_a(scene, cap, p_j0));
         }
         beam::align(scene, &mut slots);
         let check = verify::check_slots(scene, &slots);
@@ -323,20 +328,20 @@ impl Tour {
     fn track(&self, scene: &Scene, slots: &[Slot], craft: Craft, with_safety: bool) -> Result<Vec<Slot>, PlanError> {
         let mut prog = Program::new();
         // A trust region as large as the zone leaves the positions free.
-        let flight = trajectory::flight_with(&mut prog, scene, slots, craft, 4.0 * scene.zone_radius_m, with_safety);
+        let flight = flight::flight_with(&mut prog, scene, slots, craft, 4.0 * scene.zone_radius_m, with_safety);
         let mut cost = Affine::constant(0.0);
         for (i, s) in slots.iter().enumerate() {
             let b = s.ue;
             let target = if craft == Craft::Uirs { self.targets[b].q_r } else { self.targets[b].q_j };
             let r = prog.var();
-            prog.soc(r, trajectory::offset_scaled(&flight.q(i), &target));
+            prog.soc(r, flight::offset_scaled(&flight.q(i), &target));
             cost = cost + r + flight.g[i].clone() * self.energy_weight;
         }
         prog.maximize(-cost);
         let sol = prog
-            .solve(&super::limits(scene))
+            .solve(&scene.solver.limits())
             .map_err(|e| PlanError::Start(format!("{}: the {} tracking program failed: {e}", self.name, craft.name())))?;
-        Ok(trajectory::with_trajectory(scene, slots, craft, &flight, &sol))
+        Ok(flight::with_trajectory(scene, slots, craft, &flight, &sol))
     }
 }
 

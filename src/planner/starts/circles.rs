@@ -8,8 +8,12 @@ use rand::seq::IndexedRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{beam, PlanError, Slot};
 use crate::links::SlotGains;
+use crate::plan::Slot;
+use crate::planner::blocks::beam;
+use crate::planner::covert_cap::capped_p_a;
+use crate::planner::error::PlanError;
+use crate::verify;
 use crate::scene::{Scene, Uav};
 
 /// Samples the lap through the UAV's start: N points with q[0] = q[N−1] = start,
@@ -114,7 +118,7 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
             Some(&b) => (b, p_a0),
             None => {
                 let b = (0..k).max_by(|&x, &y| caps[i][x].total_cmp(&caps[i][y])).unwrap_or(0);
-                (b, super::capped_p_a(scene, caps[i][b], p_j0))
+                (b, capped_p_a(scene, caps[i][b], p_j0))
             }
         };
         slots.push(Slot {
@@ -150,7 +154,7 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
                 continue;
             }
             slots[i].ue = b;
-            slots[i].p_a = slots[i].p_a.min(super::capped_p_a(scene, caps[i][b], p_j0));
+            slots[i].p_a = slots[i].p_a.min(capped_p_a(scene, caps[i][b], p_j0));
             need -= 1;
         }
         if need > 0 {
@@ -167,7 +171,7 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
     }
     beam::align(scene, &mut slots);
     // The trajectories themselves must be flyable and safe; say which constraint they break.
-    let check = super::verify::check_slots(scene, &slots);
+    let check = verify::check_slots(scene, &slots);
     if let Some(c) = check.failures().next() {
         return Err(PlanError::Start(format!(
             "the initial trajectories break `{}` (slot {}, {:.3e} relative)",

@@ -17,13 +17,29 @@
 //! ln(1 + B p_a + C p̂) − ln(1 + C p̂) with the second term linearised at p̂^lo (f₂), α binary
 //! so the covertness is linear (E8) and 1/N counted once (E15). It reaches the exact form's
 //! point only slowly, because C·p̂ ≫ 1 makes each linearised step tiny.
-use super::conic::{Affine, Program, Var};
-use super::sca::{self, Failed, Loop};
-use super::{Block, Outcome, PlanError, Slot};
+use super::Block;
+use crate::conic::{Affine, Program, SolveStats, Solution, Var};
+use crate::plan::{slot_power, BlockKind, Slot};
+use crate::planner::covert_cap::capped_p_a;
+use crate::planner::error::PlanError;
+use crate::planner::sca::{self, Failed, Loop, Outcome};
 use crate::links::SlotGains;
 use crate::scene::Scene;
 
-pub use super::settings::PowerForm;
+pub use crate::settings::PowerForm;
+
+/// The power block.
+pub struct Power;
+
+impl Block for Power {
+    fn kind(&self) -> BlockKind {
+        BlockKind::Power
+    }
+
+    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        optimise(scene, slots)
+    }
+}
 
 /// SCA steps of the paper's form, at most (it stops at `paper_power_tolerance`).
 pub const PAPER_FORM_MAX_STEPS: usize = 300;
@@ -56,7 +72,7 @@ fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
         let signal_gain = gains.cascaded[s.ue] * gains.array[s.ue];
         let jam_gain = gains.jam[s.ue];
         if !(cap > 0.0) || !(signal_gain > 0.0) || !(jam_gain > 0.0) {
-            return Err(PlanError::Block { block: Block::Power, slot: Some(i), problem: format!("degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})") });
+            return Err(PlanError::Block { block: BlockKind::Power, slot: Some(i), problem: format!("degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})") });
         }
         // With no Willie (cap = ∞) only p_a's own limit binds.
         let cap = cap.min(1e12);
@@ -67,7 +83,7 @@ fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
             jam_gain,
             x_max,
             x_ref: x_mean.min(x_max),
-            a: scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (super::slot_power(scene, s) / 100.0) / n as f64,
+            a: scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n as f64,
         });
     }
     Ok(coefs)
@@ -75,7 +91,7 @@ fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
 
 /// Maximises min_k of the per-UE sums (ties broken toward their mean, so that slots of UEs
 /// that do not bind still get sensible power) and solves.
-fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<Affine>) -> Result<super::conic::Solution, Failed> {
+fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<Affine>) -> Result<Solution, Failed> {
     let t = prog.var();
     let served: Vec<usize> = (0..scene.ues.len()).filter(|&b| slots.iter().any(|s| s.ue == b)).collect();
     let mut objective = Affine::from(t);
@@ -84,7 +100,7 @@ fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<A
         objective = objective + per_ue[b].clone() * (1e-3 / served.len() as f64);
     }
     prog.maximize(objective);
-    prog.solve(&super::limits(scene)).map_err(|e| Failed::solve(Block::Power, e))
+    prog.solve(&scene.solver.limits()).map_err(|e| Failed::solve(BlockKind::Power, e))
 }
 
 /// Proposes new (p_a, p̂_j) for every slot with schedule, positions and phases fixed.
@@ -133,7 +149,7 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
         .zip(&x_vars)
         .map(|(c, &x)| {
             let p_j = (sol.get(x) * c.x_ref).clamp(0.0, c.x_max);
-            (super::capped_p_a(scene, c.cap, p_j), p_j)
+            (capped_p_a(scene, c.cap, p_j), p_j)
         })
         .collect();
     let mut outcome = Outcome::default();
@@ -153,7 +169,7 @@ fn paper(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
 }
 
 /// One step of (P2.2) at the local point `current`.
-fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, super::conic::SolveStats), Failed> {
+fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let noise = scene.radio.noise_w;
     let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);
@@ -185,7 +201,7 @@ fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Sl
         .zip(&vars)
         .map(|(c, &(pa, pj))| {
             let p_j = (sol.get(pj) * c.x_ref).clamp(0.0, scene.power.p_j_max_w);
-            let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(super::capped_p_a(scene, c.cap, p_j));
+            let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(capped_p_a(scene, c.cap, p_j));
             (p_a, p_j)
         })
         .collect();

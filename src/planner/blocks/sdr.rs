@@ -31,10 +31,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use super::beam::{BeamSlot, Extraction};
-use super::conic::{Affine, Program, Var};
-use super::sca::Outcome;
-use super::{Block, PlanError, Slot};
+use super::{beam, power, Block};
+use crate::conic::{Affine, Program, Solution, SolveStats, Var};
+use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
+use crate::planner::error::PlanError;
+use crate::planner::penalty::{self, Flow, Penalty};
+use crate::planner::sca::Outcome;
 use crate::links::SlotGains;
 use crate::scene::Scene;
 use crate::settings::Covertness;
@@ -169,7 +171,7 @@ impl HermitianVar {
         prog.psd(2 * l, entry);
     }
 
-    fn value(&self, x: &super::conic::Solution) -> DMatrix<Complex<f64>> {
+    fn value(&self, x: &Solution) -> DMatrix<Complex<f64>> {
         DMatrix::from_fn(self.l, self.l, |i, j| Complex::new(x.eval(&self.re(i, j)), x.eval(&self.im(i, j))))
     }
 }
@@ -250,7 +252,7 @@ impl SlotObjective {
 
     /// The relaxation, with the rank penalty μ·ψ, ψ ≥ tr W̃ − v_topᴴ W̃ v_top, where a top
     /// eigenvector is given.
-    fn solve(&self, scene: &Scene, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, super::conic::SolveStats), String> {
+    fn solve(&self, scene: &Scene, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
         let l = self.bob.len();
         let mut prog = Program::new();
         let w = HermitianVar::new(&mut prog, l);
@@ -285,7 +287,7 @@ impl SlotObjective {
             objective = objective - Affine::from(psi) * mu;
         }
         prog.maximize(objective);
-        let sol = prog.solve(&super::limits(scene)).map_err(|e| e.to_string())?;
+        let sol = prog.solve(&scene.solver.limits()).map_err(|e| e.to_string())?;
         let mut wv = w.value(&sol);
         let t_value = sol.eval(&t);
         if t_value > 0.0 {
@@ -317,10 +319,14 @@ pub fn slot(scene: &Scene, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<
     outcome.count(&stats);
     let sdr_bob_gain = trace_gain(&problem.bob, &w);
     let sdr_objective = problem.relaxed(&w);
-    let mut mu = settings.beam_penalty_start;
     let mut steps = 0;
     let mut gap = rank_one_gap(&w);
-    while gap > settings.beam_rank_tolerance && steps < settings.beam_max_steps {
+    let penalty = Penalty::from_start(settings.beam_penalty_start, settings.beam_penalty_growth, settings.beam_penalty_max);
+    // How the steps ended shows in the report's gap and step count.
+    let _ = penalty::run(penalty, settings.beam_max_steps, |_, mu| {
+        if gap <= settings.beam_rank_tolerance {
+            return Ok::<_, std::convert::Infallible>(Flow::Stop(Termination::Converged));
+        }
         let (_, vectors) = eigen(&w);
         let top = vectors.column(vectors.ncols() - 1).into_owned();
         match problem.solve(scene, Some((mu, &top))) {
@@ -329,12 +335,12 @@ pub fn slot(scene: &Scene, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<
                 w = next;
             }
             // A penalised step that fails ends the steps at the last solution.
-            Err(_) => break,
+            Err(_) => return Ok(Flow::Stop(Termination::SolverFailure)),
         }
         steps += 1;
         gap = rank_one_gap(&w);
-        mu = (mu * settings.beam_penalty_growth).min(settings.beam_penalty_max);
-    }
+        Ok(Flow::Relaxed)
+    });
     let aligned_objective = problem.value(&aligned).unwrap_or(0.0);
     let (values, vectors) = eigen(&w);
     let top = vectors.column(vectors.ncols() - 1);
@@ -382,6 +388,19 @@ fn trace_gain(c: &[Complex<f64>], w: &DMatrix<Complex<f64>>) -> f64 {
     (cv.transpose() * w * cv.map(|z| z.conj()))[(0, 0)].re
 }
 
+/// The beam block: Algorithm 1 for every slot, then the powers for the new phases.
+pub struct Beam;
+
+impl Block for Beam {
+    fn kind(&self) -> BlockKind {
+        BlockKind::Beam
+    }
+
+    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        optimise(scene, slots)
+    }
+}
+
 /// The beam block: every slot's phases by Algorithm 1 (slots in parallel), then the powers
 /// re-optimised for them (P2), so that a lower leakage shows as a higher covert cap.
 pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
@@ -396,7 +415,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
             .map(|n| BeamSlot { slot: n, gap: Some(0.0), steps: 0, extraction: Extraction::Aligned, bob_gain: l2, sdr_bob_gain: Some(l2), sdr_objective: Some(l2), objective: l2, aligned_objective: l2 })
             .collect();
         let mut out = slots.to_vec();
-        super::beam::align(scene, &mut out);
+        beam::align(scene, &mut out);
         return Ok((out, outcome));
     }
     let results: Vec<Result<(Vec<f64>, BeamSlot, Outcome), PlanError>> = slots
@@ -405,7 +424,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         .with_max_len(1)
         .map(|(n, s)| {
             let mut outcome = Outcome::default();
-            let (phases, report) = slot(scene, n, s, &mut outcome).map_err(|problem| PlanError::Block { block: Block::Beam, slot: Some(n), problem })?;
+            let (phases, report) = slot(scene, n, s, &mut outcome).map_err(|problem| PlanError::Block { block: BlockKind::Beam, slot: Some(n), problem })?;
             Ok((phases, report, outcome))
         })
         .collect();
@@ -418,7 +437,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         outcome.absorb(&o);
         reports.push(report);
     }
-    let (out, power) = super::power::optimise(scene, &out)?;
+    let (out, power) = power::optimise(scene, &out)?;
     outcome.absorb(&power);
     outcome.beam = reports;
     Ok((out, outcome))

@@ -10,53 +10,14 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
-use super::sca::{self, Outcome};
-use super::{metrics, power, schedule, schedule_power, starts, trajectory, BlockForm, BlockRun, Iteration, Metrics, Plan, PlanError, Scheme, Slot, StartRun};
-use crate::scene::{Craft, Scene};
-
-/// A block of variables (Section III's sub-problems).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Block {
-    Schedule,
-    Power,
-    Ucj,
-    Uirs,
-    /// Scheduling and power together, Appendix A's (P̃3.1) (`schedule_power = "joint"`).
-    #[serde(rename = "schedule_power")]
-    SchedulePower,
-    /// The IRS phases by Algorithm 1 (`beam = "sdr"`), then the powers for them.
-    Beam,
-}
-
-impl std::fmt::Display for Block {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Block::Schedule => "scheduling (P1)",
-            Block::Power => "power (P2)",
-            Block::Ucj => "UCJ trajectory (P4)",
-            Block::Uirs => "UIRS trajectory (P5)",
-            Block::SchedulePower => "scheduling and power (P̃3.1, Appendix A)",
-            Block::Beam => "IRS beamforming (P3, SDR)",
-        })
-    }
-}
-
-impl Block {
-    /// The block's proposal from `slots`: its sub-problem solved with the other blocks fixed.
-    pub fn propose(self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
-        match self {
-            Block::Schedule => schedule::optimise(scene, slots),
-            Block::Power => power::optimise(scene, slots),
-            Block::SchedulePower => schedule_power::optimise(scene, slots),
-            Block::Ucj => trajectory::optimise(scene, slots, Craft::Ucj),
-            Block::Uirs => trajectory::optimise(scene, slots, Craft::Uirs),
-            Block::Beam => super::beam::optimise(scene, slots),
-        }
-    }
-}
+use super::blocks;
+use super::error::PlanError;
+use super::sca;
+use super::starts;
+use crate::plan::{metrics, BlockRun, Iteration, Metrics, Plan, Scheme, Slot, StartRun};
+use crate::scene::Scene;
+use crate::settings::BlockForm;
 
 /// What the loop reports; `start` is the index of the initial point.
 #[derive(Debug, Clone)]
@@ -179,12 +140,12 @@ pub fn run_from(
 ) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
     let mut current = metrics(scene, &slots);
     let mut history = vec![iteration_record(0, &current, Vec::new(), &slots)];
-    let blocks = scheme.blocks(&scene.solver, random_schedule);
+    let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(&scene.solver, random_schedule).into_iter().map(blocks::of_kind).collect();
     let iterations = if blocks.is_empty() { 0 } else { scene.solver.max_outer_iterations };
     for it in 1..=iterations {
         let before = current.maee;
         let mut runs = Vec::with_capacity(blocks.len());
-        for &block in &blocks {
+        for block in &blocks {
             let t0 = Instant::now();
             let (proposal, outcome) = block.propose(scene, &slots)?;
             let kept = sca::accept(scene, current.maee, &proposal);
@@ -193,7 +154,7 @@ pub fn run_from(
                 current = m;
             }
             let run = BlockRun {
-                block,
+                block: block.kind(),
                 accepted: kept.is_some(),
                 termination: outcome.termination,
                 wall_s: t0.elapsed().as_secs_f64(),

@@ -6,9 +6,27 @@
 //! are fixed at 0, so every relaxed point, and the binary end, satisfies (P1_cond1).
 //! μ grows each step until the relaxed α is binary; the result is rounded per slot.
 
-use super::conic::{Affine, Program, Var};
-use super::{beam, slot_power, Block, Outcome, PlanError, Slot, Termination};
+use super::{beam, Block};
+use crate::conic::{Affine, Program, Var};
+use crate::plan::{slot_power, BlockKind, Slot, Termination};
+use crate::planner::covert_cap::gains_toward;
+use crate::planner::error::PlanError;
+use crate::planner::penalty::{self, Flow, Penalty};
+use crate::planner::sca::Outcome;
 use crate::scene::Scene;
+
+/// The scheduling block.
+pub struct Schedule;
+
+impl Block for Schedule {
+    fn kind(&self) -> BlockKind {
+        BlockKind::Schedule
+    }
+
+    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        optimise(scene, slots)
+    }
+}
 
 /// Proposes a new schedule with powers and trajectories fixed; phases follow the new Bob.
 pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
@@ -22,7 +40,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         let p = slot_power(scene, s);
         let row: Vec<Option<f64>> = (0..k)
             .map(|b| {
-                let g = super::gains_toward(scene, s, b);
+                let g = gains_toward(scene, s, b);
                 let covert = s.p_a <= g.covert_cap(scene, b) * s.p_j_hat;
                 covert.then(|| g.bob(scene, b, s.p_a, s.p_j_hat).rate_lower_bound(bandwidth) / p)
             })
@@ -39,9 +57,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
     let mut alpha: Vec<Vec<f64>> = slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
     let mut outcome = Outcome::default();
     let settings = &scene.solver;
-    outcome.termination = Termination::IterationCap;
-    let mut mu = 0.0;
-    for step in 0..=settings.max_penalty_steps {
+    outcome.termination = penalty::run(Penalty::from_zero(settings.penalty_start, settings.penalty_growth), settings.max_penalty_steps + 1, |step, mu| {
         let mut prog = Program::new();
         let psi = prog.var();
         let eta = prog.var();
@@ -67,7 +83,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
                 }
             }
             if vrow.iter().all(Option::is_none) {
-                return Err(PlanError::Block { block: Block::Schedule, slot: Some(i), problem: "no UE is covert at this slot's powers".into() });
+                return Err(PlanError::Block { block: BlockKind::Schedule, slot: Some(i), problem: "no UE is covert at this slot's powers".into() });
             }
             prog.eq(one);
             vars.push(vrow);
@@ -78,7 +94,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         prog.le(penalty, eta);
         prog.nonneg(eta.into());
         prog.maximize(psi - eta * mu);
-        let sol = prog.solve(&super::limits(scene)).map_err(|e| PlanError::Block { block: Block::Schedule, slot: None, problem: e.to_string() })?;
+        let sol = prog.solve(&scene.solver.limits()).map_err(|e| PlanError::Block { block: BlockKind::Schedule, slot: None, problem: e.to_string() })?;
         outcome.count(&sol.stats());
         let mut fractional = 0.0;
         for (i, vrow) in vars.iter().enumerate() {
@@ -88,12 +104,8 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
                 fractional += x - x * x;
             }
         }
-        if fractional < settings.binary_tolerance && step > 0 {
-            outcome.termination = Termination::Converged;
-            break;
-        }
-        mu = if mu == 0.0 { settings.penalty_start } else { mu * settings.penalty_growth };
-    }
+        Ok(if fractional < settings.binary_tolerance && step > 0 { Flow::Stop(Termination::Converged) } else { Flow::Relaxed })
+    })?;
 
     let mut out = slots.to_vec();
     for (i, s) in out.iter_mut().enumerate() {

@@ -8,7 +8,7 @@
 //! both equal to xy, with xy's gradient, at the local point. Their gaps are
 //! xy − f_lb = ¼(Δx + Δy)² and f_ub − xy = ¼(Δx − Δy)², Δ the step from the local point.
 
-use super::conic::{Affine, Program};
+use crate::conic::{Affine, Program};
 
 /// f_lb(x, y; x⁰, y⁰).
 pub fn lower(x: f64, y: f64, x0: f64, y0: f64) -> f64 {

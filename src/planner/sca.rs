@@ -6,11 +6,11 @@
 //! step at the local point, the acceptance rule, a trust region that grows on a kept step and
 //! shrinks on a rejected one, and a recorded reason for stopping.
 
-use serde::{Deserialize, Serialize};
-
-use super::conic::{ConicError, SolveStats};
-use super::{metrics, verify, Block, Metrics, PlanError, Slot};
+use super::error::PlanError;
+use crate::conic::{ConicError, SolveStats};
+use crate::plan::{metrics, BeamSlot, BlockKind, InnerStep, Metrics, Slot, Termination};
 use crate::scene::Scene;
+use crate::verify;
 
 /// A step that could not propose a point, and what its failed solve cost.
 #[derive(Debug, Clone)]
@@ -21,7 +21,7 @@ pub struct Failed {
 
 impl Failed {
     /// A failed conic solve of `block`.
-    pub fn solve(block: Block, e: ConicError) -> Failed {
+    pub fn solve(block: BlockKind, e: ConicError) -> Failed {
         Failed { stats: e.stats(), error: PlanError::Block { block, slot: None, problem: e.to_string() } }
     }
 }
@@ -36,24 +36,6 @@ impl std::fmt::Display for Failed {
 /// pass mark is 10⁻⁶, so kept plans pass it with room).
 pub const STEP_TOLERANCE: f64 = 1e-7;
 
-/// Why a block stopped (as argmin's `TerminationReason`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Termination {
-    /// The relative gain of a kept step fell to the block's tolerance (or a one-solve block
-    /// solved).
-    Converged,
-    /// The step cap was reached.
-    IterationCap,
-    /// Rejected steps shrank the trust region below its floor.
-    TrustCollapsed,
-    /// A step without a trust region was rejected: nothing smaller to try.
-    NoProgress,
-    /// The conic solver failed on a step (counted as a rejection where a trust region can
-    /// shrink).
-    SolverFailure,
-}
-
 /// What a block's solves cost and how it ended, for the history.
 #[derive(Debug, Clone)]
 pub struct Outcome {
@@ -67,7 +49,7 @@ pub struct Outcome {
     pub steps: Vec<InnerStep>,
     pub termination: Termination,
     /// The beam block's per-slot report (empty for the other blocks).
-    pub beam: Vec<super::beam::BeamSlot>,
+    pub beam: Vec<BeamSlot>,
 }
 
 impl Default for Outcome {
@@ -93,16 +75,6 @@ impl Outcome {
         self.ipm_iterations += stats.iterations as u64;
         self.inexact += stats.almost as usize;
     }
-}
-
-/// One SCA step of an iterative block.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct InnerStep {
-    /// Trust region of the step, m (0 for a block without one).
-    pub trust_m: f64,
-    /// The true mAEE after the step, if it was kept.
-    pub maee: Option<f64>,
-    pub accepted: bool,
 }
 
 /// The acceptance rule: the true metrics of `proposal` if every constraint holds to

@@ -26,10 +26,11 @@
 
 use nalgebra::Vector3;
 
-use super::conic::{Affine, Program, SolveStats, Var};
-use super::trajectory::{self, Flight, LENGTH_M};
-use super::sca::Failed;
-use super::{power, Slot};
+use super::flight::{self, Flight, LENGTH_M};
+use super::power;
+use crate::conic::{Affine, Program, SolveStats, Var};
+use crate::plan::{BlockKind, Slot};
+use crate::planner::sca::Failed;
 use crate::links::SlotGains;
 use crate::scene::{Craft, Scene};
 
@@ -114,13 +115,13 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q
     let (q_a, q_k) = (scene.ap, scene.ues[s.ue]);
     let x = prog.var();
     let y = prog.var();
-    prog.soc(x, trajectory::offset_scaled(q, &q_a));
-    prog.soc(y, trajectory::offset_scaled(q, &q_k));
+    prog.soc(x, flight::offset_scaled(q, &q_a));
+    prog.soc(y, flight::offset_scaled(q, &q_k));
     let ln_signal = Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
-    let (u, ln_u) = trajectory::lower_distance(prog, q, q_lo, &q_a);
+    let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a);
     let tighten = (1.0 - scene.solver.covert_slack).ln();
     for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
-        let (z, ln_z) = trajectory::lower_distance(prog, q, q_lo, &scene.ues[m]);
+        let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m]);
         let c = (scene.epsilon * gains.jam[m] / (gains.leakage(scene, m) * c_r)).ln() + tighten;
         // φ(u) + φ(z) with u, z in 100 m: ρ(ln u + ln z + 2 ln 100) + 100κ(u + z).
         let phis = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * phi.rho + (u + z) * (phi.kappa * LENGTH_M);
@@ -134,13 +135,13 @@ fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q:
     let phi = PathExponent::of(scene);
     let c_j = scene.radio.propagation.direct_constant();
     let q_k = scene.ues[s.ue];
-    let (u, ln_u) = trajectory::lower_distance(prog, q, q_lo, &q_k);
+    let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);
     let tighten = (1.0 - scene.solver.covert_slack).ln();
     for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
         let q_m = scene.ues[m];
         let d = prog.var();
-        prog.soc(d, trajectory::offset_scaled(q, &q_m));
+        prog.soc(d, flight::offset_scaled(q, &q_m));
         let c = (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.cascaded[m])).ln() + tighten;
         prog.le(a_minus_b.clone(), Affine::constant(c) - phi.tangent((q_lo - q_m).norm(), d));
     }
@@ -151,7 +152,7 @@ fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q:
 /// slots (trajectory, powers, phases), unchecked.
 pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let mut prog = Program::new();
-    let flight: Flight = trajectory::flight(&mut prog, scene, slots, craft, trust_m);
+    let flight: Flight = flight::flight(&mut prog, scene, slots, craft, trust_m);
     let trust_log = scene.solver.trust_log_power * trust_m / scene.solver.trust_initial_m;
     let powers = log_powers(&mut prog, scene, slots, trust_log);
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
@@ -179,11 +180,11 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
         let f_lb = (Affine::from(big_s) - s0) * (nats_to_mbps * sigmoid(s0)) + f_lo;
         rate.push((f_lb, f_lo));
     }
-    trajectory::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
+    flight::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
     let sol = prog
-        .solve(&super::limits(scene))
-        .map_err(|e| Failed::solve(trajectory::block(craft), e))?;
-    let moved = trajectory::with_trajectory(scene, slots, craft, &flight, &sol);
+        .solve(&scene.solver.limits())
+        .map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
+    let moved = flight::with_trajectory(scene, slots, craft, &flight, &sol);
     let p: Vec<(f64, f64)> = (0..slots.len())
         .map(|i| {
             let pa = sol.get(powers.a[i]).min(scene.power.p_a_max_w.ln()).exp();
@@ -192,6 +193,6 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
         })
         .collect();
     let mut out = power::with_powers(scene, &moved, &p);
-    trajectory::clip_to_covert_cap(scene, &mut out);
+    flight::clip_to_covert_cap(scene, &mut out);
     Ok((out, sol.stats()))
 }

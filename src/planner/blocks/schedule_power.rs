@@ -24,11 +24,28 @@
 //! schedule is binary, each step's rounded point is a candidate under the planner's one
 //! acceptance rule, and the best one is the block's proposal.
 
-use super::conic::{Affine, Program, Var};
-use super::sca::{self, InnerStep, Outcome, Termination};
-use super::{beam, bilinear, slot_power, Block, PlanError, Slot};
+use super::{beam, bilinear, Block};
+use crate::conic::{Affine, Program, Var};
 use crate::links::SlotGains;
+use crate::plan::{metrics, slot_power, BlockKind, InnerStep, Slot, Termination};
+use crate::planner::covert_cap::{capped_p_a, gains_toward};
+use crate::planner::error::PlanError;
+use crate::planner::penalty::{self, Flow, Penalty};
+use crate::planner::sca::{self, Outcome};
 use crate::scene::Scene;
+
+/// Appendix A's block: scheduling and power in one program.
+pub struct SchedulePower;
+
+impl Block for SchedulePower {
+    fn kind(&self) -> BlockKind {
+        BlockKind::SchedulePower
+    }
+
+    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        optimise(scene, slots)
+    }
+}
 
 /// One (UE, slot) pair's constants: SINR = B p_a / (C p̂_j + 1), covertness term
 /// s = 1 − D p_a/p̂_j.
@@ -83,13 +100,13 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
     for (i, s) in slots.iter().enumerate() {
         let row: Vec<Pair> = (0..k)
             .map(|b| {
-                let g = super::gains_toward(scene, s, b);
+                let g = gains_toward(scene, s, b);
                 let cap = g.covert_cap(scene, b);
                 Pair { b: g.cascaded[b] * g.array[b] / noise, c: g.jam[b] / (2.0 * noise), d: scene.epsilon / cap }
             })
             .collect();
         if row.iter().any(|q| !(q.b > 0.0 && q.c > 0.0 && q.d >= 0.0 && q.d.is_finite())) {
-            return Err(PlanError::Block { block: Block::SchedulePower, slot: Some(i), problem: "degenerate gains toward some UE".into() });
+            return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: Some(i), problem: "degenerate gains toward some UE".into() });
         }
         pairs.push(row);
     }
@@ -111,20 +128,19 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
     };
 
     let settings = &scene.solver;
-    let mut outcome = Outcome { termination: Termination::IterationCap, ..Outcome::default() };
+    let mut outcome = Outcome::default();
     let mut best: Option<(Vec<Slot>, f64)> = None;
-    let baseline = super::metrics(scene, slots).maee;
-    let mut mu = 0.0;
+    let baseline = metrics(scene, slots).maee;
     let mut last_psi: Option<f64> = None;
-    for step in 0..settings.schedule_power_max_steps {
+    let penalty = Penalty::from_zero(settings.penalty_start, settings.penalty_growth);
+    outcome.termination = penalty::run(penalty, settings.schedule_power_max_steps, |step, mu| {
         let (prog, vars) = step_program(scene, &pairs, &a, scale, &local, mu, floor);
-        let sol = match prog.solve(&super::limits(scene)) {
+        let sol = match prog.solve(&scene.solver.limits()) {
             Ok(sol) => sol,
-            Err(e) if step == 0 => return Err(PlanError::Block { block: Block::SchedulePower, slot: None, problem: e.to_string() }),
+            Err(e) if step == 0 => return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.to_string() }),
             Err(e) => {
                 outcome.count(&e.stats());
-                outcome.termination = Termination::SolverFailure;
-                break;
+                return Ok(Flow::Stop(Termination::SolverFailure));
             }
         };
         outcome.count(&sol.stats());
@@ -143,16 +159,15 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
                 best = Some((candidate, m.maee));
             }
         }
-        if binary {
-            if last_psi.is_some_and(|p| sca::relative_gain(p, psi) < settings.schedule_power_tolerance) {
-                outcome.termination = Termination::Converged;
-                break;
-            }
-            last_psi = Some(psi);
-        } else {
-            mu = if mu == 0.0 { settings.penalty_start } else { mu * settings.penalty_growth };
+        if !binary {
+            return Ok(Flow::Relaxed);
         }
-    }
+        if last_psi.is_some_and(|p| sca::relative_gain(p, psi) < settings.schedule_power_tolerance) {
+            return Ok(Flow::Stop(Termination::Converged));
+        }
+        last_psi = Some(psi);
+        Ok(Flow::Binary)
+    })?;
     Ok((best.map_or_else(|| slots.to_vec(), |b| b.0), outcome))
 }
 
@@ -252,7 +267,7 @@ fn rounded(scene: &Scene, slots: &[Slot], local: &Local) -> Vec<Slot> {
         }
         let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(scene, ue);
         let p_j = local.p_j[i];
-        powers.push((local.p_a[i].min(super::capped_p_a(scene, cap, p_j)), p_j));
+        powers.push((local.p_a[i].min(capped_p_a(scene, cap, p_j)), p_j));
     }
     super::power::with_powers(scene, &out, &powers)
 }

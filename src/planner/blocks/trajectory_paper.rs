@@ -1,0 +1,135 @@
+//! Sub-problems IV and V in the paper's form: the UCJ's and the UIRS's trajectory with the
+//! powers held fixed, (P4.2) for Algorithm 2 and (P5.2) for Algorithm 3, on the shared
+//! [flight constraints](super::flight). They differ in how Bob's rate and the Willies'
+//! covertness depend on the moving UAV:
+//! - UCJ: w ≥ d^-ρ e^{-κd} with d ≤ ‖q_j − q_k‖ linearised (p41_cond1, p41_cst2_cvx); the rate is
+//!   convex in w, so its tangent is a global lower bound; covertness ζ* ≥ 1 − ε is exactly a
+//!   ball around each Willie (g_jm decreases with distance), a second-order cone.
+//! - UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ(x, y); covertness needs
+//!   lower bounds u ≤ ‖q_r − q_a‖, z_m ≤ ‖q_r − q_m‖ (E5), first-order at the local point.
+//!
+//! Every approximation is restrictive, so a solved step is feasible for the original
+//! constraints; the step is still checked with the true formulas by the SCA loop.
+
+use nalgebra::Vector3;
+
+use super::flight::{clip_to_covert_cap, distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M};
+use crate::conic::{Affine, Program, SolveStats};
+use crate::links::SlotGains;
+use crate::plan::{BlockKind, Slot};
+use crate::planner::sca::Failed;
+use crate::scene::{Craft, Scene};
+
+/// One step of the paper's (P4.2)/(P5.2) at the local point, powers fixed.
+pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
+    let mut prog = Program::new();
+    let flight = flight(&mut prog, scene, slots, craft, trust_m);
+    let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
+    let n = slots.len();
+    let mut rate = Vec::with_capacity(n);
+    for (i, s) in slots.iter().enumerate() {
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), interior: i > 0 && i < n - 1, nats_to_mbps };
+        rate.push(match craft {
+            Craft::Ucj => ucj_link(scene, &mut prog, &at),
+            Craft::Uirs => uirs_link(scene, &mut prog, &at),
+        });
+    }
+    max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
+    let sol = prog.solve(&&scene.solver.limits()).map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
+    let mut out = with_trajectory(scene, slots, craft, &flight, &sol);
+    clip_to_covert_cap(scene, &mut out);
+    Ok((out, sol.stats()))
+}
+
+/// One slot as the link models see it: the slot's data, the moving UAV's local point and its
+/// position as affine expressions of the program's variables.
+struct SlotPoint<'a> {
+    slot: &'a Slot,
+    gains: &'a SlotGains,
+    q_lo: Vector3<f64>,
+    q: [Affine; 3],
+    /// Slots 1 and N are pinned: their covertness is a constant and stays out.
+    interior: bool,
+    nats_to_mbps: f64,
+}
+
+/// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
+/// inside the ball where its jamming keeps ζ* ≥ 1 − ε. Returns (f_lb, f at the local point).
+fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
+    let SlotPoint { slot: s, gains, q_lo, q, interior, nats_to_mbps } = at;
+    let (q_lo, interior, nats_to_mbps) = (*q_lo, *interior, *nats_to_mbps);
+    let prop = &scene.radio.propagation;
+    let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
+    let c_j = prop.direct_constant();
+    let noise = scene.radio.noise_w;
+    let q_k = scene.ues[s.ue];
+    let d_lo = (q_lo - q_k).norm();
+    let w_lo = d_lo.powf(-rho) * (-kappa * d_lo).exp();
+    // R(w) = A ln(1 + B/(Cw + 1)), convex decreasing in w.
+    let a = nats_to_mbps;
+    let b = s.p_a * gains.cascaded[s.ue] * gains.array[s.ue] / noise;
+    let c = s.p_j_hat * c_j / (2.0 * noise);
+    let r_lo = a * (b / (c * w_lo + 1.0)).ln_1p();
+    let slope = -a * b * c / ((c * w_lo + 1.0) * (c * w_lo + 1.0 + b));
+    let omega = prog.var(); // w / w_lo
+    let ln_omega = prog.var();
+    prog.log_le(ln_omega, omega);
+    // (p41_cst2_cvx), first order at the local point (E14).
+    let (dist, ln_dist) = lower_distance(prog, q, &q_lo, &q_k);
+    // (p41_cond1): ln w + ρ ln d + κ d ≥ 0.
+    prog.nonneg(ln_omega + w_lo.ln() + (ln_dist + LENGTH_M.ln()) * rho + Affine::from(dist) * (kappa * LENGTH_M));
+    let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
+
+    if interior {
+        for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
+            // (p4_cond2): g_jm ≥ τ = p_a A_m |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ),
+            // A_m = L² (C7~) or the exact leakage held at the local point.
+            let tau = s.p_a * gains.leakage(scene, m) * gains.cascaded[m] / (scene.epsilon * s.p_j_hat);
+            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - scene.solver.linear_margin);
+            prog.soc(d_max / LENGTH_M, offset_scaled(&q, &scene.ues[m]));
+        }
+    }
+    (f_lb, r_lo)
+}
+
+/// UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ; each Willie's
+/// covertness through lower bounds of the two distances (E5).
+fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
+    let SlotPoint { slot: s, gains, q_lo, q, interior, nats_to_mbps } = at;
+    let (q_lo, interior, nats_to_mbps) = (*q_lo, *interior, *nats_to_mbps);
+    let prop = &scene.radio.propagation;
+    let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
+    let c_r = prop.cascaded_constant();
+    let l2 = scene.irs.max_array_gain();
+    let q_a = scene.ap;
+    let q_k = scene.ues[s.ue];
+    let (x_lo, y_lo) = ((q_lo - q_a).norm(), (q_lo - q_k).norm());
+    // Υ(x, y) = ln(1 + a e^{-κ(x+y)} / (xy)^ρ), a = p_a L² c_r / (p̂ g_jk/2 + σ²).
+    let a = s.p_a * l2 * c_r / (0.5 * s.p_j_hat * gains.jam[s.ue] + scene.radio.noise_w);
+    let big_g = a * (-kappa * (x_lo + y_lo)).exp() / (x_lo * y_lo).powf(rho);
+    let ups_lo = big_g.ln_1p();
+    let dx = -big_g * (kappa + rho / x_lo) / (1.0 + big_g);
+    let dy = -big_g * (kappa + rho / y_lo) / (1.0 + big_g);
+    let x = prog.var();
+    let y = prog.var();
+    // (P51_cond4), (P51_cond5): x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ (in 100 m).
+    prog.soc(x, offset_scaled(&q, &q_a));
+    prog.soc(y, offset_scaled(&q, &q_k));
+    // Lemma 3: Υ ≥ Υ(lo) + ∂xΥ (x − x_lo) + ∂yΥ (y − y_lo).
+    let f_lb = ((Affine::from(x) * LENGTH_M - x_lo) * dx + (Affine::from(y) * LENGTH_M - y_lo) * dy + ups_lo) * nats_to_mbps;
+
+    if interior {
+        // u ≤ ‖q_r − q_a‖ and z_m ≤ ‖q_r − q_m‖, first order (E5).
+        let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a);
+        for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
+            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m]);
+            // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)).
+            let rhs = (s.p_a * gains.leakage(scene, m) * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + scene.solver.linear_margin;
+            let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
+            prog.le(rhs, lhs);
+        }
+    }
+    (f_lb, ups_lo * nats_to_mbps)
+}
+
