@@ -11,7 +11,7 @@ use covert_twin::Scene;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let scene = Scene::load(&PathBuf::from(args.next().ok_or("usage: flight_csv SCENE PLAN")?))?;
-    let plan: Plan = serde_json::from_str(&std::fs::read_to_string(args.next().ok_or("usage: flight_csv SCENE PLAN")?)?)?;
+    let plan = Plan::from_json(&std::fs::read_to_string(args.next().ok_or("usage: flight_csv SCENE PLAN")?)?)?;
     covert_twin::twin::check_plan_fits(&scene, &plan)?;
     let (f, _) = flight::fly(&scene, &plan);
     println!("t_s,uav,x,y,z,vx,vy,vz,speed,accel,accel_cmd,tracking_error_m,power_w");

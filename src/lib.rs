@@ -9,8 +9,10 @@ pub mod conic;
 pub mod io;
 pub mod links;
 pub mod model;
+pub mod pipeline;
 pub mod plan;
 pub mod planner;
+pub mod progress;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod scene;

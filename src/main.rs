@@ -1,14 +1,13 @@
 //! `covert-twin`: the command line.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use covert_twin::plan::{Plan, Scheme};
-use covert_twin::planner::{self, Event, Observer};
+use covert_twin::pipeline::{self, Fly, PipelineError, Pipeline, PlanFile, RunFiles};
+use covert_twin::progress::{self, Progress};
 use covert_twin::settings::{self, BlockForm, PowerForm};
 use covert_twin::verify;
 use covert_twin::summary::SceneSummary;
@@ -216,7 +215,7 @@ fn load_plan(path: &Path) -> Result<Plan, String> {
     // A plan holds at most MAX_PLAN_PHASES phases, ~20 bytes each in JSON.
     let limit = (covert_twin::scene::MAX_PLAN_PHASES as u64) * 24 + (64 << 20);
     let text = covert_twin::io::read_limited(path, limit).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: not a plan: {e}", path.display()))
+    Plan::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 fn run(cli: Cli) -> Result<bool, String> {
@@ -236,35 +235,34 @@ fn run(cli: Cli) -> Result<bool, String> {
             planner.apply(&mut scene)?;
             covert_twin::io::check_writable(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
             let mut progress = Progress::new();
-            let plan = planner::plan(&scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
-            covert_twin::io::write_json(&out, &plan).map_err(|e| format!("{}: {e}", out.display()))?;
-            let v = verify::verify(&scene, &plan);
+            let run = Pipeline { scene: &scene, scheme, fly: Fly::No }.run(&mut [&mut progress], &|_, _| {}, &mut PlanFile(&out)).map_err(|e| pipeline_error(&scene, e))?;
+            let (plan, v) = (&run.plan, &run.verification);
             println!(
                 "{}: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W after {} iterations in {:.2} s; verify: {}; wrote {}",
                 scheme.name(),
                 plan.metrics.maee,
                 plan.metrics.mact_bps / 1e6,
                 plan.metrics.apc_w,
-                plan.history.len() - 1,
+                plan.history.len().saturating_sub(1),
                 plan.wall_s,
                 if v.passed { "passed" } else { "FAILED" },
                 out.display()
             );
-            let deviation = covert_twin::twin::flight::waypoint_deviation_m(&scene);
-            if scene.solver.covertness == covert_twin::settings::Covertness::Exact && scene.solver.position_margin_m < deviation {
-                println!(
-                    "note: exact covertness with a position margin of {} m: the twin's UAVs pass up to {deviation:.4} m from the waypoints (a_max·δt²/8), where the exact leakage can exceed the planned one; plan with --position-margin {deviation:.4} (or more, for wind) for covertness as flown",
-                    scene.solver.position_margin_m
-                );
+            if let Some(note) = pipeline::margin_note(&scene) {
+                println!("note: {note}");
             }
             Ok(v.passed)
         }
         Command::Simulate { scene, plan, out, rrd, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
             let scene = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
+            // Every output is checked before the twin flies.
+            for path in std::iter::once(&out).chain(&rrd) {
+                covert_twin::io::check_writable(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            }
             let (report, flight) = simulate(&scene, &plan_value, trials, seed, allow_violations, &plan)?;
             covert_twin::io::write_json(&out, &report).map_err(|e| format!("{}: {e}", out.display()))?;
-            print!("{}", summary_table(&report));
+            print!("{}", report.to_text());
             println!("wrote {}", out.display());
             if let Some(path) = rrd {
                 record(Some((&path, &path)), &scene, &plan_value, &flight, &report)?;
@@ -302,17 +300,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             if json {
                 println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
             } else {
-                println!("{:<32} {:>12}  {:>5}  meaning", "constraint", "worst (rel.)", "slot");
-                for c in &v.checks {
-                    let flag = match (c.worst_relative > verify::TOLERANCE, c.required) {
-                        (true, true) => "  VIOLATED",
-                        (true, false) => "  (exceeded; not required)",
-                        _ => "",
-                    };
-                    let slot = c.slot.map_or("-".to_string(), |s| s.to_string());
-                    println!("{:<32} {:>12.3e}  {:>5}  {}{flag}", c.name, c.worst_relative, slot, c.meaning);
-                }
-                println!("{}", if v.passed { "all constraints hold" } else { "plan violates constraints" });
+                print!("{}", v.to_text());
             }
             Ok(v.passed)
         }
@@ -332,11 +320,7 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
                 None => std::thread::available_parallelism().map_or(1, |n| n.get()),
             };
             let total = s.points().iter().filter(|p| sweep::Shard::covers(args.shard, p.index)).count();
-            let bar = std::io::stderr().is_terminal().then(|| {
-                let b = ProgressBar::new(total as u64);
-                b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] sweep: point {pos}/{len} {bar:30} eta {eta}").unwrap_or_else(|_| ProgressStyle::default_bar()));
-                b
-            });
+            let bar = progress::bar(total as u64, "sweep: point {pos}/{len} {bar:30} eta {eta}");
             let line = |r: &PointResult| {
                 let cells: Vec<String> = r
                     .rows
@@ -356,9 +340,7 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
                 None => eprintln!("[{}/{}] {}{}", p.done, p.total, line(p.result), if p.resumed { " (resumed)" } else { "" }),
             };
             let results = sweep::run(&s, &out, args.shard, jobs, &progress).map_err(|e| e.to_string())?;
-            if let Some(b) = &bar {
-                b.finish_and_clear();
-            }
+            progress::finish(&bar);
             (results, out)
         }
     };
@@ -371,44 +353,43 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
 /// `run`'s work, its outputs written into the staging folder.
 fn run_into(scene: &Scene, scheme: Scheme, staged: &covert_twin::io::Staged, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, spawn: bool) -> Result<bool, String> {
     let mut progress = Progress::new();
-    let plan_value = planner::plan(scene, scheme, &mut [&mut progress]).map_err(|e| format!("{}: {e}", scene.source.display()))?;
-    let plan_path = staged.path("plan.json");
-    covert_twin::io::write_json(&plan_path, &plan_value).map_err(|e| format!("{}: {e}", plan_path.display()))?;
-    let v = verify::verify(scene, &plan_value);
-    let (report, flight) = simulate(scene, &plan_value, trials, seed, allow_violations, &plan_path)?;
-    let report_path = staged.path("report.json");
-    covert_twin::io::write_json(&report_path, &report).map_err(|e| format!("{}: {e}", report_path.display()))?;
-    println!("plan: {} iterations in {:.2} s, verify {}", plan_value.history.len() - 1, plan_value.wall_s, if v.passed { "passed" } else { "FAILED" });
-    print!("{}", summary_table(&report));
+    let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
+    let bar = progress::bar(scene.slots as u64, "twin: slot {pos}/{len} {bar:30}");
+    let t0 = std::time::Instant::now();
+    let run = Pipeline { scene, scheme, fly: Fly::Always(options) }.run(&mut [&mut progress], &progress::ticker(&bar), &mut RunFiles(&staged.staging));
+    progress::finish(&bar);
+    let run = run.map_err(|e| pipeline_error(scene, e))?;
+    let (plan, v) = (&run.plan, &run.verification);
+    let (report, flight) = run.flown.expect("`run` flies every plan").map_err(|e| format!("{}: {e}", staged.path("plan.json").display()))?;
+    eprintln!("planned and simulated {} slots in {:.2} s", scene.slots, t0.elapsed().as_secs_f64());
+    println!("plan: {} iterations in {:.2} s, verify {}", plan.history.len().saturating_sub(1), plan.wall_s, if v.passed { "passed" } else { "FAILED" });
+    print!("{}", report.to_text());
     if cfg!(feature = "record") {
-        record(Some((&staged.path("recording.rrd"), &staged.target.join("recording.rrd"))), scene, &plan_value, &flight, &report)?;
+        record(Some((&staged.path("recording.rrd"), &staged.target.join("recording.rrd"))), scene, plan, &flight, &report)?;
     } else {
         println!("(built without the `record` feature: no recording)");
     }
     if spawn {
-        record(None, scene, &plan_value, &flight, &report)?;
+        record(None, scene, plan, &flight, &report)?;
     }
     Ok(v.passed)
+}
+
+/// A pipeline error as the command line says it: a planning failure names the scene file.
+fn pipeline_error(scene: &Scene, e: PipelineError) -> String {
+    match e {
+        PipelineError::Plan(e) => format!("{}: {e}", scene.source.display()),
+        PipelineError::Output(e) => e,
+    }
 }
 
 fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, path: &Path) -> Result<(Report, Flight), String> {
     let start = std::time::Instant::now();
     let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
     // A bar on a terminal: with many trials the radiometers take long.
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let b = ProgressBar::new(scene.slots as u64);
-        b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] twin: slot {pos}/{len} {bar:30}").unwrap_or_else(|_| ProgressStyle::default_bar()));
-        b
-    });
-    let tick = |done: usize, _: usize| {
-        if let Some(b) = &bar {
-            b.set_position(done as u64);
-        }
-    };
-    let out = twin::simulate_with_progress(scene, plan, options, &tick).map_err(|e| format!("{}: {e}", path.display()));
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    let bar = progress::bar(scene.slots as u64, "twin: slot {pos}/{len} {bar:30}");
+    let out = twin::simulate_with_progress(scene, plan, options, &progress::ticker(&bar)).map_err(|e| format!("{}: {e}", path.display()));
+    progress::finish(&bar);
     let out = out?;
     eprintln!("simulated {} slots in {:.2} s", scene.slots, start.elapsed().as_secs_f64());
     Ok(out)
@@ -458,114 +439,4 @@ fn inspect(path: &Path, json: bool) -> Result<bool, String> {
 #[cfg(not(feature = "record"))]
 fn inspect(_: &Path, _: bool) -> Result<bool, String> {
     Err("this build has no Rerun support: rebuild with the default `record` feature".into())
-}
-
-/// The short table `simulate` and `run` print.
-fn summary_table(r: &Report) -> String {
-    let s = &r.summary;
-    let mut t = String::new();
-    if !r.plan_violations.is_empty() {
-        t.push_str(&format!("WARNING: this plan FAILS verify ({} violations); the figures below are not a verdict on a valid plan:\n", r.plan_violations.len()));
-        for v in &r.plan_violations {
-            t.push_str(&format!("  {v}\n"));
-        }
-    }
-    let mut row = |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
-    row("", "planned".into(), "flown".into());
-    row("mAEE (bits/J)", format!("{:.2}", s.maee_planned), format!("{:.2}", s.maee_flown));
-    row("mACT (Mb/s)", format!("{:.4}", s.mact_planned_bps / 1e6), format!("{:.4}", s.mact_flown_bps / 1e6));
-    row("APC (W)", format!("{:.2}", s.apc_planned_w), format!("{:.2}", s.apc_flown_w));
-    t.push_str(&format!(
-        "covert slots {:.1} % (ε = {}), ζ* matched in {:.1} % of (slot, Willie) pairs, {} trials, ℵ {:?}\n",
-        100.0 * s.covert_slot_fraction, r.epsilon, 100.0 * s.zeta_match_fraction, r.trials, r.channel_uses
-    ));
-    if s.exact_covert_slot_fraction < 1.0 {
-        t.push_str(&format!(
-            "WARNING: exact ζ* at the flown positions is below 1 − ε in {:.1} % of slots (least {:.5}): covert as planned, not as flown; the UAVs flew up to {:.4} m from the waypoints ({:.4} m by the reference's a_max·δt²/8, {:.4} m tracking) and the plan's position margin is {} m\n",
-            100.0 * (1.0 - s.exact_covert_slot_fraction),
-            s.min_zeta_exact,
-            s.waypoint_deviation_m + s.max_tracking_error_m,
-            s.waypoint_deviation_m,
-            s.max_tracking_error_m,
-            s.position_margin_m
-        ));
-    }
-    t.push_str(&format!(
-        "max speed {:.4} m/s, max acceleration {:.4} m/s², max tracking error {:.4} m, min separation {:.3} m\n",
-        s.max_speed_mps, s.max_accel_mps2, s.max_tracking_error_m, s.min_uav_separation_m
-    ));
-    t.push_str(&format!("{} violations, {} blocked-link intervals\n", s.violations.len(), s.blocked_links.len()));
-    for v in s.violations.iter().take(10) {
-        t.push_str(&format!("  {:?} {} {:.2}–{:.2} s: {}\n", v.kind, v.uav, v.start_s, v.end_s, v.detail));
-    }
-    t
-}
-
-/// Progress of the BSCA loop: a spinner on a terminal, plain lines otherwise.
-/// Progress on stderr: a line per start on a terminal (several starts run at once), plain
-/// lines otherwise.
-struct Progress {
-    multi: Option<MultiProgress>,
-    bars: std::collections::BTreeMap<usize, ProgressBar>,
-}
-
-impl Progress {
-    fn new() -> Progress {
-        Progress { multi: std::io::stderr().is_terminal().then(MultiProgress::new), bars: Default::default() }
-    }
-
-    fn say(&mut self, start: usize, line: String) {
-        match (&self.multi, self.bars.get(&start)) {
-            (Some(_), Some(b)) => b.set_message(line),
-            _ => eprintln!("[start {start}] {line}"),
-        }
-    }
-}
-
-impl Observer for Progress {
-    fn observe(&mut self, event: &Event<'_>) {
-        match event {
-            Event::Start { start, starts, label, scheme, initial } => {
-                if let Some(m) = &self.multi {
-                    let b = m.add(ProgressBar::new_spinner());
-                    b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {prefix} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
-                    b.set_prefix(format!("start {}/{starts} ({label}):", start + 1));
-                    b.enable_steady_tick(std::time::Duration::from_millis(120));
-                    self.bars.insert(*start, b);
-                }
-                self.say(*start, format!("{}: {label}, initial mAEE {:.2} bits/J", scheme.name(), initial.maee));
-            }
-            Event::BlockDone { start, iteration, run } => self.say(
-                *start,
-                format!(
-                    "iteration {iteration}: {} {} in {:.2} s{}, mAEE {:.2} bits/J",
-                    run.block,
-                    if run.accepted { "kept" } else { "rejected" },
-                    run.wall_s,
-                    if run.sca_steps == 0 { String::new() } else { format!(" ({} SCA steps)", run.sca_steps) },
-                    run.maee
-                ),
-            ),
-            Event::IterationDone { start, iteration: it } => self.say(
-                *start,
-                format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w),
-            ),
-            Event::StartDone { start, result } => {
-                let line = match (&result.maee, &result.error) {
-                    (Some(v), _) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
-                    (None, e) => format!("failed: {}", e.clone().unwrap_or_default()),
-                };
-                match self.bars.remove(start) {
-                    Some(b) => b.finish_with_message(line),
-                    None => eprintln!("[start {start}] {line}"),
-                }
-            }
-            Event::Finished(p) => {
-                if let Some(m) = &self.multi {
-                    let _ = m.clear();
-                }
-                eprintln!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee);
-            }
-        }
-    }
 }

@@ -276,7 +276,11 @@ fn summary_markdown(scene: &Scene, plan: &Plan, report: &Report) -> String {
         scene.radio.propagation.kappa_per_m,
         scene.buildings.len()
     );
-    md += &format!("Plan: {} outer BSCA iterations.\n\n| | planned | flown |\n|---|---:|---:|\n", plan.history.len().saturating_sub(1));
+    md += &match plan.history.len() {
+        0 => "Plan: the plan file carries no history this build reads.\n\n".to_string(),
+        n => format!("Plan: {} outer BSCA iterations.\n\n", n - 1),
+    };
+    md += "| | planned | flown |\n|---|---:|---:|\n";
     md += &format!("| mAEE (bits/J) | {:.2} | {:.2} |\n| mACT (Mb/s) | {:.4} | {:.4} |\n| APC (W) | {:.2} | {:.2} |\n\n", s.maee_planned, s.maee_flown, s.mact_planned_bps / 1e6, s.mact_flown_bps / 1e6, s.apc_planned_w, s.apc_flown_w);
     md += &format!(
         "Covert slots: {:.1} %. ζ* inside the empirical interval in {:.1} % of (slot, Willie) pairs ({} trials, ℵ {:?}, seed {}).\n\n",

@@ -14,8 +14,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::plan::Scheme;
-use crate::{planner, verify};
+use crate::pipeline::{Fly, Outputs, Pipeline, PipelineError};
+use crate::plan::{Plan, Scheme};
+use crate::twin::Report;
 use crate::scene::{Scene, MAX_SCENE_BYTES};
 use crate::twin;
 
@@ -255,39 +256,59 @@ impl Sweep {
     }
 
     fn run_scheme(&self, scene: &Scene, scheme: Scheme, folder: &Path) -> Result<(Row, Timing), SweepError> {
-        let start = std::time::Instant::now();
-        let planned = planner::plan(scene, scheme, &mut []);
-        let plan_s = start.elapsed().as_secs_f64();
-        let mut timing = Timing { scheme, plan_s, simulate_s: None };
-        let p = match planned {
-            Ok(p) => p,
-            Err(e) => return Ok((Row::error(scheme, format!("plan: {e}")), timing)),
+        let fly = match self.action {
+            Action::PlanSimulate => Fly::Verified(twin::Options::default()),
+            _ => Fly::No,
         };
-        let path = folder.join(format!("{}.plan.json", scheme.name()));
-        crate::io::write_json(&path, &p).map_err(|e| output(e, &path))?;
-        let verified = verify::verify(scene, &p).passed;
+        let mut files = PointFiles { folder, scheme, start: std::time::Instant::now(), planned_at: None };
+        let run = Pipeline { scene, scheme, fly }.run(&mut [], &|_, _| {}, &mut files);
+        let done = files.start.elapsed().as_secs_f64();
+        let plan_s = files.planned_at.unwrap_or(done);
+        let mut timing = Timing { scheme, plan_s, simulate_s: None };
+        let run = match run {
+            Ok(run) => run,
+            Err(PipelineError::Output(e)) => return Err(SweepError::Output(e)),
+            Err(e) => return Ok((Row::error(scheme, e.to_string()), timing)),
+        };
+        let verified = run.verification.passed;
         let mut row = Row {
             scheme,
             error: (!verified).then(|| "the plan fails verify".to_string()),
-            maee: Some(p.metrics.maee),
-            mact_bps: Some(p.metrics.mact_bps),
-            apc_w: Some(p.metrics.apc_w),
+            maee: Some(run.plan.metrics.maee),
+            mact_bps: Some(run.plan.metrics.mact_bps),
+            apc_w: Some(run.plan.metrics.apc_w),
             covert_slot_fraction: None,
             verified: Some(verified),
         };
-        if self.action == Action::PlanSimulate && verified {
-            let start = std::time::Instant::now();
-            match twin::simulate(scene, &p, twin::Options::default()) {
-                Ok((report, _)) => {
-                    let path = folder.join(format!("{}.report.json", scheme.name()));
-                    crate::io::write_json(&path, &report).map_err(|e| output(e, &path))?;
-                    row.covert_slot_fraction = Some(report.summary.covert_slot_fraction);
-                }
+        if let Some(flown) = run.flown {
+            timing.simulate_s = Some(done - plan_s);
+            match flown {
+                Ok((report, _)) => row.covert_slot_fraction = Some(report.summary.covert_slot_fraction),
                 Err(e) => row.error = Some(format!("simulate: {e}")),
             }
-            timing.simulate_s = Some(start.elapsed().as_secs_f64());
         }
         Ok((row, timing))
+    }
+}
+
+/// A point's files for one scheme: `SCHEME.plan.json` and `SCHEME.report.json`, and when the
+/// plan was done (for timings.csv).
+struct PointFiles<'a> {
+    folder: &'a Path,
+    scheme: Scheme,
+    start: std::time::Instant,
+    planned_at: Option<f64>,
+}
+
+impl Outputs for PointFiles<'_> {
+    fn plan(&mut self, plan: &Plan) -> Result<(), String> {
+        self.planned_at = Some(self.start.elapsed().as_secs_f64());
+        let path = self.folder.join(format!("{}.plan.json", self.scheme.name()));
+        crate::io::write_json(&path, plan).map_err(|e| format!("{}: {e}", path.display()))
+    }
+    fn report(&mut self, report: &Report) -> Result<(), String> {
+        let path = self.folder.join(format!("{}.report.json", self.scheme.name()));
+        crate::io::write_json(&path, report).map_err(|e| format!("{}: {e}", path.display()))
     }
 }
 

@@ -40,6 +40,23 @@ impl Verification {
         self.checks.iter().filter(|c| c.required).map(|c| c.worst_relative).fold(0.0, f64::max)
     }
 
+    /// The table `verify` prints: each check's worst relative violation, its slot and its
+    /// meaning, flagged where it fails, and the verdict.
+    pub fn to_text(&self) -> String {
+        let mut t = format!("{:<32} {:>12}  {:>5}  meaning\n", "constraint", "worst (rel.)", "slot");
+        for c in &self.checks {
+            let flag = match (c.worst_relative > TOLERANCE, c.required) {
+                (true, true) => "  VIOLATED",
+                (true, false) => "  (exceeded; not required)",
+                _ => "",
+            };
+            let slot = c.slot.map_or("-".to_string(), |s| s.to_string());
+            t += &format!("{:<32} {:>12.3e}  {:>5}  {}{flag}\n", c.name, c.worst_relative, slot, c.meaning);
+        }
+        t += if self.passed { "all constraints hold\n" } else { "plan violates constraints\n" };
+        t
+    }
+
     /// The required checks that fail.
     pub fn failures(&self) -> impl Iterator<Item = &Check> {
         self.checks.iter().filter(|c| c.required && c.worst_relative > TOLERANCE)

@@ -2,7 +2,7 @@
 //! and every start's result (what the recording's `bsca_iteration` timeline and the progress
 //! display show).
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::scene::Craft;
 
@@ -175,3 +175,10 @@ pub struct StartRun {
     pub ipm_iterations: u64,
 }
 
+
+/// A plan's history or starts as far as this build reads them: a list of another release's
+/// shape is left out (empty), since the plan's slots, not its history, are what is judged.
+pub fn lenient<'de, D: Deserializer<'de>, T: serde::de::DeserializeOwned>(d: D) -> Result<Vec<T>, D::Error> {
+    let value = serde_json::Value::deserialize(d)?;
+    Ok(serde_json::from_value(value).unwrap_or_default())
+}

@@ -146,9 +146,17 @@ pub struct Metrics {
     pub worst_ue: usize,
 }
 
+/// The format of plan.json this build writes. 1 (no `format` field) is the release before
+/// it; this build reads both, and a plan of either whose history it cannot read is judged by
+/// its slots alone.
+pub const PLAN_FORMAT: u32 = 2;
+
 /// An optimised schedule: what the twin flies.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
+    /// [`PLAN_FORMAT`] when written; 1 where the file has none.
+    #[serde(default = "first_format")]
+    pub format: u32,
     pub scene: String,
     /// `Scene::fingerprint` of the scene it was planned for, and that scene's plan inputs
     /// (so that a mismatch can name the fields that differ).
@@ -160,19 +168,50 @@ pub struct Plan {
     pub epsilon: f64,
     pub slot_s: f64,
     pub slots: Vec<Slot>,
-    /// The winning start's outer iterations.
+    /// The winning start's outer iterations; empty where the file has none, or one this
+    /// build cannot read (a plan of an earlier release).
+    #[serde(default, deserialize_with = "history::lenient")]
     pub history: Vec<Iteration>,
     pub metrics: Metrics,
     /// The settings it was planned with.
     pub solver: SolverSettings,
     /// The index of the start that won (best verified mAEE, ties to the lower index), and
     /// every start's result.
+    #[serde(default)]
     pub start: usize,
+    #[serde(default, deserialize_with = "history::lenient")]
     pub starts: Vec<StartRun>,
+    #[serde(default)]
     pub wall_s: f64,
 }
 
+fn first_format() -> u32 {
+    1
+}
+
+/// Why a file is not a plan this build can judge.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanFileError {
+    #[error("not JSON: {0}")]
+    Json(serde_json::Error),
+    #[error("plan format {found} is newer than this build reads (format {PLAN_FORMAT}): use the covert-twin that wrote it")]
+    Newer { found: u64 },
+    #[error("not a plan of format {found} (this build writes format {PLAN_FORMAT}): {error}")]
+    Shape { found: u64, error: serde_json::Error },
+}
+
 impl Plan {
+    /// Reads a plan file's text: any format up to [`PLAN_FORMAT`] whose slots this build can
+    /// judge, the history optional.
+    pub fn from_json(text: &str) -> Result<Plan, PlanFileError> {
+        let value: serde_json::Value = serde_json::from_str(text).map_err(PlanFileError::Json)?;
+        let found = value.get("format").and_then(serde_json::Value::as_u64).unwrap_or(1);
+        if found > PLAN_FORMAT as u64 {
+            return Err(PlanFileError::Newer { found });
+        }
+        serde_json::from_value(value).map_err(|error| PlanFileError::Shape { found, error })
+    }
+
     /// The true metrics of the plan's slots.
     pub fn evaluate(&self, scene: &Scene) -> Metrics {
         metrics(scene, &self.slots)

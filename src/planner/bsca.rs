@@ -111,6 +111,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     };
     let (slots, history, metrics) = outcomes.swap_remove(winner).expect("the winner has a plan");
     let plan = Plan {
+        format: crate::plan::PLAN_FORMAT,
         scene: scene.name.clone(),
         scene_fingerprint: scene.fingerprint(),
         scene_inputs: scene.plan_inputs(),

@@ -164,6 +164,8 @@ pub struct Summary {
 /// What the twin measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
+    /// [`REPORT_FORMAT`].
+    pub format: u32,
     pub scene: String,
     pub scheme: Scheme,
     pub epsilon: f64,
@@ -176,6 +178,54 @@ pub struct Report {
     pub plan_violations: Vec<String>,
     pub summary: Summary,
     pub slots: Vec<SlotRow>,
+}
+
+/// The format of report.json this build writes (1: the release before, without the field).
+pub const REPORT_FORMAT: u32 = 2;
+
+impl Report {
+    /// The short table `simulate` and `run` print: planned against flown, the covert
+    /// verdicts, the flight's limits and its violations.
+    pub fn to_text(&self) -> String {
+        let r = self;
+        let s = &r.summary;
+        let mut t = String::new();
+        if !r.plan_violations.is_empty() {
+            t.push_str(&format!("WARNING: this plan FAILS verify ({} violations); the figures below are not a verdict on a valid plan:\n", r.plan_violations.len()));
+            for v in &r.plan_violations {
+                t.push_str(&format!("  {v}\n"));
+            }
+        }
+        let mut row = |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
+        row("", "planned".into(), "flown".into());
+        row("mAEE (bits/J)", format!("{:.2}", s.maee_planned), format!("{:.2}", s.maee_flown));
+        row("mACT (Mb/s)", format!("{:.4}", s.mact_planned_bps / 1e6), format!("{:.4}", s.mact_flown_bps / 1e6));
+        row("APC (W)", format!("{:.2}", s.apc_planned_w), format!("{:.2}", s.apc_flown_w));
+        t.push_str(&format!(
+            "covert slots {:.1} % (ε = {}), ζ* matched in {:.1} % of (slot, Willie) pairs, {} trials, ℵ {:?}\n",
+            100.0 * s.covert_slot_fraction, r.epsilon, 100.0 * s.zeta_match_fraction, r.trials, r.channel_uses
+        ));
+        if s.exact_covert_slot_fraction < 1.0 {
+            t.push_str(&format!(
+                "WARNING: exact ζ* at the flown positions is below 1 − ε in {:.1} % of slots (least {:.5}): covert as planned, not as flown; the UAVs flew up to {:.4} m from the waypoints ({:.4} m by the reference's a_max·δt²/8, {:.4} m tracking) and the plan's position margin is {} m\n",
+                100.0 * (1.0 - s.exact_covert_slot_fraction),
+                s.min_zeta_exact,
+                s.waypoint_deviation_m + s.max_tracking_error_m,
+                s.waypoint_deviation_m,
+                s.max_tracking_error_m,
+                s.position_margin_m
+            ));
+        }
+        t.push_str(&format!(
+            "max speed {:.4} m/s, max acceleration {:.4} m/s², max tracking error {:.4} m, min separation {:.3} m\n",
+            s.max_speed_mps, s.max_accel_mps2, s.max_tracking_error_m, s.min_uav_separation_m
+        ));
+        t.push_str(&format!("{} violations, {} blocked-link intervals\n", s.violations.len(), s.blocked_links.len()));
+        for v in s.violations.iter().take(10) {
+            t.push_str(&format!("  {:?} {} {:.2}–{:.2} s: {}\n", v.kind, v.uav, v.start_s, v.end_s, v.detail));
+        }
+        t
+    }
 }
 
 /// Refuses a plan made for another scene (or of another shape).
@@ -330,6 +380,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
         blocked_links,
     };
     let report = Report {
+        format: REPORT_FORMAT,
         plan_violations,
         scene: scene.name.clone(),
         scheme: plan.scheme,

@@ -9,18 +9,12 @@ pub fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The paper scene shrunk to N = 40 slots of 0.25 s with circles a 10 s lap can fly
-/// (14 m and 3 m), at covertness ε.
+/// The tests' small scene (`tests/fixtures/small.toml`: N = 40 slots of 0.25 s, circles a
+/// 10 s lap can fly) at covertness ε.
 pub fn small_scene_text(epsilon: f64) -> String {
-    std::fs::read_to_string(root().join("scenes/paper.toml"))
-        .unwrap()
-        .replace("duration_s = 30.0", "duration_s = 10.0")
-        .replace("slot_s = 0.1 ", "slot_s = 0.25 ")
-        .replace("start_m = [100.0, 0.0, 50.0]", "start_m = [14.0, 0.0, 50.0]")
-        .replace("start_m = [80.0, 0.0, 50.0]", "start_m = [3.0, 0.0, 50.0]")
-        .replace("p_total_w = 40.0", "p_total_w = 5.0")
-        .replace("trials = 10000", "trials = 4000")
-        .replace("epsilon = 0.01", &format!("epsilon = {epsilon}"))
+    let text = std::fs::read_to_string(root().join("tests/fixtures/small.toml")).unwrap();
+    assert!(text.contains("\nepsilon = 0.01\n"), "tests/fixtures/small.toml must give epsilon = 0.01 on a line of its own");
+    text.replace("\nepsilon = 0.01\n", &format!("\nepsilon = {epsilon}\n"))
 }
 
 pub fn small_scene(epsilon: f64) -> Scene {

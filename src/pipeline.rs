@@ -1,0 +1,126 @@
+//! The one pipeline the commands and the sweep share: scene → plan → verify → fly → report,
+//! each stage's output handed to an [`Outputs`] as soon as it exists (the recording is made
+//! from the result, by the caller that wants one).
+
+use crate::plan::{Plan, Scheme};
+use crate::planner::{self, Observer, PlanError};
+use crate::scene::Scene;
+use crate::twin::{self, flight::Flight, Options, Report, TwinError};
+use crate::verify::{self, Verification};
+
+/// Whether, and which plans, the pipeline flies.
+#[derive(Debug, Clone, Copy)]
+pub enum Fly {
+    /// Plan and verify only.
+    No,
+    /// Fly a plan that passes `verify`; one that fails is reported, not flown.
+    Verified(Options),
+    /// Fly whatever was planned: the twin refuses a plan that fails `verify` unless
+    /// `Options::allow_violations`.
+    Always(Options),
+}
+
+/// Where the stages' outputs go as they are made (files, for the commands and the sweep).
+pub trait Outputs {
+    fn plan(&mut self, plan: &Plan) -> Result<(), String>;
+    fn report(&mut self, report: &Report) -> Result<(), String>;
+}
+
+/// Outputs that go nowhere (a caller that only wants the values).
+pub struct Discard;
+
+impl Outputs for Discard {
+    fn plan(&mut self, _: &Plan) -> Result<(), String> {
+        Ok(())
+    }
+    fn report(&mut self, _: &Report) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// Why the pipeline stopped, by stage (a plan the twin refuses is a [`Run`] whose `flown`
+/// says why).
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    #[error("plan: {0}")]
+    Plan(#[from] PlanError),
+    /// An output that could not be written; the message names it.
+    #[error("{0}")]
+    Output(String),
+}
+
+/// What the stages produced.
+pub struct Run {
+    pub plan: Plan,
+    pub verification: Verification,
+    /// The report and the flight where the plan was flown, or why the twin refused it.
+    pub flown: Option<Result<(Report, Flight), TwinError>>,
+}
+
+/// One scene through the stages.
+pub struct Pipeline<'a> {
+    pub scene: &'a Scene,
+    pub scheme: Scheme,
+    pub fly: Fly,
+}
+
+impl Pipeline<'_> {
+    /// Plans (observers watch the BSCA), verifies, and flies as [`Fly`] says, calling
+    /// `progress(slots done, slots)` while the twin evaluates.
+    pub fn run(&self, observers: &mut [&mut dyn Observer], progress: &(dyn Fn(usize, usize) + Sync), outputs: &mut dyn Outputs) -> Result<Run, PipelineError> {
+        let plan = planner::plan(self.scene, self.scheme, observers)?;
+        outputs.plan(&plan).map_err(PipelineError::Output)?;
+        let verification = verify::verify(self.scene, &plan);
+        let options = match self.fly {
+            Fly::No => None,
+            Fly::Verified(o) => verification.passed.then_some(o),
+            Fly::Always(o) => Some(o),
+        };
+        let flown = options.map(|o| twin::simulate_with_progress(self.scene, &plan, o, progress));
+        if let Some(Ok((report, _))) = &flown {
+            outputs.report(report).map_err(PipelineError::Output)?;
+        }
+        Ok(Run { plan, verification, flown })
+    }
+}
+
+/// What `plan` says of an exact-covertness plan made without a position margin: the twin's
+/// UAVs leave the waypoints by up to a_max·δt²/8, where the exact leakage can exceed the
+/// planned one.
+pub fn margin_note(scene: &Scene) -> Option<String> {
+    let deviation = twin::flight::waypoint_deviation_m(scene);
+    let solver = &scene.solver;
+    (solver.covertness == crate::settings::Covertness::Exact && solver.position_margin_m < deviation).then(|| {
+        format!(
+            "exact covertness with a position margin of {} m: the twin's UAVs pass up to {deviation:.4} m from the waypoints (a_max·δt²/8), where the exact leakage can exceed the planned one; plan with --position-margin {deviation:.4} (or more, for wind) for covertness as flown",
+            solver.position_margin_m
+        )
+    })
+}
+
+/// Writes the plan to one file (the `plan` command's output).
+pub struct PlanFile<'a>(pub &'a std::path::Path);
+
+impl Outputs for PlanFile<'_> {
+    fn plan(&mut self, plan: &Plan) -> Result<(), String> {
+        crate::io::write_json(self.0, plan).map_err(|e| format!("{}: {e}", self.0.display()))
+    }
+    fn report(&mut self, _: &Report) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// Writes the plan and the report into a folder as plan.json and report.json (`run`'s
+/// staging folder).
+pub struct RunFiles<'a>(pub &'a std::path::Path);
+
+impl Outputs for RunFiles<'_> {
+    fn plan(&mut self, plan: &Plan) -> Result<(), String> {
+        let path = self.0.join("plan.json");
+        crate::io::write_json(&path, plan).map_err(|e| format!("{}: {e}", path.display()))
+    }
+    fn report(&mut self, report: &Report) -> Result<(), String> {
+        let path = self.0.join("report.json");
+        crate::io::write_json(&path, report).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}

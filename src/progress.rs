@@ -1,0 +1,101 @@
+//! Progress of the planner on stderr, as an [`Observer`] of the BSCA loop: a spinner per start
+//! on a terminal (several starts run at once), plain lines otherwise.
+
+use std::io::IsTerminal;
+
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+
+use crate::planner::{Event, Observer};
+
+/// A bar of `len` steps on a terminal (`template` after the spinner and the elapsed time),
+/// nothing elsewhere.
+pub fn bar(len: u64, template: &str) -> Option<ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::new(len);
+        b.set_style(ProgressStyle::with_template(&format!("{{spinner}} [{{elapsed}}] {template}")).unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b
+    })
+}
+
+/// A progress callback `(done, total)` that moves `bar`.
+pub fn ticker(bar: &Option<ProgressBar>) -> impl Fn(usize, usize) + Sync + '_ {
+    move |done, _| {
+        if let Some(b) = bar {
+            b.set_position(done as u64);
+        }
+    }
+}
+
+/// Clears `bar` from the terminal.
+pub fn finish(bar: &Option<ProgressBar>) {
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+}
+
+/// The planner's progress display.
+pub struct Progress {
+    multi: Option<MultiProgress>,
+    bars: std::collections::BTreeMap<usize, ProgressBar>,
+}
+
+impl Progress {
+    pub fn new() -> Progress {
+        Progress { multi: std::io::stderr().is_terminal().then(MultiProgress::new), bars: Default::default() }
+    }
+
+    fn say(&mut self, start: usize, line: String) {
+        match (&self.multi, self.bars.get(&start)) {
+            (Some(_), Some(b)) => b.set_message(line),
+            _ => eprintln!("[start {start}] {line}"),
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn observe(&mut self, event: &Event<'_>) {
+        match event {
+            Event::Start { start, starts, label, scheme, initial } => {
+                if let Some(m) = &self.multi {
+                    let b = m.add(ProgressBar::new_spinner());
+                    b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {prefix} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+                    b.set_prefix(format!("start {}/{starts} ({label}):", start + 1));
+                    b.enable_steady_tick(std::time::Duration::from_millis(120));
+                    self.bars.insert(*start, b);
+                }
+                self.say(*start, format!("{}: {label}, initial mAEE {:.2} bits/J", scheme.name(), initial.maee));
+            }
+            Event::BlockDone { start, iteration, run } => self.say(
+                *start,
+                format!(
+                    "iteration {iteration}: {} {} in {:.2} s{}, mAEE {:.2} bits/J",
+                    run.block,
+                    if run.accepted { "kept" } else { "rejected" },
+                    run.wall_s,
+                    if run.sca_steps == 0 { String::new() } else { format!(" ({} SCA steps)", run.sca_steps) },
+                    run.maee
+                ),
+            ),
+            Event::IterationDone { start, iteration: it } => self.say(
+                *start,
+                format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w),
+            ),
+            Event::StartDone { start, result } => {
+                let line = match (&result.maee, &result.error) {
+                    (Some(v), _) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
+                    (None, e) => format!("failed: {}", e.clone().unwrap_or_default()),
+                };
+                match self.bars.remove(start) {
+                    Some(b) => b.finish_with_message(line),
+                    None => eprintln!("[start {start}] {line}"),
+                }
+            }
+            Event::Finished(p) => {
+                if let Some(m) = &self.multi {
+                    let _ = m.clear();
+                }
+                eprintln!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee);
+            }
+        }
+    }
+}
