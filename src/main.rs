@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 use covert_twin::plan::{Plan, Scheme};
 use covert_twin::pipeline::{self, Fly, PipelineError, Pipeline, PlanFile, RunFiles};
 use covert_twin::progress::{self, Progress};
-use covert_twin::settings::{self, BlockForm, PowerForm};
+use covert_twin::settings::{BlockForm, PowerForm};
 use covert_twin::verify;
 use covert_twin::summary::SceneSummary;
 use covert_twin::twin::{self, flight::Flight, Report};
@@ -166,12 +166,17 @@ impl PlannerArgs {
             scene.solver.schedule_power = sp;
         }
         if let Some(r) = self.position_margin {
-            scene.solver.position_margin_m = settings::check_position_margin(r).map_err(|e| format!("--position-margin {e}"))?;
+            scene.solver.position_margin_m = r;
         }
         if let Some(n) = self.starts {
-            scene.solver.starts = settings::check_starts(n).map_err(|e| format!("--starts {e}"))?;
+            scene.solver.starts = n;
         }
-        Ok(())
+        // The one check of the settings; an override out of range is named as given.
+        scene.solver.validate().map_err(|e| match e.field {
+            "position_margin_m" if self.position_margin.is_some() => format!("--position-margin {}", e.problem),
+            "starts" if self.starts.is_some() => format!("--starts {}", e.problem),
+            _ => e.to_string(),
+        })
     }
 }
 

@@ -140,7 +140,84 @@ pub struct SolverSettings {
     pub clarabel_tol_gap: f64,
 }
 
+/// A setting out of its range: the field (as `[solver]` names it) and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("field `{field}`: {problem}")]
+pub struct SettingsError {
+    pub field: &'static str,
+    pub problem: String,
+}
+
+fn err(field: &'static str, problem: impl Into<String>) -> SettingsError {
+    SettingsError { field, problem: problem.into() }
+}
+
+fn positive(field: &'static str, x: f64) -> Result<f64, SettingsError> {
+    if !x.is_finite() {
+        return Err(err(field, format!("must be a finite number, got {x}")));
+    }
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(err(field, format!("must be positive, got {x}")))
+    }
+}
+
+fn count(field: &'static str, n: usize) -> Result<usize, SettingsError> {
+    if n == 0 {
+        Err(err(field, "must be at least 1"))
+    } else {
+        Ok(n)
+    }
+}
+
 impl SolverSettings {
+    /// The one check of every setting (the scene's `[solver]` and the command line's
+    /// overrides alike): the first field out of its range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let s = self;
+        positive("outer_tolerance", s.outer_tolerance)?;
+        positive("uirs_tolerance", s.uirs_tolerance)?;
+        positive("ucj_tolerance", s.ucj_tolerance)?;
+        count("max_outer_iterations", s.max_outer_iterations)?;
+        count("max_inner_iterations", s.max_inner_iterations)?;
+        check_starts(s.starts).map_err(|e| err("starts", e))?;
+        positive("trust_initial_m", s.trust_initial_m)?;
+        positive("trust_min_m", s.trust_min_m)?;
+        if !(s.trust_max_m >= s.trust_initial_m && s.trust_initial_m >= s.trust_min_m) {
+            return Err(err("trust_max_m", format!("needs trust_min_m ≤ trust_initial_m ≤ trust_max_m, got {} ≤ {} ≤ {}", s.trust_min_m, s.trust_initial_m, s.trust_max_m)));
+        }
+        if !(s.trust_grow >= 1.0 && s.trust_grow.is_finite()) {
+            return Err(err("trust_grow", format!("must be at least 1, got {}", s.trust_grow)));
+        }
+        if !(s.trust_shrink > 0.0 && s.trust_shrink < 1.0) {
+            return Err(err("trust_shrink", format!("must lie in (0, 1), got {}", s.trust_shrink)));
+        }
+        positive("trust_log_power", s.trust_log_power)?;
+        for (field, v) in [("covert_slack", s.covert_slack), ("linear_margin", s.linear_margin)] {
+            if !(v > 0.0 && v < 0.1) {
+                return Err(err(field, format!("must lie in (0, 0.1), got {v}")));
+            }
+        }
+        if !(s.kinematic_margin > 0.0 && s.kinematic_margin < 0.5) {
+            return Err(err("kinematic_margin", format!("must lie in (0, 0.5), got {}", s.kinematic_margin)));
+        }
+        positive("penalty_start", s.penalty_start)?;
+        if !(s.penalty_growth > 1.0 && s.penalty_growth.is_finite()) {
+            return Err(err("penalty_growth", format!("must be more than 1, got {}", s.penalty_growth)));
+        }
+        positive("binary_tolerance", s.binary_tolerance)?;
+        count("max_penalty_steps", s.max_penalty_steps)?;
+        check_position_margin(s.position_margin_m).map_err(|e| err("position_margin_m", e))?;
+        count("schedule_power_max_steps", s.schedule_power_max_steps)?;
+        positive("schedule_power_tolerance", s.schedule_power_tolerance)?;
+        positive("paper_power_tolerance", s.paper_power_tolerance)?;
+        count("clarabel_max_iter", s.clarabel_max_iter as usize)?;
+        positive("clarabel_tol_feas", s.clarabel_tol_feas)?;
+        positive("clarabel_tol_gap", s.clarabel_tol_gap)?;
+        Ok(())
+    }
+
     /// clarabel's limits.
     pub fn limits(&self) -> crate::conic::Limits {
         crate::conic::Limits { max_iter: self.clarabel_max_iter, tol_feas: self.clarabel_tol_feas, tol_gap: self.clarabel_tol_gap }

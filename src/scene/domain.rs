@@ -1,0 +1,132 @@
+//! The validated scene's parts: the UAVs, the radio, the power budget, the wind, the twin's
+//! settings and the buildings.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::coords;
+use crate::model::radiometer::ChannelUses;
+use crate::model::thz::{Atmosphere, Propagation};
+use crate::model::Propulsion;
+
+/// One rotorcraft at fixed altitude (the altitude is the start's z).
+#[derive(Debug, Clone, Serialize)]
+pub struct Uav {
+    pub start: Vector3<f64>,
+    pub v_max_mps: f64,
+    pub a_max_mps2: f64,
+    pub body_radius_m: f64,
+    pub body_height_m: f64,
+    pub mass_kg: f64,
+    /// The twin's thrust authority: the largest horizontal acceleration the vehicle's thrust
+    /// can give, drag compensation included (a_max is the plan's kinematic limit). None: the
+    /// twin's default, a_max plus the drag at v_max in the scene's wind (see
+    /// `twin::flight::thrust_authority`).
+    pub max_thrust_accel_mps2: Option<f64>,
+    pub propulsion: Propulsion,
+}
+
+impl Uav {
+    pub fn altitude_m(&self) -> f64 {
+        self.start.z
+    }
+}
+
+/// Which of the two UAVs: the one carrying the IRS, or the cooperative jammer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Craft {
+    Uirs,
+    Ucj,
+}
+
+impl Craft {
+    pub const BOTH: [Craft; 2] = [Craft::Uirs, Craft::Ucj];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Craft::Uirs => "uirs",
+            Craft::Ucj => "ucj",
+        }
+    }
+
+    pub fn other(self) -> Craft {
+        match self {
+            Craft::Uirs => Craft::Ucj,
+            Craft::Ucj => Craft::Uirs,
+        }
+    }
+}
+
+/// Radio parameters; κ resolved from the atmosphere where one was given.
+#[derive(Debug, Clone, Serialize)]
+pub struct Radio {
+    pub carrier_hz: f64,
+    pub bandwidth_hz: f64,
+    pub noise_dbm: f64,
+    /// σ² in watts, the same for every UE.
+    pub noise_w: f64,
+    pub propagation: Propagation,
+    pub atmosphere: Option<Atmosphere>,
+}
+
+/// C6: per-slot caps and the mission budget.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PowerBudget {
+    pub p_a_max_w: f64,
+    pub p_j_max_w: f64,
+    pub p_total_w: f64,
+}
+
+/// A wind disturbance on both UAVs: a constant mean plus seeded gusts (a first-order
+/// Gauss–Markov process per axis), acting through linear drag a = k·(w − v).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Wind {
+    #[serde(deserialize_with = "coords::exact")]
+    pub mean_mps: [f64; 3],
+    /// Standard deviation of the gust speed per horizontal axis (vertical: a third of it).
+    pub gust_std_mps: f64,
+    /// Correlation time of the gusts.
+    pub gust_time_constant_s: f64,
+    /// k, per second: how strongly the air drags a UAV toward the wind's velocity.
+    pub drag_per_s: f64,
+}
+
+/// Settings of the time-stepped twin.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SimulationSettings {
+    /// Physics steps per slot.
+    pub physics_substeps: usize,
+    /// ℵ, the channel uses per slot a Willie's radiometer averages.
+    pub channel_uses: ChannelUses,
+    /// Monte-Carlo trials per hypothesis, per Willie, per slot.
+    pub trials: usize,
+    pub seed: u64,
+    pub wind: Option<Wind>,
+}
+
+/// An axis-aligned box obstacle.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Building {
+    #[serde(deserialize_with = "coords::exact")]
+    pub min_m: [f64; 3],
+    #[serde(deserialize_with = "coords::exact")]
+    pub max_m: [f64; 3],
+}
+
+impl Building {
+    /// The box as centre and half extents: the one conversion the twin's colliders, its
+    /// line-of-sight casts and the recording share.
+    pub fn centre_and_half(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let (min, max) = (Vector3::from(self.min_m), Vector3::from(self.max_m));
+        ((max + min) * 0.5, (max - min) * 0.5)
+    }
+
+    /// Whether the point lies inside the box grown by `margin` in every direction.
+    pub fn contains(&self, p: &Vector3<f64>, margin: f64) -> bool {
+        (0..3).all(|i| p[i] >= self.min_m[i] - margin && p[i] <= self.max_m[i] + margin)
+    }
+}

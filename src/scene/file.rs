@@ -1,0 +1,148 @@
+//! The scene file as written (TOML): the schema serde reads, before validation. Units are in
+//! the key names.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::coords;
+use super::domain::{Building, PowerBudget, Wind};
+use super::SceneError;
+use crate::model::{Atmosphere, Propulsion};
+use crate::settings::SolverSettings;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SceneFile {
+    pub(super) name: Option<String>,
+    pub(super) mission: MissionFile,
+    pub(super) zone: ZoneFile,
+    pub(super) ap: ApFile,
+    pub(super) ues: UesFile,
+    pub(super) uirs: UavFile,
+    pub(super) ucj: UavFile,
+    pub(super) irs: IrsFile,
+    pub(super) radio: RadioFile,
+    pub(super) power: PowerBudget,
+    pub(super) covertness: CovertnessFile,
+    #[serde(default)]
+    pub(super) solver: SolverSettings,
+    pub(super) simulation: SimulationFile,
+    #[serde(default)]
+    pub(super) buildings: Vec<Building>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MissionFile {
+    pub(super) duration_s: f64,
+    pub(super) slot_s: f64,
+    pub(super) safety_distance_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ZoneFile {
+    pub(super) radius_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ApFile {
+    #[serde(deserialize_with = "coords::exact")]
+    pub(super) position_m: [f64; 3],
+}
+
+/// UEs on the ground: either explicit positions, or a count drawn uniformly in an annulus
+/// about the AP with a seed.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct UesFile {
+    #[serde(default, deserialize_with = "coords::exact_list")]
+    pub(super) positions_m: Option<Vec<[f64; 2]>>,
+    pub(super) count: Option<usize>,
+    pub(super) inner_radius_m: Option<f64>,
+    pub(super) outer_radius_m: Option<f64>,
+    pub(super) seed: Option<u64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct UavFile {
+    #[serde(deserialize_with = "coords::exact")]
+    pub(super) start_m: [f64; 3],
+    pub(super) v_max_mps: f64,
+    pub(super) a_max_mps2: f64,
+    pub(super) body_radius_m: f64,
+    pub(super) body_height_m: f64,
+    pub(super) mass_kg: f64,
+    #[serde(default)]
+    pub(super) max_thrust_accel_mps2: Option<f64>,
+    pub(super) propulsion: Propulsion,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct IrsFile {
+    pub(super) lx: usize,
+    pub(super) ly: usize,
+    pub(super) spacing_x_m: f64,
+    pub(super) spacing_y_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RadioFile {
+    pub(super) carrier_hz: f64,
+    pub(super) bandwidth_hz: f64,
+    pub(super) noise_dbm: f64,
+    pub(super) path_loss_exponent: f64,
+    pub(super) kappa_per_m: Option<f64>,
+    pub(super) atmosphere: Option<Atmosphere>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CovertnessFile {
+    pub(super) epsilon: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SimulationFile {
+    pub(super) physics_substeps: usize,
+    pub(super) channel_uses: ChannelUsesFile,
+    pub(super) trials: usize,
+    pub(super) seed: u64,
+    pub(super) wind: Option<Wind>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub(super) enum ChannelUsesFile {
+    Count(i64),
+    Word(String),
+}
+
+pub(super) fn parse(text: &str, origin: &Path) -> Result<SceneFile, SceneError> {
+    let parse_error = |field: String, err: &toml::de::Error| {
+        let location = err
+            .span()
+            .map(|span| {
+                let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+                format!("line {line}: ")
+            })
+            .unwrap_or_default();
+        SceneError::Parse {
+            file: origin.to_path_buf(),
+            location,
+            field,
+            problem: err.message().trim().replace('\n', " "),
+        }
+    };
+    let de = toml::Deserializer::parse(text).map_err(|e| parse_error("(syntax)".into(), &e))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let field = e.path().to_string();
+        parse_error(field, e.inner())
+    })
+}

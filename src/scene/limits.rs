@@ -1,0 +1,83 @@
+//! The limits a scene is held to: what a 24 GiB machine plans and flies within, and each
+//! numeric field's physical range.
+
+use nalgebra::Vector3;
+
+use super::{Craft, Scene};
+
+/// Limits a 24 GiB machine plans and flies within: slots, IRS size (per side, in all, and
+/// phases in one plan), UAV body size, and the size of a scene file.
+pub const MAX_SLOTS: usize = 100_000;
+pub const MAX_UES: usize = 1000;
+pub const MAX_IRS_SIDE: usize = 1024;
+pub const MAX_IRS_ELEMENTS: usize = 10_000;
+pub const MAX_PLAN_PHASES: usize = 20_000_000;
+pub const MAX_BODY_M: f64 = 50.0;
+pub const MAX_SCENE_BYTES: u64 = 16 << 20;
+/// Monte-Carlo trials per hypothesis the twin takes at most.
+pub const MAX_TRIALS: usize = 10_000_000;
+/// The coarsest physics step (slot_s / physics_substeps) the twin's controller tracks with
+/// (it checks its own gains against it).
+pub const MAX_PHYSICS_STEP_S: f64 = 0.1;
+
+/// Each numeric field's physical range, as (field as the user wrote it, value, [min, max]):
+/// docs/SCENES.md's table. Kept wide: what a THz UAV mission could be, not what the paper chose.
+pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
+    let mut r: Vec<(String, f64, (f64, f64))> = vec![
+        ("mission.duration_s".into(), s.duration_s, (0.01, 1e5)),
+        ("mission.slot_s".into(), s.slot_s, (1e-3, 60.0)),
+        ("mission.safety_distance_m".into(), s.safety_distance_m, (0.0, 1e3)),
+        ("zone.radius_m".into(), s.zone_radius_m, (1.0, 1e5)),
+        ("irs.spacing_x_m".into(), s.irs.spacing_x_m, (1e-6, 1.0)),
+        ("irs.spacing_y_m".into(), s.irs.spacing_y_m, (1e-6, 1.0)),
+        ("radio.carrier_hz".into(), s.radio.carrier_hz, (1e9, 1e13)),
+        ("radio.bandwidth_hz".into(), s.radio.bandwidth_hz, (1e3, 1e12)),
+        ("radio.noise_dbm".into(), s.radio.noise_dbm, (-250.0, 30.0)),
+        ("radio.kappa_per_m".into(), s.radio.propagation.kappa_per_m, (0.0, 1.0)),
+        ("power.p_a_max_w".into(), s.power.p_a_max_w, (1e-9, 1e4)),
+        ("power.p_j_max_w".into(), s.power.p_j_max_w, (1e-9, 1e4)),
+        ("power.p_total_w".into(), s.power.p_total_w, (1e-9, 1e7)),
+        ("ap.position_m".into(), s.ap.abs().max(), (0.0, 1e5)),
+    ];
+    for craft in Craft::BOTH {
+        let u = s.uav(craft);
+        let n = craft.name();
+        let p = &u.propulsion;
+        r.extend([
+            (format!("{n}.start_m"), u.start.abs().max(), (0.0, 1e5)),
+            (format!("{n}.v_max_mps"), u.v_max_mps, (0.1, 200.0)),
+            (format!("{n}.a_max_mps2"), u.a_max_mps2, (0.01, 100.0)),
+            (format!("{n}.mass_kg"), u.mass_kg, (0.01, 1e4)),
+            (format!("{n}.max_thrust_accel_mps2"), u.max_thrust_accel_mps2.unwrap_or(u.a_max_mps2), (0.01, 1e3)),
+            (format!("{n}.propulsion.blade_profile_w"), p.blade_profile_w, (0.0, 1e6)),
+            (format!("{n}.propulsion.induced_w"), p.induced_w, (0.0, 1e6)),
+            (format!("{n}.propulsion.c0"), p.c0, (0.0, 1.0)),
+            (format!("{n}.propulsion.c1"), p.c1, (0.0, 100.0)),
+            (format!("{n}.propulsion.c2"), p.c2, (0.0, 100.0)),
+        ]);
+    }
+    if let Some(a) = &s.radio.atmosphere {
+        r.push(("radio.atmosphere.temperature_k".into(), a.temperature_k, (150.0, 350.0)));
+        r.push(("radio.atmosphere.pressure_pa".into(), a.pressure_pa, (1e3, 2e5)));
+    }
+    if let Some(w) = &s.simulation.wind {
+        r.push(("simulation.wind.mean_mps".into(), Vector3::from(w.mean_mps).norm(), (0.0, 60.0)));
+        r.push(("simulation.wind.gust_std_mps".into(), w.gust_std_mps, (0.0, 30.0)));
+        r.push(("simulation.wind.gust_time_constant_s".into(), w.gust_time_constant_s, (0.01, 1e4)));
+        r.push(("simulation.wind.drag_per_s".into(), w.drag_per_s, (0.0, 10.0)));
+    }
+    for (b, building) in s.buildings.iter().enumerate() {
+        let far = building.min_m.iter().chain(&building.max_m).fold(0.0f64, |m, x| m.max(x.abs()));
+        r.push((format!("buildings[{b}]"), far, (0.0, 1e5)));
+    }
+    r
+}
+
+/// A number for a message: short, whatever its size (never 300 digits).
+pub fn readable(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{}", (x * 1e6).round() / 1e6)
+    } else {
+        format!("{x:.4e}")
+    }
+}

@@ -1,0 +1,150 @@
+//! Scene files (TOML) → a validated [`Scene`]. Every error names the file, the field and what
+//! is wrong with it; no input file makes this module panic.
+
+//!
+//! Rooms: [`file`] (the schema as written), [`validate`] (file → scene), [`limits`] (what a
+//! scene is held to) and [`domain`] (the scene's parts).
+
+mod coords;
+pub mod domain;
+mod file;
+pub mod limits;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+pub use domain::{Building, Craft, PowerBudget, Radio, SimulationSettings, Uav, Wind};
+pub use limits::*;
+use crate::model::Irs;
+use crate::settings::SolverSettings;
+
+/// A scene that could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{file}: cannot read: {source}")]
+    Io { file: PathBuf, source: std::io::Error },
+    /// Syntax or type error, located by the TOML parser.
+    #[error("{file}: {location}field `{field}`: {problem}")]
+    Parse { file: PathBuf, location: String, field: String, problem: String },
+    /// A value that parses but is not acceptable.
+    #[error("{file}: field `{field}`: {problem}")]
+    Invalid { file: PathBuf, field: String, problem: String },
+}
+
+impl SceneError {
+    /// The dotted path of the offending field.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            SceneError::Io { .. } => None,
+            SceneError::Parse { field, .. } | SceneError::Invalid { field, .. } => Some(field),
+        }
+    }
+}
+
+/// A validated scene: everything the planner, the twin and the recording need.
+#[derive(Debug, Clone, Serialize)]
+pub struct Scene {
+    pub name: String,
+    /// The file it was read from.
+    pub source: PathBuf,
+    pub duration_s: f64,
+    pub slot_s: f64,
+    /// N = T/δt.
+    pub slots: usize,
+    /// D_s, the least UIRS–UCJ distance.
+    pub safety_distance_m: f64,
+    /// R_o: horizontal radius of the permitted zone about the AP.
+    pub zone_radius_m: f64,
+    pub ap: Vector3<f64>,
+    pub ues: Vec<Vector3<f64>>,
+    pub uirs: Uav,
+    pub ucj: Uav,
+    pub irs: Irs,
+    pub radio: Radio,
+    pub power: PowerBudget,
+    /// Covertness requirement ε: every Willie's ζ* ≥ 1 − ε.
+    pub epsilon: f64,
+    pub solver: SolverSettings,
+    pub simulation: SimulationSettings,
+    pub buildings: Vec<Building>,
+}
+
+impl Scene {
+    /// What a plan depends on, as dotted paths to values (`uirs.v_max_mps`, `ues[3]`, …):
+    /// every validated field but the name, the source file, `[solver]` (how the plan was
+    /// found, recorded in the plan itself) and `[simulation]` (so that one plan can be flown
+    /// under other wind, trials or seeds).
+    pub fn plan_inputs(&self) -> std::collections::BTreeMap<String, serde_json::Value> {
+        let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
+        if let Some(map) = v.as_object_mut() {
+            for key in ["name", "source", "solver", "simulation"] {
+                map.remove(key);
+            }
+        }
+        let mut out = std::collections::BTreeMap::new();
+        flatten(String::new(), &v, &mut out);
+        out
+    }
+
+    /// A fingerprint of [`Scene::plan_inputs`]: FNV-1a (64 bit) of their canonical JSON, in
+    /// hex. Not cryptographic: it tells plans of one scene from another's.
+    pub fn fingerprint(&self) -> String {
+        crate::io::fnv1a_hex(&serde_json::to_string(&self.plan_inputs()).unwrap_or_default())
+    }
+}
+
+fn flatten(prefix: String, v: &serde_json::Value, out: &mut std::collections::BTreeMap<String, serde_json::Value>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                flatten(if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, x, out);
+            }
+        }
+        // Arrays of numbers (positions) stay whole; arrays of tables are indexed.
+        serde_json::Value::Array(a) if a.iter().any(|x| x.is_object() || x.is_array()) => {
+            for (i, x) in a.iter().enumerate() {
+                flatten(format!("{prefix}[{i}]"), x, out);
+            }
+        }
+        _ => {
+            out.insert(prefix, v.clone());
+        }
+    }
+}
+
+impl Scene {
+    pub fn uav(&self, craft: Craft) -> &Uav {
+        match craft {
+            Craft::Uirs => &self.uirs,
+            Craft::Ucj => &self.ucj,
+        }
+    }
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let text = crate::io::read_limited(path, MAX_SCENE_BYTES)
+            .map_err(|source| SceneError::Io { file: path.to_path_buf(), source })?;
+        Scene::from_toml_str(&text, path)
+    }
+
+    /// Parses and validates scene text; `origin` names it in errors.
+    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Scene, SceneError> {
+        let file = file::parse(text, origin)?;
+        validate::Validator { file: origin }.scene(file)
+    }
+
+    /// Horizontal distance of a point from the AP (the zone is a vertical cylinder about it).
+    pub fn horizontal_distance_from_ap(&self, p: &Vector3<f64>) -> f64 {
+        (p.xy() - self.ap.xy()).norm()
+    }
+
+    /// Slot instants t_n = n·δt, n = 0..N−1 (the paper's n = 1..N).
+    pub fn slot_time(&self, n: usize) -> f64 {
+        n as f64 * self.slot_s
+    }
+}
