@@ -8,6 +8,7 @@
 pub mod conic;
 pub mod io;
 pub mod links;
+pub mod los;
 pub mod model;
 pub mod pipeline;
 pub mod plan;

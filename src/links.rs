@@ -1,9 +1,13 @@
 //! The links of one slot for given UAV positions: the gains every stage evaluates with the
-//! same formulas (planner, verifier, twin).
+//! same formulas (planner, verifier, twin), line of sight included ([`crate::los`]): a link
+//! a building blocks has gain 0, so Bob's rate needs AP→UIRS and UIRS→Bob clear, a Willie
+//! whose UIRS path is blocked hears no leakage, and one whose UCJ path is blocked gets no
+//! jamming (its ζ* is 0 if it hears the UIRS).
 
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use crate::los::{self, Link};
 use crate::model::{BobLink, WillieLink};
 use crate::scene::Scene;
 use crate::settings::Covertness;
@@ -17,6 +21,8 @@ pub struct SlotGains {
     pub array: Vec<f64>,
     /// g_jk: UCJ → UE.
     pub jam: Vec<f64>,
+    /// The links a building blocks (their gains above are 0), with the building's index.
+    pub blocked: Vec<(Link, usize)>,
     /// With `solver.position_margin_m` > 0: the worst case of each over that displacement of
     /// both UAVs, which the covertness constraint then takes.
     pub worst: Option<Worst>,
@@ -30,7 +36,9 @@ pub struct SlotGains {
 ///   not see a common phase) moves by Δ_l ≤ (2π/λ)|o_l − o_c|(asin(r/d_a) + asin(r/d_k)), and
 ///   |S'| ≤ |S| + Σ_l 2|sin(Δ_l/2)| (triangle inequality), capped at L;
 /// - the path losses d^{−ρ}e^{−κd} fall with distance: the cascaded gain at d_a − r, d_k − r,
-///   the jamming gain at d_jk + r.
+///   the jamming gain at d_jk + r;
+/// - line of sight: a jamming path that some move within r could block has worst gain 0; a
+///   cascaded path is taken as blocked only where every such move leaves it blocked.
 ///
 /// The UAVs' attitude, and any error in the UEs' positions, are not covered.
 #[derive(Debug, Clone, Serialize)]
@@ -53,14 +61,18 @@ impl Worst {
         let d_a = (q_r - scene.ap).norm();
         let l = irs.elements() as f64;
         let (mut cascaded, mut worst_array, mut jam) = (Vec::new(), Vec::new(), Vec::new());
+        let b = &scene.buildings;
+        let ap_hidden = los::blocker_robust(b, q_r, &scene.ap, r).is_some();
         for (q_k, nominal) in scene.ues.iter().zip(array) {
             let d_k = (q_r - q_k).norm();
             let k = 2.0 * std::f64::consts::PI / lambda * (turn(d_a) + turn(d_k));
             let spread: f64 = offsets.iter().map(|o| 2.0 * (0.5 * (k * (o - centre).norm()).min(std::f64::consts::PI)).sin()).sum();
             worst_array.push((nominal.sqrt() + spread).min(l).powi(2));
             let near = |d: f64| (d - r).max(1e-3);
-            cascaded.push(prop.cascaded_gain(near(d_a), near(d_k)));
-            jam.push(prop.direct_gain((q_j - q_k).norm() + r));
+            let hidden = ap_hidden || los::blocker_robust(b, q_r, q_k, r).is_some();
+            cascaded.push(if hidden { 0.0 } else { prop.cascaded_gain(near(d_a), near(d_k)) });
+            let shadowed = los::blocker_near(b, q_j, q_k, r).is_some();
+            jam.push(if shadowed { 0.0 } else { prop.direct_gain((q_j - q_k).norm() + r) });
         }
         Worst { cascaded, array: worst_array, jam }
     }
@@ -80,11 +92,36 @@ impl SlotGains {
         let lambda = prop.wavelength_m;
         let array: Vec<f64> = scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect();
         let margin = scene.solver.position_margin_m;
-        SlotGains {
+        let mut gains = SlotGains {
             cascaded: scene.ues.iter().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
             worst: (margin > 0.0).then(|| Worst::new(scene, q_r, q_j, &array, margin)),
             array,
             jam: scene.ues.iter().map(|q_k| prop.direct_gain_between(q_j, q_k)).collect(),
+            blocked: Vec::new(),
+        };
+        gains.block(scene, q_r, q_j);
+        gains
+    }
+
+    /// Zeroes the gains of the links a building blocks, and lists them.
+    fn block(&mut self, scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>) {
+        let b = &scene.buildings;
+        if b.is_empty() {
+            return;
+        }
+        if let Some(i) = los::blocker(b, &scene.ap, q_r) {
+            self.blocked.push((Link::ApUirs, i));
+            self.cascaded.iter_mut().for_each(|g| *g = 0.0);
+        }
+        for (k, q_k) in scene.ues.iter().enumerate() {
+            if let Some(i) = los::blocker(b, q_r, q_k) {
+                self.blocked.push((Link::UirsUe { ue: k }, i));
+                self.cascaded[k] = 0.0;
+            }
+            if let Some(i) = los::blocker(b, q_j, q_k) {
+                self.blocked.push((Link::UcjUe { ue: k }, i));
+                self.jam[k] = 0.0;
+            }
         }
     }
 
@@ -139,7 +176,7 @@ impl SlotGains {
             .filter(|&m| m != bob)
             .map(|m| {
                 let (cascaded, jam) = self.willie_gains(m);
-                scene.epsilon * jam / (self.leakage(scene, m) * cascaded)
+                cap_of(scene.epsilon * jam, self.leakage(scene, m) * cascaded)
             })
             .fold(f64::INFINITY, f64::min)
     }
@@ -160,6 +197,31 @@ pub fn covert_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64]) -> f
     let l2 = scene.irs.max_array_gain();
     (0..cascaded.len())
         .filter(|&m| m != bob)
-        .map(|m| scene.epsilon * jam[m] / (l2 * cascaded[m]))
+        .map(|m| cap_of(scene.epsilon * jam[m], l2 * cascaded[m]))
         .fold(f64::INFINITY, f64::min)
+}
+
+/// |h̃_ark|² toward every UE from a UIRS at `q_r`, 0 where a building blocks the path (for
+/// searches over many positions, which need no phases).
+pub fn cascaded_gains(scene: &Scene, q_r: &Vector3<f64>) -> Vec<f64> {
+    let prop = &scene.radio.propagation;
+    let b = &scene.buildings;
+    let ap_clear = los::blocker(b, &scene.ap, q_r).is_none();
+    scene.ues.iter().map(|q_k| if ap_clear && los::blocker(b, q_r, q_k).is_none() { prop.cascaded_gain_via(&scene.ap, q_r, q_k) } else { 0.0 }).collect()
+}
+
+/// g_jk toward every UE from a UCJ at `q_j`, 0 where a building blocks the path.
+pub fn jam_gains(scene: &Scene, q_j: &Vector3<f64>) -> Vec<f64> {
+    let prop = &scene.radio.propagation;
+    scene.ues.iter().map(|q_k| if los::blocker(&scene.buildings, q_j, q_k).is_none() { prop.direct_gain_between(q_j, q_k) } else { 0.0 }).collect()
+}
+
+/// One Willie's cap ε·g_jm / leakage: no bound where it hears nothing (a blocked path or a
+/// null), 0 where it hears the UIRS unjammed.
+fn cap_of(jamming: f64, leakage: f64) -> f64 {
+    if leakage > 0.0 {
+        jamming / leakage
+    } else {
+        f64::INFINITY
+    }
 }

@@ -7,7 +7,8 @@ use serde::Serialize;
 use crate::plan::{metrics, Plan, Slot};
 use crate::links::{taken_leakage, SlotGains, Worst};
 use crate::model::WillieLink;
-use crate::scene::{Scene, Uav};
+use crate::los::Link;
+use crate::scene::{Craft, Scene, Uav};
 use crate::settings::Covertness;
 
 /// Relative violation above which `verify` fails.
@@ -25,6 +26,10 @@ pub struct Check {
     pub slot: Option<usize>,
     /// Whether it counts toward `passed` (a check listed for information does not).
     pub required: bool,
+    /// What is wrong at the worst slot, where the check can say more (the link, the
+    /// building).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
 }
 
 /// Every check, in the order of the paper's constraints.
@@ -52,6 +57,9 @@ impl Verification {
             };
             let slot = c.slot.map_or("-".to_string(), |s| s.to_string());
             t += &format!("{:<32} {:>12.3e}  {:>5}  {}{flag}\n", c.name, c.worst_relative, slot, c.meaning);
+            if let (Some(d), true) = (&c.detail, c.worst_relative > TOLERANCE) {
+                t += &format!("{:<32} {:>12}  {:>5}  {d}\n", "", "", "");
+            }
         }
         t += if self.passed { "all constraints hold\n" } else { "plan violates constraints\n" };
         t
@@ -80,15 +88,20 @@ impl Collector {
     }
 
     fn record(&mut self, name: &'static str, meaning: &'static str, violations: impl IntoIterator<Item = f64>, required: bool) {
-        let mut worst = (0.0, None);
-        for (i, v) in violations.into_iter().enumerate() {
+        self.detailed(name, meaning, violations.into_iter().map(|v| (v, None)), required);
+    }
+
+    /// Records `(violation, what is wrong)` per slot; the worst slot's words go with it.
+    fn detailed(&mut self, name: &'static str, meaning: &'static str, violations: impl IntoIterator<Item = (f64, Option<String>)>, required: bool) {
+        let mut worst = (0.0, None, None);
+        for (i, (v, detail)) in violations.into_iter().enumerate() {
             // NaN counts as the worst possible violation.
             let v = if v.is_nan() { f64::INFINITY } else { v };
             if v > worst.0 {
-                worst = (v, Some(i));
+                worst = (v, Some(i), detail);
             }
         }
-        self.checks.push(Check { name, meaning, worst_relative: worst.0, slot: worst.1, required });
+        self.checks.push(Check { name, meaning, worst_relative: worst.0, slot: worst.1, required, detail: worst.2 });
     }
 }
 
@@ -179,8 +192,60 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
     if margin_m > 0.0 {
         c.add("C7r covertness (position margin)", "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the plan's position_margin_m; relative to ε", robust);
     }
+    sight(&mut c, scene, slots);
     let passed = c.checks.iter().all(|x| !x.required || x.worst_relative <= TOLERANCE);
     Verification { checks: c.checks, passed }
+}
+
+/// Line of sight (beyond the paper, for scenes with buildings): both bodies outside every
+/// building at each waypoint and each chord's midpoint; every slot that transmits uses clear
+/// AP→UIRS and UIRS→Bob links; every Willie that hears the UIRS in such a slot is jammed.
+/// Each names the slot, the link and the building.
+fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot]) {
+    let k = scene.ues.len();
+    let b = &scene.buildings;
+    let inside = |q: &nalgebra::Vector3<f64>, craft: Craft| -> Option<(f64, usize)> {
+        let uav = scene.uav(craft);
+        b.iter().enumerate().filter_map(|(i, x)| x.contains(q, uav.body_radius_m).then(|| (penetration(x, q, uav.body_radius_m) / uav.body_radius_m.max(1e-9), i))).max_by(|a, b| a.0.total_cmp(&b.0))
+    };
+    c.detailed("LOS bodies outside buildings", "each body clear of every building at each waypoint and chord midpoint; metres inside / body radius", (0..slots.len()).map(|n| {
+        let mut worst = (0.0, None);
+        for craft in Craft::BOTH {
+            let here = slots[n].position(craft);
+            let mid = slots.get(n + 1).map(|next| (here + next.position(craft)) * 0.5);
+            for q in std::iter::once(here).chain(mid) {
+                if let Some((depth, i)) = inside(&q, craft) {
+                    if depth > worst.0 {
+                        worst = (depth, Some(format!("the {} in buildings[{i}]", craft.name().to_uppercase())));
+                    }
+                }
+            }
+        }
+        worst
+    }), true);
+    let gains: Vec<Option<SlotGains>> = slots.iter().map(|s| (s.ue < k && !b.is_empty()).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases))).collect();
+    let blocker_of = |g: &SlotGains, link: Link| g.blocked.iter().find(|(l, _)| *l == link).map(|(_, i)| *i);
+    c.detailed("LOS Bob's link", "a slot that transmits (p_a > 0) has AP→UIRS and UIRS→Bob clear; 1 per blocked slot", slots.iter().zip(&gains).map(|(s, g)| {
+        let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
+        let blocked = [Link::ApUirs, Link::UirsUe { ue: s.ue }].into_iter().find_map(|l| blocker_of(g, l).map(|i| (l, i)));
+        blocked.map_or((0.0, None), |(l, i)| (1.0, Some(format!("{l} blocked by buildings[{i}] while p_a = {:.3e} W", s.p_a))))
+    }), true);
+    c.detailed("LOS Willies jammed", "every Willie that hears the UIRS in a slot that transmits gets jamming; 1 per unjammed Willie", slots.iter().zip(&gains).map(|(s, g)| {
+        let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
+        let unjammed: Vec<usize> = (0..k).filter(|&m| m != s.ue && g.cascaded[m] > 0.0 && g.jam[m] == 0.0).collect();
+        match unjammed.first() {
+            None => (0.0, None),
+            Some(&m) => {
+                let i = blocker_of(g, Link::UcjUe { ue: m }).unwrap_or(usize::MAX);
+                (unjammed.len() as f64, Some(format!("UCJ→UE {m} blocked by buildings[{i}] while UIRS→UE {m} is clear")))
+            }
+        }
+    }), true);
+}
+
+/// How deep `q` is inside building `b` grown by `r`: the distance to its nearest side.
+fn penetration(b: &crate::scene::Building, q: &nalgebra::Vector3<f64>, r: f64) -> f64 {
+    (0..2).map(|a| (q[a] - (b.min_m[a] - r)).min(b.max_m[a] + r - q[a])).fold(f64::INFINITY, f64::min).max(0.0)
 }
 
 /// Checks a plan: every constraint, and that its stated metrics are the true ones.

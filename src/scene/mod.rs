@@ -143,6 +143,13 @@ impl Scene {
         (p.xy() - self.ap.xy()).norm()
     }
 
+    /// How far the twin's flown reference passes from a planned waypoint at most: at t = nδt
+    /// it is off q[n] by (v[n] − v[n−1])·δt/8 (the velocity ramps between slot midpoints), and
+    /// ‖v[n] − v[n−1]‖ ≤ a_max·δt (C1/C2), so a_max·δt²/8 for the faster-accelerating UAV.
+    pub fn waypoint_deviation_m(&self) -> f64 {
+        self.uirs.a_max_mps2.max(self.ucj.a_max_mps2) * self.slot_s * self.slot_s / 8.0
+    }
+
     /// Slot instants t_n = n·δt, n = 0..N−1 (the paper's n = 1..N).
     pub fn slot_time(&self, n: usize) -> f64 {
         n as f64 * self.slot_s

@@ -5,8 +5,8 @@
 
 use nalgebra::Vector3;
 use parry3d_f64::math::{Pose, Vector as GVec};
-use parry3d_f64::query::{self, Ray, RayCast};
-use parry3d_f64::shape::{Cuboid, Cylinder};
+use parry3d_f64::query;
+use parry3d_f64::shape::Cylinder;
 use serde::Serialize;
 
 use super::flight::{Contact, Flight, Touched};
@@ -168,34 +168,4 @@ pub struct FlightChecks {
     pub max_speed_mps: f64,
     pub max_accel_mps2: f64,
     pub max_tracking_error_m: f64,
-}
-
-/// The buildings as parry3d shapes, for line-of-sight casts.
-pub struct Obstacles {
-    boxes: Vec<(Pose, Cuboid)>,
-}
-
-impl Obstacles {
-    pub fn new(scene: &Scene) -> Obstacles {
-        let boxes = scene
-            .buildings
-            .iter()
-            .map(|b| {
-                let (centre, half) = b.centre_and_half();
-                (Pose::from_translation(GVec::new(centre.x, centre.y, centre.z)), Cuboid::new(GVec::new(half.x, half.y, half.z)))
-            })
-            .collect();
-        Obstacles { boxes }
-    }
-
-    /// The building that blocks the segment a→b, if any.
-    pub fn blocker(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<usize> {
-        let d = b - a;
-        let len = d.norm();
-        if len == 0.0 {
-            return None;
-        }
-        let ray = Ray::new(GVec::new(a.x, a.y, a.z), GVec::new(d.x / len, d.y / len, d.z / len));
-        self.boxes.iter().position(|(pose, shape)| shape.cast_ray(pose, &ray, len, true).is_some())
-    }
 }

@@ -44,11 +44,10 @@ pub struct Reference {
     slot_s: f64,
 }
 
-/// How far the flown reference passes from a planned waypoint at most: at t = nδt it is off
-/// q[n] by (v[n] − v[n−1])·δt/8 (the velocity ramps between slot midpoints), and
-/// ‖v[n] − v[n−1]‖ ≤ a_max·δt (C1/C2), so a_max·δt²/8 for the faster-accelerating UAV.
+/// How far the flown reference passes from a planned waypoint at most
+/// ([`Scene::waypoint_deviation_m`]).
 pub fn waypoint_deviation_m(scene: &Scene) -> f64 {
-    scene.uirs.a_max_mps2.max(scene.ucj.a_max_mps2) * scene.slot_s * scene.slot_s / 8.0
+    scene.waypoint_deviation_m()
 }
 
 impl Reference {

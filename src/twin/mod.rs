@@ -19,9 +19,9 @@ use serde::Serialize;
 use crate::model::radiometer::{self, ChannelUses, EmpiricalDetection, Hypothesis, Sampling};
 use crate::plan::{self, Metrics, Plan, Scheme};
 use crate::scene::Scene;
-use collide::{Obstacles, Violation};
+use collide::Violation;
 use flight::Flight;
-use link::Link;
+use crate::los::Link;
 
 /// A plan that does not belong to the scene.
 #[derive(Debug, thiserror::Error)]
@@ -246,7 +246,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
     // an unverified plan would say "covert" about a plan that is not.
     let plan_violations: Vec<String> = crate::verify::verify(scene, plan)
         .failures()
-        .map(|c| format!("{}: {:.3e} relative at slot {} ({})", c.name, c.worst_relative, c.slot.map_or("-".into(), |s| s.to_string()), c.meaning))
+        .map(|c| format!("{}: {:.3e} relative at slot {} ({}){}", c.name, c.worst_relative, c.slot.map_or("-".into(), |s| s.to_string()), c.meaning, c.detail.as_ref().map_or(String::new(), |d| format!(": {d}"))))
         .collect();
     if !plan_violations.is_empty() && !options.allow_violations {
         return Err(TwinError::PlanViolations(plan_violations));
@@ -261,7 +261,6 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
 
     let (flight, contacts) = flight::fly(scene, plan);
     let (violations, checks) = collide::check_flight(scene, &flight, &contacts);
-    let obstacles = Obstacles::new(scene);
     let k = scene.ues.len();
     let bandwidth = scene.radio.bandwidth_hz;
 
@@ -275,7 +274,8 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
             let i = flight.slot_index(n);
             let q_r = Vector3::from(flight.uirs[i].q);
             let q_j = Vector3::from(flight.ucj[i].q);
-            let (gains, blocked) = link::flown_gains(scene, s, &q_r, &q_j, &obstacles);
+            let gains = link::flown_gains(scene, s, &q_r, &q_j);
+            let blocked = gains.blocked.clone();
             let bob = gains.bob(scene, s.ue, s.p_a, s.p_j_hat);
             let end = (i + flight.substeps).min(flight.time_s.len() - 1);
             let steps = (end - i).max(1);

@@ -8,7 +8,10 @@
 
 use nalgebra::Vector3;
 
+use nalgebra::Vector2;
+
 use super::beam;
+use crate::los;
 use crate::conic::{Affine, Program, Solution, Var};
 use crate::links::SlotGains;
 use crate::plan::Slot;
@@ -52,11 +55,14 @@ impl Flight {
 /// The flight constraints of (P4.2)/(P5.2): C1/C2 with E1, the zone, the trust region, C3
 /// linearised at the local point (E14), and the propulsion epigraph with E4.
 pub fn flight(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Flight {
-    flight_with(prog, scene, slots, craft, trust_m, true)
+    let q_lo: Vec<Vector3<f64>> = slots.iter().map(|s| s.position(craft)).collect();
+    flight_with(prog, scene, slots, craft, trust_m, true, Some(&q_lo))
 }
 
-/// [`flight`], with or without C3 (the tour starts impose it only where it is needed).
-pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64, with_safety: bool) -> Flight {
+/// [`flight`], with or without C3 (the tour starts impose it only where it is needed), and
+/// with the buildings' half-planes chosen at `around` (the local point in the blocks; the
+/// tours choose them at a first, unconstrained track) or none.
+pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64, with_safety: bool, around: Option<&[Vector3<f64>]>) -> Flight {
     let n = slots.len();
     let uav = scene.uav(craft);
     let q_lo: Vec<Vector3<f64>> = slots.iter().map(|s| s.position(craft)).collect();
@@ -90,6 +96,9 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Cra
     }
     if with_safety {
         safety(prog, scene, slots, craft, (&p, &w), (&q_lo, &v_lo));
+    }
+    if let Some(around) = around {
+        outside_buildings(prog, scene, craft, &p, around);
     }
     let g = propulsion(prog, scene, slots, craft, &w, &v_lo);
     Flight { p, w, g, q_lo, v_lo, altitude_m: uav.start.z }
@@ -137,6 +146,124 @@ fn safety(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, (p, w
         // Knot i + 1, unless it is pinned (the last slot's start is a constant).
         if i + 1 != n - 1 {
             constrain(prog, [here(i + 1, 0), here(i + 1, 1)], here_lo(i + 1), other(i + 1), dip);
+        }
+    }
+}
+
+/// Room the planner keeps from a building's footprint and from a shadow's edge, beyond the
+/// body radius and the waypoint deviation: the twin's tracking error stays in millimetres.
+pub const SIGHT_MARGIN_M: f64 = 0.05;
+
+/// What line of sight leaves to one slot of a trajectory program, decided at the local point.
+pub struct Sight {
+    /// Whether Bob's rate is modelled (AP→UIRS→Bob clear); else the slot carries nothing.
+    pub rate: bool,
+    /// The Willies whose covertness rows the slot needs.
+    pub willies: Vec<usize>,
+}
+
+/// Decides, and constrains, what line of sight asks of the moving UAV in slot `i`:
+/// - the UIRS keeps AP→UIRS and UIRS→Bob clear where they are (outside each building's
+///   shadow, a half-plane chosen at the local point); a Willie it cannot see unjammed keeps
+///   it hidden: the UIRS is held at its local point in that slot; every other Willie keeps
+///   its covertness row, which the distances make restrictive whether or not a building
+///   hides it;
+/// - the UCJ keeps every Willie that hears the UIRS in line of sight (the half-planes of each
+///   building's shadow from that Willie); a Willie that hears nothing needs no row.
+///
+/// Where a half-plane cannot be had (the local point at a shadow's edge) the UAV is held in
+/// that slot. A slot with p_a = 0 needs no covertness row. Without buildings: every row, as
+/// before.
+pub fn sight(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, flight: &Flight, i: usize, craft: Craft) -> Sight {
+    let others = (0..scene.ues.len()).filter(|&m| m != s.ue);
+    if scene.buildings.is_empty() {
+        return Sight { rate: true, willies: others.collect() };
+    }
+    let rate = gains.cascaded[s.ue] > 0.0;
+    let mut hold = false;
+    let mut willies = Vec::new();
+    match craft {
+        Craft::Uirs => {
+            if rate {
+                hold |= !keep_clear(prog, scene, flight, i, &scene.ap) || !keep_clear(prog, scene, flight, i, &scene.ues[s.ue]);
+            }
+            for m in others.filter(|_| s.p_a > 0.0) {
+                if gains.jam[m] > 0.0 {
+                    willies.push(m);
+                } else {
+                    hold = true;
+                }
+            }
+        }
+        Craft::Ucj => {
+            for m in others.filter(|&m| s.p_a > 0.0 && gains.cascaded[m] > 0.0) {
+                hold |= !keep_clear(prog, scene, flight, i, &scene.ues[m]);
+                willies.push(m);
+            }
+        }
+    }
+    if hold {
+        prog.eq(flight.p[i][0] - flight.q_lo[i].x / LENGTH_M);
+        prog.eq(flight.p[i][1] - flight.q_lo[i].y / LENGTH_M);
+    }
+    Sight { rate, willies }
+}
+
+/// The moving UAV in slot `i` stays out of every building's shadow seen from ground point
+/// `g`: for each shadow, the outside of the side its local point lies deepest beyond (every
+/// point of which is in line of sight of g past that building). False where the local point
+/// is within [`SIGHT_MARGIN_M`] of a shadow or inside one.
+fn keep_clear(prog: &mut Program, scene: &Scene, flight: &Flight, i: usize, g: &Vector3<f64>) -> bool {
+    let here = flight.q_lo[i].xy();
+    for b in &scene.buildings {
+        let Some(shadow) = los::shadow(b, g, flight.altitude_m) else { continue };
+        match shadow.region.outside_at(&here) {
+            Some(((n, c), depth)) if depth > SIGHT_MARGIN_M => {
+                prog.le((c + SIGHT_MARGIN_M * n.norm()) / LENGTH_M, flight.p[i][0] * n.x + flight.p[i][1] * n.y);
+            }
+            _ => return false,
+        }
+    }
+    true
+}
+
+/// Both bodies outside every building that reaches their altitude (its footprint grown by
+/// the body radius and the twin's waypoint deviation), on the whole chord of each slot: the
+/// standard restriction of "outside a convex polygon" at the local point, one half-plane per
+/// chord and building, chosen among the footprint's sides and the chord's own normal as the
+/// one both local ends lie deepest in. Restrictive: every point of the half-plane is outside.
+fn outside_buildings(prog: &mut Program, scene: &Scene, craft: Craft, p: &[[Var; 2]], q_lo: &[Vector3<f64>]) {
+    let uav = scene.uav(craft);
+    let z = uav.start.z;
+    let grow = uav.body_radius_m + scene.waypoint_deviation_m() + SIGHT_MARGIN_M;
+    let n = p.len();
+    for b in &scene.buildings {
+        let Some(fp) = los::footprint(b, z, 0.5 * uav.body_height_m, grow) else { continue };
+        let corners = fp.outline(&q_lo[0].xy(), 1e6);
+        for i in 0..n - 1 {
+            let (a, c) = (q_lo[i].xy(), q_lo[i + 1].xy());
+            let mut normals: Vec<Vector2<f64>> = fp.planes.iter().map(|(m, _)| *m).collect();
+            let chord = c - a;
+            if chord.norm() > 0.0 {
+                normals.push(Vector2::new(chord.y, -chord.x));
+                normals.push(Vector2::new(-chord.y, chord.x));
+            }
+            // n·q ≥ support of the footprint along n, at both ends.
+            let best = normals
+                .into_iter()
+                .map(|m| {
+                    let m = m / m.norm();
+                    let support = corners.iter().map(|k| m.dot(k)).fold(f64::NEG_INFINITY, f64::max);
+                    (m, support, m.dot(&a).min(m.dot(&c)) - support)
+                })
+                .max_by(|x, y| x.2.total_cmp(&y.2));
+            let Some((m, support, depth)) = best else { continue };
+            if depth <= 0.0 {
+                continue; // the local chord itself cuts the footprint: the verifier refuses it
+            }
+            for j in [i, i + 1] {
+                prog.le(support / LENGTH_M, p[j][0] * m.x + p[j][1] * m.y);
+            }
         }
     }
 }

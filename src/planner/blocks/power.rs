@@ -56,6 +56,8 @@ struct Coef {
     jam_gain: f64,
     /// Upper bound on p̂_j: its own cap, and p_a^max/cap.
     x_max: f64,
+    /// Whether the slot can carry rate at all (a covert cap and a path to Bob).
+    live: bool,
     /// Scale of p̂_j in the programs.
     x_ref: f64,
     /// Weight of ln(1 + SINR) in mAEE: W/(N ln 2 (P_r + P_j)), in Mb/s per 100 W.
@@ -71,13 +73,17 @@ fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
         let cap = gains.covert_cap(scene, s.ue);
         let signal_gain = gains.cascaded[s.ue] * gains.array[s.ue];
         let jam_gain = gains.jam[s.ue];
-        if !(cap > 0.0) || !(signal_gain > 0.0) || !(jam_gain > 0.0) {
+        // A building may leave a slot no covert power (cap 0: a Willie hears the UIRS
+        // unjammed) or no path to Bob (G = 0): it transmits nothing. One may shield Bob from
+        // the jammer (g = 0). Anything else is degenerate.
+        if cap.is_nan() || !(signal_gain >= 0.0) || !(jam_gain >= 0.0) || (scene.buildings.is_empty() && !(cap > 0.0 && signal_gain > 0.0 && jam_gain > 0.0)) {
             return Err(PlanError::Block { block: BlockKind::Power, slot: Some(i), problem: format!("degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})") });
         }
         // With no Willie (cap = ∞) only p_a's own limit binds.
         let cap = cap.min(1e12);
         let x_max = scene.power.p_j_max_w.min(scene.power.p_a_max_w / cap);
         coefs.push(Coef {
+            live: cap > 0.0 && signal_gain > 0.0,
             cap,
             signal_gain,
             jam_gain,
@@ -119,9 +125,29 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
     let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
     let mut x_vars = Vec::with_capacity(coefs.len());
     for (i, c) in coefs.iter().enumerate() {
+        let x = prog.var(); // p̂ / x_ref
+        if !c.live {
+            // Nothing to carry: no power spent.
+            prog.le(x, 0.0);
+            prog.nonneg(x.into());
+            x_vars.push(x);
+            continue;
+        }
+        if c.jam_gain == 0.0 {
+            // Bob shielded from the jammer: SINR = cap·G·p̂/σ², r ≤ ln(1 + c·p̂) as
+            // r − ln c ≤ ln(p̂ + 1/c) (c·x_ref large: scaled as ℓ below).
+            let gain = c.cap * c.signal_gain * c.x_ref / noise;
+            let r = prog.var();
+            prog.nonneg(x.into());
+            prog.le(x, c.x_max / c.x_ref);
+            spend = spend + x * ((1.0 + c.cap) * c.x_ref);
+            prog.log_le(Affine::from(r) - gain.ln(), x + 1.0 / gain);
+            per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * c.a;
+            x_vars.push(x);
+            continue;
+        }
         let beta = c.jam_gain / (2.0 * noise);
         let m = 2.0 * c.cap * c.signal_gain / c.jam_gain;
-        let x = prog.var(); // p̂ / x_ref
         let ell = prog.var(); // ≤ ln(β p̂ + 1) − ln(β x_ref)
         let e_neg = prog.var(); // ≥ e^{−ℓ}
         let e_pos = prog.var(); // ≥ e^{r}
@@ -148,7 +174,7 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
         .iter()
         .zip(&x_vars)
         .map(|(c, &x)| {
-            let p_j = (sol.get(x) * c.x_ref).clamp(0.0, c.x_max);
+            let p_j = if c.live { (sol.get(x) * c.x_ref).clamp(0.0, c.x_max) } else { 0.0 };
             (capped_p_a(scene, c.cap, p_j), p_j)
         })
         .collect();

@@ -41,7 +41,9 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         let row: Vec<Option<f64>> = (0..k)
             .map(|b| {
                 let g = gains_toward(scene, s, b);
-                let covert = s.p_a <= g.covert_cap(scene, b) * s.p_j_hat;
+                // With buildings the slot's own Bob stays a choice whatever his cap reads (a
+                // proposal that breaks covertness is refused by the acceptance rule).
+                let covert = (b == s.ue && !scene.buildings.is_empty()) || s.p_a <= g.covert_cap(scene, b) * s.p_j_hat;
                 covert.then(|| g.bob(scene, b, s.p_a, s.p_j_hat).rate_lower_bound(bandwidth) / p)
             })
             .collect();

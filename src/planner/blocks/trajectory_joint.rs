@@ -72,10 +72,12 @@ pub fn sigmoid(s: f64) -> f64 {
     1.0 / (1.0 + (-s).exp())
 }
 
-/// The log-powers of every slot, with the budget, the boxes and the trust region.
+/// The log-powers of every slot, with the budget, the boxes and the trust region; None in a
+/// slot that transmits nothing (p_a = 0, where line of sight leaves no covert power), whose
+/// powers stay as they are.
 struct LogPowers {
-    a: Vec<Var>,
-    b: Vec<Var>,
+    a: Vec<Option<Var>>,
+    b: Vec<Option<Var>>,
 }
 
 fn log_powers(prog: &mut Program, scene: &Scene, slots: &[Slot], trust_log: f64) -> LogPowers {
@@ -83,6 +85,12 @@ fn log_powers(prog: &mut Program, scene: &Scene, slots: &[Slot], trust_log: f64)
     let mut spend = Affine::constant(0.0);
     let pw = &scene.power;
     for s in slots {
+        if !(s.p_a > 0.0 && s.p_j_hat > 0.0) {
+            spend = spend + s.p_a + s.p_j_hat;
+            a.push(None);
+            b.push(None);
+            continue;
+        }
         let (ai, bi) = (prog.var(), prog.var());
         for (v, p, max) in [(ai, s.p_a, pw.p_a_max_w), (bi, s.p_j_hat, pw.p_j_max_w)] {
             let lo = p.ln();
@@ -93,8 +101,8 @@ fn log_powers(prog: &mut Program, scene: &Scene, slots: &[Slot], trust_log: f64)
             prog.exp_cone(v, 1.0, big);
             spend = spend + big;
         }
-        a.push(ai);
-        b.push(bi);
+        a.push(Some(ai));
+        b.push(Some(bi));
     }
     prog.le(spend, pw.p_total_w);
     LogPowers { a, b }
@@ -104,11 +112,12 @@ fn log_powers(prog: &mut Program, scene: &Scene, slots: &[Slot], trust_log: f64)
 /// covertness constraints, for the moving `craft`.
 struct SlotBounds {
     ln_signal: Affine,
-    ln_jam: Affine,
+    /// None where Bob gets no jamming.
+    ln_jam: Option<Affine>,
 }
 
 /// UIRS moving: s⁻ = ln(L²c_r) − φ̄(x) − φ̄(y); covertness through u ≤ d_a, z ≤ d_m.
-fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine) -> SlotBounds {
+fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine, willies: &[usize]) -> SlotBounds {
     let phi = PathExponent::of(scene);
     let c_r = scene.radio.propagation.cascaded_constant();
     let l2 = scene.irs.max_array_gain();
@@ -120,32 +129,33 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q
     let ln_signal = Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a);
     let tighten = (1.0 - scene.solver.covert_slack).ln();
-    for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
+    for &m in willies {
         let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m]);
         let c = (scene.epsilon * gains.jam[m] / (gains.leakage(scene, m) * c_r)).ln() + tighten;
         // φ(u) + φ(z) with u, z in 100 m: ρ(ln u + ln z + 2 ln 100) + 100κ(u + z).
         let phis = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * phi.rho + (u + z) * (phi.kappa * LENGTH_M);
         prog.le(a_minus_b.clone(), phis + c);
     }
-    SlotBounds { ln_signal, ln_jam: Affine::constant(gains.jam[s.ue].ln()) }
+    // Bob in a building's shadow from the UCJ is not jammed: no jamming term.
+    SlotBounds { ln_signal, ln_jam: (gains.jam[s.ue] > 0.0).then(|| Affine::constant(gains.jam[s.ue].ln())) }
 }
 
 /// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D).
-fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine) -> SlotBounds {
+fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine, willies: &[usize]) -> SlotBounds {
     let phi = PathExponent::of(scene);
     let c_j = scene.radio.propagation.direct_constant();
     let q_k = scene.ues[s.ue];
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);
     let tighten = (1.0 - scene.solver.covert_slack).ln();
-    for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
+    for &m in willies {
         let q_m = scene.ues[m];
         let d = prog.var();
         prog.soc(d, flight::offset_scaled(q, &q_m));
         let c = (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.cascaded[m])).ln() + tighten;
         prog.le(a_minus_b.clone(), Affine::constant(c) - phi.tangent((q_lo - q_m).norm(), d));
     }
-    SlotBounds { ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()), ln_jam }
+    SlotBounds { ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()), ln_jam: Some(ln_jam) }
 }
 
 /// One convex step of the joint block of `craft` at the local point `slots`: the candidate
@@ -158,21 +168,39 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
     let ln_noise = scene.radio.noise_w.ln();
     let mut rate = Vec::with_capacity(slots.len());
+    let n = slots.len();
     for (i, s) in slots.iter().enumerate() {
         let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
         let q = flight.q(i);
-        let (a, b) = (powers.a[i], powers.b[i]);
+        let interior = i > 0 && i < n - 1;
+        // The pinned ends keep their rows as the paper's blocks never did (they are constants);
+        // with buildings they get none.
+        let sight = if interior || scene.buildings.is_empty() { flight::sight(&mut prog, scene, s, &gains, &flight, i, craft) } else { flight::Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() } };
+        // A slot that transmits nothing, or whose Bob no path reaches, carries no rate.
+        let (Some(a), Some(b), true) = (powers.a[i], powers.b[i], sight.rate) else {
+            rate.push((Affine::constant(0.0), 0.0));
+            continue;
+        };
         let bounds = match craft {
-            Craft::Uirs => uirs_bounds(&mut prog, scene, s, &gains, &q, &flight.q_lo[i], a - b),
-            Craft::Ucj => ucj_bounds(&mut prog, scene, s, &gains, &q, &flight.q_lo[i], a - b),
+            Craft::Uirs => uirs_bounds(&mut prog, scene, s, &gains, &q, &flight.q_lo[i], a - b, &sight.willies),
+            Craft::Ucj => ucj_bounds(&mut prog, scene, s, &gains, &q, &flight.q_lo[i], a - b, &sight.willies),
         };
         // S ≤ a + s⁻ − LSE(b + j⁺ − ln 2, ln σ²): e^{S−a−s⁻+b+j⁺−ln 2} + e^{S−a−s⁻+ln σ²} ≤ 1.
         let big_s = prog.var();
         let head = Affine::from(big_s) - a - bounds.ln_signal;
-        let (e_jam, e_noise) = (prog.var(), prog.var());
-        prog.exp_cone(head.clone() + b + bounds.ln_jam - std::f64::consts::LN_2, 1.0, e_jam);
-        prog.exp_cone(head + ln_noise, 1.0, e_noise);
-        prog.le(e_jam + e_noise, 1.0);
+        let e_noise = prog.var();
+        match bounds.ln_jam {
+            Some(ln_jam) => {
+                let e_jam = prog.var();
+                prog.exp_cone(head.clone() + b + ln_jam - std::f64::consts::LN_2, 1.0, e_jam);
+                prog.exp_cone(head + ln_noise, 1.0, e_noise);
+                prog.le(e_jam + e_noise, 1.0);
+            }
+            None => {
+                prog.exp_cone(head + ln_noise, 1.0, e_noise);
+                prog.le(e_noise, 1.0);
+            }
+        }
         // The rate's tangent in S at the local point's true SINR (a global lower bound).
         let s0 = gains.bob(scene, s.ue, s.p_a, s.p_j_hat);
         let s0 = (s0.signal_w / (0.5 * s0.jam_peak_w + s0.noise_w)).ln();
@@ -186,10 +214,9 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
         .map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
     let moved = flight::with_trajectory(scene, slots, craft, &flight, &sol);
     let p: Vec<(f64, f64)> = (0..slots.len())
-        .map(|i| {
-            let pa = sol.get(powers.a[i]).min(scene.power.p_a_max_w.ln()).exp();
-            let pj = sol.get(powers.b[i]).min(scene.power.p_j_max_w.ln()).exp();
-            (pa, pj)
+        .map(|i| match (powers.a[i], powers.b[i]) {
+            (Some(a), Some(b)) => (sol.get(a).min(scene.power.p_a_max_w.ln()).exp(), sol.get(b).min(scene.power.p_j_max_w.ln()).exp()),
+            _ => (slots[i].p_a, slots[i].p_j_hat),
         })
         .collect();
     let mut out = power::with_powers(scene, &moved, &p);

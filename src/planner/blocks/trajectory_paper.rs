@@ -13,6 +13,7 @@
 
 use nalgebra::Vector3;
 
+use super::flight::{self, Sight};
 use super::flight::{clip_to_covert_cap, distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M};
 use crate::conic::{Affine, Program, SolveStats};
 use crate::links::SlotGains;
@@ -29,7 +30,13 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     let mut rate = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
         let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
-        let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), interior: i > 0 && i < n - 1, nats_to_mbps };
+        let interior = i > 0 && i < n - 1;
+        let sight = if interior { flight::sight(&mut prog, scene, s, &gains, &flight, i, craft) } else { Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() } };
+        if !sight.rate {
+            rate.push((Affine::constant(0.0), 0.0));
+            continue;
+        }
+        let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), willies: sight.willies, nats_to_mbps };
         rate.push(match craft {
             Craft::Ucj => ucj_link(scene, &mut prog, &at),
             Craft::Uirs => uirs_link(scene, &mut prog, &at),
@@ -49,16 +56,17 @@ struct SlotPoint<'a> {
     gains: &'a SlotGains,
     q_lo: Vector3<f64>,
     q: [Affine; 3],
-    /// Slots 1 and N are pinned: their covertness is a constant and stays out.
-    interior: bool,
+    /// The Willies whose covertness rows the slot needs ([`flight::sight`]; none in the pinned
+    /// slots 1 and N, whose covertness is a constant).
+    willies: Vec<usize>,
     nats_to_mbps: f64,
 }
 
 /// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
 /// inside the ball where its jamming keeps ζ* ≥ 1 − ε. Returns (f_lb, f at the local point).
 fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
-    let SlotPoint { slot: s, gains, q_lo, q, interior, nats_to_mbps } = at;
-    let (q_lo, interior, nats_to_mbps) = (*q_lo, *interior, *nats_to_mbps);
+    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps } = at;
+    let (q_lo, nats_to_mbps) = (*q_lo, *nats_to_mbps);
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
     let c_j = prop.direct_constant();
@@ -81,8 +89,8 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
     prog.nonneg(ln_omega + w_lo.ln() + (ln_dist + LENGTH_M.ln()) * rho + Affine::from(dist) * (kappa * LENGTH_M));
     let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
 
-    if interior {
-        for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
+    {
+        for &m in willies {
             // (p4_cond2): g_jm ≥ τ = p_a A_m |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ),
             // A_m = L² (C7~) or the exact leakage held at the local point.
             let tau = s.p_a * gains.leakage(scene, m) * gains.cascaded[m] / (scene.epsilon * s.p_j_hat);
@@ -96,8 +104,8 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
 /// UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ; each Willie's
 /// covertness through lower bounds of the two distances (E5).
 fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
-    let SlotPoint { slot: s, gains, q_lo, q, interior, nats_to_mbps } = at;
-    let (q_lo, interior, nats_to_mbps) = (*q_lo, *interior, *nats_to_mbps);
+    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps } = at;
+    let (q_lo, nats_to_mbps) = (*q_lo, *nats_to_mbps);
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
     let c_r = prop.cascaded_constant();
@@ -119,10 +127,10 @@ fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, 
     // Lemma 3: Υ ≥ Υ(lo) + ∂xΥ (x − x_lo) + ∂yΥ (y − y_lo).
     let f_lb = ((Affine::from(x) * LENGTH_M - x_lo) * dx + (Affine::from(y) * LENGTH_M - y_lo) * dy + ups_lo) * nats_to_mbps;
 
-    if interior {
+    if !willies.is_empty() {
         // u ≤ ‖q_r − q_a‖ and z_m ≤ ‖q_r − q_m‖, first order (E5).
         let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a);
-        for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
+        for &m in willies {
             let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m]);
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)).
             let rhs = (s.p_a * gains.leakage(scene, m) * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + scene.solver.linear_margin;

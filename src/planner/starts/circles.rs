@@ -101,14 +101,9 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
     let (q_j, v_j) = ucj;
     let mut rng = ChaCha8Rng::seed_from_u64(scene.solver.seed);
 
-    // cap[n][k]: the largest p_a/p̂_j that keeps Bob k covert in slot n.
-    let caps: Vec<Vec<f64>> = (0..n)
-        .map(|i| {
-            (0..k)
-                .map(|b| SlotGains::aligned(scene, &q_r[i], &q_j[i], b).covert_cap(scene, b))
-                .collect()
-        })
-        .collect();
+    // cap[n][k]: the largest p_a/p̂_j that keeps Bob k covert in slot n; 0 where a building
+    // blocks his path (the slot could carry him nothing).
+    let caps: Vec<Vec<f64>> = (0..n).map(|i| (0..k).map(|b| serving_cap(scene, &q_r[i], &q_j[i], b)).collect()).collect();
     let ratio0 = p_a0 / p_j0;
     let mut slots = Vec::with_capacity(n);
     for i in 0..n {
@@ -161,7 +156,9 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
             return Err(PlanError::Infeasible(format!("UE {b} cannot be given {quota} slots of the initial point")));
         }
     }
-    for (i, s) in slots.iter().enumerate() {
+    // With buildings a slot may have to transmit nothing (p_a = 0): the blocks then move the
+    // UAVs out of the shadows and raise the power.
+    for (i, s) in slots.iter().enumerate().filter(|_| scene.buildings.is_empty()) {
         if !(s.p_a > 0.0) {
             return Err(PlanError::Infeasible(format!(
                 "slot {i}: UE {} cannot be served covertly at any positive AP power from the initial trajectories",
@@ -183,3 +180,13 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
     Ok(slots)
 }
 
+/// The covert cap on p_a/p̂_j of a slot with Bob `bob`, the IRS aligned to him, or 0 where a
+/// building blocks AP→UIRS→Bob (no power helps him there).
+pub fn serving_cap(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> f64 {
+    let g = SlotGains::aligned(scene, q_r, q_j, bob);
+    if g.cascaded[bob] > 0.0 {
+        g.covert_cap(scene, bob)
+    } else {
+        0.0
+    }
+}

@@ -15,7 +15,8 @@ pub mod circles;
 
 use circles::initial_powers;
 use crate::conic::{Affine, Program};
-use crate::links::{self, SlotGains};
+use crate::links;
+use crate::los;
 use crate::plan::Slot;
 use crate::planner::blocks::{beam, flight};
 use crate::planner::covert_cap::capped_p_a;
@@ -63,14 +64,23 @@ pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanErr
 /// some UE, at p_a^max with the IRS aligned and no jamming, over the zone at the UIRS's
 /// altitude, below −120 dB (a rate under a bit per second per GHz and per 10⁶ s).
 fn link_budget(scene: &Scene) -> Result<(), PlanError> {
-    let prop = &scene.radio.propagation;
     let l2 = scene.irs.max_array_gain();
-    let spots = grid(scene, scene.uirs.start.z, (scene.zone_radius_m / 20.0).max(1.0));
+    let z = scene.uirs.start.z;
+    let mut spots = grid(scene, z, (scene.zone_radius_m / 20.0).max(1.0));
+    // Right above each UE is where the cascaded gain is largest for a far AP; the grid
+    // covers the rest.
+    spots.extend(scene.ues.iter().map(|q_k| Vector3::new(q_k.x, q_k.y, z)).filter(|q| flyable(scene, Craft::Uirs, q)));
+    let gains: Vec<Vec<f64>> = spots.iter().map(|q| links::cascaded_gains(scene, q)).collect();
     for (k, q_k) in scene.ues.iter().enumerate() {
-        // Right above the UE is where the cascaded gain is largest for a far AP; the grid
-        // covers the rest.
-        let above = Vector3::new(q_k.x, q_k.y, scene.uirs.start.z);
-        let best = spots.iter().chain([&above]).map(|q| prop.cascaded_gain_via(&scene.ap, q, q_k)).fold(0.0, f64::max);
+        let best = gains.iter().map(|g| g[k]).fold(0.0, f64::max);
+        if best == 0.0 {
+            // Blocked from every position: name the buildings that do it.
+            let mut by: Vec<usize> = spots.iter().filter_map(|q| los::blocker(&scene.buildings, &scene.ap, q).or_else(|| los::blocker(&scene.buildings, q, q_k))).collect();
+            by.sort_unstable();
+            by.dedup();
+            let names: Vec<String> = by.iter().map(|b| format!("buildings[{b}]")).collect();
+            return Err(PlanError::LinkBudget(format!("UE {k} can be reached from no position of the zone at the UIRS altitude ({z} m): {} block AP→UIRS or UIRS→UE {k} everywhere", names.join(", "))));
+        }
         let snr = scene.power.p_a_max_w * l2 * best / scene.radio.noise_w;
         if !(snr >= 1e-12) {
             return Err(PlanError::LinkBudget(format!(
@@ -105,10 +115,13 @@ pub struct Best {
 /// Bob k's SINR with the UAVs at (q_r, q_j), p̂_j at its typical value and p_a at the covert
 /// cap (within its own limit): ≈ 2ε·Γ where jamming dominates the noise.
 fn sinr_at_cap(scene: &Scene, k: usize, q_r: &Vector3<f64>, q_j: &Vector3<f64>, p_j: f64) -> f64 {
-    let prop = &scene.radio.propagation;
-    let cascaded: Vec<f64> = scene.ues.iter().map(|u| prop.cascaded_gain_via(&scene.ap, q_r, u)).collect();
-    let jam: Vec<f64> = scene.ues.iter().map(|u| prop.direct_gain_between(q_j, u)).collect();
-    sinr_from(scene, k, &cascaded, &jam, p_j)
+    sinr_from(scene, k, &links::cascaded_gains(scene, q_r), &links::jam_gains(scene, q_j), p_j)
+}
+
+/// Whether a UAV's body may be at `q` (outside every building, grown by its radius).
+fn flyable(scene: &Scene, craft: Craft, q: &Vector3<f64>) -> bool {
+    let uav = scene.uav(craft);
+    scene.buildings.iter().all(|b| !b.contains(q, uav.body_radius_m + 0.5 * uav.body_height_m))
 }
 
 fn sinr_from(scene: &Scene, k: usize, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
@@ -135,15 +148,16 @@ fn grid(scene: &Scene, z: f64, step_m: f64) -> Vec<Vector3<f64>> {
 /// Each UE's best static (q_r, q_j): a coarse grid over the zone for both, then finer grids
 /// about the best pair, one UAV at a time; the two stay at least 2·D_s apart.
 pub fn best_positions(scene: &Scene) -> Vec<Best> {
-    let prop = &scene.radio.propagation;
     let (_, p_j) = initial_powers(scene);
     let k = scene.ues.len();
     let apart = 2.0 * scene.safety_distance_m;
     let coarse = (scene.zone_radius_m / 20.0).max(1.0);
-    let gr = grid(scene, scene.uirs.start.z, coarse);
-    let gj = grid(scene, scene.ucj.start.z, coarse);
-    let cascaded: Vec<Vec<f64>> = gr.iter().map(|q| scene.ues.iter().map(|u| prop.cascaded_gain_via(&scene.ap, q, u)).collect()).collect();
-    let jam: Vec<Vec<f64>> = gj.iter().map(|q| scene.ues.iter().map(|u| prop.direct_gain_between(q, u)).collect()).collect();
+    let mut gr = grid(scene, scene.uirs.start.z, coarse);
+    let mut gj = grid(scene, scene.ucj.start.z, coarse);
+    gr.retain(|q| flyable(scene, Craft::Uirs, q));
+    gj.retain(|q| flyable(scene, Craft::Ucj, q));
+    let cascaded: Vec<Vec<f64>> = gr.iter().map(|q| links::cascaded_gains(scene, q)).collect();
+    let jam: Vec<Vec<f64>> = gj.iter().map(|q| links::jam_gains(scene, q)).collect();
     (0..k)
         .map(|b| {
             let mut best = (0usize, 0usize, f64::NEG_INFINITY);
@@ -166,7 +180,7 @@ pub fn best_positions(scene: &Scene) -> Vec<Best> {
                     for di in -4..=4 {
                         for dj in -4..=4 {
                             let c = centre + Vector3::new(di as f64 * scale, dj as f64 * scale, 0.0);
-                            if scene.horizontal_distance_from_ap(&c) > scene.zone_radius_m * (1.0 - 1e-9) {
+                            if scene.horizontal_distance_from_ap(&c) > scene.zone_radius_m * (1.0 - 1e-9) || !flyable(scene, craft, &c) {
                                 continue;
                             }
                             let (r, j) = if craft == Craft::Uirs { (c, q_j) } else { (q_r, c) };
@@ -194,6 +208,7 @@ pub fn central_jammer(scene: &Scene, best: &[Best]) -> Vector3<f64> {
     let step = (scene.zone_radius_m / 40.0).max(1.0);
     grid(scene, scene.ucj.start.z, step)
         .into_iter()
+        .filter(|q| flyable(scene, Craft::Ucj, q))
         .map(|q| {
             let worst = best
                 .iter()
@@ -310,7 +325,7 @@ impl Tour {
         }
         let (p_a0, p_j0) = initial_powers(scene);
         for s in &mut slots {
-            let cap = SlotGains::aligned(scene, &s.q_r(), &s.q_j(), s.ue).covert_cap(scene, s.ue);
+            let cap = circles::serving_cap(scene, &s.q_r(), &s.q_j(), s.ue);
             s.p_j_hat = p_j0;
             s.p_a = p_a0.min(capped_p_a(scene, cap, p_j0));
         }
@@ -326,9 +341,20 @@ impl Tour {
     /// One tracking program for `craft`: minimise Σ‖q[n] − target[n]‖ (+ the energy weight
     /// times the propulsion power) under the exact flight constraints.
     fn track(&self, scene: &Scene, slots: &[Slot], craft: Craft, with_safety: bool) -> Result<Vec<Slot>, PlanError> {
+        let free = self.track_around(scene, slots, craft, with_safety, None)?;
+        if scene.buildings.is_empty() {
+            return Ok(free);
+        }
+        // Around buildings: again, each kept on the side of each building where the free
+        // track passes (a track that cuts through one is refused by the start's check).
+        let around: Vec<Vector3<f64>> = free.iter().map(|s| s.position(craft)).collect();
+        self.track_around(scene, slots, craft, with_safety, Some(&around))
+    }
+
+    fn track_around(&self, scene: &Scene, slots: &[Slot], craft: Craft, with_safety: bool, around: Option<&[Vector3<f64>]>) -> Result<Vec<Slot>, PlanError> {
         let mut prog = Program::new();
         // A trust region as large as the zone leaves the positions free.
-        let flight = flight::flight_with(&mut prog, scene, slots, craft, 4.0 * scene.zone_radius_m, with_safety);
+        let flight = flight::flight_with(&mut prog, scene, slots, craft, 4.0 * scene.zone_radius_m, with_safety, around);
         let mut cost = Affine::constant(0.0);
         for (i, s) in slots.iter().enumerate() {
             let b = s.ue;
