@@ -118,10 +118,13 @@ fn urban_buildings_block_links_and_the_report_lists_them() {
     let blocked = &report.summary.blocked_links;
     assert!(!blocked.is_empty());
     assert!(blocked.iter().all(|b| b.building < scene.buildings.len() && b.start_slot <= b.end_slot));
-    // A slot whose Bob is shadowed from the UIRS carries no rate, and says so.
+    // A slot whose Bob is shadowed from the UIRS carries no rate, in the plan as in flight
+    // (one line-of-sight model for both), and transmits nothing.
     let shadowed = report.slots.iter().find(|s| s.flags.iter().any(|f| f.starts_with(&format!("blocked:uirs-ue{}:", s.ue)))).expect("some Bob is shadowed");
     assert_eq!(shadowed.rate_flown_bps, 0.0);
-    assert!(shadowed.flags.iter().any(|f| f == "rate_loss"));
+    assert_eq!(shadowed.rate_planned_bps, 0.0);
+    assert_eq!(p.slots[shadowed.slot].p_a, 0.0);
+    assert!(!shadowed.flags.iter().any(|f| f == "rate_loss"));
 }
 
 #[test]
@@ -129,8 +132,18 @@ fn a_plan_flown_into_a_building_is_a_violation() {
     // A 60 m tower on the UIRS circle's far side.
     let text = small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
     let scene = Scene::from_toml_str(&text, Path::new("tower.toml")).unwrap();
-    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    // The planner knows the tower: its initial point hovers rather than fly the lap into it.
+    let planned = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    assert_eq!(planned.starts[0].label, "hover");
+    // The lap of the scene without the tower, flown where the tower stands: verify names the
+    // building, and the twin reports the contact.
+    let mut p = planner::plan(&small_scene(0.01), Scheme::Iftr, &mut []).unwrap();
+    let v = covert_twin::verify::check_slots(&scene, &p.slots);
+    let los = v.checks.iter().find(|c| c.name == "LOS bodies outside buildings").unwrap();
+    assert!(los.worst_relative > 0.0 && los.detail.as_deref() == Some("the UIRS in buildings[0]"), "{los:?}");
+    p.scene_fingerprint = scene.fingerprint();
+    p.scene_inputs = scene.plan_inputs();
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
     let hit = report.summary.violations.iter().find(|v| v.kind == ViolationKind::BuildingContact).expect("building contact reported");
     assert_eq!(hit.uav, "uirs");
     assert!(hit.detail.contains("buildings[0]"));
