@@ -159,6 +159,21 @@ pub struct Summary {
     pub min_uav_clearance_m: f64,
     pub violations: Vec<Violation>,
     pub blocked_links: Vec<BlockedLink>,
+    /// Runs of slots in which a Willie hears the UIRS while a building blocks the UCJ's path
+    /// to it, so that it detects (ζ* short of 1 − ε): the cause of those shortfalls.
+    pub unjammed: Vec<Unjammed>,
+    /// Slots whose exact ζ* falls short for some Willie that line of sight does not explain
+    /// (where the waypoint deviation or the position margin is the cause).
+    pub zeta_short_other_slots: usize,
+}
+
+/// A Willie heard unjammed over a run of slots, and the building that shadows it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Unjammed {
+    pub ue: usize,
+    pub building: usize,
+    pub start_slot: usize,
+    pub end_slot: usize,
 }
 
 /// What the twin measured.
@@ -205,10 +220,15 @@ impl Report {
             "covert slots {:.1} % (ε = {}), ζ* matched in {:.1} % of (slot, Willie) pairs, {} trials, ℵ {:?}\n",
             100.0 * s.covert_slot_fraction, r.epsilon, 100.0 * s.zeta_match_fraction, r.trials, r.channel_uses
         ));
-        if s.exact_covert_slot_fraction < 1.0 {
+        for u in &s.unjammed {
+            t.push_str(&format!("WARNING: UE {} unjammed in slots {}–{}: UCJ→UE {} blocked by buildings[{}] while UIRS→UE {} is clear\n", u.ue, u.start_slot, u.end_slot, u.ue, u.building, u.ue));
+        }
+        // The margin is blamed only where line of sight does not explain the shortfall.
+        if s.exact_covert_slot_fraction < 1.0 && s.zeta_short_other_slots > 0 {
             t.push_str(&format!(
-                "WARNING: exact ζ* at the flown positions is below 1 − ε in {:.1} % of slots (least {:.5}): covert as planned, not as flown; the UAVs flew up to {:.4} m from the waypoints ({:.4} m by the reference's a_max·δt²/8, {:.4} m tracking) and the plan's position margin is {} m\n",
+                "WARNING: exact ζ* at the flown positions is below 1 − ε in {:.1} % of slots ({} not explained by line of sight; least {:.5}): covert as planned, not as flown; the UAVs flew up to {:.4} m from the waypoints ({:.4} m by the reference's a_max·δt²/8, {:.4} m tracking) and the plan's position margin is {} m\n",
                 100.0 * (1.0 - s.exact_covert_slot_fraction),
+                s.zeta_short_other_slots,
                 s.min_zeta_exact,
                 s.waypoint_deviation_m + s.max_tracking_error_m,
                 s.waypoint_deviation_m,
@@ -356,6 +376,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
     let exact_covert_slot_fraction = rows.iter().filter(|(r, _)| r.willies.iter().all(|w| w.zeta_exact >= 1.0 - scene.epsilon)).count() as f64 / n;
     let min_zeta_exact = pairs.iter().map(|w| w.zeta_exact).fold(1.0, f64::min);
     let blocked_links = merge_blocked(scene, &rows);
+    let (unjammed, zeta_short_other_slots) = unjammed_runs(scene, &rows);
     let summary = Summary {
         maee_planned: planned.maee,
         maee_flown: flown.maee,
@@ -378,6 +399,8 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
         min_uav_clearance_m: checks.min_clearance_m,
         violations: violations.list,
         blocked_links,
+        unjammed,
+        zeta_short_other_slots,
     };
     let report = Report {
         format: REPORT_FORMAT,
@@ -404,6 +427,29 @@ fn link_name(l: &Link) -> String {
 }
 
 /// Blocked links merged over consecutive slots.
+/// The runs of [`Unjammed`] slots, and the count of slots with a shortfall they do not explain.
+fn unjammed_runs(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> (Vec<Unjammed>, usize) {
+    let mut out: Vec<Unjammed> = Vec::new();
+    let mut other = 0;
+    for (r, blocked) in rows {
+        let by = |link: Link| blocked.iter().find(|(l, _)| *l == link).map(|(_, b)| *b);
+        let mut unexplained = false;
+        for w in r.willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon) {
+            let hears = by(Link::ApUirs).is_none() && by(Link::UirsUe { ue: w.ue }).is_none();
+            match (hears, by(Link::UcjUe { ue: w.ue })) {
+                (true, Some(building)) => match out.iter_mut().rev().find(|u| u.ue == w.ue && u.building == building && u.end_slot + 1 == r.slot) {
+                    Some(u) => u.end_slot = r.slot,
+                    None => out.push(Unjammed { ue: w.ue, building, start_slot: r.slot, end_slot: r.slot }),
+                },
+                _ => unexplained = true,
+            }
+        }
+        other += unexplained as usize;
+    }
+    out.sort_by_key(|u| (u.start_slot, u.ue));
+    (out, other)
+}
+
 fn merge_blocked(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> Vec<BlockedLink> {
     let mut out: Vec<BlockedLink> = Vec::new();
     for (r, blocked) in rows {
