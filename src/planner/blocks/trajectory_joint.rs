@@ -188,15 +188,17 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
         // S ≤ a + s⁻ − LSE(b + j⁺ − ln 2, ln σ²): e^{S−a−s⁻+b+j⁺−ln 2} + e^{S−a−s⁻+ln σ²} ≤ 1.
         let big_s = prog.var();
         let head = Affine::from(big_s) - a - bounds.ln_signal;
+        // (Variables in the order they always had: a plan is bit for bit the same without
+        // buildings.)
+        let e_jam = bounds.ln_jam.as_ref().map(|_| prog.var());
         let e_noise = prog.var();
-        match bounds.ln_jam {
-            Some(ln_jam) => {
-                let e_jam = prog.var();
+        match (bounds.ln_jam, e_jam) {
+            (Some(ln_jam), Some(e_jam)) => {
                 prog.exp_cone(head.clone() + b + ln_jam - std::f64::consts::LN_2, 1.0, e_jam);
                 prog.exp_cone(head + ln_noise, 1.0, e_noise);
                 prog.le(e_jam + e_noise, 1.0);
             }
-            None => {
+            _ => {
                 prog.exp_cone(head + ln_noise, 1.0, e_noise);
                 prog.le(e_noise, 1.0);
             }
