@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use covert_twin::plan::metrics;
+use covert_twin::plan::{metrics, slot_rate};
 use covert_twin::planner::starts;
 use covert_twin::Scene;
 
@@ -22,11 +22,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "| {k} | ({:.1}, {:.1}) | ({:.1}, {:.1}) | ({:.1}, {:.1}) | {:.3} | {:.1} |",
             u.x, u.y, b.q_r.x, b.q_r.y, b.q_j.x, b.q_j.y, b.sinr, scene.radio.bandwidth_hz * b.sinr.ln_1p() / std::f64::consts::LN_2 / 1e6
         );
+        if std::env::var_os("STARTS_DEBUG").is_some() {
+            for d in [0.0, 1.0, 3.0] {
+                let caps: Vec<f64> = [(d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)].iter().map(|&(x, y)| covert_twin::planner::starts::circles::serving_cap(&scene, &b.q_r, &(b.q_j + nalgebra::Vector3::new(x, y, 0.0)), k)).collect();
+                eprintln!("UE {k}: UCJ moved {d} m: caps {caps:?}");
+            }
+        }
     }
     println!();
     for s in starts::initial_points(&scene, count)? {
         match s.slots {
-            Ok(slots) => println!("{}: initial mAEE {:.1} bits/J", s.label, metrics(&scene, &slots).maee),
+            Ok(slots) => {
+                // Slots that carry rate, per UE: a UE with none makes mAEE 0 (a city's shadows).
+                if std::env::var_os("STARTS_DEBUG").is_some() {
+                    let best = starts::best_positions(&scene);
+                    for (n, x) in slots.iter().enumerate().step_by(10) {
+                        let g = covert_twin::links::SlotGains::with_phases(&scene, &x.q_r(), &x.q_j(), &x.irs_phases);
+                        eprintln!("slot {n} ue {} dr {:.1} dj {:.1} p_a {:.3e} cascaded {:.2e} cap {:.3e} blocked {:?}", x.ue, (x.q_r() - best[x.ue].q_r).norm(), (x.q_j() - best[x.ue].q_j).norm(), x.p_a, g.cascaded[x.ue], g.covert_cap(&scene, x.ue), g.blocked);
+                    }
+                }
+                let live: Vec<usize> = (0..scene.ues.len()).map(|k| slots.iter().filter(|x| x.ue == k && slot_rate(&scene, x) > 0.0).count()).collect();
+                println!("{}: initial mAEE {:.1} bits/J, slots carrying rate per UE {live:?}", s.label, metrics(&scene, &slots).maee)
+            }
             Err(e) => println!("{}: {e}", s.label),
         }
     }

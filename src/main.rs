@@ -256,6 +256,9 @@ fn run(cli: Cli) -> Result<bool, String> {
             if let Some(note) = pipeline::margin_note(&scene) {
                 println!("note: {note}");
             }
+            if let Some(note) = pipeline::zero_note(&scene, plan) {
+                println!("WARNING: {note}");
+            }
             Ok(v.passed)
         }
         Command::Simulate { scene, plan, out, rrd, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
@@ -368,6 +371,9 @@ fn run_into(scene: &Scene, scheme: Scheme, staged: &covert_twin::io::Staged, tri
     let (report, flight) = run.flown.expect("`run` flies every plan").map_err(|e| format!("{}: {e}", staged.path("plan.json").display()))?;
     eprintln!("planned and simulated {} slots in {:.2} s", scene.slots, t0.elapsed().as_secs_f64());
     println!("plan: {} iterations in {:.2} s, verify {}", plan.history.len().saturating_sub(1), plan.wall_s, if v.passed { "passed" } else { "FAILED" });
+    if let Some(note) = pipeline::zero_note(scene, plan) {
+        println!("WARNING: {note}");
+    }
     print!("{}", report.to_text());
     if cfg!(feature = "record") {
         record(Some((&staged.path("recording.rrd"), &staged.target.join("recording.rrd"))), scene, plan, &flight, &report)?;

@@ -98,6 +98,18 @@ pub fn margin_note(scene: &Scene) -> Option<String> {
     })
 }
 
+/// What `plan` and `run` say of a plan whose mAEE is 0: some UE is served in no slot that
+/// carries rate (in a city: every start leaves it in shadows, or its slots' Willies
+/// unjammed), so the plan is valid and worth nothing.
+pub fn zero_note(scene: &Scene, plan: &Plan) -> Option<String> {
+    (plan.metrics.maee <= 0.0).then(|| {
+        let k = plan.metrics.worst_ue;
+        let slots = plan.slots.iter().filter(|s| s.ue == k).count();
+        let live = plan.slots.iter().filter(|s| s.ue == k && crate::plan::slot_rate(scene, s) > 0.0).count();
+        format!("mAEE is 0: UE {k} is scheduled in {slots} slots, of which {live} carry rate{}; the plan is covert and worth nothing", if scene.buildings.is_empty() { "" } else { " (buildings leave it no line of sight, or leave a Willie unjammed, wherever the starts fly)" })
+    })
+}
+
 /// Writes the plan to one file (the `plan` command's output).
 pub struct PlanFile<'a>(pub &'a std::path::Path);
 

@@ -18,7 +18,7 @@ use rerun::components::{Color, MediaType, Radius};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
 use crate::plan::Plan;
-use crate::scene::Scene;
+use crate::scene::{Craft, Scene};
 use crate::twin::flight::Flight;
 use crate::twin::Report;
 
@@ -137,6 +137,49 @@ fn log_all(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, r
     Ok(())
 }
 
+/// At each UAV's altitude, the regions the planner keeps it out of and why the paths bend:
+/// every building's no-fly footprint (grown by the body radius) for both UAVs, and each
+/// Willie's jammer shadow (where a building hides it from the UCJ) at the UCJ's altitude.
+fn log_shadows(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> {
+    let centre = scene.ap.xy();
+    let extent = 1.05 * scene.zone_radius_m;
+    let closed = |outline: Vec<nalgebra::Vector2<f64>>, z: f64| -> Vec<[f32; 3]> {
+        let mut strip: Vec<[f32; 3]> = outline.iter().map(|p| [p.x as f32, p.y as f32, z as f32]).collect();
+        if let Some(first) = strip.first().copied() {
+            strip.push(first);
+        }
+        strip
+    };
+    for craft in Craft::BOTH {
+        let uav = scene.uav(craft);
+        let z = uav.start.z;
+        let strips: Vec<Vec<[f32; 3]>> = scene
+            .buildings
+            .iter()
+            .filter_map(|b| crate::los::footprint(b, z, 0.5 * uav.body_height_m, uav.body_radius_m))
+            .map(|f| closed(f.outline(&centre, extent), z))
+            .filter(|s| s.len() > 2)
+            .collect();
+        if !strips.is_empty() {
+            rec.log_static(format!("world/no_fly/{}", craft.name()), &LineStrips3D::new(strips).with_colors([Color::from_rgb(255, 90, 60)]).with_radii([Radius::new_ui_points(1.5)])).map_err(rr)?;
+        }
+    }
+    let z = scene.ucj.start.z;
+    for (m, q_m) in scene.ues.iter().enumerate() {
+        let strips: Vec<Vec<[f32; 3]>> = scene
+            .buildings
+            .iter()
+            .filter_map(|b| crate::los::shadow(b, q_m, z))
+            .map(|sh| closed(sh.region.outline(&centre, extent), z))
+            .filter(|s| s.len() > 2)
+            .collect();
+        if !strips.is_empty() {
+            rec.log_static(format!("world/jammer_shadows/ue{m}"), &LineStrips3D::new(strips).with_colors([Color::from_unmultiplied_rgba(150, 90, 255, 180)]).with_radii([Radius::new_ui_points(1.0)])).map_err(rr)?;
+        }
+    }
+    Ok(())
+}
+
 fn log_static_scene(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> {
     rec.log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP()).map_err(rr)?;
     let r = scene.zone_radius_m as f32;
@@ -158,6 +201,7 @@ fn log_static_scene(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordEr
         let halves: Vec<[f32; 3]> = boxes.iter().map(|(_, h)| p3(h)).collect();
         let labels: Vec<String> = (0..scene.buildings.len()).map(|i| format!("buildings[{i}]")).collect();
         rec.log_static("world/buildings", &Boxes3D::from_centers_and_half_sizes(centres, halves).with_labels(labels).with_colors([Color::from_unmultiplied_rgba(170, 170, 180, 200)])).map_err(rr)?;
+        log_shadows(rec, scene)?;
     }
     rec.log_static("world/ap", &Points3D::new([p3(&scene.ap)]).with_labels(["AP"]).with_colors([Color::from_rgb(255, 255, 255)]).with_radii([Radius::new_ui_points(8.0)])).map_err(rr)?;
     let labels: Vec<String> = (0..scene.ues.len()).map(|k| format!("UE {k}")).collect();

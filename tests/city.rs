@@ -210,3 +210,20 @@ fn a_ue_no_position_reaches_is_a_plan_error_naming_it() {
     let err = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap_err().to_string();
     assert!(err.contains("UE 0 can be reached from no position") && err.contains("buildings["), "{err}");
 }
+
+/// A plan worth nothing (mAEE 0: some UE carries rate in no slot) says so, naming the UE;
+/// a plan worth something does not. The harder street canyon of tests/fixtures is one the
+/// planner serves at 0 today (two UEs behind blocks, the tours never in their windows).
+#[test]
+fn a_plan_worth_nothing_says_so() {
+    for (scene, warned) in [("tests/fixtures/street_canyon_hard.toml", true), ("scenes/urban.toml", false)] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_covert-twin")).arg("plan").arg(root().join(scene)).args(["--scheme", "cd", "--out"]).arg(dir.path().join("p.json")).output().unwrap();
+        assert!(out.status.success());
+        let text = String::from_utf8_lossy(&out.stdout);
+        let p = covert_twin::plan::Plan::from_json(&std::fs::read_to_string(dir.path().join("p.json")).unwrap()).unwrap();
+        let zero = p.metrics.maee == 0.0;
+        assert_eq!(zero, warned, "{scene}: mAEE {}", p.metrics.maee);
+        assert_eq!(text.contains(&format!("WARNING: mAEE is 0: UE {}", p.metrics.worst_ue)), zero, "{text}");
+    }
+}

@@ -104,3 +104,30 @@ fn inspect_refuses_damaged_recordings() {
         assert!(err.contains("not a whole recording") && err.contains(want), "{name}: {err}");
     }
 }
+
+/// A city recording draws, at the flight altitude, each building's no-fly footprint and each
+/// Willie's jammer shadow, so a viewer sees why the paths bend.
+#[test]
+fn city_recording_draws_no_fly_footprints_and_jammer_shadows() {
+    let scene = covert_twin::Scene::load(&root().join("scenes/urban.toml")).unwrap();
+    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(50), ..Options::default() }).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("urban.rrd");
+    record::record(Sink::File(&path), &scene, &p, &flight, &report).unwrap();
+    let c = record::inspect(&path).unwrap();
+    assert!(c.entities.contains_key("/world/buildings"));
+    // The urban buildings are below the flight altitude (50 m): no footprint to keep out of,
+    // but shadows for the Willies behind them.
+    assert!(!c.entities.contains_key("/world/no_fly/uirs"));
+    let shadows = c.entities.keys().filter(|e| e.starts_with("/world/jammer_shadows/ue")).count();
+    assert!(shadows >= 1, "{:?}", c.entities.keys().collect::<Vec<_>>());
+    // A building above the flight altitude is a no-fly footprint for both UAVs.
+    let tower = common::small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
+    let scene = covert_twin::Scene::from_toml_str(&tower, std::path::Path::new("tower.toml")).unwrap();
+    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(50), ..Options::default() }).unwrap();
+    record::record(Sink::File(&path), &scene, &p, &flight, &report).unwrap();
+    let c = record::inspect(&path).unwrap();
+    assert!(c.entities.contains_key("/world/no_fly/uirs") && c.entities.contains_key("/world/no_fly/ucj"));
+}

@@ -169,7 +169,8 @@ pub struct Sight {
 ///   its covertness row, which the distances make restrictive whether or not a building
 ///   hides it;
 /// - the UCJ keeps every Willie that hears the UIRS in line of sight (the half-planes of each
-///   building's shadow from that Willie); a Willie that hears nothing needs no row.
+///   building's shadow from that Willie); a Willie that hears nothing needs no row; where a
+///   building shields Bob from it, it is held there.
 ///
 /// Where a half-plane cannot be had (the local point at a shadow's edge) the UAV is held in
 /// that slot. A slot with p_a = 0 needs no covertness row. Without buildings: every row, as
@@ -196,6 +197,9 @@ pub fn sight(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, fli
             }
         }
         Craft::Ucj => {
+            // A Bob a building shields from the jammer is worth keeping so: the rate rows
+            // assume his jamming, which would let the UCJ wander into his sight.
+            hold |= rate && s.p_a > 0.0 && gains.jam[s.ue] == 0.0;
             for m in others.filter(|&m| s.p_a > 0.0 && gains.cascaded[m] > 0.0) {
                 hold |= !keep_clear(prog, scene, flight, i, &scene.ues[m]);
                 willies.push(m);
