@@ -234,7 +234,7 @@ fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
     assert!(report.summary.covert_slot_fraction >= 0.99, "{}", report.summary.covert_slot_fraction);
     // The analytic verdict at the flown positions: the summary and the slot flags agree.
     let eps = bound_scene.epsilon;
-    let short = report.slots.iter().filter(|r| r.flags.iter().any(|f| f.starts_with("zeta_short:"))).count();
+    let short = report.slots.iter().filter(|r| r.flags.iter().any(|f| matches!(f, covert_twin::twin::SlotFlag::ZetaShort { .. }))).count();
     assert_eq!(report.summary.exact_covert_slot_fraction, 1.0 - short as f64 / report.slots.len() as f64);
     let least = report.slots.iter().flat_map(|r| &r.willies).map(|w| w.zeta_exact).fold(1.0, f64::min);
     assert_eq!(report.summary.min_zeta_exact, least);

@@ -120,11 +120,11 @@ fn urban_buildings_block_links_and_the_report_lists_them() {
     assert!(blocked.iter().all(|b| b.building < scene.buildings.len() && b.start_slot <= b.end_slot));
     // A slot whose Bob is shadowed from the UIRS carries no rate, in the plan as in flight
     // (one line-of-sight model for both), and transmits nothing.
-    let shadowed = report.slots.iter().find(|s| s.flags.iter().any(|f| f.starts_with(&format!("blocked:uirs-ue{}:", s.ue)))).expect("some Bob is shadowed");
+    let shadowed = report.slots.iter().find(|s| s.flags.iter().any(|f| matches!(f, twin::SlotFlag::Blocked { link: covert_twin::los::Link::UirsUe { ue }, .. } if *ue == s.ue))).expect("some Bob is shadowed");
     assert_eq!(shadowed.rate_flown_bps, 0.0);
     assert_eq!(shadowed.rate_planned_bps, 0.0);
     assert_eq!(p.slots[shadowed.slot].p_a, 0.0);
-    assert!(!shadowed.flags.iter().any(|f| f == "rate_loss"));
+    assert!(!shadowed.flags.contains(&twin::SlotFlag::RateLoss));
 }
 
 #[test]

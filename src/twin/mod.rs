@@ -101,8 +101,37 @@ pub struct SlotRow {
     /// The links buildings blocked in this slot, and by which building.
     pub blocked: Vec<BlockedIn>,
     pub willies: Vec<WillieRow>,
-    /// `blocked:…`, `not_covert:ue…`, `rate_loss` (flown rate below 99 % of planned).
-    pub flags: Vec<String>,
+    /// What went wrong in the slot, if anything.
+    pub flags: Vec<SlotFlag>,
+}
+
+/// Something the twin found wrong in one slot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(tag = "flag", rename_all = "snake_case")]
+pub enum SlotFlag {
+    /// A link a building blocks.
+    Blocked {
+        #[serde(flatten)]
+        link: Link,
+        building: usize,
+    },
+    /// Willie `ue` detects more often than 1 − ε allows (the Monte Carlo's interval).
+    NotCovert { ue: usize },
+    /// Willie `ue`'s exact ζ* at the flown positions is below 1 − ε.
+    ZetaShort { ue: usize },
+    /// The flown rate fell below 99 % of the planned one.
+    RateLoss,
+}
+
+impl std::fmt::Display for SlotFlag {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SlotFlag::Blocked { link, building } => write!(f, "{link} blocked by buildings[{building}]"),
+            SlotFlag::NotCovert { ue } => write!(f, "UE {ue} detects"),
+            SlotFlag::ZetaShort { ue } => write!(f, "UE {ue}'s exact ζ* below 1 − ε"),
+            SlotFlag::RateLoss => write!(f, "flown rate below 99 % of planned"),
+        }
+    }
 }
 
 /// A link a building blocked in one slot.
@@ -331,11 +360,11 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                 .collect();
             let rate_planned_bps = plan::slot_rate(scene, s);
             let rate_flown_bps = bob.rate_lower_bound(bandwidth);
-            let mut flags: Vec<String> = blocked.iter().map(|(l, b)| format!("blocked:{}:buildings[{b}]", link_name(l))).collect();
-            flags.extend(willies.iter().filter(|w| !w.covert).map(|w| format!("not_covert:ue{}", w.ue)));
-            flags.extend(willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon).map(|w| format!("zeta_short:ue{}", w.ue)));
+            let mut flags: Vec<SlotFlag> = blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();
+            flags.extend(willies.iter().filter(|w| !w.covert).map(|w| SlotFlag::NotCovert { ue: w.ue }));
+            flags.extend(willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon).map(|w| SlotFlag::ZetaShort { ue: w.ue }));
             if rate_flown_bps < 0.99 * rate_planned_bps {
-                flags.push("rate_loss".into());
+                flags.push(SlotFlag::RateLoss);
             }
             let row = SlotRow {
                 slot: n,
@@ -418,15 +447,6 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
     Ok((report, flight))
 }
 
-fn link_name(l: &Link) -> String {
-    match l {
-        Link::ApUirs => "ap-uirs".into(),
-        Link::UirsUe { ue } => format!("uirs-ue{ue}"),
-        Link::UcjUe { ue } => format!("ucj-ue{ue}"),
-    }
-}
-
-/// Blocked links merged over consecutive slots.
 /// The runs of [`Unjammed`] slots, and the count of slots with a shortfall they do not explain.
 fn unjammed_runs(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> (Vec<Unjammed>, usize) {
     let mut out: Vec<Unjammed> = Vec::new();
@@ -450,6 +470,7 @@ fn unjammed_runs(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> (Vec<
     (out, other)
 }
 
+/// Blocked links merged over consecutive slots.
 fn merge_blocked(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> Vec<BlockedLink> {
     let mut out: Vec<BlockedLink> = Vec::new();
     for (r, blocked) in rows {
