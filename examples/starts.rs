@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if std::env::var_os("STARTS_DEBUG").is_some() {
                     let best = starts::best_positions(&scene);
                     for (n, x) in slots.iter().enumerate().step_by(10) {
-                        let g = covert_twin::links::SlotGains::with_phases(&scene, &x.q_r(), &x.q_j(), &x.irs_phases);
+                        let g = covert_twin::links::SlotGains::with_phases(&scene, &x.q_r(), &x.q_j(), &x.irs_phases, covert_twin::links::Judging::of(&scene.solver));
                         eprintln!("slot {n} ue {} dr {:.1} dj {:.1} p_a {:.3e} cascaded {:.2e} cap {:.3e} blocked {:?}", x.ue, (x.q_r() - best[x.ue].q_r).norm(), (x.q_j() - best[x.ue].q_j).norm(), x.p_a, g.cascaded[x.ue], g.covert_cap(&scene, x.ue), g.blocked);
                     }
                 }

@@ -10,7 +10,27 @@ use serde::Serialize;
 use crate::los::{self, Link};
 use crate::model::{BobLink, WillieLink};
 use crate::scene::Scene;
-use crate::settings::Covertness;
+use crate::settings::{Covertness, SolverSettings};
+
+/// How covertness is judged, which the caller says (the planner its settings, the verifier
+/// and the twin the plan's): the leakage a Willie is taken to hear, and the position margin
+/// the worst-case gains cover.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Judging {
+    pub covertness: Covertness,
+    pub margin_m: f64,
+}
+
+impl Judging {
+    /// The L² bound, no margin: for what does not depend on how covertness is judged (Bob's
+    /// rate).
+    pub const NOMINAL: Judging = Judging { covertness: Covertness::Bound, margin_m: 0.0 };
+
+    /// As a plan's (or the planner's) settings say.
+    pub fn of(solver: &SolverSettings) -> Judging {
+        Judging { covertness: solver.covertness, margin_m: solver.position_margin_m }
+    }
+}
 
 /// Power gains toward every UE in one slot.
 #[derive(Debug, Clone, Serialize)]
@@ -23,6 +43,8 @@ pub struct SlotGains {
     pub jam: Vec<f64>,
     /// The links a building blocks (their gains above are 0), with the building's index.
     pub blocked: Vec<(Link, usize)>,
+    /// How covertness is judged with these gains.
+    pub judging: Judging,
     /// With `solver.position_margin_m` > 0: the worst case of each over that displacement of
     /// both UAVs, which the covertness constraint then takes.
     pub worst: Option<Worst>,
@@ -80,24 +102,25 @@ impl Worst {
 
 impl SlotGains {
     /// Gains with the IRS co-phased toward `bob` (eq. `IRSbeamforming_opt`).
-    pub fn aligned(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> SlotGains {
+    pub fn aligned(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize, judging: Judging) -> SlotGains {
         let lambda = scene.radio.propagation.wavelength_m;
         let phases = scene.irs.aligned_phases(&scene.ap, q_r, &scene.ues[bob], lambda);
-        SlotGains::with_phases(scene, q_r, q_j, &phases)
+        SlotGains::with_phases(scene, q_r, q_j, &phases, judging)
     }
 
     /// Gains for explicit IRS phases.
-    pub fn with_phases(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, phases: &[f64]) -> SlotGains {
+    pub fn with_phases(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, phases: &[f64], judging: Judging) -> SlotGains {
         let prop = &scene.radio.propagation;
         let lambda = prop.wavelength_m;
         let array: Vec<f64> = scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect();
-        let margin = scene.solver.position_margin_m;
+        let margin = judging.margin_m;
         let mut gains = SlotGains {
             cascaded: scene.ues.iter().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
             worst: (margin > 0.0).then(|| Worst::new(scene, q_r, q_j, &array, margin)),
             array,
             jam: scene.ues.iter().map(|q_k| prop.direct_gain_between(q_j, q_k)).collect(),
             blocked: Vec::new(),
+            judging,
         };
         gains.block(scene, q_r, q_j);
         gains
@@ -158,7 +181,7 @@ impl SlotGains {
     /// with `solver.covertness = "exact"`, the array factor of these phases (its worst case
     /// over `solver.position_margin_m`).
     pub fn leakage(&self, scene: &Scene, m: usize) -> f64 {
-        taken_leakage(scene, scene.solver.covertness, self.worst.as_ref().map_or(self.array[m], |w| w.array[m]))
+        taken_leakage(scene, self.judging.covertness, self.worst.as_ref().map_or(self.array[m], |w| w.array[m]))
     }
 
     /// |h̃_arm|² and g_jm as the covertness constraint takes them (their worst cases over

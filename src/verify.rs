@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use crate::plan::{metrics, Plan, Slot};
-use crate::links::{taken_leakage, SlotGains, Worst};
+use crate::links::{taken_leakage, Judging, SlotGains, Worst};
 use crate::model::WillieLink;
 use crate::los::Link;
 use crate::scene::{Craft, Scene, Uav};
@@ -140,6 +140,7 @@ pub fn check_slots(scene: &Scene, slots: &[Slot]) -> Verification {
 /// (and C7~ is listed, not required). A plan made with a position margin is also held to
 /// covertness at its worst over that margin (C7r).
 pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, margin_m: f64) -> Verification {
+    let judging = Judging { covertness, margin_m };
     let mut c = Collector { checks: Vec::new() };
     let k = scene.ues.len();
     let l = scene.irs.elements();
@@ -170,7 +171,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
             robust.push(f64::INFINITY);
             continue;
         }
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging);
         let worst = |f: &dyn Fn(usize) -> f64| {
             (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)
         };
@@ -192,7 +193,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
     if margin_m > 0.0 {
         c.add("C7r covertness (position margin)", "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the plan's position_margin_m; relative to ε", robust);
     }
-    sight(&mut c, scene, slots);
+    sight(&mut c, scene, slots, judging);
     let passed = c.checks.iter().all(|x| !x.required || x.worst_relative <= TOLERANCE);
     Verification { checks: c.checks, passed }
 }
@@ -201,7 +202,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
 /// building at each waypoint and each chord's midpoint; every slot that transmits uses clear
 /// AP→UIRS and UIRS→Bob links; every Willie that hears the UIRS in such a slot is jammed.
 /// Each names the slot, the link and the building.
-fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot]) {
+fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], judging: Judging) {
     let k = scene.ues.len();
     let b = &scene.buildings;
     let inside = |q: &nalgebra::Vector3<f64>, craft: Craft| -> Option<(f64, usize)> {
@@ -223,7 +224,7 @@ fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot]) {
         }
         worst
     }), true);
-    let gains: Vec<Option<SlotGains>> = slots.iter().map(|s| (s.ue < k && !b.is_empty()).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases))).collect();
+    let gains: Vec<Option<SlotGains>> = slots.iter().map(|s| (s.ue < k && !b.is_empty()).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging))).collect();
     let blocker_of = |g: &SlotGains, link: Link| g.blocked.iter().find(|(l, _)| *l == link).map(|(_, i)| *i);
     c.detailed("LOS Bob's link", "a slot that transmits (p_a > 0) has AP→UIRS and UIRS→Bob clear; 1 per blocked slot", slots.iter().zip(&gains).map(|(s, g)| {
         let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };

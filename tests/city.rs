@@ -23,6 +23,18 @@ fn random_building(rng: &mut ChaCha8Rng) -> Building {
     Building { min_m: [x, y, 0.0], max_m: [x + w, y + d, h] }
 }
 
+/// A random building, a ground point outside it, an altitude, and the building's shadow seen
+/// from the point there (None where it casts none).
+fn random_shadow(rng: &mut ChaCha8Rng) -> Option<(Building, Vector3<f64>, f64, los::Shadow)> {
+    let b = random_building(rng);
+    let g = Vector3::new(rng.random_range(-150.0..150.0), rng.random_range(-150.0..150.0), 0.0);
+    let z = rng.random_range(30.0..70.0);
+    if b.contains(&g, 0.0) {
+        return None;
+    }
+    los::shadow(&b, &g, z).map(|shadow| (b, g, z, shadow))
+}
+
 /// The smallest distance from p to the box.
 fn distance_to(b: &Building, p: &Vector3<f64>) -> f64 {
     (0..3).map(|a| (b.min_m[a] - p[a]).max(p[a] - b.max_m[a]).max(0.0).powi(2)).sum::<f64>().sqrt()
@@ -65,13 +77,7 @@ fn shadow_region_agrees_with_ray_casts() {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let (mut inside, mut outside) = (0, 0);
     for _ in 0..400 {
-        let b = random_building(&mut rng);
-        let g = Vector3::new(rng.random_range(-150.0..150.0), rng.random_range(-150.0..150.0), 0.0);
-        if b.contains(&g, 0.0) {
-            continue;
-        }
-        let z = rng.random_range(30.0..70.0);
-        let Some(shadow) = los::shadow(&b, &g, z) else { continue };
+        let Some((b, g, z, shadow)) = random_shadow(&mut rng) else { continue };
         assert!(shadow.exact);
         for _ in 0..200 {
             let p = Vector3::new(rng.random_range(-200.0..200.0), rng.random_range(-200.0..200.0), z);
@@ -98,13 +104,7 @@ fn half_plane_restriction_is_restrictive() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut checked = 0;
     for _ in 0..300 {
-        let b = random_building(&mut rng);
-        let g = Vector3::new(rng.random_range(-150.0..150.0), rng.random_range(-150.0..150.0), 0.0);
-        if b.contains(&g, 0.0) {
-            continue;
-        }
-        let z = rng.random_range(30.0..70.0);
-        let Some(shadow) = los::shadow(&b, &g, z) else { continue };
+        let Some((b, g, z, shadow)) = random_shadow(&mut rng) else { continue };
         let local = Vector2::new(rng.random_range(-200.0..200.0), rng.random_range(-200.0..200.0));
         let Some(((n, c), depth)) = shadow.region.outside_at(&local) else { continue };
         assert!(depth > 0.0);
@@ -139,7 +139,7 @@ fn verify_names_the_slot_and_building_of_an_unjammed_willie() {
         .filter(|&n| slots[n].p_a > 0.0)
         .find_map(|n| {
             let s = &slots[n];
-            let g = covert_twin::links::SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+            let g = covert_twin::links::SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver));
             (0..scene.ues.len()).filter(|&m| m != s.ue && g.cascaded[m] > 0.0).find_map(|m| {
                 scene.buildings.iter().enumerate().find_map(|(i, b)| {
                     let (c, _) = b.centre_and_half();

@@ -43,13 +43,13 @@ fn worst_case_gains_bound_every_displacement_within_the_margin() {
             (0..scene.irs.elements()).map(|_| rng.random_range(0.0..std::f64::consts::TAU)).collect()
         };
         for r in [0.001, 0.0075, 0.05, 0.5, 5.0] {
-            let nominal = SlotGains::with_phases(&scene, &q_r, &q_j, &phases);
+            let nominal = SlotGains::with_phases(&scene, &q_r, &q_j, &phases, covert_twin::links::Judging::of(&scene.solver));
             let worst = Worst::new(&scene, &q_r, &q_j, &nominal.array, r);
             for k in 0..scene.ues.len() {
                 assert!(worst.array[k] >= nominal.array[k] && worst.cascaded[k] >= nominal.cascaded[k] && worst.jam[k] <= nominal.jam[k]);
             }
             for _ in 0..200 {
-                let moved = SlotGains::with_phases(&scene, &(q_r + in_ball(&mut rng, r)), &(q_j + in_ball(&mut rng, r)), &phases);
+                let moved = SlotGains::with_phases(&scene, &(q_r + in_ball(&mut rng, r)), &(q_j + in_ball(&mut rng, r)), &phases, covert_twin::links::Judging::of(&scene.solver));
                 for k in 0..scene.ues.len() {
                     assert!(moved.array[k] <= worst.array[k] * (1.0 + 1e-9) + 1e-12, "r {r}: array {} > worst {}", moved.array[k], worst.array[k]);
                     assert!(moved.cascaded[k] <= worst.cascaded[k] * (1.0 + 1e-12), "r {r}: cascaded");
@@ -58,7 +58,7 @@ fn worst_case_gains_bound_every_displacement_within_the_margin() {
             }
         }
         // No margin, no change.
-        let nominal = SlotGains::with_phases(&scene, &q_r, &q_j, &phases);
+        let nominal = SlotGains::with_phases(&scene, &q_r, &q_j, &phases, covert_twin::links::Judging::of(&scene.solver));
         let tiny = Worst::new(&scene, &q_r, &q_j, &nominal.array, 1e-12);
         for k in 0..scene.ues.len() {
             assert!((tiny.array[k] - nominal.array[k]).abs() <= 1e-6 * (1.0 + nominal.array[k]));

@@ -52,7 +52,7 @@ fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     assert!(after_power >= metrics(&scene, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
     // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot, less the slack.
     for s in &pow {
-        let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(&scene, s.ue);
+        let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver)).covert_cap(&scene, s.ue);
         assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * scene.solver.covert_slack) - 1e-15, "p_a well below the cap");
     }
@@ -156,7 +156,7 @@ fn starving_initial_point_still_gives_a_positive_verified_plan() {
     let (q_j, _) = circles::circle(&scene, &scene.ucj);
     let ratio = 0.5;
     let starved: Vec<usize> = (0..scene.ues.len())
-        .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k).covert_cap(&scene, k) < ratio))
+        .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k, covert_twin::links::Judging::of(&scene.solver)).covert_cap(&scene, k) < ratio))
         .collect();
     assert!(!starved.is_empty(), "the scene should starve some UE at the paper's initial powers");
     for scheme in [Scheme::Iftr, Scheme::Jtcd] {
@@ -252,7 +252,7 @@ fn exact_covertness_plan_one_percent_over_its_cap_in_one_slot_is_rejected() {
     assert!(verify::verify(&scene, &p).passed);
     let n = 7;
     let s = &p.slots[n];
-    let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(&scene, s.ue);
+    let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver)).covert_cap(&scene, s.ue);
     let (p_a, p_j) = (s.p_a, s.p_j_hat);
     p.slots[n].p_a = 1.01 * cap * p_j;
     assert!(p.slots[n].p_a > p_a);

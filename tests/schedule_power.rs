@@ -91,7 +91,7 @@ fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
         assert!(after > 1.5 * base, "{covertness:?}: {base} → {after}");
         assert!(outcome.solves > 1 && outcome.steps.iter().any(|s| s.accepted));
         for s in &joint {
-            let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(&scene, s.ue);
+            let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver)).covert_cap(&scene, s.ue);
             assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         }
         for k in 0..scene.ues.len() {

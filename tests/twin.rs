@@ -53,7 +53,7 @@ fn finite_blocklength_only_makes_willie_worse() {
     let scene = small_scene(0.01);
     let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     for s in &mut p.slots {
-        let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver));
         let ratio = (0..scene.ues.len()).filter(|&m| m != s.ue).map(|m| g.cascaded[m] * g.array[m] / (g.jam[m] * s.p_j_hat)).fold(0.0, f64::max);
         s.p_a = 0.3 / ratio;
     }

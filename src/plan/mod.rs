@@ -7,7 +7,7 @@ pub mod history;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::links::SlotGains;
+use crate::links::{Judging, SlotGains};
 use crate::scene::{Craft, Scene};
 use crate::settings::{Beam, BlockForm, SchedulePower, SolverSettings};
 
@@ -224,7 +224,7 @@ pub fn slot_rate(scene: &Scene, slot: &Slot) -> f64 {
     if slot.ue >= scene.ues.len() {
         return 0.0;
     }
-    let gains = SlotGains::with_phases(scene, &slot.q_r(), &slot.q_j(), &slot.irs_phases);
+    let gains = SlotGains::with_phases(scene, &slot.q_r(), &slot.q_j(), &slot.irs_phases, Judging::NOMINAL);
     gains.bob(scene, slot.ue, slot.p_a, slot.p_j_hat).rate_lower_bound(scene.radio.bandwidth_hz)
 }
 

@@ -1,7 +1,7 @@
 //! The covert cap as every block takes it: p_a at the cap less the covert slack, and the gains a
 //! scheduling block judges a UE by.
 
-use crate::links::SlotGains;
+use crate::links::{Judging, SlotGains};
 use crate::plan::Slot;
 use crate::scene::Scene;
 
@@ -15,9 +15,9 @@ pub fn capped_p_a(scene: &Scene, cap: f64, p_j_hat: f64) -> f64 {
 /// they will be if it is scheduled).
 pub fn gains_toward(scene: &Scene, s: &Slot, ue: usize) -> SlotGains {
     if ue == s.ue {
-        SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases)
+        SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver))
     } else {
-        SlotGains::aligned(scene, &s.q_r(), &s.q_j(), ue)
+        SlotGains::aligned(scene, &s.q_r(), &s.q_j(), ue, Judging::of(&scene.solver))
     }
 }
 

@@ -323,7 +323,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
             let i = flight.slot_index(n);
             let q_r = Vector3::from(flight.uirs[i].q);
             let q_j = Vector3::from(flight.ucj[i].q);
-            let gains = link::flown_gains(scene, s, &q_r, &q_j);
+            let gains = link::flown_gains(scene, s, &q_r, &q_j, crate::links::Judging::of(&plan.solver));
             let blocked = gains.blocked.clone();
             let bob = gains.bob(scene, s.ue, s.p_a, s.p_j_hat);
             let end = (i + flight.substeps).min(flight.time_s.len() - 1);

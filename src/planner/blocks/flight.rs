@@ -13,7 +13,7 @@ use nalgebra::Vector2;
 use super::beam;
 use crate::los;
 use crate::conic::{Affine, Program, Solution, Var};
-use crate::links::SlotGains;
+use crate::links::{Judging, SlotGains};
 use crate::plan::Slot;
 use crate::planner::covert_cap::capped_p_a;
 use crate::scene::{Craft, Scene};
@@ -360,7 +360,7 @@ pub fn with_trajectory(scene: &Scene, slots: &[Slot], craft: Craft, flight: &Fli
 /// cap (restrictive; the true mAEE check that follows sees the cost).
 pub fn clip_to_covert_cap(scene: &Scene, slots: &mut [Slot]) {
     for s in slots {
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(scene, s.ue);
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver)).covert_cap(scene, s.ue);
         if s.p_a > cap * s.p_j_hat {
             s.p_a = capped_p_a(scene, cap, s.p_j_hat);
         }

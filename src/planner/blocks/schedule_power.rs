@@ -26,7 +26,7 @@
 
 use super::{beam, bilinear, Block};
 use crate::conic::{Affine, Program, Var};
-use crate::links::SlotGains;
+use crate::links::{Judging, SlotGains};
 use crate::plan::{metrics, slot_power, BlockKind, InnerStep, Slot, Termination};
 use crate::planner::covert_cap::{capped_p_a, gains_toward};
 use crate::planner::error::PlanError;
@@ -265,7 +265,7 @@ fn rounded(scene: &Scene, slots: &[Slot], local: &Local) -> Vec<Slot> {
             s.ue = ue;
             beam::align(scene, std::slice::from_mut(s));
         }
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases).covert_cap(scene, ue);
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver)).covert_cap(scene, ue);
         let p_j = local.p_j[i];
         powers.push((local.p_a[i].min(capped_p_a(scene, cap, p_j)), p_j));
     }

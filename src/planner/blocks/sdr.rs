@@ -37,7 +37,7 @@ use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
 use crate::planner::error::PlanError;
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
-use crate::links::SlotGains;
+use crate::links::{Judging, SlotGains};
 use crate::scene::Scene;
 use crate::settings::Covertness;
 
@@ -196,7 +196,7 @@ impl SlotObjective {
         let aligned_phases = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
         let aligned = &aligned_phases[..];
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
-        let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned);
+        let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned, Judging::of(&scene.solver));
         let mut willies: Vec<(Vec<Complex<f64>>, f64, f64)> = (0..scene.ues.len())
             .filter(|&m| m != s.ue)
             .map(|m| {

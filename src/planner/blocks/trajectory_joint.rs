@@ -31,7 +31,7 @@ use super::power;
 use crate::conic::{Affine, Program, SolveStats, Var};
 use crate::plan::{BlockKind, Slot};
 use crate::planner::sca::Failed;
-use crate::links::SlotGains;
+use crate::links::{Judging, SlotGains};
 use crate::scene::{Craft, Scene};
 
 /// φ(d) = ρ ln d + κd, the exponent of a path gain c·e^{−φ(d)}, and its derivative.
@@ -170,7 +170,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     let mut rate = Vec::with_capacity(slots.len());
     let n = slots.len();
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver));
         let q = flight.q(i);
         let interior = i > 0 && i < n - 1;
         // The pinned ends keep their rows as the paper's blocks never did (they are constants);

@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 use super::flight::{self, Sight};
 use super::flight::{clip_to_covert_cap, distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M};
 use crate::conic::{Affine, Program, SolveStats};
-use crate::links::SlotGains;
+use crate::links::{Judging, SlotGains};
 use crate::plan::{BlockKind, Slot};
 use crate::planner::sca::Failed;
 use crate::scene::{Craft, Scene};
@@ -29,7 +29,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     let n = slots.len();
     let mut rate = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases);
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver));
         let interior = i > 0 && i < n - 1;
         let sight = if interior { flight::sight(&mut prog, scene, s, &gains, &flight, i, craft) } else { Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() } };
         if !sight.rate {
