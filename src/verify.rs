@@ -205,9 +205,17 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
 fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], judging: Judging) {
     let k = scene.ues.len();
     let b = &scene.buildings;
+    // The body as the twin flies it: a cylinder of the UAV's radius and height.
     let inside = |q: &nalgebra::Vector3<f64>, craft: Craft| -> Option<(f64, usize)> {
         let uav = scene.uav(craft);
-        b.iter().enumerate().filter_map(|(i, x)| x.contains(q, uav.body_radius_m).then(|| (penetration(x, q, uav.body_radius_m) / uav.body_radius_m.max(1e-9), i))).max_by(|a, b| a.0.total_cmp(&b.0))
+        b.iter()
+            .enumerate()
+            .filter_map(|(i, x)| {
+                let f = crate::los::footprint(x, q.z, 0.5 * uav.body_height_m, uav.body_radius_m)?;
+                let depth = f.planes.iter().map(|(n, c)| (c - n.dot(&q.xy())) / n.norm()).fold(f64::INFINITY, f64::min);
+                (depth >= 0.0).then(|| (depth.max(f64::MIN_POSITIVE) / uav.body_radius_m.max(1e-9), i))
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))
     };
     c.detailed("LOS bodies outside buildings", "each body clear of every building at each waypoint and chord midpoint; metres inside / body radius", (0..slots.len()).map(|n| {
         let mut worst = (0.0, None);
@@ -242,11 +250,6 @@ fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], judging: Judging) {
             }
         }
     }), true);
-}
-
-/// How deep `q` is inside building `b` grown by `r`: the distance to its nearest side.
-fn penetration(b: &crate::scene::Building, q: &nalgebra::Vector3<f64>, r: f64) -> f64 {
-    (0..2).map(|a| (q[a] - (b.min_m[a] - r)).min(b.max_m[a] + r - q[a])).fold(f64::INFINITY, f64::min).max(0.0)
 }
 
 /// Checks a plan: every constraint, and that its stated metrics are the true ones.
