@@ -322,12 +322,14 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
         None => {
             let (Some(file), Some(out)) = (args.file, args.out) else { return Err("sweep: give SWEEP.toml and --out DIR".into()) };
             let s = sweep::Sweep::load(&file, args.quick).map_err(|e| e.to_string())?;
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let total = s.points().iter().filter(|p| sweep::Shard::covers(args.shard, p.index)).count();
+            // Never more threads than points or cores (regression: --jobs 100000 on 6 points hung).
             let jobs = match args.jobs {
                 Some(0) => return Err("--jobs: give at least 1".into()),
-                Some(j) => j,
-                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+                Some(j) => j.min(total.max(1)).min(cores),
+                None => cores,
             };
-            let total = s.points().iter().filter(|p| sweep::Shard::covers(args.shard, p.index)).count();
             let bar = progress::bar(total as u64, "sweep: point {pos}/{len} {bar:30} eta {eta}");
             let line = |r: &PointResult| {
                 let cells: Vec<String> = r

@@ -339,3 +339,30 @@ fn issue_21_publish_keeps_a_file_added_while_planning() {
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
     assert_eq!(left.len(), 1, "{left:?}");
 }
+
+/// Regression (issue 21.4): 3 slots and 5 UEs gave "UE 57 cannot be given 1 slots" or ran for
+/// minutes. It is refused at once, in the user's terms.
+#[test]
+fn issue_21_fewer_slots_than_ues_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("three_slots.toml");
+    std::fs::write(&path, common::small_scene_text(0.01).replace("duration_s = 10.0", "duration_s = 0.75")).unwrap();
+    for starts in ["1", "2"] {
+        let t0 = std::time::Instant::now();
+        let out = bin().arg("plan").arg(&path).args(["--starts", starts, "--out"]).arg(dir.path().join("p.json")).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("3 slots cannot serve 5 UEs: mAEE is 0 whatever the plan"), "{err}");
+        assert!(t0.elapsed().as_secs_f64() < 5.0);
+    }
+}
+
+/// Regression (issue 21.8): `--jobs` started that many threads whatever the points
+/// (`--jobs 100000` on 6 points hung); it is capped at the points and the cores.
+#[test]
+fn issue_21_sweep_jobs_are_capped_at_the_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let t0 = std::time::Instant::now();
+    let out = bin().args(["sweep"]).arg(root().join("scenes/sweeps/ci.toml")).args(["--jobs", "100000", "--out"]).arg(dir.path().join("s")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(t0.elapsed().as_secs_f64() < 120.0, "{:?}", t0.elapsed());
+}

@@ -57,6 +57,11 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
             o.observe(&e);
         }
     };
+    // Every UE needs a slot of its own, or mAEE (a minimum over the UEs) is 0 whatever the
+    // plan: say so before any work.
+    if scene.slots < scene.ues.len() {
+        return Err(PlanError::TooFewSlots { slots: scene.slots, ues: scene.ues.len() });
+    }
     let count = if scheme == Scheme::Iftr { 1 } else { scene.solver.starts };
     let initial = starts::initial_points(scene, count)?;
     let total = initial.len();

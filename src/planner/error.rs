@@ -5,6 +5,9 @@ use crate::plan::BlockKind;
 /// Why planning failed.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum PlanError {
+    /// Fewer slots than UEs: some UE gets none, so mAEE is 0 whatever the plan.
+    #[error("{slots} slots cannot serve {ues} UEs: mAEE is 0 whatever the plan (lengthen mission.duration_s or shorten mission.slot_s)")]
+    TooFewSlots { slots: usize, ues: usize },
     /// No UE can be served covertly at any power in some slot of the initial point.
     #[error("covertness cannot be met: {0}")]
     Infeasible(String),
