@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use crate::plan::{metrics, Plan, Slot};
-use crate::links::{taken_leakage, Judging, SlotGains, Worst};
+use crate::links::{taken_leakage, Judging, SlotGains};
 use crate::model::WillieLink;
 use crate::los::Link;
 use crate::scene::{Craft, Scene, Uav};
@@ -163,22 +163,23 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
 
     // Covertness: every Willie's ζ* ≥ 1 − ε, with the plan's phases (exact array factor) and
     // with the planner's L² bound (C7~). Violations are relative to ε.
+    // One set of gains per judgeable slot (a valid Bob and L phases) serves every check below.
+    let gains: Vec<Option<SlotGains>> = slots.iter().map(|s| (s.ue < k && s.irs_phases.len() == l).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging))).collect();
     let (mut exact, mut bound, mut robust) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
-    for s in slots {
-        if s.ue >= k || s.irs_phases.len() != l {
+    for (s, gains) in slots.iter().zip(&gains) {
+        let Some(gains) = gains else {
             exact.push(f64::INFINITY);
             bound.push(f64::INFINITY);
             robust.push(f64::INFINITY);
             continue;
-        }
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging);
+        };
         let worst = |f: &dyn Fn(usize) -> f64| {
             (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)
         };
         exact.push(worst(&|m| gains.willie_exact(scene, m, s.p_a, s.p_j_hat).zeta_star()));
         bound.push(worst(&|m| gains.willie_bound(scene, m, s.p_a, s.p_j_hat).zeta_star()));
-        if margin_m > 0.0 {
-            let w = Worst::new(scene, &s.q_r(), &s.q_j(), &gains.array, margin_m);
+        // The gains were judged with this margin: their worst case is the one C7r takes.
+        if let Some(w) = &gains.worst {
             robust.push(worst(&|m| {
                 let leak = taken_leakage(scene, covertness, w.array[m]);
                 WillieLink { signal_w: s.p_a * w.cascaded[m] * leak, jam_peak_w: s.p_j_hat * w.jam[m], noise_w: scene.radio.noise_w }.zeta_star()
@@ -193,7 +194,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
     if margin_m > 0.0 {
         c.add("C7r covertness (position margin)", "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the plan's position_margin_m; relative to ε", robust);
     }
-    sight(&mut c, scene, slots, judging);
+    sight(&mut c, scene, slots, &gains);
     let passed = c.checks.iter().all(|x| !x.required || x.worst_relative <= TOLERANCE);
     Verification { checks: c.checks, passed }
 }
@@ -202,7 +203,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
 /// building at each waypoint and each chord's midpoint; every slot that transmits uses clear
 /// AP→UIRS and UIRS→Bob links; every Willie that hears the UIRS in such a slot is jammed.
 /// Each names the slot, the link and the building.
-fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], judging: Judging) {
+fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], gains: &[Option<SlotGains>]) {
     let k = scene.ues.len();
     let b = &scene.buildings;
     // The body as the twin flies it: a cylinder of the UAV's radius and height.
@@ -232,14 +233,13 @@ fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], judging: Judging) {
         }
         worst
     }), true);
-    let gains: Vec<Option<SlotGains>> = slots.iter().map(|s| (s.ue < k && !b.is_empty()).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging))).collect();
     let blocker_of = |g: &SlotGains, link: Link| g.blocked.iter().find(|(l, _)| *l == link).map(|(_, i)| *i);
-    c.detailed("LOS Bob's link", "a slot that transmits (p_a > 0) has AP→UIRS and UIRS→Bob clear; 1 per blocked slot", slots.iter().zip(&gains).map(|(s, g)| {
+    c.detailed("LOS Bob's link", "a slot that transmits (p_a > 0) has AP→UIRS and UIRS→Bob clear; 1 per blocked slot", slots.iter().zip(gains).map(|(s, g)| {
         let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
         let blocked = [Link::ApUirs, Link::UirsUe { ue: s.ue }].into_iter().find_map(|l| blocker_of(g, l).map(|i| (l, i)));
         blocked.map_or((0.0, None), |(l, i)| (1.0, Some(format!("{l} blocked by buildings[{i}] while p_a = {:.3e} W", s.p_a))))
     }), true);
-    c.detailed("LOS Willies jammed", "every Willie that hears the UIRS in a slot that transmits gets jamming; 1 per unjammed Willie", slots.iter().zip(&gains).map(|(s, g)| {
+    c.detailed("LOS Willies jammed", "every Willie that hears the UIRS in a slot that transmits gets jamming; 1 per unjammed Willie", slots.iter().zip(gains).map(|(s, g)| {
         let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
         let unjammed: Vec<usize> = (0..k).filter(|&m| m != s.ue && g.cascaded[m] > 0.0 && g.jam[m] == 0.0).collect();
         match unjammed.first() {

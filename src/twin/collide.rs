@@ -1,6 +1,6 @@
-//! Safety and line-of-sight checks with parry3d: the UAV–UAV distance against D_s and the
-//! bodies' clearance at every physics step, the permitted zone, rapier's contacts with the
-//! buildings and the ground, and ray casts AP→UIRS, UIRS→UE and UCJ→UE through the buildings.
+//! Safety checks with parry3d: the UAV–UAV distance against D_s and the bodies' clearance at
+//! every physics step, the permitted zone, and rapier's contacts with the buildings and the
+//! ground (line of sight is the one model of `crate::los`, in the links).
 //! Every finding goes into a [`Violations`] collector that merges consecutive steps.
 
 use nalgebra::Vector3;
