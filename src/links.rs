@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::los::{self, Link};
 use crate::model::{BobLink, WillieLink};
 use crate::scene::Scene;
-use crate::settings::{Covertness, SolverSettings};
+use crate::settings::{CovertOver, Covertness, SolverSettings};
 
 /// How covertness is judged, which the caller says (the planner its settings, the verifier
 /// and the twin the plan's): the leakage a Willie is taken to hear, and the position margin
@@ -26,9 +26,131 @@ impl Judging {
     /// rate).
     pub const NOMINAL: Judging = Judging { covertness: Covertness::Bound, margin_m: 0.0 };
 
-    /// As a plan's (or the planner's) settings say.
+    /// As a plan's settings say: its covertness form and its own position margin, at the
+    /// waypoint.
     pub fn of(solver: &SolverSettings) -> Judging {
         Judging { covertness: solver.covertness, margin_m: solver.position_margin_m }
+    }
+
+    /// As the planner judges a slot: the scene's covertness form, at its worst over a ball
+    /// about the waypoint of the position margin plus, where covertness is over the slot,
+    /// the slot's reach ([`Scene::slot_reach_m`]). Every position either UAV takes in the
+    /// slot, planned or flown, lies in that ball, so every instant of the slot, and hence its
+    /// average, is covert.
+    pub fn planned(scene: &Scene) -> Judging {
+        let s = &scene.solver;
+        let reach = match s.covert_over {
+            CovertOver::Slot => scene.slot_reach_m(),
+            CovertOver::Waypoint => 0.0,
+        };
+        Judging { covertness: s.covertness, margin_m: s.position_margin_m + reach }
+    }
+}
+
+/// Both UAVs at one instant of a slot, and the instant's weight in the slot's average.
+#[derive(Debug, Clone, Copy)]
+pub struct PathPoint {
+    pub weight: f64,
+    pub q_r: Vector3<f64>,
+    pub q_j: Vector3<f64>,
+}
+
+/// Trapezoid weights for samples at `times` (increasing), summing to 1; one sample weighs 1.
+pub fn trapezoid(times: &[f64]) -> Vec<f64> {
+    let n = times.len();
+    if n < 2 || times[n - 1] <= times[0] {
+        return vec![1.0 / n.max(1) as f64; n];
+    }
+    let span = times[n - 1] - times[0];
+    (0..n)
+        .map(|i| {
+            let left = if i > 0 { times[i] - times[i - 1] } else { 0.0 };
+            let right = if i + 1 < n { times[i + 1] - times[i] } else { 0.0 };
+            0.5 * (left + right) / span
+        })
+        .collect()
+}
+
+/// One slot as a Willie's radiometer integrates it: the slot's phases held while both UAVs
+/// move along a path, every gain averaged over it. Since p_j is one draw per slot, the
+/// received power averages to p_a·⟨|h̃|²A⟩ + p_j·⟨g⟩ + σ², so ζ* and the radiometer's
+/// statistic follow from these means exactly. Blocked links count 0 at their instants.
+#[derive(Debug, Clone, Serialize)]
+pub struct SlotAverage {
+    /// ⟨|h̃_arm|²·|e_mᴴΦe_a|²⟩: the leakage with the exact array factor.
+    pub leak_exact: Vec<f64>,
+    /// ⟨|h̃_arm|²⟩ (the leakage under the L² bound is L² times it).
+    pub cascaded: Vec<f64>,
+    /// ⟨g_jm⟩.
+    pub jam: Vec<f64>,
+    /// The worst instant's leakage-to-jamming ratio |h̃|²A/g, exact and under the bound
+    /// (infinite where a Willie hears the UIRS unjammed).
+    pub peak_exact: Vec<f64>,
+    pub peak_bound: Vec<f64>,
+    /// The links a building blocks at some instant of the slot, with the building's index.
+    pub blocked: Vec<(Link, usize)>,
+    /// Per instant: its weight, Bob's signal gain |h̃|²A and his jamming gain.
+    rate_terms: Vec<(f64, f64, f64)>,
+}
+
+impl SlotAverage {
+    /// The slot's means over `path` with the slot's `phases`, and Bob `bob`'s gains at each
+    /// instant.
+    pub fn over(scene: &Scene, phases: &[f64], bob: usize, path: &[PathPoint]) -> SlotAverage {
+        let k = scene.ues.len();
+        let l2 = scene.irs.max_array_gain();
+        let mut a = SlotAverage { leak_exact: vec![0.0; k], cascaded: vec![0.0; k], jam: vec![0.0; k], peak_exact: vec![0.0; k], peak_bound: vec![0.0; k], blocked: Vec::new(), rate_terms: Vec::with_capacity(path.len()) };
+        let ratio = |leak: f64, jam: f64| if leak <= 0.0 { 0.0 } else if jam <= 0.0 { f64::INFINITY } else { leak / jam };
+        for p in path {
+            let g = SlotGains::with_phases(scene, &p.q_r, &p.q_j, phases, Judging::NOMINAL);
+            for b in &g.blocked {
+                if !a.blocked.contains(b) {
+                    a.blocked.push(*b);
+                }
+            }
+            for m in 0..k {
+                let exact = g.cascaded[m] * g.array[m];
+                a.leak_exact[m] += p.weight * exact;
+                a.cascaded[m] += p.weight * g.cascaded[m];
+                a.jam[m] += p.weight * g.jam[m];
+                a.peak_exact[m] = a.peak_exact[m].max(ratio(exact, g.jam[m]));
+                a.peak_bound[m] = a.peak_bound[m].max(ratio(l2 * g.cascaded[m], g.jam[m]));
+            }
+            if bob < k {
+                a.rate_terms.push((p.weight, g.cascaded[bob] * g.array[bob], g.jam[bob]));
+            }
+        }
+        a
+    }
+
+    /// Willie m's link from the slot's mean powers: the exact array factor, or the L² bound.
+    pub fn willie(&self, scene: &Scene, m: usize, p_a: f64, p_j_hat: f64, covertness: Covertness) -> WillieLink {
+        let leak = match covertness {
+            Covertness::Exact => self.leak_exact[m],
+            Covertness::Bound => scene.irs.max_array_gain() * self.cascaded[m],
+        };
+        WillieLink { signal_w: p_a * leak, jam_peak_w: p_j_hat * self.jam[m], noise_w: scene.radio.noise_w }
+    }
+
+    /// Willie m's ζ* at the slot's worst instant.
+    pub fn worst_instant_zeta(&self, m: usize, p_a: f64, p_j_hat: f64, covertness: Covertness) -> f64 {
+        let peak = match covertness {
+            Covertness::Exact => self.peak_exact[m],
+            Covertness::Bound => self.peak_bound[m],
+        };
+        if p_a <= 0.0 || peak == 0.0 {
+            1.0
+        } else if p_j_hat <= 0.0 {
+            0.0
+        } else {
+            (1.0 - p_a * peak / p_j_hat).max(0.0)
+        }
+    }
+
+    /// Bob's R^lb averaged over the slot's instants.
+    pub fn mean_rate_lower_bound(&self, scene: &Scene, p_a: f64, p_j_hat: f64) -> f64 {
+        let w = scene.radio.bandwidth_hz;
+        self.rate_terms.iter().map(|&(weight, signal, jam)| weight * BobLink { signal_w: p_a * signal, jam_peak_w: p_j_hat * jam, noise_w: scene.radio.noise_w }.rate_lower_bound(w)).sum()
     }
 }
 
@@ -75,21 +197,14 @@ impl Worst {
     /// (`SlotGains::array` for the same phases).
     pub fn new(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, array: &[f64], r: f64) -> Worst {
         let prop = &scene.radio.propagation;
-        let lambda = prop.wavelength_m;
-        let irs = &scene.irs;
-        let offsets = irs.offsets();
-        let centre = offsets.iter().fold(Vector3::zeros(), |a, o| a + o) / offsets.len().max(1) as f64;
-        let turn = |d: f64| if r < d { (r / d).asin() } else { std::f64::consts::PI };
+        let spread = Spread::of(scene);
         let d_a = (q_r - scene.ap).norm();
-        let l = irs.elements() as f64;
         let (mut cascaded, mut worst_array, mut jam) = (Vec::new(), Vec::new(), Vec::new());
         let b = &scene.buildings;
         let ap_hidden = los::blocker_robust(b, q_r, &scene.ap, r).is_some();
         for (q_k, nominal) in scene.ues.iter().zip(array) {
             let d_k = (q_r - q_k).norm();
-            let k = 2.0 * std::f64::consts::PI / lambda * (turn(d_a) + turn(d_k));
-            let spread: f64 = offsets.iter().map(|o| 2.0 * (0.5 * (k * (o - centre).norm()).min(std::f64::consts::PI)).sin()).sum();
-            worst_array.push((nominal.sqrt() + spread).min(l).powi(2));
+            worst_array.push(spread.widen(*nominal, turn(r, d_a) + turn(r, d_k)));
             let near = |d: f64| (d - r).max(1e-3);
             let hidden = ap_hidden || los::blocker_robust(b, q_r, q_k, r).is_some();
             cascaded.push(if hidden { 0.0 } else { prop.cascaded_gain(near(d_a), near(d_k)) });
@@ -97,6 +212,55 @@ impl Worst {
             jam.push(if shadowed { 0.0 } else { prop.direct_gain((q_j - q_k).norm() + r) });
         }
         Worst { cascaded, array: worst_array, jam }
+    }
+
+    /// The array factor toward every UE at its worst where the UIRS moves by up to r from
+    /// `q_r` and the phases are re-aligned toward Bob `bob` where it lands (as a trajectory
+    /// step leaves them): the aligned phases turn with the arrival and Bob's departure
+    /// directions, so the turn adds asin(r/d_a) + asin(r/d_bob) to the array's own. `array`:
+    /// the array factors of the phases aligned toward Bob at `q_r`.
+    pub fn realigned_array(scene: &Scene, q_r: &Vector3<f64>, bob: usize, array: &[f64], r: f64) -> Vec<f64> {
+        let spread = Spread::of(scene);
+        let d_a = (q_r - scene.ap).norm();
+        let realign = turn(r, d_a) + turn(r, (q_r - scene.ues[bob]).norm());
+        scene.ues.iter().zip(array).map(|(q_k, nominal)| spread.widen(*nominal, realign + turn(r, d_a) + turn(r, (q_r - q_k).norm()))).collect()
+    }
+}
+
+/// How far a unit direction from a point at distance d turns when the point moves by r.
+fn turn(r: f64, d: f64) -> f64 {
+    if r < d {
+        (r / d).asin()
+    } else {
+        std::f64::consts::PI
+    }
+}
+
+/// The IRS's element offsets about its centre, for widening an array factor by a turn of
+/// its directions.
+struct Spread {
+    radii: Vec<f64>,
+    wavenumber: f64,
+    elements: f64,
+}
+
+impl Spread {
+    fn of(scene: &Scene) -> Spread {
+        let offsets = scene.irs.offsets();
+        let centre = offsets.iter().fold(Vector3::zeros(), |a, o| a + o) / offsets.len().max(1) as f64;
+        Spread {
+            radii: offsets.iter().map(|o| (o - centre).norm()).collect(),
+            wavenumber: 2.0 * std::f64::consts::PI / scene.radio.propagation.wavelength_m,
+            elements: scene.irs.elements() as f64,
+        }
+    }
+
+    /// The largest |S'|² from a nominal |S|² when the phase of element l moves by at most
+    /// k|o_l − o_c|·turn: |S'| ≤ |S| + Σ_l 2|sin(Δ_l/2)|, capped at L.
+    fn widen(&self, nominal: f64, turn: f64) -> f64 {
+        let k = self.wavenumber * turn;
+        let spread: f64 = self.radii.iter().map(|rho| 2.0 * (0.5 * (k * rho).min(std::f64::consts::PI)).sin()).sum();
+        (nominal.sqrt() + spread).min(self.elements).powi(2)
     }
 }
 
@@ -185,8 +349,8 @@ impl SlotGains {
     }
 
     /// |h̃_arm|² and g_jm as the covertness constraint takes them (their worst cases over
-    /// `solver.position_margin_m`).
-    fn willie_gains(&self, m: usize) -> (f64, f64) {
+    /// the judging's margin).
+    pub fn willie_gains(&self, m: usize) -> (f64, f64) {
         self.worst.as_ref().map_or((self.cascaded[m], self.jam[m]), |w| (w.cascaded[m], w.jam[m]))
     }
 

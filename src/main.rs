@@ -143,9 +143,13 @@ struct PlannerArgs {
     #[arg(long, value_enum)]
     schedule_power: Option<covert_twin::settings::SchedulePower>,
     /// Override `solver.position_margin_m`: the UAV position error (m) covertness is planned
-    /// against.
+    /// against beyond the flight's own deviation.
     #[arg(long)]
     position_margin: Option<f64>,
+    /// Override `solver.covert_over`: covert over each `slot`'s motion (the default) or at
+    /// the `waypoint`s only (the paper's; not safe in flight).
+    #[arg(long, value_enum)]
+    covert_over: Option<covert_twin::settings::CovertOver>,
 }
 
 impl PlannerArgs {
@@ -167,6 +171,9 @@ impl PlannerArgs {
         }
         if let Some(r) = self.position_margin {
             scene.solver.position_margin_m = r;
+        }
+        if let Some(c) = self.covert_over {
+            scene.solver.covert_over = c;
         }
         if let Some(n) = self.starts {
             scene.solver.starts = n;

@@ -84,16 +84,17 @@ impl Pipeline<'_> {
     }
 }
 
-/// What `plan` says of an exact-covertness plan made without a position margin: the twin's
-/// UAVs leave the waypoints by up to a_max·δt²/8, where the exact leakage can exceed the
-/// planned one.
+/// What `plan` says of a plan made covert at its waypoints only: within each slot both UAVs
+/// move up to v_max·δt/2 while the slot's phases stay put, so the leakage a radiometer
+/// integrates over the slot can exceed the limit (with the exact array factor, by far).
 pub fn margin_note(scene: &Scene) -> Option<String> {
-    let deviation = twin::flight::waypoint_deviation_m(scene);
     let solver = &scene.solver;
-    (solver.covertness == crate::settings::Covertness::Exact && solver.position_margin_m < deviation).then(|| {
+    (solver.covert_over == crate::settings::CovertOver::Waypoint).then(|| {
         format!(
-            "exact covertness with a position margin of {} m: the twin's UAVs pass up to {deviation:.4} m from the waypoints (a_max·δt²/8), where the exact leakage can exceed the planned one; plan with --position-margin {deviation:.4} (or more, for wind) for covertness as flown",
-            solver.position_margin_m
+            "NOT SAFE IN FLIGHT: covert at the waypoints only (solver.covert_over = \"waypoint\"); within each slot the UAVs move up to {:.3} m (and the twin's reference up to {:.4} m off the path) while the slot's phases stay put, so a Willie's slot-averaged leakage can exceed the covert limit{}; plan with --covert-over slot (the default) for covertness as flown",
+            scene.slot_travel_m(),
+            scene.waypoint_deviation_m(),
+            if solver.covertness == crate::settings::Covertness::Exact { " (with the exact array factor, by up to several times)" } else { "" }
         )
     })
 }

@@ -41,6 +41,20 @@ pub enum Covertness {
     Exact,
 }
 
+/// Where covertness must hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum CovertOver {
+    /// Over the whole slot, as the radiometer integrates it while both UAVs move: the
+    /// planner judges each slot at its worst over a ball about the waypoint that holds the
+    /// slot's travel and the flight's deviation ([`crate::links::Judging::planned`]).
+    #[default]
+    Slot,
+    /// At the waypoints only (the paper's reading, and this tool's before format 3): a plan
+    /// that is not safe in flight, kept to reproduce the paper.
+    Waypoint,
+}
+
 /// How sub-problem III chooses the IRS phases.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -90,9 +104,14 @@ pub struct SolverSettings {
     pub covertness: Covertness,
     /// Sub-problem III: `"aligned"` (closed form) or `"sdr"` (Algorithm 1).
     pub beam: Beam,
-    /// UAV position error, m, that covertness is planned against: every slot's C7 holds for
-    /// any displacement of both UAVs up to this from the planned positions (worst-case
-    /// array factor and path losses, [`crate::links::Worst`]). 0: as planned.
+    /// Where covertness must hold: over each slot's motion (`"slot"`) or at the waypoints
+    /// (`"waypoint"`, the paper's).
+    pub covert_over: CovertOver,
+    /// UAV position error, m, that covertness is planned against beyond what the twin's own
+    /// flight deviates (wind, navigation): every slot's C7 holds for any displacement of
+    /// both UAVs up to this from the planned positions (worst-case array factor and path
+    /// losses, [`crate::links::Worst`]), on top of the slot's travel and the flight's
+    /// deviation where covertness is over the slot. 0: nothing beyond.
     pub position_margin_m: f64,
     /// Scheduling and power: `"separate"` (P1.1, then P2) or `"joint"` (Appendix A, P̃3.1).
     pub schedule_power: SchedulePower,
@@ -244,6 +263,7 @@ impl Default for SolverSettings {
             starts: Self::DEFAULT_STARTS,
             covertness: Covertness::Bound,
             beam: Beam::Aligned,
+            covert_over: CovertOver::Slot,
             position_margin_m: 0.0,
             schedule_power: SchedulePower::Separate,
             schedule_power_max_steps: 60,

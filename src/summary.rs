@@ -81,7 +81,7 @@ impl SceneSummary {
         let bandwidth = scene.radio.bandwidth_hz;
         let links = (0..scene.ues.len())
             .map(|k| {
-                let gains = SlotGains::aligned(scene, &q_r, &q_j, k, Judging::of(&scene.solver));
+                let gains = SlotGains::aligned(scene, &q_r, &q_j, k, Judging::planned(scene));
                 let bob = gains.bob(scene, k, p_a, p_j);
                 let willies = (0..scene.ues.len()).filter(|&m| m != k);
                 let worst = |f: &dyn Fn(usize) -> f64| {

@@ -4,12 +4,12 @@
 
 use serde::Serialize;
 
-use crate::plan::{metrics, Plan, Slot};
-use crate::links::{taken_leakage, Judging, SlotGains};
+use crate::plan::{metrics, slot_path, Plan, Slot};
+use crate::links::{taken_leakage, Judging, SlotAverage, SlotGains};
 use crate::model::WillieLink;
 use crate::los::Link;
 use crate::scene::{Craft, Scene, Uav};
-use crate::settings::Covertness;
+use crate::settings::{CovertOver, Covertness};
 
 /// Relative violation above which `verify` fails.
 pub const TOLERANCE: f64 = 1e-6;
@@ -129,18 +129,32 @@ fn flight(c: &mut Collector, scene: &Scene, slots: &[Slot], uav: &Uav, pos: fn(&
     }));
 }
 
-/// Checks every constraint of the slots (not the objective), covertness as the scene's
-/// solver settings take it.
-pub fn check_slots(scene: &Scene, slots: &[Slot]) -> Verification {
-    check_slots_with(scene, slots, scene.solver.covertness, scene.solver.position_margin_m)
+/// Whether the covertness of each slot is also checked over its motion (C7s): the slot's
+/// phases held while both UAVs move along the plan's path, the gains averaged at `samples`
+/// positions ([`crate::plan::slot_path`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OverSlot {
+    /// Not checked (the planner's acceptance rule: its margin holds the slot's reach, so C7r
+    /// implies it).
+    Skip,
+    /// Required: the plan was made covert over its slots.
+    Required { samples: usize },
+    /// Listed, not required: the plan was made covert at its waypoints only.
+    Listed { samples: usize },
 }
 
-/// [`check_slots`] with covertness taken as `covertness` says: under the L² bound both C7
+/// Checks every constraint of the slots (not the objective) as the planner judges them
+/// ([`Judging::planned`]): the planner's acceptance rule.
+pub fn check_slots(scene: &Scene, slots: &[Slot]) -> Verification {
+    check_slots_with(scene, slots, Judging::planned(scene), OverSlot::Skip)
+}
+
+/// [`check_slots`] with covertness judged as `judging` says: under the L² bound both C7
 /// with the exact array factor and C7~ must hold; an exact-covertness plan is held to C7
-/// (and C7~ is listed, not required). A plan made with a position margin is also held to
-/// covertness at its worst over that margin (C7r).
-pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, margin_m: f64) -> Verification {
-    let judging = Judging { covertness, margin_m };
+/// (and C7~ is listed, not required). With a margin, covertness is also held at its worst
+/// over that displacement of both UAVs (C7r); `over_slot` adds the slot average (C7s).
+pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_slot: OverSlot) -> Verification {
+    let Judging { covertness, margin_m } = judging;
     let mut c = Collector { checks: Vec::new() };
     let k = scene.ues.len();
     let l = scene.irs.elements();
@@ -164,7 +178,9 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
     // Covertness: every Willie's ζ* ≥ 1 − ε, with the plan's phases (exact array factor) and
     // with the planner's L² bound (C7~). Violations are relative to ε.
     // One set of gains per judgeable slot (a valid Bob and L phases) serves every check below.
-    let gains: Vec<Option<SlotGains>> = slots.iter().map(|s| (s.ue < k && s.irs_phases.len() == l).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging))).collect();
+    let judgeable = |s: &Slot| s.ue < k && s.irs_phases.len() == l;
+    let gains: Vec<Option<SlotGains>> = slots.iter().map(|s| judgeable(s).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging))).collect();
+    let shortfall = |s: &Slot, f: &dyn Fn(usize) -> f64| (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max);
     let (mut exact, mut bound, mut robust) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
     for (s, gains) in slots.iter().zip(&gains) {
         let Some(gains) = gains else {
@@ -173,26 +189,38 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], covertness: Covertness, m
             robust.push(f64::INFINITY);
             continue;
         };
-        let worst = |f: &dyn Fn(usize) -> f64| {
-            (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)
-        };
-        exact.push(worst(&|m| gains.willie_exact(scene, m, s.p_a, s.p_j_hat).zeta_star()));
-        bound.push(worst(&|m| gains.willie_bound(scene, m, s.p_a, s.p_j_hat).zeta_star()));
+        exact.push(shortfall(s, &|m| gains.willie_exact(scene, m, s.p_a, s.p_j_hat).zeta_star()));
+        bound.push(shortfall(s, &|m| gains.willie_bound(scene, m, s.p_a, s.p_j_hat).zeta_star()));
         // The gains were judged with this margin: their worst case is the one C7r takes.
         if let Some(w) = &gains.worst {
-            robust.push(worst(&|m| {
+            robust.push(shortfall(s, &|m| {
                 let leak = taken_leakage(scene, covertness, w.array[m]);
                 WillieLink { signal_w: s.p_a * w.cascaded[m] * leak, jam_peak_w: s.p_j_hat * w.jam[m], noise_w: scene.radio.noise_w }.zeta_star()
             }));
         }
     }
-    c.add("C7 covertness (exact array)", "min_m ζ* ≥ 1 − ε with the plan's phases; relative to ε", exact);
+    c.add("C7 covertness (exact array)", "min_m ζ* ≥ 1 − ε with the plan's phases at the waypoint; relative to ε", exact);
     match covertness {
-        Covertness::Bound => c.add("C7~ covertness (L² bound)", "min_m ζ* ≥ 1 − ε with |e_mᴴΦe_a|² ≤ L²; relative to ε", bound),
+        Covertness::Bound => c.add("C7~ covertness (L² bound)", "min_m ζ* ≥ 1 − ε with |e_mᴴΦe_a|² ≤ L² at the waypoint; relative to ε", bound),
         Covertness::Exact => c.note("C7~ covertness (L² bound)", "not required: the plan was made for exact covertness (C7); relative to ε", bound),
     }
     if margin_m > 0.0 {
-        c.add("C7r covertness (position margin)", "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the plan's position_margin_m; relative to ε", robust);
+        c.add("C7r covertness (position margin)", "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the margin about the waypoint; relative to ε", robust);
+    }
+    if let OverSlot::Required { samples } | OverSlot::Listed { samples } = over_slot {
+        let averaged = slots.iter().enumerate().map(|(n, s)| {
+            if !judgeable(s) {
+                return f64::INFINITY;
+            }
+            let avg = SlotAverage::over(scene, &s.irs_phases, s.ue, &slot_path(slots, n, scene.slot_s, samples));
+            shortfall(s, &|m| avg.willie(scene, m, s.p_a, s.p_j_hat, covertness).zeta_star())
+        });
+        let name = "C7s covertness (slot average)";
+        if over_slot == (OverSlot::Required { samples }) {
+            c.add(name, "min_m ζ* ≥ 1 − ε of the slot's mean received powers, both UAVs on the plan's path through the slot, its phases held, in the plan's covertness form; relative to ε", averaged);
+        } else {
+            c.note(name, "not required: the plan was made covert at its waypoints only (solver.covert_over = \"waypoint\"), not safe in flight; relative to ε", averaged);
+        }
     }
     sight(&mut c, scene, slots, &gains);
     let passed = c.checks.iter().all(|x| !x.required || x.worst_relative <= TOLERANCE);
@@ -254,7 +282,12 @@ fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], gains: &[Option<SlotG
 
 /// Checks a plan: every constraint, and that its stated metrics are the true ones.
 pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
-    let mut v = check_slots_with(scene, &plan.slots, plan.solver.covertness, plan.solver.position_margin_m);
+    let samples = scene.simulation.slot_samples;
+    let over_slot = match plan.solver.covert_over {
+        CovertOver::Slot => OverSlot::Required { samples },
+        CovertOver::Waypoint => OverSlot::Listed { samples },
+    };
+    let mut v = check_slots_with(scene, &plan.slots, Judging::of(&plan.solver), over_slot);
     let truth = metrics(scene, &plan.slots);
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
     let mut c = Collector { checks: std::mem::take(&mut v.checks) };

@@ -52,7 +52,7 @@ fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     assert!(after_power >= metrics(&scene, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
     // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot, less the slack.
     for s in &pow {
-        let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver)).covert_cap(&scene, s.ue);
+        let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene)).covert_cap(&scene, s.ue);
         assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * scene.solver.covert_slack) - 1e-15, "p_a well below the cap");
     }
@@ -134,7 +134,8 @@ fn verifier_catches_each_kind_of_violation() {
         ("C6 p̂_j range", Box::new(|p| p.slots[4].p_j_hat = -0.1)),
         ("C6 total power", Box::new(|p| p.slots.iter_mut().for_each(|s| s.p_j_hat = 0.9))),
         ("C7 covertness (exact array)", Box::new(|p| p.slots[6].p_a *= 50.0)),
-        ("C7~ covertness (L² bound)", Box::new(|p| p.slots[6].p_a *= 1.01)),
+        // The plan keeps a margin for the slot's motion: a few per cent over it breaks C7~.
+        ("C7~ covertness (L² bound)", Box::new(|p| p.slots[6].p_a *= 1.5)),
         ("objective mAEE", Box::new(|p| p.metrics.maee *= 1.1)),
     ];
     for (name, plant) in cases {
@@ -156,7 +157,7 @@ fn starving_initial_point_still_gives_a_positive_verified_plan() {
     let (q_j, _) = circles::circle(&scene, &scene.ucj);
     let ratio = 0.5;
     let starved: Vec<usize> = (0..scene.ues.len())
-        .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k, covert_twin::links::Judging::of(&scene.solver)).covert_cap(&scene, k) < ratio))
+        .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k, covert_twin::links::Judging::planned(&scene)).covert_cap(&scene, k) < ratio))
         .collect();
     assert!(!starved.is_empty(), "the scene should starve some UE at the paper's initial powers");
     for scheme in [Scheme::Iftr, Scheme::Jtcd] {
@@ -227,8 +228,10 @@ fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
     assert!(v.passed, "{:?}", v.failures().collect::<Vec<_>>());
     let c7 = |name: &str| v.checks.iter().find(|c| c.name == name).unwrap().clone();
     assert!(c7("C7 covertness (exact array)").required);
-    assert!(!c7("C7~ covertness (L² bound)").required && c7("C7~ covertness (L² bound)").worst_relative > 1.0);
-    assert!(exact.metrics.maee > 2.0 * bound.metrics.maee, "exact {} vs bound {}", exact.metrics.maee, bound.metrics.maee);
+    assert!(!c7("C7~ covertness (L² bound)").required && c7("C7~ covertness (L² bound)").worst_relative > 1e-3);
+    // Covert over the slot, the exact leakage gains little here: the small scene's UAVs move
+    // up to v_max·δt/2 in a slot, which blurs every null (docs/RESULTS.md).
+    assert!(exact.metrics.maee > bound.metrics.maee, "exact {} vs bound {}", exact.metrics.maee, bound.metrics.maee);
     let (report, _) = covert_twin::twin::simulate(&bound_scene, &exact, covert_twin::twin::Options { trials: Some(2000), ..Default::default() }).unwrap();
     assert!(report.plan_violations.is_empty());
     assert!(report.summary.covert_slot_fraction >= 0.99, "{}", report.summary.covert_slot_fraction);
@@ -250,9 +253,12 @@ fn exact_covertness_plan_one_percent_over_its_cap_in_one_slot_is_rejected() {
     scene.solver.covertness = Covertness::Exact;
     let mut p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
-    let n = 7;
+    // The waypoint's exact cap (the plan's own judging), in a slot where 1 % over it stays
+    // within p_a^max.
+    let cap_of = |s: &covert_twin::plan::Slot| SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&p.solver)).covert_cap(&scene, s.ue);
+    let n = (1..p.slots.len()).find(|&n| 1.01 * cap_of(&p.slots[n]) * p.slots[n].p_j_hat <= scene.power.p_a_max_w).expect("a slot whose exact cap is below p_a^max");
     let s = &p.slots[n];
-    let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver)).covert_cap(&scene, s.ue);
+    let cap = cap_of(s);
     let (p_a, p_j) = (s.p_a, s.p_j_hat);
     p.slots[n].p_a = 1.01 * cap * p_j;
     assert!(p.slots[n].p_a > p_a);

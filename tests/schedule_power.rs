@@ -129,11 +129,13 @@ fn joint_schedule_power_plans_verify_and_fly_covert() {
 
 /// Regression: after the SDR's phases under the exact leakage (small scene, CD, first outer
 /// iteration), the joint block's first program ended in clarabel's InsufficientProgress and
-/// the whole plan failed. The slots are that block's input, saved from the failing run.
+/// the whole plan failed. The slots are that block's input, saved from the failing run, which
+/// judged covertness at the waypoints.
 #[test]
 fn joint_block_solves_after_the_sdr_phases() {
     let mut scene = covert_twin::Scene::load(&common::root().join("scenes/small.toml")).unwrap();
     scene.solver.covertness = Covertness::Exact;
+    scene.solver.covert_over = covert_twin::settings::CovertOver::Waypoint;
     let text = std::fs::read_to_string(common::root().join("tests/fixtures/small_exact_after_sdr.slots.json")).unwrap();
     let slots: Vec<plan::Slot> = serde_json::from_str(&text).unwrap();
     let base = metrics(&scene, &slots).maee;

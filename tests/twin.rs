@@ -18,6 +18,11 @@ fn jtcd(scene: &Scene) -> Plan {
     planner::plan(scene, Scheme::Jtcd, &mut []).unwrap()
 }
 
+/// The mAEE of the flown rates at the slot instants (not averaged over each slot).
+fn instant_maee(scene: &Scene, report: &twin::Report) -> f64 {
+    covert_twin::plan::Metrics::of_slots(scene.ues.len(), report.slots.iter().map(|r| (r.ue, r.rate_flown_instant_bps, r.power_flown_w))).maee
+}
+
 #[test]
 fn flying_a_plan_respects_the_limits_and_tracks_it() {
     let scene = small_scene(0.01);
@@ -30,8 +35,11 @@ fn flying_a_plan_respects_the_limits_and_tracks_it() {
     assert!(s.max_tracking_error_m < 1e-6, "tracking error {}", s.max_tracking_error_m);
     assert!(s.violations.is_empty(), "{:?}", s.violations);
     assert!(s.min_uav_separation_m >= scene.safety_distance_m);
-    // The reference is within ‖Δv‖δt/8 of the plan at slot instants, so the flown mAEE is the planned one.
-    assert!((s.maee_flown / s.maee_planned - 1.0).abs() < 0.02, "{} vs {}", s.maee_flown, s.maee_planned);
+    // The reference is within ‖Δv‖δt/8 of the plan at slot instants, so the rates there are
+    // the planned ones; over the slot Bob's beam drifts as the UIRS moves (the phases held),
+    // which the flown mAEE, averaged over each slot, pays for.
+    assert!((instant_maee(&scene, &report) / s.maee_planned - 1.0).abs() < 0.02, "{} vs {}", instant_maee(&scene, &report), s.maee_planned);
+    assert!(s.maee_flown < s.maee_planned && s.maee_flown > 0.9 * s.maee_planned, "{} vs {}", s.maee_flown, s.maee_planned);
     assert_eq!(flight.time_s.len(), scene.slots * scene.simulation.physics_substeps + 1);
     assert_eq!(report.slots.len(), scene.slots);
 }
@@ -113,18 +121,26 @@ fn same_seed_gives_byte_identical_reports_with_one_and_two_threads() {
 #[test]
 fn urban_buildings_block_links_and_the_report_lists_them() {
     let scene = Scene::load(&root().join("scenes/urban.toml")).unwrap();
-    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(200), ..Options::default() }).unwrap();
+    // Planned as if in free space, flown in the city: its Bobs fall into shadows.
+    let mut free = scene.clone();
+    free.buildings.clear();
+    let mut p = planner::plan(&free, Scheme::Iftr, &mut []).unwrap();
+    p.scene_fingerprint = scene.fingerprint();
+    p.scene_inputs = scene.plan_inputs();
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(200), allow_violations: true, ..Options::default() }).unwrap();
     let blocked = &report.summary.blocked_links;
     assert!(!blocked.is_empty());
     assert!(blocked.iter().all(|b| b.building < scene.buildings.len() && b.start_slot <= b.end_slot));
-    // A slot whose Bob is shadowed from the UIRS carries no rate, in the plan as in flight
-    // (one line-of-sight model for both), and transmits nothing.
-    let shadowed = report.slots.iter().find(|s| s.flags.iter().any(|f| matches!(f, twin::SlotFlag::Blocked { link: covert_twin::los::Link::UirsUe { ue }, .. } if *ue == s.ue))).expect("some Bob is shadowed");
-    assert_eq!(shadowed.rate_flown_bps, 0.0);
-    assert_eq!(shadowed.rate_planned_bps, 0.0);
-    assert_eq!(p.slots[shadowed.slot].p_a, 0.0);
-    assert!(!shadowed.flags.contains(&twin::SlotFlag::RateLoss));
+    // A slot whose Bob is shadowed from the UIRS over its whole window carries no rate, in
+    // the plan as in flight (one line-of-sight model for both), and the twin does not call
+    // that a loss against the plan.
+    let shadowed: Vec<&twin::SlotRow> = report.slots.iter().filter(|s| s.rate_flown_bps == 0.0 && s.flags.iter().any(|f| matches!(f, twin::SlotFlag::Blocked { link: covert_twin::los::Link::UirsUe { ue }, .. } if *ue == s.ue))).collect();
+    assert!(!shadowed.is_empty(), "some Bob is shadowed");
+    for s in shadowed {
+        assert_eq!(s.rate_flown_instant_bps, 0.0);
+        assert_eq!(s.rate_planned_bps, 0.0, "slot {}", s.slot);
+        assert!(!s.flags.contains(&twin::SlotFlag::RateLoss));
+    }
 }
 
 #[test]
@@ -278,7 +294,7 @@ fn still_air_drag_is_compensated() {
         let s = &report.summary;
         assert!(s.max_tracking_error_m < 1e-6, "drag {drag}: tracking error {}", s.max_tracking_error_m);
         assert!(s.violations.is_empty(), "drag {drag}: {:?}", s.violations);
-        assert!((s.maee_flown / s.maee_planned - 1.0).abs() < 0.02);
+        assert!((instant_maee(&scene, &report) / s.maee_planned - 1.0).abs() < 0.02);
     }
 }
 

@@ -7,7 +7,7 @@ pub mod history;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::links::{Judging, SlotGains};
+use crate::links::{trapezoid, Judging, PathPoint, SlotGains};
 use crate::scene::{Craft, Scene};
 use crate::settings::{Beam, BlockForm, SchedulePower, SolverSettings};
 
@@ -146,10 +146,11 @@ pub struct Metrics {
     pub worst_ue: usize,
 }
 
-/// The format of plan.json this build writes. 1 (no `format` field) is the release before
-/// it; this build reads both, and a plan of either whose history it cannot read is judged by
-/// its slots alone.
-pub const PLAN_FORMAT: u32 = 2;
+/// The format of plan.json this build writes. 1 has no `format` field; 2 adds it; 3 adds
+/// `solver.covert_over` (a plan of 1 or 2 was made covert at its waypoints, and is read so).
+/// This build reads all three, and a plan whose history it cannot read is judged by its slots
+/// alone.
+pub const PLAN_FORMAT: u32 = 3;
 
 /// An optimised schedule: what the twin flies.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -209,6 +210,13 @@ impl Plan {
         if found > PLAN_FORMAT as u64 {
             return Err(PlanFileError::Newer { found });
         }
+        let mut value = value;
+        // Before format 3 every plan was made covert at its waypoints only.
+        if found < 3 {
+            if let Some(solver) = value.get_mut("solver").and_then(serde_json::Value::as_object_mut) {
+                solver.entry("covert_over").or_insert_with(|| "waypoint".into());
+            }
+        }
         serde_json::from_value(value).map_err(|error| PlanFileError::Shape { found, error })
     }
 
@@ -226,6 +234,25 @@ pub fn slot_rate(scene: &Scene, slot: &Slot) -> f64 {
     }
     let gains = SlotGains::with_phases(scene, &slot.q_r(), &slot.q_j(), &slot.irs_phases, Judging::NOMINAL);
     gains.bob(scene, slot.ue, slot.p_a, slot.p_j_hat).rate_lower_bound(scene.radio.bandwidth_hz)
+}
+
+/// Both UAVs' planned positions over slot `n`, at `samples` equally spaced instants
+/// τ ∈ [−δt/2, δt/2] about t_n with trapezoid weights: on the half-segments to the
+/// neighbouring slots' midpoints, q[n] + v[n−1]τ before t_n and q[n] + v[n]τ after (where
+/// the twin's reference runs; before the mission the UAVs hover at their starts).
+pub fn slot_path(slots: &[Slot], n: usize, slot_s: f64, samples: usize) -> Vec<PathPoint> {
+    let s = &slots[n];
+    let before = |v: fn(&Slot) -> Vector3<f64>| if n > 0 { v(&slots[n - 1]) } else { Vector3::zeros() };
+    let (v_r0, v_j0) = (before(Slot::v_r), before(Slot::v_j));
+    let taus: Vec<f64> = (0..samples).map(|i| slot_s * (i as f64 / (samples.max(2) - 1) as f64 - 0.5)).collect();
+    let weights = trapezoid(&taus);
+    taus.iter()
+        .zip(weights)
+        .map(|(&tau, weight)| {
+            let (v_r, v_j) = if tau < 0.0 { (v_r0, v_j0) } else { (s.v_r(), s.v_j()) };
+            PathPoint { weight, q_r: s.q_r() + v_r * tau, q_j: s.q_j() + v_j * tau }
+        })
+        .collect()
 }
 
 /// Both UAVs' propulsion power in one slot.

@@ -15,9 +15,9 @@ pub fn capped_p_a(scene: &Scene, cap: f64, p_j_hat: f64) -> f64 {
 /// they will be if it is scheduled).
 pub fn gains_toward(scene: &Scene, s: &Slot, ue: usize) -> SlotGains {
     if ue == s.ue {
-        SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver))
+        SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene))
     } else {
-        SlotGains::aligned(scene, &s.q_r(), &s.q_j(), ue, Judging::of(&scene.solver))
+        SlotGains::aligned(scene, &s.q_r(), &s.q_j(), ue, Judging::planned(scene))
     }
 }
 

@@ -99,6 +99,8 @@ pub struct Wind {
 pub struct SimulationSettings {
     /// Physics steps per slot.
     pub physics_substeps: usize,
+    /// Positions per slot at which `verify` averages covertness over the slot (S, odd).
+    pub slot_samples: usize,
     /// ℵ, the channel uses per slot a Willie's radiometer averages.
     pub channel_uses: ChannelUses,
     /// Monte-Carlo trials per hypothesis, per Willie, per slot.

@@ -115,6 +115,7 @@ pub(super) struct SimulationFile {
     pub(super) trials: usize,
     pub(super) seed: u64,
     pub(super) wind: Option<Wind>,
+    pub(super) slot_samples: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]

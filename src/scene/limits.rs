@@ -19,6 +19,14 @@ pub const MAX_TRIALS: usize = 10_000_000;
 /// The coarsest physics step (slot_s / physics_substeps) the twin's controller tracks with
 /// (it checks its own gains against it).
 pub const MAX_PHYSICS_STEP_S: f64 = 0.1;
+/// The tracking error, m, that a plan covert over its slots allows for beyond the reference's
+/// own deviation: the twin's controller inverts its integrator, so in still air it tracks to
+/// 10⁻⁹ m; wind is the scene's to cover with `solver.position_margin_m`.
+pub const TRACKING_ALLOWANCE_M: f64 = 0.01;
+/// Positions per slot at which `verify` averages covertness over the slot's motion
+/// (`simulation.slot_samples`): odd, so that the waypoint is one; the default and the most.
+pub const DEFAULT_SLOT_SAMPLES: usize = 11;
+pub const MAX_SLOT_SAMPLES: usize = 1001;
 
 /// Each numeric field's physical range, as (field as the user wrote it, value, [min, max]):
 /// docs/SCENES.md's table. Kept wide: what a THz UAV mission could be, not what the paper chose.

@@ -150,6 +150,19 @@ impl Scene {
         self.uirs.a_max_mps2.max(self.ucj.a_max_mps2) * self.slot_s * self.slot_s / 8.0
     }
 
+    /// How far a UAV moves from its waypoint within its slot at most, on the plan's path
+    /// (the half-segments to the neighbouring slots' midpoints): v_max·δt/2.
+    pub fn slot_travel_m(&self) -> f64 {
+        self.uirs.v_max_mps.max(self.ucj.v_max_mps) * self.slot_s / 2.0
+    }
+
+    /// How far the twin's flown position can be from its waypoint within the slot: the
+    /// travel, the reference's ramp ([`Scene::waypoint_deviation_m`]; the reference moves at
+    /// most v_max from its point at t_n) and [`TRACKING_ALLOWANCE_M`].
+    pub fn slot_reach_m(&self) -> f64 {
+        self.slot_travel_m() + self.waypoint_deviation_m() + TRACKING_ALLOWANCE_M
+    }
+
     /// Slot instants t_n = n·δt, n = 0..N−1 (the paper's n = 1..N).
     pub fn slot_time(&self, n: usize) -> f64 {
         n as f64 * self.slot_s

@@ -382,8 +382,13 @@ impl Validator<'_> {
         if s.physics_substeps > 1000 {
             return Err(self.err("simulation.physics_substeps", format!("{} steps per slot is more than the 1000 this tool allows", s.physics_substeps)));
         }
+        let slot_samples = s.slot_samples.unwrap_or(DEFAULT_SLOT_SAMPLES);
+        if !(3..=MAX_SLOT_SAMPLES).contains(&slot_samples) || slot_samples % 2 == 0 {
+            return Err(self.err("simulation.slot_samples", format!("must be odd and in 3..={MAX_SLOT_SAMPLES} (the waypoint is the middle one), got {slot_samples}")));
+        }
         Ok(SimulationSettings {
             physics_substeps: self.count("simulation.physics_substeps", s.physics_substeps)?,
+            slot_samples,
             channel_uses,
             trials: s.trials,
             seed: s.seed,

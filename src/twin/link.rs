@@ -1,15 +1,60 @@
-//! One slot's links as flown: the plan's IRS phases at the flown UIRS position, the exact
+//! One slot's links as flown: the plan's IRS phases at the flown UIRS positions, the exact
 //! array factor toward every UE, and no power on a link a building blocks (the one model of
-//! [`crate::links`] and [`crate::los`]).
+//! [`crate::links`] and [`crate::los`]), at the slot instant and averaged over the slot's
+//! window as a radiometer integrates it.
 
 use nalgebra::Vector3;
 
-use crate::links::{Judging, SlotGains};
+use super::flight::Flight;
+use crate::links::{trapezoid, Judging, PathPoint, SlotAverage, SlotGains};
 use crate::plan::Slot;
 use crate::scene::Scene;
 
-/// Gains at the flown positions, with blocked links zeroed and listed.
-/// Covertness as the plan was judged by (`judging`, from the plan's own settings).
-pub fn flown_gains(scene: &Scene, slot: &Slot, q_r: &Vector3<f64>, q_j: &Vector3<f64>, judging: Judging) -> SlotGains {
-    SlotGains::with_phases(scene, q_r, q_j, &slot.irs_phases, judging)
+/// Gains at the flown positions of the slot instant, with blocked links zeroed and listed
+/// (no margin: the twin's positions are the truth).
+pub fn flown_gains(scene: &Scene, slot: &Slot, q_r: &Vector3<f64>, q_j: &Vector3<f64>) -> SlotGains {
+    SlotGains::with_phases(scene, q_r, q_j, &slot.irs_phases, Judging::NOMINAL)
+}
+
+/// Both UAVs as flown over slot `n`'s window [t_n − δt/2, t_n + δt/2] (the plan's path runs
+/// through the neighbouring midpoints at its ends): every physics step inside it, and its
+/// ends interpolated where they fall between steps, with trapezoid weights. Before the
+/// mission the UAVs hover at their starts.
+pub fn flown_path(scene: &Scene, flight: &Flight, n: usize) -> Vec<PathPoint> {
+    let h = flight.step_s;
+    let t_n = scene.slot_time(n);
+    let (t0, t1) = (t_n - 0.5 * scene.slot_s, t_n + 0.5 * scene.slot_s);
+    let last = flight.time_s.len() - 1;
+    let at = |t: f64| -> (Vector3<f64>, Vector3<f64>) {
+        let x = (t / h).clamp(0.0, last as f64);
+        let i = (x.floor() as usize).min(last);
+        let j = (i + 1).min(last);
+        let f = x - i as f64;
+        let lerp = |a: [f64; 3], b: [f64; 3]| Vector3::from(a) * (1.0 - f) + Vector3::from(b) * f;
+        (lerp(flight.uirs[i].q, flight.uirs[j].q), lerp(flight.ucj[i].q, flight.ucj[j].q))
+    };
+    let mut times = vec![t0];
+    let first = (t0 / h).floor() as i64 + 1;
+    let mut k = first;
+    while (k as f64) * h < t1 - 1e-9 * h {
+        let t = k as f64 * h;
+        if t > t0 + 1e-9 * h {
+            times.push(t);
+        }
+        k += 1;
+    }
+    times.push(t1);
+    let weights = trapezoid(&times);
+    times.iter()
+        .zip(weights)
+        .map(|(&t, weight)| {
+            let (q_r, q_j) = at(t);
+            PathPoint { weight, q_r, q_j }
+        })
+        .collect()
+}
+
+/// The slot's mean gains over its flown window ([`flown_path`]).
+pub fn flown_average(scene: &Scene, slot: &Slot, flight: &Flight, n: usize) -> SlotAverage {
+    SlotAverage::over(scene, &slot.irs_phases, slot.ue, &flown_path(scene, flight, n))
 }

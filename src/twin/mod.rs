@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use crate::model::radiometer::{self, ChannelUses, EmpiricalDetection, Hypothesis, Sampling};
 use crate::plan::{self, Metrics, Plan, Scheme};
+use crate::settings::{CovertOver, Covertness};
 use crate::scene::Scene;
 use collide::Violation;
 use flight::Flight;
@@ -54,10 +55,16 @@ pub struct Options {
 #[derive(Debug, Clone, Serialize)]
 pub struct WillieRow {
     pub ue: usize,
-    /// ζ* with the planner's L² bound at the flown positions.
+    /// ζ* with the planner's L² bound, of the slot's mean received powers as flown (the
+    /// radiometer integrates over the slot while the UAVs move, the phases held).
     pub zeta_bound: f64,
-    /// ζ* with the exact array factor of the plan's phases, at the flown positions.
+    /// ζ* with the exact array factor of the plan's phases, of the slot's mean powers as
+    /// flown: the covertness verdict.
     pub zeta_exact: f64,
+    /// The exact ζ* at the slot instant's flown positions alone (how a slot was judged
+    /// before format 3), and at the slot's worst instant.
+    pub zeta_exact_instant: f64,
+    pub zeta_exact_worst_instant: f64,
     /// Willie's best threshold, learned on one set of samples (`trials` per hypothesis)...
     pub threshold_w: f64,
     /// ...and its error rates on a second, independent set: unbiased for the error of the
@@ -88,17 +95,20 @@ pub struct SlotRow {
     pub q_r_flown: [f64; 3],
     pub q_j_planned: [f64; 3],
     pub q_j_flown: [f64; 3],
-    /// R^lb as planned, and as flown (flown positions, blocked links carry nothing).
+    /// R^lb as planned, and as flown: averaged over the slot's flown window (blocked links
+    /// carry nothing), and at the slot instant alone.
     pub rate_planned_bps: f64,
     pub rate_flown_bps: f64,
-    /// E[W log2(1 + SINR)] over p_j ~ U[0, p̂_j], as flown.
+    pub rate_flown_instant_bps: f64,
+    /// E[W log2(1 + SINR)] over p_j ~ U[0, p̂_j], at the slot instant as flown.
     pub mean_rate_flown_bps: f64,
     /// Both UAVs' mean propulsion power over the slot, flown.
     pub power_flown_w: f64,
     /// Peak jamming received by every UE, p̂_j·g_jk at the flown positions (0 where a building
     /// blocks the UCJ's link), W.
     pub jam_received_w: Vec<f64>,
-    /// The links buildings blocked in this slot, and by which building.
+    /// The links buildings blocked at some instant of this slot's window, and by which
+    /// building.
     pub blocked: Vec<BlockedIn>,
     pub willies: Vec<WillieRow>,
     /// What went wrong in the slot, if anything.
@@ -117,7 +127,7 @@ pub enum SlotFlag {
     },
     /// Willie `ue` detects more often than 1 − ε allows (the Monte Carlo's interval).
     NotCovert { ue: usize },
-    /// Willie `ue`'s exact ζ* at the flown positions is below 1 − ε.
+    /// Willie `ue`'s exact ζ* of the slot's mean powers as flown is below 1 − ε.
     ZetaShort { ue: usize },
     /// The flown rate fell below 99 % of the planned one.
     RateLoss,
@@ -165,12 +175,19 @@ pub struct Summary {
     pub apc_flown_w: f64,
     /// Slots whose every Willie's empirical error reaches 1 − ε within its CI.
     pub covert_slot_fraction: f64,
-    /// Slots whose every Willie's exact ζ* at the flown positions reaches 1 − ε: the analytic
-    /// verdict, which sees shortfalls too small for the trials to resolve (an exact-leakage
-    /// plan flown a few mm off its positions).
+    /// Slots whose every Willie's exact ζ* of the slot's mean powers as flown reaches 1 − ε:
+    /// the analytic verdict, which sees shortfalls too small for the trials to resolve.
     pub exact_covert_slot_fraction: f64,
-    /// The least exact ζ* over every (slot, Willie) pair, flown (1 with no Willie).
+    /// The same judged at the slot instants alone (the verdict before format 3).
+    pub exact_covert_instant_fraction: f64,
+    /// The least exact ζ* over every (slot, Willie) pair, slot-averaged as flown (1 with no
+    /// Willie), and the least at any instant.
     pub min_zeta_exact: f64,
+    pub min_zeta_exact_worst_instant: f64,
+    /// Where the plan judged covertness (`solver.covert_over`).
+    pub covert_over: crate::settings::CovertOver,
+    /// How far a UAV moves from its waypoint within a slot at most (v_max·δt/2).
+    pub slot_travel_m: f64,
     /// The flown reference passes within this of every planned waypoint (a_max·δt²/8), on
     /// top of the tracking error: the position error an exact-leakage plan must be planned
     /// against (`position_margin_m`) to stay covert as flown.
@@ -192,7 +209,7 @@ pub struct Summary {
     /// to it, so that it detects (ζ* short of 1 − ε): the cause of those shortfalls.
     pub unjammed: Vec<Unjammed>,
     /// Slots whose exact ζ* falls short for some Willie that line of sight does not explain
-    /// (where the waypoint deviation or the position margin is the cause).
+    /// (where the slot's motion, the waypoint deviation or the position margin is the cause).
     pub zeta_short_other_slots: usize,
 }
 
@@ -252,17 +269,28 @@ impl Report {
         for u in &s.unjammed {
             t.push_str(&format!("WARNING: UE {} unjammed in slots {}–{}: UCJ→UE {} blocked by buildings[{}] while UIRS→UE {} is clear\n", u.ue, u.start_slot, u.end_slot, u.ue, u.building, u.ue));
         }
-        // The margin is blamed only where line of sight does not explain the shortfall.
+        // The slot's motion or the margin is blamed only where line of sight does not explain
+        // the shortfall.
         if s.exact_covert_slot_fraction < 1.0 && s.zeta_short_other_slots > 0 {
+            let cause = match s.covert_over {
+                CovertOver::Waypoint => format!(
+                    "the plan was made covert at its waypoints only (solver.covert_over = \"waypoint\"), while within each slot the UAVs move up to {:.3} m and the slot's phases stay put: plan with covert_over = \"slot\" (the default)",
+                    s.slot_travel_m
+                ),
+                CovertOver::Slot => format!(
+                    "the UAVs flew up to {:.4} m from the plan's path ({:.4} m by the reference's a_max·δt²/8, {:.4} m tracking) and the plan's position margin is {} m",
+                    s.waypoint_deviation_m + s.max_tracking_error_m,
+                    s.waypoint_deviation_m,
+                    s.max_tracking_error_m,
+                    s.position_margin_m
+                ),
+            };
             t.push_str(&format!(
-                "WARNING: exact ζ* at the flown positions is below 1 − ε in {:.1} % of slots ({} not explained by line of sight; least {:.5}): covert as planned, not as flown; the UAVs flew up to {:.4} m from the waypoints ({:.4} m by the reference's a_max·δt²/8, {:.4} m tracking) and the plan's position margin is {} m\n",
+                "WARNING: exact ζ* of the slot's mean received powers as flown is below 1 − ε in {:.1} % of slots ({} not explained by line of sight; least {:.5}; least at any instant {:.5}): covert as planned, not as flown; {cause}\n",
                 100.0 * (1.0 - s.exact_covert_slot_fraction),
                 s.zeta_short_other_slots,
                 s.min_zeta_exact,
-                s.waypoint_deviation_m + s.max_tracking_error_m,
-                s.waypoint_deviation_m,
-                s.max_tracking_error_m,
-                s.position_margin_m
+                s.min_zeta_exact_worst_instant,
             ));
         }
         t.push_str(&format!(
@@ -323,8 +351,11 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
             let i = flight.slot_index(n);
             let q_r = Vector3::from(flight.uirs[i].q);
             let q_j = Vector3::from(flight.ucj[i].q);
-            let gains = link::flown_gains(scene, s, &q_r, &q_j, crate::links::Judging::of(&plan.solver));
-            let blocked = gains.blocked.clone();
+            let gains = link::flown_gains(scene, s, &q_r, &q_j);
+            let average = link::flown_average(scene, s, &flight, n);
+            // What blocks at any instant of the slot's window (which a shortfall of its
+            // average may come from).
+            let blocked = average.blocked.clone();
             let bob = gains.bob(scene, s.ue, s.p_a, s.p_j_hat);
             let end = (i + flight.substeps).min(flight.time_s.len() - 1);
             let steps = (end - i).max(1);
@@ -332,8 +363,9 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
             let willies: Vec<WillieRow> = (0..k)
                 .filter(|&m| m != s.ue)
                 .map(|m| {
-                    let exact = gains.willie_exact(scene, m, s.p_a, s.p_j_hat);
-                    let bound = gains.willie_bound(scene, m, s.p_a, s.p_j_hat);
+                    // What the radiometer integrates: the slot's mean powers as flown.
+                    let exact = average.willie(scene, m, s.p_a, s.p_j_hat, Covertness::Exact);
+                    let bound = average.willie(scene, m, s.p_a, s.p_j_hat, Covertness::Bound);
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
                     rng.set_stream((n * k + m) as u64);
                     let mut draw = |h| -> Vec<f64> { (0..trials).map(|_| radiometer::sample_statistic(&exact, h, uses, sampling, &mut rng)).collect() };
@@ -346,6 +378,8 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                         ue: m,
                         zeta_bound: bound.zeta_star(),
                         zeta_exact: exact.zeta_star(),
+                        zeta_exact_instant: gains.willie_exact(scene, m, s.p_a, s.p_j_hat).zeta_star(),
+                        zeta_exact_worst_instant: average.worst_instant_zeta(m, s.p_a, s.p_j_hat, Covertness::Exact),
                         threshold_w: learned.threshold,
                         false_alarm: e.false_alarm,
                         false_alarm_ci: e.false_alarm_ci95(),
@@ -359,7 +393,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                 })
                 .collect();
             let rate_planned_bps = plan::slot_rate(scene, s);
-            let rate_flown_bps = bob.rate_lower_bound(bandwidth);
+            let rate_flown_bps = average.mean_rate_lower_bound(scene, s.p_a, s.p_j_hat);
             let mut flags: Vec<SlotFlag> = blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();
             flags.extend(willies.iter().filter(|w| !w.covert).map(|w| SlotFlag::NotCovert { ue: w.ue }));
             flags.extend(willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon).map(|w| SlotFlag::ZetaShort { ue: w.ue }));
@@ -376,6 +410,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                 q_j_flown: q_j.into(),
                 rate_planned_bps,
                 rate_flown_bps,
+                rate_flown_instant_bps: bob.rate_lower_bound(bandwidth),
                 mean_rate_flown_bps: bob.mean_rate(bandwidth),
                 power_flown_w,
                 jam_received_w: gains.jam.iter().map(|g| g * s.p_j_hat).collect(),
@@ -402,8 +437,11 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
     let zeta_match_fraction = fraction(&|w| w.error_ci[0] <= w.zeta_exact && w.zeta_exact <= w.error_ci[1]);
     let zeta_at_least_fraction = fraction(&|w| w.error_ci[1] >= w.zeta_exact);
     let covert_slot_fraction = rows.iter().filter(|(r, _)| r.willies.iter().all(|w| w.covert)).count() as f64 / n;
-    let exact_covert_slot_fraction = rows.iter().filter(|(r, _)| r.willies.iter().all(|w| w.zeta_exact >= 1.0 - scene.epsilon)).count() as f64 / n;
+    let share = |f: &dyn Fn(&WillieRow) -> f64| rows.iter().filter(|(r, _)| r.willies.iter().all(|w| f(w) >= 1.0 - scene.epsilon)).count() as f64 / n;
+    let exact_covert_slot_fraction = share(&|w| w.zeta_exact);
+    let exact_covert_instant_fraction = share(&|w| w.zeta_exact_instant);
     let min_zeta_exact = pairs.iter().map(|w| w.zeta_exact).fold(1.0, f64::min);
+    let min_zeta_exact_worst_instant = pairs.iter().map(|w| w.zeta_exact_worst_instant).fold(1.0, f64::min);
     let blocked_links = merge_blocked(scene, &rows);
     let (unjammed, zeta_short_other_slots) = unjammed_runs(scene, &rows);
     let summary = Summary {
@@ -416,7 +454,11 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
         apc_flown_w: flight.energy_j / scene.duration_s,
         covert_slot_fraction,
         exact_covert_slot_fraction,
+        exact_covert_instant_fraction,
         min_zeta_exact,
+        min_zeta_exact_worst_instant,
+        covert_over: plan.solver.covert_over,
+        slot_travel_m: scene.slot_travel_m(),
         waypoint_deviation_m: flight::waypoint_deviation_m(scene),
         position_margin_m: plan.solver.position_margin_m,
         zeta_match_fraction,
@@ -454,10 +496,11 @@ fn unjammed_runs(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> (Vec<
     for (r, blocked) in rows {
         let by = |link: Link| blocked.iter().find(|(l, _)| *l == link).map(|(_, b)| *b);
         let mut unexplained = false;
+        // A Willie short of 1 − ε hears the UIRS (its leakage is not 0); the shortfall is the
+        // building's where the UCJ's path to it is blocked at some instant of the slot.
         for w in r.willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon) {
-            let hears = by(Link::ApUirs).is_none() && by(Link::UirsUe { ue: w.ue }).is_none();
-            match (hears, by(Link::UcjUe { ue: w.ue })) {
-                (true, Some(building)) => match out.iter_mut().rev().find(|u| u.ue == w.ue && u.building == building && u.end_slot + 1 == r.slot) {
+            match by(Link::UcjUe { ue: w.ue }) {
+                Some(building) => match out.iter_mut().rev().find(|u| u.ue == w.ue && u.building == building && u.end_slot + 1 == r.slot) {
                     Some(u) => u.end_slot = r.slot,
                     None => out.push(Unjammed { ue: w.ue, building, start_slot: r.slot, end_slot: r.slot }),
                 },

@@ -13,7 +13,7 @@ use nalgebra::Vector2;
 use super::beam;
 use crate::los;
 use crate::conic::{Affine, Program, Solution, Var};
-use crate::links::{Judging, SlotGains};
+use crate::links::{taken_leakage, Judging, SlotGains, Worst};
 use crate::plan::Slot;
 use crate::planner::covert_cap::capped_p_a;
 use crate::scene::{Craft, Scene};
@@ -181,15 +181,16 @@ pub fn sight(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, fli
         return Sight { rate: true, willies: others.collect() };
     }
     let rate = gains.cascaded[s.ue] > 0.0;
+    let margin = gains.judging.margin_m;
     let mut hold = false;
     let mut willies = Vec::new();
     match craft {
         Craft::Uirs => {
             if rate {
-                hold |= !keep_clear(prog, scene, flight, i, &scene.ap) || !keep_clear(prog, scene, flight, i, &scene.ues[s.ue]);
+                hold |= !keep_clear(prog, scene, flight, i, &scene.ap, margin) || !keep_clear(prog, scene, flight, i, &scene.ues[s.ue], margin);
             }
             for m in others.filter(|_| s.p_a > 0.0) {
-                if gains.jam[m] > 0.0 {
+                if gains.willie_gains(m).1 > 0.0 {
                     willies.push(m);
                 } else {
                     hold = true;
@@ -200,8 +201,8 @@ pub fn sight(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, fli
             // A Bob a building shields from the jammer is worth keeping so: the rate rows
             // assume his jamming, which would let the UCJ wander into his sight.
             hold |= rate && s.p_a > 0.0 && gains.jam[s.ue] == 0.0;
-            for m in others.filter(|&m| s.p_a > 0.0 && gains.cascaded[m] > 0.0) {
-                hold |= !keep_clear(prog, scene, flight, i, &scene.ues[m]);
+            for m in others.filter(|&m| s.p_a > 0.0 && gains.willie_gains(m).0 > 0.0) {
+                hold |= !keep_clear(prog, scene, flight, i, &scene.ues[m], margin);
                 willies.push(m);
             }
         }
@@ -216,14 +217,16 @@ pub fn sight(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, fli
 /// The moving UAV in slot `i` stays out of every building's shadow seen from ground point
 /// `g`: for each shadow, the outside of the side its local point lies deepest beyond (every
 /// point of which is in line of sight of g past that building). False where the local point
-/// is within [`SIGHT_MARGIN_M`] of a shadow or inside one.
-fn keep_clear(prog: &mut Program, scene: &Scene, flight: &Flight, i: usize, g: &Vector3<f64>) -> bool {
+/// is within [`SIGHT_MARGIN_M`] plus the judging's `margin_m` of a shadow or inside one (the
+/// margin keeps the worst case over it in sight).
+fn keep_clear(prog: &mut Program, scene: &Scene, flight: &Flight, i: usize, g: &Vector3<f64>, margin_m: f64) -> bool {
     let here = flight.q_lo[i].xy();
+    let room = SIGHT_MARGIN_M + margin_m;
     for b in &scene.buildings {
         let Some(shadow) = los::shadow(b, g, flight.altitude_m) else { continue };
         match shadow.region.outside_at(&here) {
-            Some(((n, c), depth)) if depth > SIGHT_MARGIN_M => {
-                prog.le((c + SIGHT_MARGIN_M * n.norm()) / LENGTH_M, flight.p[i][0] * n.x + flight.p[i][1] * n.y);
+            Some(((n, c), depth)) if depth > room => {
+                prog.le((c + room * n.norm()) / LENGTH_M, flight.p[i][0] * n.x + flight.p[i][1] * n.y);
             }
             _ => return false,
         }
@@ -356,25 +359,40 @@ pub fn with_trajectory(scene: &Scene, slots: &[Slot], craft: Craft, flight: &Fli
     out
 }
 
+/// The IRS leakage toward every UE that a UIRS trajectory step takes: under the L² bound L²;
+/// with the exact array factor, its worst where the UIRS lands anywhere in the trust box
+/// (up to √2·trust horizontally) and then moves by the judging's margin, the phases
+/// re-aligned toward Bob where it lands, as [`with_trajectory`] leaves them
+/// ([`Worst::realigned_array`]). So the step's covertness rows hold for its raw solution, and a
+/// large trust region plans as the bound does.
+pub fn uirs_step_leakage(scene: &Scene, s: &Slot, gains: &SlotGains, trust_m: f64) -> Vec<f64> {
+    let reach = std::f64::consts::SQRT_2 * trust_m + gains.judging.margin_m;
+    // From the phases aligned where the UIRS is (the slot's may be the SDR's).
+    let aligned = SlotGains::aligned(scene, &s.q_r(), &s.q_j(), s.ue, Judging::NOMINAL);
+    let array = Worst::realigned_array(scene, &s.q_r(), s.ue, &aligned.array, reach);
+    array.into_iter().map(|a| taken_leakage(scene, gains.judging.covertness, a)).collect()
+}
+
 /// Where solver tolerance left a covertness constraint short (by ~1e-8), p_a drops to the
 /// cap (restrictive; the true mAEE check that follows sees the cost).
 pub fn clip_to_covert_cap(scene: &Scene, slots: &mut [Slot]) {
     for s in slots {
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver)).covert_cap(scene, s.ue);
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene)).covert_cap(scene, s.ue);
         if s.p_a > cap * s.p_j_hat {
             s.p_a = capped_p_a(scene, cap, s.p_j_hat);
         }
     }
 }
 
-/// A lower bound d ≤ ‖q − c‖ (in 100 m) and ln d, through the first-order bound of the norm
-/// at the local point, ‖x‖ ≥ x_loᵀx/‖x_lo‖ (Cauchy–Schwarz, so restrictive).
-pub fn lower_distance(prog: &mut Program, q: &[Affine; 3], q_lo: &Vector3<f64>, c: &Vector3<f64>) -> (Var, Var) {
+/// A lower bound d ≤ ‖q − c‖ − shift (in 100 m; `shift_m` the judging's margin, so that d
+/// bounds the distance from anywhere within it) and ln d, through the first-order bound of
+/// the norm at the local point, ‖x‖ ≥ x_loᵀx/‖x_lo‖ (Cauchy–Schwarz, so restrictive).
+pub fn lower_distance(prog: &mut Program, q: &[Affine; 3], q_lo: &Vector3<f64>, c: &Vector3<f64>, shift_m: f64) -> (Var, Var) {
     let dir = (q_lo - c) / (q_lo - c).norm();
     let lin = (0..3).fold(Affine::constant(0.0), |acc, i| acc + (q[i].clone() - c[i]) * dir[i]);
     let d = prog.var();
     let ln_d = prog.var();
-    prog.le(Affine::from(d) * LENGTH_M, lin);
+    prog.le(Affine::from(d) * LENGTH_M + shift_m, lin);
     prog.log_le(ln_d, d);
     (d, ln_d)
 }

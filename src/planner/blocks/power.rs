@@ -69,7 +69,7 @@ fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
     let x_mean = scene.power.p_total_w / (2.0 * n as f64);
     let mut coefs = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver));
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene));
         let cap = gains.covert_cap(scene, s.ue);
         let signal_gain = gains.cascaded[s.ue] * gains.array[s.ue];
         let jam_gain = gains.jam[s.ue];

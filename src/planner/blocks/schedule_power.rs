@@ -265,7 +265,7 @@ fn rounded(scene: &Scene, slots: &[Slot], local: &Local) -> Vec<Slot> {
             s.ue = ue;
             beam::align(scene, std::slice::from_mut(s));
         }
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver)).covert_cap(scene, ue);
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene)).covert_cap(scene, ue);
         let p_j = local.p_j[i];
         powers.push((local.p_a[i].min(capped_p_a(scene, cap, p_j)), p_j));
     }

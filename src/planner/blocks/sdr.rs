@@ -196,7 +196,7 @@ impl SlotObjective {
         let aligned_phases = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
         let aligned = &aligned_phases[..];
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
-        let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned, Judging::of(&scene.solver));
+        let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned, Judging::planned(scene));
         let mut willies: Vec<(Vec<Complex<f64>>, f64, f64)> = (0..scene.ues.len())
             .filter(|&m| m != s.ue)
             .map(|m| {

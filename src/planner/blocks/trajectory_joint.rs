@@ -117,7 +117,9 @@ struct SlotBounds {
 }
 
 /// UIRS moving: s⁻ = ln(L²c_r) − φ̄(x) − φ̄(y); covertness through u ≤ d_a, z ≤ d_m.
-fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine, willies: &[usize]) -> SlotBounds {
+/// `leakage`: the step's [`flight::uirs_step_leakage`]; u, z shifted by the judging's margin
+/// and g_jm at its worst over it.
+fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, (q, q_lo): (&[Affine; 3], &Vector3<f64>), a_minus_b: Affine, willies: &[usize], leakage: &[f64]) -> SlotBounds {
     let phi = PathExponent::of(scene);
     let c_r = scene.radio.propagation.cascaded_constant();
     let l2 = scene.irs.max_array_gain();
@@ -127,11 +129,12 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q
     prog.soc(x, flight::offset_scaled(q, &q_a));
     prog.soc(y, flight::offset_scaled(q, &q_k));
     let ln_signal = Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
-    let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a);
+    let margin = gains.judging.margin_m;
+    let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a, margin);
     let tighten = (1.0 - scene.solver.covert_slack).ln();
     for &m in willies {
-        let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m]);
-        let c = (scene.epsilon * gains.jam[m] / (gains.leakage(scene, m) * c_r)).ln() + tighten;
+        let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m], margin);
+        let c = (scene.epsilon * gains.willie_gains(m).1 / (leakage[m] * c_r)).ln() + tighten;
         // φ(u) + φ(z) with u, z in 100 m: ρ(ln u + ln z + 2 ln 100) + 100κ(u + z).
         let phis = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * phi.rho + (u + z) * (phi.kappa * LENGTH_M);
         prog.le(a_minus_b.clone(), phis + c);
@@ -140,20 +143,22 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q
     SlotBounds { ln_signal, ln_jam: (gains.jam[s.ue] > 0.0).then(|| Affine::constant(gains.jam[s.ue].ln())) }
 }
 
-/// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D).
+/// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D + R),
+/// R the judging's margin (the worst jamming), |h̃_arm|² and the leakage at their worst.
 fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine, willies: &[usize]) -> SlotBounds {
     let phi = PathExponent::of(scene);
     let c_j = scene.radio.propagation.direct_constant();
     let q_k = scene.ues[s.ue];
-    let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k);
+    let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k, 0.0);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);
     let tighten = (1.0 - scene.solver.covert_slack).ln();
     for &m in willies {
         let q_m = scene.ues[m];
         let d = prog.var();
         prog.soc(d, flight::offset_scaled(q, &q_m));
-        let c = (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.cascaded[m])).ln() + tighten;
-        prog.le(a_minus_b.clone(), Affine::constant(c) - phi.tangent((q_lo - q_m).norm(), d));
+        let margin = gains.judging.margin_m;
+        let c = (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.willie_gains(m).0)).ln() + tighten;
+        prog.le(a_minus_b.clone(), Affine::constant(c) - phi.tangent((q_lo - q_m).norm() + margin, Affine::from(d) + margin / LENGTH_M));
     }
     SlotBounds { ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()), ln_jam: Some(ln_jam) }
 }
@@ -170,7 +175,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     let mut rate = Vec::with_capacity(slots.len());
     let n = slots.len();
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver));
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene));
         let q = flight.q(i);
         let interior = i > 0 && i < n - 1;
         // The pinned ends keep their rows as the paper's blocks never did (they are constants);
@@ -182,7 +187,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
             continue;
         };
         let bounds = match craft {
-            Craft::Uirs => uirs_bounds(&mut prog, scene, s, &gains, &q, &flight.q_lo[i], a - b, &sight.willies),
+            Craft::Uirs => uirs_bounds(&mut prog, scene, s, &gains, (&q, &flight.q_lo[i]), a - b, &sight.willies, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
             Craft::Ucj => ucj_bounds(&mut prog, scene, s, &gains, &q, &flight.q_lo[i], a - b, &sight.willies),
         };
         // S ≤ a + s⁻ − LSE(b + j⁺ − ln 2, ln σ²): e^{S−a−s⁻+b+j⁺−ln 2} + e^{S−a−s⁻+ln σ²} ≤ 1.

@@ -29,7 +29,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     let n = slots.len();
     let mut rate = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::of(&scene.solver));
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene));
         let interior = i > 0 && i < n - 1;
         let sight = if interior { flight::sight(&mut prog, scene, s, &gains, &flight, i, craft) } else { Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() } };
         if !sight.rate {
@@ -39,7 +39,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
         let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), willies: sight.willies, nats_to_mbps };
         rate.push(match craft {
             Craft::Ucj => ucj_link(scene, &mut prog, &at),
-            Craft::Uirs => uirs_link(scene, &mut prog, &at),
+            Craft::Uirs => uirs_link(scene, &mut prog, &at, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
         });
     }
     max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
@@ -84,17 +84,20 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
     let ln_omega = prog.var();
     prog.log_le(ln_omega, omega);
     // (p41_cst2_cvx), first order at the local point (E14).
-    let (dist, ln_dist) = lower_distance(prog, q, &q_lo, &q_k);
+    let (dist, ln_dist) = lower_distance(prog, q, &q_lo, &q_k, 0.0);
     // (p41_cond1): ln w + ρ ln d + κ d ≥ 0.
     prog.nonneg(ln_omega + w_lo.ln() + (ln_dist + LENGTH_M.ln()) * rho + Affine::from(dist) * (kappa * LENGTH_M));
     let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
 
     {
+        let margin = gains.judging.margin_m;
         for &m in willies {
             // (p4_cond2): g_jm ≥ τ = p_a A_m |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ),
-            // A_m = L² (C7~) or the exact leakage held at the local point.
-            let tau = s.p_a * gains.leakage(scene, m) * gains.cascaded[m] / (scene.epsilon * s.p_j_hat);
-            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - scene.solver.linear_margin);
+            // A_m = L² (C7~) or the exact leakage of the slot's phases (the UIRS does not
+            // move), |h̃_arm|² and A_m at their worst over the margin, and the ball shrunk by
+            // it (the worst jamming is at d + margin).
+            let tau = s.p_a * gains.leakage(scene, m) * gains.willie_gains(m).0 / (scene.epsilon * s.p_j_hat);
+            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - scene.solver.linear_margin) - margin;
             prog.soc(d_max / LENGTH_M, offset_scaled(&q, &scene.ues[m]));
         }
     }
@@ -103,7 +106,8 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
 
 /// UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ; each Willie's
 /// covertness through lower bounds of the two distances (E5).
-fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
+/// `leakage`: the step's [`flight::uirs_step_leakage`].
+fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>, leakage: &[f64]) -> (Affine, f64) {
     let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps } = at;
     let (q_lo, nats_to_mbps) = (*q_lo, *nats_to_mbps);
     let prop = &scene.radio.propagation;
@@ -128,12 +132,15 @@ fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, 
     let f_lb = ((Affine::from(x) * LENGTH_M - x_lo) * dx + (Affine::from(y) * LENGTH_M - y_lo) * dy + ups_lo) * nats_to_mbps;
 
     if !willies.is_empty() {
-        // u ≤ ‖q_r − q_a‖ and z_m ≤ ‖q_r − q_m‖, first order (E5).
-        let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a);
+        // u ≤ ‖q_r − q_a‖ − R and z_m ≤ ‖q_r − q_m‖ − R, first order (E5), R the judging's
+        // margin: the cascaded gain at its worst over it.
+        let margin = gains.judging.margin_m;
+        let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a, margin);
         for &m in willies {
-            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m]);
-            // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)).
-            let rhs = (s.p_a * gains.leakage(scene, m) * c_r / (scene.epsilon * s.p_j_hat * gains.jam[m])).ln() + scene.solver.linear_margin;
+            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m], margin);
+            // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)),
+            // g_jm at its worst over the margin (the UCJ does not move).
+            let rhs = (s.p_a * leakage[m] * c_r / (scene.epsilon * s.p_j_hat * gains.willie_gains(m).1)).ln() + scene.solver.linear_margin;
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
             prog.le(rhs, lhs);
         }

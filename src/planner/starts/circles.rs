@@ -183,7 +183,7 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
 /// The covert cap on p_a/p̂_j of a slot with Bob `bob`, the IRS aligned to him, or 0 where a
 /// building blocks AP→UIRS→Bob (no power helps him there).
 pub fn serving_cap(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> f64 {
-    let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::of(&scene.solver));
+    let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::planned(scene));
     if g.cascaded[bob] > 0.0 {
         g.covert_cap(scene, bob)
     } else {
