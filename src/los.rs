@@ -54,16 +54,34 @@ pub fn blocker(buildings: &[Building], a: &Vector3<f64>, b: &Vector3<f64>) -> Op
     buildings.iter().position(|x| crosses(x, a, b, 0.0))
 }
 
-/// The first building that blocks a→b for *some* move of `a` by up to `r` (the segment
-/// crosses the box grown by r): where none does, the link is clear for every such move.
-pub fn blocker_near(buildings: &[Building], a: &Vector3<f64>, b: &Vector3<f64>, r: f64) -> Option<usize> {
-    buildings.iter().position(|x| crosses(x, a, b, r))
+/// Pieces a segment is cut into when one end moves: the point at fraction t from the moving
+/// end moves by at most (1 − t)·r, so each piece is grown (or shrunk) by its own largest move
+/// rather than the whole segment by r (which would call a ground UE beside a wall hidden).
+const MOVE_PIECES: usize = 16;
+
+/// Whether a→b crosses the box for some (`sign` = 1) or every (`sign` = −1) move of `a` by
+/// up to r: some piece crosses the box grown (shrunk) by that piece's largest move.
+fn crosses_moved(x: &Building, a: &Vector3<f64>, b: &Vector3<f64>, r: f64, sign: f64) -> bool {
+    if r <= 0.0 {
+        return crosses(x, a, b, 0.0);
+    }
+    let d = b - a;
+    (0..MOVE_PIECES).any(|i| {
+        let (t0, t1) = (i as f64 / MOVE_PIECES as f64, (i + 1) as f64 / MOVE_PIECES as f64);
+        crosses(x, &(a + d * t0), &(a + d * t1), sign * r * (1.0 - t0))
+    })
 }
 
-/// The first building that blocks a→b for *every* move of `a` by up to `r` (the segment
-/// crosses the box shrunk by r: each point of a moved segment moves by at most r).
+/// The first building that blocks a→b for *some* move of `a` by up to `r`: where none does,
+/// the link is clear for every such move.
+pub fn blocker_near(buildings: &[Building], a: &Vector3<f64>, b: &Vector3<f64>, r: f64) -> Option<usize> {
+    buildings.iter().position(|x| crosses_moved(x, a, b, r, 1.0))
+}
+
+/// The first building that blocks a→b for *every* move of `a` by up to `r` (a piece that
+/// crosses the box shrunk by its largest move crosses the box wherever `a` goes).
 pub fn blocker_robust(buildings: &[Building], a: &Vector3<f64>, b: &Vector3<f64>, r: f64) -> Option<usize> {
-    buildings.iter().position(|x| crosses(x, a, b, -r))
+    buildings.iter().position(|x| crosses_moved(x, a, b, r, -1.0))
 }
 
 /// A convex polygon in the horizontal plane, as the half-planes nᵢ·p ≤ cᵢ whose intersection

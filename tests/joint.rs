@@ -14,7 +14,9 @@ use covert_twin::planner::blocks::trajectory_joint::{sigmoid, softplus, PathExpo
 use covert_twin::plan::{self, metrics, Scheme, Slot};
 use covert_twin::verify;
 use covert_twin::settings::BlockForm;
-use covert_twin::planner::blocks::trajectory_joint;
+use covert_twin::links::Judging;
+use covert_twin::planner::blocks::{trajectory_joint, trajectory_paper};
+use covert_twin::settings::Covertness;
 use covert_twin::planner::{self, starts, starts::circles};
 use covert_twin::scene::Craft;
 use covert_twin::Scene;
@@ -93,7 +95,56 @@ fn joint_steps_are_restrictive_and_tight() {
             }
             let (_, stats) = trajectory_joint::step(&scene, &start, craft, 1e-4).unwrap();
             let promised = stats.objective * 1e4;
-            assert!((promised - here).abs() <= 1e-3 * here, "{craft:?} seed {seed}: not tight: {promised} vs {here}");
+            // (A trust region of 10⁻⁴ m, and 2.5·10⁻⁶ on the log-powers, still gains ~10⁻⁵.)
+            assert!((promised - here).abs() <= 1e-4 * here, "{craft:?} seed {seed}: not tight: {promised} vs {here}");
+        }
+    }
+}
+
+/// Issue 17: the raw solution of every trajectory step (the paper's and the joint form, under
+/// the bound and the exact leakage, for both UAVs), before any clipping, meets the planner's
+/// worst-case covertness over the slot's reach (C7r) and the true covertness of each slot's
+/// mean powers over its motion (C7s), and its true mAEE is at least the program's promise.
+/// Under the bound the local point is feasible for the step (the promise reaches it).
+#[test]
+fn issue_17_raw_trajectory_steps_are_slot_covert_and_keep_their_promise() {
+    for covertness in [Covertness::Bound, Covertness::Exact] {
+        for blocks in [BlockForm::Paper, BlockForm::Joint] {
+            let mut scene = small_scene(0.01);
+            scene.solver.covertness = covertness;
+            scene.solver.blocks = blocks;
+            let mut solved = 0;
+            for seed in 0..2 {
+                let start = perturbed_start(&scene, seed);
+                let here = metrics(&scene, &start).maee;
+                for craft in [Craft::Uirs, Craft::Ucj] {
+                    for trust in [40.0, 5.0, 0.5] {
+                        let step = match blocks {
+                            BlockForm::Paper => trajectory_paper::step,
+                            BlockForm::Joint => trajectory_joint::step,
+                        };
+                        let what = format!("{covertness:?} {blocks:?} {craft:?} seed {seed} trust {trust}");
+                        // The paper's UIRS step holds p_a, which the exact leakage's bound over a
+                        // trust region may not allow: an infeasible program proposes nothing.
+                        let Ok((raw, stats)) = step(&scene, &start, craft, trust) else {
+                            assert!(blocks == BlockForm::Paper && covertness == Covertness::Exact && craft == Craft::Uirs, "{what}: the step failed");
+                            continue;
+                        };
+                        solved += 1;
+                        assert_feasible(&scene, &raw, &what);
+                        let over_slot = verify::check_slots_with(&scene, &raw, Judging { covertness, margin_m: 0.0 }, verify::OverSlot::Required { samples: 11 });
+                        let c7s = over_slot.checks.iter().find(|c| c.name == "C7s covertness (slot average)").unwrap();
+                        assert!(c7s.worst_relative <= 1e-6, "{what}: C7s {:e} at slot {:?}", c7s.worst_relative, c7s.slot);
+                        let promised = stats.objective * 1e4; // Mb/s per 100 W → bits/J
+                        let truth = metrics(&scene, &raw).maee;
+                        assert!(truth >= promised * (1.0 - 1e-6), "{what}: true {truth} below promised {promised}");
+                        if covertness == Covertness::Bound {
+                            assert!(promised >= here * (1.0 - 1e-6), "{what}: the local point is not feasible for the step ({promised} < {here})");
+                        }
+                    }
+                }
+            }
+            assert!(solved >= 8, "{covertness:?} {blocks:?}: {solved} steps solved");
         }
     }
 }

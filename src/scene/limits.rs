@@ -25,7 +25,7 @@ pub const MAX_PHYSICS_STEP_S: f64 = 0.1;
 pub const TRACKING_ALLOWANCE_M: f64 = 0.01;
 /// Positions per slot at which `verify` averages covertness over the slot's motion
 /// (`simulation.slot_samples`): odd, so that the waypoint is one; the default and the most.
-pub const DEFAULT_SLOT_SAMPLES: usize = 11;
+pub const DEFAULT_SLOT_SAMPLES: usize = 21;
 pub const MAX_SLOT_SAMPLES: usize = 1001;
 
 /// Each numeric field's physical range, as (field as the user wrote it, value, [min, max]):

@@ -3,7 +3,7 @@
 //! the joint form that also moves both log-powers ([`super::trajectory_joint`]), as
 //! `solver.blocks` says; the SCA loop with its trust region is [`crate::planner::sca::run`].
 
-use super::{trajectory_joint, trajectory_paper, Block};
+use super::{flight, trajectory_joint, trajectory_paper, Block};
 use crate::conic::SolveStats;
 use crate::plan::{BlockKind, Slot};
 use crate::planner::sca::{self, Failed, Loop, Outcome, TrustRegion};
@@ -36,10 +36,14 @@ pub fn optimise(scene: &Scene, slots: &[Slot], craft: Craft) -> Result<(Vec<Slot
 }
 
 /// One convex step of the scene's trajectory block at the local point `slots`: the
-/// candidate slots, unchecked.
+/// candidate slots, unchecked, with p_a dropped to the cap where the solver's tolerance left
+/// a covertness row short (by ~10⁻⁸; restrictive, and the true mAEE check that follows sees
+/// the cost). The steps themselves return their raw solutions.
 pub fn sca_step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
-    match scene.solver.blocks {
+    let (mut out, stats) = match scene.solver.blocks {
         BlockForm::Paper => trajectory_paper::step(scene, slots, craft, trust_m),
         BlockForm::Joint => trajectory_joint::step(scene, slots, craft, trust_m),
-    }
+    }?;
+    flight::clip_to_covert_cap(scene, &mut out);
+    Ok((out, stats))
 }

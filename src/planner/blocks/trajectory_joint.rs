@@ -226,7 +226,6 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
             _ => (slots[i].p_a, slots[i].p_j_hat),
         })
         .collect();
-    let mut out = power::with_powers(scene, &moved, &p);
-    flight::clip_to_covert_cap(scene, &mut out);
+    let out = power::with_powers(scene, &moved, &p);
     Ok((out, sol.stats()))
 }

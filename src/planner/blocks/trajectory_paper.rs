@@ -14,7 +14,7 @@
 use nalgebra::Vector3;
 
 use super::flight::{self, Sight};
-use super::flight::{clip_to_covert_cap, distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M};
+use super::flight::{distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M};
 use crate::conic::{Affine, Program, SolveStats};
 use crate::links::{Judging, SlotGains};
 use crate::plan::{BlockKind, Slot};
@@ -44,8 +44,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     }
     max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
     let sol = prog.solve(&&scene.solver.limits()).map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
-    let mut out = with_trajectory(scene, slots, craft, &flight, &sol);
-    clip_to_covert_cap(scene, &mut out);
+    let out = with_trajectory(scene, slots, craft, &flight, &sol);
     Ok((out, sol.stats()))
 }
 
