@@ -335,9 +335,11 @@ fn summary_markdown(scene: &Scene, plan: &Plan, report: &Report) -> String {
         report.seed
     );
     md += &format!(
-        "Exact ζ* at the flown positions ≥ 1 − ε in {:.1} % of slots (least {:.5}).\n\n",
+        "Exact ζ* of each slot's mean powers as flown ≥ 1 − ε in {:.1} % of slots (least {:.5}; least at any instant {:.5}; covert judged over the {:?}).\n\n",
         100.0 * s.exact_covert_slot_fraction,
-        s.min_zeta_exact
+        s.min_zeta_exact,
+        s.min_zeta_exact_worst_instant,
+        s.covert_over
     );
     md += &format!(
         "Max speed {:.4} m/s, max acceleration {:.4} m/s², max tracking error {:.2e} m, least separation {:.3} m.\n\n{} violations, {} blocked-link intervals.\n",

@@ -241,8 +241,9 @@ pub struct Report {
     pub slots: Vec<SlotRow>,
 }
 
-/// The format of report.json this build writes (1: the release before, without the field).
-pub const REPORT_FORMAT: u32 = 2;
+/// The format of report.json this build writes (1: without the field; 2: ζ* and rates at the
+/// slot instants; 3: averaged over each slot's flown window, with the instants beside them).
+pub const REPORT_FORMAT: u32 = 3;
 
 impl Report {
     /// The short table `simulate` and `run` print: planned against flown, the covert
