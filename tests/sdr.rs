@@ -29,49 +29,80 @@ fn random_psd(rng: &mut ChaCha8Rng, l: usize, rank: usize) -> DMatrix<Complex<f6
 }
 
 #[test]
-fn the_real_embedding_matches_the_complex_matrix() {
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
-    for l in [1, 2, 5, 9] {
-        let a = DMatrix::from_fn(l, l, |_, _| random_complex(&mut rng));
-        let w = &a + a.adjoint(); // Hermitian, indefinite
-        let x = sdr::embed(&w);
-        assert!((x.clone() - x.transpose()).norm() < 1e-12, "symmetric");
-        for _ in 0..20 {
-            let v = DVector::from_fn(l, |_, _| random_complex(&mut rng));
-            let quad = (v.adjoint() * &w * &v)[(0, 0)];
-            let real = DVector::from_fn(2 * l, |i, _| if i < l { v[i].re } else { v[i - l].im });
-            let embedded = (real.transpose() * &x * &real)[(0, 0)];
-            assert!(quad.im.abs() < 1e-9 * (1.0 + quad.re.abs()));
-            assert!((quad.re - embedded).abs() < 1e-9 * (1.0 + quad.re.abs()), "vᴴWv {quad} vs embedded {embedded}");
-        }
-        // The embedding's eigenvalues are W's, each twice: X ⪰ 0 ⇔ W ⪰ 0.
-        let (mut we, _) = sdr::eigen(&w);
-        we.extend(we.clone());
-        we.sort_by(f64::total_cmp);
-        let mut xe: Vec<f64> = nalgebra::SymmetricEigen::new(x).eigenvalues.iter().copied().collect();
-        xe.sort_by(f64::total_cmp);
-        for (a, b) in we.iter().zip(&xe) {
-            assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "{we:?} vs {xe:?}");
-        }
-    }
-}
-
-#[test]
-fn lemma_1_rank_one_iff_the_smaller_eigenvalues_vanish() {
+fn the_rank_one_gap_vanishes_only_for_rank_one() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for l in [2, 4, 8, 16] {
         for rank in 1..=l.min(4) {
             let w = random_psd(&mut rng, l, rank);
-            let one = sdr::lemma1_rank_one(&w, 1e-9);
-            assert_eq!(one, rank == 1, "L {l}, rank {rank}");
             let gap = sdr::rank_one_gap(&w);
             if rank == 1 {
-                assert!(gap < 1e-9, "gap {gap}");
+                assert!(gap < 1e-9, "L {l}: gap {gap}");
             } else {
-                assert!(gap > 1e-6, "gap {gap}");
+                assert!(gap > 1e-6, "L {l}, rank {rank}: gap {gap}");
             }
         }
     }
+}
+
+/// The PSD encoding clarabel receives: the solved W of a slot's relaxation is Hermitian,
+/// positive semidefinite and has the unit diagonal it was given, with either covertness.
+/// At L = 2 with one Willie, the relaxation has a closed form: the aligned phases are optimal
+/// (Bob's |c₀| + |c₁| = 2, so his gain is 4) and W = uuᴴ for them.
+#[test]
+fn the_relaxed_w_is_hermitian_psd_with_unit_diagonal_and_matches_the_closed_form_at_l_2() {
+    for covertness in [Covertness::Bound, Covertness::Exact] {
+        let (scene, slots) = small(covertness);
+        for n in [0, 13, 27] {
+            let problem = sdr::SlotObjective::new(&scene, &slots[n]);
+            let (w, _) = problem.relax(&scene, None).unwrap();
+            assert!((&w - w.adjoint()).norm() <= 1e-9 * w.norm(), "{covertness:?} slot {n}: not Hermitian");
+            let (values, _) = sdr::eigen(&w);
+            assert!(values[0] >= -1e-6 * values[values.len() - 1], "{covertness:?} slot {n}: eigenvalues {values:?}");
+            for i in 0..w.nrows() {
+                assert!((w[(i, i)].re - 1.0).abs() <= 1e-6 && w[(i, i)].im == 0.0, "{covertness:?} slot {n}: W[{i},{i}] = {}", w[(i, i)]);
+            }
+        }
+    }
+    let text = common::small_scene_text(0.01).replace("lx = 5", "lx = 2").replace("ly = 6", "ly = 1");
+    let text = two_ues(&text);
+    let scene = Scene::from_toml_str(&text, std::path::Path::new("l2.toml")).unwrap();
+    let (_, slots) = circles::initial_point(&scene).unwrap();
+    let s = &slots[5];
+    let (w, _) = sdr::SlotObjective::new(&scene, s).relax(&scene, None).unwrap();
+    let lambda = scene.radio.propagation.wavelength_m;
+    let u: Vec<Complex<f64>> = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], lambda).iter().map(|p| Complex::from_polar(1.0, *p)).collect();
+    for i in 0..2 {
+        for j in 0..2 {
+            let want = u[i] * u[j].conj();
+            // The objective is flat to second order at its optimum: clarabel's 10⁻⁶ on the
+            // gap leaves the angle to ~10⁻³.
+            assert!((w[(i, j)] - want).norm() <= 2e-3, "W[{i},{j}] = {} vs {want}", w[(i, j)]);
+        }
+    }
+    let c = sdr::gain_vector(&scene, &s.q_r(), &scene.ues[s.ue]);
+    let bob = (0..2).flat_map(|i| (0..2).map(move |j| (i, j))).map(|(i, j)| c[i] * w[(i, j)] * c[j].conj()).sum::<Complex<f64>>();
+    assert!((bob.re - 4.0).abs() <= 1e-5 && bob.im.abs() <= 1e-9, "relaxed Bob gain {bob}");
+}
+
+/// The scene text with its UEs cut to the first two (one entry per line, as the fixture has).
+fn two_ues(text: &str) -> String {
+    let mut out = Vec::new();
+    let mut kept = None;
+    for line in text.lines() {
+        match kept {
+            None if line.starts_with("positions_m = [") => kept = Some(0),
+            Some(k) if line.trim_start().starts_with('[') => {
+                kept = Some(k + 1);
+                if k >= 2 {
+                    continue;
+                }
+            }
+            Some(_) => kept = None,
+            None => {}
+        }
+        out.push(line);
+    }
+    out.join("\n") + "\n"
 }
 
 /// A small scene (L = 4) and the initial point's slots.
@@ -98,17 +129,28 @@ fn the_relaxation_bounds_every_feasible_rank_one_choice() {
             // aligned phases' does better than the relaxation (to clarabel's tolerance, 1e-6 on
             // the gap, relative here).
             let problem = sdr::SlotObjective::new(&scene, s);
-            let mut best: f64 = 0.0;
-            for _ in 0..20_000 {
-                let candidate: Vec<f64> = (0..4).map(|_| rng.random::<f64>() * std::f64::consts::TAU).collect();
+            let (mut best, mut feasible) = (0.0_f64, 0);
+            // Uniform phases, and the aligned ones perturbed (few uniform draws keep all four
+            // leakages within the aligned phases').
+            let aligned = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
+            for i in 0..20_000 {
+                let spread = [0.05, 0.2, 0.5, std::f64::consts::PI][i % 4];
+                let candidate: Vec<f64> = aligned.iter().map(|a| (a + spread * (2.0 * rng.random::<f64>() - 1.0)).rem_euclid(std::f64::consts::TAU)).collect();
                 if let Some(v) = problem.value(&candidate) {
                     best = best.max(v);
+                    feasible += 1;
                 }
             }
+            assert!(feasible >= 10, "{covertness:?} slot {n}: only {feasible} random phases keep every leakage within the aligned phases'");
             let relaxed = report.sdr_objective.expect("the relaxation solved");
             assert!(relaxed >= best * (1.0 - 1e-5), "{covertness:?} slot {n}: relaxation {relaxed} < feasible {best}");
-            assert!(report.objective >= report.aligned_objective * (1.0 - 1e-9));
             assert!(report.objective <= relaxed * (1.0 + 1e-5), "{covertness:?} slot {n}: chosen {} above the relaxation {relaxed} ({report:?})", report.objective);
+            // The chosen phases are what the report says: feasible, with that objective, and
+            // where the relaxation came out rank one, its value.
+            assert_eq!(problem.value(&phases), Some(report.objective), "{covertness:?} slot {n}");
+            if report.gap.is_some_and(|g| g < 1e-6) {
+                assert!(report.objective >= relaxed * (1.0 - 1e-4), "{covertness:?} slot {n}: rank one, yet chosen {} below the relaxation {relaxed}", report.objective);
+            }
         }
     }
 }

@@ -55,19 +55,6 @@ pub fn gain(c: &[Complex<f64>], phases: &[f64]) -> f64 {
     c.iter().zip(phases).map(|(c, p)| c * Complex::from_polar(1.0, *p)).sum::<Complex<f64>>().norm_sqr()
 }
 
-/// The real symmetric 2L×2L embedding [[Re W, −Im W], [Im W, Re W]] of a Hermitian W.
-pub fn embed(w: &DMatrix<Complex<f64>>) -> DMatrix<f64> {
-    let l = w.nrows();
-    DMatrix::from_fn(2 * l, 2 * l, |r, c| {
-        let (i, j) = (r % l, c % l);
-        match (r < l, c < l) {
-            (true, true) | (false, false) => w[(i, j)].re,
-            (true, false) => -w[(i, j)].im,
-            (false, true) => w[(i, j)].im,
-        }
-    })
-}
-
 /// Eigenvalues (ascending) and eigenvectors of a Hermitian matrix.
 pub fn eigen(w: &DMatrix<Complex<f64>>) -> (Vec<f64>, DMatrix<Complex<f64>>) {
     let e = nalgebra::SymmetricEigen::new(w.clone());
@@ -90,18 +77,6 @@ pub fn rank_one_gap(w: &DMatrix<Complex<f64>>) -> f64 {
         return f64::INFINITY;
     }
     values[n - 2].max(0.0) / top
-}
-
-/// Lemma 1 literally: with V the eigenvectors of the L − 1 smallest eigenvalues, whether
-/// ψI − VᴴWV ⪰ 0 holds at ψ = 0 (to `tol` relative to λ_L).
-pub fn lemma1_rank_one(w: &DMatrix<Complex<f64>>, tol: f64) -> bool {
-    let (values, vectors) = eigen(w);
-    let n = values.len();
-    let v = vectors.columns(0, n - 1).into_owned();
-    let m = v.adjoint() * w * &v;
-    let (inner, _) = eigen(&m);
-    let scale = values[n - 1].abs().max(f64::MIN_POSITIVE);
-    inner.iter().all(|&x| -x >= -tol * scale)
 }
 
 /// The Hermitian matrix variable of one slot: R (upper triangle with the diagonal) and the
@@ -251,8 +226,9 @@ impl SlotObjective {
     }
 
     /// The relaxation, with the rank penalty μ·ψ, ψ ≥ tr W̃ − v_topᴴ W̃ v_top, where a top
-    /// eigenvector is given.
-    fn solve(&self, scene: &Scene, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
+    /// eigenvector is given: the Hermitian W (W̃/t with the exact leakage) and the solve's
+    /// cost. W enters clarabel as the real PSD matrix [[R, −S], [S, R]].
+    pub fn relax(&self, scene: &Scene, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
         let l = self.bob.len();
         let mut prog = Program::new();
         let w = HermitianVar::new(&mut prog, l);
@@ -307,7 +283,7 @@ pub fn slot(scene: &Scene, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<
     let problem = SlotObjective::new(scene, s);
     let aligned = problem.aligned.clone();
     let settings = &scene.solver;
-    let (mut w, stats) = match problem.solve(scene, None) {
+    let (mut w, stats) = match problem.relax(scene, None) {
         Ok(x) => x,
         // The relaxation itself failed: the slot keeps the aligned phases, and says so.
         Err(_) => {
@@ -329,7 +305,7 @@ pub fn slot(scene: &Scene, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<
         }
         let (_, vectors) = eigen(&w);
         let top = vectors.column(vectors.ncols() - 1).into_owned();
-        match problem.solve(scene, Some((mu, &top))) {
+        match problem.relax(scene, Some((mu, &top))) {
             Ok((next, stats)) => {
                 outcome.count(&stats);
                 w = next;
