@@ -71,13 +71,23 @@ fn plan_then_verify_and_tampered_plan_fails() {
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stdout));
     assert!(String::from_utf8_lossy(&ok.stdout).contains("all constraints hold"));
 
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&plan).unwrap()).unwrap();
-    v["slots"][3]["p_a"] = serde_json::json!(0.9);
+    // p_a raised 50 % past the covert cap in one slot, and the plan's metrics made true again,
+    // so that covertness alone can catch it.
+    let scene_value = covert_twin::Scene::load(&scene).unwrap();
+    let mut p = covert_twin::plan::Plan::from_json(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    // (The power moves from the jammer, so that the budget and the boxes still hold.)
+    let extra = 0.5 * p.slots[3].p_a;
+    p.slots[3].p_a += extra;
+    p.slots[3].p_j_hat -= extra;
+    p.metrics = p.evaluate(&scene_value);
     let tampered = dir.path().join("tampered.json");
-    std::fs::write(&tampered, serde_json::to_vec(&v).unwrap()).unwrap();
+    std::fs::write(&tampered, serde_json::to_vec(&p).unwrap()).unwrap();
     let bad = bin().arg("verify").arg(&scene).arg(&tampered).output().unwrap();
     assert!(!bad.status.success());
-    assert!(String::from_utf8_lossy(&bad.stdout).contains("VIOLATED"));
+    let text = String::from_utf8_lossy(&bad.stdout);
+    let violated: Vec<&str> = text.lines().filter(|l| l.contains("VIOLATED")).collect();
+    assert!(violated.iter().any(|l| l.starts_with("C7~ covertness") && l.contains("    3  ")), "{text}");
+    assert!(violated.iter().all(|l| l.starts_with("C7")), "only covertness may fail: {text}");
 
     // A plan for another scene is a clear error that names the fields that differ.
     let other = bin().arg("verify").arg(root().join("scenes/paper.toml")).arg(&plan).output().unwrap();

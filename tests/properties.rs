@@ -117,6 +117,7 @@ proptest! {
             6 => s.irs_phases[0] = value,
             _ => s.ue = if value.is_finite() { value.abs().min(1e6) as usize } else { usize::MAX },
         }
+        let original = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap().slots[slot].clone();
         let t0 = Instant::now();
         // Round-trip through JSON as a user's file would (non-finite numbers become null).
         let text = serde_json::to_string(&p).unwrap();
@@ -124,8 +125,22 @@ proptest! {
         if let Ok(p) = parsed {
             let v = verify::verify(&scene, &p);
             let _ = verify::fits(&scene, &p);
+            // An oracle apart from `verify`: the mutated number within its own range (and, for
+            // a position, unchanged: C1/C2 tie it to its neighbours) is necessary for a pass.
+            let m = &p.slots[slot];
+            let pw = &scene.power;
+            let in_range = match field {
+                0 => (0.0..=pw.p_a_max_w).contains(&m.p_a),
+                1 => (0.0..=pw.p_j_max_w).contains(&m.p_j_hat),
+                2 => m.q_r[0] == original.q_r[0],
+                3 => m.q_j[1] == original.q_j[1],
+                4 => m.v_r[0].abs() <= scene.uirs.v_max_mps,
+                5 => m.v_j[2] == 0.0,
+                6 => (0.0..=std::f64::consts::TAU).contains(&m.irs_phases[0]),
+                _ => m.ue < scene.ues.len(),
+            };
+            prop_assert!(!v.passed || in_range, "verify passed field {field} = {value} in slot {slot}");
             if let Ok((report, _)) = twin::simulate(&scene, &p, Options { trials: Some(20), allow_violations: true, ..Options::default() }) {
-                prop_assert!(!v.passed || report.plan_violations.is_empty());
                 prop_assert!(all_finite(&serde_json::to_value(&report).unwrap()), "a non-finite number in the report");
             }
         }

@@ -91,7 +91,7 @@ fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
         assert!(after > 1.5 * base, "{covertness:?}: {base} → {after}");
         assert!(outcome.solves > 1 && outcome.steps.iter().any(|s| s.accepted));
         for s in &joint {
-            let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver)).covert_cap(&scene, s.ue);
+            let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene)).covert_cap(&scene, s.ue);
             assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         }
         for k in 0..scene.ues.len() {
@@ -139,7 +139,10 @@ fn joint_block_solves_after_the_sdr_phases() {
     let text = std::fs::read_to_string(common::root().join("tests/fixtures/small_exact_after_sdr.slots.json")).unwrap();
     let slots: Vec<plan::Slot> = serde_json::from_str(&text).unwrap();
     let base = metrics(&scene, &slots).maee;
-    let (joint, _) = schedule_power::optimise(&scene, &slots).unwrap();
+    let (joint, outcome) = schedule_power::optimise(&scene, &slots).unwrap();
     assert!(verify::check_slots(&scene, &joint).worst_relative() <= 1e-7);
-    assert!(metrics(&scene, &joint).maee >= base);
+    // Not merely no error: the block solved its programs, kept steps and gained.
+    assert!(outcome.solves >= 2 && outcome.steps.iter().any(|s| s.accepted), "{:?}", outcome.steps);
+    let after = metrics(&scene, &joint).maee;
+    assert!(after > base * 1.001, "{base} → {after}");
 }
