@@ -55,6 +55,9 @@ fn assert_refused(name: &str, text: &str, expects: &[String]) {
     assert!(err.starts_with(&origin), "{err}: does not name the file");
     assert!(!err.contains('\n'), "{err}: not one line");
     assert!(err.len() < 600, "{err}: not readable");
+    let longest_number = err.split(|c: char| !c.is_ascii_digit()).map(str::len).max().unwrap_or(0);
+    assert!(longest_number <= 15, "{err}: a number {longest_number} digits long");
+    assert!(!err.contains("enum") && !err.contains("File"), "{err}: a Rust type name");
     for e in expects {
         assert!(err.contains(e.as_str()), "case {name}: message `{err}` lacks `{e}`");
     }

@@ -118,11 +118,34 @@ pub(super) struct SimulationFile {
     pub(super) slot_samples: Option<usize>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
+/// ℵ as written: a whole number or a word (validated after; serde's untagged enums would
+/// name the Rust type in their error).
+#[derive(Debug)]
 pub(super) enum ChannelUsesFile {
     Count(i64),
     Word(String),
+}
+
+impl<'de> Deserialize<'de> for ChannelUsesFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = ChannelUsesFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a positive integer or \"infinite\"")
+            }
+            fn visit_i64<E: serde::de::Error>(self, n: i64) -> Result<ChannelUsesFile, E> {
+                Ok(ChannelUsesFile::Count(n))
+            }
+            fn visit_u64<E: serde::de::Error>(self, n: u64) -> Result<ChannelUsesFile, E> {
+                Ok(ChannelUsesFile::Count(i64::try_from(n).unwrap_or(i64::MAX)))
+            }
+            fn visit_str<E: serde::de::Error>(self, w: &str) -> Result<ChannelUsesFile, E> {
+                Ok(ChannelUsesFile::Word(w.to_string()))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 pub(super) fn parse(text: &str, origin: &Path) -> Result<SceneFile, SceneError> {
@@ -138,7 +161,7 @@ pub(super) fn parse(text: &str, origin: &Path) -> Result<SceneFile, SceneError> 
             file: origin.to_path_buf(),
             location,
             field,
-            problem: err.message().trim().replace('\n', " "),
+            problem: super::limits::short_numbers(&err.message().trim().replace('\n', " ")),
         }
     };
     let de = toml::Deserializer::parse(text).map_err(|e| parse_error("(syntax)".into(), &e))?;

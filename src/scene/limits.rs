@@ -28,25 +28,40 @@ pub const TRACKING_ALLOWANCE_M: f64 = 0.01;
 pub const DEFAULT_SLOT_SAMPLES: usize = 21;
 pub const MAX_SLOT_SAMPLES: usize = 1001;
 
+/// The mission's ranges, checked before the slot count and the start separation are derived
+/// from them (so that the field out of range is the one named).
+pub fn mission_ranges(duration_s: f64, slot_s: f64, safety_distance_m: f64) -> [(&'static str, f64, (f64, f64)); 3] {
+    [
+        ("mission.duration_s", duration_s, (0.01, 1e5)),
+        ("mission.slot_s", slot_s, (1e-3, 60.0)),
+        ("mission.safety_distance_m", safety_distance_m, (0.0, 1e3)),
+    ]
+}
+
 /// Each numeric field's physical range, as (field as the user wrote it, value, [min, max]):
 /// docs/SCENES.md's table. Kept wide: what a THz UAV mission could be, not what the paper chose.
 pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
-    let mut r: Vec<(String, f64, (f64, f64))> = vec![
-        ("mission.duration_s".into(), s.duration_s, (0.01, 1e5)),
-        ("mission.slot_s".into(), s.slot_s, (1e-3, 60.0)),
-        ("mission.safety_distance_m".into(), s.safety_distance_m, (0.0, 1e3)),
+    let mut r: Vec<(String, f64, (f64, f64))> = mission_ranges(s.duration_s, s.slot_s, s.safety_distance_m).into_iter().map(|(f, v, range)| (f.to_string(), v, range)).collect();
+    // The atmosphere before the κ it gives, so that a wrong temperature is named as such.
+    if let Some(a) = &s.radio.atmosphere {
+        r.push(("radio.atmosphere.temperature_k".into(), a.temperature_k, (150.0, 350.0)));
+        r.push(("radio.atmosphere.pressure_pa".into(), a.pressure_pa, (1e3, 2e5)));
+        r.push(("radio.atmosphere.humidity_percent".into(), a.humidity_percent, (0.0, 100.0)));
+    }
+    let kappa = if s.radio.atmosphere.is_some() { "radio.atmosphere (the κ it gives)" } else { "radio.kappa_per_m" };
+    r.extend([
         ("zone.radius_m".into(), s.zone_radius_m, (1.0, 1e5)),
         ("irs.spacing_x_m".into(), s.irs.spacing_x_m, (1e-6, 1.0)),
         ("irs.spacing_y_m".into(), s.irs.spacing_y_m, (1e-6, 1.0)),
         ("radio.carrier_hz".into(), s.radio.carrier_hz, (1e9, 1e13)),
         ("radio.bandwidth_hz".into(), s.radio.bandwidth_hz, (1e3, 1e12)),
         ("radio.noise_dbm".into(), s.radio.noise_dbm, (-250.0, 30.0)),
-        ("radio.kappa_per_m".into(), s.radio.propagation.kappa_per_m, (0.0, 1.0)),
+        (kappa.into(), s.radio.propagation.kappa_per_m, (0.0, 1.0)),
         ("power.p_a_max_w".into(), s.power.p_a_max_w, (1e-9, 1e4)),
         ("power.p_j_max_w".into(), s.power.p_j_max_w, (1e-9, 1e4)),
         ("power.p_total_w".into(), s.power.p_total_w, (1e-9, 1e7)),
         ("ap.position_m".into(), s.ap.abs().max(), (0.0, 1e5)),
-    ];
+    ]);
     for craft in Craft::BOTH {
         let u = s.uav(craft);
         let n = craft.name();
@@ -63,10 +78,6 @@ pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
             (format!("{n}.propulsion.c1"), p.c1, (0.0, 100.0)),
             (format!("{n}.propulsion.c2"), p.c2, (0.0, 100.0)),
         ]);
-    }
-    if let Some(a) = &s.radio.atmosphere {
-        r.push(("radio.atmosphere.temperature_k".into(), a.temperature_k, (150.0, 350.0)));
-        r.push(("radio.atmosphere.pressure_pa".into(), a.pressure_pa, (1e3, 2e5)));
     }
     if let Some(w) = &s.simulation.wind {
         r.push(("simulation.wind.mean_mps".into(), Vector3::from(w.mean_mps).norm(), (0.0, 60.0)));
@@ -88,4 +99,29 @@ pub fn readable(x: f64) -> String {
     } else {
         format!("{x:.4e}")
     }
+}
+
+/// A message with every number of more than 12 characters written short ([`readable`]): a
+/// value such as 1e300 printed with `{}` would be 300 digits.
+pub fn short_numbers(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut token = String::new();
+    let flush = |token: &mut String, out: &mut String| {
+        match token.parse::<f64>() {
+            Ok(x) if token.len() > 12 && x.is_finite() => out.push_str(&readable(x)),
+            _ => out.push_str(token),
+        }
+        token.clear();
+    };
+    for c in message.chars() {
+        let continues = c.is_ascii_digit() || c == '.' || (!token.is_empty() && matches!(c, 'e' | 'E')) || (matches!(c, '-' | '+') && (token.is_empty() || token.ends_with(['e', 'E'])));
+        if continues {
+            token.push(c);
+        } else {
+            flush(&mut token, &mut out);
+            out.push(c);
+        }
+    }
+    flush(&mut token, &mut out);
+    out
 }

@@ -23,7 +23,7 @@ pub(super) struct Validator<'a> {
 
 impl Validator<'_> {
     fn err(&self, field: &str, problem: impl Into<String>) -> SceneError {
-        SceneError::Invalid { file: self.file.to_path_buf(), field: field.to_string(), problem: problem.into() }
+        SceneError::Invalid { file: self.file.to_path_buf(), field: field.to_string(), problem: short_numbers(&problem.into()) }
     }
 
     fn finite(&self, field: &str, x: f64) -> Result<f64, SceneError> {
@@ -62,6 +62,11 @@ impl Validator<'_> {
     pub(super) fn scene(&self, f: SceneFile) -> Result<Scene, SceneError> {
         let duration_s = self.positive("mission.duration_s", f.mission.duration_s)?;
         let slot_s = self.positive("mission.slot_s", f.mission.slot_s)?;
+        for (field, value, (lo, hi)) in mission_ranges(duration_s, slot_s, f.mission.safety_distance_m) {
+            if !(value >= lo && value <= hi) {
+                return Err(self.err(field, format!("{} is outside the range this tool models, [{}, {}]", readable(value), readable(lo), readable(hi))));
+            }
+        }
         let ratio = duration_s / slot_s;
         let slots = ratio.round();
         if (ratio - slots).abs() > 1e-9 * ratio.max(1.0) {
