@@ -271,3 +271,23 @@ fn exact_covertness_plan_one_percent_over_its_cap_in_one_slot_is_rejected() {
     // p_a above p_a_max would fail C6 too: the cap here is below it, so C7 alone fails.
     assert!(p.slots[n].p_a <= scene.power.p_a_max_w, "{} W", p.slots[n].p_a);
 }
+
+/// Issue 21.5: a power budget of 10⁻⁹ W, inside the documented range, plans with the
+/// defaults (the budget row is scaled for clarabel), and the paper-form power block, which
+/// cannot solve at that scale, says so in the user's terms.
+#[test]
+fn issue_21_tiny_power_budget_plans_or_is_refused_in_the_users_terms() {
+    let text = common::small_scene_text(0.01).replace("p_total_w = 5.0", "p_total_w = 1e-9");
+    let mut scene = Scene::from_toml_str(&text, Path::new("tiny.toml")).unwrap();
+    assert_eq!(scene.power.p_total_w, 1e-9);
+    scene.solver.starts = 1;
+    let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    assert!(verify::verify(&scene, &p).passed);
+    assert!(p.metrics.maee > 0.0);
+    assert!(p.slots.iter().map(|s| s.p_a + s.p_j_hat).sum::<f64>() <= 1e-9 * (1.0 + 1e-6));
+    scene.solver.power_form = covert_twin::settings::PowerForm::Paper;
+    if let Err(e) = planner::plan(&scene, Scheme::Cd, &mut []) {
+        let e = e.to_string();
+        assert!(e.contains("power.p_total_w") && e.contains("power_form = \"exact\""), "{e}");
+    }
+}

@@ -21,3 +21,33 @@ pub fn gains_toward(scene: &Scene, s: &Slot, ue: usize) -> SlotGains {
     }
 }
 
+/// Budgets below this (W) are written to clarabel divided by themselves: a row of 10⁻⁹ W sits
+/// under its absolute tolerance. Above it the row stays as it always was (plans bit for bit).
+pub const BUDGET_SCALE_BELOW_W: f64 = 1e-3;
+
+/// The power budget Σ(p_a + p̂_j) ≤ p_tot as a row, `spend` in W.
+pub fn budget_row(prog: &mut crate::conic::Program, scene: &Scene, spend: crate::conic::Affine) {
+    let p_tot = scene.power.p_total_w;
+    if p_tot < BUDGET_SCALE_BELOW_W {
+        prog.le(spend * (1.0 / p_tot), 1.0);
+    } else {
+        prog.le(spend, p_tot);
+    }
+}
+
+/// What a block that failed on its first program adds for the user where the budget is the
+/// likely cause: below [`BUDGET_SCALE_BELOW_W`] the per-slot powers leave Bob's SINR so small
+/// that the paper-form programs, whose rates are not log-scaled, sit under clarabel's
+/// tolerances (the default one-solve power block is scaled for it).
+pub fn budget_hint(scene: &Scene) -> String {
+    let p_tot = scene.power.p_total_w;
+    if p_tot < BUDGET_SCALE_BELOW_W {
+        format!(
+            "; power.p_total_w = {} W is {:.1e} W per slot, too small a scale for this program: use solver.power_form = \"exact\" and schedule_power = \"separate\" (the defaults), which solve it, or a larger budget",
+            crate::scene::readable(p_tot),
+            p_tot / scene.slots as f64
+        )
+    } else {
+        String::new()
+    }
+}

@@ -168,7 +168,7 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
         per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * c.a;
         x_vars.push(x);
     }
-    prog.le(spend, scene.power.p_total_w);
+    crate::planner::covert_cap::budget_row(&mut prog, scene, spend);
     let sol = solve_max_min(prog, scene, slots, per_ue).map_err(|f| f.error)?;
     let powers: Vec<(f64, f64)> = coefs
         .iter()
@@ -185,7 +185,10 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
 
 fn paper(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     // The first step's failure is the block's; later ones end the SCA at the last kept point.
-    let first = paper_step(scene, slots, coefs).map_err(|f| f.error)?;
+    let first = paper_step(scene, slots, coefs).map_err(|f| match f.error {
+        PlanError::Block { block, slot, problem } => PlanError::Block { block, slot, problem: problem + &crate::planner::covert_cap::budget_hint(scene) },
+        e => e,
+    })?;
     let mut first = Some(first);
     let how = Loop { trust: None, tolerance: scene.solver.paper_power_tolerance, max_steps: PAPER_FORM_MAX_STEPS };
     Ok(sca::run(scene, slots, how, |current, _| match first.take() {
@@ -220,7 +223,7 @@ fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Sl
         per_ue[current[i].ue] = per_ue[current[i].ue].clone() + term * c.a;
         vars.push((pa, pj));
     }
-    prog.le(spend, scene.power.p_total_w);
+    crate::planner::covert_cap::budget_row(&mut prog, scene, spend);
     let sol = solve_max_min(prog, scene, current, per_ue)?;
     let powers: Vec<(f64, f64)> = coefs
         .iter()

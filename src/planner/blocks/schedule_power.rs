@@ -137,7 +137,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         let (prog, vars) = step_program(scene, &pairs, &a, scale, &local, mu, floor);
         let sol = match prog.solve(&scene.solver.limits()) {
             Ok(sol) => sol,
-            Err(e) if step == 0 => return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.to_string() }),
+            Err(e) if step == 0 => return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.to_string() + &crate::planner::covert_cap::budget_hint(scene) }),
             Err(e) => {
                 outcome.count(&e.stats());
                 return Ok(Flow::Stop(Termination::SolverFailure));
@@ -240,7 +240,7 @@ fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local
         vars.sigma_a.push(sa);
         vars.sigma_j.push(sj);
     }
-    prog.le(spend, scene.power.p_total_w);
+    crate::planner::covert_cap::budget_row(&mut prog, scene, spend);
     // max ψ − μη, ties toward the UEs' mean (as (P2)), so that UEs that do not bind still
     // get sensible slots and power.
     let mut objective = Affine::from(psi) - Affine::from(eta) * mu;

@@ -104,7 +104,7 @@ fn log_powers(prog: &mut Program, scene: &Scene, slots: &[Slot], trust_log: f64)
         a.push(Some(ai));
         b.push(Some(bi));
     }
-    prog.le(spend, pw.p_total_w);
+    crate::planner::covert_cap::budget_row(prog, scene, spend);
     LogPowers { a, b }
 }
 
