@@ -229,6 +229,24 @@ fn simulate_refuses_negative_p_j_hat() {
     assert!(err.contains("C6 p̂_j range") && err.contains("--allow-violations"), "{err}");
 }
 
+/// Issue 21.9: flown anyway (--allow-violations), a slot with a negative p̂_j is marked
+/// invalid, not evaluated: no Willie called covert at ζ* = 0, no negative threshold, no rate.
+#[test]
+fn issue_21_allowed_violations_mark_nonsense_slots_invalid() {
+    let scene = small_scene(0.01);
+    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    p.slots[5].p_j_hat = -0.01;
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(50), allow_violations: true, ..Options::default() }).unwrap();
+    let row = &report.slots[5];
+    assert!(row.flags.contains(&twin::SlotFlag::Invalid), "{:?}", row.flags);
+    assert!(row.willies.is_empty());
+    assert_eq!((row.rate_planned_bps, row.rate_flown_bps, row.rate_flown_instant_bps, row.mean_rate_flown_bps), (0.0, 0.0, 0.0, 0.0));
+    assert!(row.jam_received_w.iter().all(|&x| x == 0.0));
+    assert!(report.summary.covert_slot_fraction <= 1.0 - 1.0 / scene.slots as f64, "the invalid slot counted as covert");
+    assert!(report.slots.iter().enumerate().all(|(n, r)| n == 5 || !r.flags.contains(&twin::SlotFlag::Invalid)));
+    assert!(report.to_text().contains("1 slots (the first: 5) have powers or phases out of their range"), "{}", report.to_text());
+}
+
 /// Regression: a plan made for ε = 0.03 flown in the ε = 0.01 scene got 3× the mAEE and
 /// "100 % covert".
 #[test]

@@ -131,6 +131,9 @@ pub enum SlotFlag {
     ZetaShort { ue: usize },
     /// The flown rate fell below 99 % of the planned one.
     RateLoss,
+    /// The slot's powers or phases break their boxes (a plan flown with --allow-violations):
+    /// not evaluated, no rate, and not covert.
+    Invalid,
 }
 
 impl std::fmt::Display for SlotFlag {
@@ -140,6 +143,7 @@ impl std::fmt::Display for SlotFlag {
             SlotFlag::NotCovert { ue } => write!(f, "UE {ue} detects"),
             SlotFlag::ZetaShort { ue } => write!(f, "UE {ue}'s exact ζ* below 1 − ε"),
             SlotFlag::RateLoss => write!(f, "flown rate below 99 % of planned"),
+            SlotFlag::Invalid => write!(f, "powers or phases out of their range: not evaluated"),
         }
     }
 }
@@ -258,6 +262,10 @@ impl Report {
                 t.push_str(&format!("  {v}\n"));
             }
         }
+        let invalid: Vec<usize> = r.slots.iter().filter(|x| x.flags.contains(&SlotFlag::Invalid)).map(|x| x.slot).collect();
+        if let Some(first) = invalid.first() {
+            t.push_str(&format!("WARNING: {} slots (the first: {first}) have powers or phases out of their range and were not evaluated: no rate, not covert\n", invalid.len()));
+        }
         let mut row = |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
         row("", "planned".into(), "flown".into());
         row("mAEE (bits/J)", format!("{:.2}", s.maee_planned), format!("{:.2}", s.maee_flown));
@@ -361,8 +369,14 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
             let end = (i + flight.substeps).min(flight.time_s.len() - 1);
             let steps = (end - i).max(1);
             let power_flown_w = (i..i + steps).map(|x| flight.uirs[x].power_w + flight.ucj[x].power_w).sum::<f64>() / steps as f64;
+            // A slot whose powers or phases break their boxes (flown with --allow-violations)
+            // is not evaluated: its ζ*, thresholds and rates would be numbers of no meaning.
+            let pw = &scene.power;
+            let valid = (0.0..=pw.p_a_max_w * (1.0 + 1e-9)).contains(&s.p_a)
+                && (0.0..=pw.p_j_max_w * (1.0 + 1e-9)).contains(&s.p_j_hat)
+                && s.irs_phases.iter().all(|p| (0.0..=std::f64::consts::TAU).contains(p));
             let willies: Vec<WillieRow> = (0..k)
-                .filter(|&m| m != s.ue)
+                .filter(|&m| valid && m != s.ue)
                 .map(|m| {
                     // What the radiometer integrates: the slot's mean powers as flown.
                     let exact = average.willie(scene, m, s.p_a, s.p_j_hat, Covertness::Exact);
@@ -393,9 +407,13 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                     }
                 })
                 .collect();
-            let rate_planned_bps = plan::slot_rate(scene, s);
-            let rate_flown_bps = average.mean_rate_lower_bound(scene, s.p_a, s.p_j_hat);
+            let rate = |r: f64| if valid { r } else { 0.0 };
+            let rate_planned_bps = rate(plan::slot_rate(scene, s));
+            let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, s.p_a, s.p_j_hat));
             let mut flags: Vec<SlotFlag> = blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();
+            if !valid {
+                flags.push(SlotFlag::Invalid);
+            }
             flags.extend(willies.iter().filter(|w| !w.covert).map(|w| SlotFlag::NotCovert { ue: w.ue }));
             flags.extend(willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon).map(|w| SlotFlag::ZetaShort { ue: w.ue }));
             if rate_flown_bps < 0.99 * rate_planned_bps {
@@ -411,10 +429,10 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                 q_j_flown: q_j.into(),
                 rate_planned_bps,
                 rate_flown_bps,
-                rate_flown_instant_bps: bob.rate_lower_bound(bandwidth),
-                mean_rate_flown_bps: bob.mean_rate(bandwidth),
+                rate_flown_instant_bps: rate(bob.rate_lower_bound(bandwidth)),
+                mean_rate_flown_bps: rate(bob.mean_rate(bandwidth)),
                 power_flown_w,
-                jam_received_w: gains.jam.iter().map(|g| g * s.p_j_hat).collect(),
+                jam_received_w: gains.jam.iter().map(|g| if valid { g * s.p_j_hat } else { 0.0 }).collect(),
                 blocked: blocked.iter().map(|&(link, building)| BlockedIn { link, building }).collect(),
                 willies,
                 flags,
@@ -437,8 +455,10 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
     };
     let zeta_match_fraction = fraction(&|w| w.error_ci[0] <= w.zeta_exact && w.zeta_exact <= w.error_ci[1]);
     let zeta_at_least_fraction = fraction(&|w| w.error_ci[1] >= w.zeta_exact);
-    let covert_slot_fraction = rows.iter().filter(|(r, _)| r.willies.iter().all(|w| w.covert)).count() as f64 / n;
-    let share = |f: &dyn Fn(&WillieRow) -> f64| rows.iter().filter(|(r, _)| r.willies.iter().all(|w| f(w) >= 1.0 - scene.epsilon)).count() as f64 / n;
+    // An invalid slot counts as not covert.
+    let valid = |r: &SlotRow| !r.flags.contains(&SlotFlag::Invalid);
+    let covert_slot_fraction = rows.iter().filter(|(r, _)| valid(r) && r.willies.iter().all(|w| w.covert)).count() as f64 / n;
+    let share = |f: &dyn Fn(&WillieRow) -> f64| rows.iter().filter(|(r, _)| valid(r) && r.willies.iter().all(|w| f(w) >= 1.0 - scene.epsilon)).count() as f64 / n;
     let exact_covert_slot_fraction = share(&|w| w.zeta_exact);
     let exact_covert_instant_fraction = share(&|w| w.zeta_exact_instant);
     let min_zeta_exact = pairs.iter().map(|w| w.zeta_exact).fold(1.0, f64::min);
