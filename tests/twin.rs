@@ -56,14 +56,16 @@ fn infinite_blocklength_radiometers_match_zeta_star() {
 
 #[test]
 fn finite_blocklength_only_makes_willie_worse() {
-    // A loud plan (p_a where the strongest Willie's exact ζ* is 0.7) and a small ℵ so that
+    // A loud plan (p̂_j where the strongest Willie's exact ζ* is 0.7) and a small ℵ so that
     // the radiometer's own noise shows.
     let scene = small_scene(0.01);
     let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     for s in &mut p.slots {
         let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver));
-        let ratio = (0..scene.ues.len()).filter(|&m| m != s.ue).map(|m| g.cascaded[m] * g.array[m] / (g.jam[m] * s.p_j_hat)).fold(0.0, f64::max);
-        s.p_a = 0.3 / ratio;
+        let ratio = (0..scene.ues.len()).filter(|&m| m != s.ue).map(|m| g.cascaded[m] * g.array[m] / g.jam[m]).fold(0.0, f64::max);
+        // The jamming lowered until 1 − ζ* = 0.3 (raising p_a instead would leave its box,
+        // where a slot is not evaluated).
+        s.p_j_hat = s.p_a * ratio / 0.3;
     }
     let run = |uses| twin::simulate(&scene, &p, Options { channel_uses: Some(uses), trials: Some(3000), allow_violations: true, ..Options::default() }).unwrap().0;
     let (finite, infinite) = (run(ChannelUses::Finite(2)), run(ChannelUses::Infinite));
