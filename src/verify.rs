@@ -113,8 +113,11 @@ fn flight(c: &mut Collector, scene: &Scene, slots: &[Slot], uav: &Uav, pos: fn(&
     c.add(names[0], "q[1] = q[N] = start; metres / (v_max·δt)", (0..n).map(|i| {
         if i == 0 || i == n - 1 { (q[i] - uav.start).norm() / scale_pos } else { 0.0 }
     }));
-    c.add(names[1], "inside the permitted zone; metres / R_o", q.iter().map(|p| {
-        (scene.horizontal_distance_from_ap(p) - scene.zone_radius_m) / scene.zone_radius_m
+    // The zone at every waypoint and where the last slot ends (q[N] = q[N−1] + v[N−1]δt,
+    // which the twin flies to).
+    c.add(names[1], "inside the permitted zone at every waypoint and the mission's end; metres / R_o", (0..n).map(|i| {
+        let out = |p: &nalgebra::Vector3<f64>| (scene.horizontal_distance_from_ap(p) - scene.zone_radius_m) / scene.zone_radius_m;
+        if i + 1 == n { out(&q[i]).max(out(&(q[i] + v[i] * scene.slot_s))) } else { out(&q[i]) }
     }));
     c.add(names[2], "q[n+1] = q[n] + v[n]δt; metres / (v_max·δt)", (0..n).map(|i| {
         if i + 1 < n { (q[i + 1] - q[i] - v[i] * scene.slot_s).norm() / scale_pos } else { 0.0 }

@@ -249,6 +249,27 @@ fn issue_21_allowed_violations_mark_nonsense_slots_invalid() {
     assert!(report.to_text().contains("1 slots (the first: 5) have powers or phases out of their range"), "{}", report.to_text());
 }
 
+/// Issue 21.3: a UAV starting on the zone's edge: the planner keeps the mission's end
+/// q[N−1] + v[N−1]δt inside the zone, verify checks it, and the twin flies inside (it left
+/// by 0.13 m, with verify passing).
+#[test]
+fn issue_21_a_start_on_the_zone_edge_flies_inside_the_zone() {
+    let text = small_scene_text(0.01).replace("start_m = [14.0, 0.0, 50.0]", "start_m = [200.0, 0.0, 50.0]");
+    let scene = Scene::from_toml_str(&text, Path::new("edge.toml")).unwrap();
+    for scheme in [Scheme::Cd, Scheme::Jtcd] {
+        let p = planner::plan(&scene, scheme, &mut []).unwrap();
+        assert!(covert_twin::verify::verify(&scene, &p).passed);
+        let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(20), ..Options::default() }).unwrap();
+        assert!(report.summary.violations.is_empty(), "{scheme:?}: {:?}", report.summary.violations);
+    }
+    // A plan whose last slot flies out of the zone fails verify.
+    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let last = p.slots.len() - 1;
+    p.slots[last].v_r = [20.0, 0.0, 0.0];
+    let v = covert_twin::verify::verify(&scene, &p);
+    assert!(v.failures().any(|c| c.name == "C1 UIRS zone" && c.slot == Some(last)), "{:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
+}
+
 /// Regression: a plan made for ε = 0.03 flown in the ε = 0.01 scene got 3× the mAEE and
 /// "100 % covert".
 #[test]
@@ -336,8 +357,9 @@ fn low_thrust_authority_reports_tracking_violations() {
 /// inside and just outside the verifier's pass mark around D_s pass both or neither.
 #[test]
 fn c3_boundary_agrees_between_verifier_and_twin() {
-    // The UCJ starts exactly D_s east of the UIRS; both hover, the UCJ edging closer mid-mission.
-    let text = small_scene_text(0.01).replace("start_m = [3.0, 0.0, 50.0]", "start_m = [24.0, 0.0, 50.0]");
+    // The UCJ starts D_s + 0.2 m east of the UIRS (the scene needs the flight's allowance
+    // there); both hover, the UCJ edging to D_s mid-mission.
+    let text = small_scene_text(0.01).replace("start_m = [3.0, 0.0, 50.0]", "start_m = [24.2, 0.0, 50.0]");
     let scene = Scene::from_toml_str(&text, Path::new("boundary.toml")).unwrap();
     let verifier = covert_twin::verify::TOLERANCE;
     let mut verdicts = Vec::new();

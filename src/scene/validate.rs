@@ -185,6 +185,25 @@ impl Validator<'_> {
                 return Err(self.err(&field, format!("{} is outside the range this tool models, [{}, {}]", readable(value), readable(lo), readable(hi))));
             }
         }
+        // What the twin flies must meet what the plan meets (one pass mark): the flown
+        // reference leaves each waypoint by up to a_max·δt²/8 and tracks to within the
+        // allowance, so the pinned starts need that room from D_s and from the ground.
+        let allowance = scene.waypoint_deviation_m() + TRACKING_ALLOWANCE_M;
+        let separation = (scene.uirs.start - scene.ucj.start).norm();
+        let need = scene.safety_distance_m + 2.0 * allowance;
+        if scene.safety_distance_m > 0.0 && separation < need {
+            return Err(self.err(
+                "ucj.start_m",
+                format!("starts {separation:.3} m from the UIRS; with mission.safety_distance_m = {} m the flown UAVs need {need:.3} m there (each may leave its waypoint by a_max·δt²/8 + {TRACKING_ALLOWANCE_M} m = {allowance:.4} m)", scene.safety_distance_m),
+            ));
+        }
+        for craft in Craft::BOTH {
+            let u = scene.uav(craft);
+            let floor = 0.5 * u.body_height_m + TRACKING_ALLOWANCE_M;
+            if u.start.z < floor {
+                return Err(self.err(&format!("{}.start_m", craft.name()), format!("altitude {} m puts the body ({} m tall) on the ground: fly at least {floor} m up", readable(u.start.z), u.body_height_m)));
+            }
+        }
         // Derived quantities the planner divides by or takes logs of.
         for craft in Craft::BOTH {
             let u = scene.uav(craft);

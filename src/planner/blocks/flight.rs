@@ -94,6 +94,12 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Cra
             prog.le(centre - trust_m / LENGTH_M, p[i][c]);
         }
     }
+    // The zone where the last slot ends (q[N−1] + v[N−1]δt, which the twin flies to), where
+    // it could bind: a start within v_max·δt of the zone's edge.
+    if scene.horizontal_distance_from_ap(&uav.start) + uav.v_max_mps * dt > scene.zone_radius_m {
+        let end = |c: usize| Affine::from(p[n - 1][c]) + w[n - 1][c] * step;
+        prog.soc(scene.zone_radius_m / LENGTH_M, vec![end(0) - scene.ap.x / LENGTH_M, end(1) - scene.ap.y / LENGTH_M]);
+    }
     if with_safety {
         safety(prog, scene, slots, craft, (&p, &w), (&q_lo, &v_lo));
     }
