@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::pipeline::{Fly, Outputs, Pipeline, PipelineError};
 use crate::plan::{Plan, Scheme};
 use crate::twin::Report;
-use crate::scene::{Scene, MAX_SCENE_BYTES};
+use crate::scene::{Scene, SceneError, MAX_SCENE_BYTES};
 use crate::twin;
 
 /// The most points one sweep may have.
@@ -179,6 +179,21 @@ impl Sweep {
         let scene_path = path.parent().unwrap_or(Path::new(".")).join(&file.scene);
         let scene_text = crate::io::read_limited(&scene_path, MAX_SCENE_BYTES).map_err(|e| err(format!("field `scene`: {}: {e}", scene_path.display())))?;
         let base: toml::Table = toml::from_str(&scene_text).map_err(|e| err(format!("field `scene`: {}: {}", scene_path.display(), e.message().trim())))?;
+        // An axis must name fields of the scene: set alone at its first value, it may make the
+        // scene invalid (an error row), but not unknown to the schema (every row an error).
+        for axis in &axes {
+            let mut table = base.clone();
+            let unknown = match set(&mut table, &axis.path, &axis.values[0]) {
+                Err(e) => Some(e),
+                Ok(()) => match Scene::from_toml_str(&toml::to_string(&table).unwrap_or_default(), &scene_path) {
+                    Err(SceneError::Parse { field, problem, .. }) if problem.starts_with("unknown field") => Some(format!("`{field}`: {problem}")),
+                    _ => None,
+                },
+            };
+            if let Some(problem) = unknown {
+                return Err(err(format!("field `axes.\"{}\"` names no field of the scene: {problem}", axis.path)));
+            }
+        }
         Ok(Sweep { source: path.to_path_buf(), base, schemes: file.schemes, action: file.action, axes })
     }
 

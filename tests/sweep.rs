@@ -134,3 +134,22 @@ fn bad_sweep_files_name_the_field() {
     std::fs::write(&file, "scene = \"small.toml\"\nschemes = [\"cd\"]\n").unwrap();
     assert!(Sweep::load(&file, true).unwrap_err().to_string().contains("quick"));
 }
+
+/// Issue 21.8: an axis that names no field of the scene (a misspelt key, a misspelt key in a
+/// table value, a key below a number) is refused when the sweep is read, before any point
+/// runs; an axis whose value only makes the scene invalid stays an error row.
+#[test]
+fn issue_21_an_axis_naming_no_field_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("small.toml"), common::small_scene_text(0.01)).unwrap();
+    for (axis, named) in [("\"radio.carier_hz\" = [3e11]", "carier_hz"), ("\"solver\" = [{ startz = 1 }]", "startz"), ("\"mission.duration_s.x\" = [1]", "duration_s")] {
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, format!("scene = \"small.toml\"\nschemes = [\"cd\"]\n[axes]\n{axis}\n")).unwrap();
+        let e = Sweep::load(&file, false).unwrap_err().to_string();
+        assert!(e.contains("names no field of the scene") || e.contains("is not a table"), "{axis}: {e}");
+        assert!(e.contains(named), "{axis}: {e}");
+    }
+    let file = dir.path().join("invalid.toml");
+    std::fs::write(&file, "scene = \"small.toml\"\nschemes = [\"cd\"]\n[axes]\n\"covertness.epsilon\" = [1.5]\n").unwrap();
+    assert!(Sweep::load(&file, false).is_ok(), "an invalid value is a row's error, not the sweep's");
+}
