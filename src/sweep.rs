@@ -409,9 +409,15 @@ pub fn run(sweep: &Sweep, out: &Path, shard: Option<Shard>, jobs: usize, progres
     Ok(results)
 }
 
+/// A point's `result.json`, where the point is complete: every plan and report its rows
+/// speak of is still there (a deleted plan makes the point one to run again, and one a merge
+/// counts as missing).
 fn read_result(folder: &Path) -> Option<PointResult> {
     let text = std::fs::read_to_string(folder.join("result.json")).ok()?;
-    serde_json::from_str(&text).ok()
+    let result: PointResult = serde_json::from_str(&text).ok()?;
+    let present = |scheme: Scheme, what: &str| folder.join(format!("{}.{what}.json", scheme.name())).is_file();
+    let whole = result.rows.iter().all(|r| (r.maee.is_none() || present(r.scheme, "plan")) && (r.covert_slot_fraction.is_none() || present(r.scheme, "report")));
+    whole.then_some(result)
 }
 
 /// Joins shard folders into `out`: checks they are shards of one sweep that together cover
@@ -428,6 +434,16 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Vec<PointResult>, SweepEr
     let Some(first) = manifests.first().cloned() else {
         return Err(SweepError::Output("sweep merge: name at least one shard folder".into()));
     };
+    // The output may not be one of the inputs (or hold or lie in one): its tables would be
+    // rewritten from under the merge.
+    let canonical = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let target = canonical(out);
+    for dir in shards {
+        let d = canonical(dir);
+        if target.starts_with(&d) || d.starts_with(&target) {
+            return Err(fail(dir, format!("is, holds or lies in the merge's output {}: merge into a new folder", out.display())));
+        }
+    }
     for (dir, m) in shards.iter().zip(&manifests) {
         if (&m.axes, &m.schemes, m.action, &m.keys) != (&first.axes, &first.schemes, first.action, &first.keys) {
             return Err(fail(dir, format!("is a shard of another sweep than {} (axes, schemes, action or points differ)", shards[0].display())));

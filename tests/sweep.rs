@@ -93,6 +93,28 @@ fn merge_refuses_missing_points_and_other_sweeps() {
     assert!(e.contains("another sweep"), "{e}");
 }
 
+/// Issue 21.8: a merge counts a point whose plan file was deleted as missing (and a rerun
+/// plans it again), and refuses an output that is one of its inputs.
+#[test]
+fn issue_21_merge_refuses_a_deleted_plan_and_its_own_input_as_output() {
+    let (dir, file) = sweep_folder("plan");
+    let s = Sweep::load(&file, false).unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    sweep::run(&s, &a, Some(Shard { index: 0, count: 2 }), 1, &quiet).unwrap();
+    sweep::run(&s, &b, Some(Shard { index: 1, count: 2 }), 1, &quiet).unwrap();
+    let e = sweep::merge(&[a.clone(), b.clone()], &a).unwrap_err().to_string();
+    assert!(e.contains("merge's output"), "{e}");
+    assert!(sweep::merge(&[a.clone(), b.clone()], &dir.path().join("m")).is_ok());
+    let plan = std::fs::read_dir(a.join("points/0000")).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).find(|p| p.to_string_lossy().ends_with(".plan.json")).expect("a plan in point 0");
+    std::fs::remove_file(&plan).unwrap();
+    let e = sweep::merge(&[a.clone(), b.clone()], &dir.path().join("m2")).unwrap_err().to_string();
+    assert!(e.contains("1 of 6 points") && e.contains("0000"), "{e}");
+    let rerun = Mutex::new(Vec::new());
+    sweep::run(&s, &a, Some(Shard { index: 0, count: 2 }), 1, &|p: sweep::Progress<'_>| rerun.lock().unwrap().push((p.result.index, p.resumed))).unwrap();
+    assert!(rerun.into_inner().unwrap().contains(&(0, false)), "point 0 was not planned again");
+    assert!(plan.is_file());
+}
+
 #[test]
 fn a_rerun_resumes_complete_points_and_redoes_broken_ones() {
     let (dir, file) = sweep_folder("plan+simulate");
