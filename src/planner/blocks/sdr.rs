@@ -15,7 +15,11 @@
 //!   s.t. ŵ_m tr(B_m W̃) ≤ 1, tr(B_m W̃) ≤ t·ℓ_m (the aligned phases' leakage), diag(W̃) = t.
 //!   The weights ŵ_m are scaled so that the aligned phases sit at t = 1, and t ≤ p_a^max/p_a:
 //!   beyond that p_a is at its maximum and a lower leakage gains nothing (without the cap the
-//!   ratio is unbounded wherever the relaxation can null every Willie).
+//!   ratio is unbounded wherever the relaxation can null every Willie). Where the planner
+//!   judges covertness over a margin (the slot's reach), a Willie's leakage is its worst case
+//!   (√x + s)², s the margin's spread, and the SDR takes its tangent at the aligned phases'
+//!   ℓ_m, a + b·… ≥ (√x + s)² (concave in x, so restrictive and tight there): the rows become
+//!   ŵ_m(a_m tr(B_m W̃) + b_m t) ≤ 1, and the gains in ŵ_m their worst cases too.
 //!
 //! Rank one (Lemma 1): W is rank one iff the L − 1 smallest eigenvalues vanish, i.e. iff
 //! Vᴴ W V = 0 for V their eigenvectors. Algorithm 1 penalises ψ ≥ that part with a weight μ
@@ -151,6 +155,11 @@ impl HermitianVar {
     }
 }
 
+/// How far a candidate's leakage toward a Willie may pass the aligned phases' (relative): the
+/// relaxation holds its rows to clarabel's 10⁻⁶, so its extracted phases may too; the power
+/// block that follows takes every leakage as it is.
+const LEAK_TOLERANCE: f64 = 1e-6;
+
 /// One slot's problem: Bob's and the Willies' gain vectors and the slot's objective.
 pub struct SlotObjective {
     /// The phases aligned to Bob: the reference every candidate must not out-leak.
@@ -159,6 +168,11 @@ pub struct SlotObjective {
     /// Per Willie: its gain vector, the aligned phases' leakage ℓ_m and the weight ŵ_m
     /// (exact covertness only).
     willies: Vec<(Vec<Complex<f64>>, f64, f64)>,
+    /// Per Willie, the planner's worst case over its margin of a nominal leakage x, as the
+    /// tangent at ℓ of (√x + s)² (s the margin's spread, [`crate::links::Worst`]): slope and
+    /// offset of a restrictive affine bound, tight at the aligned phases (1 and 0 without a
+    /// margin).
+    worst: Vec<(f64, f64)>,
     exact: bool,
     /// The most the covert cap may usefully grow: until p_a reaches p_a^max at the slot's
     /// p̂_j. Without it the ratio is unbounded wherever the relaxation can null every Willie.
@@ -172,25 +186,39 @@ impl SlotObjective {
         let aligned = &aligned_phases[..];
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
         let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned, Judging::planned(scene));
-        let mut willies: Vec<(Vec<Complex<f64>>, f64, f64)> = (0..scene.ues.len())
-            .filter(|&m| m != s.ue)
-            .map(|m| {
-                let c = gain_vector(scene, &q_r, &scene.ues[m]);
-                let leak = gain(&c, aligned);
-                // 1/cap's factor for Willie m: |h̃_arm|²/(ε g_jm).
-                let w = gains.cascaded[m] / (scene.epsilon * gains.jam[m]);
-                (c, leak, w)
+        let others: Vec<usize> = (0..scene.ues.len()).filter(|&m| m != s.ue).collect();
+        let tiny = 1e-12 * scene.irs.max_array_gain();
+        let worst_terms: Vec<(f64, f64)> = others
+            .iter()
+            .map(|&m| match &gains.worst {
+                Some(w) => {
+                    let x0 = gains.array[m].max(tiny);
+                    let spread = (w.array[m].sqrt() - gains.array[m].sqrt()).max(0.0);
+                    (1.0 + spread / x0.sqrt(), spread * x0.sqrt() + spread * spread)
+                }
+                None => (1.0, 0.0),
             })
             .collect();
-        // Scale the weights so that the aligned phases have max_m ŵ_m ℓ_m = 1.
-        let worst = willies.iter().map(|(_, leak, w)| leak * w).fold(0.0, f64::max);
+        let mut willies: Vec<(Vec<Complex<f64>>, f64, f64)> = others
+            .iter()
+            .map(|&m| {
+                let c = gain_vector(scene, &q_r, &scene.ues[m]);
+                let leak = gain(&c, aligned);
+                // 1/cap's factor for Willie m: |h̃_arm|²/(ε g_jm), both at their worst over
+                // the margin as the cap takes them.
+                let (cascaded, jam) = gains.willie_gains(m);
+                (c, leak, cascaded / (scene.epsilon * jam))
+            })
+            .collect();
+        // Scale the weights so that the aligned phases have max_m ŵ_m A_m(ℓ_m) = 1.
+        let worst = willies.iter().zip(&worst_terms).map(|((_, leak, w), (a, b))| w * (a * leak + b)).fold(0.0, f64::max);
         if worst > 0.0 {
             for x in &mut willies {
                 x.2 /= worst;
             }
         }
         let t_max = (scene.power.p_a_max_w / s.p_a.max(f64::MIN_POSITIVE)).max(1.0);
-        SlotObjective { aligned: aligned_phases, bob, willies, exact: scene.solver.covertness == Covertness::Exact, t_max }
+        SlotObjective { aligned: aligned_phases, bob, willies, worst: worst_terms, exact: scene.solver.covertness == Covertness::Exact, t_max }
     }
 
     /// The slot's objective for phases: Bob's gain, or (exact) its ratio to the largest
@@ -198,12 +226,12 @@ impl SlotObjective {
     pub fn value(&self, phases: &[f64]) -> Option<f64> {
         let bob = gain(&self.bob, phases);
         let mut worst: f64 = 0.0;
-        for (c, leak, w) in &self.willies {
+        for ((c, leak, w), (a, b)) in self.willies.iter().zip(&self.worst) {
             let l = gain(c, phases);
-            if l > leak * (1.0 + 1e-9) + 1e-12 {
+            if l > leak * (1.0 + LEAK_TOLERANCE) + 1e-12 {
                 return None;
             }
-            worst = worst.max(w * l);
+            worst = worst.max(w * (a * l + b));
         }
         Some(self.ratio(bob, worst))
     }
@@ -221,7 +249,7 @@ impl SlotObjective {
     /// The objective of a relaxed (not necessarily rank-one) W with diag(W) = 1.
     fn relaxed(&self, w: &DMatrix<Complex<f64>>) -> f64 {
         let bob = trace_gain(&self.bob, w);
-        let worst = self.willies.iter().map(|(c, _, weight)| weight * trace_gain(c, w)).fold(0.0, f64::max);
+        let worst = self.willies.iter().zip(&self.worst).map(|((c, _, weight), (a, b))| weight * (a * trace_gain(c, w) + b)).fold(0.0, f64::max);
         self.ratio(bob, worst)
     }
 
@@ -244,11 +272,16 @@ impl SlotObjective {
         for i in 0..l {
             prog.eq(w.re(i, i) - t.clone());
         }
-        for (c, leak, weight) in &self.willies {
+        for ((c, leak, weight), (a, b)) in self.willies.iter().zip(&self.worst) {
             let q = w.quad(c);
             prog.le(q.clone(), t.clone() * *leak);
             if self.exact {
-                prog.le(q * *weight, 1.0);
+                // ŵ (a·tr(B W̃) + b·t) ≤ 1: the worst case's tangent, homogenised in t.
+                if *b == 0.0 && *a == 1.0 {
+                    prog.le(q * *weight, 1.0);
+                } else {
+                    prog.le((q * *a + t.clone() * *b) * *weight, 1.0);
+                }
             }
         }
         w.psd(&mut prog);
