@@ -55,6 +55,9 @@ impl Progress {
 impl Observer for Progress {
     fn observe(&mut self, event: &Event<'_>) {
         match event {
+            Event::Preparing { starts, ues, slots } => {
+                eprintln!("planning: {ues} UEs over {slots} slots; preparing {starts} initial point{}", if *starts == 1 { "" } else { "s" });
+            }
             Event::Start { start, starts, label, scheme, initial } => {
                 if let Some(m) = &self.multi {
                     let b = m.add(ProgressBar::new_spinner());

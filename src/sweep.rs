@@ -379,6 +379,7 @@ pub struct Progress<'a> {
 /// and `timings.csv` of the points covered.
 pub fn run(sweep: &Sweep, out: &Path, shard: Option<Shard>, jobs: usize, progress: &(dyn Fn(Progress<'_>) + Sync)) -> Result<Vec<PointResult>, SweepError> {
     use rayon::prelude::*;
+    check_out(out)?;
     std::fs::create_dir_all(out.join("points")).map_err(|e| output(e, out))?;
     let manifest = sweep.manifest(shard.map(|s| [s.index, s.count]));
     let path = out.join("sweep.json");
@@ -409,6 +410,31 @@ pub fn run(sweep: &Sweep, out: &Path, shard: Option<Shard>, jobs: usize, progres
     Ok(results)
 }
 
+/// Where a sweep may write: a new folder, an empty one, or an earlier sweep's output (it holds
+/// `sweep.json`), never through a symbolic link (which could lead out of the tree) and never
+/// into a folder of the user's files.
+pub fn check_out(out: &Path) -> Result<(), SweepError> {
+    let refuse = |problem: String| Err(SweepError::Output(format!("--out {}: {problem}", out.display())));
+    for path in [out.to_path_buf(), out.join("points")] {
+        if std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_symlink()) {
+            return refuse(format!("{} is a symbolic link: give a real folder", path.display()));
+        }
+    }
+    let entries = match std::fs::read_dir(out) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return refuse(format!("cannot be read as a folder: {e}")),
+    };
+    let mut names: Vec<String> = entries.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    if names.is_empty() || names.iter().any(|n| n == "sweep.json") {
+        return Ok(());
+    }
+    names.sort();
+    let more = if names.len() > 5 { format!(" and {} more", names.len() - 5) } else { String::new() };
+    names.truncate(5);
+    refuse(format!("holds files that are not a sweep's output ({}{more}): give a new or empty folder, or an earlier sweep's output", names.join(", ")))
+}
+
 /// A point's `result.json`, where the point is complete: every plan and report its rows
 /// speak of is still there (a deleted plan makes the point one to run again, and one a merge
 /// counts as missing).
@@ -423,6 +449,7 @@ fn read_result(folder: &Path) -> Option<PointResult> {
 /// Joins shard folders into `out`: checks they are shards of one sweep that together cover
 /// every point once, copies the points and writes the tables as the one-machine run does.
 pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Vec<PointResult>, SweepError> {
+    check_out(out)?;
     let fail = |dir: &Path, problem: String| SweepError::File { file: dir.to_path_buf(), problem };
     let mut manifests = Vec::new();
     for dir in shards {

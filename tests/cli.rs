@@ -376,3 +376,29 @@ fn issue_21_sweep_jobs_are_capped_at_the_points() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(t0.elapsed().as_secs_f64() < 120.0, "{:?}", t0.elapsed());
 }
+
+/// Issue 21.4: on a scene that takes long to plan (1 000 UEs over 1 000 slots) `plan` says
+/// what it is doing within a second, before the initial points.
+#[test]
+fn issue_21_a_large_plan_shows_progress_within_a_second() {
+    use std::io::{BufRead, BufReader};
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(root().join("scenes/paper_drawn_ues.toml")).unwrap();
+    let text = base.replace("count = 5", "count = 1000").replace("duration_s = 30.0", "duration_s = 100.0");
+    assert!(text.contains("count = 1000") && text.contains("duration_s = 100.0"), "the edits did not apply");
+    let scene = dir.path().join("big.toml");
+    std::fs::write(&scene, text).unwrap();
+    let mut child = bin().arg("plan").arg(&scene).args(["--out"]).arg(dir.path().join("p.json")).stderr(std::process::Stdio::piped()).stdout(std::process::Stdio::null()).spawn().unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut first = String::new();
+        let _ = BufReader::new(stderr).read_line(&mut first);
+        let _ = tx.send(first);
+    });
+    let first = rx.recv_timeout(std::time::Duration::from_secs(3));
+    let _ = child.kill();
+    let _ = child.wait();
+    let first = first.expect("nothing on stderr within 3 s");
+    assert!(first.contains("planning: 1000 UEs over 1000 slots"), "{first}");
+}

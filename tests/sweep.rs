@@ -175,3 +175,30 @@ fn issue_21_an_axis_naming_no_field_is_refused_before_any_work() {
     std::fs::write(&file, "scene = \"small.toml\"\nschemes = [\"cd\"]\n[axes]\n\"covertness.epsilon\" = [1.5]\n").unwrap();
     assert!(Sweep::load(&file, false).is_ok(), "an invalid value is a row's error, not the sweep's");
 }
+
+/// Issue 21.8: `sweep --out` writes into a new or empty folder or an earlier sweep's output,
+/// never into a folder of the user's files and never through a symbolic link.
+#[test]
+fn issue_21_sweep_out_refuses_a_users_folder_and_a_symlink() {
+    let (dir, file) = sweep_folder("plan");
+    let s = Sweep::load(&file, true).unwrap();
+    let user = dir.path().join("thesis");
+    std::fs::create_dir(&user).unwrap();
+    std::fs::write(user.join("thesis.tex"), "x").unwrap();
+    let e = sweep::run(&s, &user, None, 1, &quiet).unwrap_err().to_string();
+    assert!(e.contains("thesis.tex") && e.contains("not a sweep's output"), "{e}");
+    assert_eq!(std::fs::read_dir(&user).unwrap().count(), 1, "something was written beside the user's file");
+    #[cfg(unix)]
+    {
+        let elsewhere = tempfile::tempdir().unwrap();
+        let link = dir.path().join("link");
+        std::os::unix::fs::symlink(elsewhere.path(), &link).unwrap();
+        let e = sweep::run(&s, &link, None, 1, &quiet).unwrap_err().to_string();
+        assert!(e.contains("symbolic link"), "{e}");
+        assert_eq!(std::fs::read_dir(elsewhere.path()).unwrap().count(), 0);
+    }
+    // A new folder, then the same folder again (an earlier sweep's output): both fine.
+    let out = dir.path().join("out");
+    sweep::run(&s, &out, None, 1, &quiet).unwrap();
+    sweep::run(&s, &out, None, 1, &quiet).unwrap();
+}

@@ -22,6 +22,9 @@ use crate::settings::BlockForm;
 /// What the loop reports; `start` is the index of the initial point.
 #[derive(Debug, Clone)]
 pub enum Event<'a> {
+    /// Before any work: what is about to be planned (the initial points can take a while on a
+    /// large scene, and a user should see something at once).
+    Preparing { starts: usize, ues: usize, slots: usize },
     Start { start: usize, starts: usize, label: &'a str, scheme: Scheme, initial: &'a Metrics },
     BlockDone { start: usize, iteration: usize, run: &'a BlockRun },
     IterationDone { start: usize, iteration: &'a Iteration },
@@ -63,6 +66,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
         return Err(PlanError::TooFewSlots { slots: scene.slots, ues: scene.ues.len() });
     }
     let count = if scheme == Scheme::Iftr { 1 } else { scene.solver.starts };
+    notify(Event::Preparing { starts: count, ues: scene.ues.len(), slots: scene.slots });
     let initial = starts::initial_points(scene, count)?;
     let total = initial.len();
     type Outcome = Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError>;
