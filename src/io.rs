@@ -73,7 +73,11 @@ pub fn clean_up_on_signals() {
         std::thread::spawn(move || {
             let mut byte = 0u8;
             if libc::read(read_end, (&mut byte as *mut u8).cast(), 1) == 1 {
-                remove_registered();
+                INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+                // The lock is held to the exit: no new partial output is registered (and so
+                // created) after the clean-up.
+                let mut registered = partial();
+                remove_all(&mut registered);
                 eprintln!("interrupted: partial outputs removed");
                 std::process::exit(128 + byte as i32);
             }
@@ -91,11 +95,31 @@ pub fn clean_up_on_signals() {
 #[cfg(not(unix))]
 pub fn clean_up_on_signals() {}
 
-/// Removes every registered path (on a signal).
-fn remove_registered() {
-    for p in partial().drain(..) {
+/// Whether a SIGINT/SIGTERM is being handled.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Parks the calling thread for good if an interruption is being handled: its clean-up
+/// thread reports it and exits the process, and an error the clean-up caused (a file it
+/// removed from under a writer) must not be reported in its place.
+pub fn wait_if_interrupted() {
+    while INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        std::thread::park_timeout(std::time::Duration::from_secs(1));
+    }
+}
+
+/// Removes every registered path (on a signal). A folder is removed again while it still
+/// exists: a writer that had its file open (a recording's sink thread) may recreate an entry
+/// between the listing and the rmdir.
+#[cfg_attr(not(unix), allow(dead_code))]
+fn remove_all(registered: &mut Vec<PathBuf>) {
+    for p in registered.drain(..) {
         if p.is_dir() {
-            let _ = std::fs::remove_dir_all(&p);
+            for _ in 0..20 {
+                if std::fs::remove_dir_all(&p).is_ok() || !p.exists() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
         } else {
             let _ = std::fs::remove_file(&p);
         }

@@ -209,7 +209,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     // On SIGINT/SIGTERM, remove the temporary files and staging folder being written.
     covert_twin::io::clean_up_on_signals();
-    match run(cli) {
+    let outcome = run(cli);
+    // An error that an interruption caused (its clean-up removed a file being written) is
+    // not the user's: the clean-up thread reports and exits.
+    covert_twin::io::wait_if_interrupted();
+    match outcome {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,
         Err(message) => {
