@@ -165,11 +165,7 @@ fn verify_names_the_slot_and_building_of_an_unjammed_willie() {
 #[test]
 fn twin_diagnosis_on_a_free_space_plan_names_buildings() {
     let scene = urban();
-    let mut free = scene.clone();
-    free.buildings.clear();
-    let mut p = planner::plan(&free, Scheme::Cd, &mut []).unwrap();
-    p.scene_fingerprint = scene.fingerprint();
-    p.scene_inputs = scene.plan_inputs();
+    let p = common::free_space_plan(&scene, Scheme::Cd);
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
     let s = &report.summary;
     assert!(s.exact_covert_slot_fraction < 0.99, "{}", s.exact_covert_slot_fraction);

@@ -124,11 +124,7 @@ fn same_seed_gives_byte_identical_reports_with_one_and_two_threads() {
 fn urban_buildings_block_links_and_the_report_lists_them() {
     let scene = Scene::load(&root().join("scenes/urban.toml")).unwrap();
     // Planned as if in free space, flown in the city: its Bobs fall into shadows.
-    let mut free = scene.clone();
-    free.buildings.clear();
-    let mut p = planner::plan(&free, Scheme::Iftr, &mut []).unwrap();
-    p.scene_fingerprint = scene.fingerprint();
-    p.scene_inputs = scene.plan_inputs();
+    let p = common::free_space_plan(&scene, Scheme::Iftr);
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(200), allow_violations: true, ..Options::default() }).unwrap();
     let blocked = &report.summary.blocked_links;
     assert!(!blocked.is_empty());

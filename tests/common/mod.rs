@@ -20,3 +20,14 @@ pub fn small_scene_text(epsilon: f64) -> String {
 pub fn small_scene(epsilon: f64) -> Scene {
     Scene::from_toml_str(&small_scene_text(epsilon), Path::new("small.toml")).unwrap()
 }
+
+/// A plan of `scene` made as if in free space (its buildings removed) and stamped as the
+/// city scene's own, for flying a free-space plan in the city.
+pub fn free_space_plan(scene: &Scene, scheme: covert_twin::plan::Scheme) -> covert_twin::plan::Plan {
+    let mut free = scene.clone();
+    free.buildings.clear();
+    let mut p = covert_twin::planner::plan(&free, scheme, &mut []).unwrap();
+    p.scene_fingerprint = scene.fingerprint();
+    p.scene_inputs = scene.plan_inputs();
+    p
+}
