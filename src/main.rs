@@ -441,7 +441,13 @@ fn record(_: Option<(&Path, &Path)>, _: &Scene, _: &Plan, _: &Flight, _: &Report
 
 #[cfg(feature = "record")]
 fn inspect(path: &Path, json: bool) -> Result<bool, String> {
-    let c = covert_twin::record::inspect(path).map_err(|e| e.to_string())?;
+    // A damaged file can make rerun's Arrow decoder panic; `inspect` catches that and names the
+    // byte, so the default hook's report of the panic would only mislead.
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let read = covert_twin::record::inspect(path);
+    std::panic::set_hook(hook);
+    let c = read.map_err(|e| e.to_string())?;
     if json {
         println!("{}", serde_json::to_string_pretty(&c).map_err(|e| e.to_string())?);
     } else {

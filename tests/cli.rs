@@ -402,3 +402,39 @@ fn issue_21_a_large_plan_shows_progress_within_a_second() {
     let first = first.expect("nothing on stderr within 3 s");
     assert!(first.contains("planning: 1000 UEs over 1000 slots"), "{first}");
 }
+
+/// Regression (issue 21): `inspect` on a damaged recording panicked inside arrow-ipc (exit 101)
+/// and read `/dev/zero` until memory ran out. Now a one-line refusal naming the byte, exit 1,
+/// and no panic report on stderr, also where rerun's decoder panics inside.
+#[cfg(feature = "record")]
+#[test]
+fn issue_21_inspect_refuses_damaged_files_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_scene_file(dir.path());
+    let out = dir.path().join("out");
+    let run = bin().arg("run").arg(&scene).arg("--out").arg(&out).args(["--starts", "1", "--trials", "20"]).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let whole = std::fs::read(out.join("recording.rrd")).unwrap();
+    // A flip that gets past the checks of lengths and makes rerun's decoder panic, caught.
+    let panicking = (200..whole.len())
+        .map(|i| {
+            let mut b = whole.clone();
+            b[i] ^= 0x10;
+            b
+        })
+        .find(|b| covert_twin::record::contents(b).is_err_and(|e| e.contains("the decoder failed")))
+        .expect("some flip reaches a decoder panic");
+    let zero = Path::new("/dev/zero");
+    let damaged = dir.path().join("damaged.rrd");
+    std::fs::write(&damaged, &panicking).unwrap();
+    for (file, want) in [(damaged.as_path(), "the decoder failed"), (zero, "not a regular file")] {
+        if !file.exists() {
+            continue;
+        }
+        let o = bin().arg("inspect").arg(file).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{}: {err}", file.display());
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(want) && err.contains(&file.display().to_string()) && !err.contains("panicked"), "{err}");
+    }
+}

@@ -131,3 +131,104 @@ fn city_recording_draws_no_fly_footprints_and_jammer_shadows() {
     let c = record::inspect(&path).unwrap();
     assert!(c.entities.contains_key("/world/no_fly/uirs") && c.entities.contains_key("/world/no_fly/ucj"));
 }
+
+/// Regression (issue 21): of 2 300 single-bit flips of a recording, 5 panicked inside arrow-ipc
+/// and 1 aborted allocating 7.8·10¹⁸ bytes; a flip in the footer passed; `/dev/zero` was read
+/// until memory ran out. Random flips, byte writes, truncations, splices, deletions and
+/// duplications of a small recording: every one is either refused with a message naming a byte
+/// or decodes, nothing panics or aborts, and every change that moves a byte or touches the
+/// framing or the footer is refused.
+#[test]
+fn issue_21_inspect_survives_damaged_recordings() {
+    use rand::{Rng, SeedableRng};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("small.rrd");
+    record_small_scene(Scheme::Iftr, 20, &path);
+    let whole = std::fs::read(&path).unwrap();
+    let reference = record::contents(&whole).unwrap();
+    // Where the lengths live: each frame's 16-byte header, the end frame's payload (the RRD
+    // footer) and the 32-byte stream footer.
+    let mut framing = Vec::new();
+    let mut pos = 12;
+    let footer_from = loop {
+        let kind = u64::from_le_bytes(whole[pos..pos + 8].try_into().unwrap());
+        let len = u64::from_le_bytes(whole[pos + 8..pos + 16].try_into().unwrap()) as usize;
+        framing.extend(pos..pos + 16);
+        if kind == 0 {
+            break pos;
+        }
+        pos += 16 + len;
+    };
+    let n = whole.len();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+    let (mut refused, mut decoded) = (0, 0);
+    let started = std::time::Instant::now();
+    for case in 0..10_000 {
+        let mut b = whole.clone();
+        // `strict`: a change the format lets a reader see (the framing, the checksummed footer,
+        // or bytes moved against the manifest's offsets).
+        let (what, strict) = match case % 8 {
+            0 | 1 => {
+                let i = rng.random_range(0..n);
+                b[i] ^= 1 << rng.random_range(0..8);
+                (format!("bit flip at {i}"), i >= footer_from)
+            }
+            2 => {
+                let i = framing[rng.random_range(0..framing.len())];
+                b[i] ^= 1 << rng.random_range(0..8);
+                (format!("bit flip in a frame header at {i}"), true)
+            }
+            3 => {
+                let i = rng.random_range(0..n);
+                let v = rng.random::<u8>();
+                let strict = i >= footer_from && b[i] != v;
+                b[i] = v;
+                (format!("byte {i} set to {v}"), strict)
+            }
+            4 => {
+                let len = rng.random_range(0..n);
+                b.truncate(len);
+                (format!("truncated to {len}"), true)
+            }
+            5 => {
+                let (a, len) = (rng.random_range(0..n), rng.random_range(1..64));
+                let end = (a + len).min(n);
+                b.drain(a..end);
+                (format!("bytes {a}..{end} deleted"), true)
+            }
+            6 => {
+                let (a, len, at) = (rng.random_range(0..n), rng.random_range(1..256), rng.random_range(0..n));
+                let piece = whole[a..(a + len).min(n)].to_vec();
+                b.splice(at..at, piece);
+                (format!("{len} bytes from {a} inserted at {at}"), true)
+            }
+            _ => {
+                let (a, len, at) = (rng.random_range(0..n), rng.random_range(1..256), rng.random_range(0..n));
+                let end = (a + len).min(n);
+                let piece = whole[a..end].to_vec();
+                let to = (at + piece.len()).min(n);
+                let changed = b[at..to] != piece[..to - at];
+                b[at..to].copy_from_slice(&piece[..to - at]);
+                (format!("bytes {a}..{end} copied over {at}"), changed && at >= footer_from)
+            }
+        };
+        let result = std::panic::catch_unwind(|| record::contents(&b)).unwrap_or_else(|_| panic!("case {case} ({what}): inspect panicked"));
+        match result {
+            Err(e) => {
+                assert!(e.contains("byte"), "case {case} ({what}): the message names no byte: {e}");
+                refused += 1;
+            }
+            Ok(c) => {
+                assert!(!strict || b == whole, "case {case} ({what}): passed as whole: {c:?}");
+                decoded += 1;
+            }
+        }
+    }
+    eprintln!("{refused} refused, {decoded} decoded in {:.1} s ({n} bytes)", started.elapsed().as_secs_f64());
+    assert_eq!(record::contents(&whole).unwrap().entities, reference.entities);
+    // A device is not a recording, and is not read to its (missing) end.
+    if std::path::Path::new("/dev/zero").exists() {
+        let err = record::inspect(std::path::Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(err.contains("not a regular file"), "{err}");
+    }
+}

@@ -10,6 +10,8 @@
 //!   propulsion power, Bob's rate, mAEE per BSCA iteration;
 //! - `summary` a Markdown document with the scene, the scheme and the report's summary.
 
+mod read;
+
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
@@ -22,13 +24,15 @@ use crate::scene::{Craft, Scene};
 use crate::twin::flight::Flight;
 use crate::twin::Report;
 
+pub use read::{contents, inspect, Contents};
+
 /// The application id the viewer groups recordings under.
 pub const APPLICATION_ID: &str = "covert-twin";
 
 /// The UAV models (made by `examples/make_assets.rs`), compiled in so that a recording never
 /// depends on the working directory.
-const UIRS_OBJ: &[u8] = include_bytes!("../assets/uirs.obj");
-const UCJ_OBJ: &[u8] = include_bytes!("../assets/ucj.obj");
+const UIRS_OBJ: &[u8] = include_bytes!("../../assets/uirs.obj");
+const UCJ_OBJ: &[u8] = include_bytes!("../../assets/ucj.obj");
 
 /// Why a recording could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -354,98 +358,4 @@ fn summary_markdown(scene: &Scene, plan: &Plan, report: &Report) -> String {
         md += &format!("- {:?} ({}) {:.2}–{:.2} s: {}\n", v.kind, v.uav, v.start_s, v.end_s, v.detail);
     }
     md
-}
-
-/// What a recording holds, read back from the file (for checks and `covert-twin inspect`).
-#[derive(Debug, Clone, Default, serde::Serialize)]
-pub struct Contents {
-    /// Entity path → number of rows logged to it.
-    pub entities: std::collections::BTreeMap<String, usize>,
-    /// Timeline → number of distinct times it carries.
-    pub timelines: std::collections::BTreeMap<String, usize>,
-    pub messages: usize,
-    /// How the recording's blueprint is sent: `[make_active, make_default]` of its activation
-    /// command, or None without one.
-    pub blueprint_activation: Option<[bool; 2]>,
-}
-
-/// Walks the RRD framing before anything is decoded: every stream is its 12-byte header
-/// ("RRF2"), frames of a 16-byte header (kind, length) and payload, an end-of-stream frame
-/// and the 32-byte stream footer ("RRF2FOOT"). Every frame's length is checked against the
-/// bytes that remain, so a flipped byte cannot make the decoder allocate petabytes, and a
-/// truncated or footless file is refused instead of listed as if whole.
-fn check_frames(b: &[u8]) -> Result<(), String> {
-    const STREAM_HEADER: usize = 12;
-    const FRAME_HEADER: usize = 16;
-    const STREAM_FOOTER: usize = 32;
-    if b.is_empty() {
-        return Err("the file is empty".into());
-    }
-    let mut pos = 0usize;
-    let mut streams = 0;
-    while pos < b.len() {
-        if b.len() - pos < STREAM_HEADER || &b[pos..pos + 4] != b"RRF2" {
-            return Err(format!("no RRD stream header at byte {pos}"));
-        }
-        pos += STREAM_HEADER;
-        loop {
-            if b.len() - pos < FRAME_HEADER {
-                return Err(format!("truncated: the stream ends at byte {} inside a frame header, with no end-of-stream frame", b.len()));
-            }
-            let kind = u64::from_le_bytes(b[pos..pos + 8].try_into().expect("8 bytes"));
-            let len = u64::from_le_bytes(b[pos + 8..pos + 16].try_into().expect("8 bytes"));
-            let left = (b.len() - pos - FRAME_HEADER) as u64;
-            if kind > 3 {
-                return Err(format!("damaged: unknown frame kind {kind} at byte {pos}"));
-            }
-            if len > left {
-                return Err(format!("damaged or truncated: the frame at byte {pos} claims {len} bytes, {left} remain"));
-            }
-            pos += FRAME_HEADER + len as usize;
-            if kind == 0 {
-                break;
-            }
-        }
-        if b.len() - pos < STREAM_FOOTER || &b[pos + STREAM_FOOTER - 12..pos + STREAM_FOOTER - 4] != b"RRF2FOOT" {
-            return Err(format!("truncated: the stream footer is missing after byte {pos}"));
-        }
-        pos += STREAM_FOOTER;
-        streams += 1;
-    }
-    if streams == 0 {
-        return Err("no stream".into());
-    }
-    Ok(())
-}
-
-/// Decodes a `.rrd` file with rerun's own decoder.
-pub fn inspect(path: &Path) -> Result<Contents, RecordError> {
-    use rerun::external::re_log_encoding::DecoderApp;
-    use rerun::log::{Chunk, LogMsg};
-    let io = |source| RecordError::Io { path: path.to_path_buf(), source };
-    let bytes = std::fs::read(path).map_err(io)?;
-    check_frames(&bytes).map_err(|problem| RecordError::Damaged { path: path.to_path_buf(), problem })?;
-    let file = std::fs::File::open(path).map_err(io)?;
-    let mut out = Contents::default();
-    let mut times: std::collections::BTreeMap<String, std::collections::BTreeSet<i64>> = Default::default();
-    for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
-        let msg = msg.map_err(|e| RecordError::Rerun(format!("{}: {e}", path.display())))?;
-        out.messages += 1;
-        if let LogMsg::BlueprintActivationCommand(cmd) = &msg {
-            out.blueprint_activation = Some([cmd.make_active, cmd.make_default]);
-        }
-        // The blueprint (the viewer's layout) is a store of its own: only the recording counts.
-        if let LogMsg::ArrowMsg(store, arrow) = &msg {
-            if store.kind() != rerun::StoreKind::Recording {
-                continue;
-            }
-            let chunk = Chunk::from_arrow_msg(arrow).map_err(rr)?;
-            *out.entities.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
-            for (name, column) in chunk.timelines() {
-                times.entry(name.to_string()).or_default().extend(column.times_raw().iter().copied());
-            }
-        }
-    }
-    out.timelines = times.into_iter().map(|(k, v)| (k, v.len())).collect();
-    Ok(out)
 }
