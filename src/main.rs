@@ -150,6 +150,10 @@ struct PlannerArgs {
     /// the `waypoint`s only (the paper's; not safe in flight).
     #[arg(long, value_enum)]
     covert_over: Option<covert_twin::settings::CovertOver>,
+    /// Run every start to its end: turn off `solver.race`, which stops, after each outer
+    /// iteration, the starts far below the leader.
+    #[arg(long)]
+    no_race: bool,
 }
 
 impl PlannerArgs {
@@ -177,6 +181,9 @@ impl PlannerArgs {
         }
         if let Some(n) = self.starts {
             scene.solver.starts = n;
+        }
+        if self.no_race {
+            scene.solver.race = false;
         }
         // The one check of the settings; an override out of range is named as given.
         scene.solver.validate().map_err(|e| match e.field {

@@ -85,6 +85,9 @@ impl Observer for Progress {
             ),
             Event::StartDone { start, result } => {
                 let line = match (&result.maee, &result.error) {
+                    (Some(v), _) if result.raced_out.is_some() => {
+                        format!("stopped by the race: mAEE {v:.2} bits/J after {} iterations in {:.2} s, far below the leader", result.outer_iterations, result.wall_s)
+                    }
                     (Some(v), _) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
                     (None, e) => format!("failed: {}", e.clone().unwrap_or_default()),
                 };

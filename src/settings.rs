@@ -100,6 +100,11 @@ pub struct SolverSettings {
     pub blocks: BlockForm,
     /// Initial points planned from, in parallel: the circles first, then tours.
     pub starts: usize,
+    /// Race the starts: after each outer iteration, stop a start whose last iteration gained
+    /// less than `race_margin` (a fraction) and whose mAEE would have to grow by more than
+    /// `race_margin` to reach the leader's.
+    pub race: bool,
+    pub race_margin: f64,
     /// The IRS leakage in the covertness constraint: `"bound"` (L²) or `"exact"`.
     pub covertness: Covertness,
     /// Sub-problem III: `"aligned"` (closed form) or `"sdr"` (Algorithm 1).
@@ -201,6 +206,9 @@ impl SolverSettings {
         count("max_outer_iterations", s.max_outer_iterations)?;
         count("max_inner_iterations", s.max_inner_iterations)?;
         check_starts(s.starts).map_err(|e| err("starts", e))?;
+        if !(s.race_margin >= 0.0 && s.race_margin <= 1e6) {
+            return Err(err("race_margin", format!("must lie in [0, 1e6] (a fraction of the leader's mAEE; `race = false` turns the race off), got {}", s.race_margin)));
+        }
         positive("trust_initial_m", s.trust_initial_m)?;
         positive("trust_min_m", s.trust_min_m)?;
         if !(s.trust_max_m >= s.trust_initial_m && s.trust_initial_m >= s.trust_min_m) {
@@ -261,6 +269,8 @@ impl Default for SolverSettings {
             power_form: PowerForm::Exact,
             blocks: BlockForm::Joint,
             starts: Self::DEFAULT_STARTS,
+            race: true,
+            race_margin: 0.25,
             covertness: Covertness::Bound,
             beam: Beam::Aligned,
             covert_over: CovertOver::Slot,

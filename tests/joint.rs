@@ -218,6 +218,37 @@ fn one_and_two_threads_give_the_same_plan() {
     }
 }
 
+/// The race stops only starts that have slowed down and trail, each keeps a valid plan that
+/// loses, the plan is the same on one thread and two (the race looks at every start at the
+/// same outer iteration), and it is the plan of every start run to its end. Regression: a
+/// first rule, on the gap to the leader alone, stopped CD's start 1 on paper_eps003 after one
+/// iteration at 21 % of the leader, and it would have won the next (64 167 against 54 556
+/// bits/J).
+#[test]
+fn issue_18_the_race_keeps_a_start_still_climbing_and_gives_the_same_plan() {
+    let mut scene = Scene::load(&root().join("scenes/paper_eps003.toml")).unwrap();
+    let run = |scene: &Scene, threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| planner::plan(scene, Scheme::Cd, &mut []).unwrap())
+    };
+    let (one, two) = (run(&scene, 1), run(&scene, 2));
+    assert_eq!(one.slots, two.slots);
+    let record = |p: &plan::Plan| p.starts.iter().map(|s| (s.maee, s.raced_out, s.outer_iterations)).collect::<Vec<_>>();
+    assert_eq!(record(&one), record(&two));
+    let raced: Vec<_> = one.starts.iter().filter(|s| s.raced_out.is_some()).collect();
+    assert!(!raced.is_empty(), "{:?}", record(&one));
+    for s in &raced {
+        assert!(s.maee.unwrap() * (1.0 + scene.solver.race_margin) < one.metrics.maee, "start {} was stopped at {:?}, the plan has {}", s.index, s.maee, one.metrics.maee);
+        assert_eq!(s.outer_iterations, s.raced_out.unwrap());
+    }
+    assert!(verify::verify(&scene, &one).passed);
+    scene.solver.race = false;
+    let full = run(&scene, 2);
+    assert!(full.starts.iter().all(|s| s.raced_out.is_none()));
+    assert_eq!((full.start, full.metrics.maee), (one.start, one.metrics.maee));
+    assert!(one.metrics.maee > 60_000.0, "{}", one.metrics.maee);
+}
+
 /// Regression: the twin flies the last slot on to N·δt, past the last knot, and a tour start
 /// once brought the UAVs 8.9 m apart there (D_s = 10 m) with no planner constraint to see it.
 #[test]

@@ -169,6 +169,9 @@ pub struct StartRun {
     pub maee: Option<f64>,
     pub error: Option<String>,
     pub outer_iterations: usize,
+    /// The outer iteration after which the race stopped this start (None: it ran to its end).
+    #[serde(default)]
+    pub raced_out: Option<usize>,
     pub wall_s: f64,
     pub solver_s: f64,
     pub conic_solves: usize,

@@ -69,56 +69,56 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     notify(Event::Preparing { starts: count, ues: scene.ues.len(), slots: scene.slots });
     let initial = starts::initial_points(scene, count)?;
     let total = initial.len();
-    type Outcome = Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError>;
-    let runs: Vec<(StartRun, Outcome)> = initial
-        .into_par_iter()
-        .with_max_len(1) // one start per job: starts differ in length, let idle threads steal
+    let mut runs: Vec<Run> = initial
+        .into_iter()
         .enumerate()
         .map(|(index, start)| {
-            let t0 = Instant::now();
-            let result = start.slots.and_then(|slots| {
-                let m = metrics(scene, &slots);
-                notify(Event::Start { start: index, starts: total, label: &start.label, scheme, initial: &m });
-                run_from(scene, scheme, slots, start.random_schedule, index, &notify).map(|r| (m, r))
-            });
-            let (initial_maee, outcome, error) = match result {
-                Ok((m0, r)) => (Some(m0.maee), Ok(r), None),
-                Err(e) => (None, Err(e.clone()), Some(e.to_string())),
-            };
-            let history = outcome.as_ref().ok().map(|r| &r.1);
-            let run = StartRun {
-                index,
-                label: start.label,
-                initial_maee,
-                maee: outcome.as_ref().ok().map(|r| r.2.maee),
-                error,
-                outer_iterations: history.map_or(0, |h| h.len() - 1),
-                wall_s: t0.elapsed().as_secs_f64(),
-                solver_s: history.map_or(0.0, |h| h.iter().map(Iteration::solver_s).sum()),
-                conic_solves: history.map_or(0, |h| h.iter().map(Iteration::conic_solves).sum()),
-                ipm_iterations: history.map_or(0, |h| h.iter().map(Iteration::ipm_iterations).sum()),
-            };
-            notify(Event::StartDone { start: index, result: &run });
-            (run, outcome)
+            let run = Run::new(scene, scheme, start, index);
+            if let Some(m) = &run.initial {
+                notify(Event::Start { start: index, starts: total, label: &run.label, scheme, initial: m });
+            } else {
+                notify(Event::StartDone { start: index, result: &run.record() });
+            }
+            run
         })
         .collect();
+    // The starts go an outer iteration at a time, all together, so that the race (below) sees
+    // each start at the same iteration whatever the threads did: the plan is the same on any
+    // number of threads.
+    for it in 1..=scene.solver.max_outer_iterations {
+        runs.par_iter_mut()
+            .with_max_len(1) // one start per job: starts differ in length, let idle threads steal
+            .filter(|r| !r.done)
+            .for_each(|r| {
+                r.iterate(scene, it, &notify);
+                if r.done {
+                    notify(Event::StartDone { start: r.index, result: &r.record() });
+                }
+            });
+        if runs.iter().all(|r| r.done) {
+            break;
+        }
+        race(&mut runs, scene, it, &notify);
+    }
 
     // The best start, ties to the lower index; every start's plan passed the acceptance rule.
     let best = runs
         .iter()
         .enumerate()
-        .filter_map(|(i, (_, r))| r.as_ref().ok().map(|r| (i, r.2.maee)))
+        .filter(|(_, r)| r.error.is_none())
+        .map(|(i, r)| (i, r.current.as_ref().map_or(f64::NEG_INFINITY, |m| m.maee)))
         .fold(None, |acc: Option<(usize, f64)>, (i, v)| match acc {
             Some((_, best)) if best >= v => acc,
             _ => Some((i, v)),
         });
-    let (starts_record, mut outcomes): (Vec<StartRun>, Vec<_>) = runs.into_iter().unzip();
+    let starts_record: Vec<StartRun> = runs.iter().map(Run::record).collect();
     let Some((winner, _)) = best else {
         // Every start failed: the first one's reason is the plan's.
-        let first = outcomes.into_iter().find_map(Result::err).unwrap_or_else(|| PlanError::Start("no start".into()));
+        let first = runs.into_iter().find_map(|r| r.error).unwrap_or_else(|| PlanError::Start("no start".into()));
         return Err(if total == 1 { first } else { PlanError::AllStarts { count: total, first: Box::new(first) } });
     };
-    let (slots, history, metrics) = outcomes.swap_remove(winner).expect("the winner has a plan");
+    let won = runs.swap_remove(winner);
+    let (slots, history, metrics) = (won.slots, won.history, won.current.expect("the winner has a plan"));
     let plan = Plan {
         format: crate::plan::PLAN_FORMAT,
         scene: scene.name.clone(),
@@ -139,35 +139,90 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     Ok(plan)
 }
 
-/// The BSCA from one initial point: the final slots, the history and the true metrics.
-pub fn run_from(
-    scene: &Scene,
-    scheme: Scheme,
-    mut slots: Vec<Slot>,
-    random_schedule: bool,
-    start: usize,
-    notify: &(impl Fn(Event<'_>) + Sync),
-) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
-    let mut current = metrics(scene, &slots);
-    let mut history = vec![iteration_record(0, &current, Vec::new(), &slots)];
-    let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(&scene.solver, random_schedule).into_iter().map(blocks::of_kind).collect();
-    let iterations = if blocks.is_empty() { 0 } else { scene.solver.max_outer_iterations };
-    for it in 1..=iterations {
+/// Stops, after outer iteration `it`, each running start that has slowed down and trails:
+/// its last iteration gained less than `race_margin` (a fraction) and it would have to grow by
+/// more than `race_margin` to reach the leader. A start still climbing fast is never stopped:
+/// on paper_eps003, CD's start 1 stood at 21 % of the leader after one iteration (up 2.8×
+/// from its initial point) and won after the next (up 5.8×). A stopped start keeps its plan,
+/// which is valid, and loses.
+fn race(runs: &mut [Run], scene: &Scene, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
+    if !scene.solver.race {
+        return;
+    }
+    let margin = scene.solver.race_margin;
+    let leader = runs.iter().filter(|r| r.error.is_none()).filter_map(|r| r.current.as_ref()).map(|m| m.maee).fold(f64::NEG_INFINITY, f64::max);
+    for r in runs.iter_mut().filter(|r| !r.done) {
+        let [.., before, now] = &r.history[..] else { continue };
+        let slowed = sca::relative_gain(before.maee, now.maee) < margin;
+        if slowed && now.maee * (1.0 + margin) < leader {
+            r.done = true;
+            r.raced_out = Some(it);
+            notify(Event::StartDone { start: r.index, result: &r.record() });
+        }
+    }
+}
+
+/// One start's BSCA, an outer iteration at a time.
+struct Run {
+    index: usize,
+    label: String,
+    blocks: Vec<Box<dyn blocks::Block>>,
+    slots: Vec<Slot>,
+    /// The true metrics of `slots` (None where the start failed before its first plan).
+    current: Option<Metrics>,
+    initial: Option<Metrics>,
+    history: Vec<Iteration>,
+    /// Converged, out of iterations, failed or stopped by the race.
+    done: bool,
+    raced_out: Option<usize>,
+    error: Option<PlanError>,
+    wall_s: f64,
+}
+
+impl Run {
+    fn new(scene: &Scene, scheme: Scheme, start: starts::Start, index: usize) -> Run {
+        let t0 = Instant::now();
+        let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(&scene.solver, start.random_schedule).into_iter().map(blocks::of_kind).collect();
+        let (slots, current, error) = match start.slots {
+            Ok(slots) => {
+                let m = metrics(scene, &slots);
+                (slots, Some(m), None)
+            }
+            Err(e) => (Vec::new(), None, Some(e)),
+        };
+        let history = current.iter().map(|m| iteration_record(0, m, Vec::new(), &slots)).collect();
+        let done = error.is_some() || blocks.is_empty();
+        Run { index, label: start.label, blocks, slots, initial: current.clone(), current, history, done, raced_out: None, error, wall_s: t0.elapsed().as_secs_f64() }
+    }
+
+    /// Outer iteration `it`: every block in turn, a proposal kept under the acceptance rule;
+    /// done once the gain falls below ε_o, at the last iteration, or on a block's failure.
+    fn iterate(&mut self, scene: &Scene, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
+        let t0 = Instant::now();
+        let mut current = self.current.clone().expect("a running start has a plan");
         let before = current.maee;
-        let mut runs = Vec::with_capacity(blocks.len());
-        for block in &blocks {
-            let t0 = Instant::now();
-            let (proposal, outcome) = block.propose(scene, &slots)?;
+        let mut runs = Vec::with_capacity(self.blocks.len());
+        for block in &self.blocks {
+            let t1 = Instant::now();
+            let (proposal, outcome) = match block.propose(scene, &self.slots) {
+                Ok(p) => p,
+                Err(e) => {
+                    self.error = Some(e);
+                    self.done = true;
+                    self.wall_s += t0.elapsed().as_secs_f64();
+                    return;
+                }
+            };
             let kept = sca::accept(scene, current.maee, &proposal);
             if let Some(m) = kept {
-                slots = proposal;
+                self.slots = proposal;
                 current = m;
             }
             let run = BlockRun {
                 block: block.kind(),
                 accepted: kept.is_some(),
                 termination: outcome.termination,
-                wall_s: t0.elapsed().as_secs_f64(),
+                wall_s: t1.elapsed().as_secs_f64(),
                 solver_s: outcome.solver_s,
                 conic_solves: outcome.solves,
                 ipm_iterations: outcome.ipm_iterations,
@@ -176,17 +231,57 @@ pub fn run_from(
                 maee: current.maee,
                 beam: outcome.beam,
             };
-            notify(Event::BlockDone { start, iteration: it, run: &run });
+            notify(Event::BlockDone { start: self.index, iteration: it, run: &run });
             runs.push(run);
         }
-        let record = iteration_record(it, &current, runs, &slots);
-        notify(Event::IterationDone { start, iteration: &record });
-        history.push(record);
-        if sca::relative_gain(before, current.maee) < scene.solver.outer_tolerance {
-            break;
+        let record = iteration_record(it, &current, runs, &self.slots);
+        notify(Event::IterationDone { start: self.index, iteration: &record });
+        self.history.push(record);
+        self.done = sca::relative_gain(before, current.maee) < scene.solver.outer_tolerance || it >= scene.solver.max_outer_iterations;
+        self.current = Some(current);
+        self.wall_s += t0.elapsed().as_secs_f64();
+    }
+
+    fn record(&self) -> StartRun {
+        let plan = self.error.is_none();
+        let h = &self.history;
+        StartRun {
+            index: self.index,
+            label: self.label.clone(),
+            initial_maee: self.initial.as_ref().map(|m| m.maee),
+            maee: self.current.as_ref().filter(|_| plan).map(|m| m.maee),
+            error: self.error.as_ref().map(ToString::to_string),
+            outer_iterations: h.len().saturating_sub(1),
+            raced_out: self.raced_out,
+            wall_s: self.wall_s,
+            solver_s: h.iter().map(Iteration::solver_s).sum(),
+            conic_solves: h.iter().map(Iteration::conic_solves).sum(),
+            ipm_iterations: h.iter().map(Iteration::ipm_iterations).sum(),
         }
     }
-    Ok((slots, history, current))
+}
+
+/// The BSCA from one initial point to its end (no race): the final slots, the history and
+/// the true metrics.
+pub fn run_from(
+    scene: &Scene,
+    scheme: Scheme,
+    slots: Vec<Slot>,
+    random_schedule: bool,
+    start: usize,
+    notify: &(impl Fn(Event<'_>) + Sync),
+) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
+    let mut run = Run::new(scene, scheme, starts::Start { label: String::new(), slots: Ok(slots), random_schedule }, start);
+    for it in 1..=scene.solver.max_outer_iterations {
+        if run.done {
+            break;
+        }
+        run.iterate(scene, it, notify);
+    }
+    match run.error {
+        Some(e) => Err(e),
+        None => Ok((run.slots, run.history, run.current.expect("a plan"))),
+    }
 }
 
 fn iteration_record(iteration: usize, m: &Metrics, blocks: Vec<BlockRun>, slots: &[Slot]) -> Iteration {

@@ -22,7 +22,7 @@ use crate::scene::{Craft, Scene};
 
 /// One block of the BSCA: from the current slots, its sub-problem solved with the other
 /// blocks' variables fixed. The driver ([`crate::planner::bsca`]) judges the proposal.
-pub trait Block: Sync {
+pub trait Block: Send + Sync {
     /// What the plan's history calls it.
     fn kind(&self) -> BlockKind;
     /// The proposal, and what its solves cost and how they ended.
