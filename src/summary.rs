@@ -16,6 +16,10 @@ pub struct SceneSummary {
     pub kappa_per_m: f64,
     pub irs_elements: usize,
     pub noise_w: f64,
+    pub noise_dbm: f64,
+    /// How σ² was given: a density (dBm/Hz) and a noise figure (dB), or None for a total.
+    pub noise_dbm_per_hz: Option<f64>,
+    pub noise_figure_db: Option<f64>,
     /// P(0) of the UIRS, W.
     pub hover_power_w: f64,
     pub uavs: Vec<UavSummary>,
@@ -113,6 +117,9 @@ impl SceneSummary {
             kappa_per_m: scene.radio.propagation.kappa_per_m,
             irs_elements: scene.irs.elements(),
             noise_w: scene.radio.noise_w,
+            noise_dbm: scene.radio.noise_dbm,
+            noise_dbm_per_hz: scene.radio.noise_density.map(|d| d.0),
+            noise_figure_db: scene.radio.noise_density.map(|d| d.1),
             hover_power_w: scene.uirs.propulsion.hover_power(),
             uavs: vec![uav_summary("uirs", &scene.uirs), uav_summary("ucj", &scene.ucj)],
             initial_p_a_w: p_a,
@@ -126,7 +133,15 @@ impl SceneSummary {
         use std::fmt::Write;
         let mut s = String::new();
         let _ = writeln!(s, "scene {}: N = {} slots of {} s", self.name, self.slots, self.slot_s);
-        let _ = writeln!(s, "λ = {:.6e} m, κ = {:.6e} 1/m, L = {} elements, σ² = {:.3e} W", self.wavelength_m, self.kappa_per_m, self.irs_elements, self.noise_w);
+        let density = match (self.noise_dbm_per_hz, self.noise_figure_db) {
+            (Some(d), Some(f)) => format!(": {d} dBm/Hz over the bandwidth, noise figure {f} dB"),
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            s,
+            "λ = {:.6e} m, κ = {:.6e} 1/m, L = {} elements, σ² = {:.3e} W ({:.2} dBm{density})",
+            self.wavelength_m, self.kappa_per_m, self.irs_elements, self.noise_w, self.noise_dbm
+        );
         for u in &self.uavs {
             let _ = writeln!(
                 s,

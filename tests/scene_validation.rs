@@ -107,6 +107,25 @@ fn paper_scene_values() {
     assert!((eps3.epsilon - 0.03).abs() < 1e-15);
 }
 
+/// σ² as a density: −174 dBm/Hz over W = 1 GHz with a 10 dB noise figure is −74 dBm
+/// (scenes/paper_thermal.toml); and a density that gives the paper's σ² makes the same plan
+/// inputs, since a plan depends on σ², not on how the file wrote it.
+#[test]
+fn noise_as_a_density_over_the_bandwidth_with_a_noise_figure() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let thermal = Scene::load(&root.join("scenes/paper_thermal.toml")).unwrap();
+    assert!((thermal.radio.noise_dbm + 74.0).abs() < 1e-12, "{}", thermal.radio.noise_dbm);
+    assert!((thermal.radio.noise_w / 10f64.powf(-10.4) - 1.0).abs() < 1e-12);
+    assert_eq!(thermal.radio.noise_density, Some((-174.0, 10.0)));
+    let paper_text = std::fs::read_to_string(root.join("scenes/paper.toml")).unwrap();
+    let line = paper_text.lines().find(|l| l.starts_with("noise_dbm =")).unwrap();
+    let total = Scene::from_toml_str(&paper_text.replace(line, "noise_dbm = -74.0").replace("name = \"paper\"", "name = \"paper_thermal\""), Path::new("total.toml")).unwrap();
+    assert_eq!(total.radio.noise_w, thermal.radio.noise_w);
+    assert_eq!(total.fingerprint(), thermal.fingerprint());
+    let summary = covert_twin::summary::SceneSummary::of(&thermal).to_text();
+    assert!(summary.contains("-74.00 dBm: -174 dBm/Hz over the bandwidth, noise figure 10 dB"), "{summary}");
+}
+
 #[test]
 fn drawn_ues_are_deterministic_and_inside_the_annulus() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/urban.toml");

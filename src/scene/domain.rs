@@ -63,9 +63,14 @@ impl Craft {
 pub struct Radio {
     pub carrier_hz: f64,
     pub bandwidth_hz: f64,
+    /// σ², dBm: as the file gave it, or the density's over the bandwidth plus the noise figure.
     pub noise_dbm: f64,
     /// σ² in watts, the same for every UE.
     pub noise_w: f64,
+    /// (dBm/Hz, noise figure dB) where the file gave σ² as a density. Left out of the plan's
+    /// inputs: σ² is what a plan depends on, not how it was written.
+    #[serde(skip)]
+    pub noise_density: Option<(f64, f64)>,
     pub propagation: Propagation,
     pub atmosphere: Option<Atmosphere>,
 }

@@ -95,7 +95,10 @@ pub(super) struct IrsFile {
 pub(super) struct RadioFile {
     pub(super) carrier_hz: f64,
     pub(super) bandwidth_hz: f64,
-    pub(super) noise_dbm: f64,
+    /// σ² as a total power, or as a density over the bandwidth with a noise figure.
+    pub(super) noise_dbm: Option<f64>,
+    pub(super) noise_dbm_per_hz: Option<f64>,
+    pub(super) noise_figure_db: Option<f64>,
     pub(super) path_loss_exponent: f64,
     pub(super) kappa_per_m: Option<f64>,
     pub(super) atmosphere: Option<Atmosphere>,

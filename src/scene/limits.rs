@@ -55,7 +55,14 @@ pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
         ("irs.spacing_y_m".into(), s.irs.spacing_y_m, (1e-6, 1.0)),
         ("radio.carrier_hz".into(), s.radio.carrier_hz, (1e9, 1e13)),
         ("radio.bandwidth_hz".into(), s.radio.bandwidth_hz, (1e3, 1e12)),
-        ("radio.noise_dbm".into(), s.radio.noise_dbm, (-250.0, 30.0)),
+    ]);
+    if let Some((density, figure)) = s.radio.noise_density {
+        r.push(("radio.noise_dbm_per_hz".into(), density, (-250.0, -100.0)));
+        r.push(("radio.noise_figure_db".into(), figure, (0.0, 40.0)));
+    }
+    let noise = if s.radio.noise_density.is_some() { "radio.noise_dbm_per_hz (the σ² it gives over the bandwidth)" } else { "radio.noise_dbm" };
+    r.extend([
+        (noise.into(), s.radio.noise_dbm, (-250.0, 30.0)),
         (kappa.into(), s.radio.propagation.kappa_per_m, (0.0, 1.0)),
         ("power.p_a_max_w".into(), s.power.p_a_max_w, (1e-9, 1e4)),
         ("power.p_j_max_w".into(), s.power.p_j_max_w, (1e-9, 1e4)),

@@ -322,10 +322,28 @@ impl Validator<'_> {
         })
     }
 
+    /// σ² in dBm: `noise_dbm`, or `noise_dbm_per_hz` + 10·log10(W) + `noise_figure_db`
+    /// (default 0 dB); with the density and the figure where the file gave them.
+    fn noise(&self, r: &RadioFile, bandwidth_hz: f64) -> Result<(f64, Option<(f64, f64)>), SceneError> {
+        match (r.noise_dbm, r.noise_dbm_per_hz) {
+            (Some(_), Some(_)) => Err(self.err("radio", "give either `noise_dbm` (σ² as a total power) or `noise_dbm_per_hz` (a density over the bandwidth), not both")),
+            (None, None) => Err(self.err("radio", "missing: give `noise_dbm` (σ² as a total power) or `noise_dbm_per_hz` (a density over the bandwidth, with `noise_figure_db`)")),
+            (Some(n), None) => match r.noise_figure_db {
+                Some(_) => Err(self.err("radio.noise_figure_db", "applies to `noise_dbm_per_hz` only: `noise_dbm` is σ² itself")),
+                None => Ok((self.finite("radio.noise_dbm", n)?, None)),
+            },
+            (None, Some(d)) => {
+                let d = self.finite("radio.noise_dbm_per_hz", d)?;
+                let f = self.finite("radio.noise_figure_db", r.noise_figure_db.unwrap_or(0.0))?;
+                Ok((d + 10.0 * bandwidth_hz.log10() + f, Some((d, f))))
+            }
+        }
+    }
+
     fn radio(&self, r: &RadioFile) -> Result<Radio, SceneError> {
         let carrier_hz = self.positive("radio.carrier_hz", r.carrier_hz)?;
         let bandwidth_hz = self.positive("radio.bandwidth_hz", r.bandwidth_hz)?;
-        let noise_dbm = self.finite("radio.noise_dbm", r.noise_dbm)?;
+        let (noise_dbm, noise_density) = self.noise(r, bandwidth_hz)?;
         let rho = self.finite("radio.path_loss_exponent", r.path_loss_exponent)?;
         if !(2.0..=4.0).contains(&rho) {
             return Err(self.err("radio.path_loss_exponent", format!("ρ = {rho} is outside the model's range [2, 4]")));
@@ -365,6 +383,7 @@ impl Validator<'_> {
             bandwidth_hz,
             noise_dbm,
             noise_w: thz::dbm_to_w(noise_dbm),
+            noise_density,
             propagation: Propagation { wavelength_m: thz::wavelength(carrier_hz), path_loss_exponent: rho, kappa_per_m },
             atmosphere: r.atmosphere,
         })
