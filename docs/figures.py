@@ -3,7 +3,7 @@
     python3 docs/figures.py SWEEPS --atmosphere ATMOSPHERE.csv --out docs/figures
 
 SWEEPS holds one folder per sweep file, named like it (section5, irs_elements, carrier,
-epsilon, ue_draws: `covert-twin sweep scenes/sweeps/NAME.toml --out SWEEPS/NAME`);
+epsilon, ue_draws, regime, regime_carrier: `covert-twin sweep scenes/sweeps/NAME.toml --out SWEEPS/NAME`);
 ATMOSPHERE.csv is what `cargo run --release --example atmosphere` prints. Every figure is a
 PNG with its data as a CSV of the same name beside it; `claims.csv` holds our values of the
 paper's quantitative claims. A sweep folder that is missing skips its figures (and says so).
@@ -443,6 +443,71 @@ class Figures:
             legend(ax, fontsize=7)
         save(fig, self.out, "fig10_epsilon_and_ue_draws", ["axis", "planner", "scheme", "value", "maee_bits_per_j", "covert_slot_fraction"], data)
 
+    # 11: the noise regime (issue 20): σ² from the paper's −180 dBm to the thermal floor.
+    def regime(self):
+        by_l, by_f = self.folder("regime"), self.folder("regime_carrier")
+        if by_l is None and by_f is None:
+            return
+        series = []  # (family, value label, value, planner, σ² dBm, scheme, mAEE, mACT)
+        for folder, family in ((by_l, "L"), (by_f, "f")):
+            if folder is None:
+                continue
+            for r in ok(read_rows(folder)):
+                if family == "L":
+                    lx, ly = (int(x.split("=")[1]) for x in r["irs"].strip("{} ").split(","))
+                    value, label = lx * ly, f"L = {lx}×{ly}"
+                else:
+                    value = float(r["radio.carrier_hz"]) / 1e9
+                    label = f"f = {value:g} GHz"
+                series.append((family, label, value, planner_of(r), float(r["radio.noise_dbm"]), r["scheme"], float(r["maee"]), float(r["mact_bps"])))
+        families = [f for f in ("L", "f") if any(d[0] == f for d in series)]
+        fig, axes = plt.subplots(len(families), 3, figsize=(17, 4.6 * len(families)), squeeze=False)
+        # kTB over the paper scene's W = 1 GHz at 290 K, and with a 10 dB noise figure.
+        ktb = -174.0 + 10 * math.log10(1e9)
+        data = []
+        for row, family in zip(axes, families):
+            values = sorted({(d[2], d[1]) for d in series if d[0] == family})
+            colours = dict(zip((v for v, _ in values), plt.get_cmap("viridis")([i / max(1, len(values) - 1) * 0.9 for i in range(len(values))])))
+            for planner, _, style in PLANNERS:
+                for v, label in values:
+                    pts = {}
+                    for d in series:
+                        if d[0] == family and d[2] == v and d[3] == planner:
+                            pts.setdefault(d[4], {})[d[5]] = d
+                    sig = sorted(pts)
+                    jtcd = [(x, pts[x]["jtcd"][6]) for x in sig if "jtcd" in pts[x]]
+                    cd_rate = [(x, pts[x]["cd"][7] / 1e6) for x in sig if "cd" in pts[x]]
+                    ratio = [(x, pts[x]["jtcd"][6] / pts[x]["cd"][6]) for x in sig if "jtcd" in pts[x] and "cd" in pts[x] and pts[x]["cd"][6] > 0]
+                    for ax, line in zip(row, (jtcd, cd_rate, ratio)):
+                        if line:
+                            ax.plot(*zip(*line), style, marker="o", ms=4, color=colours[v])
+                    data += [(family, v, planner, x, pts[x].get("jtcd", (0,) * 8)[6], pts[x].get("cd", (0,) * 8)[6], pts[x].get("jtcd", (0,) * 8)[7], pts[x].get("cd", (0,) * 8)[7]) for x in sig]
+            titles = (f"JTCD mAEE vs σ², by {family}", f"CD mACT vs σ², by {family} (the paper: 10.88 Mb/s)", f"JTCD / CD mAEE vs σ², by {family} (the paper: ≈ 4)")
+            ylabels = ("mAEE (bits/J)", "mACT (Mb/s)", "JTCD / CD")
+            for ax, title, ylabel in zip(row, titles, ylabels):
+                ax.axvline(-180, color="grey", ls=":", lw=1)
+                ax.axvline(ktb, color="tab:red", ls=":", lw=1)
+                ax.axvline(ktb + 10, color="tab:red", ls="--", lw=1)
+                ax.set_xlabel("σ² (dBm)")
+                ax.set_ylabel(ylabel)
+                ax.set_title(title, fontsize=9)
+                ax.grid(alpha=0.3, which="both")
+            row[0].set_yscale("log")
+            row[1].set_yscale("log")
+            row[1].axhline(10.88, color="black", ls="-.", lw=1)
+            row[2].axhline(4.0, color="black", ls="-.", lw=1)
+            # Two legends outside the axes: the colour is the value of L or f, the line the planner.
+            value_handles = [matplotlib.lines.Line2D([], [], color=colours[v], marker="o", label=label) for v, label in values]
+            mark_handles = [
+                matplotlib.lines.Line2D([], [], color="grey", ls=":", label="−180 dBm (the paper's σ², read as a total)"),
+                matplotlib.lines.Line2D([], [], color="tab:red", ls=":", label=f"kTB, 290 K, W = 1 GHz ({ktb:.0f} dBm)"),
+                matplotlib.lines.Line2D([], [], color="tab:red", ls="--", label=f"kTB + 10 dB noise figure ({ktb + 10:.0f} dBm)"),
+                matplotlib.lines.Line2D([], [], color="black", ls="-.", label="the paper's value"),
+            ]
+            planner_handles = [matplotlib.lines.Line2D([], [], color="black", ls=style, label=label) for _, label, style in PLANNERS]
+            row[2].legend(handles=value_handles + planner_handles + mark_handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+        save(fig, self.out, "fig11_noise_regime", ["family", "value", "planner", "noise_dbm", "jtcd_maee", "cd_maee", "jtcd_mact_bps", "cd_mact_bps"], data)
+
     def write_claims(self):
         write_csv(os.path.join(self.out, "claims.csv"), ["claim", "paper", "ours", "planner"], self.claims)
         print("wrote claims.csv")
@@ -463,6 +528,7 @@ def main():
     f.carrier()
     f.absorption(a.atmosphere)
     f.beyond()
+    f.regime()
     f.write_claims()
 
 

@@ -16,7 +16,7 @@ figures="${2:-$out/figures}"
 target="${CARGO_TARGET_DIR:-target}"
 cargo build --release --locked --quiet --bin covert-twin --example atmosphere
 mkdir -p "$out"
-for name in section5 irs_elements carrier epsilon ue_draws; do
+for name in section5 irs_elements carrier epsilon ue_draws regime regime_carrier; do
   start=$(date +%s)
   "$target/release/covert-twin" sweep "scenes/sweeps/$name.toml" "${quick[@]}" --out "$out/$name" 2>"$out/$name.log"
   echo "$name: $(( $(date +%s) - start )) s" | tee -a "$out/wall.txt"
