@@ -18,7 +18,9 @@ pub struct SceneSummary {
     pub noise_w: f64,
     pub noise_dbm: f64,
     /// How σ² was given: a density (dBm/Hz) and a noise figure (dB), or None for a total.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_dbm_per_hz: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_figure_db: Option<f64>,
     /// P(0) of the UIRS, W.
     pub hover_power_w: f64,

@@ -302,62 +302,94 @@ pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
     Verification { checks: c.checks, passed }
 }
 
+/// Why a plan does not fit a scene: `verify` and the twin judge no such plan.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Misfit {
+    #[error("the plan records no scene fingerprint (made by an older version?): plan it again")]
+    NoFingerprint,
+    /// Planned for another scene: its name, and each plan input that differs as (field, the
+    /// plan's value, the scene's), `None` where one side lacks the field.
+    #[error("it was planned for another scene (`{scene}`): {}", list_differences(.differ))]
+    OtherScene { scene: String, differ: Vec<(String, Option<serde_json::Value>, Option<serde_json::Value>)> },
+    #[error("{plan} slots, the scene has {scene}")]
+    SlotCount { plan: usize, scene: usize },
+    #[error("slot length {plan} s, the scene's is {scene} s")]
+    SlotLength { plan: f64, scene: f64 },
+    #[error("metrics.worst_ue = {ue} is not one of the scene's {ues} UEs")]
+    WorstUe { ue: usize, ues: usize },
+    #[error("slot {slot} schedules UE {ue}, the scene has {ues} UEs")]
+    SlotUe { slot: usize, ue: usize, ues: usize },
+    #[error("slot {slot} has {phases} IRS phases, the scene's IRS has {elements} elements")]
+    Phases { slot: usize, phases: usize, elements: usize },
+    #[error("slot {slot} holds a non-finite value")]
+    NotFinite { slot: usize },
+    /// A value no constraint could excuse: the twin cannot fly it, even when violations are
+    /// allowed (a UAV 10¹⁰ m out overflows the physics).
+    #[error("slot {slot} holds a position, speed, power or phase far outside the scene (beyond {reach_m:.0} m, {speed_mps:.0} m/s or {power_w:.3e} W)")]
+    FarOutside { slot: usize, reach_m: f64, speed_mps: f64, power_w: f64 },
+}
+
+fn list_differences(differ: &[(String, Option<serde_json::Value>, Option<serde_json::Value>)]) -> String {
+    if differ.is_empty() {
+        return "the fingerprint differs".into();
+    }
+    let show = |v: &Option<serde_json::Value>| v.as_ref().map_or("absent".to_string(), |v| v.to_string());
+    let list: Vec<String> = differ.iter().take(8).map(|(k, plan, scene)| format!("{k} (plan: {}, scene: {})", show(plan), show(scene))).collect();
+    let more = if differ.len() > 8 { format!(" and {} more", differ.len() - 8) } else { String::new() };
+    format!("{}{more}", list.join("; "))
+}
+
 /// Whether `plan` was made for `scene` and has its shape: the scene fingerprint (naming the
 /// fields that differ), the slot length and count, valid UEs, L phases and finite numbers in
 /// every slot. `verify` and the twin refuse a plan that does not fit before checking it.
-pub fn fits(scene: &Scene, plan: &Plan) -> Result<(), String> {
+pub fn fits(scene: &Scene, plan: &Plan) -> Result<(), Misfit> {
     if plan.scene_fingerprint.is_empty() {
-        return Err("the plan records no scene fingerprint (made by an older version?): plan it again".into());
+        return Err(Misfit::NoFingerprint);
     }
     if plan.scene_fingerprint != scene.fingerprint() {
         let mine = scene.plan_inputs();
-        let differ: Vec<String> = mine
+        let differ = mine
             .keys()
             .chain(plan.scene_inputs.keys())
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .filter(|k| mine.get(*k) != plan.scene_inputs.get(*k))
-            .map(|k| {
-                let show = |v: Option<&serde_json::Value>| v.map_or("absent".to_string(), |v| v.to_string());
-                format!("{k} (plan: {}, scene: {})", show(plan.scene_inputs.get(k)), show(mine.get(k)))
-            })
+            .map(|k| (k.clone(), plan.scene_inputs.get(k).cloned(), mine.get(k).cloned()))
             .collect();
-        let list = if differ.is_empty() { "the fingerprint differs".to_string() } else { differ.iter().take(8).cloned().collect::<Vec<_>>().join("; ") };
-        let more = if differ.len() > 8 { format!(" and {} more", differ.len() - 8) } else { String::new() };
-        return Err(format!("it was planned for another scene (`{}`): {list}{more}", plan.scene));
+        return Err(Misfit::OtherScene { scene: plan.scene.clone(), differ });
     }
     if plan.slots.len() != scene.slots {
-        return Err(format!("{} slots, the scene has {}", plan.slots.len(), scene.slots));
+        return Err(Misfit::SlotCount { plan: plan.slots.len(), scene: scene.slots });
     }
     if (plan.slot_s - scene.slot_s).abs() > 1e-12 * scene.slot_s {
-        return Err(format!("slot length {} s, the scene's is {} s", plan.slot_s, scene.slot_s));
+        return Err(Misfit::SlotLength { plan: plan.slot_s, scene: scene.slot_s });
     }
-    if plan.metrics.worst_ue >= scene.ues.len() {
-        return Err(format!("metrics.worst_ue = {} is not one of the scene's {} UEs", plan.metrics.worst_ue, scene.ues.len()));
+    let ues = scene.ues.len();
+    if plan.metrics.worst_ue >= ues {
+        return Err(Misfit::WorstUe { ue: plan.metrics.worst_ue, ues });
     }
-    let l = scene.irs.elements();
-    for (n, s) in plan.slots.iter().enumerate() {
-        if s.ue >= scene.ues.len() {
-            return Err(format!("slot {n} schedules UE {}, the scene has {} UEs", s.ue, scene.ues.len()));
+    let elements = scene.irs.elements();
+    let reach_m = 10.0 * (scene.zone_radius_m + scene.ap.abs().max()) + 1e3;
+    let speed_mps = 100.0 * scene.uirs.v_max_mps.max(scene.ucj.v_max_mps);
+    let power_w = 1e3 * scene.power.p_total_w;
+    for (slot, s) in plan.slots.iter().enumerate() {
+        if s.ue >= ues {
+            return Err(Misfit::SlotUe { slot, ue: s.ue, ues });
         }
-        if s.irs_phases.len() != l {
-            return Err(format!("slot {n} has {} IRS phases, the scene's IRS has {l} elements", s.irs_phases.len()));
+        if s.irs_phases.len() != elements {
+            return Err(Misfit::Phases { slot, phases: s.irs_phases.len(), elements });
         }
         let finite = s.q_r.iter().chain(&s.q_j).chain(&s.v_r).chain(&s.v_j).chain(&s.irs_phases).all(|x| x.is_finite())
             && s.p_a.is_finite()
             && s.p_j_hat.is_finite();
         if !finite {
-            return Err(format!("slot {n} holds a non-finite value"));
+            return Err(Misfit::NotFinite { slot });
         }
-        // Values no constraint could excuse: the twin cannot fly them, even when violations
-        // are allowed (a UAV 10¹⁰ m out overflows the physics).
-        let reach = 10.0 * (scene.zone_radius_m + scene.ap.abs().max()) + 1e3;
-        let fast = 100.0 * scene.uirs.v_max_mps.max(scene.ucj.v_max_mps);
-        let far = s.q_r.iter().chain(&s.q_j).any(|x| x.abs() > reach);
-        let quick = s.v_r.iter().chain(&s.v_j).any(|x| x.abs() > fast);
-        let loud = s.p_a.abs().max(s.p_j_hat.abs()) > 1e3 * scene.power.p_total_w;
+        let far = s.q_r.iter().chain(&s.q_j).any(|x| x.abs() > reach_m);
+        let quick = s.v_r.iter().chain(&s.v_j).any(|x| x.abs() > speed_mps);
+        let loud = s.p_a.abs().max(s.p_j_hat.abs()) > power_w;
         if far || quick || loud || s.irs_phases.iter().any(|x| x.abs() > 1e3) {
-            return Err(format!("slot {n} holds a position, speed, power or phase far outside the scene (beyond {reach:.0} m, {fast:.0} m/s or {:.3e} W)", 1e3 * scene.power.p_total_w));
+            return Err(Misfit::FarOutside { slot, reach_m, speed_mps, power_w });
         }
     }
     Ok(())

@@ -28,7 +28,7 @@ use crate::los::Link;
 #[derive(Debug, thiserror::Error)]
 pub enum TwinError {
     #[error("the plan does not belong to the scene: {0}")]
-    Mismatch(String),
+    Mismatch(crate::verify::Misfit),
     #[error("trials: {0}")]
     Trials(String),
     /// The verifier found violations and the caller did not allow them.
