@@ -518,18 +518,28 @@ def main():
     ap.add_argument("sweeps")
     ap.add_argument("--atmosphere")
     ap.add_argument("--out", required=True)
+    ap.add_argument("--only", help="draw only these figures (comma-separated: history, per_slot, zeta, irs, carrier, absorption, beyond, regime), and leave claims.csv alone")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     f = Figures(a.sweeps, a.out)
-    f.history()
-    f.per_slot()
-    f.zeta()
-    f.irs()
-    f.carrier()
-    f.absorption(a.atmosphere)
-    f.beyond()
-    f.regime()
-    f.write_claims()
+    drawers = {
+        "history": f.history,
+        "per_slot": f.per_slot,
+        "zeta": f.zeta,
+        "irs": f.irs,
+        "carrier": f.carrier,
+        "absorption": lambda: f.absorption(a.atmosphere),
+        "beyond": f.beyond,
+        "regime": f.regime,
+    }
+    only = a.only.split(",") if a.only else list(drawers)
+    unknown = [n for n in only if n not in drawers]
+    if unknown:
+        sys.exit(f"--only: no figure {', '.join(unknown)} (have {', '.join(drawers)})")
+    for name in only:
+        drawers[name]()
+    if not a.only:
+        f.write_claims()
 
 
 if __name__ == "__main__":
