@@ -74,7 +74,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
         .enumerate()
         .map(|(index, start)| {
             let run = Run::new(scene, scheme, start, index);
-            if let Some(m) = &run.initial {
+            if let Some(m) = &run.current {
                 notify(Event::Start { start: index, starts: total, label: &run.label, scheme, initial: m });
             } else {
                 notify(Event::StartDone { start: index, result: &run.record() });
@@ -170,7 +170,7 @@ struct Run {
     slots: Vec<Slot>,
     /// The true metrics of `slots` (None where the start failed before its first plan).
     current: Option<Metrics>,
-    initial: Option<Metrics>,
+    /// Iteration 0 (the initial point) and every outer iteration since.
     history: Vec<Iteration>,
     /// Converged, out of iterations, failed or stopped by the race.
     done: bool,
@@ -192,7 +192,7 @@ impl Run {
         };
         let history = current.iter().map(|m| iteration_record(0, m, Vec::new(), &slots)).collect();
         let done = error.is_some() || blocks.is_empty();
-        Run { index, label: start.label, blocks, slots, initial: current.clone(), current, history, done, raced_out: None, error, wall_s: t0.elapsed().as_secs_f64() }
+        Run { index, label: start.label, blocks, slots, current, history, done, raced_out: None, error, wall_s: t0.elapsed().as_secs_f64() }
     }
 
     /// Outer iteration `it`: every block in turn, a proposal kept under the acceptance rule;
@@ -248,7 +248,7 @@ impl Run {
         StartRun {
             index: self.index,
             label: self.label.clone(),
-            initial_maee: self.initial.as_ref().map(|m| m.maee),
+            initial_maee: h.first().map(|it| it.maee),
             maee: self.current.as_ref().filter(|_| plan).map(|m| m.maee),
             error: self.error.as_ref().map(ToString::to_string),
             outer_iterations: h.len().saturating_sub(1),
