@@ -26,6 +26,15 @@ impl Validator<'_> {
         SceneError::Invalid { file: self.file.to_path_buf(), field: field.to_string(), problem: short_numbers(&problem.into()) }
     }
 
+    /// A value inside its physical range (limits.rs).
+    fn within(&self, field: &str, value: f64, (lo, hi): (f64, f64)) -> Result<(), SceneError> {
+        if value >= lo && value <= hi {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("{} is outside the range this tool models, [{}, {}]", readable(value), readable(lo), readable(hi))))
+        }
+    }
+
     fn finite(&self, field: &str, x: f64) -> Result<f64, SceneError> {
         if x.is_finite() {
             Ok(x)
@@ -62,10 +71,8 @@ impl Validator<'_> {
     pub(super) fn scene(&self, f: SceneFile) -> Result<Scene, SceneError> {
         let duration_s = self.positive("mission.duration_s", f.mission.duration_s)?;
         let slot_s = self.positive("mission.slot_s", f.mission.slot_s)?;
-        for (field, value, (lo, hi)) in mission_ranges(duration_s, slot_s, f.mission.safety_distance_m) {
-            if !(value >= lo && value <= hi) {
-                return Err(self.err(field, format!("{} is outside the range this tool models, [{}, {}]", readable(value), readable(lo), readable(hi))));
-            }
+        for (field, value, range) in mission_ranges(duration_s, slot_s, f.mission.safety_distance_m) {
+            self.within(field, value, range)?;
         }
         let ratio = duration_s / slot_s;
         let slots = ratio.round();
@@ -180,10 +187,8 @@ impl Validator<'_> {
             simulation,
             buildings,
         };
-        for (field, value, (lo, hi)) in physical_ranges(&scene) {
-            if !(value >= lo && value <= hi) {
-                return Err(self.err(&field, format!("{} is outside the range this tool models, [{}, {}]", readable(value), readable(lo), readable(hi))));
-            }
+        for (field, value, range) in physical_ranges(&scene) {
+            self.within(&field, value, range)?;
         }
         // What the twin flies must meet what the plan meets (one pass mark): the flown
         // reference leaves each waypoint by up to a_max·δt²/8 and tracks to within the
