@@ -214,8 +214,10 @@ fn check_batch(batch: &ipc::RecordBatch<'_>, body: u64) -> Result<(), String> {
     Ok(())
 }
 
-/// Checks a chunk's payload as rerun will unpack it: LZ4 or raw, then Arrow IPC.
-fn check_arrow_payload(msg: &proto::ArrowMsg) -> Result<(), String> {
+/// Checks a chunk's payload as rerun would unpack it (LZ4 or raw, then Arrow IPC) and leaves
+/// it unpacked, so that rerun's decoder reads the checked IPC bytes and does not decompress
+/// them again.
+fn unpack_arrow_payload(msg: &mut proto::ArrowMsg) -> Result<(), String> {
     use re_protos::common::v1alpha1::Compression;
     let payload = &msg.payload[..];
     match msg.compression() {
@@ -231,7 +233,10 @@ fn check_arrow_payload(msg: &proto::ArrowMsg) -> Result<(), String> {
             if n as u64 != size {
                 return Err(format!("its LZ4 payload expands to {n} bytes, the message says {size}"));
             }
-            check_ipc(&out)
+            check_ipc(&out)?;
+            msg.payload = out.into();
+            msg.compression = Compression::None as i32;
+            Ok(())
         }
     }
 }
@@ -278,9 +283,9 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
             let at = frame.at;
             let bad = |what: String| format!("the frame at byte {at}: {what}");
             let msg = guarded(|| Option::<proto::log_msg::Msg>::from_rrd_bytes(frame.bytes)).map_err(bad)?;
-            let msg = msg.ok_or_else(|| bad(format!("kind {} decodes as an end frame", frame.kind)))?;
-            if let proto::log_msg::Msg::ArrowMsg(arrow) = &msg {
-                check_arrow_payload(arrow).map_err(bad)?;
+            let mut msg = msg.ok_or_else(|| bad(format!("kind {} decodes as an end frame", frame.kind)))?;
+            if let proto::log_msg::Msg::ArrowMsg(arrow) = &mut msg {
+                unpack_arrow_payload(arrow).map_err(bad)?;
             }
             let msg = guarded(|| msg.to_application((&mut ids, None))).map_err(bad)?;
             out.messages += 1;
