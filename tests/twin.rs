@@ -232,9 +232,7 @@ fn simulate_refuses_negative_p_j_hat() {
 #[test]
 fn issue_21_allowed_violations_mark_nonsense_slots_invalid() {
     let scene = small_scene(0.01);
-    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
-    p.slots[5].p_j_hat = -0.01;
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(50), allow_violations: true, ..Options::default() }).unwrap();
+    let report = flown_with_negative_p_j_hat(&scene, 50);
     let row = &report.slots[5];
     assert!(row.flags.contains(&twin::SlotFlag::Invalid), "{:?}", row.flags);
     assert!(row.willies.is_empty());
@@ -306,12 +304,17 @@ fn simulate_refuses_powers_times_1000() {
     assert!(err.contains("C6 total power"), "{err}");
 }
 
+/// The small scene's IFTR plan with p̂_j < 0 in slot 5, flown anyway (--allow-violations).
+fn flown_with_negative_p_j_hat(scene: &Scene, trials: usize) -> twin::Report {
+    let mut p = planner::plan(scene, Scheme::Iftr, &mut []).unwrap();
+    p.slots[5].p_j_hat = -0.01;
+    twin::simulate(scene, &p, Options { trials: Some(trials), allow_violations: true, ..Options::default() }).unwrap().0
+}
+
 #[test]
 fn allowed_violations_fly_and_are_in_the_report() {
     let scene = small_scene(0.01);
-    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
-    p.slots[5].p_j_hat = -0.01;
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
+    let report = flown_with_negative_p_j_hat(&scene, 100);
     assert!(report.plan_violations.iter().any(|v| v.starts_with("C6 p̂_j range")), "{:?}", report.plan_violations);
     let good = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
     let (report, _) = twin::simulate(&scene, &good, Options { trials: Some(100), ..Options::default() }).unwrap();
