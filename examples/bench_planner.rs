@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use covert_twin::planner;
 use covert_twin::plan::{Plan, Scheme};
-use covert_twin::settings::BlockForm;
+use covert_twin::settings::{BlockForm, SolverSettings};
 use covert_twin::planner::blocks::{power, schedule, schedule_power, trajectory};
 use covert_twin::planner::starts::circles;
 use covert_twin::scene::Craft;
@@ -34,15 +34,15 @@ fn totals(p: &Plan) -> (f64, usize, u64) {
     (solver, solves, ipm)
 }
 
-fn plan_row(name: &str, scene: &Scene, scheme: Scheme) -> Result<(), Box<dyn std::error::Error>> {
-    let p = planner::plan(scene, scheme, &mut [])?;
-    let (solver, solves, ipm) = totals(&p);
+fn plan_row(name: &str, scene: &Scene, solver: &SolverSettings, scheme: Scheme) -> Result<(), Box<dyn std::error::Error>> {
+    let p = planner::plan(scene, solver, scheme, &mut [])?;
+    let (clarabel_s, solves, ipm) = totals(&p);
     println!(
         "| {name} | {} | {:.2} | {:.2} | {:.0} % | {solves} | {ipm} | {:.1} |",
         scheme.name(),
         p.wall_s,
-        solver,
-        100.0 * solver / p.wall_s.max(1e-9) / rayon::current_num_threads().min(p.starts.len()) as f64,
+        clarabel_s,
+        100.0 * clarabel_s / p.wall_s.max(1e-9) / rayon::current_num_threads().min(p.starts.len()) as f64,
         p.metrics.maee
     );
     Ok(())
@@ -59,21 +59,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rest = args.iter().filter(|a| !a.starts_with("--"));
     let path = PathBuf::from(rest.next().cloned().unwrap_or_else(|| "scenes/paper.toml".into()));
     let repeats: usize = rest.next().map(|r| r.parse()).transpose()?.unwrap_or(5).max(2);
-    let scene = Scene::load(&path)?;
+    let (scene, solver) = Scene::load(&path)?;
     println!("scene {} (N = {}, K = {}), {} threads, {} timed repeats after one warm-up\n", scene.name, scene.slots, scene.ues.len(), rayon::current_num_threads(), repeats - 1);
     println!("| subproblem | wall ms | clarabel ms | IPM iterations | variables | rows | cones |");
     println!("|---|---:|---:|---:|---:|---:|---:|");
-    let (t, start) = time(repeats, || circles::initial_slots(&scene).expect("initial point"));
+    let (t, start) = time(repeats, || circles::initial_slots(&scene, &solver).expect("initial point"));
     println!("| IFTR initial point | {:.2} | – | – | – | – | – |", t * 1e3);
-    let (t, points) = time(repeats, || planner::starts::initial_points(&scene, scene.solver.starts).expect("starts"));
+    let (t, points) = time(repeats, || planner::starts::initial_points(&scene, &solver, solver.starts).expect("starts"));
     println!("| {} starts (tours: best positions, tracking) | {:.2} | – | – | – | – | – |", points.len(), t * 1e3);
-    let (t, (sched, out)) = time(repeats, || schedule::optimise(&scene, &start).expect("P1"));
+    let (t, (sched, out)) = time(repeats, || schedule::optimise(&scene, &solver, &start).expect("P1"));
     println!("| P1.1 scheduling (whole PSCA, {} LPs) | {:.2} | {:.2} | {} | – | – | – |", out.solves, t * 1e3, out.solver_s * 1e3, out.ipm_iterations);
-    let (t, (powered, out)) = time(repeats, || power::optimise(&scene, &sched).expect("P2"));
+    let (t, (powered, out)) = time(repeats, || power::optimise(&scene, &solver, &sched).expect("P2"));
     println!("| P2 power (exact, one solve) | {:.2} | {:.2} | {} | – | – | – |", t * 1e3, out.solver_s * 1e3, out.ipm_iterations);
     // Appendix A's block takes tens of SCA solves: timed once, without a warm-up.
     let t0 = Instant::now();
-    let (_, out) = schedule_power::optimise(&scene, &start).expect("P̃3.1");
+    let (_, out) = schedule_power::optimise(&scene, &solver, &start).expect("P̃3.1");
     let t = t0.elapsed().as_secs_f64();
     println!(
         "| (P̃3.1) joint scheduling–power (whole block, {} SCA solves, one run; per solve {:.0} ms) | {:.2} | {:.2} | {} | – | – | – |",
@@ -84,11 +84,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         out.ipm_iterations
     );
     for form in [BlockForm::Paper, BlockForm::Joint] {
-        let mut s = scene.clone();
-        s.solver.blocks = form;
+        let s = SolverSettings { blocks: form, ..solver };
         for (name, craft) in [("UCJ", Craft::Ucj), ("UIRS", Craft::Uirs)] {
             let label = format!("{name} step, {form:?} block (one SCA solve)");
-            match time(repeats, || trajectory::sca_step(&s, &powered, craft, s.solver.trust_initial_m)) {
+            match time(repeats, || trajectory::sca_step(&scene, &s, &powered, craft, s.trust_initial_m)) {
                 (t, Ok((_, st))) => println!("| {label} | {:.2} | {:.2} | {} | {} | {} | {} |", t * 1e3, st.solver_s * 1e3, st.iterations, st.variables, st.rows, st.cones),
                 (t, Err(e)) => println!("| {label} | {:.2} | failed: {e} | | | | |", t * 1e3),
             }
@@ -99,14 +98,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("Whole plans (clarabel share = clarabel time / (wall × threads in use)):\n");
     println!("| planner | scheme | wall s | clarabel s | clarabel share | conic solves | IPM iterations | mAEE bits/J |");
     println!("|---|---|---:|---:|---:|---:|---:|---:|");
-    let mut paper1 = scene.clone();
-    paper1.solver.blocks = BlockForm::Paper;
-    paper1.solver.starts = 1;
-    let mut joint1 = scene.clone();
-    joint1.solver.starts = 1;
-    for (name, s) in [("--blocks paper --starts 1", &paper1), ("--blocks joint --starts 1", &joint1), ("defaults", &scene)] {
+    let paper1 = SolverSettings { blocks: BlockForm::Paper, starts: 1, ..solver };
+    let joint1 = SolverSettings { starts: 1, ..solver };
+    for (name, s) in [("--blocks paper --starts 1", &paper1), ("--blocks joint --starts 1", &joint1), ("defaults", &solver)] {
         for scheme in [Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
-            plan_row(name, s, scheme)?;
+            plan_row(name, &scene, s, scheme)?;
         }
     }
 
@@ -127,13 +123,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let t = variant(&t, "lx = 5\n", &format!("lx = {lx}\n"));
             let t = variant(&t, "ly = 6\n", &format!("ly = {ly}\n"));
             let t = variant(&t, "duration_s = 30.0", &format!("duration_s = {duration:.1}"));
-            let mut s = Scene::from_toml_str(&t, Path::new("scaling.toml"))?;
-            s.solver.blocks = BlockForm::Paper;
-            s.solver.starts = 1;
-            match planner::plan(&s, Scheme::Jtcd, &mut []) {
+            let (s, solver) = Scene::from_toml_str(&t, Path::new("scaling.toml"))?;
+            let solver = SolverSettings { blocks: BlockForm::Paper, starts: 1, ..solver };
+            match planner::plan(&s, &solver, Scheme::Jtcd, &mut []) {
                 Ok(p) => {
-                    let (solver, solves, ipm) = totals(&p);
-                    println!("| {k} | {} | {} | {:.2} | {:.2} | {solves} | {ipm} | {:.1} |", lx * ly, s.slots, p.wall_s, solver, p.metrics.maee);
+                    let (clarabel_s, solves, ipm) = totals(&p);
+                    println!("| {k} | {} | {} | {:.2} | {:.2} | {solves} | {ipm} | {:.1} |", lx * ly, s.slots, p.wall_s, clarabel_s, p.metrics.maee);
                 }
                 Err(e) => println!("| {k} | {} | {} | failed: {e} | | | | |", lx * ly, s.slots),
             }

@@ -13,20 +13,20 @@ use covert_twin::Scene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let mut scene = Scene::load(std::path::Path::new(&args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
+    let (scene, mut solver) = Scene::load(std::path::Path::new(&args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
     let count: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(3);
     if args.next().as_deref() == Some("exact") {
-        scene.solver.covertness = Covertness::Exact;
+        solver.covertness = Covertness::Exact;
     }
-    let (_, slots) = circles::initial_point(&scene)?;
-    println!("L = {}, covertness {:?}", scene.irs.elements(), scene.solver.covertness);
+    let (_, slots) = circles::initial_point(&scene, &solver)?;
+    println!("L = {}, covertness {:?}", scene.irs.elements(), solver.covertness);
     println!("| slot | wall s | solves | clarabel s | IPM iterations | steps | gap | extraction | Bob gain / L² |");
     println!("|---:|---:|---:|---:|---:|---:|---:|---|---:|");
     let step = (slots.len() / count.max(1)).max(1);
     for n in (0..slots.len()).step_by(step).take(count) {
         let mut outcome = Outcome::default();
         let t = Instant::now();
-        let (_, r) = sdr::slot(&scene, n, &slots[n], &mut outcome).map_err(|e| format!("slot {n}: {e}"))?;
+        let (_, r) = sdr::slot(&scene, &solver, n, &slots[n], &mut outcome).map_err(|e| format!("slot {n}: {e}"))?;
         println!(
             "| {n} | {:.2} | {} | {:.2} | {} | {} | {:.1e} | {:?} | {:.6} |",
             t.elapsed().as_secs_f64(),

@@ -15,9 +15,9 @@ use covert_twin::Scene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let scene = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
+    let (scene, solver) = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
     let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(10_000);
-    let plan = planner::plan(&scene, Scheme::Jtcd, &mut [])?;
+    let plan = planner::plan(&scene, &solver, Scheme::Jtcd, &mut [])?;
     let steps = scene.slots * scene.simulation.physics_substeps;
     println!("scene {} (N = {}, {} physics steps, K = {}), {} trials per hypothesis per Willie per slot\n", scene.name, scene.slots, steps, scene.ues.len(), trials);
     println!("| stage | threads | wall s |");

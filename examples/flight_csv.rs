@@ -10,7 +10,7 @@ use covert_twin::Scene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let scene = Scene::load(&PathBuf::from(args.next().ok_or("usage: flight_csv SCENE PLAN")?))?;
+    let (scene, _) = Scene::load(&PathBuf::from(args.next().ok_or("usage: flight_csv SCENE PLAN")?))?;
     let plan = Plan::from_json(&std::fs::read_to_string(args.next().ok_or("usage: flight_csv SCENE PLAN")?)?)?;
     covert_twin::twin::check_plan_fits(&scene, &plan)?;
     let (f, _) = flight::fly(&scene, &plan);

@@ -14,7 +14,7 @@ use std::process::ExitCode;
 
 use covert_twin::plan::{self, Scheme};
 use covert_twin::verify;
-use covert_twin::settings::BlockForm;
+use covert_twin::settings::{BlockForm, SolverSettings};
 use covert_twin::planner::{self, bsca, starts, starts::circles};
 use covert_twin::Scene;
 
@@ -23,7 +23,7 @@ fn main() -> ExitCode {
     let paths = if paths.is_empty() { vec!["scenes/paper.toml".into(), "scenes/paper_eps003.toml".into()] } else { paths };
     let mut failures = Vec::new();
     for path in &paths {
-        let base = match Scene::load(path) {
+        let (base, base_solver) = match Scene::load(path) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -35,22 +35,21 @@ fn main() -> ExitCode {
         println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|");
         let (circle_r, _) = circles::circle(&base, &base.uirs);
         let (circle_j, _) = circles::circle(&base, &base.ucj);
-        let configs = [("paper, 1 start", BlockForm::Paper, 1), ("joint, 1 start", BlockForm::Joint, 1), ("joint, N starts (default)", BlockForm::Joint, base.solver.starts)];
+        let configs = [("paper, 1 start", BlockForm::Paper, 1), ("joint, 1 start", BlockForm::Joint, 1), ("joint, N starts (default)", BlockForm::Joint, base_solver.starts)];
         for (name, blocks, count) in configs {
-            let mut scene = base.clone();
-            scene.solver.blocks = blocks;
-            scene.solver.starts = count;
+            let scene = &base;
+            let solver = SolverSettings { blocks, starts: count, ..base_solver };
             let mut maee = HashMap::new();
             let tag = format!("{}/{name}", scene.name);
             for scheme in [Scheme::Iftr, Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
-                let p = match planner::plan(&scene, scheme, &mut []) {
+                let p = match planner::plan(scene, &solver, scheme, &mut []) {
                     Ok(p) => p,
                     Err(e) => {
                         failures.push(format!("{tag}/{}: {e}", scheme.name()));
                         continue;
                     }
                 };
-                let v = verify::verify(&scene, &p);
+                let v = verify::verify(scene, &p);
                 if !v.passed {
                     failures.push(format!("{tag}/{}: verify failed: {:?}", scheme.name(), v.failures().map(|c| c.name).collect::<Vec<_>>()));
                 }
@@ -62,11 +61,11 @@ fn main() -> ExitCode {
                 let cd_same = if scheme == Scheme::Cd || scheme == Scheme::Iftr {
                     None
                 } else {
-                    let points = starts::initial_points(&scene, count).ok();
+                    let points = starts::initial_points(scene, &solver, count).ok();
                     points
                         .map(|mut s| s.swap_remove(p.start))
                         .and_then(|s| s.slots.ok().map(|slots| (slots, s.random_schedule)))
-                        .and_then(|(slots, random)| bsca::run_from(&scene, Scheme::Cd, slots, random, p.start, &|_| {}).ok())
+                        .and_then(|(slots, random)| bsca::run_from(scene, &solver, Scheme::Cd, slots, random, p.start, &|_| {}).ok())
                         .map(|r| r.2.maee)
                 };
                 let moved = |circle: &[nalgebra::Vector3<f64>], pick: fn(&plan::Slot) -> [f64; 3]| {

@@ -34,7 +34,7 @@ fn worst_error(a: &[f64], reference: &[f64]) -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let scene = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
+    let (scene, _) = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
     let plan = Plan::from_json(&std::fs::read_to_string(args.next().ok_or("give a plan.json")?)?)?;
     let covertness = plan.solver.covertness;
     println!("scene {}, plan {:?} {:?} covert over {:?}, mAEE {:.1} bits/J\n", scene.name, plan.scheme, covertness, plan.solver.covert_over, plan.metrics.maee);

@@ -13,7 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let path = PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into()));
     let count: usize = args.next().map(|c| c.parse()).transpose()?.unwrap_or(8);
-    let scene = Scene::load(&path)?;
+    let (scene, solver) = Scene::load(&path)?;
     println!("| UE | UE position m | best UIRS m | best UCJ m | SINR at the covert cap | rate Mb/s |");
     println!("|---:|---|---|---|---:|---:|");
     for (k, b) in starts::best_positions(&scene).iter().enumerate() {
@@ -24,20 +24,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         if std::env::var_os("STARTS_DEBUG").is_some() {
             for d in [0.0, 1.0, 3.0] {
-                let caps: Vec<f64> = [(d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)].iter().map(|&(x, y)| covert_twin::planner::starts::circles::serving_cap(&scene, &b.q_r, &(b.q_j + nalgebra::Vector3::new(x, y, 0.0)), k)).collect();
+                let caps: Vec<f64> = [(d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)].iter().map(|&(x, y)| covert_twin::planner::starts::circles::serving_cap(&scene, &solver, &b.q_r, &(b.q_j + nalgebra::Vector3::new(x, y, 0.0)), k)).collect();
                 eprintln!("UE {k}: UCJ moved {d} m: caps {caps:?}");
             }
         }
     }
     println!();
-    for s in starts::initial_points(&scene, count)? {
+    for s in starts::initial_points(&scene, &solver, count)? {
         match s.slots {
             Ok(slots) => {
                 // Slots that carry rate, per UE: a UE with none makes mAEE 0 (a city's shadows).
                 if std::env::var_os("STARTS_DEBUG").is_some() {
                     let best = starts::best_positions(&scene);
                     for (n, x) in slots.iter().enumerate().step_by(10) {
-                        let g = covert_twin::links::SlotGains::with_phases(&scene, &x.q_r(), &x.q_j(), &x.irs_phases, covert_twin::links::Judging::of(&scene.solver));
+                        let g = covert_twin::links::SlotGains::with_phases(&scene, &x.q_r(), &x.q_j(), &x.irs_phases, covert_twin::links::Judging::of(&solver));
                         eprintln!("slot {n} ue {} dr {:.1} dj {:.1} p_a {:.3e} cascaded {:.2e} cap {:.3e} blocked {:?}", x.ue, (x.q_r() - best[x.ue].q_r).norm(), (x.q_j() - best[x.ue].q_j).norm(), x.p_a, g.cascaded[x.ue], g.covert_cap(&scene, x.ue), g.blocked);
                     }
                 }

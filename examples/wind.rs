@@ -14,7 +14,7 @@ use covert_twin::Scene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let scene = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
+    let (scene, _) = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
     let plan = Plan::from_json(&std::fs::read_to_string(args.next().ok_or("give a plan.json")?)?)?;
     let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(2000);
     let drag = scene.simulation.wind.map_or(0.1, |w| w.drag_per_s);

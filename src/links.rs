@@ -37,8 +37,7 @@ impl Judging {
     /// the slot's reach ([`Scene::slot_reach_m`]). Every position either UAV takes in the
     /// slot, planned or flown, lies in that ball, so every instant of the slot, and hence its
     /// average, is covert.
-    pub fn planned(scene: &Scene) -> Judging {
-        let s = &scene.solver;
+    pub fn planned(scene: &Scene, s: &SolverSettings) -> Judging {
         let reach = match s.covert_over {
             CovertOver::Slot => scene.slot_reach_m(),
             CovertOver::Waypoint => 0.0,

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use covert_twin::plan::{Plan, Scheme};
+use covert_twin::settings::SolverSettings;
 use covert_twin::pipeline::{self, Fly, PipelineError, Pipeline, PlanFile, RunFiles};
 use covert_twin::progress::{self, Progress};
 use covert_twin::settings::{BlockForm, PowerForm};
@@ -157,36 +158,36 @@ struct PlannerArgs {
 }
 
 impl PlannerArgs {
-    fn apply(&self, scene: &mut Scene) -> Result<(), String> {
+    fn apply(&self, solver: &mut SolverSettings) -> Result<(), String> {
         if let Some(form) = self.power_form {
-            scene.solver.power_form = form;
+            solver.power_form = form;
         }
         if let Some(blocks) = self.blocks {
-            scene.solver.blocks = blocks;
+            solver.blocks = blocks;
         }
         if let Some(c) = self.covertness {
-            scene.solver.covertness = c;
+            solver.covertness = c;
         }
         if let Some(b) = self.beam {
-            scene.solver.beam = b;
+            solver.beam = b;
         }
         if let Some(sp) = self.schedule_power {
-            scene.solver.schedule_power = sp;
+            solver.schedule_power = sp;
         }
         if let Some(r) = self.position_margin {
-            scene.solver.position_margin_m = r;
+            solver.position_margin_m = r;
         }
         if let Some(c) = self.covert_over {
-            scene.solver.covert_over = c;
+            solver.covert_over = c;
         }
         if let Some(n) = self.starts {
-            scene.solver.starts = n;
+            solver.starts = n;
         }
         if self.no_race {
-            scene.solver.race = false;
+            solver.race = false;
         }
         // The one check of the settings; an override out of range is named as given.
-        scene.solver.validate().map_err(|e| match e.field {
+        solver.validate().map_err(|e| match e.field {
             "position_margin_m" if self.position_margin.is_some() => format!("--position-margin {}", e.problem),
             "starts" if self.starts.is_some() => format!("--starts {}", e.problem),
             _ => e.to_string(),
@@ -230,7 +231,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn load_scene(path: &Path) -> Result<Scene, String> {
+fn load_scene(path: &Path) -> Result<(Scene, SolverSettings), String> {
     Scene::load(path).map_err(|e| e.to_string())
 }
 
@@ -244,8 +245,8 @@ fn load_plan(path: &Path) -> Result<Plan, String> {
 fn run(cli: Cli) -> Result<bool, String> {
     match cli.command {
         Command::Check { scene, json } => {
-            let scene = load_scene(&scene)?;
-            let summary = SceneSummary::of(&scene);
+            let (scene, solver) = load_scene(&scene)?;
+            let summary = SceneSummary::of(&scene, &solver);
             if json {
                 println!("{}", serde_json::to_string(&summary).map_err(|e| e.to_string())?);
             } else {
@@ -254,11 +255,11 @@ fn run(cli: Cli) -> Result<bool, String> {
             Ok(true)
         }
         Command::Plan { scene, scheme, out, planner } => {
-            let mut scene = load_scene(&scene)?;
-            planner.apply(&mut scene)?;
+            let (scene, mut solver) = load_scene(&scene)?;
+            planner.apply(&mut solver)?;
             covert_twin::io::check_writable(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
             let mut progress = Progress::new();
-            let run = Pipeline { scene: &scene, scheme, fly: Fly::No }.run(&mut [&mut progress], &|_, _| {}, &mut PlanFile(&out)).map_err(|e| pipeline_error(&scene, e))?;
+            let run = Pipeline { scene: &scene, solver: &solver, scheme, fly: Fly::No }.run(&mut [&mut progress], &|_, _| {}, &mut PlanFile(&out)).map_err(|e| pipeline_error(&scene, e))?;
             let (plan, v) = (&run.plan, &run.verification);
             println!(
                 "{}: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W after {} iterations in {:.2} s; verify: {}; wrote {}",
@@ -271,7 +272,7 @@ fn run(cli: Cli) -> Result<bool, String> {
                 if v.passed { "passed" } else { "FAILED" },
                 out.display()
             );
-            if let Some(note) = pipeline::margin_note(&scene) {
+            if let Some(note) = pipeline::margin_note(&scene, &solver) {
                 println!("note: {note}");
             }
             if let Some(note) = pipeline::zero_note(&scene, plan) {
@@ -280,7 +281,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             Ok(v.passed)
         }
         Command::Simulate { scene, plan, out, rrd, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
-            let scene = load_scene(&scene)?;
+            let (scene, _) = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
             // Every output is checked before the twin flies.
             for path in std::iter::once(&out).chain(&rrd) {
@@ -300,13 +301,13 @@ fn run(cli: Cli) -> Result<bool, String> {
         }
         Command::Inspect { rrd, json } => inspect(&rrd, json),
         Command::Run { scene, scheme, out, planner, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
-            let mut scene = load_scene(&scene)?;
-            planner.apply(&mut scene)?;
+            let (scene, mut solver) = load_scene(&scene)?;
+            planner.apply(&mut solver)?;
             // The three outputs are built in a staging folder beside `out` and swapped in
             // together; a folder that cannot be written fails here, before any planning.
             let staged = covert_twin::io::Staged::begin(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
             // Whatever fails, the old set stays as it was and no staging folder is left.
-            let published = match run_into(&scene, scheme, &staged, trials, seed, allow_violations, spawn) {
+            let published = match run_into(&scene, &solver, scheme, &staged, trials, seed, allow_violations, spawn) {
                 Ok(passed) => staged.publish().map(|_| passed).map_err(|e| format!("{}: cannot publish the outputs: {e}", out.display())),
                 Err(e) => {
                     staged.abandon();
@@ -319,7 +320,7 @@ fn run(cli: Cli) -> Result<bool, String> {
         }
         Command::Sweep(args) => sweep(args),
         Command::Verify { scene, plan, json } => {
-            let scene = load_scene(&scene)?;
+            let (scene, _) = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
             verify::fits(&scene, &plan_value).map_err(|e| format!("{} does not belong to {}: {e}", plan.display(), scene.source.display()))?;
             let v = verify::verify(&scene, &plan_value);
@@ -334,7 +335,7 @@ fn run(cli: Cli) -> Result<bool, String> {
 }
 
 fn sweep(args: SweepArgs) -> Result<bool, String> {
-    use covert_twin::sweep::{self, PointResult};
+    use covert_twin::sweep;
     let (results, out) = match args.merge {
         Some(SweepCommand::Merge { dirs, out }) => (sweep::merge(&dirs, &out).map_err(|e| e.to_string())?, out),
         None => {
@@ -349,23 +350,12 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
                 None => cores,
             };
             let bar = progress::bar(total as u64, "sweep: point {pos}/{len} {bar:30} eta {eta}");
-            let line = |r: &PointResult| {
-                let cells: Vec<String> = r
-                    .rows
-                    .iter()
-                    .map(|row| match (&row.error, row.maee) {
-                        (None, Some(m)) => format!("{} {m:.2} bits/J", row.scheme.name()),
-                        (e, _) => format!("{} error: {}", row.scheme.name(), e.clone().unwrap_or_default()),
-                    })
-                    .collect();
-                format!("point {:04} ({}): {}", r.index, r.values.join(", "), cells.join("; "))
-            };
             let progress = |p: sweep::Progress<'_>| match &bar {
                 Some(b) => {
                     b.set_position(p.done as u64);
-                    b.println(line(p.result));
+                    b.println(p.result.to_line());
                 }
-                None => eprintln!("[{}/{}] {}{}", p.done, p.total, line(p.result), if p.resumed { " (resumed)" } else { "" }),
+                None => eprintln!("[{}/{}] {}{}", p.done, p.total, p.result.to_line(), if p.resumed { " (resumed)" } else { "" }),
             };
             let results = sweep::run(&s, &out, args.shard, jobs, &progress).map_err(|e| e.to_string())?;
             progress::finish(&bar);
@@ -379,12 +369,12 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
 }
 
 /// `run`'s work, its outputs written into the staging folder.
-fn run_into(scene: &Scene, scheme: Scheme, staged: &covert_twin::io::Staged, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, spawn: bool) -> Result<bool, String> {
+fn run_into(scene: &Scene, solver: &SolverSettings, scheme: Scheme, staged: &covert_twin::io::Staged, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, spawn: bool) -> Result<bool, String> {
     let mut progress = Progress::new();
     let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
     let bar = progress::bar(scene.slots as u64, "twin: slot {pos}/{len} {bar:30}");
     let t0 = std::time::Instant::now();
-    let run = Pipeline { scene, scheme, fly: Fly::Always(options) }.run(&mut [&mut progress], &progress::ticker(&bar), &mut RunFiles(&staged.staging));
+    let run = Pipeline { scene, solver, scheme, fly: Fly::Always(options) }.run(&mut [&mut progress], &progress::ticker(&bar), &mut RunFiles(&staged.staging));
     progress::finish(&bar);
     let run = run.map_err(|e| pipeline_error(scene, e))?;
     let (plan, v) = (&run.plan, &run.verification);
@@ -458,17 +448,7 @@ fn inspect(path: &Path, json: bool) -> Result<bool, String> {
     if json {
         println!("{}", serde_json::to_string_pretty(&c).map_err(|e| e.to_string())?);
     } else {
-        println!("{}: {} messages", path.display(), c.messages);
-        match c.blueprint_activation {
-            Some([active, default]) => println!("blueprint: {}{}", if active { "active" } else { "not active" }, if default { ", default" } else { "" }),
-            None => println!("blueprint: none"),
-        }
-        for (t, n) in &c.timelines {
-            println!("timeline {t:<16} {n} distinct times");
-        }
-        for (e, n) in &c.entities {
-            println!("{e:<40} {n} rows");
-        }
+        print!("{}: {}", path.display(), c.to_text());
     }
     Ok(true)
 }

@@ -5,6 +5,7 @@
 use crate::plan::{Plan, Scheme};
 use crate::planner::{self, Observer, PlanError};
 use crate::scene::Scene;
+use crate::settings::SolverSettings;
 use crate::twin::{self, flight::Flight, Options, Report, TwinError};
 use crate::verify::{self, Verification};
 
@@ -60,6 +61,8 @@ pub struct Run {
 /// One scene through the stages.
 pub struct Pipeline<'a> {
     pub scene: &'a Scene,
+    /// How to plan it (the scene file's `[solver]`, with any overrides).
+    pub solver: &'a SolverSettings,
     pub scheme: Scheme,
     pub fly: Fly,
 }
@@ -68,7 +71,7 @@ impl Pipeline<'_> {
     /// Plans (observers watch the BSCA), verifies, and flies as [`Fly`] says, calling
     /// `progress(slots done, slots)` while the twin evaluates.
     pub fn run(&self, observers: &mut [&mut dyn Observer], progress: &(dyn Fn(usize, usize) + Sync), outputs: &mut dyn Outputs) -> Result<Run, PipelineError> {
-        let plan = planner::plan(self.scene, self.scheme, observers)?;
+        let plan = planner::plan(self.scene, self.solver, self.scheme, observers)?;
         outputs.plan(&plan).map_err(PipelineError::Output)?;
         let verification = verify::verify(self.scene, &plan);
         let options = match self.fly {
@@ -87,8 +90,7 @@ impl Pipeline<'_> {
 /// What `plan` says of a plan made covert at its waypoints only: within each slot both UAVs
 /// move up to v_max·δt/2 while the slot's phases stay put, so the leakage a radiometer
 /// integrates over the slot can exceed the limit (with the exact array factor, by far).
-pub fn margin_note(scene: &Scene) -> Option<String> {
-    let solver = &scene.solver;
+pub fn margin_note(scene: &Scene, solver: &SolverSettings) -> Option<String> {
     (solver.covert_over == crate::settings::CovertOver::Waypoint).then(|| {
         format!(
             "NOT SAFE IN FLIGHT: covert at the waypoints only (solver.covert_over = \"waypoint\"); within each slot the UAVs move up to {:.3} m (and the twin's reference up to {:.4} m off the path) while the slot's phases stay put, so a Willie's slot-averaged leakage can exceed the covert limit{}; plan with --covert-over slot (the default) for covertness as flown",

@@ -5,6 +5,7 @@ use serde::Serialize;
 use crate::planner::starts::circles::initial_powers;
 use crate::links::{Judging, SlotGains};
 use crate::scene::{Scene, Uav};
+use crate::settings::SolverSettings;
 
 /// What `check` reports about a valid scene.
 #[derive(Debug, Clone, Serialize)]
@@ -81,13 +82,13 @@ fn db(x: f64) -> f64 {
 }
 
 impl SceneSummary {
-    pub fn of(scene: &Scene) -> SceneSummary {
+    pub fn of(scene: &Scene, solver: &SolverSettings) -> SceneSummary {
         let (p_a, p_j) = initial_powers(scene);
         let (q_r, q_j) = (scene.uirs.start, scene.ucj.start);
         let bandwidth = scene.radio.bandwidth_hz;
         let links = (0..scene.ues.len())
             .map(|k| {
-                let gains = SlotGains::aligned(scene, &q_r, &q_j, k, Judging::planned(scene));
+                let gains = SlotGains::aligned(scene, &q_r, &q_j, k, Judging::planned(scene, solver));
                 let bob = gains.bob(scene, k, p_a, p_j);
                 let willies = (0..scene.ues.len()).filter(|&m| m != k);
                 let worst = |f: &dyn Fn(usize) -> f64| {

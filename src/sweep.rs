@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::settings::SolverSettings;
 use crate::pipeline::{Fly, Outputs, Pipeline, PipelineError};
 use crate::plan::{Plan, Scheme};
 use crate::twin::Report;
@@ -128,6 +129,21 @@ pub struct PointResult {
     pub values: Vec<String>,
     pub rows: Vec<Row>,
     pub timings: Vec<Timing>,
+}
+
+impl PointResult {
+    /// One line for the progress display: the point's values and each scheme's mAEE or error.
+    pub fn to_line(&self) -> String {
+        let cells: Vec<String> = self
+            .rows
+            .iter()
+            .map(|row| match (&row.error, row.maee) {
+                (None, Some(m)) => format!("{} {m:.2} bits/J", row.scheme.name()),
+                (e, _) => format!("{} error: {}", row.scheme.name(), e.clone().unwrap_or_default()),
+            })
+            .collect();
+        format!("point {:04} ({}): {}", self.index, self.values.join(", "), cells.join("; "))
+    }
 }
 
 /// `sweep.json`: what a sweep folder holds, so that shards can be checked before a merge.
@@ -259,7 +275,7 @@ impl Sweep {
         for &scheme in &self.schemes {
             let (row, timing) = match &scene {
                 Err(e) => (Row::error(scheme, e.clone()), Timing { scheme, plan_s: 0.0, simulate_s: None }),
-                Ok(scene) => self.run_scheme(scene, scheme, folder)?,
+                Ok((scene, solver)) => self.run_scheme(scene, solver, scheme, folder)?,
             };
             rows.push(row);
             timings.push(timing);
@@ -270,13 +286,13 @@ impl Sweep {
         Ok(result)
     }
 
-    fn run_scheme(&self, scene: &Scene, scheme: Scheme, folder: &Path) -> Result<(Row, Timing), SweepError> {
+    fn run_scheme(&self, scene: &Scene, solver: &SolverSettings, scheme: Scheme, folder: &Path) -> Result<(Row, Timing), SweepError> {
         let fly = match self.action {
             Action::PlanSimulate => Fly::Verified(twin::Options::default()),
             _ => Fly::No,
         };
         let mut files = PointFiles { folder, scheme, start: std::time::Instant::now(), planned_at: None };
-        let run = Pipeline { scene, scheme, fly }.run(&mut [], &|_, _| {}, &mut files);
+        let run = Pipeline { scene, solver, scheme, fly }.run(&mut [], &|_, _| {}, &mut files);
         let done = files.start.elapsed().as_secs_f64();
         let plan_s = files.planned_at.unwrap_or(done);
         let mut timing = Timing { scheme, plan_s, simulate_s: None };

@@ -9,7 +9,7 @@ use crate::links::{taken_leakage, Judging, SlotAverage, SlotGains};
 use crate::model::WillieLink;
 use crate::los::Link;
 use crate::scene::{Craft, Scene, Uav};
-use crate::settings::{CovertOver, Covertness};
+use crate::settings::{CovertOver, Covertness, SolverSettings};
 
 /// Relative violation above which `verify` fails.
 pub const TOLERANCE: f64 = 1e-6;
@@ -148,8 +148,8 @@ pub enum OverSlot {
 
 /// Checks every constraint of the slots (not the objective) as the planner judges them
 /// ([`Judging::planned`]): the planner's acceptance rule.
-pub fn check_slots(scene: &Scene, slots: &[Slot]) -> Verification {
-    check_slots_with(scene, slots, Judging::planned(scene), OverSlot::Skip)
+pub fn check_slots(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Verification {
+    check_slots_with(scene, slots, Judging::planned(scene, solver), OverSlot::Skip)
 }
 
 /// [`check_slots`] with covertness judged as `judging` says: under the L² bound both C7

@@ -15,6 +15,7 @@ use covert_twin::los;
 use covert_twin::plan::Scheme;
 use covert_twin::scene::Building;
 use covert_twin::twin::{self, Options};
+use covert_twin::settings::SolverSettings;
 use covert_twin::{planner, verify, Scene};
 
 fn random_building(rng: &mut ChaCha8Rng) -> Building {
@@ -121,7 +122,7 @@ fn half_plane_restriction_is_restrictive() {
     assert!(checked > 10_000, "{checked}");
 }
 
-fn urban() -> Scene {
+fn urban() -> (Scene, SolverSettings) {
     Scene::load(&root().join("scenes/urban.toml")).unwrap()
 }
 
@@ -129,8 +130,8 @@ fn urban() -> Scene {
 /// verify, which names the slot and the building.
 #[test]
 fn verify_names_the_slot_and_building_of_an_unjammed_willie() {
-    let scene = urban();
-    let plan = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (scene, solver) = urban();
+    let plan = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     assert!(verify::verify(&scene, &plan).passed);
     let mut slots = plan.slots.clone();
     // A transmitting slot and a Willie that hears the UIRS there; the UCJ put behind a
@@ -139,7 +140,7 @@ fn verify_names_the_slot_and_building_of_an_unjammed_willie() {
         .filter(|&n| slots[n].p_a > 0.0)
         .find_map(|n| {
             let s = &slots[n];
-            let g = covert_twin::links::SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver));
+            let g = covert_twin::links::SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&solver));
             (0..scene.ues.len()).filter(|&m| m != s.ue && g.cascaded[m] > 0.0).find_map(|m| {
                 scene.buildings.iter().enumerate().find_map(|(i, b)| {
                     let (c, _) = b.centre_and_half();
@@ -152,7 +153,7 @@ fn verify_names_the_slot_and_building_of_an_unjammed_willie() {
         })
         .expect("some slot where the UCJ can be hidden from a hearing Willie");
     slots[n].q_j = q_j.into();
-    let v = verify::check_slots(&scene, &slots);
+    let v = verify::check_slots(&scene, &solver, &slots);
     let los = v.checks.iter().find(|c| c.name == "LOS Willies jammed").unwrap();
     assert!(los.required && los.worst_relative > 0.0 && los.slot == Some(n), "{los:?}");
     let detail = los.detail.as_deref().unwrap();
@@ -164,8 +165,8 @@ fn verify_names_the_slot_and_building_of_an_unjammed_willie() {
 /// the twin's diagnosis names the buildings that leave Willies unjammed, not the margin.
 #[test]
 fn twin_diagnosis_on_a_free_space_plan_names_buildings() {
-    let scene = urban();
-    let p = common::free_space_plan(&scene, Scheme::Cd);
+    let (scene, solver) = urban();
+    let p = common::free_space_plan(&scene, &solver, Scheme::Cd);
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
     let s = &report.summary;
     assert!(s.exact_covert_slot_fraction < 0.99, "{}", s.exact_covert_slot_fraction);
@@ -180,8 +181,8 @@ fn twin_diagnosis_on_a_free_space_plan_names_buildings() {
 #[test]
 fn city_scenes_plan_verify_and_fly_covert() {
     for name in ["urban", "campus"] {
-        let scene = Scene::load(&root().join(format!("scenes/{name}.toml"))).unwrap();
-        let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+        let (scene, solver) = Scene::load(&root().join(format!("scenes/{name}.toml"))).unwrap();
+        let p = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
         assert!(verify::verify(&scene, &p).passed, "{name}");
         let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(200), ..Options::default() }).unwrap();
         let s = &report.summary;
@@ -202,8 +203,8 @@ fn a_ue_no_position_reaches_is_a_plan_error_naming_it() {
     for w in walls {
         text += &format!("\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 200.0]\n", w[0], w[1], w[2], w[3]);
     }
-    let scene = Scene::from_toml_str(&text, Path::new("walled.toml")).unwrap();
-    let err = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap_err().to_string();
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("walled.toml")).unwrap();
+    let err = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap_err().to_string();
     assert!(err.contains("UE 0 can be reached from no position") && err.contains("buildings["), "{err}");
 }
 

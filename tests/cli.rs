@@ -73,7 +73,7 @@ fn plan_then_verify_and_tampered_plan_fails() {
 
     // p_a raised 50 % past the covert cap in one slot, and the plan's metrics made true again,
     // so that covertness alone can catch it.
-    let scene_value = covert_twin::Scene::load(&scene).unwrap();
+    let (scene_value, _) = covert_twin::Scene::load(&scene).unwrap();
     let mut p = covert_twin::plan::Plan::from_json(&std::fs::read_to_string(&plan).unwrap()).unwrap();
     // (The power moves from the jammer, so that the budget and the boxes still hold.)
     let extra = 0.5 * p.slots[3].p_a;
@@ -155,9 +155,9 @@ fn simulate_refuses_violating_plans_unless_allowed() {
     assert!(!r["plan_violations"].as_array().unwrap().is_empty());
 }
 
-/// Regression: `check /dev/zero` read until memory ran out.
+/// Regression (issue 11): `check /dev/zero` read until memory ran out.
 #[test]
-fn check_refuses_endless_input() {
+fn issue_11_check_refuses_endless_input() {
     let out = bin().args(["check", "/dev/zero"]).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);

@@ -10,26 +10,25 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use common::{root, small_scene, small_scene_text};
+use covert_twin::settings::{BlockForm, Covertness, SolverSettings};
 use covert_twin::planner::blocks::trajectory_joint::{sigmoid, softplus, PathExponent};
 use covert_twin::plan::{self, metrics, Scheme, Slot};
 use covert_twin::verify;
-use covert_twin::settings::BlockForm;
 use covert_twin::links::Judging;
 use covert_twin::planner::blocks::{trajectory_joint, trajectory_paper};
-use covert_twin::settings::Covertness;
 use covert_twin::planner::{self, starts, starts::circles};
 use covert_twin::scene::Craft;
 use covert_twin::Scene;
 
-fn assert_feasible(scene: &Scene, slots: &[Slot], what: &str) {
-    for c in verify::check_slots(scene, slots).failures() {
+fn assert_feasible(scene: &Scene, solver: &SolverSettings, slots: &[Slot], what: &str) {
+    for c in verify::check_slots(scene, solver, slots).failures() {
         panic!("{what}: {} violated by {:.3e} at slot {:?}", c.name, c.worst_relative, c.slot);
     }
 }
 
 #[test]
 fn path_exponent_tangent_bounds_phi_from_above() {
-    let scene = small_scene(0.01);
+    let (scene, _) = small_scene(0.01);
     let phi = PathExponent::of(&scene);
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for _ in 0..10_000 {
@@ -60,8 +59,8 @@ fn softplus_tangent_is_a_global_lower_bound() {
 
 /// A random local point: the IFTR circles with every interior slot nudged and the powers
 /// scaled, kept only where it stays feasible.
-fn perturbed_start(scene: &Scene, seed: u64) -> Vec<Slot> {
-    let base = circles::initial_slots(scene).unwrap();
+fn perturbed_start(scene: &Scene, solver: &SolverSettings, seed: u64) -> Vec<Slot> {
+    let base = circles::initial_slots(scene, solver).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let scale: f64 = rng.random_range(0.3..1.0);
     let mut slots = base.clone();
@@ -70,8 +69,8 @@ fn perturbed_start(scene: &Scene, seed: u64) -> Vec<Slot> {
         s.p_j_hat *= rng.random_range(0.8..1.0);
     }
     // Keep powers covert (lowering p_a is restrictive).
-    covert_twin::planner::blocks::flight::clip_to_covert_cap(scene, &mut slots);
-    assert_feasible(scene, &slots, "perturbed start");
+    covert_twin::planner::blocks::flight::clip_to_covert_cap(scene, solver, &mut slots);
+    assert_feasible(scene, solver, &slots, "perturbed start");
     slots
 }
 
@@ -80,20 +79,20 @@ fn perturbed_start(scene: &Scene, seed: u64) -> Vec<Slot> {
 /// promise equals the local point's true mAEE (all bounds tight there).
 #[test]
 fn joint_steps_are_restrictive_and_tight() {
-    let scene = small_scene(0.01);
+    let (scene, solver) = small_scene(0.01);
     for seed in 0..3 {
-        let start = perturbed_start(&scene, seed);
+        let start = perturbed_start(&scene, &solver, seed);
         let here = metrics(&scene, &start).maee;
         for craft in [Craft::Uirs, Craft::Ucj] {
             for trust in [40.0, 5.0] {
-                let (next, stats) = trajectory_joint::step(&scene, &start, craft, trust).unwrap();
-                assert_feasible(&scene, &next, "joint step");
+                let (next, stats) = trajectory_joint::step(&scene, &solver, &start, craft, trust).unwrap();
+                assert_feasible(&scene, &solver, &next, "joint step");
                 let promised = stats.objective * 1e4; // Mb/s per 100 W → bits/J
                 let truth = metrics(&scene, &next).maee;
                 assert!(truth >= promised * (1.0 - 1e-6), "{craft:?} seed {seed}: true {truth} below promised {promised}");
                 assert!(promised >= here * (1.0 - 1e-6), "{craft:?} seed {seed}: the local point is not feasible for the step ({promised} < {here})");
             }
-            let (_, stats) = trajectory_joint::step(&scene, &start, craft, 1e-4).unwrap();
+            let (_, stats) = trajectory_joint::step(&scene, &solver, &start, craft, 1e-4).unwrap();
             let promised = stats.objective * 1e4;
             // (A trust region of 10⁻⁴ m, and 2.5·10⁻⁶ on the log-powers, still gains ~10⁻⁵.)
             assert!((promised - here).abs() <= 1e-4 * here, "{craft:?} seed {seed}: not tight: {promised} vs {here}");
@@ -110,12 +109,12 @@ fn joint_steps_are_restrictive_and_tight() {
 fn issue_17_raw_trajectory_steps_are_slot_covert_and_keep_their_promise() {
     for covertness in [Covertness::Bound, Covertness::Exact] {
         for blocks in [BlockForm::Paper, BlockForm::Joint] {
-            let mut scene = small_scene(0.01);
-            scene.solver.covertness = covertness;
-            scene.solver.blocks = blocks;
+            let (scene, mut solver) = small_scene(0.01);
+            solver.covertness = covertness;
+            solver.blocks = blocks;
             let mut solved = 0;
             for seed in 0..2 {
-                let start = perturbed_start(&scene, seed);
+                let start = perturbed_start(&scene, &solver, seed);
                 let here = metrics(&scene, &start).maee;
                 for craft in [Craft::Uirs, Craft::Ucj] {
                     for trust in [40.0, 5.0, 0.5] {
@@ -126,12 +125,12 @@ fn issue_17_raw_trajectory_steps_are_slot_covert_and_keep_their_promise() {
                         let what = format!("{covertness:?} {blocks:?} {craft:?} seed {seed} trust {trust}");
                         // The paper's UIRS step holds p_a, which the exact leakage's bound over a
                         // trust region may not allow: an infeasible program proposes nothing.
-                        let Ok((raw, stats)) = step(&scene, &start, craft, trust) else {
+                        let Ok((raw, stats)) = step(&scene, &solver, &start, craft, trust) else {
                             assert!(blocks == BlockForm::Paper && covertness == Covertness::Exact && craft == Craft::Uirs, "{what}: the step failed");
                             continue;
                         };
                         solved += 1;
-                        assert_feasible(&scene, &raw, &what);
+                        assert_feasible(&scene, &solver, &raw, &what);
                         let over_slot = verify::check_slots_with(&scene, &raw, Judging { covertness, margin_m: 0.0 }, verify::OverSlot::Required { samples: 11 });
                         let c7s = over_slot.checks.iter().find(|c| c.name == "C7s covertness (slot average)").unwrap();
                         assert!(c7s.worst_relative <= 1e-6, "{what}: C7s {:e} at slot {:?}", c7s.worst_relative, c7s.slot);
@@ -151,12 +150,12 @@ fn issue_17_raw_trajectory_steps_are_slot_covert_and_keep_their_promise() {
 
 #[test]
 fn joint_blocks_beat_the_paper_blocks_on_the_small_scene() {
-    let mut scene = small_scene(0.01);
-    scene.solver.starts = 1;
-    scene.solver.blocks = BlockForm::Paper;
-    let paper = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
-    scene.solver.blocks = BlockForm::Joint;
-    let joint = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let (scene, mut solver) = small_scene(0.01);
+    solver.starts = 1;
+    solver.blocks = BlockForm::Paper;
+    let paper = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
+    solver.blocks = BlockForm::Joint;
+    let joint = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
     assert!(verify::verify(&scene, &joint).passed);
     assert!(joint.metrics.maee >= paper.metrics.maee, "joint {} < paper {}", joint.metrics.maee, paper.metrics.maee);
 }
@@ -171,24 +170,24 @@ fn a_scene_whose_circle_is_unflyable_plans() {
         .replace("v_max_mps = 25.0", "v_max_mps = 20.0")
         .replace("start_m = [100.0, 0.0, 50.0]", "start_m = [72.0, 0.0, 50.0]")
         .replace("start_m = [80.0, 0.0, 50.0]", "start_m = [52.0, 0.0, 50.0]");
-    let mut scene = Scene::from_toml_str(&text, Path::new("unflyable.toml")).unwrap();
-    scene.solver.starts = 2;
-    let slots = circles::initial_slots(&scene).unwrap();
-    assert_feasible(&scene, &slots, "flyable lap");
-    let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let (scene, mut solver) = Scene::from_toml_str(&text, Path::new("unflyable.toml")).unwrap();
+    solver.starts = 2;
+    let slots = circles::initial_slots(&scene, &solver).unwrap();
+    assert_feasible(&scene, &solver, &slots, "flyable lap");
+    let p = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
     assert!(p.metrics.maee > 0.0);
 }
 
 #[test]
 fn tour_starts_are_feasible_and_serve_every_ue() {
-    let scene = small_scene(0.01);
-    let points = starts::initial_points(&scene, 4).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let points = starts::initial_points(&scene, &solver, 4).unwrap();
     assert_eq!(points.len(), 4);
     assert!(points.iter().filter(|s| s.slots.is_ok()).count() >= 2, "too few tours fly");
     for s in points {
         if let Ok(slots) = s.slots {
-            assert_feasible(&scene, &slots, &s.label);
+            assert_feasible(&scene, &solver, &slots, &s.label);
             for k in 0..scene.ues.len() {
                 assert!(slots.iter().any(|x| x.ue == k), "{}: UE {k} has no slot", s.label);
             }
@@ -198,11 +197,11 @@ fn tour_starts_are_feasible_and_serve_every_ue() {
 
 #[test]
 fn one_and_two_threads_give_the_same_plan() {
-    let mut scene = Scene::from_toml_str(&small_scene_text(0.01), Path::new("small.toml")).unwrap();
-    scene.solver.starts = 3;
+    let (scene, mut solver) = Scene::from_toml_str(&small_scene_text(0.01), Path::new("small.toml")).unwrap();
+    solver.starts = 3;
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap())
+        pool.install(|| planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap())
     };
     let (one, two) = (run(1), run(2));
     assert_eq!(one.slots, two.slots);
@@ -220,45 +219,45 @@ fn one_and_two_threads_give_the_same_plan() {
 
 /// The race stops only starts that have slowed down and trail, each keeps a valid plan that
 /// loses, the plan is the same on one thread and two (the race looks at every start at the
-/// same outer iteration), and it is the plan of every start run to its end. Regression: a
+/// same outer iteration), and it is the plan of every start run to its end. Regression (issue 18): a
 /// first rule, on the gap to the leader alone, stopped CD's start 1 on paper_eps003 after one
 /// iteration at 21 % of the leader, and it would have won the next (64 167 against 54 556
 /// bits/J).
 #[test]
 fn issue_18_the_race_keeps_a_start_still_climbing_and_gives_the_same_plan() {
-    let mut scene = Scene::load(&root().join("scenes/paper_eps003.toml")).unwrap();
-    let run = |scene: &Scene, threads: usize| {
+    let (scene, mut solver) = Scene::load(&root().join("scenes/paper_eps003.toml")).unwrap();
+    let run = |solver: &SolverSettings, threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| planner::plan(scene, Scheme::Cd, &mut []).unwrap())
+        pool.install(|| planner::plan(&scene, solver, Scheme::Cd, &mut []).unwrap())
     };
-    let (one, two) = (run(&scene, 1), run(&scene, 2));
+    let (one, two) = (run(&solver, 1), run(&solver, 2));
     assert_eq!(one.slots, two.slots);
     let record = |p: &plan::Plan| p.starts.iter().map(|s| (s.maee, s.raced_out, s.outer_iterations)).collect::<Vec<_>>();
     assert_eq!(record(&one), record(&two));
     let raced: Vec<_> = one.starts.iter().filter(|s| s.raced_out.is_some()).collect();
     assert!(!raced.is_empty(), "{:?}", record(&one));
     for s in &raced {
-        assert!(s.maee.unwrap() * (1.0 + scene.solver.race_margin) < one.metrics.maee, "start {} was stopped at {:?}, the plan has {}", s.index, s.maee, one.metrics.maee);
+        assert!(s.maee.unwrap() * (1.0 + solver.race_margin) < one.metrics.maee, "start {} was stopped at {:?}, the plan has {}", s.index, s.maee, one.metrics.maee);
         assert_eq!(s.outer_iterations, s.raced_out.unwrap());
     }
     assert!(verify::verify(&scene, &one).passed);
-    scene.solver.race = false;
-    let full = run(&scene, 2);
+    solver.race = false;
+    let full = run(&solver, 2);
     assert!(full.starts.iter().all(|s| s.raced_out.is_none()));
     assert_eq!((full.start, full.metrics.maee), (one.start, one.metrics.maee));
     assert!(one.metrics.maee > 60_000.0, "{}", one.metrics.maee);
 }
 
-/// Regression: the twin flies the last slot on to N·δt, past the last knot, and a tour start
+/// Regression (issue 8): the twin flies the last slot on to N·δt, past the last knot, and a tour start
 /// once brought the UAVs 8.9 m apart there (D_s = 10 m) with no planner constraint to see it.
 #[test]
-fn last_slot_end_keeps_the_safety_distance() {
-    let scene = small_scene(0.01);
-    let p = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+fn issue_8_last_slot_end_keeps_the_safety_distance() {
+    let (scene, solver) = small_scene(0.01);
+    let p = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
     let last = p.slots.last().unwrap();
     let end = (last.q_r() + last.v_r() * scene.slot_s) - (last.q_j() + last.v_j() * scene.slot_s);
     assert!(end.norm() >= scene.safety_distance_m, "{} m apart at the mission's end", end.norm());
-    for s in starts::initial_points(&scene, 4).unwrap().into_iter().filter_map(|s| s.slots.ok()) {
+    for s in starts::initial_points(&scene, &solver, 4).unwrap().into_iter().filter_map(|s| s.slots.ok()) {
         let last = s.last().unwrap();
         let end = (last.q_r() + last.v_r() * scene.slot_s) - (last.q_j() + last.v_j() * scene.slot_s);
         assert!(end.norm() >= scene.safety_distance_m);

@@ -10,7 +10,7 @@ use covert_twin::links::{Judging, SlotGains, Worst};
 use covert_twin::planner;
 use covert_twin::plan::{Plan, Scheme};
 use covert_twin::verify;
-use covert_twin::settings::{CovertOver, Covertness};
+use covert_twin::settings::{CovertOver, Covertness, SolverSettings};
 use covert_twin::twin::{self, Options};
 use covert_twin::Scene;
 use nalgebra::Vector3;
@@ -49,7 +49,7 @@ fn cases(scene: &Scene, rng: &mut impl Rng, n: usize) -> Vec<(Vector3<f64>, Vect
 /// and the bound is not vacuous: for a small r it stays within a few per cent of the nominal.
 #[test]
 fn worst_case_gains_bound_every_displacement_within_the_margin() {
-    let scene = Scene::load(&root().join("scenes/paper.toml")).unwrap();
+    let (scene, _) = Scene::load(&root().join("scenes/paper.toml")).unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(21);
     for (q_r, q_j, _, phases) in cases(&scene, &mut rng, 40) {
         let nominal = SlotGains::with_phases(&scene, &q_r, &q_j, &phases, Judging::NOMINAL);
@@ -81,7 +81,7 @@ fn worst_case_gains_bound_every_displacement_within_the_margin() {
 /// lands, the array factor never passes [`Worst::realigned_array`].
 #[test]
 fn worst_case_survives_an_adversarial_search_on_the_sphere() {
-    let scene = Scene::load(&root().join("scenes/paper.toml")).unwrap();
+    let (scene, _) = Scene::load(&root().join("scenes/paper.toml")).unwrap();
     let lambda = scene.radio.propagation.wavelength_m;
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     for (q_r, q_j, bob, phases) in cases(&scene, &mut rng, 12) {
@@ -141,13 +141,12 @@ fn worst_case_survives_an_adversarial_search_on_the_sphere() {
 /// the bound.
 #[test]
 fn issue_17_exact_plans_are_covert_over_the_whole_slot() {
-    let mut scene = small_scene(0.01);
-    scene.solver.covertness = Covertness::Exact;
+    let (scene, mut solver) = small_scene(0.01);
+    solver.covertness = Covertness::Exact;
     let options = Options { trials: Some(300), ..Default::default() };
 
-    let mut at_waypoints = scene.clone();
-    at_waypoints.solver.covert_over = CovertOver::Waypoint;
-    let old = planner::plan(&at_waypoints, Scheme::Cd, &mut []).unwrap();
+    let at_waypoints = SolverSettings { covert_over: CovertOver::Waypoint, ..solver };
+    let old = planner::plan(&scene, &at_waypoints, Scheme::Cd, &mut []).unwrap();
     let v = verify::verify(&scene, &old);
     assert!(v.passed, "{:?}", v.failures().collect::<Vec<_>>());
     let c7s = v.checks.iter().find(|c| c.name == "C7s covertness (slot average)").unwrap();
@@ -160,7 +159,7 @@ fn issue_17_exact_plans_are_covert_over_the_whole_slot() {
     claimed.solver.covert_over = CovertOver::Slot;
     assert!(verify::verify(&scene, &claimed).failures().any(|c| c.name == "C7s covertness (slot average)"));
 
-    let slot = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let slot = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
     let v = verify::verify(&scene, &slot);
     assert!(v.passed && v.checks.iter().any(|c| c.name == "C7s covertness (slot average)" && c.required), "{:?}", v.failures().collect::<Vec<_>>());
     assert!(worst_over_slots(&scene, &slot, 11) <= 1e-6);
@@ -168,9 +167,8 @@ fn issue_17_exact_plans_are_covert_over_the_whole_slot() {
     assert_eq!(report.summary.exact_covert_slot_fraction, 1.0, "least slot-averaged ζ* flown {}", report.summary.min_zeta_exact);
     assert!(!report.to_text().contains("WARNING"), "{}", report.to_text());
 
-    let mut bound_scene = scene.clone();
-    bound_scene.solver.covertness = Covertness::Bound;
-    let bound = planner::plan(&bound_scene, Scheme::Cd, &mut []).unwrap();
+    let bound_solver = SolverSettings { covertness: Covertness::Bound, ..solver };
+    let bound = planner::plan(&scene, &bound_solver, Scheme::Cd, &mut []).unwrap();
     assert!(worst_over_slots(&scene, &bound, 11) <= 1e-6);
     assert!(slot.metrics.maee > bound.metrics.maee, "exact {} vs bound {}", slot.metrics.maee, bound.metrics.maee);
     assert!(slot.metrics.maee < old.metrics.maee, "the slot's motion costs the exact plan nothing?");

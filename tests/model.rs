@@ -263,10 +263,10 @@ fn exact_mean_rate_matches_quadrature_and_monte_carlo() {
     }
 }
 
-/// Regression (found by the property tests): when declaring everything H1 was Willie's best
+/// Regression (issue 11, found by the property tests): when declaring everything H1 was Willie's best
 /// choice, his threshold was −∞ and the report carried `null`.
 #[test]
-fn best_threshold_is_finite_when_everything_is_declared_h1() {
+fn issue_11_best_threshold_is_finite_when_everything_is_declared_h1() {
     // Every H1 sample below every H0 sample: the best rule declares everything H1.
     let h0 = [5.0, 6.0, 7.0];
     let h1 = [1.0, 2.0, 3.0];

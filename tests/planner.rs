@@ -7,6 +7,7 @@ mod common;
 use std::path::Path;
 
 use common::small_scene;
+use covert_twin::settings::SolverSettings;
 use covert_twin::links::SlotGains;
 use covert_twin::scene::Craft;
 use covert_twin::planner;
@@ -16,8 +17,8 @@ use covert_twin::planner::blocks::{power, schedule, trajectory};
 use covert_twin::planner::starts::circles;
 use covert_twin::Scene;
 
-fn assert_feasible(scene: &Scene, slots: &[Slot], what: &str) {
-    let v = verify::check_slots(scene, slots);
+fn assert_feasible(scene: &Scene, solver: &SolverSettings, slots: &[Slot], what: &str) {
+    let v = verify::check_slots(scene, solver, slots);
     for c in v.failures() {
         panic!("{what}: {} violated by {:.3e} at slot {:?}", c.name, c.worst_relative, c.slot);
     }
@@ -25,9 +26,9 @@ fn assert_feasible(scene: &Scene, slots: &[Slot], what: &str) {
 
 #[test]
 fn initial_point_is_feasible_and_serves_every_ue() {
-    let scene = small_scene(0.01);
-    let slots = circles::initial_slots(&scene).unwrap();
-    assert_feasible(&scene, &slots, "IFTR");
+    let (scene, solver) = small_scene(0.01);
+    let slots = circles::initial_slots(&scene, &solver).unwrap();
+    assert_feasible(&scene, &solver, &slots, "IFTR");
     for k in 0..scene.ues.len() {
         assert!(slots.iter().any(|s| s.ue == k), "UE {k} has no slot");
     }
@@ -39,36 +40,36 @@ fn initial_point_is_feasible_and_serves_every_ue() {
 
 #[test]
 fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
-    let scene = small_scene(0.01);
-    let start = circles::initial_slots(&scene).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let start = circles::initial_slots(&scene, &solver).unwrap();
     let base = metrics(&scene, &start).maee;
-    let (sched, _) = schedule::optimise(&scene, &start).unwrap();
-    assert_feasible(&scene, &sched, "P1");
+    let (sched, _) = schedule::optimise(&scene, &solver, &start).unwrap();
+    assert_feasible(&scene, &solver, &sched, "P1");
     assert!(sched.iter().all(|s| s.ue < scene.ues.len()));
     assert!(metrics(&scene, &sched).maee >= base * (1.0 - 1e-9), "P1 lowered mAEE");
-    let (pow, _) = power::optimise(&scene, &sched).unwrap();
-    assert_feasible(&scene, &pow, "P2");
+    let (pow, _) = power::optimise(&scene, &solver, &sched).unwrap();
+    assert_feasible(&scene, &solver, &pow, "P2");
     let after_power = metrics(&scene, &pow).maee;
     assert!(after_power >= metrics(&scene, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
     // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot, less the slack.
     for s in &pow {
-        let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene)).covert_cap(&scene, s.ue);
+        let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene, &solver)).covert_cap(&scene, s.ue);
         assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
-        assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * scene.solver.covert_slack) - 1e-15, "p_a well below the cap");
+        assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * solver.covert_slack) - 1e-15, "p_a well below the cap");
     }
     for craft in [Craft::Ucj, Craft::Uirs] {
-        let (moved, _) = trajectory::optimise(&scene, &start, craft).unwrap();
-        assert_feasible(&scene, &moved, "trajectory");
+        let (moved, _) = trajectory::optimise(&scene, &solver, &start, craft).unwrap();
+        assert_feasible(&scene, &solver, &moved, "trajectory");
         assert!(metrics(&scene, &moved).maee >= base, "{craft:?} lowered mAEE");
     }
 }
 
 #[test]
 fn schemes_are_ordered_and_histories_never_decrease() {
-    let scene = small_scene(0.01);
+    let (scene, solver) = small_scene(0.01);
     let mut maee = std::collections::HashMap::new();
     for scheme in [Scheme::Iftr, Scheme::Cd, Scheme::Td, Scheme::Jtcd] {
-        let p = planner::plan(&scene, scheme, &mut []).unwrap();
+        let p = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
         let v = verify::verify(&scene, &p);
         assert!(v.passed, "{scheme:?}: {:?}", v.failures().collect::<Vec<_>>());
         for w in p.history.windows(2) {
@@ -84,8 +85,8 @@ fn schemes_are_ordered_and_histories_never_decrease() {
 
 #[test]
 fn plan_json_round_trips() {
-    let scene = small_scene(0.01);
-    let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let p = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
     let text = serde_json::to_string(&p).unwrap();
     let back: Plan = serde_json::from_str(&text).unwrap();
     assert_eq!(p, back);
@@ -105,9 +106,9 @@ fn plan_json_round_trips() {
 
 #[test]
 fn same_scene_gives_the_same_plan() {
-    let scene = small_scene(0.01);
-    let a = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
-    let b = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let a = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
+    let b = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
     assert_eq!(a.slots, b.slots);
     assert_eq!(a.metrics, b.metrics);
 }
@@ -115,8 +116,8 @@ fn same_scene_gives_the_same_plan() {
 /// One planted violation per constraint kind; the verifier must name it.
 #[test]
 fn verifier_catches_each_kind_of_violation() {
-    let scene = small_scene(0.01);
-    let good = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let good = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &good).passed);
     let n = good.slots.len();
     type Plant = Box<dyn Fn(&mut Plan)>;
@@ -152,16 +153,16 @@ fn verifier_catches_each_kind_of_violation() {
 /// none; the initial point lowers p_a instead and every UE still gets slots.
 #[test]
 fn starving_initial_point_still_gives_a_positive_verified_plan() {
-    let scene = small_scene(0.0005);
+    let (scene, solver) = small_scene(0.0005);
     let (q_r, _) = circles::circle(&scene, &scene.uirs);
     let (q_j, _) = circles::circle(&scene, &scene.ucj);
     let ratio = 0.5;
     let starved: Vec<usize> = (0..scene.ues.len())
-        .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k, covert_twin::links::Judging::planned(&scene)).covert_cap(&scene, k) < ratio))
+        .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k, covert_twin::links::Judging::planned(&scene, &solver)).covert_cap(&scene, k) < ratio))
         .collect();
     assert!(!starved.is_empty(), "the scene should starve some UE at the paper's initial powers");
     for scheme in [Scheme::Iftr, Scheme::Jtcd] {
-        let p = planner::plan(&scene, scheme, &mut []).unwrap();
+        let p = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
         assert!(p.metrics.maee > 0.0, "{scheme:?}: mAEE = 0");
         assert!(verify::verify(&scene, &p).passed, "{scheme:?} fails verify");
     }
@@ -174,21 +175,21 @@ fn unflyable_initial_circle_flies_a_smaller_lap() {
     // One lap of the paper's 100 m circle in 1 s would need 700 m/s.
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper.toml")).unwrap();
     let text = text.replace("duration_s = 30.0", "duration_s = 1.0");
-    let scene = Scene::from_toml_str(&text, Path::new("fast.toml")).unwrap();
-    let (label, slots) = circles::initial_point(&scene).unwrap();
-    assert_feasible(&scene, &slots, label);
-    let p = planner::plan(&scene, Scheme::Jtcd, &mut []).unwrap();
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("fast.toml")).unwrap();
+    let (label, slots) = circles::initial_point(&scene, &solver).unwrap();
+    assert_feasible(&scene, &solver, &slots, label);
+    let p = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
 }
 
 #[test]
 fn paper_power_form_reaches_the_exact_forms_point() {
-    let mut scene = small_scene(0.01);
-    let start = circles::initial_slots(&scene).unwrap();
-    let (exact, one) = power::optimise(&scene, &start).unwrap();
-    scene.solver.power_form = power::PowerForm::Paper;
-    let (paper, many) = power::optimise(&scene, &start).unwrap();
-    assert_feasible(&scene, &paper, "P2.2");
+    let (scene, mut solver) = small_scene(0.01);
+    let start = circles::initial_slots(&scene, &solver).unwrap();
+    let (exact, one) = power::optimise(&scene, &solver, &start).unwrap();
+    solver.power_form = power::PowerForm::Paper;
+    let (paper, many) = power::optimise(&scene, &solver, &start).unwrap();
+    assert_feasible(&scene, &solver, &paper, "P2.2");
     let (e, p) = (metrics(&scene, &exact).maee, metrics(&scene, &paper).maee);
     assert!(p >= metrics(&scene, &start).maee);
     assert!((p - e).abs() <= 1e-3 * e, "paper form {p} vs exact {e}");
@@ -196,19 +197,19 @@ fn paper_power_form_reaches_the_exact_forms_point() {
     assert!(many.solves > 1, "the SCA should need several steps");
 }
 
-/// Regression: a plausible scene with `noise_dbm = 0` ended in "clarabel ended with status
+/// Regression (issue 11): a plausible scene with `noise_dbm = 0` ended in "clarabel ended with status
 /// InsufficientProgress"; the link budget is now judged in the user's terms first.
 #[test]
-fn hopeless_link_budget_is_refused_in_the_users_terms() {
+fn issue_11_hopeless_link_budget_is_refused_in_the_users_terms() {
     let text = common::small_scene_text(0.01).replace("noise_dbm = -180.0", "noise_dbm = 0.0");
-    let scene = Scene::from_toml_str(&text, Path::new("loud.toml")).unwrap();
-    let err = planner::plan(&scene, Scheme::Cd, &mut []).unwrap_err().to_string();
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("loud.toml")).unwrap();
+    let err = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap_err().to_string();
     assert!(err.contains("link budget") && err.contains("radio.noise_dbm = 0 dBm") && err.contains("dB"), "{err}");
     assert!(!err.contains("clarabel"), "{err}");
     // A noisy but workable scene still plans.
     let text = common::small_scene_text(0.01).replace("noise_dbm = -180.0", "noise_dbm = -90.0");
-    let scene = Scene::from_toml_str(&text, Path::new("noisy.toml")).unwrap();
-    let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("noisy.toml")).unwrap();
+    let p = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
 }
 
@@ -217,11 +218,10 @@ fn hopeless_link_budget_is_refused_in_the_users_terms() {
 #[test]
 fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
     use covert_twin::settings::Covertness;
-    let bound_scene = small_scene(0.01);
-    let mut exact_scene = bound_scene.clone();
-    exact_scene.solver.covertness = Covertness::Exact;
-    let bound = planner::plan(&bound_scene, Scheme::Cd, &mut []).unwrap();
-    let exact = planner::plan(&exact_scene, Scheme::Cd, &mut []).unwrap();
+    let (bound_scene, bound_solver) = small_scene(0.01);
+    let exact_solver = SolverSettings { covertness: Covertness::Exact, ..bound_solver };
+    let bound = planner::plan(&bound_scene, &bound_solver, Scheme::Cd, &mut []).unwrap();
+    let exact = planner::plan(&bound_scene, &exact_solver, Scheme::Cd, &mut []).unwrap();
     assert_eq!(exact.solver.covertness, Covertness::Exact);
     // verify takes the covertness the plan claims, whatever the scene's [solver] says.
     let v = verify::verify(&bound_scene, &exact);
@@ -249,9 +249,9 @@ fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
 #[test]
 fn exact_covertness_plan_one_percent_over_its_cap_in_one_slot_is_rejected() {
     use covert_twin::settings::Covertness;
-    let mut scene = small_scene(0.01);
-    scene.solver.covertness = Covertness::Exact;
-    let mut p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    let (scene, mut solver) = small_scene(0.01);
+    solver.covertness = Covertness::Exact;
+    let mut p = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
     // The waypoint's exact cap (the plan's own judging), in a slot where 1 % over it stays
     // within p_a^max.
@@ -278,15 +278,15 @@ fn exact_covertness_plan_one_percent_over_its_cap_in_one_slot_is_rejected() {
 #[test]
 fn issue_21_tiny_power_budget_plans_or_is_refused_in_the_users_terms() {
     let text = common::small_scene_text(0.01).replace("p_total_w = 5.0", "p_total_w = 1e-9");
-    let mut scene = Scene::from_toml_str(&text, Path::new("tiny.toml")).unwrap();
+    let (scene, mut solver) = Scene::from_toml_str(&text, Path::new("tiny.toml")).unwrap();
     assert_eq!(scene.power.p_total_w, 1e-9);
-    scene.solver.starts = 1;
-    let p = planner::plan(&scene, Scheme::Cd, &mut []).unwrap();
+    solver.starts = 1;
+    let p = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
     assert!(p.metrics.maee > 0.0);
     assert!(p.slots.iter().map(|s| s.p_a + s.p_j_hat).sum::<f64>() <= 1e-9 * (1.0 + 1e-6));
-    scene.solver.power_form = covert_twin::settings::PowerForm::Paper;
-    if let Err(e) = planner::plan(&scene, Scheme::Cd, &mut []) {
+    solver.power_form = covert_twin::settings::PowerForm::Paper;
+    if let Err(e) = planner::plan(&scene, &solver, Scheme::Cd, &mut []) {
         let e = e.to_string();
         assert!(e.contains("power.p_total_w") && e.contains("power_form = \"exact\""), "{e}");
     }

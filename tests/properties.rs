@@ -83,15 +83,15 @@ proptest! {
                 prop_assert!(msg.starts_with("mutated.toml"), "{msg}");
                 prop_assert!(msg.len() < 600, "an unreadable message: {msg}");
             }
-            Ok(scene) => {
-                let summary = SceneSummary::of(&scene);
+            Ok((scene, solver)) => {
+                let summary = SceneSummary::of(&scene, &solver);
                 let text = summary.to_text();
                 prop_assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
                 prop_assert!(all_finite(&serde_json::to_value(&summary).unwrap()));
-                if let Ok(slots) = circles::initial_slots(&scene) {
+                if let Ok(slots) = circles::initial_slots(&scene, &solver) {
                     let m = metrics(&scene, &slots);
                     prop_assert!(m.maee.is_finite() && m.apc_w.is_finite());
-                    let _ = verify::check_slots(&scene, &slots);
+                    let _ = verify::check_slots(&scene, &solver, &slots);
                 }
             }
         }
@@ -104,8 +104,8 @@ proptest! {
         field in 0usize..8,
         value in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(-1.0), Just(0.0), Just(1e300), Just(-1e300), (-1e4f64..1e4)],
     ) {
-        let scene = common::small_scene(0.01);
-        let mut p: Plan = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+        let (scene, solver) = common::small_scene(0.01);
+        let mut p: Plan = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
         let s = &mut p.slots[slot];
         match field {
             0 => s.p_a = value,
@@ -117,7 +117,7 @@ proptest! {
             6 => s.irs_phases[0] = value,
             _ => s.ue = if value.is_finite() { value.abs().min(1e6) as usize } else { usize::MAX },
         }
-        let original = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap().slots[slot].clone();
+        let original = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap().slots[slot].clone();
         let t0 = Instant::now();
         // Round-trip through JSON as a user's file would (non-finite numbers become null).
         let text = serde_json::to_string(&p).unwrap();

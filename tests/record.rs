@@ -12,8 +12,8 @@ use covert_twin::twin::{self, Options};
 
 /// Plans the small scene with `scheme`, flies it with `trials` and records it to `path`.
 fn record_small_scene(scheme: Scheme, trials: usize, path: &std::path::Path) -> (covert_twin::Scene, plan::Plan, covert_twin::twin::flight::Flight) {
-    let scene = small_scene(0.01);
-    let p = planner::plan(&scene, scheme, &mut []).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let p = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
     let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(trials), ..Options::default() }).unwrap();
     record::record(Sink::File(path), &scene, &p, &flight, &report).unwrap();
     (scene, p, flight)
@@ -48,11 +48,11 @@ fn recording_decodes_with_the_expected_entities_timelines_and_slots() {
     assert_eq!(c.entities["/world/uirs"], flight.time_s.len());
 }
 
-/// Regression: the layout went as the default blueprint only, and a viewer that showed the
+/// Regression (issue 9): the layout went as the default blueprint only, and a viewer that showed the
 /// recording before the blueprint arrived (connected before the data, as with `--spawn` or a
 /// fast `--web-viewer`) kept its own heuristic grid (docs/viewer/live-default-only.png).
 #[test]
-fn recording_activates_its_blueprint_so_a_viewer_connected_first_shows_it() {
+fn issue_9_recording_activates_its_blueprint_so_a_viewer_connected_first_shows_it() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("recording.rrd");
     record_small_scene(Scheme::Cd, 100, &path);
@@ -77,11 +77,11 @@ fn rerun_versions_agree() {
     assert!(line.contains(&format!("\"={pinned}\"")), "Cargo.toml pins `{line}`, .ci/rerun-version says {pinned}");
 }
 
-/// Regression: a recording missing 10 % of its bytes listed exactly like the whole one, and
+/// Regression (issue 11): a recording missing 10 % of its bytes listed exactly like the whole one, and
 /// one flipped byte in a length field made `inspect` try to allocate 28 PB. Damaged files are
 /// refused with a clear line, and every allocation is bounded by the file's size.
 #[test]
-fn inspect_refuses_damaged_recordings() {
+fn issue_11_inspect_refuses_damaged_recordings() {
     let dir = tempfile::tempdir().unwrap();
     let whole = dir.path().join("whole.rrd");
     record_small_scene(Scheme::Iftr, 100, &whole);
@@ -109,8 +109,8 @@ fn inspect_refuses_damaged_recordings() {
 /// Willie's jammer shadow, so a viewer sees why the paths bend.
 #[test]
 fn city_recording_draws_no_fly_footprints_and_jammer_shadows() {
-    let scene = covert_twin::Scene::load(&root().join("scenes/urban.toml")).unwrap();
-    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (scene, solver) = covert_twin::Scene::load(&root().join("scenes/urban.toml")).unwrap();
+    let p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(50), ..Options::default() }).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("urban.rrd");
@@ -124,8 +124,8 @@ fn city_recording_draws_no_fly_footprints_and_jammer_shadows() {
     assert!(shadows >= 1, "{:?}", c.entities.keys().collect::<Vec<_>>());
     // A building above the flight altitude is a no-fly footprint for both UAVs.
     let tower = common::small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
-    let scene = covert_twin::Scene::from_toml_str(&tower, std::path::Path::new("tower.toml")).unwrap();
-    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (scene, solver) = covert_twin::Scene::from_toml_str(&tower, std::path::Path::new("tower.toml")).unwrap();
+    let p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(50), ..Options::default() }).unwrap();
     record::record(Sink::File(&path), &scene, &p, &flight, &report).unwrap();
     let c = record::inspect(&path).unwrap();
@@ -134,10 +134,10 @@ fn city_recording_draws_no_fly_footprints_and_jammer_shadows() {
 
 /// Regression (issue 21): of 2 300 single-bit flips of a recording, 5 panicked inside arrow-ipc
 /// and 1 aborted allocating 7.8·10¹⁸ bytes; a flip in the footer passed; `/dev/zero` was read
-/// until memory ran out. Random flips, byte writes, truncations, splices, deletions and
-/// duplications of a small recording: every one is either refused with a message naming a byte
-/// or decodes, nothing panics or aborts, and every change that moves a byte or touches the
-/// framing or the footer is refused.
+/// until memory ran out; and a flip inside a chunk's data that decoded to another value (a
+/// float, a colour) passed, since RRF2 checksums only its footer. Random flips, byte writes,
+/// truncations, splices, deletions and duplications of a small recording: every damaged file is
+/// refused with a message naming a byte, and nothing panics or aborts.
 #[test]
 fn issue_21_inspect_survives_damaged_recordings() {
     use rand::{Rng, SeedableRng};
@@ -146,70 +146,66 @@ fn issue_21_inspect_survives_damaged_recordings() {
     record_small_scene(Scheme::Iftr, 20, &path);
     let whole = std::fs::read(&path).unwrap();
     let reference = record::contents(&whole).unwrap();
-    // Where the lengths live: each frame's 16-byte header, the end frame's payload (the RRD
-    // footer) and the 32-byte stream footer.
+    assert!(reference.digest.is_some(), "the recorder ends the file with its digest");
+    // Where the lengths live: each frame's 16-byte header.
     let mut framing = Vec::new();
     let mut pos = 12;
-    let footer_from = loop {
+    loop {
         let kind = u64::from_le_bytes(whole[pos..pos + 8].try_into().unwrap());
         let len = u64::from_le_bytes(whole[pos + 8..pos + 16].try_into().unwrap()) as usize;
         framing.extend(pos..pos + 16);
         if kind == 0 {
-            break pos;
+            break;
         }
         pos += 16 + len;
-    };
+    }
     let n = whole.len();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
-    let (mut refused, mut decoded) = (0, 0);
+    let (mut refused, mut unchanged, mut by_digest) = (0, 0, 0);
     let started = std::time::Instant::now();
     for case in 0..10_000 {
         let mut b = whole.clone();
-        // `strict`: a change the format lets a reader see (the framing, the checksummed footer,
-        // or bytes moved against the manifest's offsets).
-        let (what, strict) = match case % 8 {
+        let what = match case % 8 {
             0 | 1 => {
                 let i = rng.random_range(0..n);
                 b[i] ^= 1 << rng.random_range(0..8);
-                (format!("bit flip at {i}"), i >= footer_from)
+                format!("bit flip at {i}")
             }
             2 => {
                 let i = framing[rng.random_range(0..framing.len())];
                 b[i] ^= 1 << rng.random_range(0..8);
-                (format!("bit flip in a frame header at {i}"), true)
+                format!("bit flip in a frame header at {i}")
             }
             3 => {
                 let i = rng.random_range(0..n);
                 let v = rng.random::<u8>();
-                let strict = i >= footer_from && b[i] != v;
                 b[i] = v;
-                (format!("byte {i} set to {v}"), strict)
+                format!("byte {i} set to {v}")
             }
             4 => {
                 let len = rng.random_range(0..n);
                 b.truncate(len);
-                (format!("truncated to {len}"), true)
+                format!("truncated to {len}")
             }
             5 => {
                 let (a, len) = (rng.random_range(0..n), rng.random_range(1..64));
                 let end = (a + len).min(n);
                 b.drain(a..end);
-                (format!("bytes {a}..{end} deleted"), true)
+                format!("bytes {a}..{end} deleted")
             }
             6 => {
                 let (a, len, at) = (rng.random_range(0..n), rng.random_range(1..256), rng.random_range(0..n));
                 let piece = whole[a..(a + len).min(n)].to_vec();
                 b.splice(at..at, piece);
-                (format!("{len} bytes from {a} inserted at {at}"), true)
+                format!("{len} bytes from {a} inserted at {at}")
             }
             _ => {
                 let (a, len, at) = (rng.random_range(0..n), rng.random_range(1..256), rng.random_range(0..n));
                 let end = (a + len).min(n);
                 let piece = whole[a..end].to_vec();
                 let to = (at + piece.len()).min(n);
-                let changed = b[at..to] != piece[..to - at];
                 b[at..to].copy_from_slice(&piece[..to - at]);
-                (format!("bytes {a}..{end} copied over {at}"), changed && at >= footer_from)
+                format!("bytes {a}..{end} copied over {at}")
             }
         };
         let result = std::panic::catch_unwind(|| record::contents(&b)).unwrap_or_else(|_| panic!("case {case} ({what}): inspect panicked"));
@@ -217,14 +213,17 @@ fn issue_21_inspect_survives_damaged_recordings() {
             Err(e) => {
                 assert!(e.contains("byte"), "case {case} ({what}): the message names no byte: {e}");
                 refused += 1;
+                by_digest += usize::from(e.contains("digest chunk does not hold"));
             }
             Ok(c) => {
-                assert!(!strict || b == whole, "case {case} ({what}): passed as whole: {c:?}");
-                decoded += 1;
+                assert!(b == whole, "case {case} ({what}): a damaged file passed as whole: {c:?}");
+                unchanged += 1;
             }
         }
     }
-    eprintln!("{refused} refused, {decoded} decoded in {:.1} s ({n} bytes)", started.elapsed().as_secs_f64());
+    eprintln!("{refused} refused ({by_digest} by the digest alone), {unchanged} left unchanged by their damage, in {:.1} s ({n} bytes)", started.elapsed().as_secs_f64());
+    // The changes that decode to other valid values (one in ten) are seen by the digest only.
+    assert!(by_digest > 0, "no damage reached the digest check");
     assert_eq!(record::contents(&whole).unwrap().entities, reference.entities);
     // A device is not a recording, and is not read to its (missing) end.
     if std::path::Path::new("/dev/zero").exists() {

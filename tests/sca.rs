@@ -6,6 +6,7 @@
 mod common;
 
 use common::small_scene;
+use covert_twin::settings::SolverSettings;
 use covert_twin::conic::SolveStats;
 use covert_twin::plan::{metrics, BlockKind, Slot, Termination};
 use covert_twin::planner::blocks::power;
@@ -15,8 +16,8 @@ use covert_twin::planner::PlanError;
 use covert_twin::Scene;
 
 /// The circles with p_a at the covert cap (the power block's point).
-fn at_cap(scene: &Scene) -> Vec<Slot> {
-    power::optimise(scene, &circles::initial_slots(scene).unwrap()).unwrap().0
+fn at_cap(scene: &Scene, solver: &SolverSettings) -> Vec<Slot> {
+    power::optimise(scene, solver, &circles::initial_slots(scene, solver).unwrap()).unwrap().0
 }
 
 fn scaled(slots: &[Slot], factor: f64) -> Vec<Slot> {
@@ -29,16 +30,16 @@ fn trust() -> TrustRegion {
 
 #[test]
 fn a_better_but_infeasible_step_is_rejected_until_the_trust_region_collapses() {
-    let scene = small_scene(0.01);
-    let start = at_cap(&scene);
+    let (scene, solver) = small_scene(0.01);
+    let start = at_cap(&scene, &solver);
     let before = metrics(&scene, &start).maee;
     // 10 % above the cap everywhere: a higher mAEE, and covertness broken.
     let louder = scaled(&start, 1.1);
     assert!(metrics(&scene, &louder).maee > before);
-    assert!(sca::accept(&scene, before, &louder).is_none());
+    assert!(sca::accept(&scene, &solver, before, &louder).is_none());
     let how = Loop { trust: Some(trust()), tolerance: 1e-6, max_steps: 30 };
     let mut asked = Vec::new();
-    let (end, outcome) = sca::run(&scene, &start, how, |_, t| {
+    let (end, outcome) = sca::run(&scene, &solver, &start, how, |_, t| {
         asked.push(t);
         Ok((louder.clone(), SolveStats::default()))
     });
@@ -52,13 +53,13 @@ fn a_better_but_infeasible_step_is_rejected_until_the_trust_region_collapses() {
 
 #[test]
 fn feasible_better_steps_are_kept_grow_the_trust_region_and_stop_at_the_tolerance() {
-    let scene = small_scene(0.01);
-    let cap = at_cap(&scene);
+    let (scene, solver) = small_scene(0.01);
+    let cap = at_cap(&scene, &solver);
     // From a quarter of the cap, each step doubles p_a up to the cap.
     let start = scaled(&cap, 0.25);
     let how = Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 30 };
     let mut asked = Vec::new();
-    let (end, outcome) = sca::run(&scene, &start, how, |current, t| {
+    let (end, outcome) = sca::run(&scene, &solver, &start, how, |current, t| {
         asked.push(t);
         let next: Vec<Slot> = current.iter().zip(&cap).map(|(s, c)| Slot { p_a: (2.0 * s.p_a).min(c.p_a), ..s.clone() }).collect();
         Ok((next, SolveStats::default()))
@@ -75,24 +76,24 @@ fn feasible_better_steps_are_kept_grow_the_trust_region_and_stop_at_the_toleranc
 
 #[test]
 fn the_step_cap_failed_solves_and_a_missing_trust_region_report_their_termination() {
-    let scene = small_scene(0.01);
-    let cap = at_cap(&scene);
+    let (scene, solver) = small_scene(0.01);
+    let cap = at_cap(&scene, &solver);
     let start = scaled(&cap, 0.25);
     let double = |current: &[Slot], _: f64| -> Result<(Vec<Slot>, SolveStats), Failed> { Ok((scaled(current, 2.0).into_iter().zip(&cap).map(|(s, c)| Slot { p_a: s.p_a.min(c.p_a), ..s }).collect(), SolveStats::default())) };
-    let (end, outcome) = sca::run(&scene, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 1 }, double);
+    let (end, outcome) = sca::run(&scene, &solver, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 1 }, double);
     assert_eq!(outcome.termination, Termination::IterationCap);
     assert_eq!(end, scaled(&cap, 0.5));
 
     let fail = |_: &[Slot], _: f64| -> Result<(Vec<Slot>, SolveStats), Failed> {
         Err(Failed { error: PlanError::Block { block: BlockKind::Power, slot: None, problem: "test".into() }, stats: SolveStats { iterations: 7, ..SolveStats::default() } })
     };
-    let (end, outcome) = sca::run(&scene, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 30 }, fail);
+    let (end, outcome) = sca::run(&scene, &solver, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 30 }, fail);
     assert_eq!((end, outcome.termination, outcome.steps.len()), (start.clone(), Termination::SolverFailure, 4));
     assert_eq!((outcome.solves, outcome.ipm_iterations), (4, 28), "a failed solve's cost is counted");
-    let (_, outcome) = sca::run(&scene, &start, Loop { trust: None, tolerance: 1e-9, max_steps: 30 }, fail);
+    let (_, outcome) = sca::run(&scene, &solver, &start, Loop { trust: None, tolerance: 1e-9, max_steps: 30 }, fail);
     assert_eq!((outcome.termination, outcome.steps.len()), (Termination::SolverFailure, 1));
 
     let louder = scaled(&cap, 1.1);
-    let (end, outcome) = sca::run(&scene, &cap, Loop { trust: None, tolerance: 1e-9, max_steps: 30 }, |_, _| Ok((louder.clone(), SolveStats::default())));
+    let (end, outcome) = sca::run(&scene, &solver, &cap, Loop { trust: None, tolerance: 1e-9, max_steps: 30 }, |_, _| Ok((louder.clone(), SolveStats::default())));
     assert_eq!((end, outcome.termination, outcome.steps.len()), (cap.clone(), Termination::NoProgress, 1));
 }

@@ -89,7 +89,7 @@ fn too_many_ue_positions_are_refused() {
 fn shipped_scenes_load() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for name in ["paper", "paper_eps003", "urban"] {
-        let scene = Scene::load(&root.join(format!("scenes/{name}.toml"))).unwrap_or_else(|e| panic!("{e}"));
+        let (scene, _) = Scene::load(&root.join(format!("scenes/{name}.toml"))).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(scene.slots, 300);
         assert!(scene.ues.len() >= 5);
     }
@@ -97,13 +97,13 @@ fn shipped_scenes_load() {
 
 #[test]
 fn paper_scene_values() {
-    let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper.toml")).unwrap();
+    let (scene, _) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper.toml")).unwrap();
     assert!((scene.radio.propagation.kappa_per_m - 3.2094e-4).abs() < 1e-8);
     assert_eq!(scene.irs.elements(), 30);
     assert!((scene.radio.noise_w - 1e-21).abs() < 1e-33);
     assert_eq!(scene.ues.len(), 5);
     assert!((scene.epsilon - 0.01).abs() < 1e-15);
-    let eps3 = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper_eps003.toml")).unwrap();
+    let (eps3, _) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper_eps003.toml")).unwrap();
     assert!((eps3.epsilon - 0.03).abs() < 1e-15);
 }
 
@@ -113,24 +113,24 @@ fn paper_scene_values() {
 #[test]
 fn noise_as_a_density_over_the_bandwidth_with_a_noise_figure() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let thermal = Scene::load(&root.join("scenes/paper_thermal.toml")).unwrap();
+    let (thermal, thermal_solver) = Scene::load(&root.join("scenes/paper_thermal.toml")).unwrap();
     assert!((thermal.radio.noise_dbm + 74.0).abs() < 1e-12, "{}", thermal.radio.noise_dbm);
     assert!((thermal.radio.noise_w / 10f64.powf(-10.4) - 1.0).abs() < 1e-12);
     assert_eq!(thermal.radio.noise_density, Some((-174.0, 10.0)));
     let paper_text = std::fs::read_to_string(root.join("scenes/paper.toml")).unwrap();
     let line = paper_text.lines().find(|l| l.starts_with("noise_dbm =")).unwrap();
-    let total = Scene::from_toml_str(&paper_text.replace(line, "noise_dbm = -74.0").replace("name = \"paper\"", "name = \"paper_thermal\""), Path::new("total.toml")).unwrap();
+    let (total, _) = Scene::from_toml_str(&paper_text.replace(line, "noise_dbm = -74.0").replace("name = \"paper\"", "name = \"paper_thermal\""), Path::new("total.toml")).unwrap();
     assert_eq!(total.radio.noise_w, thermal.radio.noise_w);
     assert_eq!(total.fingerprint(), thermal.fingerprint());
-    let summary = covert_twin::summary::SceneSummary::of(&thermal).to_text();
+    let summary = covert_twin::summary::SceneSummary::of(&thermal, &thermal_solver).to_text();
     assert!(summary.contains("-74.00 dBm: -174 dBm/Hz over the bandwidth, noise figure 10 dB"), "{summary}");
 }
 
 #[test]
 fn drawn_ues_are_deterministic_and_inside_the_annulus() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/urban.toml");
-    let a = Scene::load(&path).unwrap();
-    let b = Scene::load(&path).unwrap();
+    let (a, _) = Scene::load(&path).unwrap();
+    let (b, _) = Scene::load(&path).unwrap();
     assert_eq!(a.ues, b.ues);
     for q in &a.ues {
         let r = q.xy().norm();

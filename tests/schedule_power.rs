@@ -80,18 +80,18 @@ fn lemma_xy_upper_bound_as_a_cone_is_the_bound() {
 #[test]
 fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     for covertness in [Covertness::Bound, Covertness::Exact] {
-        let mut scene = small_scene(0.01);
-        scene.solver.covertness = covertness;
-        let start = circles::initial_slots(&scene).unwrap();
+        let (scene, mut solver) = small_scene(0.01);
+        solver.covertness = covertness;
+        let start = circles::initial_slots(&scene, &solver).unwrap();
         let base = metrics(&scene, &start).maee;
-        let (joint, outcome) = schedule_power::optimise(&scene, &start).unwrap();
-        let v = verify::check_slots(&scene, &joint);
+        let (joint, outcome) = schedule_power::optimise(&scene, &solver, &start).unwrap();
+        let v = verify::check_slots(&scene, &solver, &joint);
         assert!(v.worst_relative() <= 1e-7, "{covertness:?}: {:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
         let after = metrics(&scene, &joint).maee;
         assert!(after > 1.5 * base, "{covertness:?}: {base} → {after}");
         assert!(outcome.solves > 1 && outcome.steps.iter().any(|s| s.accepted));
         for s in &joint {
-            let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene)).covert_cap(&scene, s.ue);
+            let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene, &solver)).covert_cap(&scene, s.ue);
             assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         }
         for k in 0..scene.ues.len() {
@@ -104,13 +104,13 @@ fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
 /// decrease along the history, are deterministic, and fly covert in the twin.
 #[test]
 fn joint_schedule_power_plans_verify_and_fly_covert() {
-    let mut scene = small_scene(0.01);
-    scene.solver.schedule_power = SchedulePower::Joint;
-    let iftr = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap().metrics.maee;
+    let (scene, mut solver) = small_scene(0.01);
+    solver.schedule_power = SchedulePower::Joint;
+    let iftr = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap().metrics.maee;
     for scheme in [Scheme::Cd, Scheme::Jtcd] {
-        let blocks = scheme.blocks(&scene.solver, true);
+        let blocks = scheme.blocks(&solver, true);
         assert!(blocks.contains(&BlockKind::SchedulePower) && !blocks.contains(&BlockKind::Schedule) && !blocks.contains(&BlockKind::Power), "{blocks:?}");
-        let p = planner::plan(&scene, scheme, &mut []).unwrap();
+        let p = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
         assert_eq!(p.solver.schedule_power, SchedulePower::Joint);
         let v = verify::verify(&scene, &p);
         assert!(v.passed, "{scheme:?}: {:?}", v.failures().collect::<Vec<_>>());
@@ -119,7 +119,7 @@ fn joint_schedule_power_plans_verify_and_fly_covert() {
             assert!(w[1].maee >= w[0].maee, "{scheme:?}: history decreased");
         }
         assert!(p.metrics.maee > 1.5 * iftr, "{scheme:?}: {} vs IFTR {iftr}", p.metrics.maee);
-        let again = planner::plan(&scene, scheme, &mut []).unwrap();
+        let again = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
         assert_eq!(serde_json::to_string(&p.slots).unwrap(), serde_json::to_string(&again.slots).unwrap());
         let (report, _) = covert_twin::twin::simulate(&scene, &p, covert_twin::twin::Options { trials: Some(2000), ..Default::default() }).unwrap();
         assert!(report.plan_violations.is_empty());
@@ -127,20 +127,20 @@ fn joint_schedule_power_plans_verify_and_fly_covert() {
     }
 }
 
-/// Regression: after the SDR's phases under the exact leakage (small scene, CD, first outer
+/// Regression (issue 10): after the SDR's phases under the exact leakage (small scene, CD, first outer
 /// iteration), the joint block's first program ended in clarabel's InsufficientProgress and
 /// the whole plan failed. The slots are that block's input, saved from the failing run, which
 /// judged covertness at the waypoints.
 #[test]
-fn joint_block_solves_after_the_sdr_phases() {
-    let mut scene = covert_twin::Scene::load(&common::root().join("scenes/small.toml")).unwrap();
-    scene.solver.covertness = Covertness::Exact;
-    scene.solver.covert_over = covert_twin::settings::CovertOver::Waypoint;
+fn issue_10_joint_block_solves_after_the_sdr_phases() {
+    let (scene, mut solver) = covert_twin::Scene::load(&common::root().join("scenes/small.toml")).unwrap();
+    solver.covertness = Covertness::Exact;
+    solver.covert_over = covert_twin::settings::CovertOver::Waypoint;
     let text = std::fs::read_to_string(common::root().join("tests/fixtures/small_exact_after_sdr.slots.json")).unwrap();
     let slots: Vec<plan::Slot> = serde_json::from_str(&text).unwrap();
     let base = metrics(&scene, &slots).maee;
-    let (joint, outcome) = schedule_power::optimise(&scene, &slots).unwrap();
-    assert!(verify::check_slots(&scene, &joint).worst_relative() <= 1e-7);
+    let (joint, outcome) = schedule_power::optimise(&scene, &solver, &slots).unwrap();
+    assert!(verify::check_slots(&scene, &solver, &joint).worst_relative() <= 1e-7);
     // Not merely no error: the block solved its programs, kept steps and gained.
     assert!(outcome.solves >= 2 && outcome.steps.iter().any(|s| s.accepted), "{:?}", outcome.steps);
     let after = metrics(&scene, &joint).maee;

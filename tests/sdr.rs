@@ -7,11 +7,11 @@ use nalgebra::{Complex, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use covert_twin::settings::{Covertness, SolverSettings};
 use covert_twin::plan::Extraction;
 use covert_twin::planner::sca::Outcome;
 use covert_twin::planner::blocks::sdr;
 use covert_twin::planner::starts::circles;
-use covert_twin::settings::Covertness;
 use covert_twin::Scene;
 
 fn random_complex(rng: &mut ChaCha8Rng) -> Complex<f64> {
@@ -51,10 +51,10 @@ fn the_rank_one_gap_vanishes_only_for_rank_one() {
 #[test]
 fn the_relaxed_w_is_hermitian_psd_with_unit_diagonal_and_matches_the_closed_form_at_l_2() {
     for covertness in [Covertness::Bound, Covertness::Exact] {
-        let (scene, slots) = small(covertness);
+        let (scene, solver, slots) = small(covertness);
         for n in [0, 13, 27] {
-            let problem = sdr::SlotObjective::new(&scene, &slots[n]);
-            let (w, _) = problem.relax(&scene, None).unwrap();
+            let problem = sdr::SlotObjective::new(&scene, &solver, &slots[n]);
+            let (w, _) = problem.relax(&solver, None).unwrap();
             assert!((&w - w.adjoint()).norm() <= 1e-9 * w.norm(), "{covertness:?} slot {n}: not Hermitian");
             let (values, _) = sdr::eigen(&w);
             assert!(values[0] >= -1e-6 * values[values.len() - 1], "{covertness:?} slot {n}: eigenvalues {values:?}");
@@ -65,10 +65,10 @@ fn the_relaxed_w_is_hermitian_psd_with_unit_diagonal_and_matches_the_closed_form
     }
     let text = common::small_scene_text(0.01).replace("lx = 5", "lx = 2").replace("ly = 6", "ly = 1");
     let text = two_ues(&text);
-    let scene = Scene::from_toml_str(&text, std::path::Path::new("l2.toml")).unwrap();
-    let (_, slots) = circles::initial_point(&scene).unwrap();
+    let (scene, solver) = Scene::from_toml_str(&text, std::path::Path::new("l2.toml")).unwrap();
+    let (_, slots) = circles::initial_point(&scene, &solver).unwrap();
     let s = &slots[5];
-    let (w, _) = sdr::SlotObjective::new(&scene, s).relax(&scene, None).unwrap();
+    let (w, _) = sdr::SlotObjective::new(&scene, &solver, s).relax(&solver, None).unwrap();
     let lambda = scene.radio.propagation.wavelength_m;
     let u: Vec<Complex<f64>> = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], lambda).iter().map(|p| Complex::from_polar(1.0, *p)).collect();
     for i in 0..2 {
@@ -106,29 +106,29 @@ fn two_ues(text: &str) -> String {
 }
 
 /// A small scene (L = 4) and the initial point's slots.
-fn small(covertness: Covertness) -> (Scene, Vec<covert_twin::plan::Slot>) {
+fn small(covertness: Covertness) -> (Scene, SolverSettings, Vec<covert_twin::plan::Slot>) {
     let text = common::small_scene_text(0.01).replace("lx = 5", "lx = 2").replace("ly = 6", "ly = 2");
-    let mut scene = Scene::from_toml_str(&text, std::path::Path::new("small.toml")).unwrap();
-    scene.solver.covertness = covertness;
-    let (_, slots) = circles::initial_point(&scene).unwrap();
-    (scene, slots)
+    let (scene, mut solver) = Scene::from_toml_str(&text, std::path::Path::new("small.toml")).unwrap();
+    solver.covertness = covertness;
+    let (_, slots) = circles::initial_point(&scene, &solver).unwrap();
+    (scene, solver, slots)
 }
 
 #[test]
 fn the_relaxation_bounds_every_feasible_rank_one_choice() {
     for covertness in [Covertness::Bound, Covertness::Exact] {
-        let (scene, slots) = small(covertness);
+        let (scene, solver, slots) = small(covertness);
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for n in [0, 13, 27] {
             let s = &slots[n];
             let mut outcome = Outcome::default();
-            let (phases, report) = sdr::slot(&scene, n, s, &mut outcome).unwrap();
+            let (phases, report) = sdr::slot(&scene, &solver, n, s, &mut outcome).unwrap();
             assert_eq!(phases.len(), 4);
             assert!(outcome.solves >= 1);
             // No choice of unit-modulus phases that keeps every Willie's leakage within the
             // aligned phases' does better than the relaxation (to clarabel's tolerance, 1e-6 on
             // the gap, relative here).
-            let problem = sdr::SlotObjective::new(&scene, s);
+            let problem = sdr::SlotObjective::new(&scene, &solver, s);
             let (mut best, mut feasible) = (0.0_f64, 0);
             // Uniform phases, and the aligned ones perturbed (few uniform draws keep all four
             // leakages within the aligned phases').
@@ -153,13 +153,13 @@ fn the_relaxation_bounds_every_feasible_rank_one_choice() {
 
 #[test]
 fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
-    let scene = Scene::load(&common::root().join("scenes/paper.toml")).unwrap();
-    let (_, slots) = circles::initial_point(&scene).unwrap();
+    let (scene, solver) = Scene::load(&common::root().join("scenes/paper.toml")).unwrap();
+    let (_, slots) = circles::initial_point(&scene, &solver).unwrap();
     let problem_scene = scene.clone();
     for n in (0..scene.slots).step_by(50) {
         let s = &slots[n];
         let mut outcome = Outcome::default();
-        let (phases, report) = sdr::slot(&problem_scene, n, s, &mut outcome).unwrap();
+        let (phases, report) = sdr::slot(&problem_scene, &solver, n, s, &mut outcome).unwrap();
         let l2 = scene.irs.max_array_gain();
         // Under the L² bound the leakage does not limit covertness: Bob's gain is L².
         let relaxed = report.sdr_bob_gain.expect("the relaxation solved");

@@ -6,6 +6,7 @@ mod common;
 use std::path::Path;
 
 use common::{root, small_scene, small_scene_text};
+use covert_twin::settings::SolverSettings;
 use covert_twin::links::SlotGains;
 use covert_twin::model::radiometer::{ChannelUses, Sampling};
 use covert_twin::planner;
@@ -14,8 +15,8 @@ use covert_twin::twin::collide::ViolationKind;
 use covert_twin::twin::{self, Options};
 use covert_twin::Scene;
 
-fn jtcd(scene: &Scene) -> Plan {
-    planner::plan(scene, Scheme::Jtcd, &mut []).unwrap()
+fn jtcd(scene: &Scene, solver: &SolverSettings) -> Plan {
+    planner::plan(scene, solver, Scheme::Jtcd, &mut []).unwrap()
 }
 
 /// The mAEE of the flown rates at the slot instants (not averaged over each slot).
@@ -25,8 +26,8 @@ fn instant_maee(scene: &Scene, report: &twin::Report) -> f64 {
 
 #[test]
 fn flying_a_plan_respects_the_limits_and_tracks_it() {
-    let scene = small_scene(0.01);
-    let p = jtcd(&scene);
+    let (scene, solver) = small_scene(0.01);
+    let p = jtcd(&scene, &solver);
     let (report, flight) = twin::simulate(&scene, &p, Options::default()).unwrap();
     let s = &report.summary;
     assert!(s.max_accel_mps2 <= scene.uirs.a_max_mps2.max(scene.ucj.a_max_mps2) + 1e-6, "{}", s.max_accel_mps2);
@@ -46,8 +47,8 @@ fn flying_a_plan_respects_the_limits_and_tracks_it() {
 
 #[test]
 fn infinite_blocklength_radiometers_match_zeta_star() {
-    let scene = small_scene(0.01);
-    let p = jtcd(&scene);
+    let (scene, solver) = small_scene(0.01);
+    let p = jtcd(&scene, &solver);
     let (report, _) = twin::simulate(&scene, &p, Options { channel_uses: Some(ChannelUses::Infinite), ..Options::default() }).unwrap();
     assert!(report.summary.zeta_match_fraction >= 0.95, "{}", report.summary.zeta_match_fraction);
     // The planned covertness holds empirically.
@@ -58,10 +59,10 @@ fn infinite_blocklength_radiometers_match_zeta_star() {
 fn finite_blocklength_only_makes_willie_worse() {
     // A loud plan (p̂_j where the strongest Willie's exact ζ* is 0.7) and a small ℵ so that
     // the radiometer's own noise shows.
-    let scene = small_scene(0.01);
-    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let mut p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     for s in &mut p.slots {
-        let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&scene.solver));
+        let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&solver));
         let ratio = (0..scene.ues.len()).filter(|&m| m != s.ue).map(|m| g.cascaded[m] * g.array[m] / g.jam[m]).fold(0.0, f64::max);
         // The jamming lowered until 1 − ζ* = 0.3 (raising p_a instead would leave its box,
         // where a slot is not evaluated).
@@ -86,8 +87,8 @@ fn finite_blocklength_only_makes_willie_worse() {
 
 #[test]
 fn gamma_and_per_channel_use_paths_agree() {
-    let scene = small_scene(0.2);
-    let p = jtcd(&scene);
+    let (scene, solver) = small_scene(0.2);
+    let p = jtcd(&scene, &solver);
     let run = |sampling| {
         let opts = Options { channel_uses: Some(ChannelUses::Finite(16)), sampling: Some(sampling), trials: Some(3000), ..Options::default() };
         twin::simulate(&scene, &p, opts).unwrap().0
@@ -109,8 +110,8 @@ fn gamma_and_per_channel_use_paths_agree() {
 
 #[test]
 fn same_seed_gives_byte_identical_reports_with_one_and_two_threads() {
-    let scene = small_scene(0.01);
-    let p = jtcd(&scene);
+    let (scene, solver) = small_scene(0.01);
+    let p = jtcd(&scene, &solver);
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| serde_json::to_string(&twin::simulate(&scene, &p, Options::default()).unwrap().0).unwrap())
@@ -122,9 +123,9 @@ fn same_seed_gives_byte_identical_reports_with_one_and_two_threads() {
 
 #[test]
 fn urban_buildings_block_links_and_the_report_lists_them() {
-    let scene = Scene::load(&root().join("scenes/urban.toml")).unwrap();
+    let (scene, solver) = Scene::load(&root().join("scenes/urban.toml")).unwrap();
     // Planned as if in free space, flown in the city: its Bobs fall into shadows.
-    let p = common::free_space_plan(&scene, Scheme::Iftr);
+    let p = common::free_space_plan(&scene, &solver, Scheme::Iftr);
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(200), allow_violations: true, ..Options::default() }).unwrap();
     let blocked = &report.summary.blocked_links;
     assert!(!blocked.is_empty());
@@ -145,14 +146,14 @@ fn urban_buildings_block_links_and_the_report_lists_them() {
 fn a_plan_flown_into_a_building_is_a_violation() {
     // A 60 m tower on the UIRS circle's far side.
     let text = small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
-    let scene = Scene::from_toml_str(&text, Path::new("tower.toml")).unwrap();
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("tower.toml")).unwrap();
     // The planner knows the tower: its initial point hovers rather than fly the lap into it.
-    let planned = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let planned = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     assert_eq!(planned.starts[0].label, "hover");
     // The lap of the scene without the tower, flown where the tower stands: verify names the
     // building, and the twin reports the contact.
-    let mut p = planner::plan(&small_scene(0.01), Scheme::Iftr, &mut []).unwrap();
-    let v = covert_twin::verify::check_slots(&scene, &p.slots);
+    let mut p = planner::plan(&small_scene(0.01).0, &solver, Scheme::Iftr, &mut []).unwrap();
+    let v = covert_twin::verify::check_slots(&scene, &solver, &p.slots);
     let los = v.checks.iter().find(|c| c.name == "LOS bodies outside buildings").unwrap();
     assert!(los.worst_relative > 0.0 && los.detail.as_deref() == Some("the UIRS in buildings[0]"), "{los:?}");
     p.scene_fingerprint = scene.fingerprint();
@@ -167,8 +168,8 @@ fn a_plan_flown_into_a_building_is_a_violation() {
 
 #[test]
 fn a_plan_flown_too_close_to_the_other_uav_is_a_violation() {
-    let scene = small_scene(0.01);
-    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let mut p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     // The UCJ shadows the UIRS 2 m away from slot 10 to 20 (its start and end stay put).
     for n in 10..=20 {
         let (q, v) = (p.slots[n].q_r, p.slots[n].v_r);
@@ -183,9 +184,9 @@ fn a_plan_flown_too_close_to_the_other_uav_is_a_violation() {
 
 #[test]
 fn a_plan_for_another_scene_is_refused() {
-    let scene = small_scene(0.01);
-    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
-    let paper = Scene::load(&root().join("scenes/paper.toml")).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
+    let (paper, _) = Scene::load(&root().join("scenes/paper.toml")).unwrap();
     let err = twin::simulate(&paper, &p, Options::default()).unwrap_err().to_string();
     assert!(err.contains("another scene") && err.contains("slots (plan: 40, scene: 300)"), "{err}");
     let err = twin::simulate(&scene, &p, Options { trials: Some(1), ..Options::default() }).unwrap_err().to_string();
@@ -200,9 +201,9 @@ fn a_plan_for_another_scene_is_refused() {
 fn wind_degrades_tracking_deterministically() {
     let text = small_scene_text(0.01) + "\n[simulation.wind]\nmean_mps = [4.0, 0.0, 0.0]\ngust_std_mps = 2.0\ngust_time_constant_s = 2.0\ndrag_per_s = 0.3\n";
     let text = text.replace("[simulation]\n", "[simulation]\n").replace("seed = 1\n\n[simulation.wind]", "seed = 1\n\n[simulation.wind]");
-    let scene = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
     assert!(scene.simulation.wind.is_some());
-    let p = jtcd(&scene);
+    let p = jtcd(&scene, &solver);
     let a = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap().0;
     let b = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap().0;
     assert!(a.summary.max_tracking_error_m > 1e-3, "wind should push the UAVs off the reference");
@@ -217,11 +218,11 @@ fn refusal(scene: &Scene, p: &Plan) -> String {
     }
 }
 
-/// Regression: `simulate` once flew a plan with p̂_j < 0 and reported 100 % covert slots.
+/// Regression (issue 11): `simulate` once flew a plan with p̂_j < 0 and reported 100 % covert slots.
 #[test]
-fn simulate_refuses_negative_p_j_hat() {
-    let scene = small_scene(0.01);
-    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+fn issue_11_simulate_refuses_negative_p_j_hat() {
+    let (scene, solver) = small_scene(0.01);
+    let mut p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     p.slots[5].p_j_hat = -0.01;
     let err = refusal(&scene, &p);
     assert!(err.contains("C6 p̂_j range") && err.contains("--allow-violations"), "{err}");
@@ -231,8 +232,8 @@ fn simulate_refuses_negative_p_j_hat() {
 /// invalid, not evaluated: no Willie called covert at ζ* = 0, no negative threshold, no rate.
 #[test]
 fn issue_21_allowed_violations_mark_nonsense_slots_invalid() {
-    let scene = small_scene(0.01);
-    let report = flown_with_negative_p_j_hat(&scene, 50);
+    let (scene, solver) = small_scene(0.01);
+    let report = flown_with_negative_p_j_hat(&scene, &solver, 50);
     let row = &report.slots[5];
     assert!(row.flags.contains(&twin::SlotFlag::Invalid), "{:?}", row.flags);
     assert!(row.willies.is_empty());
@@ -249,28 +250,28 @@ fn issue_21_allowed_violations_mark_nonsense_slots_invalid() {
 #[test]
 fn issue_21_a_start_on_the_zone_edge_flies_inside_the_zone() {
     let text = small_scene_text(0.01).replace("start_m = [14.0, 0.0, 50.0]", "start_m = [200.0, 0.0, 50.0]");
-    let scene = Scene::from_toml_str(&text, Path::new("edge.toml")).unwrap();
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("edge.toml")).unwrap();
     for scheme in [Scheme::Cd, Scheme::Jtcd] {
-        let p = planner::plan(&scene, scheme, &mut []).unwrap();
+        let p = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
         assert!(covert_twin::verify::verify(&scene, &p).passed);
         let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(20), ..Options::default() }).unwrap();
         assert!(report.summary.violations.is_empty(), "{scheme:?}: {:?}", report.summary.violations);
     }
     // A plan whose last slot flies out of the zone fails verify.
-    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let mut p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     let last = p.slots.len() - 1;
     p.slots[last].v_r = [20.0, 0.0, 0.0];
     let v = covert_twin::verify::verify(&scene, &p);
     assert!(v.failures().any(|c| c.name == "C1 UIRS zone" && c.slot == Some(last)), "{:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
 }
 
-/// Regression: a plan made for ε = 0.03 flown in the ε = 0.01 scene got 3× the mAEE and
+/// Regression (issue 11): a plan made for ε = 0.03 flown in the ε = 0.01 scene got 3× the mAEE and
 /// "100 % covert".
 #[test]
-fn simulate_refuses_a_plan_made_for_another_epsilon() {
-    let loose = small_scene(0.03);
-    let p = planner::plan(&loose, Scheme::Cd, &mut []).unwrap();
-    let err = refusal(&small_scene(0.01), &p);
+fn issue_11_simulate_refuses_a_plan_made_for_another_epsilon() {
+    let (loose, solver) = small_scene(0.03);
+    let p = planner::plan(&loose, &solver, Scheme::Cd, &mut []).unwrap();
+    let err = refusal(&small_scene(0.01).0, &p);
     assert!(err.contains("another scene") && err.contains("epsilon (plan: 0.03, scene: 0.01)"), "{err}");
 }
 
@@ -278,24 +279,24 @@ fn simulate_refuses_a_plan_made_for_another_epsilon() {
 /// under other wind, trials or seeds, and `[solver]`, which only says how it was found.
 #[test]
 fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
-    let scene = small_scene(0.01);
-    let p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let (scene, solver) = small_scene(0.01);
+    let p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     let text = small_scene_text(0.01).replace("trials = 4000", "trials = 300")
         + "\n[simulation.wind]\nmean_mps = [1.0, 0.0, 0.0]\ngust_std_mps = 0.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
-    let mut windy = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
-    windy.solver.starts = 2;
+    let (windy, windy_solver) = Scene::from_toml_str(&text.replace("[solver]\n", "[solver]\nstarts = 2\n"), Path::new("windy.toml")).unwrap();
+    assert_eq!(windy_solver.starts, 2);
     assert_eq!(scene.fingerprint(), windy.fingerprint());
     assert!(twin::simulate(&windy, &p, Options::default()).is_ok());
-    let moved = Scene::from_toml_str(&small_scene_text(0.01).replace("[-150.7, 56.8]", "[-150.0, 56.8]"), Path::new("moved.toml")).unwrap();
+    let (moved, _) = Scene::from_toml_str(&small_scene_text(0.01).replace("[-150.7, 56.8]", "[-150.0, 56.8]"), Path::new("moved.toml")).unwrap();
     let err = twin::simulate(&moved, &p, Options::default()).unwrap_err().to_string();
     assert!(err.contains("ues[0] (plan: [-150.7,56.8,0.0], scene: [-150.0,56.8,0.0])"), "{err}");
 }
 
-/// Regression: powers ×1000 passed.
+/// Regression (issue 11): powers ×1000 passed.
 #[test]
-fn simulate_refuses_powers_times_1000() {
-    let scene = small_scene(0.01);
-    let mut p = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+fn issue_11_simulate_refuses_powers_times_1000() {
+    let (scene, solver) = small_scene(0.01);
+    let mut p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     for s in &mut p.slots {
         s.p_a *= 1000.0;
         s.p_j_hat *= 1000.0;
@@ -305,31 +306,31 @@ fn simulate_refuses_powers_times_1000() {
 }
 
 /// The small scene's IFTR plan with p̂_j < 0 in slot 5, flown anyway (--allow-violations).
-fn flown_with_negative_p_j_hat(scene: &Scene, trials: usize) -> twin::Report {
-    let mut p = planner::plan(scene, Scheme::Iftr, &mut []).unwrap();
+fn flown_with_negative_p_j_hat(scene: &Scene, solver: &SolverSettings, trials: usize) -> twin::Report {
+    let mut p = planner::plan(scene, solver, Scheme::Iftr, &mut []).unwrap();
     p.slots[5].p_j_hat = -0.01;
     twin::simulate(scene, &p, Options { trials: Some(trials), allow_violations: true, ..Options::default() }).unwrap().0
 }
 
 #[test]
 fn allowed_violations_fly_and_are_in_the_report() {
-    let scene = small_scene(0.01);
-    let report = flown_with_negative_p_j_hat(&scene, 100);
+    let (scene, solver) = small_scene(0.01);
+    let report = flown_with_negative_p_j_hat(&scene, &solver, 100);
     assert!(report.plan_violations.iter().any(|v| v.starts_with("C6 p̂_j range")), "{:?}", report.plan_violations);
-    let good = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+    let good = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     let (report, _) = twin::simulate(&scene, &good, Options { trials: Some(100), ..Options::default() }).unwrap();
     assert!(report.plan_violations.is_empty());
 }
 
-/// Regression: drag acted on the airspeed but the controller clipped its whole command, drag
+/// Regression (issue 11): drag acted on the airspeed but the controller clipped its whole command, drag
 /// compensation included, at the plan's a_max, which optimised plans use fully; in still air
 /// with drag 0.05/s the paper plan flew 8.4 m off with 18 violations.
 #[test]
-fn still_air_drag_is_compensated() {
+fn issue_11_still_air_drag_is_compensated() {
     for drag in [0.05, 0.5] {
         let text = small_scene_text(0.01) + &format!("\n[simulation.wind]\nmean_mps = [0.0, 0.0, 0.0]\ngust_std_mps = 0.0\ngust_time_constant_s = 2.0\ndrag_per_s = {drag}\n");
-        let scene = Scene::from_toml_str(&text, Path::new("still.toml")).unwrap();
-        let p = jtcd(&scene);
+        let (scene, solver) = Scene::from_toml_str(&text, Path::new("still.toml")).unwrap();
+        let p = jtcd(&scene, &solver);
         let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
         let s = &report.summary;
         assert!(s.max_tracking_error_m < 1e-6, "drag {drag}: tracking error {}", s.max_tracking_error_m);
@@ -344,8 +345,8 @@ fn still_air_drag_is_compensated() {
 fn low_thrust_authority_reports_tracking_violations() {
     let text = small_scene_text(0.01).replacen("mass_kg = 4.0", "mass_kg = 4.0\nmax_thrust_accel_mps2 = 6.0", 1)
         + "\n[simulation.wind]\nmean_mps = [0.0, 0.0, 0.0]\ngust_std_mps = 0.0\ngust_time_constant_s = 2.0\ndrag_per_s = 2.0\n";
-    let scene = Scene::from_toml_str(&text, Path::new("weak.toml")).unwrap();
-    let p = jtcd(&scene);
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("weak.toml")).unwrap();
+    let p = jtcd(&scene, &solver);
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
     let v = report.summary.violations.iter().find(|v| v.kind == ViolationKind::Tracking).expect("tracking violation");
     assert_eq!(v.uav, "uirs");
@@ -359,11 +360,11 @@ fn c3_boundary_agrees_between_verifier_and_twin() {
     // The UCJ starts D_s + 0.2 m east of the UIRS (the scene needs the flight's allowance
     // there); both hover, the UCJ edging to D_s mid-mission.
     let text = small_scene_text(0.01).replace("start_m = [3.0, 0.0, 50.0]", "start_m = [24.2, 0.0, 50.0]");
-    let scene = Scene::from_toml_str(&text, Path::new("boundary.toml")).unwrap();
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("boundary.toml")).unwrap();
     let verifier = covert_twin::verify::TOLERANCE;
     let mut verdicts = Vec::new();
     for factor in [1.0 - 0.5 * verifier, 1.0 - 2.0 * verifier] {
-        let mut q = planner::plan(&scene, Scheme::Iftr, &mut []).unwrap();
+        let mut q = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
         for (n, s) in q.slots.iter_mut().enumerate() {
             let (r, j) = (scene.uirs.start, scene.ucj.start);
             s.q_r = r.into();
@@ -376,7 +377,7 @@ fn c3_boundary_agrees_between_verifier_and_twin() {
             let dv = [0, 1, 2].map(|c| (q.slots[n + 1].q_j[c] - q.slots[n].q_j[c]) / scene.slot_s);
             q.slots[n].v_j = dv;
         }
-        let c3 = covert_twin::verify::check_slots(&scene, &q.slots).checks.into_iter().find(|c| c.name == "C3 safety distance").unwrap();
+        let c3 = covert_twin::verify::check_slots(&scene, &solver, &q.slots).checks.into_iter().find(|c| c.name == "C3 safety distance").unwrap();
         let verified = c3.worst_relative <= verifier;
         let (report, _) = twin::simulate(&scene, &q, Options { trials: Some(20), allow_violations: true, ..Options::default() }).unwrap();
         let flown = !report.summary.violations.iter().any(|v| v.kind == ViolationKind::Separation);

@@ -15,9 +15,9 @@ use super::blocks;
 use super::error::PlanError;
 use super::sca;
 use super::starts;
+use crate::settings::{BlockForm, SolverSettings};
 use crate::plan::{metrics, BlockRun, Iteration, Metrics, Plan, Scheme, Slot, StartRun};
 use crate::scene::Scene;
-use crate::settings::BlockForm;
 
 /// What the loop reports; `start` is the index of the initial point.
 #[derive(Debug, Clone)]
@@ -38,20 +38,15 @@ pub trait Observer: Send {
     fn observe(&mut self, event: &Event<'_>);
 }
 
-/// Plans `scene` with `scheme`: the BSCA from each of the scene's starts (IFTR: the circles
-/// only), the best verified plan kept.
-pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) -> Result<Plan, PlanError> {
+/// Plans `scene` with `scheme` as `solver` says: the BSCA from each of the starts (IFTR: the
+/// circles only), the best verified plan kept.
+pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &mut [&mut dyn Observer]) -> Result<Plan, PlanError> {
     let clock = Instant::now();
     // TD keeps the initial schedule and powers by definition: its trajectory blocks are the
     // paper's, whose powers are fixed, whatever the settings say.
-    let td_scene;
-    let scene = if scheme == Scheme::Td && scene.solver.blocks != BlockForm::Paper {
-        let mut s = scene.clone();
-        s.solver.blocks = BlockForm::Paper;
-        td_scene = s;
-        &td_scene
-    } else {
-        scene
+    let solver = &match scheme {
+        Scheme::Td => SolverSettings { blocks: BlockForm::Paper, ..*solver },
+        _ => *solver,
     };
     let observers = Mutex::new(observers);
     let notify = |e: Event<'_>| {
@@ -65,15 +60,15 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     if scene.slots < scene.ues.len() {
         return Err(PlanError::TooFewSlots { slots: scene.slots, ues: scene.ues.len() });
     }
-    let count = if scheme == Scheme::Iftr { 1 } else { scene.solver.starts };
+    let count = if scheme == Scheme::Iftr { 1 } else { solver.starts };
     notify(Event::Preparing { starts: count, ues: scene.ues.len(), slots: scene.slots });
-    let initial = starts::initial_points(scene, count)?;
+    let initial = starts::initial_points(scene, solver, count)?;
     let total = initial.len();
     let mut runs: Vec<Run> = initial
         .into_iter()
         .enumerate()
         .map(|(index, start)| {
-            let run = Run::new(scene, scheme, start, index);
+            let run = Run::new(scene, solver, scheme, start, index);
             if let Some(m) = &run.current {
                 notify(Event::Start { start: index, starts: total, label: &run.label, scheme, initial: m });
             } else {
@@ -85,12 +80,12 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     // The starts go an outer iteration at a time, all together, so that the race (below) sees
     // each start at the same iteration whatever the threads did: the plan is the same on any
     // number of threads.
-    for it in 1..=scene.solver.max_outer_iterations {
+    for it in 1..=solver.max_outer_iterations {
         runs.par_iter_mut()
             .with_max_len(1) // one start per job: starts differ in length, let idle threads steal
             .filter(|r| !r.done)
             .for_each(|r| {
-                r.iterate(scene, it, &notify);
+                r.iterate(scene, solver, it, &notify);
                 if r.done {
                     notify(Event::StartDone { start: r.index, result: &r.record() });
                 }
@@ -98,7 +93,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
         if runs.iter().all(|r| r.done) {
             break;
         }
-        race(&mut runs, scene, it, &notify);
+        race(&mut runs, solver, it, &notify);
     }
 
     // The best start, ties to the lower index; every start's plan passed the acceptance rule.
@@ -114,7 +109,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
     let starts_record: Vec<StartRun> = runs.iter().map(Run::record).collect();
     let Some((winner, _)) = best else {
         // Every start failed: the first one's reason is the plan's.
-        let first = runs.into_iter().find_map(|r| r.error).unwrap_or_else(|| PlanError::Start("no start".into()));
+        let first = runs.into_iter().find_map(|r| r.error).unwrap_or(PlanError::NoStart);
         return Err(if total == 1 { first } else { PlanError::AllStarts { count: total, first: Box::new(first) } });
     };
     let won = runs.swap_remove(winner);
@@ -130,7 +125,7 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
         slots,
         history,
         metrics,
-        solver: scene.solver,
+        solver: *solver,
         start: winner,
         starts: starts_record,
         wall_s: clock.elapsed().as_secs_f64(),
@@ -145,11 +140,11 @@ pub fn plan(scene: &Scene, scheme: Scheme, observers: &mut [&mut dyn Observer]) 
 /// on paper_eps003, CD's start 1 stood at 21 % of the leader after one iteration (up 2.8×
 /// from its initial point) and won after the next (up 5.8×). A stopped start keeps its plan,
 /// which is valid, and loses.
-fn race(runs: &mut [Run], scene: &Scene, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
-    if !scene.solver.race {
+fn race(runs: &mut [Run], solver: &SolverSettings, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
+    if !solver.race {
         return;
     }
-    let margin = scene.solver.race_margin;
+    let margin = solver.race_margin;
     let leader = runs.iter().filter(|r| r.error.is_none()).filter_map(|r| r.current.as_ref()).map(|m| m.maee).fold(f64::NEG_INFINITY, f64::max);
     for r in runs.iter_mut().filter(|r| !r.done) {
         let [.., before, now] = &r.history[..] else { continue };
@@ -180,9 +175,9 @@ struct Run {
 }
 
 impl Run {
-    fn new(scene: &Scene, scheme: Scheme, start: starts::Start, index: usize) -> Run {
+    fn new(scene: &Scene, solver: &SolverSettings, scheme: Scheme, start: starts::Start, index: usize) -> Run {
         let t0 = Instant::now();
-        let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(&scene.solver, start.random_schedule).into_iter().map(blocks::of_kind).collect();
+        let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(solver, start.random_schedule).into_iter().map(blocks::of_kind).collect();
         let (slots, current, error) = match start.slots {
             Ok(slots) => {
                 let m = metrics(scene, &slots);
@@ -197,14 +192,14 @@ impl Run {
 
     /// Outer iteration `it`: every block in turn, a proposal kept under the acceptance rule;
     /// done once the gain falls below ε_o, at the last iteration, or on a block's failure.
-    fn iterate(&mut self, scene: &Scene, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
+    fn iterate(&mut self, scene: &Scene, solver: &SolverSettings, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
         let t0 = Instant::now();
         let mut current = self.current.clone().expect("a running start has a plan");
         let before = current.maee;
         let mut runs = Vec::with_capacity(self.blocks.len());
         for block in &self.blocks {
             let t1 = Instant::now();
-            let (proposal, outcome) = match block.propose(scene, &self.slots) {
+            let (proposal, outcome) = match block.propose(scene, solver, &self.slots) {
                 Ok(p) => p,
                 Err(e) => {
                     self.error = Some(e);
@@ -213,7 +208,7 @@ impl Run {
                     return;
                 }
             };
-            let kept = sca::accept(scene, current.maee, &proposal);
+            let kept = sca::accept(scene, solver, current.maee, &proposal);
             if let Some(m) = kept {
                 self.slots = proposal;
                 current = m;
@@ -237,7 +232,7 @@ impl Run {
         let record = iteration_record(it, &current, runs, &self.slots);
         notify(Event::IterationDone { start: self.index, iteration: &record });
         self.history.push(record);
-        self.done = sca::relative_gain(before, current.maee) < scene.solver.outer_tolerance || it >= scene.solver.max_outer_iterations;
+        self.done = sca::relative_gain(before, current.maee) < solver.outer_tolerance || it >= solver.max_outer_iterations;
         self.current = Some(current);
         self.wall_s += t0.elapsed().as_secs_f64();
     }
@@ -264,19 +259,19 @@ impl Run {
 /// The BSCA from one initial point to its end (no race): the final slots, the history and
 /// the true metrics.
 pub fn run_from(
-    scene: &Scene,
+    scene: &Scene, solver: &SolverSettings,
     scheme: Scheme,
     slots: Vec<Slot>,
     random_schedule: bool,
     start: usize,
     notify: &(impl Fn(Event<'_>) + Sync),
 ) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
-    let mut run = Run::new(scene, scheme, starts::Start { label: String::new(), slots: Ok(slots), random_schedule }, start);
-    for it in 1..=scene.solver.max_outer_iterations {
+    let mut run = Run::new(scene, solver, scheme, starts::Start { label: String::new(), slots: Ok(slots), random_schedule }, start);
+    for it in 1..=solver.max_outer_iterations {
         if run.done {
             break;
         }
-        run.iterate(scene, it, notify);
+        run.iterate(scene, solver, it, notify);
     }
     match run.error {
         Some(e) => Err(e),

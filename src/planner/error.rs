@@ -1,6 +1,8 @@
-//! Why planning failed.
+//! Why planning failed, as data: the recorder of a sweep row, a test or a caller reads the
+//! variant; the message is for the user.
 
 use crate::plan::BlockKind;
+use crate::scene::Craft;
 
 /// Why planning failed.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -8,18 +10,32 @@ pub enum PlanError {
     /// Fewer slots than UEs: some UE gets none, so mAEE is 0 whatever the plan.
     #[error("{slots} slots cannot serve {ues} UEs: mAEE is 0 whatever the plan (lengthen mission.duration_s or shorten mission.slot_s)")]
     TooFewSlots { slots: usize, ues: usize },
-    /// No UE can be served covertly at any power in some slot of the initial point.
-    #[error("covertness cannot be met: {0}")]
-    Infeasible(String),
+    /// The initial point cannot give UE `ue` its `quota` slots covertly.
+    #[error("covertness cannot be met: UE {ue} cannot be given {quota} slots of the initial point")]
+    Starved { ue: usize, quota: usize },
+    /// No positive AP power serves `ue` covertly in `slot` from the initial trajectories.
+    #[error("covertness cannot be met: slot {slot}: UE {ue} cannot be served covertly at any positive AP power from the initial trajectories")]
+    Uncovert { slot: usize, ue: usize },
     /// A block that could not produce a point; `slot` where one slot is to blame.
     #[error("{block} block{}: {problem}", slot.map_or(String::new(), |s| format!(", slot {s}")))]
     Block { block: BlockKind, slot: Option<usize>, problem: String },
-    /// An initial point that breaks a flight constraint (a lap or a tour that cannot be flown).
-    #[error("no initial point: {0}")]
-    Start(String),
-    /// Bob's link is too weak to carry any rate: nothing to optimise.
-    #[error("the link budget leaves nothing to plan: {0}")]
-    LinkBudget(String),
+    /// An initial point (`start`: "the initial trajectories", or a tour's name) that breaks
+    /// the constraint `constraint` (as the verifier names it) in `slot`, by `relative`.
+    #[error("no initial point: {start} break{} `{constraint}` (slot {}{})", if start.starts_with("the ") { "" } else { "s" }, slot.map_or("-".into(), |s| s.to_string()), relative.map_or(String::new(), |r| format!(", {r:.3e} relative")))]
+    StartBreaks { start: String, constraint: String, slot: Option<usize>, relative: Option<f64> },
+    /// A tour's tracking program for `craft` that the conic solver could not solve.
+    #[error("no initial point: {start}: the {} tracking program failed: {problem}", craft.name())]
+    StartTracking { start: String, craft: Craft, problem: String },
+    /// No start at all (a scheme with no initial point).
+    #[error("no initial point: no start")]
+    NoStart,
+    /// UE `ue` is reached from no position of the zone at the UIRS altitude: `buildings`
+    /// (indices into the scene's) block AP→UIRS or UIRS→UE everywhere.
+    #[error("the link budget leaves nothing to plan: UE {ue} can be reached from no position of the zone at the UIRS altitude ({altitude_m} m): {} block AP→UIRS or UIRS→UE {ue} everywhere", buildings.iter().map(|b| format!("buildings[{b}]")).collect::<Vec<_>>().join(", "))]
+    Unreachable { ue: usize, altitude_m: f64, buildings: Vec<usize> },
+    /// Bob's link is too weak to carry any rate: UE `ue`'s best SNR over the zone.
+    #[error("the link budget leaves nothing to plan: UE {ue}'s best SNR is {snr_db:.1} dB (p_a_max_w = {p_a_max_w} W, L = {elements}, radio.noise_dbm = {noise_dbm} dBm, the zone at the UIRS altitude): raise the power or the IRS, or lower the noise")]
+    WeakLink { ue: usize, snr_db: f64, p_a_max_w: f64, elements: usize, noise_dbm: f64 },
     /// Every start failed; the first start's reason.
     #[error("all {count} starts failed; the first: {first}")]
     AllStarts { count: usize, first: Box<PlanError> },

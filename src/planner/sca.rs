@@ -7,6 +7,7 @@
 //! shrinks on a rejected one, and a recorded reason for stopping.
 
 use super::error::PlanError;
+use crate::settings::SolverSettings;
 use crate::conic::{ConicError, SolveStats};
 use crate::plan::{metrics, BeamSlot, BlockKind, InnerStep, Metrics, Slot, Termination};
 use crate::scene::Scene;
@@ -79,8 +80,8 @@ impl Outcome {
 
 /// The acceptance rule: the true metrics of `proposal` if every constraint holds to
 /// [`STEP_TOLERANCE`] and its true mAEE is at least `value`.
-pub fn accept(scene: &Scene, value: f64, proposal: &[Slot]) -> Option<Metrics> {
-    if verify::check_slots(scene, proposal).worst_relative() > STEP_TOLERANCE {
+pub fn accept(scene: &Scene, solver: &SolverSettings, value: f64, proposal: &[Slot]) -> Option<Metrics> {
+    if verify::check_slots(scene, solver, proposal).worst_relative() > STEP_TOLERANCE {
         return None;
     }
     let m = metrics(scene, proposal);
@@ -104,8 +105,7 @@ pub struct TrustRegion {
 }
 
 impl TrustRegion {
-    pub fn of(scene: &Scene) -> TrustRegion {
-        let s = &scene.solver;
+    pub fn of(s: &SolverSettings) -> TrustRegion {
         TrustRegion { initial: s.trust_initial_m, max: s.trust_max_m, min: s.trust_min_m, grow: s.trust_grow, shrink: s.trust_shrink }
     }
 }
@@ -124,6 +124,7 @@ pub struct Loop {
 /// program; kept points never lower the true mAEE. Returns the last kept point.
 pub fn run(
     scene: &Scene,
+    solver: &SolverSettings,
     start: &[Slot],
     how: Loop,
     mut step: impl FnMut(&[Slot], f64) -> Result<(Vec<Slot>, SolveStats), Failed>,
@@ -136,7 +137,7 @@ pub fn run(
         let (kept, failed) = match step(&current, trust) {
             Ok((candidate, stats)) => {
                 outcome.count(&stats);
-                (accept(scene, value, &candidate).map(|m| (candidate, m.maee)), false)
+                (accept(scene, solver, value, &candidate).map(|m| (candidate, m.maee)), false)
             }
             Err(failed) => {
                 // A failed solve costs what it cost.

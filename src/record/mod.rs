@@ -10,6 +10,7 @@
 //!   propulsion power, Bob's rate, mAEE per BSCA iteration;
 //! - `summary` a Markdown document with the scene, the scheme and the report's summary.
 
+mod digest;
 mod read;
 
 use std::path::{Path, PathBuf};
@@ -77,22 +78,25 @@ pub fn record(sink: Sink<'_>, scene: &Scene, plan: &Plan, flight: &Flight, repor
         .with_blueprint(layout());
     match sink {
         Sink::File(path) => {
+            // Recorded to memory and encoded here, so that the file can end with its digest.
+            let (rec, storage) = builder.memory().map_err(rr)?;
+            fill(&rec, scene, plan, flight, report)?;
+            let bytes = digest::seal(&storage.take()).map_err(RecordError::Rerun)?;
             let io = |source| RecordError::Io { path: path.to_path_buf(), source };
-            crate::io::write_whole(path, |tmp| {
-                let rec = builder.save(tmp).map_err(rr)?;
-                rec.set_log_time_enabled(false);
-                log_all(&rec, scene, plan, flight, report)?;
-                rec.flush_blocking().map_err(rr)?;
-                Ok(())
-            }, io)
+            crate::io::write_whole(path, |tmp| std::fs::write(tmp, &bytes).map_err(io), io)
         }
         Sink::Spawn => {
             let rec = builder.spawn().map_err(|e| RecordError::NoViewer(e.to_string().lines().next().unwrap_or_default().trim().to_string()))?;
-            rec.set_log_time_enabled(false);
-            log_all(&rec, scene, plan, flight, report)?;
-            rec.flush_blocking().map_err(rr)
+            fill(&rec, scene, plan, flight, report)
         }
     }
+}
+
+/// Logs the mission to `rec` and waits until it has gone to the sink.
+fn fill(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), RecordError> {
+    rec.set_log_time_enabled(false);
+    log_all(rec, scene, plan, flight, report)?;
+    rec.flush_blocking().map_err(rr)
 }
 
 /// The viewer's default layout: the 3D mission beside the plots that explain it.

@@ -4,8 +4,9 @@
 //! and nothing is allocated beyond what the file can hold (an allocation failure aborts; no
 //! `catch_unwind` stops it). rerun's decoders (protobuf, LZ4, Arrow IPC) then run on payloads
 //! whose lengths fit, behind `catch_unwind` for the panics a malformed Arrow array can still
-//! raise. Last, the footer's manifest, which rerun writes with a checksum, must list exactly the
-//! chunks the file holds, where it holds them.
+//! raise. The footer's manifest, which rerun writes with a checksum, must list exactly the
+//! chunks the file holds, where it holds them. Last, the file's digest chunk must hold the hash
+//! of every byte before it (`digest`), so that a change inside a chunk's data is seen too.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Read;
@@ -17,7 +18,7 @@ use re_protos::log_msg::v1alpha1 as proto;
 use rerun::external::arrow::ipc;
 use rerun::log::{Chunk, LogMsg};
 
-use super::RecordError;
+use super::{digest, RecordError};
 
 /// What a recording holds, read back from the file (for checks and `covert-twin inspect`).
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -30,6 +31,33 @@ pub struct Contents {
     /// How the recording's blueprint is sent: `[make_active, make_default]` of its activation
     /// command, or None without one.
     pub blueprint_activation: Option<[bool; 2]>,
+    /// The SHA-256 of the bytes before the file's digest chunk, found equal to the one the chunk
+    /// holds; None for a recording written without one (by an earlier covert-twin or another
+    /// tool), where a change inside a chunk's data cannot be seen.
+    pub digest: Option<String>,
+}
+
+impl Contents {
+    /// What `covert-twin inspect` prints: the messages, the blueprint, the digest, then each
+    /// timeline and entity.
+    pub fn to_text(&self) -> String {
+        let mut out = format!("{} messages\n", self.messages);
+        out += &match self.blueprint_activation {
+            Some([active, default]) => format!("blueprint: {}{}\n", if active { "active" } else { "not active" }, if default { ", default" } else { "" }),
+            None => "blueprint: none\n".into(),
+        };
+        out += &match &self.digest {
+            Some(sha) => format!("digest: SHA-256 {sha}, every byte checked\n"),
+            None => "digest: none (written without one): a change inside a chunk's data would go unseen\n".into(),
+        };
+        for (t, n) in &self.timelines {
+            out += &format!("timeline {t:<16} {n} distinct times\n");
+        }
+        for (e, n) in &self.entities {
+            out += &format!("{e:<40} {n} rows\n");
+        }
+        out
+    }
 }
 
 const STREAM_HEADER: usize = 12;
@@ -277,9 +305,10 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
     let mut out = Contents::default();
     let mut times: BTreeMap<String, BTreeSet<i64>> = BTreeMap::new();
     let mut ids = CachingApplicationIdInjector::default();
+    let mut blueprint = None;
     for stream in &streams {
         let mut held: BTreeMap<String, Vec<ChunkPlace>> = BTreeMap::new();
-        for frame in &stream.frames {
+        for (i, frame) in stream.frames.iter().enumerate() {
             let at = frame.at;
             let bad = |what: String| format!("the frame at byte {at}: {what}");
             let msg = guarded(|| Option::<proto::log_msg::Msg>::from_rrd_bytes(frame.bytes)).map_err(bad)?;
@@ -301,6 +330,17 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
                         rows: chunk.num_rows() as u64,
                     });
                     // The blueprint (the viewer's layout) is a store of its own: only the recording counts.
+                    if store.kind() == rerun::StoreKind::Blueprint && chunk.entity_path() == &rerun::EntityPath::from(digest::ENTITY) {
+                        if i + 1 != stream.frames.len() {
+                            return Err(bad("the digest chunk is not the stream's last".into()));
+                        }
+                        let store = blueprint.as_ref().ok_or_else(|| bad("a digest chunk with no blueprint store before it".into()))?;
+                        let sha = digest::sha256(&bytes[..at]);
+                        if digest::frame(digest::message(store, &sha).map_err(bad)?).map_err(bad)? != frame.bytes {
+                            return Err(bad(format!("the digest chunk does not hold the SHA-256 of bytes 0..{at}: a byte before it was changed")));
+                        }
+                        out.digest = Some(sha.iter().map(|b| format!("{b:02x}")).collect());
+                    }
                     if store.kind() == rerun::StoreKind::Recording {
                         *out.entities.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
                         for (name, column) in chunk.timelines() {
@@ -308,7 +348,11 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
                         }
                     }
                 }
-                LogMsg::SetStoreInfo(_) => {}
+                LogMsg::SetStoreInfo(info) => {
+                    if info.info.store_id.kind() == rerun::StoreKind::Blueprint {
+                        blueprint = Some(info.info.store_id.clone());
+                    }
+                }
             }
         }
         check_manifests(stream, &held)?;

@@ -67,20 +67,19 @@ pub struct Scene {
     pub power: PowerBudget,
     /// Covertness requirement ε: every Willie's ζ* ≥ 1 − ε.
     pub epsilon: f64,
-    pub solver: SolverSettings,
     pub simulation: SimulationSettings,
     pub buildings: Vec<Building>,
 }
 
 impl Scene {
     /// What a plan depends on, as dotted paths to values (`uirs.v_max_mps`, `ues[3]`, …):
-    /// every validated field but the name, the source file, `[solver]` (how the plan was
-    /// found, recorded in the plan itself) and `[simulation]` (so that one plan can be flown
-    /// under other wind, trials or seeds).
+    /// every validated field but the name, the source file and `[simulation]` (so that one
+    /// plan can be flown under other wind, trials or seeds). `[solver]` is not the scene's: it
+    /// says how a plan is found, and the plan records it.
     pub fn plan_inputs(&self) -> std::collections::BTreeMap<String, serde_json::Value> {
         let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
         if let Some(map) = v.as_object_mut() {
-            for key in ["name", "source", "solver", "simulation"] {
+            for key in ["name", "source", "simulation"] {
                 map.remove(key);
             }
         }
@@ -125,15 +124,16 @@ impl Scene {
 }
 
 impl Scene {
-    /// Reads and validates a scene file.
-    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    /// Reads and validates a scene file: the scene, and the planner settings its `[solver]`
+    /// gives (validated too, whether or not the caller plans).
+    pub fn load(path: &Path) -> Result<(Scene, SolverSettings), SceneError> {
         let text = crate::io::read_limited(path, MAX_SCENE_BYTES)
             .map_err(|source| SceneError::Io { file: path.to_path_buf(), source })?;
         Scene::from_toml_str(&text, path)
     }
 
     /// Parses and validates scene text; `origin` names it in errors.
-    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Scene, SceneError> {
+    pub fn from_toml_str(text: &str, origin: &Path) -> Result<(Scene, SolverSettings), SceneError> {
         let file = file::parse(text, origin)?;
         validate::Validator { file: origin }.scene(file)
     }

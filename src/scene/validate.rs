@@ -68,7 +68,7 @@ impl Validator<'_> {
         Ok(Vector3::from(p))
     }
 
-    pub(super) fn scene(&self, f: SceneFile) -> Result<Scene, SceneError> {
+    pub(super) fn scene(&self, f: SceneFile) -> Result<(Scene, SolverSettings), SceneError> {
         let duration_s = self.positive("mission.duration_s", f.mission.duration_s)?;
         let slot_s = self.positive("mission.slot_s", f.mission.slot_s)?;
         for (field, value, range) in mission_ranges(duration_s, slot_s, f.mission.safety_distance_m) {
@@ -183,7 +183,6 @@ impl Validator<'_> {
             radio,
             power,
             epsilon,
-            solver,
             simulation,
             buildings,
         };
@@ -217,7 +216,7 @@ impl Validator<'_> {
                 return Err(self.err(&format!("{}.propulsion", craft.name()), format!("gives a propulsion power of {} at v_max", readable(p_max))));
             }
         }
-        Ok(scene)
+        Ok((scene, solver))
     }
 
     fn at_most(&self, field: &str, x: f64, max: f64) -> Result<f64, SceneError> {

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use covert_twin::settings::SolverSettings;
 use covert_twin::Scene;
 
 pub fn root() -> &'static Path {
@@ -17,16 +18,17 @@ pub fn small_scene_text(epsilon: f64) -> String {
     text.replace("\nepsilon = 0.01\n", &format!("\nepsilon = {epsilon}\n"))
 }
 
-pub fn small_scene(epsilon: f64) -> Scene {
+/// The small scene and its `[solver]`.
+pub fn small_scene(epsilon: f64) -> (Scene, SolverSettings) {
     Scene::from_toml_str(&small_scene_text(epsilon), Path::new("small.toml")).unwrap()
 }
 
 /// A plan of `scene` made as if in free space (its buildings removed) and stamped as the
 /// city scene's own, for flying a free-space plan in the city.
-pub fn free_space_plan(scene: &Scene, scheme: covert_twin::plan::Scheme) -> covert_twin::plan::Plan {
+pub fn free_space_plan(scene: &Scene, solver: &SolverSettings, scheme: covert_twin::plan::Scheme) -> covert_twin::plan::Plan {
     let mut free = scene.clone();
     free.buildings.clear();
-    let mut p = covert_twin::planner::plan(&free, scheme, &mut []).unwrap();
+    let mut p = covert_twin::planner::plan(&free, solver, scheme, &mut []).unwrap();
     p.scene_fingerprint = scene.fingerprint();
     p.scene_inputs = scene.plan_inputs();
     p

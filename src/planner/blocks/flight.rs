@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 use nalgebra::Vector2;
 
 use super::beam;
+use crate::settings::SolverSettings;
 use crate::los;
 use crate::conic::{Affine, Program, Solution, Var};
 use crate::links::{taken_leakage, Judging, SlotGains, Worst};
@@ -54,15 +55,15 @@ impl Flight {
 
 /// The flight constraints of (P4.2)/(P5.2): C1/C2 with E1, the zone, the trust region, C3
 /// linearised at the local point (E14), and the propulsion epigraph with E4.
-pub fn flight(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Flight {
+pub fn flight(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Flight {
     let q_lo: Vec<Vector3<f64>> = slots.iter().map(|s| s.position(craft)).collect();
-    flight_with(prog, scene, slots, craft, trust_m, true, Some(&q_lo))
+    flight_with(prog, scene, solver, slots, craft, trust_m, true, Some(&q_lo))
 }
 
 /// [`flight`], with or without C3 (the tour starts impose it only where it is needed), and
 /// with the buildings' half-planes chosen at `around` (the local point in the blocks; the
 /// tours choose them at a first, unconstrained track) or none.
-pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64, with_safety: bool, around: Option<&[Vector3<f64>]>) -> Flight {
+pub fn flight_with(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64, with_safety: bool, around: Option<&[Vector3<f64>]>) -> Flight {
     let n = slots.len();
     let uav = scene.uav(craft);
     let q_lo: Vec<Vector3<f64>> = slots.iter().map(|s| s.position(craft)).collect();
@@ -75,7 +76,7 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Cra
         prog.eq(p[i][1] - uav.start.y / LENGTH_M);
     }
     let step = SPEED_MPS * dt / LENGTH_M;
-    let kinematic = scene.solver.kinematic_margin;
+    let kinematic = solver.kinematic_margin;
     for i in 0..n - 1 {
         for c in 0..2 {
             // C1: q[n+1] = q[n] + v[n] δt.
@@ -101,12 +102,12 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Cra
         prog.soc(scene.zone_radius_m / LENGTH_M, vec![end(0) - scene.ap.x / LENGTH_M, end(1) - scene.ap.y / LENGTH_M]);
     }
     if with_safety {
-        safety(prog, scene, slots, craft, (&p, &w), (&q_lo, &v_lo));
+        safety(prog, scene, solver, slots, craft, (&p, &w), (&q_lo, &v_lo));
     }
     if let Some(around) = around {
         outside_buildings(prog, scene, craft, &p, around);
     }
-    let g = propulsion(prog, scene, slots, craft, &w, &v_lo);
+    let g = propulsion(prog, scene, solver, slots, craft, &w, &v_lo);
     Flight { p, w, g, q_lo, v_lo, altitude_m: uav.start.z }
 }
 
@@ -115,12 +116,12 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Cra
 /// instants, where two chords that are D_s apart at both ends come closer. D adds what the
 /// flown path can lose: the chord's dip between a knot and the midpoint, and the twin's
 /// velocity ramps, which leave the reference up to ‖Δv‖δt/8 from each knot.
-fn safety(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, (p, w): (&[[Var; 2]], &[[Var; 2]]), (q_lo, v_lo): (&[Vector3<f64>], &[Vector3<f64>])) {
+fn safety(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, (p, w): (&[[Var; 2]], &[[Var; 2]]), (q_lo, v_lo): (&[Vector3<f64>], &[Vector3<f64>])) {
     let n = slots.len();
     let uav = scene.uav(craft);
     let alt = uav.start.z;
     let dt = scene.slot_s;
-    let margin = scene.solver.linear_margin;
+    let margin = solver.linear_margin;
     let ramp = (uav.a_max_mps2 + scene.uav(craft.other()).a_max_mps2) * dt * dt / 8.0;
     let d_s = scene.safety_distance_m;
     let constrain = |prog: &mut Program, here: [Affine; 2], here_lo: Vector3<f64>, other: Vector3<f64>, dip: f64| {
@@ -282,7 +283,7 @@ fn outside_buildings(prog: &mut Program, scene: &Scene, craft: Craft, p: &[[Var;
 }
 
 /// The propulsion epigraph, per slot (in 100 W): g = [P_o(1 + c0‖v‖²) + c1‖v‖³ + P_i t + P_other]/100.
-fn propulsion(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, w: &[[Var; 2]], v_lo: &[Vector3<f64>]) -> Vec<Affine> {
+fn propulsion(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, w: &[[Var; 2]], v_lo: &[Vector3<f64>]) -> Vec<Affine> {
     let uav = scene.uav(craft);
     let prop = &uav.propulsion;
     let mut g: Vec<Affine> = Vec::with_capacity(slots.len());
@@ -292,7 +293,7 @@ fn propulsion(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, w
         let h = prog.var(); // ≥ σ³
         let t = prog.var(); // ≥ induced factor t(v)
         prog.soc(sigma, vec![w[i][0].into(), w[i][1].into()]);
-        prog.le(sigma, uav.v_max_mps / SPEED_MPS * (1.0 - scene.solver.kinematic_margin));
+        prog.le(sigma, uav.v_max_mps / SPEED_MPS * (1.0 - solver.kinematic_margin));
         prog.rotated_soc(e, 1.0, vec![sigma.into()]);
         prog.pow_cone(h, 1.0, sigma, 1.0 / 3.0);
         // (p41_cst3_cvx)/(P52_cond2) with E4: 2t t_lo − t_lo² + 2c2(2v_loᵀv − ‖v_lo‖²) ≥ 1/t².
@@ -381,11 +382,11 @@ pub fn uirs_step_leakage(scene: &Scene, s: &Slot, gains: &SlotGains, trust_m: f6
 
 /// Where solver tolerance left a covertness constraint short (by ~1e-8), p_a drops to the
 /// cap (restrictive; the true mAEE check that follows sees the cost).
-pub fn clip_to_covert_cap(scene: &Scene, slots: &mut [Slot]) {
+pub fn clip_to_covert_cap(scene: &Scene, solver: &SolverSettings, slots: &mut [Slot]) {
     for s in slots {
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene)).covert_cap(scene, s.ue);
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver)).covert_cap(scene, s.ue);
         if s.p_a > cap * s.p_j_hat {
-            s.p_a = capped_p_a(scene, cap, s.p_j_hat);
+            s.p_a = capped_p_a(solver, cap, s.p_j_hat);
         }
     }
 }

@@ -15,6 +15,7 @@ pub mod trajectory;
 pub mod trajectory_joint;
 pub mod trajectory_paper;
 
+use crate::settings::SolverSettings;
 use crate::plan::{BlockKind, Slot};
 use crate::planner::error::PlanError;
 use crate::planner::sca::Outcome;
@@ -26,7 +27,7 @@ pub trait Block: Send + Sync {
     /// What the plan's history calls it.
     fn kind(&self) -> BlockKind;
     /// The proposal, and what its solves cost and how they ended.
-    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError>;
+    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError>;
 }
 
 /// The block a plan's history names.

@@ -18,6 +18,7 @@
 //! so the covertness is linear (E8) and 1/N counted once (E15). It reaches the exact form's
 //! point only slowly, because C·p̂ ≫ 1 makes each linearised step tiny.
 use super::Block;
+use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, SolveStats, Solution, Var};
 use crate::plan::{slot_power, BlockKind, Slot};
 use crate::planner::covert_cap::capped_p_a;
@@ -36,8 +37,8 @@ impl Block for Power {
         BlockKind::Power
     }
 
-    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
-        optimise(scene, slots)
+    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        optimise(scene, solver, slots)
     }
 }
 
@@ -64,12 +65,12 @@ struct Coef {
     a: f64,
 }
 
-fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
+fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
     let n = slots.len();
     let x_mean = scene.power.p_total_w / (2.0 * n as f64);
     let mut coefs = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene));
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver));
         let cap = gains.covert_cap(scene, s.ue);
         let signal_gain = gains.cascaded[s.ue] * gains.array[s.ue];
         let jam_gain = gains.jam[s.ue];
@@ -97,7 +98,7 @@ fn coefficients(scene: &Scene, slots: &[Slot]) -> Result<Vec<Coef>, PlanError> {
 
 /// Maximises min_k of the per-UE sums (ties broken toward their mean, so that slots of UEs
 /// that do not bind still get sensible power) and solves.
-fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<Affine>) -> Result<Solution, Failed> {
+fn solve_max_min(mut prog: Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], per_ue: Vec<Affine>) -> Result<Solution, Failed> {
     let t = prog.var();
     let served: Vec<usize> = (0..scene.ues.len()).filter(|&b| slots.iter().any(|s| s.ue == b)).collect();
     let mut objective = Affine::from(t);
@@ -106,19 +107,19 @@ fn solve_max_min(mut prog: Program, scene: &Scene, slots: &[Slot], per_ue: Vec<A
         objective = objective + per_ue[b].clone() * (1e-3 / served.len() as f64);
     }
     prog.maximize(objective);
-    prog.solve(&scene.solver.limits()).map_err(|e| Failed::solve(BlockKind::Power, e))
+    prog.solve(&solver.limits()).map_err(|e| Failed::solve(BlockKind::Power, e))
 }
 
 /// Proposes new (p_a, p̂_j) for every slot with schedule, positions and phases fixed.
-pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
-    let coefs = coefficients(scene, slots)?;
-    match scene.solver.power_form {
-        PowerForm::Exact => exact(scene, slots, &coefs),
-        PowerForm::Paper => paper(scene, slots, &coefs),
+pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    let coefs = coefficients(scene, solver, slots)?;
+    match solver.power_form {
+        PowerForm::Exact => exact(scene, solver, slots, &coefs),
+        PowerForm::Paper => paper(scene, solver, slots, &coefs),
     }
 }
 
-fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+fn exact(scene: &Scene, solver: &SolverSettings, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     let noise = scene.radio.noise_w;
     let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);
@@ -169,13 +170,13 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
         x_vars.push(x);
     }
     crate::planner::covert_cap::budget_row(&mut prog, scene, spend);
-    let sol = solve_max_min(prog, scene, slots, per_ue).map_err(|f| f.error)?;
+    let sol = solve_max_min(prog, scene, solver, slots, per_ue).map_err(|f| f.error)?;
     let powers: Vec<(f64, f64)> = coefs
         .iter()
         .zip(&x_vars)
         .map(|(c, &x)| {
             let p_j = if c.live { (sol.get(x) * c.x_ref).clamp(0.0, c.x_max) } else { 0.0 };
-            (capped_p_a(scene, c.cap, p_j), p_j)
+            (capped_p_a(solver, c.cap, p_j), p_j)
         })
         .collect();
     let mut outcome = Outcome::default();
@@ -183,22 +184,22 @@ fn exact(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Ou
     Ok((with_powers(scene, slots, &powers), outcome))
 }
 
-fn paper(scene: &Scene, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+fn paper(scene: &Scene, solver: &SolverSettings, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     // The first step's failure is the block's; later ones end the SCA at the last kept point.
-    let first = paper_step(scene, slots, coefs).map_err(|f| match f.error {
+    let first = paper_step(scene, solver, slots, coefs).map_err(|f| match f.error {
         PlanError::Block { block, slot, problem } => PlanError::Block { block, slot, problem: problem + &crate::planner::covert_cap::budget_hint(scene) },
         e => e,
     })?;
     let mut first = Some(first);
-    let how = Loop { trust: None, tolerance: scene.solver.paper_power_tolerance, max_steps: PAPER_FORM_MAX_STEPS };
-    Ok(sca::run(scene, slots, how, |current, _| match first.take() {
+    let how = Loop { trust: None, tolerance: solver.paper_power_tolerance, max_steps: PAPER_FORM_MAX_STEPS };
+    Ok(sca::run(scene, solver, slots, how, |current, _| match first.take() {
         Some(step) => Ok(step),
-        None => paper_step(scene, current, coefs),
+        None => paper_step(scene, solver, current, coefs),
     }))
 }
 
 /// One step of (P2.2) at the local point `current`.
-fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, SolveStats), Failed> {
+fn paper_step(scene: &Scene, solver: &SolverSettings, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let noise = scene.radio.noise_w;
     let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);
@@ -224,13 +225,13 @@ fn paper_step(scene: &Scene, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Sl
         vars.push((pa, pj));
     }
     crate::planner::covert_cap::budget_row(&mut prog, scene, spend);
-    let sol = solve_max_min(prog, scene, current, per_ue)?;
+    let sol = solve_max_min(prog, scene, solver, current, per_ue)?;
     let powers: Vec<(f64, f64)> = coefs
         .iter()
         .zip(&vars)
         .map(|(c, &(pa, pj))| {
             let p_j = (sol.get(pj) * c.x_ref).clamp(0.0, scene.power.p_j_max_w);
-            let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(capped_p_a(scene, c.cap, p_j));
+            let p_a = (sol.get(pa) * c.x_ref).clamp(0.0, scene.power.p_a_max_w).min(capped_p_a(solver, c.cap, p_j));
             (p_a, p_j)
         })
         .collect();

@@ -7,6 +7,7 @@
 //! μ grows each step until the relaxed α is binary; the result is rounded per slot.
 
 use super::{beam, Block};
+use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, Var};
 use crate::plan::{slot_power, BlockKind, Slot, Termination};
 use crate::planner::covert_cap::gains_toward;
@@ -23,13 +24,13 @@ impl Block for Schedule {
         BlockKind::Schedule
     }
 
-    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
-        optimise(scene, slots)
+    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        optimise(scene, solver, slots)
     }
 }
 
 /// Proposes a new schedule with powers and trajectories fixed; phases follow the new Bob.
-pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     let n = slots.len();
     let k = scene.ues.len();
     let bandwidth = scene.radio.bandwidth_hz;
@@ -40,7 +41,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         let p = slot_power(scene, s);
         let row: Vec<Option<f64>> = (0..k)
             .map(|b| {
-                let g = gains_toward(scene, s, b);
+                let g = gains_toward(scene, solver, s, b);
                 // With buildings the slot's own Bob stays a choice whatever his cap reads (a
                 // proposal that breaks covertness is refused by the acceptance rule).
                 let covert = (b == s.ue && !scene.buildings.is_empty()) || s.p_a <= g.covert_cap(scene, b) * s.p_j_hat;
@@ -58,7 +59,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
 
     let mut alpha: Vec<Vec<f64>> = slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
     let mut outcome = Outcome::default();
-    let settings = &scene.solver;
+    let settings = solver;
     outcome.termination = penalty::run(Penalty::from_zero(settings.penalty_start, settings.penalty_growth), settings.max_penalty_steps + 1, |step, mu| {
         let mut prog = Program::new();
         let psi = prog.var();
@@ -96,7 +97,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         prog.le(penalty, eta);
         prog.nonneg(eta.into());
         prog.maximize(psi - eta * mu);
-        let sol = prog.solve(&scene.solver.limits()).map_err(|e| PlanError::Block { block: BlockKind::Schedule, slot: None, problem: e.to_string() })?;
+        let sol = prog.solve(&solver.limits()).map_err(|e| PlanError::Block { block: BlockKind::Schedule, slot: None, problem: e.to_string() })?;
         outcome.count(&sol.stats());
         let mut fractional = 0.0;
         for (i, vrow) in vars.iter().enumerate() {

@@ -25,6 +25,7 @@
 //! acceptance rule, and the best one is the block's proposal.
 
 use super::{beam, bilinear, Block};
+use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, Var};
 use crate::links::{Judging, SlotGains};
 use crate::plan::{metrics, slot_power, BlockKind, InnerStep, Slot, Termination};
@@ -42,8 +43,8 @@ impl Block for SchedulePower {
         BlockKind::SchedulePower
     }
 
-    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
-        optimise(scene, slots)
+    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        optimise(scene, solver, slots)
     }
 }
 
@@ -93,14 +94,14 @@ struct StepVars {
 }
 
 /// Proposes a new schedule and powers with positions fixed; phases follow a changed Bob.
-pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     let k = scene.ues.len();
     let noise = scene.radio.noise_w;
     let mut pairs = Vec::with_capacity(slots.len());
     for (i, s) in slots.iter().enumerate() {
         let row: Vec<Pair> = (0..k)
             .map(|b| {
-                let g = gains_toward(scene, s, b);
+                let g = gains_toward(scene, solver, s, b);
                 let cap = g.covert_cap(scene, b);
                 Pair { b: g.cascaded[b] * g.array[b] / noise, c: g.jam[b] / (2.0 * noise), d: scene.epsilon / cap }
             })
@@ -127,7 +128,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         (per_ue.iter().sum::<f64>() / k as f64).max(f64::MIN_POSITIVE)
     };
 
-    let settings = &scene.solver;
+    let settings = solver;
     let mut outcome = Outcome::default();
     let mut best: Option<(Vec<Slot>, f64)> = None;
     let baseline = metrics(scene, slots).maee;
@@ -135,7 +136,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
     let penalty = Penalty::from_zero(settings.penalty_start, settings.penalty_growth);
     outcome.termination = penalty::run(penalty, settings.schedule_power_max_steps, |step, mu| {
         let (prog, vars) = step_program(scene, &pairs, &a, scale, &local, mu, floor);
-        let sol = match prog.solve(&scene.solver.limits()) {
+        let sol = match prog.solve(&solver.limits()) {
             Ok(sol) => sol,
             Err(e) if step == 0 => return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.to_string() + &crate::planner::covert_cap::budget_hint(scene) }),
             Err(e) => {
@@ -151,9 +152,9 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         let psi = sol.get(vars.psi);
         let binary = local.fractional() < settings.binary_tolerance;
         if binary || step + 1 == settings.schedule_power_max_steps {
-            let candidate = rounded(scene, slots, &local);
+            let candidate = rounded(scene, solver, slots, &local);
             let value = best.as_ref().map_or(baseline, |b| b.1);
-            let kept = sca::accept(scene, value, &candidate);
+            let kept = sca::accept(scene, solver, value, &candidate);
             outcome.steps.push(InnerStep { trust_m: 0.0, maee: kept.map(|m| m.maee), accepted: kept.is_some() });
             if let Some(m) = kept {
                 best = Some((candidate, m.maee));
@@ -256,7 +257,7 @@ fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local
 
 /// The binary point of `local`: each slot's UE with the largest α, p_a within that UE's covert
 /// cap, the budget kept, the phases re-aligned where the Bob changed.
-fn rounded(scene: &Scene, slots: &[Slot], local: &Local) -> Vec<Slot> {
+fn rounded(scene: &Scene, solver: &SolverSettings, slots: &[Slot], local: &Local) -> Vec<Slot> {
     let mut out = slots.to_vec();
     let mut powers = Vec::with_capacity(slots.len());
     for (i, s) in out.iter_mut().enumerate() {
@@ -265,9 +266,9 @@ fn rounded(scene: &Scene, slots: &[Slot], local: &Local) -> Vec<Slot> {
             s.ue = ue;
             beam::align(scene, std::slice::from_mut(s));
         }
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene)).covert_cap(scene, ue);
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver)).covert_cap(scene, ue);
         let p_j = local.p_j[i];
-        powers.push((local.p_a[i].min(capped_p_a(scene, cap, p_j)), p_j));
+        powers.push((local.p_a[i].min(capped_p_a(solver, cap, p_j)), p_j));
     }
     super::power::with_powers(scene, &out, &powers)
 }

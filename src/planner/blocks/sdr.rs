@@ -36,6 +36,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use super::{beam, power, Block};
+use crate::settings::{Covertness, SolverSettings};
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
 use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
 use crate::planner::error::PlanError;
@@ -43,7 +44,6 @@ use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
 use crate::links::{Judging, SlotGains};
 use crate::scene::Scene;
-use crate::settings::Covertness;
 
 /// c_l = e^{j(β_l − θ_l)} = conj(e_k,l)·e_a,l (the IRS's departure and arrival vectors): the
 /// array gain toward `q` is |cᵀu|², u_l = e^{jφ_l}.
@@ -180,12 +180,12 @@ pub struct SlotObjective {
 }
 
 impl SlotObjective {
-    pub fn new(scene: &Scene, s: &Slot) -> SlotObjective {
+    pub fn new(scene: &Scene, solver: &SolverSettings, s: &Slot) -> SlotObjective {
         let q_r = s.q_r();
         let aligned_phases = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
         let aligned = &aligned_phases[..];
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
-        let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned, Judging::planned(scene));
+        let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned, Judging::planned(scene, solver));
         let others: Vec<usize> = (0..scene.ues.len()).filter(|&m| m != s.ue).collect();
         let tiny = 1e-12 * scene.irs.max_array_gain();
         let worst_terms: Vec<(f64, f64)> = others
@@ -218,7 +218,7 @@ impl SlotObjective {
             }
         }
         let t_max = (scene.power.p_a_max_w / s.p_a.max(f64::MIN_POSITIVE)).max(1.0);
-        SlotObjective { aligned: aligned_phases, bob, willies, worst: worst_terms, exact: scene.solver.covertness == Covertness::Exact, t_max }
+        SlotObjective { aligned: aligned_phases, bob, willies, worst: worst_terms, exact: solver.covertness == Covertness::Exact, t_max }
     }
 
     /// The slot's objective for phases: Bob's gain, or (exact) its ratio to the largest
@@ -256,7 +256,7 @@ impl SlotObjective {
     /// The relaxation, with the rank penalty μ·ψ, ψ ≥ tr W̃ − v_topᴴ W̃ v_top, where a top
     /// eigenvector is given: the Hermitian W (W̃/t with the exact leakage) and the solve's
     /// cost. W enters clarabel as the real PSD matrix [[R, −S], [S, R]].
-    pub fn relax(&self, scene: &Scene, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
+    pub fn relax(&self, solver: &SolverSettings, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
         let l = self.bob.len();
         let mut prog = Program::new();
         let w = HermitianVar::new(&mut prog, l);
@@ -296,7 +296,7 @@ impl SlotObjective {
             objective = objective - Affine::from(psi) * mu;
         }
         prog.maximize(objective);
-        let sol = prog.solve(&scene.solver.limits()).map_err(|e| e.to_string())?;
+        let sol = prog.solve(&solver.limits()).map_err(|e| e.to_string())?;
         let mut wv = w.value(&sol);
         let t_value = sol.eval(&t);
         if t_value > 0.0 {
@@ -312,11 +312,11 @@ fn phases_of(v: impl Iterator<Item = Complex<f64>>) -> Vec<f64> {
 }
 
 /// Algorithm 1 for one slot: the SDR, the rank-penalty steps, the extraction.
-pub fn slot(scene: &Scene, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<(Vec<f64>, BeamSlot), String> {
-    let problem = SlotObjective::new(scene, s);
+pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<(Vec<f64>, BeamSlot), String> {
+    let problem = SlotObjective::new(scene, solver, s);
     let aligned = problem.aligned.clone();
-    let settings = &scene.solver;
-    let (mut w, stats) = match problem.relax(scene, None) {
+    let settings = solver;
+    let (mut w, stats) = match problem.relax(solver, None) {
         Ok(x) => x,
         // The relaxation itself failed: the slot keeps the aligned phases, and says so.
         Err(_) => {
@@ -338,7 +338,7 @@ pub fn slot(scene: &Scene, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<
         }
         let (_, vectors) = eigen(&w);
         let top = vectors.column(vectors.ncols() - 1).into_owned();
-        match problem.relax(scene, Some((mu, &top))) {
+        match problem.relax(solver, Some((mu, &top))) {
             Ok((next, stats)) => {
                 outcome.count(&stats);
                 w = next;
@@ -405,19 +405,19 @@ impl Block for Beam {
         BlockKind::Beam
     }
 
-    fn propose(&self, scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
-        optimise(scene, slots)
+    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+        optimise(scene, solver, slots)
     }
 }
 
 /// The beam block: every slot's phases by Algorithm 1 (slots in parallel), then the powers
 /// re-optimised for them (P2), so that a lower leakage shows as a higher covert cap.
-pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     use rayon::prelude::*;
     // Under the L² bound the leakage does not enter P3: its optimum is Bob's gain L², which
     // the aligned phases reach (tests/sdr.rs checks that the SDP agrees), so the block keeps
     // them without solving the 2L×2L programs.
-    if scene.solver.covertness == Covertness::Bound {
+    if solver.covertness == Covertness::Bound {
         let l2 = scene.irs.max_array_gain();
         let mut outcome = Outcome::default();
         outcome.beam = (0..slots.len())
@@ -433,7 +433,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         .with_max_len(1)
         .map(|(n, s)| {
             let mut outcome = Outcome::default();
-            let (phases, report) = slot(scene, n, s, &mut outcome).map_err(|problem| PlanError::Block { block: BlockKind::Beam, slot: Some(n), problem })?;
+            let (phases, report) = slot(scene, solver, n, s, &mut outcome).map_err(|problem| PlanError::Block { block: BlockKind::Beam, slot: Some(n), problem })?;
             Ok((phases, report, outcome))
         })
         .collect();
@@ -446,7 +446,7 @@ pub fn optimise(scene: &Scene, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), P
         outcome.absorb(&o);
         reports.push(report);
     }
-    let (out, power) = power::optimise(scene, &out)?;
+    let (out, power) = power::optimise(scene, solver, &out)?;
     outcome.absorb(&power);
     outcome.beam = reports;
     Ok((out, outcome))

@@ -28,6 +28,7 @@ use nalgebra::Vector3;
 
 use super::flight::{self, Flight, LENGTH_M};
 use super::power;
+use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, SolveStats, Var};
 use crate::plan::{BlockKind, Slot};
 use crate::planner::sca::Failed;
@@ -119,7 +120,7 @@ struct SlotBounds {
 /// UIRS moving: s⁻ = ln(L²c_r) − φ̄(x) − φ̄(y); covertness through u ≤ d_a, z ≤ d_m.
 /// `leakage`: the step's [`flight::uirs_step_leakage`]; u, z shifted by the judging's margin
 /// and g_jm at its worst over it.
-fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, (q, q_lo): (&[Affine; 3], &Vector3<f64>), a_minus_b: Affine, willies: &[usize], leakage: &[f64]) -> SlotBounds {
+fn uirs_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Slot, gains: &SlotGains, (q, q_lo): (&[Affine; 3], &Vector3<f64>), a_minus_b: Affine, willies: &[usize], leakage: &[f64]) -> SlotBounds {
     let phi = PathExponent::of(scene);
     let c_r = scene.radio.propagation.cascaded_constant();
     let l2 = scene.irs.max_array_gain();
@@ -131,7 +132,7 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, (
     let ln_signal = Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
     let margin = gains.judging.margin_m;
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a, margin);
-    let tighten = (1.0 - scene.solver.covert_slack).ln();
+    let tighten = (1.0 - solver.covert_slack).ln();
     for &m in willies {
         let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m], margin);
         let c = (scene.epsilon * gains.willie_gains(m).1 / (leakage[m] * c_r)).ln() + tighten;
@@ -145,13 +146,13 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, (
 
 /// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D + R),
 /// R the judging's margin (the worst jamming), |h̃_arm|² and the leakage at their worst.
-fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine, willies: &[usize]) -> SlotBounds {
+fn ucj_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine, willies: &[usize]) -> SlotBounds {
     let phi = PathExponent::of(scene);
     let c_j = scene.radio.propagation.direct_constant();
     let q_k = scene.ues[s.ue];
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k, 0.0);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);
-    let tighten = (1.0 - scene.solver.covert_slack).ln();
+    let tighten = (1.0 - solver.covert_slack).ln();
     for &m in willies {
         let q_m = scene.ues[m];
         let d = prog.var();
@@ -165,17 +166,17 @@ fn ucj_bounds(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, q:
 
 /// One convex step of the joint block of `craft` at the local point `slots`: the candidate
 /// slots (trajectory, powers, phases), unchecked.
-pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
+pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let mut prog = Program::new();
-    let flight: Flight = flight::flight(&mut prog, scene, slots, craft, trust_m);
-    let trust_log = scene.solver.trust_log_power * trust_m / scene.solver.trust_initial_m;
+    let flight: Flight = flight::flight(&mut prog, scene, solver, slots, craft, trust_m);
+    let trust_log = solver.trust_log_power * trust_m / solver.trust_initial_m;
     let powers = log_powers(&mut prog, scene, slots, trust_log);
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
     let ln_noise = scene.radio.noise_w.ln();
     let mut rate = Vec::with_capacity(slots.len());
     let n = slots.len();
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene));
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver));
         let q = flight.q(i);
         let interior = i > 0 && i < n - 1;
         // The pinned ends keep their rows as the paper's blocks never did (they are constants);
@@ -187,8 +188,8 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
             continue;
         };
         let bounds = match craft {
-            Craft::Uirs => uirs_bounds(&mut prog, scene, s, &gains, (&q, &flight.q_lo[i]), a - b, &sight.willies, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
-            Craft::Ucj => ucj_bounds(&mut prog, scene, s, &gains, &q, &flight.q_lo[i], a - b, &sight.willies),
+            Craft::Uirs => uirs_bounds(&mut prog, scene, solver, s, &gains, (&q, &flight.q_lo[i]), a - b, &sight.willies, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
+            Craft::Ucj => ucj_bounds(&mut prog, scene, solver, s, &gains, &q, &flight.q_lo[i], a - b, &sight.willies),
         };
         // S ≤ a + s⁻ − LSE(b + j⁺ − ln 2, ln σ²): e^{S−a−s⁻+b+j⁺−ln 2} + e^{S−a−s⁻+ln σ²} ≤ 1.
         let big_s = prog.var();
@@ -217,7 +218,7 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
     }
     flight::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
     let sol = prog
-        .solve(&scene.solver.limits())
+        .solve(&solver.limits())
         .map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
     let moved = flight::with_trajectory(scene, slots, craft, &flight, &sol);
     let p: Vec<(f64, f64)> = (0..slots.len())

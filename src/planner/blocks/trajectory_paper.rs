@@ -15,6 +15,7 @@ use nalgebra::Vector3;
 
 use super::flight::{self, Sight};
 use super::flight::{distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M};
+use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, SolveStats};
 use crate::links::{Judging, SlotGains};
 use crate::plan::{BlockKind, Slot};
@@ -22,14 +23,14 @@ use crate::planner::sca::Failed;
 use crate::scene::{Craft, Scene};
 
 /// One step of the paper's (P4.2)/(P5.2) at the local point, powers fixed.
-pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
+pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let mut prog = Program::new();
-    let flight = flight(&mut prog, scene, slots, craft, trust_m);
+    let flight = flight(&mut prog, scene, solver, slots, craft, trust_m);
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
     let n = slots.len();
     let mut rate = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene));
+        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver));
         let interior = i > 0 && i < n - 1;
         let sight = if interior { flight::sight(&mut prog, scene, s, &gains, &flight, i, craft) } else { Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() } };
         if !sight.rate {
@@ -38,12 +39,12 @@ pub fn step(scene: &Scene, slots: &[Slot], craft: Craft, trust_m: f64) -> Result
         }
         let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), willies: sight.willies, nats_to_mbps };
         rate.push(match craft {
-            Craft::Ucj => ucj_link(scene, &mut prog, &at),
-            Craft::Uirs => uirs_link(scene, &mut prog, &at, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
+            Craft::Ucj => ucj_link(scene, solver, &mut prog, &at),
+            Craft::Uirs => uirs_link(scene, solver, &mut prog, &at, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
         });
     }
     max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
-    let sol = prog.solve(&&scene.solver.limits()).map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
+    let sol = prog.solve(&&solver.limits()).map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
     let out = with_trajectory(scene, slots, craft, &flight, &sol);
     Ok((out, sol.stats()))
 }
@@ -63,7 +64,7 @@ struct SlotPoint<'a> {
 
 /// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
 /// inside the ball where its jamming keeps ζ* ≥ 1 − ε. Returns (f_lb, f at the local point).
-fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
+fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
     let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps } = at;
     let (q_lo, nats_to_mbps) = (*q_lo, *nats_to_mbps);
     let prop = &scene.radio.propagation;
@@ -96,7 +97,7 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
             // move), |h̃_arm|² and A_m at their worst over the margin, and the ball shrunk by
             // it (the worst jamming is at d + margin).
             let tau = s.p_a * gains.leakage(scene, m) * gains.willie_gains(m).0 / (scene.epsilon * s.p_j_hat);
-            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - scene.solver.linear_margin) - margin;
+            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - solver.linear_margin) - margin;
             prog.soc(d_max / LENGTH_M, offset_scaled(&q, &scene.ues[m]));
         }
     }
@@ -106,7 +107,7 @@ fn ucj_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f
 /// UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ; each Willie's
 /// covertness through lower bounds of the two distances (E5).
 /// `leakage`: the step's [`flight::uirs_step_leakage`].
-fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>, leakage: &[f64]) -> (Affine, f64) {
+fn uirs_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &SlotPoint<'_>, leakage: &[f64]) -> (Affine, f64) {
     let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps } = at;
     let (q_lo, nats_to_mbps) = (*q_lo, *nats_to_mbps);
     let prop = &scene.radio.propagation;
@@ -139,7 +140,7 @@ fn uirs_link(scene: &Scene, prog: &mut Program, at: &SlotPoint<'_>, leakage: &[f
             let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m], margin);
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)),
             // g_jm at its worst over the margin (the UCJ does not move).
-            let rhs = (s.p_a * leakage[m] * c_r / (scene.epsilon * s.p_j_hat * gains.willie_gains(m).1)).ln() + scene.solver.linear_margin;
+            let rhs = (s.p_a * leakage[m] * c_r / (scene.epsilon * s.p_j_hat * gains.willie_gains(m).1)).ln() + solver.linear_margin;
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
             prog.le(rhs, lhs);
         }

@@ -8,6 +8,7 @@ use rand::seq::IndexedRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::settings::SolverSettings;
 use crate::links::{Judging, SlotGains};
 use crate::plan::Slot;
 use crate::planner::blocks::beam;
@@ -76,16 +77,16 @@ pub fn initial_powers(scene: &Scene) -> (f64, f64) {
 
 /// The initial feasible point: the laps of [`circle`], or hovering where the two laps
 /// together break a flight constraint (say, C3 where shrunken laps cross).
-pub fn initial_slots(scene: &Scene) -> Result<Vec<Slot>, PlanError> {
-    initial_point(scene).map(|(_, slots)| slots)
+pub fn initial_slots(scene: &Scene, solver: &SolverSettings) -> Result<Vec<Slot>, PlanError> {
+    initial_point(scene, solver).map(|(_, slots)| slots)
 }
 
 /// The initial feasible point and what its trajectories are (`circles` or `hover`).
-pub fn initial_point(scene: &Scene) -> Result<(&'static str, Vec<Slot>), PlanError> {
+pub fn initial_point(scene: &Scene, solver: &SolverSettings) -> Result<(&'static str, Vec<Slot>), PlanError> {
     let laps = [circle(scene, &scene.uirs), circle(scene, &scene.ucj)];
-    match on_paths(scene, &laps[0], &laps[1]) {
+    match on_paths(scene, solver, &laps[0], &laps[1]) {
         Ok(slots) => Ok(("circles", slots)),
-        Err(PlanError::Start(_)) => on_paths(scene, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj)).map(|s| ("hover", s)),
+        Err(PlanError::StartBreaks { .. } | PlanError::StartTracking { .. }) => on_paths(scene, solver, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj)).map(|s| ("hover", s)),
         Err(e) => Err(e),
     }
 }
@@ -93,17 +94,17 @@ pub fn initial_point(scene: &Scene) -> Result<(&'static str, Vec<Slot>), PlanErr
 type Path = (Vec<Vector3<f64>>, Vec<Vector3<f64>>);
 
 /// IFTR's schedule and powers (E2, E13) on given trajectories.
-fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanError> {
+fn on_paths(scene: &Scene, solver: &SolverSettings, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanError> {
     let n = scene.slots;
     let k = scene.ues.len();
     let (p_a0, p_j0) = initial_powers(scene);
     let (q_r, v_r) = uirs;
     let (q_j, v_j) = ucj;
-    let mut rng = ChaCha8Rng::seed_from_u64(scene.solver.seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(solver.seed);
 
     // cap[n][k]: the largest p_a/p̂_j that keeps Bob k covert in slot n; 0 where a building
     // blocks his path (the slot could carry him nothing).
-    let caps: Vec<Vec<f64>> = (0..n).map(|i| (0..k).map(|b| serving_cap(scene, &q_r[i], &q_j[i], b)).collect()).collect();
+    let caps: Vec<Vec<f64>> = (0..n).map(|i| (0..k).map(|b| serving_cap(scene, solver, &q_r[i], &q_j[i], b)).collect()).collect();
     let ratio0 = p_a0 / p_j0;
     let mut slots = Vec::with_capacity(n);
     for i in 0..n {
@@ -113,7 +114,7 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
             Some(&b) => (b, p_a0),
             None => {
                 let b = (0..k).max_by(|&x, &y| caps[i][x].total_cmp(&caps[i][y])).unwrap_or(0);
-                (b, capped_p_a(scene, caps[i][b], p_j0))
+                (b, capped_p_a(solver, caps[i][b], p_j0))
             }
         };
         slots.push(Slot {
@@ -149,41 +150,33 @@ fn on_paths(scene: &Scene, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanErr
                 continue;
             }
             slots[i].ue = b;
-            slots[i].p_a = slots[i].p_a.min(capped_p_a(scene, caps[i][b], p_j0));
+            slots[i].p_a = slots[i].p_a.min(capped_p_a(solver, caps[i][b], p_j0));
             need -= 1;
         }
         if need > 0 {
-            return Err(PlanError::Infeasible(format!("UE {b} cannot be given {quota} slots of the initial point")));
+            return Err(PlanError::Starved { ue: b, quota });
         }
     }
     // With buildings a slot may have to transmit nothing (p_a = 0): the blocks then move the
     // UAVs out of the shadows and raise the power.
     for (i, s) in slots.iter().enumerate().filter(|_| scene.buildings.is_empty()) {
         if !(s.p_a > 0.0) {
-            return Err(PlanError::Infeasible(format!(
-                "slot {i}: UE {} cannot be served covertly at any positive AP power from the initial trajectories",
-                s.ue
-            )));
+            return Err(PlanError::Uncovert { slot: i, ue: s.ue });
         }
     }
     beam::align(scene, &mut slots);
     // The trajectories themselves must be flyable and safe; say which constraint they break.
-    let check = verify::check_slots(scene, &slots);
+    let check = verify::check_slots(scene, solver, &slots);
     if let Some(c) = check.failures().next() {
-        return Err(PlanError::Start(format!(
-            "the initial trajectories break `{}` (slot {}, {:.3e} relative)",
-            c.name,
-            c.slot.map_or("-".into(), |s| s.to_string()),
-            c.worst_relative
-        )));
+        return Err(PlanError::StartBreaks { start: "the initial trajectories".into(), constraint: c.name.to_string(), slot: c.slot, relative: Some(c.worst_relative) });
     }
     Ok(slots)
 }
 
 /// The covert cap on p_a/p̂_j of a slot with Bob `bob`, the IRS aligned to him, or 0 where a
 /// building blocks AP→UIRS→Bob (no power helps him there).
-pub fn serving_cap(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> f64 {
-    let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::planned(scene));
+pub fn serving_cap(scene: &Scene, solver: &SolverSettings, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> f64 {
+    let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::planned(scene, solver));
     if g.cascaded[bob] > 0.0 {
         g.covert_cap(scene, bob)
     } else {

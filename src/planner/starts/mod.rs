@@ -14,6 +14,7 @@ use rayon::prelude::*;
 pub mod circles;
 
 use circles::initial_powers;
+use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program};
 use crate::links;
 use crate::los;
@@ -33,10 +34,10 @@ pub struct Start {
 }
 
 /// `count` starts: the circles (or the flyable lap or hover of [`circles`]), then tours.
-pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanError> {
+pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> Result<Vec<Start>, PlanError> {
     link_budget(scene)?;
     let mut out = Vec::with_capacity(count);
-    let first = circles::initial_point(scene);
+    let first = circles::initial_point(scene, solver);
     let (label, first) = match first {
         Ok((label, slots)) => (label.to_string(), Ok(slots)),
         Err(e) => ("circles".to_string(), Err(e)),
@@ -51,7 +52,7 @@ pub fn initial_points(scene: &Scene, count: usize) -> Result<Vec<Start>, PlanErr
             .into_par_iter()
             .map(|variant| {
                 let tour = Tour::variant(scene, &best, central, variant);
-                Start { label: tour.label(), slots: tour.fly(scene, &hover_slots(scene)), random_schedule: false }
+                Start { label: tour.label(), slots: tour.fly(scene, solver, &hover_slots(scene)), random_schedule: false }
             })
             .collect();
         let (good, bad): (Vec<Start>, Vec<Start>) = candidates.into_iter().partition(|s| s.slots.is_ok());
@@ -78,18 +79,11 @@ fn link_budget(scene: &Scene) -> Result<(), PlanError> {
             let mut by: Vec<usize> = spots.iter().filter_map(|q| los::blocker(&scene.buildings, &scene.ap, q).or_else(|| los::blocker(&scene.buildings, q, q_k))).collect();
             by.sort_unstable();
             by.dedup();
-            let names: Vec<String> = by.iter().map(|b| format!("buildings[{b}]")).collect();
-            return Err(PlanError::LinkBudget(format!("UE {k} can be reached from no position of the zone at the UIRS altitude ({z} m): {} block AP→UIRS or UIRS→UE {k} everywhere", names.join(", "))));
+            return Err(PlanError::Unreachable { ue: k, altitude_m: z, buildings: by });
         }
         let snr = scene.power.p_a_max_w * l2 * best / scene.radio.noise_w;
         if !(snr >= 1e-12) {
-            return Err(PlanError::LinkBudget(format!(
-                "UE {k}'s best SNR is {:.1} dB (p_a_max_w = {} W, L = {}, radio.noise_dbm = {} dBm, the zone at the UIRS altitude): raise the power or the IRS, or lower the noise",
-                10.0 * snr.log10(),
-                scene.power.p_a_max_w,
-                scene.irs.elements(),
-                scene.radio.noise_dbm
-            )));
+            return Err(PlanError::WeakLink { ue: k, snr_db: 10.0 * snr.log10(), p_a_max_w: scene.power.p_a_max_w, elements: scene.irs.elements(), noise_dbm: scene.radio.noise_dbm });
         }
     }
     Ok(())
@@ -302,7 +296,7 @@ impl Tour {
     /// Flies the tour from the local point `base` (whose velocities linearise the induced
     /// power: hovering keeps that bound valid at every speed) and gives it IFTR's powers,
     /// capped where covertness needs it.
-    pub fn fly(&self, scene: &Scene, base: &[Slot]) -> Result<Vec<Slot>, PlanError> {
+    pub fn fly(&self, scene: &Scene, solver: &SolverSettings, base: &[Slot]) -> Result<Vec<Slot>, PlanError> {
         let ues = self.schedule();
         let mut slots = base.to_vec();
         for (s, &b) in slots.iter_mut().zip(&ues) {
@@ -311,50 +305,50 @@ impl Tour {
         // Each UAV tracks its targets on its own; then C3, linearised at the tracks, is
         // imposed on the UCJ until it holds at every instant and midpoint.
         for craft in [Craft::Uirs, Craft::Ucj] {
-            slots = self.track(scene, &slots, craft, false)?;
+            slots = self.track(scene, solver, &slots, craft, false)?;
         }
         for _ in 0..4 {
             if separated(scene, &slots) {
                 break;
             }
             // The UCJ gives way; where it cannot (near its pinned ends), the UIRS does.
-            slots = match self.track(scene, &apart(scene, &slots, Craft::Ucj), Craft::Ucj, true) {
+            slots = match self.track(scene, solver, &apart(scene, &slots, Craft::Ucj), Craft::Ucj, true) {
                 Ok(s) => s,
-                Err(_) => self.track(scene, &apart(scene, &slots, Craft::Uirs), Craft::Uirs, true)?,
+                Err(_) => self.track(scene, solver, &apart(scene, &slots, Craft::Uirs), Craft::Uirs, true)?,
             };
         }
         let (p_a0, p_j0) = initial_powers(scene);
         for s in &mut slots {
-            let cap = circles::serving_cap(scene, &s.q_r(), &s.q_j(), s.ue);
+            let cap = circles::serving_cap(scene, solver, &s.q_r(), &s.q_j(), s.ue);
             s.p_j_hat = p_j0;
-            s.p_a = p_a0.min(capped_p_a(scene, cap, p_j0));
+            s.p_a = p_a0.min(capped_p_a(solver, cap, p_j0));
         }
         beam::align(scene, &mut slots);
-        let check = verify::check_slots(scene, &slots);
-        let failure = check.failures().next().map(|c| format!("{} breaks `{}` (slot {})", self.name, c.name, c.slot.map_or("-".into(), |s| s.to_string())));
+        let check = verify::check_slots(scene, solver, &slots);
+        let failure = check.failures().next().map(|c| PlanError::StartBreaks { start: self.name.clone(), constraint: c.name.to_string(), slot: c.slot, relative: None });
         match failure {
             None => Ok(slots),
-            Some(why) => Err(PlanError::Start(why)),
+            Some(e) => Err(e),
         }
     }
 
     /// One tracking program for `craft`: minimise Σ‖q[n] − target[n]‖ (+ the energy weight
     /// times the propulsion power) under the exact flight constraints.
-    fn track(&self, scene: &Scene, slots: &[Slot], craft: Craft, with_safety: bool) -> Result<Vec<Slot>, PlanError> {
-        let free = self.track_around(scene, slots, craft, with_safety, None)?;
+    fn track(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool) -> Result<Vec<Slot>, PlanError> {
+        let free = self.track_around(scene, solver, slots, craft, with_safety, None)?;
         if scene.buildings.is_empty() {
             return Ok(free);
         }
         // Around buildings: again, each kept on the side of each building where the free
         // track passes (a track that cuts through one is refused by the start's check).
         let around: Vec<Vector3<f64>> = free.iter().map(|s| s.position(craft)).collect();
-        self.track_around(scene, slots, craft, with_safety, Some(&around))
+        self.track_around(scene, solver, slots, craft, with_safety, Some(&around))
     }
 
-    fn track_around(&self, scene: &Scene, slots: &[Slot], craft: Craft, with_safety: bool, around: Option<&[Vector3<f64>]>) -> Result<Vec<Slot>, PlanError> {
+    fn track_around(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, around: Option<&[Vector3<f64>]>) -> Result<Vec<Slot>, PlanError> {
         let mut prog = Program::new();
         // A trust region as large as the zone leaves the positions free.
-        let flight = flight::flight_with(&mut prog, scene, slots, craft, 4.0 * scene.zone_radius_m, with_safety, around);
+        let flight = flight::flight_with(&mut prog, scene, solver, slots, craft, 4.0 * scene.zone_radius_m, with_safety, around);
         let mut cost = Affine::constant(0.0);
         for (i, s) in slots.iter().enumerate() {
             let b = s.ue;
@@ -365,8 +359,8 @@ impl Tour {
         }
         prog.maximize(-cost);
         let sol = prog
-            .solve(&scene.solver.limits())
-            .map_err(|e| PlanError::Start(format!("{}: the {} tracking program failed: {e}", self.name, craft.name())))?;
+            .solve(&solver.limits())
+            .map_err(|e| PlanError::StartTracking { start: self.name.clone(), craft, problem: e.to_string() })?;
         Ok(flight::with_trajectory(scene, slots, craft, &flight, &sol))
     }
 }
