@@ -438,3 +438,25 @@ fn issue_21_inspect_refuses_damaged_files_in_one_line() {
         assert!(err.contains(want) && err.contains(&file.display().to_string()) && !err.contains("panicked"), "{err}");
     }
 }
+
+/// Regression (issue 21.7): `simulate --rrd PATH` with PATH refused wrote report.json and then
+/// exited 1; every output is now checked before the twin flies, so nothing is written.
+#[test]
+fn issue_21_simulate_checks_every_output_before_flying() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = root().join("tests/fixtures/small.toml");
+    let plan = dir.path().join("plan.json");
+    let out = bin().arg("plan").arg(&scene).args(["--scheme", "iftr", "--out"]).arg(&plan).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // A folder is not a file the recording may replace.
+    let folder = dir.path().join("a_folder");
+    std::fs::create_dir(&folder).unwrap();
+    let report = dir.path().join("report.json");
+    let t0 = std::time::Instant::now();
+    let out = bin().arg("simulate").arg(&scene).arg(&plan).arg("--out").arg(&report).arg("--rrd").arg(&folder).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("a_folder"), "{err}");
+    assert!(!report.exists(), "report.json was written before the refusal");
+    assert!(folder.is_dir() && std::fs::read_dir(&folder).unwrap().next().is_none());
+    assert!(t0.elapsed().as_secs_f64() < 5.0, "refused only after flying");
+}
