@@ -53,9 +53,10 @@ extern "C" fn on_signal(sig: libc::c_int) {
 
 /// On SIGINT or SIGTERM, whichever thread receives it, a thread of its own removes the
 /// registered partial outputs and exits with 128 + the signal. A handler (not a blocked mask)
-/// catches the signals, because libraries start threads of their own before `main` (OpenBLAS
-/// does, in its constructor), and a signal delivered to one of those with the default action
-/// would end the process without the clean-up. Call first thing in `main`.
+/// catches the signals, because a library may start threads of its own before `main` (OpenBLAS
+/// did, in its constructor, when the SDR linked it), and a signal delivered to one of those
+/// with the default action would end the process without the clean-up. Call first thing in
+/// `main`.
 #[cfg(unix)]
 pub fn clean_up_on_signals() {
     // SAFETY: plain libc calls on descriptors and a sigaction owned by this function; the

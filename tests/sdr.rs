@@ -174,3 +174,30 @@ fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
         }
     }
 }
+
+/// crates/lapack-src stands in for the system OpenBLAS under clarabel's PSD cone: a plan whose
+/// every slot solves the SDR (the exact leakage, L = 6) has the mAEE and the phases it had on
+/// OpenBLAS (tests/fixtures/sdr_openblas_small_l6.json), to the SDP's tolerance.
+#[test]
+fn the_sdr_plans_as_it_did_on_openblas() {
+    #[derive(serde::Deserialize)]
+    struct Reference {
+        maee: f64,
+        irs_phases: Vec<Vec<f64>>,
+    }
+    let reference: Reference = serde_json::from_str(&std::fs::read_to_string(common::root().join("tests/fixtures/sdr_openblas_small_l6.json")).unwrap()).unwrap();
+    let text = common::small_scene_text(0.01).replace("lx = 5", "lx = 3").replace("ly = 6", "ly = 2");
+    let (scene, solver) = Scene::from_toml_str(&text, std::path::Path::new("small_l6.toml")).unwrap();
+    let solver = SolverSettings { starts: 1, beam: covert_twin::settings::Beam::Sdr, covertness: Covertness::Exact, ..solver };
+    let p = covert_twin::planner::plan(&scene, &solver, covert_twin::plan::Scheme::Cd, &mut []).unwrap();
+    assert!((p.metrics.maee / reference.maee - 1.0).abs() < 1e-6, "{} against {}", p.metrics.maee, reference.maee);
+    let solved: usize = p.history.iter().flat_map(|it| &it.blocks).map(|b| b.beam.len()).sum();
+    assert!(solved >= scene.slots, "the SDR solved {solved} slots");
+    let worst = p
+        .slots
+        .iter()
+        .zip(&reference.irs_phases)
+        .flat_map(|(s, r)| s.irs_phases.iter().zip(r).map(|(a, b)| ((a - b + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI).abs()))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-5, "phases {worst} rad from OpenBLAS's");
+}

@@ -9,8 +9,6 @@
 //! of the same plan record equal data with different rerun ids, hence different digests, and
 //! `rerun rrd compare` compares only the recording stores.
 
-use std::borrow::Borrow;
-
 use rerun::archetypes::TextDocument;
 use rerun::log::{Chunk, ChunkError, ChunkId, LogMsg, RowId};
 use rerun::{StoreId, TimePoint};
@@ -25,6 +23,10 @@ pub type Sha = [u8; 32];
 
 pub fn sha256(bytes: &[u8]) -> Sha {
     Sha256::digest(bytes).into()
+}
+
+pub fn hex(sha: &Sha) -> String {
+    sha.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Encodes the messages as one RRD stream ending with the digest chunk, in their blueprint's
@@ -55,7 +57,7 @@ pub fn seal(msgs: &[LogMsg]) -> Result<Vec<u8>, String> {
 /// the hash alone and `inspect` can rebuild it.
 pub fn message(blueprint: &StoreId, sha: &Sha) -> Result<LogMsg, String> {
     let half = |i: usize| u128::from_be_bytes(sha[i..i + 16].try_into().expect("16 bytes"));
-    let text = format!("{PREFIX}{}", sha.iter().map(|b| format!("{b:02x}")).collect::<String>());
+    let text = format!("{PREFIX}{}", hex(sha));
     let chunk = Chunk::builder_with_id(ChunkId::from_u128(half(0)), ENTITY)
         .with_archetype(RowId::from_u128(half(16)), TimePoint::default(), &TextDocument::new(text))
         .build()
@@ -65,11 +67,11 @@ pub fn message(blueprint: &StoreId, sha: &Sha) -> Result<LogMsg, String> {
 }
 
 /// The frame (16-byte header and payload) the encoder writes for `msg`.
-pub fn frame(msg: impl Borrow<LogMsg>) -> Result<Vec<u8>, String> {
+pub fn frame(msg: &LogMsg) -> Result<Vec<u8>, String> {
     let e = |e: re_log_encoding::EncodeError| format!("encoding the digest chunk: {e}");
     let mut encoder = Encoder::local().map_err(e)?;
     encoder.do_not_emit_footer();
-    let n = encoder.append(msg.borrow()).map_err(e)? as usize;
+    let n = encoder.append(msg).map_err(e)? as usize;
     let bytes = encoder.into_inner().map_err(e)?;
     Ok(bytes[bytes.len() - n..].to_vec())
 }

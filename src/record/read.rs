@@ -336,10 +336,10 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
                         }
                         let store = blueprint.as_ref().ok_or_else(|| bad("a digest chunk with no blueprint store before it".into()))?;
                         let sha = digest::sha256(&bytes[..at]);
-                        if digest::frame(digest::message(store, &sha).map_err(bad)?).map_err(bad)? != frame.bytes {
+                        if digest::frame(&digest::message(store, &sha).map_err(bad)?).map_err(bad)? != frame.bytes {
                             return Err(bad(format!("the digest chunk does not hold the SHA-256 of bytes 0..{at}: a byte before it was changed")));
                         }
-                        out.digest = Some(sha.iter().map(|b| format!("{b:02x}")).collect());
+                        out.digest = Some(digest::hex(&sha));
                     }
                     if store.kind() == rerun::StoreKind::Recording {
                         *out.entities.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();

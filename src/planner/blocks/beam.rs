@@ -28,6 +28,6 @@ impl Block for NoSdr {
     }
 
     fn propose(&self, _: &Scene, _: &SolverSettings, _: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
-        Err(PlanError::Block { block: BlockKind::Beam, slot: None, problem: "this build has no SDR: rebuild with the default `sdr` feature (needs libopenblas-dev)".into() })
+        Err(PlanError::Block { block: BlockKind::Beam, slot: None, problem: "this build has no SDR: rebuild with the default `sdr` feature".into() })
     }
 }
