@@ -6,10 +6,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use covert_twin::plan::{Plan, Scheme};
-use covert_twin::settings::SolverSettings;
 use covert_twin::pipeline::{self, Fly, PipelineError, Pipeline, PlanFile, RunFiles};
 use covert_twin::progress::{self, Progress};
-use covert_twin::settings::{BlockForm, PowerForm};
+use covert_twin::settings::{BlockForm, PowerForm, SolverSettings};
 use covert_twin::verify;
 use covert_twin::summary::SceneSummary;
 use covert_twin::twin::{self, flight::Flight, Report};

@@ -259,7 +259,8 @@ impl Run {
 /// The BSCA from one initial point to its end (no race): the final slots, the history and
 /// the true metrics.
 pub fn run_from(
-    scene: &Scene, solver: &SolverSettings,
+    scene: &Scene,
+    solver: &SolverSettings,
     scheme: Scheme,
     slots: Vec<Slot>,
     random_schedule: bool,

@@ -19,13 +19,16 @@ pub enum PlanError {
     /// A block that could not produce a point; `slot` where one slot is to blame.
     #[error("{block} block{}: {problem}", slot.map_or(String::new(), |s| format!(", slot {s}")))]
     Block { block: BlockKind, slot: Option<usize>, problem: String },
-    /// An initial point (`start`: "the initial trajectories", or a tour's name) that breaks
-    /// the constraint `constraint` (as the verifier names it) in `slot`, by `relative`.
-    #[error("no initial point: {start} break{} `{constraint}` (slot {}{})", if start.starts_with("the ") { "" } else { "s" }, slot.map_or("-".into(), |s| s.to_string()), relative.map_or(String::new(), |r| format!(", {r:.3e} relative")))]
-    StartBreaks { start: String, constraint: String, slot: Option<usize>, relative: Option<f64> },
+    /// The initial trajectories (the circles, or hovering) break the constraint `constraint`
+    /// (as the verifier names it) in `slot`, by `relative`.
+    #[error("no initial point: the initial trajectories break `{constraint}` (slot {}, {relative:.3e} relative)", slot.map_or("-".into(), |s| s.to_string()))]
+    InitialBreaks { constraint: String, slot: Option<usize>, relative: f64 },
+    /// A tour whose tracked trajectories break `constraint` in `slot`.
+    #[error("no initial point: {tour} breaks `{constraint}` (slot {})", slot.map_or("-".into(), |s| s.to_string()))]
+    TourBreaks { tour: String, constraint: String, slot: Option<usize> },
     /// A tour's tracking program for `craft` that the conic solver could not solve.
-    #[error("no initial point: {start}: the {} tracking program failed: {problem}", craft.name())]
-    StartTracking { start: String, craft: Craft, problem: String },
+    #[error("no initial point: {tour}: the {} tracking program failed: {problem}", craft.name())]
+    TourTracking { tour: String, craft: Craft, problem: String },
     /// No start at all (a scheme with no initial point).
     #[error("no initial point: no start")]
     NoStart,

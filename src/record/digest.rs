@@ -9,10 +9,14 @@
 //! of the same plan record equal data with different rerun ids, hence different digests, and
 //! `rerun rrd compare` compares only the recording stores.
 
+use std::cell::RefCell;
+use std::rc::Rc;
+
 use rerun::archetypes::TextDocument;
 use rerun::log::{Chunk, ChunkError, ChunkId, LogMsg, RowId};
 use rerun::{StoreId, TimePoint};
-use re_log_encoding::Encoder;
+use re_log_encoding::{EncodingOptions, Encoder};
+use rerun::external::re_build_info::CrateVersion;
 use sha2::{Digest as _, Sha256};
 
 /// The blueprint entity that holds the digest.
@@ -30,7 +34,8 @@ pub fn hex(sha: &Sha) -> String {
 }
 
 /// Encodes the messages as one RRD stream ending with the digest chunk, in their blueprint's
-/// store.
+/// store: the messages are encoded once, the bytes so far hashed, then the digest chunk and
+/// the footer (whose manifest lists it) appended by the same encoder.
 pub fn seal(msgs: &[LogMsg]) -> Result<Vec<u8>, String> {
     let blueprint = msgs
         .iter()
@@ -40,17 +45,28 @@ pub fn seal(msgs: &[LogMsg]) -> Result<Vec<u8>, String> {
         })
         .ok_or("the recording has no blueprint store to hold its digest")?;
     let e = |e: re_log_encoding::EncodeError| format!("encoding the recording: {e}");
-    let mut body = Encoder::local().map_err(e)?;
-    body.do_not_emit_footer();
-    body.extend(msgs.iter().map(Ok::<_, ChunkError>)).map_err(e)?;
-    let before = body.into_inner().map_err(e)?;
-    let last = message(blueprint, &sha256(&before))?;
-    let whole = Encoder::encode(msgs.iter().chain(std::iter::once(&last)).map(Ok::<_, ChunkError>)).map_err(e)?;
-    // The encoder is deterministic: the same messages give the same bytes, so the hash holds.
-    if !whole.starts_with(&before) {
-        return Err("encoding the recording: the encoder wrote the same messages differently twice".into());
+    let out = Shared::default();
+    let mut encoder = Encoder::new_eager(CrateVersion::LOCAL, EncodingOptions::PROTOBUF_COMPRESSED, out.clone()).map_err(e)?;
+    encoder.extend(msgs.iter().map(Ok::<_, ChunkError>)).map_err(e)?;
+    let sha = sha256(&out.0.borrow());
+    encoder.append(&message(blueprint, &sha)?).map_err(e)?;
+    encoder.finish().map_err(e)?;
+    drop(encoder);
+    Ok(out.0.take())
+}
+
+/// The encoder's output, readable while the encoder still holds it.
+#[derive(Clone, Default)]
+struct Shared(Rc<RefCell<Vec<u8>>>);
+
+impl std::io::Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.borrow_mut().extend_from_slice(buf);
+        Ok(buf.len())
     }
-    Ok(whole)
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// The digest chunk for `sha`. Its ids come from the hash, so that the frame is a function of

@@ -329,7 +329,6 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
                         entity: chunk.entity_path().to_string(),
                         rows: chunk.num_rows() as u64,
                     });
-                    // The blueprint (the viewer's layout) is a store of its own: only the recording counts.
                     if store.kind() == rerun::StoreKind::Blueprint && chunk.entity_path() == &rerun::EntityPath::from(digest::ENTITY) {
                         if i + 1 != stream.frames.len() {
                             return Err(bad("the digest chunk is not the stream's last".into()));
@@ -341,6 +340,7 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
                         }
                         out.digest = Some(digest::hex(&sha));
                     }
+                    // The blueprint (the viewer's layout) is a store of its own: only the recording counts.
                     if store.kind() == rerun::StoreKind::Recording {
                         *out.entities.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
                         for (name, column) in chunk.timelines() {

@@ -13,7 +13,7 @@
 
 use std::os::raw::{c_char, c_int};
 
-use faer::{Mat, MatRef, Side};
+use faer::{Mat, Side};
 
 /// A column-major matrix in caller memory: `rows × cols` with leading dimension `ld`.
 struct View<T> {
@@ -280,7 +280,7 @@ unsafe fn svd<T: Real>(m: usize, n: usize, a: View<T>, s: *mut T, u: Option<View
         *info = 1;
         return;
     };
-    let (sv, uu, vv): (Vec<f64>, MatRef<'_, f64>, MatRef<'_, f64>) = ((0..k).map(|i| dec.S()[i]).collect(), dec.U(), dec.V());
+    let (sv, uu, vv) = (dec.S(), dec.U(), dec.V());
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&x, &y| sv[y].total_cmp(&sv[x]));
     for (c, &src) in order.iter().enumerate() {
@@ -435,9 +435,8 @@ macro_rules! fortran {
         pub unsafe extern "C" fn $gesdd(
             jobz: *const c_char, m: *const c_int, n: *const c_int, a: *mut $t, lda: *const c_int, s: *mut $t,
             u: *mut $t, ldu: *const c_int, vt: *mut $t, ldvt: *const c_int, work: *mut $t, lwork: *const c_int,
-            iwork: *mut c_int, info: *mut c_int,
+            _iwork: *mut c_int, info: *mut c_int,
         ) {
-            let _ = iwork;
             let Some(vectors) = svd_job(ch(jobz)) else {
                 *info = -1;
                 return;

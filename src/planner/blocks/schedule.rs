@@ -59,8 +59,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
 
     let mut alpha: Vec<Vec<f64>> = slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
     let mut outcome = Outcome::default();
-    let settings = solver;
-    outcome.termination = penalty::run(Penalty::from_zero(settings.penalty_start, settings.penalty_growth), settings.max_penalty_steps + 1, |step, mu| {
+    outcome.termination = penalty::run(Penalty::from_zero(solver.penalty_start, solver.penalty_growth), solver.max_penalty_steps + 1, |step, mu| {
         let mut prog = Program::new();
         let psi = prog.var();
         let eta = prog.var();
@@ -107,7 +106,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
                 fractional += x - x * x;
             }
         }
-        Ok(if fractional < settings.binary_tolerance && step > 0 { Flow::Stop(Termination::Converged) } else { Flow::Relaxed })
+        Ok(if fractional < solver.binary_tolerance && step > 0 { Flow::Stop(Termination::Converged) } else { Flow::Relaxed })
     })?;
 
     let mut out = slots.to_vec();

@@ -315,7 +315,6 @@ fn phases_of(v: impl Iterator<Item = Complex<f64>>) -> Vec<f64> {
 pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<(Vec<f64>, BeamSlot), String> {
     let problem = SlotObjective::new(scene, solver, s);
     let aligned = problem.aligned.clone();
-    let settings = solver;
     let (mut w, stats) = match problem.relax(solver, None) {
         Ok(x) => x,
         // The relaxation itself failed: the slot keeps the aligned phases, and says so.
@@ -330,10 +329,10 @@ pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome:
     let sdr_objective = problem.relaxed(&w);
     let mut steps = 0;
     let mut gap = rank_one_gap(&w);
-    let penalty = Penalty::from_start(settings.beam_penalty_start, settings.beam_penalty_growth, settings.beam_penalty_max);
+    let penalty = Penalty::from_start(solver.beam_penalty_start, solver.beam_penalty_growth, solver.beam_penalty_max);
     // How the steps ended shows in the report's gap and step count.
-    let _ = penalty::run(penalty, settings.beam_max_steps, |_, mu| {
-        if gap <= settings.beam_rank_tolerance {
+    let _ = penalty::run(penalty, solver.beam_max_steps, |_, mu| {
+        if gap <= solver.beam_rank_tolerance {
             return Ok::<_, std::convert::Infallible>(Flow::Stop(Termination::Converged));
         }
         let (_, vectors) = eigen(&w);
@@ -360,12 +359,12 @@ pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome:
             best = (eigen_phases, v, Extraction::Eigenvector);
         }
     }
-    if gap > settings.beam_rank_tolerance {
+    if gap > solver.beam_rank_tolerance {
         // ξ = U Λ^{1/2} r, r ~ CN(0, I): a draw with covariance W.
-        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ (n as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let mut rng = ChaCha8Rng::seed_from_u64(solver.seed ^ (n as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let l = values.len();
         let scaled = DMatrix::from_fn(l, l, |r, c| vectors[(r, c)] * values[c].max(0.0).sqrt());
-        for _ in 0..settings.beam_randomisations {
+        for _ in 0..solver.beam_randomisations {
             let r = DVector::from_fn(l, |_, _| Complex::new(rng.sample::<f64, _>(StandardNormal), rng.sample::<f64, _>(StandardNormal)));
             let xi = &scaled * r;
             let candidate = phases_of(xi.iter().copied());

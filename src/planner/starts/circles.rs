@@ -86,7 +86,7 @@ pub fn initial_point(scene: &Scene, solver: &SolverSettings) -> Result<(&'static
     let laps = [circle(scene, &scene.uirs), circle(scene, &scene.ucj)];
     match on_paths(scene, solver, &laps[0], &laps[1]) {
         Ok(slots) => Ok(("circles", slots)),
-        Err(PlanError::StartBreaks { .. } | PlanError::StartTracking { .. }) => on_paths(scene, solver, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj)).map(|s| ("hover", s)),
+        Err(PlanError::InitialBreaks { .. }) => on_paths(scene, solver, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj)).map(|s| ("hover", s)),
         Err(e) => Err(e),
     }
 }
@@ -168,7 +168,7 @@ fn on_paths(scene: &Scene, solver: &SolverSettings, uirs: &Path, ucj: &Path) -> 
     // The trajectories themselves must be flyable and safe; say which constraint they break.
     let check = verify::check_slots(scene, solver, &slots);
     if let Some(c) = check.failures().next() {
-        return Err(PlanError::StartBreaks { start: "the initial trajectories".into(), constraint: c.name.to_string(), slot: c.slot, relative: Some(c.worst_relative) });
+        return Err(PlanError::InitialBreaks { constraint: c.name.to_string(), slot: c.slot, relative: c.worst_relative });
     }
     Ok(slots)
 }

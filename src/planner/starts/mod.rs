@@ -325,7 +325,7 @@ impl Tour {
         }
         beam::align(scene, &mut slots);
         let check = verify::check_slots(scene, solver, &slots);
-        let failure = check.failures().next().map(|c| PlanError::StartBreaks { start: self.name.clone(), constraint: c.name.to_string(), slot: c.slot, relative: None });
+        let failure = check.failures().next().map(|c| PlanError::TourBreaks { tour: self.name.clone(), constraint: c.name.to_string(), slot: c.slot });
         match failure {
             None => Ok(slots),
             Some(e) => Err(e),
@@ -360,7 +360,7 @@ impl Tour {
         prog.maximize(-cost);
         let sol = prog
             .solve(&solver.limits())
-            .map_err(|e| PlanError::StartTracking { start: self.name.clone(), craft, problem: e.to_string() })?;
+            .map_err(|e| PlanError::TourTracking { tour: self.name.clone(), craft, problem: e.to_string() })?;
         Ok(flight::with_trajectory(scene, slots, craft, &flight, &sol))
     }
 }
