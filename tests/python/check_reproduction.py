@@ -11,7 +11,7 @@ import sys
 
 out, figures = sys.argv[1:3]
 names = ["fig01_maee_vs_iteration", "fig02_mact_apc_vs_iteration", "fig03_trajectories", "fig04_speed_vs_time", "fig05_zeta_vs_time",
-         "fig06_powers_vs_time", "fig07_maee_vs_irs_elements", "fig08_maee_vs_carrier", "fig09_absorption", "fig10_epsilon_and_ue_draws", "fig11_noise_regime"]
+         "fig06_powers_vs_time", "fig07_maee_vs_irs_elements", "fig08_maee_vs_carrier", "fig09_absorption", "fig10_epsilon_and_ue_draws", "fig11_noise_regime", "fig12_robustness"]
 for n in names:
     for ext in ("png", "csv"):
         path = os.path.join(figures, f"{n}.{ext}")
