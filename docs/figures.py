@@ -257,7 +257,7 @@ class Figures:
 
     def claim(self, claim, paper, ours, planner):
         """A row of claims.csv; the ratio where both sides are numbers."""
-        ratio = f"{ours / paper:.2f}" if isinstance(ours, float) and isinstance(paper, float) else "–"
+        ratio = f"{ours / paper:.3g}" if isinstance(ours, float) and isinstance(paper, float) else "–"
         self.claims.append((claim, paper if isinstance(paper, str) else g(paper), f"{ours:.4g}" if isinstance(ours, float) else ours, ratio, planner))
 
     # 1, 2: mAEE, mACT and APC against the outer iteration, at both outer tolerances.
@@ -415,6 +415,17 @@ class Figures:
         fig.tight_layout()
         save(fig, self.out, "fig03_trajectories", ["planner", "scheme", "iteration", "slot", "uirs_x_m", "uirs_y_m", "ucj_x_m", "ucj_y_m"], data)
 
+        # The paper (Fig. 13): CD on the circles "mainly" schedules the UE closest to the UIRS.
+        for p, _, _, _ in planners:
+            for s in ("cd", "jtcd"):
+                ts = slots.get((p, s), [])
+                if ts:
+                    def nearest(t):
+                        x, y = float(t["uirs_x_m"]), float(t["uirs_y_m"])
+                        return 1 + min(range(len(geometry["ues"])), key=lambda k: math.hypot(geometry["ues"][k][0] - x, geometry["ues"][k][1] - y))
+                    share = sum(int(t["scheduled_ue"]) == nearest(t) for t in ts) / len(ts)
+                    paper = "mainly" if s == "cd" else "a different set from CD's"
+                    self.claim(f"{LABEL[s]}: slots whose Bob is the UE nearest the UIRS (Fig. 13), ε = 0.01", paper, f"{100 * share:.0f} %", p)
         self.time_panels(slots, planners, [("uirs_speed_mps", "UIRS speed"), ("ucj_speed_mps", "UCJ speed")], "speed (m/s)", False, "fig04_speed_vs_time")
         self.time_panels(slots, planners, [("p_a_w", "AP power p_a"), ("p_j_hat_w", "UCJ peak jamming p̂_j")], "power (W)", True, "fig06_powers_vs_time")
 
