@@ -472,6 +472,11 @@ class Figures:
             spread(ws, u) < 0.1 * float(reports[(p, ss)]["epsilon"]) for (p, ss), ws in willies.items() if ss == s for u in {t["willie_ue"] for t in ws})]
         schemes = [s for s in SCHEMES if any(k[1] == s for k in willies) and s not in flat]
         planners = [pl for pl in PLANNERS if any(k[0] == pl[0] for k in willies)]
+        for p, _, _, _ in planners:
+            fractions = [float(t["covert_slot_fraction"]) for (pp, _), t in reports.items() if pp == p]
+            zeta = [float(t["zeta_bound"]) - (1 - float(reports[(pp, s)]["epsilon"])) for (pp, s), ws in willies.items() if pp == p for t in ws]
+            self.claim("ζ* ≥ 1 − ε for every Willie in every slot (Fig. 13), ε = 0.01: min of ζ* − (1 − ε); the twin's covert slots", "every slot",
+                       f"{min(zeta):.2g}; {100 * min(fractions):.0f} % (every scheme)", p)
         if not schemes:
             return
         fig, axes = plt.subplots(len(schemes), len(planners), figsize=(9 * len(planners), 3.3 * len(schemes)), squeeze=False, sharex=True)
@@ -685,7 +690,8 @@ class Figures:
             ax.set_ylabel("mAEE (bits/J)")
             seeds = sorted({int(r["ues.seed"]) for r in draws.rows})
             ax.set_xticks(seeds)
-            ax.set_title(f"mAEE over random draws of the five UEs, ε = 0.01 (covert slots in the twin: {100 * min(covert):.0f}–{100 * max(covert):.0f} %)"
+            spread = f"{100 * min(covert):.0f} %" if covert and min(covert) == max(covert) else f"{100 * min(covert or [0]):.0f}–{100 * max(covert or [0]):.0f} %"
+            ax.set_title(f"mAEE over random draws of the five UEs, ε = 0.01 (covert slots in the twin: {spread})"
                          if covert else "mAEE over random draws of the five UEs, ε = 0.01", fontsize=9)
             ax.grid(alpha=0.3)
         legends(fig, ("scheme", scheme_handles(["jtcd", "cd"])), ("planner", planner_handles(planners, marker=True)))
@@ -723,7 +729,7 @@ class Figures:
                 ax.plot(i, here, "*", ms=14, color="tab:red")
             rank = 1 + sum(v > here for v in values) if here is not None else None
             table.append((p, len(values), g(min(values)), g(q1), g(med), g(q3), g(max(values)), g(here) if here else "", rank or "", len(values) + 1))
-            self.claim(f"JTCD / CD over {len(values)} random UE draws, median (quartiles; min–max), ε = 0.01", PAPER_RATIO, med, p)
+            self.claim(f"JTCD / CD over {len(values)} random UE draws, median, ε = 0.01", PAPER_RATIO, med, p)
             if here is not None:
                 self.claim(f"JTCD / CD of scenes/paper.toml: rank among it and the {len(values)} draws (1: highest)", "–", f"{here:.2f}, rank {rank} of {len(values) + 1}", p)
         ax.axhline(PAPER_RATIO, color="black", ls="-.", lw=1)
