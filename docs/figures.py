@@ -69,13 +69,20 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
-def write_csv(path, header, rows):
+def write_whole(path, write):
+    """Writes a file through `write(tmp)` and a rename, so that no reader sees half of it."""
     tmp = path + ".tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(header)
-        w.writerows(rows)
+    write(tmp)
     os.replace(tmp, path)
+
+
+def write_csv(path, header, rows):
+    def write(tmp):
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(header)
+            w.writerows(rows)
+    write_whole(path, write)
 
 
 def load_json(path):
@@ -97,7 +104,7 @@ def collect(sweeps, data, atmosphere):
             continue
         dst = os.path.join(data, name)
         os.makedirs(dst, exist_ok=True)
-        shutil.copyfile(os.path.join(src, "results.csv"), os.path.join(dst, "results.csv"))
+        write_whole(os.path.join(dst, "results.csv"), lambda tmp: shutil.copyfile(os.path.join(src, "results.csv"), tmp))
         rows = ok(read_csv(os.path.join(src, "results.csv")))
         if name in ("section5", "tolerance"):
             collect_histories(src, dst, rows)
@@ -105,7 +112,7 @@ def collect(sweeps, data, atmosphere):
             collect_slots(src, dst, [r for r in rows if float(r["covertness.epsilon"]) == 0.01])
         print(f"collected {name}")
     if atmosphere:
-        shutil.copyfile(atmosphere, os.path.join(data, "atmosphere.csv"))
+        write_whole(os.path.join(data, "atmosphere.csv"), lambda tmp: shutil.copyfile(atmosphere, tmp))
         print("collected atmosphere.csv")
 
 
@@ -163,16 +170,17 @@ def collect_slots(src, dst, rows):
     write_csv(os.path.join(dst, "willies.csv"), ["point", "scheme", "slot", "time_s", "scheduled_ue", "willie_ue", "zeta_bound", "zeta_exact",
                                                  "detection_error", "error_ci_low", "error_ci_high"], willies)
     write_csv(os.path.join(dst, "reports.csv"), ["point", "scheme", "epsilon", "covert_slot_fraction", "zeta_match_fraction"], reports)
-    with open(os.path.join(dst, "geometry.json"), "w") as f:
-        json.dump(geometry, f, indent=1)
-        f.write("\n")
+    def write(tmp):
+        with open(tmp, "w") as f:
+            f.write(json.dumps(geometry, indent=1) + "\n")
+    write_whole(os.path.join(dst, "geometry.json"), write)
 
 
 # --- draw: docs/sweeps -> docs/figures ------------------------------------------------------
 
 def save(fig, out, name, header, rows):
     # bbox "tight" keeps the legends outside the axes in the image; no metadata that changes.
-    fig.savefig(os.path.join(out, name + ".png"), dpi=100, bbox_inches="tight", metadata={"Software": None})
+    write_whole(os.path.join(out, name + ".png"), lambda tmp: fig.savefig(tmp, format="png", dpi=100, bbox_inches="tight", metadata={"Software": None}))
     plt.close(fig)
     write_csv(os.path.join(out, name + ".csv"), header, rows)
     print(f"wrote {name}.png and {name}.csv")
@@ -262,11 +270,12 @@ class Figures:
 
     # 1, 2: mAEE, mACT and APC against the outer iteration, at both outer tolerances.
     def history(self):
-        sweeps = [(d, tol) for d, tol in ((self.sweep("section5"), 0.1), (self.sweep("tolerance"), 1e-3)) if d is not None]
+        # ε_o is each row's own (tolerance_of): 0.1 in section5, 10⁻³ in tolerance.
+        sweeps = [d for d in (self.sweep("section5"), self.sweep("tolerance")) if d is not None]
         if not sweeps:
             return
         its, blocks = [], []  # (ε_o, ε, planner, scheme, x, value...)
-        for d, _ in sweeps:
+        for d in sweeps:
             for r, t in d.table("iterations.csv"):
                 its.append((tolerance_of(r), float(r["covertness.epsilon"]), planner_of(r), r["scheme"], int(t["iteration"]),
                             float(t["maee_bits_per_j"]), float(t["mact_bps"]), float(t["apc_w"])))
