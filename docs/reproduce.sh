@@ -14,7 +14,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 quick=()
 if [[ "${1:-}" == "--quick" ]]; then quick=(--quick); shift; fi
-out="${1:?usage: docs/reproduce.sh [--quick] OUT [FIGURES]}"
+out="${1:?usage: docs/reproduce.sh [--quick] OUT [FIGURES [DATA]]}"
 figures="${2:-$out/figures}"
 data="${3:-$out/data}"
 target="${CARGO_TARGET_DIR:-target}"
