@@ -16,7 +16,6 @@ scaling/); re-running skips the points whose plan and timing are already there.
 Needs the release build and matplotlib==3.11.2.
 """
 import argparse
-import csv
 import json
 import math
 import os
@@ -29,6 +28,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
+
+from figures import write_csv, write_whole  # noqa: E402  (docs/figures.py, beside this file)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -53,12 +54,6 @@ def sub(text, pattern, repl):
     return out
 
 
-def write_whole(path, text):
-    with open(path + ".tmp", "w") as f:
-        f.write(text)
-    os.replace(path + ".tmp", path)
-
-
 def run(bin_path, work, axis, value, planner):
     """Plans one point (or reads the plan an earlier run left in WORK) and returns its row."""
     scene_path, _, vary = AXES[axis]
@@ -67,7 +62,12 @@ def run(bin_path, work, axis, value, planner):
     plan = os.path.join(work, name + ".plan.json")
     timing = os.path.join(work, name + ".time")
     with open(os.path.join(ROOT, scene_path)) as f:
-        write_whole(scene, vary(f.read(), value))
+        text = vary(f.read(), value)
+
+    def write(tmp):
+        with open(tmp, "w") as f:
+            f.write(text)
+    write_whole(scene, write)
     row = {"axis": axis, "value": value, "planner": planner}
     if not (os.path.isfile(plan) and os.path.isfile(timing)):
         for stale in (plan, timing):
@@ -126,12 +126,8 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     os.makedirs(a.work, exist_ok=True)
     rows = [run(a.bin, a.work, axis, value, planner) for axis in axes for planner in planners for value in AXES[axis][1]]
-    with open(os.path.join(a.out, "scaling.csv.tmp"), "w", newline="") as f:
-        w = csv.DictWriter(f, HEADER, lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    os.replace(os.path.join(a.out, "scaling.csv.tmp"), os.path.join(a.out, "scaling.csv"))
+    write_csv(os.path.join(a.out, "scaling.csv"), HEADER,
+              [[f"{r[k]:.6g}" if isinstance(r.get(k), float) else r.get(k, "") for k in HEADER] for r in rows])
 
     exponents = []
     fig, grid = plt.subplots(len(METRICS), len(axes), figsize=(5 * len(axes), 2.7 * len(METRICS)), squeeze=False)
@@ -154,13 +150,8 @@ def main():
             ax.legend(fontsize=7)
     fig.suptitle("JTCD plan cost against N (slots), K (UEs) and L (IRS elements): paper's blocks and default planner", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.985))
-    fig.savefig(os.path.join(a.out, "scaling.png.tmp"), format="png", dpi=90, metadata={"Software": None})
-    os.replace(os.path.join(a.out, "scaling.png.tmp"), os.path.join(a.out, "scaling.png"))
-    with open(os.path.join(a.out, "exponents.csv.tmp"), "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(["axis", "planner", "metric", "exponent", "points"])
-        w.writerows(exponents)
-    os.replace(os.path.join(a.out, "exponents.csv.tmp"), os.path.join(a.out, "exponents.csv"))
+    write_whole(os.path.join(a.out, "scaling.png"), lambda tmp: fig.savefig(tmp, format="png", dpi=90, metadata={"Software": None}))
+    write_csv(os.path.join(a.out, "exponents.csv"), ["axis", "planner", "metric", "exponent", "points"], exponents)
     for r in rows:
         if r["status"] != "ok":
             print(f"scaling: {r['axis']} = {r['value']}, {r['planner']}: {r['error']}", file=sys.stderr)
