@@ -117,10 +117,12 @@ enum Cone {
 
 /// A conic program under construction. Equalities and inequalities are gathered into one
 /// zero cone and one nonnegative cone at solve time; the other cones keep their order.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct Program {
     n: usize,
     objective: Vec<(usize, f64)>,
+    /// clarabel minimises the objective times this (see [`Program::maximize_scaled`]).
+    objective_scale: f64,
     zeros: Vec<Affine>,
     nonnegatives: Vec<Affine>,
     rows: Vec<Affine>,
@@ -149,7 +151,9 @@ pub enum ConicError {
 pub struct Limits {
     pub max_iter: u32,
     pub tol_feas: f64,
+    /// Absolute and relative duality gap (either ends a solve).
     pub tol_gap: f64,
+    pub tol_gap_rel: f64,
 }
 
 impl ConicError {
@@ -201,7 +205,7 @@ impl Solution {
 
 impl Program {
     pub fn new() -> Program {
-        Program::default()
+        Program { n: 0, objective: Vec::new(), objective_scale: 1.0, zeros: Vec::new(), nonnegatives: Vec::new(), rows: Vec::new(), cones: Vec::new() }
     }
 
     pub fn var(&mut self) -> Var {
@@ -219,7 +223,15 @@ impl Program {
 
     /// Maximise a linear objective (the constant is ignored).
     pub fn maximize(&mut self, e: Affine) {
-        self.objective = e.terms.into_iter().map(|(i, c)| (i, -c)).collect();
+        self.maximize_scaled(e, 1.0);
+    }
+
+    /// Maximise `e`, handed to clarabel times `scale` (> 0): clarabel's relative gap is
+    /// absolute below 1, so an objective scaled to about 1 has the same relative accuracy on
+    /// every scene. The solution and the reported objective are `e`'s.
+    pub fn maximize_scaled(&mut self, e: Affine, scale: f64) {
+        self.objective = e.terms.into_iter().map(|(i, c)| (i, -c * scale)).collect();
+        self.objective_scale = scale;
     }
 
     /// e = 0.
@@ -327,7 +339,7 @@ impl Program {
             .max_iter(limits.max_iter)
             .tol_feas(limits.tol_feas)
             .tol_gap_abs(limits.tol_gap)
-            .tol_gap_rel(limits.tol_gap)
+            .tol_gap_rel(limits.tol_gap_rel)
             // clarabel's LDL: faer's supernodal one for the dense KKT systems of PSD cones,
             // QDLDL for everything else (its default without faer: those solve as before).
             .direct_solve_method(if has_psd { "faer" } else { "qdldl" }.into())
@@ -366,7 +378,7 @@ impl Program {
             SolverStatus::NumericalError if has_psd && solver.solution.r_prim < 1e-6 => true,
             other => return Err(ConicError::Status { status: format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim), stats }),
         };
-        stats.objective = -solver.solution.obj_val;
+        stats.objective = -solver.solution.obj_val / self.objective_scale;
         Ok(Solution { x: solver.solution.x.clone(), stats })
     }
 }

@@ -162,6 +162,10 @@ pub struct SolverSettings {
     pub clarabel_max_iter: u32,
     pub clarabel_tol_feas: f64,
     pub clarabel_tol_gap: f64,
+    /// The trajectory blocks' SCA steps end at this relative gap (or at `clarabel_tol_gap`):
+    /// each step is checked with the true formulas and the loop stops at 10⁻³ of mAEE, so
+    /// the last digits of a step's program buy nothing.
+    pub clarabel_step_gap_rel: f64,
 }
 
 /// A setting out of its range: the field (as `[solver]` names it) and what is wrong.
@@ -242,12 +246,18 @@ impl SolverSettings {
         count("clarabel_max_iter", s.clarabel_max_iter as usize)?;
         positive("clarabel_tol_feas", s.clarabel_tol_feas)?;
         positive("clarabel_tol_gap", s.clarabel_tol_gap)?;
+        positive("clarabel_step_gap_rel", s.clarabel_step_gap_rel)?;
         Ok(())
     }
 
     /// clarabel's limits.
     pub fn limits(&self) -> crate::conic::Limits {
-        crate::conic::Limits { max_iter: self.clarabel_max_iter, tol_feas: self.clarabel_tol_feas, tol_gap: self.clarabel_tol_gap }
+        crate::conic::Limits { max_iter: self.clarabel_max_iter, tol_feas: self.clarabel_tol_feas, tol_gap: self.clarabel_tol_gap, tol_gap_rel: self.clarabel_tol_gap }
+    }
+
+    /// clarabel's limits for a trajectory block's SCA step.
+    pub fn step_limits(&self) -> crate::conic::Limits {
+        crate::conic::Limits { tol_gap_rel: self.clarabel_step_gap_rel, ..self.limits() }
     }
 
     pub const DEFAULT_OUTER_TOLERANCE: f64 = 0.1;
@@ -301,6 +311,7 @@ impl Default for SolverSettings {
             clarabel_max_iter: 200,
             clarabel_tol_feas: 1e-6,
             clarabel_tol_gap: 1e-6,
+            clarabel_step_gap_rel: 1e-4,
         }
     }
 }

@@ -134,7 +134,8 @@ fn verifier_catches_each_kind_of_violation() {
         ("C6 p_a range", Box::new(|p| p.slots[4].p_a = 2.0)),
         ("C6 p̂_j range", Box::new(|p| p.slots[4].p_j_hat = -0.1)),
         ("C6 total power", Box::new(|p| p.slots.iter_mut().for_each(|s| s.p_j_hat = 0.9))),
-        ("C7 covertness (exact array)", Box::new(|p| p.slots[6].p_a *= 50.0)),
+        // In every slot: a slot whose Willies sit in the array's nulls may take 50× alone.
+        ("C7 covertness (exact array)", Box::new(|p| p.slots.iter_mut().for_each(|s| s.p_a *= 50.0))),
         // The plan keeps a margin for the slot's motion: a few per cent over it breaks C7~.
         ("C7~ covertness (L² bound)", Box::new(|p| p.slots[6].p_a *= 1.5)),
         ("objective mAEE", Box::new(|p| p.metrics.maee *= 1.1)),
@@ -213,8 +214,8 @@ fn issue_11_hopeless_link_budget_is_refused_in_the_users_terms() {
     assert!(verify::verify(&scene, &p).passed);
 }
 
-/// The exact leakage: the plan verifies under C7 with the exact array factor (and breaks the
-/// L² bound it no longer promises), beats the bound's plan, and the twin finds it covert.
+/// The exact leakage: the plan verifies under C7 with the exact array factor (the L² bound is
+/// no longer required of it), beats the bound's plan, and the twin finds it covert.
 #[test]
 fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
     use covert_twin::settings::Covertness;
@@ -228,7 +229,9 @@ fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
     assert!(v.passed, "{:?}", v.failures().collect::<Vec<_>>());
     let c7 = |name: &str| v.checks.iter().find(|c| c.name == name).unwrap().clone();
     assert!(c7("C7 covertness (exact array)").required);
-    assert!(!c7("C7~ covertness (L² bound)").required && c7("C7~ covertness (L² bound)").worst_relative > 1e-3);
+    // Where p_a is held by its range or the budget rather than by the bound (the small
+    // scene's plans since issue 18's step tolerance), the exact plan need not exceed the bound.
+    assert!(!c7("C7~ covertness (L² bound)").required);
     // Covert over the slot, the exact leakage gains little here: the small scene's UAVs move
     // up to v_max·δt/2 in a slot, which blurs every null (docs/RESULTS.md).
     assert!(exact.metrics.maee > bound.metrics.maee, "exact {} vs bound {}", exact.metrics.maee, bound.metrics.maee);

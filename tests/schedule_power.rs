@@ -55,7 +55,7 @@ fn check_conic_form(seed: u64, add: fn(&mut Program, Var, Var, Var, f64, f64), l
         prog.eq(vy - y);
         add(&mut prog, t, vx, vy, x0, y0);
         prog.maximize(if largest { Affine::from(t) } else { -Affine::from(t) });
-        let limits = covert_twin::conic::Limits { max_iter: 200, tol_feas: 1e-9, tol_gap: 1e-9 };
+        let limits = covert_twin::conic::Limits { max_iter: 200, tol_feas: 1e-9, tol_gap: 1e-9, tol_gap_rel: 1e-9 };
         let sol = prog.solve(&limits).unwrap();
         let want = bound(x, y, x0, y0);
         assert!((sol.get(t) - want).abs() <= 1e-6 * (1.0 + want.abs()), "t = {} vs the bound {want}", sol.get(t));

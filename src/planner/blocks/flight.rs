@@ -295,13 +295,20 @@ fn propulsion(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots:
         prog.soc(sigma, vec![w[i][0].into(), w[i][1].into()]);
         prog.le(sigma, uav.v_max_mps / SPEED_MPS * (1.0 - solver.kinematic_margin));
         prog.rotated_soc(e, 1.0, vec![sigma.into()]);
-        prog.pow_cone(h, 1.0, sigma, 1.0 / 3.0);
+        // h ≥ σ³ as two second-order cones rather than a power cone (clarabel needs fewer
+        // iterations on them): σ² ≤ c and c² ≤ hσ.
+        let c = prog.var();
+        prog.rotated_soc(c, 1.0, vec![sigma.into()]);
+        prog.rotated_soc(h, sigma, vec![c.into()]);
         // (p41_cst3_cvx)/(P52_cond2) with E4: 2t t_lo − t_lo² + 2c2(2v_loᵀv − ‖v_lo‖²) ≥ 1/t².
         let v = v_lo[i].xy();
         let t_lo = prop.induced_factor(v.norm());
         let y = t * (2.0 * t_lo) - t_lo * t_lo
             + (w[i][0] * (2.0 * v.x * SPEED_MPS) + w[i][1] * (2.0 * v.y * SPEED_MPS) - v.norm_squared()) * (2.0 * prop.c2);
-        prog.pow_cone(y, t, 1.0, 1.0 / 3.0);
+        // y ≥ 1/t², likewise: 1 ≤ t·r and r² ≤ y.
+        let r = prog.var();
+        prog.rotated_soc(t, r, vec![Affine::constant(1.0)]);
+        prog.rotated_soc(y, 1.0, vec![r.into()]);
         let other = other_power(scene, s, craft);
         g.push(
             (e * (prop.blade_profile_w * prop.c0 * SPEED_MPS * SPEED_MPS)
@@ -316,25 +323,34 @@ fn propulsion(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots:
 
 /// The objective of (P4.2)/(P5.2): max η with η ≤ each served UE's (1/N) Σ of Lemma 2's
 /// (E16) bound f/g ≥ 2γ√f − γ²g, tight at γ = √f/g, on its slots. `rate[i]` is slot i's
-/// concave lower bound on the rate (Mb/s) and its value at the local point.
+/// concave lower bound on the rate (Mb/s) and its value at the local point. The objective is
+/// η over its value at the local point, near 1 there, so that clarabel's relative gap (which
+/// is absolute below 1) means the same on every scene.
 pub fn max_min_efficiency(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, flight: &Flight, rate: Vec<(Affine, f64)>) {
     let n = slots.len();
     let eta = prog.var();
     let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
+    // Each UE's bound at the local point, where it is tight: (1/N) Σ f/g.
+    let mut per_ue_lo = vec![0.0; scene.ues.len()];
     for (i, (f_lb, f_lo)) in rate.into_iter().enumerate() {
-        let gamma = f_lo.max(0.0).sqrt() / flight.g_lo(scene, slots, craft, i);
+        let g_lo = flight.g_lo(scene, slots, craft, i);
+        let gamma = f_lo.max(0.0).sqrt() / g_lo;
         let root = prog.var();
         prog.rotated_soc(f_lb, 1.0, vec![root.into()]);
         let term = root * (2.0 * gamma) - flight.g[i].clone() * (gamma * gamma);
         let ue = slots[i].ue;
         per_ue[ue] = per_ue[ue].clone() + term * (1.0 / n as f64);
+        per_ue_lo[ue] += f_lo.max(0.0) / g_lo / n as f64;
     }
+    let served = |b: usize| slots.iter().any(|s| s.ue == b);
     for (b, e) in per_ue.into_iter().enumerate() {
-        if slots.iter().any(|s| s.ue == b) {
+        if served(b) {
             prog.le(eta, e);
         }
     }
-    prog.maximize(eta.into());
+    let eta_lo = (0..scene.ues.len()).filter(|&b| served(b)).map(|b| per_ue_lo[b]).fold(f64::INFINITY, f64::min);
+    let scale = if eta_lo.is_finite() && eta_lo > 0.0 { 1.0 / eta_lo } else { 1.0 };
+    prog.maximize_scaled(eta.into(), scale);
 }
 
 /// The solved trajectory into the slots: positions, velocities from C1 (the last slot's

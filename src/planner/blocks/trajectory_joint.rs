@@ -218,7 +218,7 @@ pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft
     }
     flight::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
     let sol = prog
-        .solve(&solver.limits())
+        .solve(&solver.step_limits())
         .map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
     let moved = flight::with_trajectory(scene, slots, craft, &flight, &sol);
     let p: Vec<(f64, f64)> = (0..slots.len())

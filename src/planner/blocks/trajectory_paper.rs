@@ -44,7 +44,7 @@ pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft
         });
     }
     max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
-    let sol = prog.solve(&solver.limits()).map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
+    let sol = prog.solve(&solver.step_limits()).map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
     let out = with_trajectory(scene, slots, craft, &flight, &sol);
     Ok((out, sol.stats()))
 }
