@@ -42,17 +42,12 @@ def reach():
     return by
 
 
-# Direct dependencies that come and go together.
-GROUPS = {
-    "rerun": "rerun, re_log_encoding, re_protos, sha2 (feature `record`)",
-    "re_log_encoding": "rerun, re_log_encoding, re_protos, sha2 (feature `record`)",
-    "re_protos": "rerun, re_log_encoding, re_protos, sha2 (feature `record`)",
-    "sha2": "rerun, re_log_encoding, re_protos, sha2 (feature `record`)",
-    "rand": "rand, rand_chacha, rand_distr",
-    "rand_chacha": "rand, rand_chacha, rand_distr",
-    "rand_distr": "rand, rand_chacha, rand_distr",
+# Direct dependencies that come and go together, counted as one, by the label of each group.
+TOGETHER = {
+    "rerun, re_log_encoding, re_protos, sha2 (feature `record`)": ("rerun", "re_log_encoding", "re_protos", "sha2"),
+    "rand, rand_chacha, rand_distr": ("rand", "rand_chacha", "rand_distr"),
 }
-
+GROUPS = {dep: label for label, deps in TOGETHER.items() for dep in deps}
 
 def main():
     seconds = unit_seconds(sys.argv[1])
