@@ -1,12 +1,15 @@
-//! Times the beam block's Algorithm 1 on single slots of a scene's initial point: solves,
-//! clarabel time, rank-penalty steps and the final gap per slot.
+//! Times the beam block's Algorithm 1 on single slots, with the SDR solved by the Hermitian
+//! interior-point method (the planner's) and by clarabel's PSD cone (the reference), and
+//! compares them: the relaxation's objective, the chosen phases (up to their common
+//! rotation) and the slot's objective. The slots are a scene's initial point, or a plan's.
 //!
-//!     cargo run --release --example bench_sdr -- scenes/paper.toml [slots] [bound|exact]
+//!     cargo run --release --example bench_sdr -- scenes/paper.toml [count|all] [bound|exact] [plan.json]
 
 use std::time::Instant;
 
+use covert_twin::plan::{BeamSlot, Plan};
+use covert_twin::planner::blocks::sdr::{self, SlotObjective};
 use covert_twin::planner::sca::Outcome;
-use covert_twin::planner::blocks::sdr;
 use covert_twin::planner::starts::circles;
 use covert_twin::settings::Covertness;
 use covert_twin::Scene;
@@ -14,30 +17,44 @@ use covert_twin::Scene;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let (scene, mut solver) = Scene::load(std::path::Path::new(&args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
-    let count: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(3);
+    let count = args.next().unwrap_or_else(|| "3".into());
     if args.next().as_deref() == Some("exact") {
         solver.covertness = Covertness::Exact;
     }
-    let (_, slots) = circles::initial_point(&scene, &solver)?;
-    println!("L = {}, covertness {:?}", scene.irs.elements(), solver.covertness);
-    println!("| slot | wall s | solves | clarabel s | IPM iterations | steps | gap | extraction | Bob gain / L² |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|---|---:|");
+    let slots = match args.next() {
+        Some(path) => Plan::from_json(&std::fs::read_to_string(&path)?)?.slots,
+        None => circles::initial_point(&scene, &solver)?.1,
+    };
+    let count = if count == "all" { slots.len() } else { count.parse()? };
+    println!("L = {}, covertness {:?}, {} of {} slots", scene.irs.elements(), solver.covertness, count.min(slots.len()), slots.len());
+    println!("| slot | Hermitian s | clarabel s | solves | IPM iterations | steps | extraction | objective | relaxation Δ | objective Δ | phases Δ rad |");
+    println!("|---:|---:|---:|---|---|---|---|---:|---:|---:|---:|");
     let step = (slots.len() / count.max(1)).max(1);
+    let (mut time, mut worst) = ([0.0; 2], [0.0_f64; 3]);
     for n in (0..slots.len()).step_by(step).take(count) {
-        let mut outcome = Outcome::default();
-        let t = Instant::now();
-        let (_, r) = sdr::slot(&scene, &solver, n, &slots[n], &mut outcome).map_err(|e| format!("slot {n}: {e}"))?;
+        let run = |relax: sdr::Relax| -> Result<(f64, Outcome, Vec<f64>, BeamSlot), String> {
+            let mut outcome = Outcome::default();
+            let t = Instant::now();
+            let (phases, report) = sdr::slot_with(&scene, &solver, n, &slots[n], &mut outcome, relax).map_err(|e| format!("slot {n}: {e}"))?;
+            Ok((t.elapsed().as_secs_f64(), outcome, phases, report))
+        };
+        let (th, oh, ph, rh) = run(SlotObjective::relax)?;
+        let (tc, oc, pc, rc) = run(SlotObjective::relax_clarabel)?;
+        let relative = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => (a / b - 1.0).abs(),
+            _ => f64::INFINITY,
+        };
+        let d = [relative(rh.sdr_objective, rc.sdr_objective), relative(Some(rh.objective), Some(rc.objective)), sdr::phase_distance(&ph, &pc)];
+        for (w, x) in worst.iter_mut().zip(d) {
+            *w = w.max(x);
+        }
+        time[0] += th;
+        time[1] += tc;
         println!(
-            "| {n} | {:.2} | {} | {:.2} | {} | {} | {:.1e} | {:?} | {:.6} |",
-            t.elapsed().as_secs_f64(),
-            outcome.solves,
-            outcome.solver_s,
-            outcome.ipm_iterations,
-            r.steps,
-            r.gap.unwrap_or(f64::NAN),
-            r.extraction,
-            r.bob_gain / scene.irs.max_array_gain()
+            "| {n} | {th:.3} | {tc:.2} | {} / {} | {} / {} | {} / {} | {:?} / {:?} | {:.6e} | {:.1e} | {:.1e} | {:.1e} |",
+            oh.solves, oc.solves, oh.ipm_iterations, oc.ipm_iterations, rh.steps, rc.steps, rh.extraction, rc.extraction, rh.objective, d[0], d[1], d[2]
         );
     }
+    println!("\ntotal: Hermitian {:.2} s, clarabel {:.1} s; worst relative Δ of the relaxation {:.1e}, of the slot's objective {:.1e}; phases {:.1e} rad", time[0], time[1], worst[0], worst[1], worst[2]);
     Ok(())
 }

@@ -17,6 +17,7 @@ pub mod progress;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod scene;
+pub mod sdp;
 pub mod settings;
 pub mod summary;
 pub mod sweep;

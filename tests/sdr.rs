@@ -175,29 +175,63 @@ fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
     }
 }
 
-/// crates/lapack-src stands in for the system OpenBLAS under clarabel's PSD cone: a plan whose
-/// every slot solves the SDR (the exact leakage, L = 6) has the mAEE and the phases it had on
-/// OpenBLAS (tests/fixtures/sdr_openblas_small_l6.json), to the SDP's tolerance.
+/// The planner's SDR (the Hermitian interior-point method) against the plan it made on
+/// clarabel's PSD cone over the system OpenBLAS (tests/fixtures/sdr_openblas_small_l6.json):
+/// a plan whose every slot solves the SDR (the exact leakage, L = 6) reaches that mAEE or
+/// more. More, because clarabel's eigenvectors often out-leaked the aligned phases by more than
+/// the extraction allows (the next test); slot by slot the phases are compared there.
 #[test]
-fn the_sdr_plans_as_it_did_on_openblas() {
+fn the_sdr_plans_at_least_as_well_as_on_clarabel_and_openblas() {
     #[derive(serde::Deserialize)]
     struct Reference {
         maee: f64,
-        irs_phases: Vec<Vec<f64>>,
     }
     let reference: Reference = serde_json::from_str(&std::fs::read_to_string(common::root().join("tests/fixtures/sdr_openblas_small_l6.json")).unwrap()).unwrap();
-    let text = common::small_scene_text(0.01).replace("lx = 5", "lx = 3").replace("ly = 6", "ly = 2");
-    let (scene, solver) = Scene::from_toml_str(&text, std::path::Path::new("small_l6.toml")).unwrap();
-    let solver = SolverSettings { starts: 1, beam: covert_twin::settings::Beam::Sdr, covertness: Covertness::Exact, ..solver };
+    let (scene, solver) = small_l6();
     let p = covert_twin::planner::plan(&scene, &solver, covert_twin::plan::Scheme::Cd, &mut []).unwrap();
-    assert!((p.metrics.maee / reference.maee - 1.0).abs() < 1e-6, "{} against {}", p.metrics.maee, reference.maee);
+    assert!(p.metrics.maee >= reference.maee * (1.0 - 1e-6), "{} against {}", p.metrics.maee, reference.maee);
     let solved: usize = p.history.iter().flat_map(|it| &it.blocks).map(|b| b.beam.len()).sum();
     assert!(solved >= scene.slots, "the SDR solved {solved} slots");
-    let worst = p
-        .slots
-        .iter()
-        .zip(&reference.irs_phases)
-        .flat_map(|(s, r)| s.irs_phases.iter().zip(r).map(|(a, b)| ((a - b + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI).abs()))
-        .fold(0.0, f64::max);
-    assert!(worst < 1e-5, "phases {worst} rad from OpenBLAS's");
+}
+
+/// The small scene at L = 6, planned with one start, the exact leakage and the SDR.
+fn small_l6() -> (Scene, SolverSettings) {
+    let text = common::small_scene_text(0.01).replace("lx = 5", "lx = 3").replace("ly = 6", "ly = 2");
+    let (scene, solver) = Scene::from_toml_str(&text, std::path::Path::new("small_l6.toml")).unwrap();
+    (scene, SolverSettings { starts: 1, beam: covert_twin::settings::Beam::Sdr, covertness: Covertness::Exact, ..solver })
+}
+
+/// On every slot of an SDR plan, Algorithm 1 with the Hermitian interior-point method against
+/// clarabel's PSD cone (crates/lapack-src under it): the relaxation's value agrees to
+/// clarabel's tolerance and is not lower, the chosen phases do at least as well, and they are
+/// the same phases up to their common rotation wherever both took the same extraction. They
+/// do better where clarabel's eigenvector, its rows held to 10⁻⁶, out-leaks the aligned phases
+/// by more than the extraction allows and the slot falls back to them.
+#[test]
+fn on_every_slot_of_a_plan_the_hermitian_sdr_matches_clarabels() {
+    let (scene, solver) = small_l6();
+    let p = covert_twin::planner::plan(&scene, &solver, covert_twin::plan::Scheme::Cd, &mut []).unwrap();
+    let (mut cost, mut better) = ([0.0, 0.0], 0);
+    for (n, s) in p.slots.iter().enumerate() {
+        let mut run = |relax: sdr::Relax, k: usize| {
+            let mut outcome = Outcome::default();
+            let r = sdr::slot_with(&scene, &solver, n, s, &mut outcome, relax).unwrap();
+            cost[k] += outcome.ipm_iterations as f64;
+            r
+        };
+        let (phases, report) = run(sdr::SlotObjective::relax, 0);
+        let (reference_phases, reference) = run(sdr::SlotObjective::relax_clarabel, 1);
+        let (relaxed, reference_relaxed) = (report.sdr_objective.unwrap(), reference.sdr_objective.unwrap());
+        assert!((relaxed / reference_relaxed - 1.0).abs() < 1e-4 && relaxed >= reference_relaxed * (1.0 - 1e-6), "slot {n}: relaxation {relaxed} against clarabel's {reference_relaxed}");
+        // Gaussian draws from two slightly different W land slightly apart.
+        let slack = if report.extraction == Extraction::Randomisation { 1e-3 } else { 1e-6 };
+        assert!(report.objective >= reference.objective * (1.0 - slack), "slot {n}: {} against clarabel's {} ({:?})", report.objective, reference.objective, report.extraction);
+        better += (report.objective > reference.objective * (1.0 + 1e-3)) as usize;
+        if report.extraction == reference.extraction && report.extraction != Extraction::Randomisation {
+            let d = sdr::phase_distance(&phases, &reference_phases);
+            assert!(d < 1e-3, "slot {n}: phases {d} rad apart ({:?})", report.extraction);
+        }
+    }
+    assert!(cost[0] > 0.0 && cost[1] > 0.0, "both solvers ran: {cost:?}");
+    eprintln!("{better} of {} slots do better than with clarabel's relaxation", p.slots.len());
 }

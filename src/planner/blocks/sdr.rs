@@ -38,6 +38,7 @@ use rand_distr::StandardNormal;
 use super::{beam, power, Block};
 use crate::settings::{Covertness, SolverSettings};
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
+use crate::sdp;
 use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
 use crate::planner::error::PlanError;
 use crate::planner::penalty::{self, Flow, Penalty};
@@ -160,6 +161,10 @@ impl HermitianVar {
 /// block that follows takes every leakage as it is.
 const LEAK_TOLERANCE: f64 = 1e-6;
 
+/// The Hermitian solver's stopping rule: ten times tighter than clarabel's 10⁻⁶, as it costs
+/// little (in double precision these programs stall near a relative gap of 10⁻⁸).
+const HERMITIAN_LIMITS: sdp::Limits = sdp::Limits { tolerance: 1e-7, reduced: 1e-6, max_iterations: 100 };
+
 /// One slot's problem: Bob's and the Willies' gain vectors and the slot's objective.
 pub struct SlotObjective {
     /// The phases aligned to Bob: the reference every candidate must not out-leak.
@@ -253,10 +258,88 @@ impl SlotObjective {
         self.ratio(bob, worst)
     }
 
-    /// The relaxation, with the rank penalty μ·ψ, ψ ≥ tr W̃ − v_topᴴ W̃ v_top, where a top
+    /// The relaxation, with the rank penalty μ·(tr W̃ − v_topᴴ W̃ v_top) where a top
     /// eigenvector is given: the Hermitian W (W̃/t with the exact leakage) and the solve's
-    /// cost. W enters clarabel as the real PSD matrix [[R, −S], [S, R]].
+    /// cost, from the interior-point method of [`crate::sdp`] on the complex L×L form; where
+    /// that does not converge, from clarabel ([`SlotObjective::relax_clarabel`]).
     pub fn relax(&self, solver: &SolverSettings, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
+        let start = std::time::Instant::now();
+        let program = self.hermitian_program(penalty);
+        match program.solve(&HERMITIAN_LIMITS) {
+            Ok(sol) => {
+                let mut w = sol.x;
+                if self.exact && sol.scalars[0] > 0.0 {
+                    w /= Complex::new(sol.scalars[0], 0.0);
+                }
+                let elapsed = start.elapsed().as_secs_f64();
+                let stats = SolveStats {
+                    variables: program.n * program.n + program.scalars,
+                    rows: program.rows.len(),
+                    cones: 1 + program.scalars,
+                    iterations: sol.iterations,
+                    solver_s: elapsed,
+                    wall_s: elapsed,
+                    almost: sol.almost,
+                    objective: sol.objective,
+                };
+                Ok((w, stats))
+            }
+            Err(_) => self.relax_clarabel(solver, penalty),
+        }
+    }
+
+    /// The relaxation as a Hermitian SDP: W̃ ⪰ 0 and the scalars x ≥ 0, with the exact
+    /// leakage x = (t, t_max − t, then per Willie the slacks of the aligned phases' leakage
+    /// and of the weighted worst case); under the bound t = 1 and x the leakage slacks. The
+    /// penalty's ψ = tr W̃ − vᴴW̃v with tr W̃ = L·t is folded into the objective.
+    fn hermitian_program(&self, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> sdp::Program {
+        let l = self.bob.len();
+        let willies = self.willies.len();
+        let conj = |c: &[Complex<f64>]| DVector::from_iterator(l, c.iter().map(|z| z.conj()));
+        // tr(c̄cᵀ W) = aᴴWa with a = c̄. Objectives are of order L²: scaled to O(1).
+        let scale = 1.0 / (l * l) as f64;
+        let bob = conj(&self.bob);
+        let mut objective = &bob * bob.adjoint() * Complex::new(scale, 0.0);
+        let mut t_objective = 0.0;
+        if let Some((mu, top)) = penalty {
+            objective += top * top.adjoint() * Complex::new(mu * scale, 0.0);
+            t_objective = -mu * scale * l as f64;
+        }
+        let (t, cap) = (0, 1);
+        let (leak_slack, worst_slack) = if self.exact { (2, 2 + willies) } else { (0, willies) };
+        let mut rows: Vec<sdp::Row> = (0..l)
+            .map(|i| {
+                let (scalars, rhs) = if self.exact { (vec![(t, -1.0)], 0.0) } else { (Vec::new(), 1.0) };
+                sdp::Row { matrix: Some(sdp::Matrix::Diagonal(i)), scalars, rhs }
+            })
+            .collect();
+        for (m, ((c, leak, weight), (a, b))) in self.willies.iter().zip(&self.worst).enumerate() {
+            let v = conj(c);
+            if self.exact {
+                rows.push(sdp::Row { matrix: Some(sdp::Matrix::RankOne(1.0, v.clone())), scalars: vec![(t, -leak), (leak_slack + m, 1.0)], rhs: 0.0 });
+                // ŵ (a·tr(B W̃) + b·t) ≤ 1: the worst case's tangent, homogenised in t.
+                rows.push(sdp::Row { matrix: Some(sdp::Matrix::RankOne(weight * a, v)), scalars: vec![(t, weight * b), (worst_slack + m, 1.0)], rhs: 1.0 });
+            } else {
+                rows.push(sdp::Row { matrix: Some(sdp::Matrix::RankOne(1.0, v)), scalars: vec![(leak_slack + m, 1.0)], rhs: *leak });
+            }
+        }
+        let scalars = if self.exact {
+            rows.push(sdp::Row { matrix: None, scalars: vec![(t, 1.0), (cap, 1.0)], rhs: self.t_max });
+            2 + 2 * willies
+        } else {
+            willies
+        };
+        let mut scalar_objective = vec![0.0; scalars];
+        if self.exact {
+            scalar_objective[t] = t_objective;
+        }
+        sdp::Program { n: l, scalars, objective, scalar_objective, rows }
+    }
+
+    /// The same relaxation on clarabel's PSD cone, the reference for [`Self::relax`]: the rank
+    /// penalty as μ·ψ, ψ ≥ tr W̃ − v_topᴴ W̃ v_top, and W as the real PSD matrix
+    /// [[R, −S], [S, R]] (≈ 3 s at L = 30, against milliseconds).
+    pub fn relax_clarabel(&self, solver: &SolverSettings, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
         let l = self.bob.len();
         let mut prog = Program::new();
         let w = HermitianVar::new(&mut prog, l);
@@ -306,16 +389,32 @@ impl SlotObjective {
     }
 }
 
+/// The largest difference between two phase vectors after their common rotation is taken
+/// out, rad: every gain |cᵀu|² is blind to that rotation, and an eigenvector's is arbitrary.
+pub fn phase_distance(a: &[f64], b: &[f64]) -> f64 {
+    let rotation = a.iter().zip(b).map(|(x, y)| Complex::from_polar(1.0, x - y)).sum::<Complex<f64>>().arg();
+    let wrap = |d: f64| (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    a.iter().zip(b).map(|(x, y)| wrap(x - y - rotation).abs()).fold(0.0, f64::max)
+}
+
 /// Phases of a complex vector, wrapped to [0, 2π).
 fn phases_of(v: impl Iterator<Item = Complex<f64>>) -> Vec<f64> {
     v.map(|z| z.arg().rem_euclid(2.0 * std::f64::consts::PI)).collect()
 }
 
+/// A slot's relaxation solver: [`SlotObjective::relax`], or clarabel's reference.
+pub type Relax = fn(&SlotObjective, &SolverSettings, Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String>;
+
 /// Algorithm 1 for one slot: the SDR, the rank-penalty steps, the extraction.
 pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<(Vec<f64>, BeamSlot), String> {
+    slot_with(scene, solver, n, s, outcome, SlotObjective::relax)
+}
+
+/// [`slot`] with the relaxations solved by `relax`.
+pub fn slot_with(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome: &mut Outcome, relax: Relax) -> Result<(Vec<f64>, BeamSlot), String> {
     let problem = SlotObjective::new(scene, solver, s);
     let aligned = problem.aligned.clone();
-    let (mut w, stats) = match problem.relax(solver, None) {
+    let (mut w, stats) = match relax(&problem, solver, None) {
         Ok(x) => x,
         // The relaxation itself failed: the slot keeps the aligned phases, and says so.
         Err(_) => {
@@ -337,7 +436,7 @@ pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome:
         }
         let (_, vectors) = eigen(&w);
         let top = vectors.column(vectors.ncols() - 1).into_owned();
-        match problem.relax(solver, Some((mu, &top))) {
+        match relax(&problem, solver, Some((mu, &top))) {
             Ok((next, stats)) => {
                 outcome.count(&stats);
                 w = next;
