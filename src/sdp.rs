@@ -314,4 +314,18 @@ mod tests {
         let want = &cv * cv.adjoint();
         assert!((&s.x - want).norm() < 1e-4, "{}", s.x);
     }
+
+    /// n = 2, c = b = (1, 1): ⟨ccᴴ, X⟩ = 2 + 2 Re X₁₂ under ⟨bbᴴ, X⟩ + s = 3, s ≥ 0, i.e.
+    /// Re X₁₂ ≤ ½: the optimum is 3, with the leakage row tight.
+    #[test]
+    fn a_rank_one_row_with_a_slack_binds_at_its_bound() {
+        let one = DVector::from_element(2, C64::new(1.0, 0.0));
+        let mut rows: Vec<Row> = (0..2).map(|j| Row { matrix: Some(Matrix::Diagonal(j)), scalars: Vec::new(), rhs: 1.0 }).collect();
+        rows.push(Row { matrix: Some(Matrix::RankOne(1.0, one.clone())), scalars: vec![(0, 1.0)], rhs: 3.0 });
+        let program = Program { n: 2, scalars: 1, objective: &one * one.adjoint(), scalar_objective: vec![0.0], rows };
+        let s = program.solve(&Limits { tolerance: 1e-9, reduced: 1e-6, max_iterations: 100 }).unwrap();
+        assert!((s.objective - 3.0).abs() < 1e-6, "{}", s.objective);
+        assert!((s.x[(0, 1)].re - 0.5).abs() < 1e-6 && s.scalars[0].abs() < 1e-6, "{} {}", s.x, s.scalars);
+        assert!(s.x.symmetric_eigenvalues().min() > -1e-9);
+    }
 }
