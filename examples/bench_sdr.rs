@@ -1,7 +1,8 @@
 //! Times the beam block's Algorithm 1 on single slots, with the SDR solved by the Hermitian
 //! interior-point method (the planner's) and by clarabel's PSD cone (the reference), and
-//! compares them: the relaxation's objective, the chosen phases (up to their common
-//! rotation) and the slot's objective. The slots are a scene's initial point, or a plan's.
+//! compares them: the relaxation's objective, the slot's objective (both relative, above 0
+//! where the Hermitian IPM's is the higher) and the chosen phases (up to their common
+//! rotation). The slots are a scene's initial point, or a plan's.
 //!
 //!     cargo run --release --example bench_sdr -- scenes/paper.toml [count|all] [bound|exact] [plan.json]
 
@@ -40,13 +41,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let (th, oh, ph, rh) = run(SlotObjective::relax)?;
         let (tc, oc, pc, rc) = run(SlotObjective::relax_clarabel)?;
+        // Signed: above 0 where the Hermitian IPM's is the higher.
         let relative = |a: Option<f64>, b: Option<f64>| match (a, b) {
-            (Some(a), Some(b)) => (a / b - 1.0).abs(),
-            _ => f64::INFINITY,
+            (Some(a), Some(b)) => a / b - 1.0,
+            _ => f64::NAN,
         };
         let d = [relative(rh.sdr_objective, rc.sdr_objective), relative(Some(rh.objective), Some(rc.objective)), sdr::phase_distance(&ph, &pc)];
         for (w, x) in worst.iter_mut().zip(d) {
-            *w = w.max(x);
+            *w = w.max(x.abs());
         }
         time[0] += th;
         time[1] += tc;
@@ -55,6 +57,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             oh.solves, oc.solves, oh.ipm_iterations, oc.ipm_iterations, rh.steps, rc.steps, rh.extraction, rc.extraction, rh.objective, d[0], d[1], d[2]
         );
     }
-    println!("\ntotal: Hermitian {:.2} s, clarabel {:.1} s; worst relative Δ of the relaxation {:.1e}, of the slot's objective {:.1e}; phases {:.1e} rad", time[0], time[1], worst[0], worst[1], worst[2]);
+    println!("\ntotal: Hermitian {:.2} s, clarabel {:.1} s; largest relative |Δ| of the relaxation {:.1e}, of the slot's objective {:.1e}; phases {:.1e} rad", time[0], time[1], worst[0], worst[1], worst[2]);
     Ok(())
 }

@@ -24,7 +24,7 @@ use nalgebra::{Cholesky, Complex, DMatrix, DVector};
 type C64 = Complex<f64>;
 
 /// A row's matrix A_i in ⟨A_i, X⟩.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum Matrix {
     /// E_jj: ⟨E_jj, X⟩ = X_jj.
     Diagonal(usize),
@@ -33,15 +33,16 @@ pub enum Matrix {
 }
 
 /// One equality row: ⟨A, X⟩ + Σ g_k x_k = b.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Row {
     pub matrix: Option<Matrix>,
     pub scalars: Vec<(usize, f64)>,
     pub rhs: f64,
 }
 
-/// The program: X is n×n, x has `scalars` entries.
-#[derive(Debug, Clone)]
+/// The program: X is n×n, x has `scalars` entries. Serialisable, so that a solve can be kept
+/// as a test's fixture.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Program {
     pub n: usize,
     pub scalars: usize,
@@ -52,8 +53,11 @@ pub struct Program {
     pub rows: Vec<Row>,
 }
 
-/// When a solve ends: every relative measure below `tolerance`; or, after `max_iterations` or
-/// a numerical failure, below `reduced` (flagged as inexact).
+/// When a solve ends: every relative measure below `tolerance`; or, after `max_iterations`, a
+/// stall or a numerical failure, with its best iterate (the smallest worst measure) if that is
+/// below `reduced` (flagged as inexact). Near a rank-one optimum the Schur complement is
+/// ill-conditioned and the primal residual can climb again after its low: the best iterate,
+/// not the last, is the answer then.
 #[derive(Debug, Clone, Copy)]
 pub struct Limits {
     pub tolerance: f64,
@@ -203,6 +207,7 @@ impl Program {
         // The worst relative measure so far and when it last fell by a tenth: a solve whose
         // measures stall (rounding, near the optimum of a degenerate program) stops.
         let (mut best, mut improved) = (f64::INFINITY, 0);
+        let mut kept: Option<(f64, Solution)> = None;
         for iteration in 0..=limits.max_iterations {
             // Residuals: r_p = b − 𝒜X − Gx, R_d = C + Z − 𝒜*y, r_d = c + z − Gᵀy.
             let rp = &b - self.apply(&x) - self.scalar_apply(&xs);
@@ -213,22 +218,21 @@ impl Program {
             let gap = (primal - dual).abs().max(inner(&x, &z) + xs.dot(&zs)) / (1.0 + primal.abs() + dual.abs());
             let measures = (rp.norm() / b_scale, (rd.norm_squared() + rds.norm_squared()).sqrt() / c_scale, gap);
             last = measures;
-            let within = |tol: f64| measures.0 <= tol && measures.1 <= tol && measures.2 <= tol;
+            let worst = measures.0.max(measures.1).max(measures.2);
             let done = |almost: bool| Solution { x: x.clone(), scalars: xs.clone(), objective: primal, iterations: iteration, almost };
-            if within(limits.tolerance) {
+            if worst <= limits.tolerance {
                 return Ok(done(false));
             }
-            let fail = |why: &'static str| {
-                if within(limits.reduced) {
-                    Ok(done(true))
-                } else {
-                    Err(NotConverged { iterations: iteration, why, primal: measures.0, dual: measures.1, gap: measures.2 })
-                }
+            if kept.as_ref().is_none_or(|(w, _)| worst < *w) {
+                kept = Some((worst, done(true)));
+            }
+            let fail = |why: &'static str| match &kept {
+                Some((w, s)) if *w <= limits.reduced => Ok(Solution { iterations: iteration, ..s.clone() }),
+                _ => Err(NotConverged { iterations: iteration, why, primal: measures.0, dual: measures.1, gap: measures.2 }),
             };
             if iteration == limits.max_iterations {
                 return fail("the iteration limit");
             }
-            let worst = measures.0.max(measures.1).max(measures.2);
             if worst < 0.9 * best {
                 (best, improved) = (worst, iteration);
             } else if iteration >= improved + STALL {

@@ -162,8 +162,12 @@ impl HermitianVar {
 const LEAK_TOLERANCE: f64 = 1e-6;
 
 /// The Hermitian solver's stopping rule: ten times tighter than clarabel's 10⁻⁶, as it costs
-/// little (in double precision these programs stall near a relative gap of 10⁻⁸).
-const HERMITIAN_LIMITS: sdp::Limits = sdp::Limits { tolerance: 1e-7, reduced: 1e-6, max_iterations: 100 };
+/// little (in double precision these programs stall near a relative gap of 10⁻⁸). A solve
+/// that stalls short of it (ill-conditioned as W̃ nears rank one: about one slot in a few
+/// hundred) keeps its best iterate, flagged inexact, if that is within 10⁻⁵, stricter than
+/// clarabel's own reduced accuracy (10⁻⁴ on the residuals, 5·10⁻⁵ on the gap); every
+/// extracted phase is checked against the exact leakage anyway. Short of that, clarabel.
+pub const HERMITIAN_LIMITS: sdp::Limits = sdp::Limits { tolerance: 1e-7, reduced: 1e-5, max_iterations: 100 };
 
 /// One slot's problem: Bob's and the Willies' gain vectors and the slot's objective.
 pub struct SlotObjective {
