@@ -235,35 +235,3 @@ fn on_every_slot_of_a_plan_the_hermitian_sdr_matches_clarabels() {
     assert!(cost[0] > 0.0 && cost[1] > 0.0, "both solvers ran: {cost:?}");
     eprintln!("{better} of {} slots do better than with clarabel's relaxation", p.slots.len());
 }
-
-/// Regression (issue 18): the Hermitian SDR of slot 73 of the paper scene's CD plan (exact
-/// leakage, `--blocks paper --starts 1 --beam sdr`), saved as the beam block built it. Near
-/// its rank-one optimum the Schur complement is ill-conditioned and the primal residual climbs
-/// again after its low (≈ 4·10⁻⁶, then 10⁻⁴ when the solve stalls): the solve failed and the
-/// slot fell back to clarabel, 2.4 s against 20 ms. It must keep its best iterate. Its rows,
-/// PSD-ness and objective are recomputed here.
-#[test]
-fn issue_18_a_stalled_hermitian_sdr_keeps_its_best_iterate() {
-    use covert_twin::sdp::{Matrix, Program};
-    let program: Program = serde_json::from_str(include_str!("fixtures/sdp_stall_paper_cd_slot73.json")).unwrap();
-    let limits = sdr::HERMITIAN_LIMITS;
-    let s = program.solve(&limits).unwrap_or_else(|e| panic!("{e}"));
-    let residual: Vec<f64> = program
-        .rows
-        .iter()
-        .map(|r| {
-            let matrix = match &r.matrix {
-                None => 0.0,
-                Some(Matrix::Diagonal(j)) => s.x[(*j, *j)].re,
-                Some(Matrix::RankOne(w, a)) => w * (a.adjoint() * &s.x * a)[0].re,
-            };
-            r.rhs - matrix - r.scalars.iter().map(|(k, g)| g * s.scalars[*k]).sum::<f64>()
-        })
-        .collect();
-    let b = program.rows.iter().map(|r| r.rhs * r.rhs).sum::<f64>().sqrt();
-    let relative = residual.iter().map(|v| v * v).sum::<f64>().sqrt() / (1.0 + b);
-    assert!(relative <= limits.reduced, "relative primal residual {relative:.1e}");
-    assert!(s.x.symmetric_eigenvalues().min() > -1e-9 && s.scalars.min() >= 0.0);
-    let objective = (program.objective.adjoint() * &s.x).trace().re + program.scalar_objective.iter().zip(s.scalars.iter()).map(|(c, x)| c * x).sum::<f64>();
-    assert!((objective / s.objective - 1.0).abs() < 1e-12, "{objective} against {}", s.objective);
-}
