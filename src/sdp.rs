@@ -1,7 +1,9 @@
 //! A primal–dual interior-point method for small complex Hermitian semidefinite programs with
 //! a few nonnegative scalars, the shape of the SDR of P3:
 //!
-//!     maximise ⟨C, X⟩ + cᵀx   s.t.  ⟨A_i, X⟩ + g_iᵀx = b_i,  X ⪰ 0 (n×n Hermitian),  x ≥ 0,
+//! ```text
+//! maximise ⟨C, X⟩ + cᵀx   s.t.  ⟨A_i, X⟩ + g_iᵀx = b_i,  X ⪰ 0 (n×n Hermitian),  x ≥ 0,
+//! ```
 //!
 //! with ⟨A, X⟩ = Re tr(AX) and each A_i a diagonal entry E_jj or a rank-one w·aaᴴ.
 //!
@@ -13,7 +15,9 @@
 //! HKM (Helmberg–Rendl–Vanderbei–Wolkowicz, Kojima–Shindoh–Hara, Monteiro), with Mehrotra's
 //! predictor–corrector, from SDPT3's infeasible starting point. The dual is
 //!
-//!     minimise bᵀy   s.t.  Σ y_i A_i − C = Z ⪰ 0,  Gᵀy − c = z ≥ 0,
+//! ```text
+//! minimise bᵀy   s.t.  Σ y_i A_i − C = Z ⪰ 0,  Gᵀy − c = z ≥ 0,
+//! ```
 //!
 //! and a solve stops when the primal and dual residuals and the gap, each relative, are below
 //! the tolerance. No infeasibility certificate: a program that has no optimum ends without
