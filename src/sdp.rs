@@ -206,7 +206,6 @@ impl Program {
         let mut zs = DVector::from_element(p, eta);
         let mut y = DVector::zeros(m);
         let (b_scale, c_scale) = (1.0 + b.norm(), 1.0 + cmat.norm() + c.norm());
-        let mut last = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         let order = (n + p) as f64;
         // The worst relative measure so far and when it last fell by a tenth: a solve whose
         // measures stall (rounding, near the optimum of a degenerate program) stops.
@@ -221,7 +220,6 @@ impl Program {
             let dual = b.dot(&y);
             let gap = (primal - dual).abs().max(inner(&x, &z) + xs.dot(&zs)) / (1.0 + primal.abs() + dual.abs());
             let measures = (rp.norm() / b_scale, (rd.norm_squared() + rds.norm_squared()).sqrt() / c_scale, gap);
-            last = measures;
             let worst = measures.0.max(measures.1).max(measures.2);
             let done = |almost: bool| Solution { x: x.clone(), scalars: xs.clone(), objective: primal, iterations: iteration, almost };
             if worst <= limits.tolerance {
@@ -278,7 +276,7 @@ impl Program {
             z = hermitian_part(&(&z + &dz * C64::new(ad, 0.0)));
             zs += &dzs * ad;
         }
-        Err(NotConverged { iterations: limits.max_iterations, why: "the iteration limit", primal: last.0, dual: last.1, gap: last.2 })
+        unreachable!("the iteration at max_iterations returns")
     }
 }
 
