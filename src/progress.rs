@@ -88,7 +88,8 @@ impl Observer for Progress {
                     (Some(v), _) if result.raced_out.is_some() => {
                         format!("stopped by the race: mAEE {v:.2} bits/J after {} iterations in {:.2} s, far below the leader", result.outer_iterations, result.wall_s)
                     }
-                    (Some(v), _) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
+                    (Some(v), Some(e)) => format!("ended by a failure in iteration {}: {e}; it keeps the plan it had, mAEE {v:.2} bits/J, in {:.2} s", result.outer_iterations, result.wall_s),
+                    (Some(v), None) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
                     (None, e) => format!("failed: {}", e.clone().unwrap_or_default()),
                 };
                 match self.bars.remove(start) {

@@ -164,7 +164,9 @@ pub struct StartRun {
     pub index: usize,
     /// What the start is: `circles`, or a tour of the UEs' best positions.
     pub label: String,
-    /// mAEE of the initial point and of the start's final plan (None where it failed).
+    /// mAEE of the initial point and of the start's final plan (None where it failed before
+    /// its first plan or in its first iteration). With `error` too, the start ended on a
+    /// block's failure in a later iteration and kept the plan it had.
     pub initial_maee: Option<f64>,
     pub maee: Option<f64>,
     pub error: Option<String>,

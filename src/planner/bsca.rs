@@ -96,18 +96,10 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
         race(&mut runs, solver, it, &notify);
     }
 
-    // The best start, ties to the lower index; every start's plan passed the acceptance rule.
-    let best = runs
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| r.error.is_none())
-        .map(|(i, r)| (i, r.current.as_ref().map_or(f64::NEG_INFINITY, |m| m.maee)))
-        .fold(None, |acc: Option<(usize, f64)>, (i, v)| match acc {
-            Some((_, best)) if best >= v => acc,
-            _ => Some((i, v)),
-        });
+    // The best start with a plan, ties to the lower index; every start's plan passed the
+    // acceptance rule.
     let starts_record: Vec<StartRun> = runs.iter().map(Run::record).collect();
-    let Some((winner, _)) = best else {
+    let Some(winner) = best(&runs) else {
         // Every start failed: the first one's reason is the plan's.
         let first = runs.into_iter().find_map(|r| r.error).unwrap_or(PlanError::NoStart);
         return Err(if total == 1 { first } else { PlanError::AllStarts { count: total, first: Box::new(first) } });
@@ -134,6 +126,18 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
     Ok(plan)
 }
 
+/// The start with the best plan, ties to the lower index (None if no start has one).
+fn best(runs: &[Run]) -> Option<usize> {
+    runs.iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.current.as_ref().map(|m| (i, m.maee)))
+        .fold(None, |acc: Option<(usize, f64)>, (i, v)| match acc {
+            Some((_, best)) if best >= v => acc,
+            _ => Some((i, v)),
+        })
+        .map(|(i, _)| i)
+}
+
 /// Stops, after outer iteration `it`, each running start that has slowed down and trails:
 /// its last iteration gained less than `race_margin` (a fraction) and it would have to grow by
 /// more than `race_margin` to reach the leader. A start still climbing fast is never stopped:
@@ -145,7 +149,7 @@ fn race(runs: &mut [Run], solver: &SolverSettings, it: usize, notify: &(impl Fn(
         return;
     }
     let margin = solver.race_margin;
-    let leader = runs.iter().filter(|r| r.error.is_none()).filter_map(|r| r.current.as_ref()).map(|m| m.maee).fold(f64::NEG_INFINITY, f64::max);
+    let leader = runs.iter().filter_map(|r| r.current.as_ref()).map(|m| m.maee).fold(f64::NEG_INFINITY, f64::max);
     for r in runs.iter_mut().filter(|r| !r.done) {
         let [.., before, now] = &r.history[..] else { continue };
         let slowed = sca::relative_gain(before.maee, now.maee) < margin;
@@ -163,7 +167,8 @@ struct Run {
     label: String,
     blocks: Vec<Box<dyn blocks::Block>>,
     slots: Vec<Slot>,
-    /// The true metrics of `slots` (None where the start failed before its first plan).
+    /// The true metrics of `slots` (None where the start failed before its first plan or in
+    /// its first iteration).
     current: Option<Metrics>,
     /// Iteration 0 (the initial point) and every outer iteration since.
     history: Vec<Iteration>,
@@ -191,7 +196,11 @@ impl Run {
     }
 
     /// Outer iteration `it`: every block in turn, a proposal kept under the acceptance rule;
-    /// done once the gain falls below ε_o, at the last iteration, or on a block's failure.
+    /// done once the gain falls below ε_o, at the last iteration, or on a block's failure. A
+    /// failure in the first iteration fails the start (the blocks cannot run on this scene:
+    /// the reason is the plan's if every start fails). A later one ends the start with what
+    /// it has, which passed the acceptance rule: its blocks ran before, so the failure is
+    /// the solver's on one point, and the start's plan still competes.
     fn iterate(&mut self, scene: &Scene, solver: &SolverSettings, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
         let t0 = Instant::now();
         let mut current = self.current.clone().expect("a running start has a plan");
@@ -202,9 +211,17 @@ impl Run {
             let (proposal, outcome) = match block.propose(scene, solver, &self.slots) {
                 Ok(p) => p,
                 Err(e) => {
-                    self.error = Some(e);
                     self.done = true;
                     self.wall_s += t0.elapsed().as_secs_f64();
+                    if it == 1 {
+                        self.current = None;
+                    } else {
+                        let record = iteration_record(it, &current, runs, &self.slots);
+                        notify(Event::IterationDone { start: self.index, iteration: &record });
+                        self.history.push(record);
+                        self.current = Some(current);
+                    }
+                    self.error = Some(e);
                     return;
                 }
             };
@@ -238,13 +255,12 @@ impl Run {
     }
 
     fn record(&self) -> StartRun {
-        let plan = self.error.is_none();
         let h = &self.history;
         StartRun {
             index: self.index,
             label: self.label.clone(),
             initial_maee: h.first().map(|it| it.maee),
-            maee: self.current.as_ref().filter(|_| plan).map(|m| m.maee),
+            maee: self.current.as_ref().map(|m| m.maee),
             error: self.error.as_ref().map(ToString::to_string),
             outer_iterations: h.len().saturating_sub(1),
             raced_out: self.raced_out,
@@ -289,5 +305,79 @@ fn iteration_record(iteration: usize, m: &Metrics, blocks: Vec<BlockRun>, slots:
         blocks,
         q_r: slots.iter().map(|s| s.q_r).collect(),
         q_j: slots.iter().map(|s| s.q_j).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use super::*;
+    use crate::plan::BlockKind;
+    use crate::planner::sca::Outcome;
+
+    /// A block that keeps the slots as they are until its `fails_at`-th call, then fails as a
+    /// solve clarabel cannot finish does.
+    struct Flaky {
+        calls: AtomicUsize,
+        fails_at: usize,
+    }
+
+    impl blocks::Block for Flaky {
+        fn kind(&self) -> BlockKind {
+            BlockKind::Schedule
+        }
+        fn propose(&self, _: &Scene, _: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+            if self.calls.fetch_add(1, Ordering::SeqCst) + 1 >= self.fails_at {
+                return Err(PlanError::Block { block: BlockKind::Schedule, slot: None, problem: "clarabel ended with status InsufficientProgress".into() });
+            }
+            Ok((slots.to_vec(), Outcome::default()))
+        }
+    }
+
+    /// A start on the small scene whose blocks are the power block, then `Flaky`.
+    fn flaky_start(fails_at: usize) -> (Scene, SolverSettings, Run) {
+        let (scene, solver) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/small.toml")).expect("the small scene");
+        let start = starts::initial_points(&scene, &solver, 1).expect("a start").remove(0);
+        let mut run = Run::new(&scene, &solver, Scheme::Cd, start, 0);
+        run.blocks = vec![blocks::of_kind(BlockKind::Power), Box::new(Flaky { calls: AtomicUsize::new(0), fails_at })];
+        (scene, solver, run)
+    }
+
+    /// Issue 18: a block that failed in a later iteration threw away its start's plan, which
+    /// had passed the acceptance rule and could be the best. Campus CD's start 3 lost its
+    /// 9 171 bits/J to a scheduling solve of iteration 3 (InsufficientProgress; another start
+    /// won there), and under a trial rewrite of the propulsion cones campus JTCD's leading
+    /// start lost 8 258 bits/J so, and the plan fell to 5 949.
+    #[test]
+    fn issue_18_a_start_whose_block_fails_later_keeps_its_plan() {
+        let (scene, solver, mut run) = flaky_start(2);
+        let initial = run.current.as_ref().expect("an initial plan").maee;
+        run.iterate(&scene, &solver, 1, &|_| ());
+        assert!(!run.done && run.error.is_none());
+        let after_one = run.current.as_ref().expect("a plan after iteration 1").maee;
+        assert!(after_one > initial, "the power block raises mAEE: {initial} -> {after_one}");
+        run.iterate(&scene, &solver, 2, &|_| ());
+        assert!(run.done && run.error.is_some(), "the failure ends the start and is recorded");
+        let kept = run.current.as_ref().expect("the start keeps its plan");
+        assert!(kept.maee >= after_one);
+        assert_eq!(kept.maee, metrics(&scene, &run.slots).maee, "the plan's metrics are its slots'");
+        assert_eq!(run.history.len(), 3, "the initial point and both iterations, the second up to the failure");
+        assert_eq!(run.history[2].blocks.len(), 1, "the power block ran before the failure");
+        let record = run.record();
+        assert_eq!(record.maee, Some(kept.maee), "the start's record has its plan");
+        assert!(record.error.as_deref().is_some_and(|e| e.contains("InsufficientProgress")), "and the reason it ended");
+        assert_eq!(best(&[run]), Some(0), "it competes for the plan");
+    }
+
+    /// A failure in the first iteration still fails the start: the blocks cannot run here.
+    #[test]
+    fn a_block_that_fails_in_the_first_iteration_fails_its_start() {
+        let (scene, solver, mut run) = flaky_start(1);
+        run.iterate(&scene, &solver, 1, &|_| ());
+        assert!(run.done && run.error.is_some() && run.current.is_none());
+        assert_eq!(run.record().maee, None);
+        assert_eq!(best(&[run]), None);
     }
 }
