@@ -9,7 +9,6 @@
 use std::sync::Mutex;
 use std::time::Instant;
 
-use rayon::prelude::*;
 
 use super::blocks;
 use super::error::PlanError;
@@ -81,15 +80,7 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
     // each start at the same iteration whatever the threads did: the plan is the same on any
     // number of threads.
     for it in 1..=solver.max_outer_iterations {
-        runs.par_iter_mut()
-            .with_max_len(1) // one start per job: starts differ in length, let idle threads steal
-            .filter(|r| !r.done)
-            .for_each(|r| {
-                r.iterate(scene, solver, it, &notify);
-                if r.done {
-                    notify(Event::StartDone { start: r.index, result: &r.record() });
-                }
-            });
+        iterate_all(&mut runs, scene, solver, it, &notify);
         if runs.iter().all(|r| r.done) {
             break;
         }
@@ -124,6 +115,31 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
     };
     notify(Event::Finished(&plan));
     Ok(plan)
+}
+
+/// Outer iteration `it` of every running start, in parallel. The starts wait in one queue,
+/// the longest last iteration first (index order in the first), and a thread that finishes
+/// one takes the next: the threads end the iteration together as far as the starts' lengths
+/// allow, where rayon's halving of the list would fix the pairs beforehand. The order changes
+/// nothing but the wall time: each start's iteration is its own.
+fn iterate_all(runs: &mut [Run], scene: &Scene, solver: &SolverSettings, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
+    let mut order: Vec<&mut Run> = runs.iter_mut().filter(|r| !r.done).collect();
+    order.sort_by(|a, b| b.last_s.total_cmp(&a.last_s).then(a.index.cmp(&b.index)));
+    let threads = rayon::current_num_threads().min(order.len());
+    let queue = Mutex::new(order.into_iter());
+    let next = || queue.lock().unwrap_or_else(|p| p.into_inner()).next();
+    rayon::scope(|sc| {
+        for _ in 0..threads {
+            sc.spawn(|_| {
+                while let Some(r) = next() {
+                    r.iterate(scene, solver, it, notify);
+                    if r.done {
+                        notify(Event::StartDone { start: r.index, result: &r.record() });
+                    }
+                }
+            });
+        }
+    });
 }
 
 /// The start with the best plan, ties to the lower index (None if no start has one).
@@ -177,6 +193,8 @@ struct Run {
     raced_out: Option<usize>,
     error: Option<PlanError>,
     wall_s: f64,
+    /// The wall time of its last outer iteration (0 before the first).
+    last_s: f64,
 }
 
 impl Run {
@@ -192,7 +210,7 @@ impl Run {
         };
         let history = current.iter().map(|m| iteration_record(0, m, Vec::new(), &slots)).collect();
         let done = error.is_some() || blocks.is_empty();
-        Run { index, label: start.label, blocks, slots, current, history, done, raced_out: None, error, wall_s: t0.elapsed().as_secs_f64() }
+        Run { index, label: start.label, blocks, slots, current, history, done, raced_out: None, error, wall_s: t0.elapsed().as_secs_f64(), last_s: 0.0 }
     }
 
     /// Outer iteration `it`: every block in turn, a proposal kept under the acceptance rule;
@@ -251,7 +269,8 @@ impl Run {
         self.history.push(record);
         self.done = sca::relative_gain(before, current.maee) < solver.outer_tolerance || it >= solver.max_outer_iterations;
         self.current = Some(current);
-        self.wall_s += t0.elapsed().as_secs_f64();
+        self.last_s = t0.elapsed().as_secs_f64();
+        self.wall_s += self.last_s;
     }
 
     fn record(&self) -> StartRun {
