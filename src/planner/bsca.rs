@@ -9,7 +9,6 @@
 use std::sync::Mutex;
 use std::time::Instant;
 
-
 use super::blocks;
 use super::error::PlanError;
 use super::sca;
