@@ -228,18 +228,8 @@ impl Run {
             let (proposal, outcome) = match block.propose(scene, solver, &self.slots) {
                 Ok(p) => p,
                 Err(e) => {
-                    self.done = true;
-                    self.wall_s += t0.elapsed().as_secs_f64();
-                    if it == 1 {
-                        self.current = None;
-                    } else {
-                        let record = iteration_record(it, &current, runs, &self.slots);
-                        notify(Event::IterationDone { start: self.index, iteration: &record });
-                        self.history.push(record);
-                        self.current = Some(current);
-                    }
                     self.error = Some(e);
-                    return;
+                    break;
                 }
             };
             let kept = sca::accept(scene, solver, current.maee, &proposal);
@@ -263,13 +253,18 @@ impl Run {
             notify(Event::BlockDone { start: self.index, iteration: it, run: &run });
             runs.push(run);
         }
+        self.last_s = t0.elapsed().as_secs_f64();
+        self.wall_s += self.last_s;
+        let failed = self.error.is_some();
+        self.done = failed || sca::relative_gain(before, current.maee) < solver.outer_tolerance || it >= solver.max_outer_iterations;
+        if failed && it == 1 {
+            self.current = None;
+            return;
+        }
         let record = iteration_record(it, &current, runs, &self.slots);
         notify(Event::IterationDone { start: self.index, iteration: &record });
         self.history.push(record);
-        self.done = sca::relative_gain(before, current.maee) < solver.outer_tolerance || it >= solver.max_outer_iterations;
         self.current = Some(current);
-        self.last_s = t0.elapsed().as_secs_f64();
-        self.wall_s += self.last_s;
     }
 
     fn record(&self) -> StartRun {
