@@ -14,9 +14,11 @@ geometric mean with its standard error, median, extremes, and how many moved by 
 either way; writes every pair to CSV. Fails (exit 1) if a geometric mean is below FLOOR.
 The scenes, sweep files and sweep outputs go to WORK (the cargo target's draws_guard/);
 re-running resumes the sweeps, so a new NEW_BIN needs a fresh WORK or `--fresh`.
+Needs the release build and matplotlib==3.11.2 (docs/figures.py, whose write_csv it uses).
 """
 import argparse
 import csv
+import json
 import math
 import os
 import re
@@ -53,7 +55,8 @@ def sweep(bin_path, work, name, tag, seeds):
         f.write(drawn(name))
     spec = os.path.join(work, name + ".sweep.toml")
     with open(spec, "w") as f:
-        f.write(f'scene = "{name}.toml"\nschemes = {SCHEMES!r}\ndo = "plan"\n\n[axes]\n"ues.seed" = {list(range(1, seeds + 1))!r}\n'.replace("'", '"'))
+        # TOML's arrays of strings and integers are written as JSON's.
+        f.write(f'scene = "{name}.toml"\nschemes = {json.dumps(SCHEMES)}\ndo = "plan"\n\n[axes]\n"ues.seed" = {json.dumps(list(range(1, seeds + 1)))}\n')
     out = os.path.join(work, f"{tag}_{name}")
     print(f"draws_guard: {tag} on {name} …", file=sys.stderr, flush=True)
     with open(out + ".log", "w") as log:
