@@ -29,6 +29,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
+    if !scene.buildings.is_empty() {
+        let windows = covert_twin::windows::Windows::of(&scene, &solver);
+        println!("\n| UE | windows | verdict | serving pairs: UIRS m, UCJ m, SINR |\n|---:|---:|---|---|");
+        for (k, reach) in windows.reach(&scene).iter().enumerate() {
+            let hubs = [[scene.uirs.start.xy(), scene.ucj.start.xy()]];
+            let pairs = windows.pairs(&scene, &solver, k, 3, 20.0, &hubs);
+            let text: Vec<String> = pairs.iter().map(|p| format!("({:.1}, {:.1}), ({:.1}, {:.1}), {:.3e}", p.q_r.x, p.q_r.y, p.q_j.x, p.q_j.y, p.sinr)).collect();
+            println!("| {k} | {} | {reach:?} | {} |", windows.of_ue[k].len(), text.join("; "));
+        }
+        for t in starts::windows::tours(&scene, &solver, 4) {
+            use covert_twin::planner::starts::Start;
+            let label = t.label();
+            match starts::make(&scene, &solver, &t).slots {
+                Ok(slots) => {
+                    let live: Vec<usize> = (0..scene.ues.len()).map(|k| slots.iter().filter(|x| x.ue == k && slot_rate(&scene, x) > 0.0).count()).collect();
+                    println!("{label}: initial mAEE {:.1} bits/J, slots carrying rate per UE {live:?}", metrics(&scene, &slots).maee);
+                }
+                Err(e) => println!("{label}: {e}"),
+            }
+        }
+    }
     println!();
     for s in starts::initial_points(&scene, &solver, count)? {
         match s.slots {

@@ -23,5 +23,6 @@ pub mod summary;
 pub mod sweep;
 pub mod twin;
 pub mod verify;
+pub mod windows;
 
 pub use scene::{Scene, SceneError};

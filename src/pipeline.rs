@@ -102,15 +102,29 @@ pub fn margin_note(scene: &Scene, solver: &SolverSettings) -> Option<String> {
 }
 
 /// What `plan` and `run` say of a plan whose mAEE is 0: some UE is served in no slot that
-/// carries rate (in a city: every start leaves it in shadows, or its slots' Willies
-/// unjammed), so the plan is valid and worth nothing.
+/// carries rate, so the plan is valid and worth nothing. In a city it says why, from the
+/// windows ([`crate::windows`]): the UE has no window at all, or windows at none of which the
+/// UCJ can jam every Willie (the scene cannot serve it covertly), or windows with serving
+/// pairs that the planner missed.
 pub fn zero_note(scene: &Scene, plan: &Plan) -> Option<String> {
     (plan.metrics.maee <= 0.0).then(|| {
         let k = plan.metrics.worst_ue;
         let slots = plan.slots.iter().filter(|s| s.ue == k).count();
         let live = plan.slots.iter().filter(|s| s.ue == k && crate::plan::slot_rate(scene, s) > 0.0).count();
-        format!("mAEE is 0: UE {k} is scheduled in {slots} slots, of which {live} carry rate{}; the plan is covert and worth nothing", if scene.buildings.is_empty() { "" } else { " (buildings leave it no line of sight, or leave a Willie unjammed, wherever the starts fly)" })
+        let why = if scene.buildings.is_empty() { String::new() } else { format!(" ({})", diagnosis(scene, &plan.solver, k)) };
+        format!("mAEE is 0: UE {k} is scheduled in {slots} slots, of which {live} carry rate{why}; the plan is covert and worth nothing")
     })
+}
+
+/// Why a city leaves UE `k` unserved, from its windows.
+pub fn diagnosis(scene: &Scene, solver: &SolverSettings, k: usize) -> String {
+    let windows = crate::windows::Windows::of(scene, solver);
+    let z = windows.uirs.altitude_m;
+    match windows.reach(scene)[k] {
+        crate::windows::Reach::NoWindow => format!("UE {k} has no window: no place at the UIRS's altitude ({z} m) inside the zone sees both the AP and UE {k} with the planner's margin ({:.2} m); the scene cannot serve it", windows.margin_m),
+        crate::windows::Reach::NoJammerPlace { windows: w } => format!("UE {k} has {w} window places at the UIRS's altitude ({z} m), but at none of them can the UCJ jam every Willie that hears the UIRS; the scene cannot serve it covertly"),
+        crate::windows::Reach::Served { windows: w, pairs } => format!("UE {k} has {w} window places at the UIRS's altitude ({z} m), {pairs} of them with a UCJ place that jams every Willie heard there: the planner missed them"),
+    }
 }
 
 /// Writes the plan to one file (the `plan` command's output).

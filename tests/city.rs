@@ -208,12 +208,12 @@ fn a_ue_no_position_reaches_is_a_plan_error_naming_it() {
     assert!(err.contains("UE 0 can be reached from no position") && err.contains("buildings["), "{err}");
 }
 
-/// A plan worth nothing (mAEE 0: some UE carries rate in no slot) says so, naming the UE;
-/// a plan worth something does not. The harder street canyon of tests/fixtures is one the
-/// planner serves at 0 today (two UEs behind blocks, the tours never in their windows).
+/// A plan worth nothing (mAEE 0: some UE carries rate in no slot) says so, naming the UE and
+/// why; a plan worth something does not. The harder street canyon of tests/fixtures, which
+/// every start served at 0 before the window tours, plans above 0 now.
 #[test]
 fn a_plan_worth_nothing_says_so() {
-    for (scene, warned) in [("tests/fixtures/street_canyon_hard.toml", true), ("scenes/urban.toml", false)] {
+    for (scene, warned) in [("tests/fixtures/street_canyon_hard.toml", false), ("tests/fixtures/cities/halls.toml", true)] {
         let dir = tempfile::tempdir().unwrap();
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_covert-twin")).arg("plan").arg(root().join(scene)).args(["--scheme", "cd", "--out"]).arg(dir.path().join("p.json")).output().unwrap();
         assert!(out.status.success());
@@ -222,5 +222,8 @@ fn a_plan_worth_nothing_says_so() {
         let zero = p.metrics.maee == 0.0;
         assert_eq!(zero, warned, "{scene}: mAEE {}", p.metrics.maee);
         assert_eq!(text.contains(&format!("WARNING: mAEE is 0: UE {}", p.metrics.worst_ue)), zero, "{text}");
+        if zero {
+            assert!(text.contains("window places") && text.contains("the planner missed them"), "{text}");
+        }
     }
 }

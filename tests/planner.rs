@@ -178,7 +178,7 @@ fn unflyable_initial_circle_flies_a_smaller_lap() {
     let text = text.replace("duration_s = 30.0", "duration_s = 1.0");
     let (scene, solver) = Scene::from_toml_str(&text, Path::new("fast.toml")).unwrap();
     let (label, slots) = circles::initial_point(&scene, &solver).unwrap();
-    assert_feasible(&scene, &solver, &slots, label);
+    assert_feasible(&scene, &solver, &slots, &label);
     let p = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
     assert!(verify::verify(&scene, &p).passed);
 }

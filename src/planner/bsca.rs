@@ -197,7 +197,7 @@ struct Run {
 }
 
 impl Run {
-    fn new(scene: &Scene, solver: &SolverSettings, scheme: Scheme, start: starts::Start, index: usize) -> Run {
+    fn new(scene: &Scene, solver: &SolverSettings, scheme: Scheme, start: starts::Initial, index: usize) -> Run {
         let t0 = Instant::now();
         let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(solver, start.random_schedule).into_iter().map(blocks::of_kind).collect();
         let (slots, current, error) = match start.slots {
@@ -296,7 +296,7 @@ pub fn run_from(
     start: usize,
     notify: &(impl Fn(Event<'_>) + Sync),
 ) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
-    let mut run = Run::new(scene, solver, scheme, starts::Start { label: String::new(), slots: Ok(slots), random_schedule }, start);
+    let mut run = Run::new(scene, solver, scheme, starts::Initial { label: String::new(), slots: Ok(slots), random_schedule }, start);
     for it in 1..=solver.max_outer_iterations {
         if run.done {
             break;

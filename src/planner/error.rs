@@ -19,13 +19,10 @@ pub enum PlanError {
     /// A block that could not produce a point; `slot` where one slot is to blame.
     #[error("{block} block{}: {problem}", slot.map_or(String::new(), |s| format!(", slot {s}")))]
     Block { block: BlockKind, slot: Option<usize>, problem: String },
-    /// The initial trajectories (the circles, or hovering) break the constraint `constraint`
-    /// (as the verifier names it) in `slot`, by `relative`.
-    #[error("no initial point: the initial trajectories break `{constraint}` (slot {}, {relative:.3e} relative)", slot.map_or("-".into(), |s| s.to_string()))]
-    InitialBreaks { constraint: String, slot: Option<usize>, relative: f64 },
-    /// A tour whose tracked trajectories break `constraint` in `slot`.
-    #[error("no initial point: {tour} breaks `{constraint}` (slot {})", slot.map_or("-".into(), |s| s.to_string()))]
-    TourBreaks { tour: String, constraint: String, slot: Option<usize> },
+    /// Start `start`'s initial point breaks the constraint `constraint` (as the verifier names
+    /// it) in `slot`, by `relative`.
+    #[error("no initial point: {start} breaks `{constraint}` (slot {}, {relative:.3e} relative)", slot.map_or("-".into(), |s| s.to_string()))]
+    StartBreaks { start: String, constraint: String, slot: Option<usize>, relative: f64 },
     /// A tour's tracking program for `craft` that the conic solver could not solve.
     #[error("no initial point: {tour}: the {} tracking program failed: {problem}", craft.name())]
     TourTracking { tour: String, craft: Craft, problem: String },

@@ -11,10 +11,9 @@ use rand_chacha::ChaCha8Rng;
 use crate::settings::SolverSettings;
 use crate::links::{Judging, SlotGains};
 use crate::plan::Slot;
-use crate::planner::blocks::beam;
+use super::{make, Initial, Start};
 use crate::planner::covert_cap::capped_p_a;
 use crate::planner::error::PlanError;
-use crate::verify;
 use crate::scene::{Scene, Uav};
 
 /// Samples the lap through the UAV's start: N points with q[0] = q[N−1] = start,
@@ -78,22 +77,57 @@ pub fn initial_powers(scene: &Scene) -> (f64, f64) {
 /// The initial feasible point: the laps of [`circle`], or hovering where the two laps
 /// together break a flight constraint (say, C3 where shrunken laps cross).
 pub fn initial_slots(scene: &Scene, solver: &SolverSettings) -> Result<Vec<Slot>, PlanError> {
-    initial_point(scene, solver).map(|(_, slots)| slots)
+    first(scene, solver).slots
 }
 
 /// The initial feasible point and what its trajectories are (`circles` or `hover`).
-pub fn initial_point(scene: &Scene, solver: &SolverSettings) -> Result<(&'static str, Vec<Slot>), PlanError> {
-    let laps = [circle(scene, &scene.uirs), circle(scene, &scene.ucj)];
-    match on_paths(scene, solver, &laps[0], &laps[1]) {
-        Ok(slots) => Ok(("circles", slots)),
-        Err(PlanError::InitialBreaks { .. }) => on_paths(scene, solver, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj)).map(|s| ("hover", s)),
-        Err(e) => Err(e),
+pub fn initial_point(scene: &Scene, solver: &SolverSettings) -> Result<(String, Vec<Slot>), PlanError> {
+    let start = first(scene, solver);
+    start.slots.map(|s| (start.label, s))
+}
+
+/// The first start: the circles, or hovering where they break a constraint.
+pub fn first(scene: &Scene, solver: &SolverSettings) -> Initial {
+    let laps = make(scene, solver, &Circles);
+    match laps.slots {
+        Err(PlanError::StartBreaks { .. }) => make(scene, solver, &Hover),
+        _ => laps,
+    }
+}
+
+/// Both UAVs fly one lap of [`circle`] (IFTR's trajectories).
+pub struct Circles;
+
+/// Both UAVs hover at their starts ([`hover`]): always flyable.
+pub struct Hover;
+
+impl Start for Circles {
+    fn label(&self) -> String {
+        "circles".into()
+    }
+    fn random_schedule(&self) -> bool {
+        true
+    }
+    fn slots(&self, scene: &Scene, solver: &SolverSettings) -> Result<Vec<Slot>, PlanError> {
+        on_paths(scene, solver, &circle(scene, &scene.uirs), &circle(scene, &scene.ucj))
+    }
+}
+
+impl Start for Hover {
+    fn label(&self) -> String {
+        "hover".into()
+    }
+    fn random_schedule(&self) -> bool {
+        true
+    }
+    fn slots(&self, scene: &Scene, solver: &SolverSettings) -> Result<Vec<Slot>, PlanError> {
+        on_paths(scene, solver, &hover(scene, &scene.uirs), &hover(scene, &scene.ucj))
     }
 }
 
 type Path = (Vec<Vector3<f64>>, Vec<Vector3<f64>>);
 
-/// IFTR's schedule and powers (E2, E13) on given trajectories.
+/// IFTR's schedule and powers (E2, E13) on given trajectories (the tail aligns and checks).
 fn on_paths(scene: &Scene, solver: &SolverSettings, uirs: &Path, ucj: &Path) -> Result<Vec<Slot>, PlanError> {
     let n = scene.slots;
     let k = scene.ues.len();
@@ -163,12 +197,6 @@ fn on_paths(scene: &Scene, solver: &SolverSettings, uirs: &Path, ucj: &Path) -> 
         if !(s.p_a > 0.0) {
             return Err(PlanError::Uncovert { slot: i, ue: s.ue });
         }
-    }
-    beam::align(scene, &mut slots);
-    // The trajectories themselves must be flyable and safe; say which constraint they break.
-    let check = verify::check_slots(scene, solver, &slots);
-    if let Some(c) = check.failures().next() {
-        return Err(PlanError::InitialBreaks { constraint: c.name.to_string(), slot: c.slot, relative: c.worst_relative });
     }
     Ok(slots)
 }

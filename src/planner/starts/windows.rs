@@ -1,0 +1,406 @@
+//! Window tours: in a city, both UAVs fly from one UE's serving pair of places to the next
+//! ([`crate::windows`]), around the buildings that reach their altitude, and dwell at each
+//! pair for a share of the mission ∝ 1/R_k (so that the UEs' efficiencies come out even);
+//! the slots of the legs between pairs serve whichever UE the UAVs reach on the way.
+//!
+//! The order of the pairs is the one with the shortest flying time (exact for up to
+//! [`EXACT_ORDER_UES`] UEs, nearest neighbour and 2-opt beyond); the starts differ in the
+//! pairs chosen (the best, then the best elsewhere) and the direction of the order.
+
+use nalgebra::{Vector2, Vector3};
+use rayon::prelude::*;
+
+use super::circles::initial_powers;
+use super::routes::{self, Obstacles};
+use super::tours::Tour;
+use crate::links::{Judging, SlotGains};
+use crate::plan::Slot;
+use crate::planner::covert_cap::capped_p_a;
+use crate::scene::{Craft, Scene};
+use crate::settings::SolverSettings;
+use crate::windows::{initial_p_j, pair_sinr, Pair, Windows};
+
+/// Most UEs whose order is found exactly (Held–Karp, 2^K·K² steps).
+pub const EXACT_ORDER_UES: usize = 9;
+
+/// Candidate serving pairs per UE (fewer with many UEs, so that the legs between every two
+/// stay few), and how far apart two candidates' places are at least, m.
+const CANDIDATES_PER_UE: usize = 12;
+const CANDIDATE_STOPS: usize = 120;
+const PAIR_SPREAD_M: f64 = 20.0;
+
+/// The legs' cruise speed, the speed a pair is passed at, and the acceleration, as fractions
+/// of the limits: the tracking program cuts the routes' corners with what is left.
+const CRUISE_SPEED: f64 = 0.97;
+const PASS_SPEED: f64 = 0.7;
+const CRUISE_ACCEL: f64 = 0.9;
+
+/// How much more the tracking weighs the slots at a pair than those between.
+const STOP_WEIGHT: f64 = 5.0;
+
+/// The least fraction of its law's time a tour's legs may be flown in.
+const COMPRESSION_MIN: f64 = 0.6;
+
+/// Weight of the propulsion against the tracking distance: small, so that a UAV stays in
+/// its window rather than circle about it to save power.
+const ENERGY_WEIGHT: f64 = 0.05;
+
+/// Up to `count` window tours of `scene` (none where some UE has no serving pair: the
+/// diagnosis of a plan worth 0 says which).
+///
+/// Each UE's candidate pairs are scored on the windows' grids, and every UE is rated at
+/// every candidate (a pair found for one UE may serve others: one stop, time-shared). The
+/// stops flown and the UEs each serves are chosen by local search for the largest worst-UE
+/// share of the mission: with each UE dwelt at ∝ 1/R_k, every UE gets (T − flying
+/// time)/Σ_k(1/R_k) per unit of its rate, so a pair that serves less but saves flying can
+/// win. A second search, from each UE's second candidate, gives the later starts their stops
+/// where it ends elsewhere.
+pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> {
+    let windows = Windows::of(scene, solver);
+    let k = scene.ues.len();
+    let per_ue = (CANDIDATE_STOPS / k).clamp(1, CANDIDATES_PER_UE);
+    // Hubs that keep tours short: both UAVs' starts, and the AP with the UCJ's start.
+    let hubs = [[scene.uirs.start.xy(), scene.ucj.start.xy()], [scene.ap.xy(), scene.ucj.start.xy()]];
+    let candidates: Vec<Vec<Pair>> = (0..k).into_par_iter().map(|b| windows.pairs(scene, solver, b, per_ue, PAIR_SPREAD_M, &hubs)).collect();
+    if candidates.iter().any(|p| p.is_empty()) {
+        return Vec::new();
+    }
+    let pool: Vec<Pair> = candidates.iter().flatten().copied().collect();
+    let p_j = initial_p_j(scene);
+    // sinr[x][b]: UE b served at pool pair x, the IRS aligned to b.
+    let sinr: Vec<Vec<f64>> = pool.par_iter().map(|p| (0..k).map(|b| if b == p.ue { p.sinr } else { pair_sinr(scene, solver, b, &p.q_r, &p.q_j, p_j) }).collect()).collect();
+    let obstacles = [Obstacles::of(scene, Craft::Uirs), Obstacles::of(scene, Craft::Ucj)];
+    let legs = Legs::between(scene, &obstacles, &pool);
+    let available = (scene.slots - 1) as f64 * scene.slot_s;
+    let share = |assign: &[usize]| -> f64 {
+        let (_, flying) = legs.order(&distinct(assign));
+        let inverse: f64 = assign.iter().enumerate().map(|(b, &x)| 1.0 / rate(sinr[x][b])).sum();
+        (available - flying) / inverse
+    };
+    let first_of: Vec<usize> = candidates.iter().scan(0, |at, c| Some(std::mem::replace(at, *at + c.len()))).collect();
+    let mut assignments: Vec<Vec<usize>> = Vec::new();
+    for first in 0..2 {
+        let mut assign: Vec<usize> = (0..k).map(|b| first_of[b] + first.min(candidates[b].len() - 1)).collect();
+        let mut value = share(&assign);
+        // (Negative where the legs are longer than the mission: then the shortest wins.)
+        for _ in 0..10 {
+            let mut improved = false;
+            for b in 0..k {
+                for x in (0..pool.len()).filter(|&x| sinr[x][b] > 0.0) {
+                    let old = assign[b];
+                    assign[b] = x;
+                    let v = share(&assign);
+                    if v > value * (1.0 + 1e-9) {
+                        value = v;
+                        improved = true;
+                    } else {
+                        assign[b] = old;
+                    }
+                }
+            }
+            if !improved {
+                break;
+            }
+        }
+        // Kept where the legs fit the mission when flown fast enough (the tour says how fast).
+        let (_, flying) = legs.order(&distinct(&assign));
+        if flying * COMPRESSION_MIN <= available - k as f64 * scene.slot_s && !assignments.contains(&assign) {
+            assignments.push(assign);
+        }
+    }
+    let mut out = Vec::new();
+    for (n, assign) in assignments.iter().enumerate() {
+        // The stops, a stop that serves one UE refined on the fine grid for it, and their
+        // own legs.
+        let stops = distinct(assign);
+        let served: Vec<Vec<(usize, f64)>> = stops.iter().map(|&x| (0..k).filter(|&b| assign[b] == x).map(|b| (b, sinr[x][b])).collect()).collect();
+        let chosen: Vec<Pair> = stops
+            .iter()
+            .zip(&served)
+            .map(|(&x, ues)| match ues.as_slice() {
+                [(b, _)] if *b == pool[x].ue => windows.refine(scene, solver, &pool[x]),
+                _ => pool[x],
+            })
+            .collect();
+        let served: Vec<Vec<(usize, f64)>> = chosen.iter().zip(served).map(|(p, ues)| if ues.len() == 1 { vec![(ues[0].0, p.sinr)] } else { ues }).collect();
+        let legs = Legs::between(scene, &obstacles, &chosen);
+        let (order, _) = legs.order(&(0..chosen.len()).collect::<Vec<_>>());
+        let mut reversed = order.clone();
+        reversed.reverse();
+        for (dir, o) in [("", order), (", reversed", reversed)] {
+            if out.len() >= count {
+                return out;
+            }
+            let ues: Vec<String> = o.iter().map(|&x| served[x].iter().map(|(b, _)| b.to_string()).collect::<Vec<_>>().join("+")).collect();
+            let name = format!("window tour {}{}{dir}", ues.join("-"), if n > 0 { ", other windows" } else { "" });
+            if let Some(t) = legs.tour(scene, &chosen, &served, &o, &name) {
+                out.push(t);
+            }
+        }
+    }
+    out
+}
+
+/// The distinct pool pairs of an assignment, in first-use order.
+fn distinct(assign: &[usize]) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
+    for &x in assign {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+/// Bob's rate at an SINR, in nats per second per hertz (what the dwell shares weigh).
+fn rate(sinr: f64) -> f64 {
+    sinr.ln_1p().max(1e-12)
+}
+
+/// The routes between the stops (the UAVs' starts, then the pairs), per UAV.
+struct Legs {
+    /// routes[c][a][b]: UAV c's route from stop a to stop b (None where there is none).
+    routes: [Vec<Vec<Option<Vec<Vector2<f64>>>>>; 2],
+    /// The flying time of each leg: the slower UAV's at the cruise law (∞ without a route).
+    time: Vec<Vec<f64>>,
+    /// The law of a leg between two pairs (passed at the pass speed); legs from and to the
+    /// starts begin and end at rest.
+    law: routes::Law,
+}
+
+impl Legs {
+    fn between(scene: &Scene, obstacles: &[Obstacles; 2], pairs: &[Pair]) -> Legs {
+        let v_max = CRUISE_SPEED * scene.uirs.v_max_mps.min(scene.ucj.v_max_mps);
+        let accel = CRUISE_ACCEL * scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2);
+        let pass = PASS_SPEED * v_max / CRUISE_SPEED;
+        let law = routes::Law { v_in: pass, v_out: pass, v_max, accel };
+        let stops = |c: Craft| -> Vec<Vector2<f64>> { std::iter::once(scene.uav(c).start.xy()).chain(pairs.iter().map(|p| p.position(c).xy())).collect() };
+        let routes = [Craft::Uirs, Craft::Ucj].map(|c| {
+            let s = stops(c);
+            s.par_iter().map(|a| s.iter().map(|b| obstacles[c as usize].route(a, b)).collect::<Vec<_>>()).collect::<Vec<_>>()
+        });
+        let n = pairs.len() + 1;
+        let leg = |c: usize, a: usize, b: usize| routes[c][a][b].as_ref().map_or(f64::INFINITY, |r| Legs::law_of(law, a, b).least_time(routes::length(r)));
+        let time = (0..n).map(|a| (0..n).map(|b| leg(0, a, b).max(leg(1, a, b))).collect()).collect();
+        Legs { routes, time, law }
+    }
+
+    /// The law of the leg from stop a to stop b: at rest at the starts (stop 0).
+    fn law_of(law: routes::Law, a: usize, b: usize) -> routes::Law {
+        routes::Law { v_in: if a == 0 { 0.0 } else { law.v_in }, v_out: if b == 0 { 0.0 } else { law.v_out }, ..law }
+    }
+
+    /// The quickest order of the pairs `stops` from the starts back to them, and its flying
+    /// time (∞ where some leg has no route).
+    fn order(&self, stops: &[usize]) -> (Vec<usize>, f64) {
+        let nodes: Vec<usize> = std::iter::once(0).chain(stops.iter().map(|x| x + 1)).collect();
+        let sub: Vec<Vec<f64>> = nodes.iter().map(|&a| nodes.iter().map(|&b| self.time[a][b]).collect()).collect();
+        let local = if stops.len() <= EXACT_ORDER_UES { held_karp(&sub) } else { two_opt(&sub, nearest_neighbour(&sub)) };
+        let order: Vec<usize> = local.iter().map(|&i| nodes[i]).collect();
+        let flying = std::iter::once(0).chain(order.iter().copied()).zip(order.iter().copied().chain([0])).map(|(a, b)| self.time[a][b]).sum();
+        (order.into_iter().map(|s| s - 1).collect(), flying)
+    }
+
+    /// The tour flying the pairs in `order`, pair x serving the UEs `served[x]` (with their
+    /// SINRs there): each leg at the cruise law in the slower UAV's time, each UE dwelt at
+    /// ∝ 1/R_k. None where the legs leave no time to dwell.
+    fn tour(&self, scene: &Scene, pairs: &[Pair], served: &[Vec<(usize, f64)>], order: &[usize], name: &str) -> Option<Tour> {
+        let stops: Vec<usize> = std::iter::once(0).chain(order.iter().map(|x| x + 1)).chain([0]).collect();
+        let flying: f64 = stops.windows(2).map(|w| self.time[w[0]][w[1]]).sum();
+        let available = (scene.slots - 1) as f64 * scene.slot_s;
+        let ues: usize = served.iter().map(Vec::len).sum();
+        // Legs too long for the mission are flown faster than the law (the tracking program
+        // keeps the limits and falls behind), down to COMPRESSION_MIN of their time.
+        let least_dwell = ues as f64 * scene.slot_s;
+        let compression = ((available - least_dwell) / flying).min(1.0);
+        if !(compression >= COMPRESSION_MIN) {
+            return None;
+        }
+        let dwell_total = available - compression * flying;
+        let inverse: f64 = served.iter().flatten().map(|&(_, s)| 1.0 / rate(s)).sum();
+        // Segments of the timeline: a leg (stops a → b) or a dwell at a UE's pair.
+        enum Segment {
+            Leg { a: usize, b: usize, duration: f64, nominal: f64 },
+            Dwell { stop: usize, ue: usize, duration: f64 },
+        }
+        let mut timeline = Vec::new();
+        for (i, w) in stops.windows(2).enumerate() {
+            let nominal = self.time[w[0]][w[1]];
+            timeline.push(Segment::Leg { a: w[0], b: w[1], duration: compression * nominal, nominal });
+            if let Some(&x) = order.get(i) {
+                for &(ue, s) in &served[x] {
+                    timeline.push(Segment::Dwell { stop: x, ue, duration: dwell_total / rate(s) / inverse });
+                }
+            }
+        }
+        let n = scene.slots;
+        let mut ues = Vec::with_capacity(n);
+        let mut weights = Vec::with_capacity(n);
+        let mut targets: [Vec<Vector3<f64>>; 2] = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        for i in 0..n {
+            let mut t = i as f64 * scene.slot_s;
+            let mut at = timeline.len() - 1;
+            for (j, seg) in timeline.iter().enumerate() {
+                let d = match seg {
+                    Segment::Leg { duration, .. } | Segment::Dwell { duration, .. } => *duration,
+                };
+                if t <= d || j == timeline.len() - 1 {
+                    at = j;
+                    break;
+                }
+                t -= d;
+            }
+            for c in [Craft::Uirs, Craft::Ucj] {
+                let z = scene.uav(c).start.z;
+                let q = match &timeline[at] {
+                    Segment::Leg { a, b, nominal, .. } => {
+                        let route = self.routes[c as usize][*a][*b].as_ref().expect("a timed leg has a route");
+                        let s = Legs::law_of(self.law, *a, *b).arc_at(routes::length(route), *nominal, t / compression);
+                        routes::point_at(route, s)
+                    }
+                    Segment::Dwell { stop, .. } => pairs[*stop].position(c).xy(),
+                };
+                targets[c as usize].push(Vector3::new(q.x, q.y, z));
+            }
+            // Until the flight says who is served where, each slot's UE is the one dwelt at or
+            // flown toward; the slots at a pair weigh more in the tracking (they must be
+            // reached: a window can be narrow).
+            let near = 2.0 * scene.slot_s;
+            let (ue, weight) = match &timeline[at] {
+                Segment::Dwell { ue, .. } => (*ue, STOP_WEIGHT),
+                Segment::Leg { a, b, duration, .. } => {
+                    let at_pair = (*b > 0 && duration - t <= near) || (*a > 0 && t <= near);
+                    (served[if *b > 0 { b - 1 } else { order[order.len() - 1] }][0].0, if at_pair { STOP_WEIGHT } else { 1.0 })
+                }
+            };
+            ues.push(ue);
+            weights.push(weight);
+        }
+        // The ends are the starts (the reference reaches them; the program pins them).
+        for c in [Craft::Uirs, Craft::Ucj] {
+            targets[c as usize][0] = scene.uav(c).start;
+            targets[c as usize][n - 1] = scene.uav(c).start;
+        }
+        let around = targets.clone();
+        Some(Tour::new(name.to_string(), ues, targets, ENERGY_WEIGHT).around(around).weighted(weights).open(vec![true; n]))
+    }
+}
+
+/// The quickest closed tour from stop 0 through every other stop (Held–Karp), as the stops
+/// in order without 0.
+fn held_karp(time: &[Vec<f64>]) -> Vec<usize> {
+    let k = time.len() - 1;
+    let full = 1usize << k;
+    // cost[set][last]: quickest path from 0 through `set` ending at stop last + 1.
+    let mut cost = vec![vec![f64::INFINITY; k]; full];
+    let mut from = vec![vec![usize::MAX; k]; full];
+    for j in 0..k {
+        cost[1 << j][j] = time[0][j + 1];
+    }
+    for set in 1..full {
+        for last in 0..k {
+            let c = cost[set][last];
+            if set & (1 << last) == 0 || !c.is_finite() {
+                continue;
+            }
+            for next in 0..k {
+                if set & (1 << next) != 0 {
+                    continue;
+                }
+                let to = set | (1 << next);
+                let v = c + time[last + 1][next + 1];
+                if v < cost[to][next] {
+                    cost[to][next] = v;
+                    from[to][next] = last;
+                }
+            }
+        }
+    }
+    let (mut last, _) = (0..k).map(|j| (j, cost[full - 1][j] + time[j + 1][0])).fold((0, f64::INFINITY), |a, x| if x.1 < a.1 { x } else { a });
+    let mut set = full - 1;
+    let mut order = Vec::with_capacity(k);
+    while last != usize::MAX {
+        order.push(last + 1);
+        let prev = from[set][last];
+        set &= !(1 << last);
+        last = prev;
+    }
+    order.reverse();
+    order
+}
+
+fn nearest_neighbour(time: &[Vec<f64>]) -> Vec<usize> {
+    let k = time.len() - 1;
+    let mut left: Vec<usize> = (1..=k).collect();
+    let mut at = 0;
+    let mut order = Vec::with_capacity(k);
+    while !left.is_empty() {
+        let (i, _) = left.iter().enumerate().map(|(i, &s)| (i, time[at][s])).fold((0, f64::INFINITY), |a, x| if x.1 < a.1 { x } else { a });
+        at = left.swap_remove(i);
+        order.push(at);
+    }
+    order
+}
+
+/// 2-opt on a closed tour through 0: reverse any run of the order that shortens it.
+fn two_opt(time: &[Vec<f64>], mut order: Vec<usize>) -> Vec<usize> {
+    let cost = |o: &[usize]| -> f64 { std::iter::once(0).chain(o.iter().copied()).zip(o.iter().copied().chain([0])).map(|(a, b)| time[a][b]).sum() };
+    let mut best = cost(&order);
+    let mut improved = true;
+    while improved {
+        improved = false;
+        for i in 0..order.len() {
+            for j in i + 1..order.len() {
+                order[i..=j].reverse();
+                let c = cost(&order);
+                if c + 1e-9 < best {
+                    best = c;
+                    improved = true;
+                } else {
+                    order[i..=j].reverse();
+                }
+            }
+        }
+    }
+    order
+}
+
+/// Bob `bob`'s rate with the UAVs at (q_r, q_j), the IRS aligned to him, IFTR's p̂_j and p_a at
+/// the covert cap as a tour gives it.
+fn served_rate(scene: &Scene, solver: &SolverSettings, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> f64 {
+    let (p_a0, p_j0) = initial_powers(scene);
+    let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::planned(scene, solver));
+    if g.cascaded[bob] <= 0.0 {
+        return 0.0;
+    }
+    let p_a = p_a0.min(capped_p_a(solver, g.covert_cap(scene, bob), p_j0));
+    g.bob(scene, bob, p_a, p_j0).rate_lower_bound(scene.radio.bandwidth_hz)
+}
+
+/// The Bob of each open slot, from where the UAVs were flown: slots that can serve few UEs
+/// first, each to the UE whose efficiency it raises most in proportion to what that UE
+/// already has (the slots not open count as theirs); a slot that serves none keeps its UE
+/// (its p_a will be 0).
+pub fn choose_open(scene: &Scene, solver: &SolverSettings, slots: &mut [Slot], open: &[bool]) {
+    let k = scene.ues.len();
+    let mut have = vec![0.0; k];
+    for (s, _) in slots.iter().zip(open).filter(|(_, &o)| !o) {
+        have[s.ue] += served_rate(scene, solver, &s.q_r(), &s.q_j(), s.ue);
+    }
+    let rates: Vec<Vec<f64>> = slots
+        .par_iter()
+        .zip(open)
+        .map(|(s, &o)| if o { (0..k).map(|b| served_rate(scene, solver, &s.q_r(), &s.q_j(), b)).collect() } else { Vec::new() })
+        .collect();
+    let servable = |r: &Vec<f64>| r.iter().filter(|&&x| x > 0.0).count();
+    let mut order: Vec<usize> = (0..slots.len()).filter(|&i| servable(&rates[i]) > 0).collect();
+    order.sort_by_key(|&i| servable(&rates[i]));
+    for i in order {
+        let r = &rates[i];
+        let best = (0..k).filter(|&b| r[b] > 0.0).max_by(|&a, &b| (r[a] / (have[a] + 1.0)).total_cmp(&(r[b] / (have[b] + 1.0))));
+        if let Some(b) = best {
+            slots[i].ue = b;
+            have[b] += r[b];
+        }
+    }
+}

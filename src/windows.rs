@@ -1,0 +1,369 @@
+//! Windows: where, at the UAVs' altitudes, a city lets the UIRS serve each UE covertly.
+//!
+//! A *window* of UE k is a place at the UIRS's altitude, inside the zone and outside every
+//! building's footprint grown by the body radius, from which the UIRS sees both the AP and
+//! k. For a UIRS place p and Bob k, the UCJ must see every Willie that hears the UIRS there
+//! (a Willie heard unjammed caps p_a at 0), and is better hidden from Bob. Both come from
+//! the shadow polygons of [`crate::los`], sampled once per scene on a square grid, with the
+//! signed depth of each place outside each ground point's shadows, so that "clear by the
+//! planner's margin" is a comparison: a place clear by more than r stays clear for every
+//! horizontal move within r, one inside a shadow by more than r stays hidden.
+//!
+//! The grid is the search space, never the last word: the pair a start flies to is checked
+//! with the ray casts every stage uses ([`crate::links`]).
+
+use nalgebra::{Vector2, Vector3};
+use serde::Serialize;
+
+use crate::links::{self, Judging, SlotGains};
+use crate::los;
+use crate::scene::{Craft, Scene};
+use crate::settings::SolverSettings;
+
+/// Grid places per zone radius (a 200 m zone is sampled every 4 m).
+const PLACES_PER_RADIUS: f64 = 50.0;
+
+/// One altitude's grid: the places a UAV's body may occupy, and how far each lies outside
+/// the shadows seen from each ground point.
+#[derive(Debug, Clone, Serialize)]
+pub struct Layer {
+    pub altitude_m: f64,
+    pub places: Vec<Vector2<f64>>,
+    /// Per ground point (0: the AP, 1 + k: UE k), the buildings' shadows at this altitude.
+    #[serde(skip)]
+    shadows: Vec<Vec<los::Region>>,
+    /// Per place, per ground point: [`Layer::depth_at`] of the place.
+    #[serde(skip)]
+    clearance: Vec<f32>,
+}
+
+impl Layer {
+    fn new(scene: &Scene, craft: Craft, step_m: f64) -> Layer {
+        let uav = scene.uav(craft);
+        let z = uav.start.z;
+        let shadows: Vec<Vec<los::Region>> = std::iter::once(&scene.ap)
+            .chain(&scene.ues)
+            .map(|g| scene.buildings.iter().filter_map(|b| los::shadow(b, g, z)).map(|s| s.region).collect())
+            .collect();
+        let grow = uav.body_radius_m + scene.waypoint_deviation_m() + CLEARANCE_M;
+        let footprints: Vec<los::Region> = scene.buildings.iter().filter_map(|b| los::footprint(b, z, 0.5 * uav.body_height_m, grow)).collect();
+        let places: Vec<Vector2<f64>> = grid(scene, step_m).into_iter().filter(|p| footprints.iter().all(|f| !f.contains(p))).collect();
+        let mut layer = Layer { altitude_m: z, places, shadows, clearance: Vec::new() };
+        layer.clearance = layer.places.iter().flat_map(|p| (0..layer.shadows.len()).map(|g| layer.depth_at(p, g) as f32).collect::<Vec<_>>()).collect();
+        layer
+    }
+
+    /// The signed depth of the point `p` of this altitude outside the buildings' shadows from
+    /// ground point `g` (0: the AP, 1 + k: UE k): positive where every building leaves it in
+    /// sight (at least that far from each shadow), negative where one hides it (that deep
+    /// inside), +∞ where no building shadows that ground point here.
+    pub fn depth_at(&self, p: &Vector2<f64>, g: usize) -> f64 {
+        self.shadows[g].iter().map(|r| signed_depth(r, p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Place `i`'s [`Layer::depth_at`].
+    pub fn depth(&self, i: usize, g: usize) -> f64 {
+        self.clearance[i * self.shadows.len() + g] as f64
+    }
+
+    pub fn position(&self, i: usize) -> Vector3<f64> {
+        Vector3::new(self.places[i].x, self.places[i].y, self.altitude_m)
+    }
+}
+
+/// Room kept from a footprint beyond the body radius and the waypoint deviation: more than
+/// the routes between places keep (`planner::starts::routes`), so that every place can be
+/// flown to.
+pub const CLEARANCE_M: f64 = 2.5;
+
+/// The signed depth of `p` outside a convex region: the largest excess over its sides where
+/// it is outside (a lower bound on its distance), minus the distance to the nearest side where
+/// inside (exact). A region whose sides do not close it is unbounded: the same holds.
+fn signed_depth(r: &los::Region, p: &Vector2<f64>) -> f64 {
+    let excess = r.planes.iter().map(|(n, c)| (n.dot(p) - c) / n.norm()).fold(f64::NEG_INFINITY, f64::max);
+    if r.planes.is_empty() {
+        f64::NEG_INFINITY
+    } else {
+        excess
+    }
+}
+
+/// Points of the zone on a square grid of `step_m` about the AP.
+fn grid(scene: &Scene, step_m: f64) -> Vec<Vector2<f64>> {
+    let r = scene.zone_radius_m;
+    let count = (r / step_m).floor() as i64;
+    let mut out = Vec::new();
+    for i in -count..=count {
+        for j in -count..=count {
+            let p = Vector2::new(i as f64 * step_m, j as f64 * step_m);
+            if p.norm() <= r * (1.0 - 1e-9) {
+                out.push(scene.ap.xy() + p);
+            }
+        }
+    }
+    out
+}
+
+/// A serving pair: where the UIRS and the UCJ serve Bob `ue`, with his SINR at the covert cap
+/// there (p̂_j at IFTR's value, p_a at the cap within its limit), judged as the planner judges.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Pair {
+    pub ue: usize,
+    pub q_r: Vector3<f64>,
+    pub q_j: Vector3<f64>,
+    pub sinr: f64,
+    /// The pair's indices into the UIRS's and the UCJ's grid places.
+    pub places: (usize, usize),
+}
+
+impl Pair {
+    pub fn position(&self, craft: Craft) -> Vector3<f64> {
+        match craft {
+            Craft::Uirs => self.q_r,
+            Craft::Ucj => self.q_j,
+        }
+    }
+}
+
+/// What the windows say of one UE.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "verdict")]
+pub enum Reach {
+    /// No place of the UIRS's altitude sees both the AP and the UE.
+    NoWindow,
+    /// Windows, but at none of them can the UCJ see every Willie the UIRS is heard by.
+    NoJammerPlace { windows: usize },
+    /// Windows with serving pairs.
+    Served { windows: usize, pairs: usize },
+}
+
+/// Every UE's windows on one scene, and the UCJ's view of the UEs.
+#[derive(Debug, Clone, Serialize)]
+pub struct Windows {
+    pub step_m: f64,
+    /// The planner's margin: a window is clear by more than this, a UCJ place sees its
+    /// Willies by more than this.
+    pub margin_m: f64,
+    pub uirs: Layer,
+    pub ucj: Layer,
+    /// Per UE: the indices of `uirs.places` that are its windows.
+    pub of_ue: Vec<Vec<usize>>,
+}
+
+impl Windows {
+    /// The windows of `scene` at the margin the planner judges covertness with.
+    pub fn of(scene: &Scene, solver: &SolverSettings) -> Windows {
+        let step_m = (scene.zone_radius_m / PLACES_PER_RADIUS).max(0.5);
+        let margin_m = Judging::planned(scene, solver).margin_m;
+        let uirs = Layer::new(scene, Craft::Uirs, step_m);
+        let ucj = Layer::new(scene, Craft::Ucj, step_m);
+        let of_ue = (0..scene.ues.len())
+            .map(|k| (0..uirs.places.len()).filter(|&i| uirs.depth(i, 0) > margin_m && uirs.depth(i, 1 + k) > margin_m).collect())
+            .collect();
+        Windows { step_m, margin_m, uirs, ucj, of_ue }
+    }
+
+    /// Whether UIRS place `i` may be heard by UE `m` (not hidden from it, or the AP hidden
+    /// from the UIRS, by more than the margin).
+    fn heard(&self, i: usize, m: usize) -> bool {
+        self.uirs.depth(i, 0) > -self.margin_m && self.uirs.depth(i, 1 + m) > -self.margin_m
+    }
+
+    /// Whether UCJ place `j` jams UE `m` wherever it moves within the margin.
+    fn jams(&self, j: usize, m: usize) -> bool {
+        self.ucj.depth(j, 1 + m) > self.margin_m
+    }
+
+    /// Whether the UCJ at place `j` covers every Willie the UIRS at window `i` of Bob `bob`
+    /// is heard by.
+    pub fn covers(&self, scene: &Scene, i: usize, j: usize, bob: usize) -> bool {
+        (0..scene.ues.len()).all(|m| m == bob || !self.heard(i, m) || self.jams(j, m))
+    }
+
+    /// What the windows say of each UE: no window, windows without a UCJ place, or how many
+    /// windows have serving pairs (on the UCJ grid).
+    pub fn reach(&self, scene: &Scene) -> Vec<Reach> {
+        (0..scene.ues.len())
+            .map(|k| {
+                let w = &self.of_ue[k];
+                if w.is_empty() {
+                    return Reach::NoWindow;
+                }
+                let pairs = w.iter().filter(|&&i| (0..self.ucj.places.len()).any(|j| self.covers(scene, i, j, k))).count();
+                if pairs == 0 {
+                    Reach::NoJammerPlace { windows: w.len() }
+                } else {
+                    Reach::Served { windows: w.len(), pairs }
+                }
+            })
+            .collect()
+    }
+
+    /// Up to `count` serving pairs of Bob `bob`, no two within `spread_m` of each other in
+    /// both places: first, for each of `hubs` (a UIRS and a UCJ point), the pair nearest to
+    /// it (what keeps a tour short); then, for half the rest, pairs spread over the window
+    /// (each the farthest from those taken); then the best. Every window (on a grid of twice the step)
+    /// is tried against every UCJ place (of three times the step) that covers it, scored by
+    /// Bob's SINR at the covert cap from the depths (paths shadowed by more than the margin
+    /// carry nothing); each coarse window keeps its best few UCJ places, so that pairs differ
+    /// in either UAV's place. Each pair is confirmed with the ray casts ([`pair_sinr`]); one
+    /// whose confirmed SINR is 0 is dropped.
+    pub fn pairs(&self, scene: &Scene, solver: &SolverSettings, bob: usize, count: usize, spread_m: f64, hubs: &[[Vector2<f64>; 2]]) -> Vec<Pair> {
+        const PER_WINDOW: usize = 3;
+        let p_j = initial_p_j(scene);
+        let apart = 2.0 * scene.safety_distance_m;
+        let coarse_r: Vec<usize> = self.of_ue[bob].iter().copied().filter(|&i| on_lattice(&self.uirs.places[i], &scene.ap, self.step_m, 2)).collect();
+        let coarse_j: Vec<usize> = (0..self.ucj.places.len()).filter(|&j| on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3)).collect();
+        let jam: Vec<Vec<f64>> = coarse_j.iter().map(|&j| self.jam_gains(scene, j)).collect();
+        let mut scored: Vec<(usize, usize, f64)> = Vec::new();
+        let mut nearest: Vec<Option<(usize, usize, f64)>> = vec![None; hubs.len()];
+        for &i in &coarse_r {
+            let casc = self.cascaded_gains(scene, i);
+            let q_r = self.uirs.position(i);
+            let mut best: Vec<(usize, f64)> = coarse_j
+                .iter()
+                .zip(&jam)
+                .filter(|(&j, _)| (self.ucj.position(j) - q_r).norm() >= apart && self.covers(scene, i, j, bob))
+                .map(|(&j, g)| (j, sinr_at_cap(scene, bob, &casc, g, p_j)))
+                .filter(|x| x.1 > 0.0)
+                .collect();
+            for (h, hub) in hubs.iter().enumerate() {
+                for &(j, _) in &best {
+                    let d = (self.uirs.places[i] - hub[0]).norm() + (self.ucj.places[j] - hub[1]).norm();
+                    if nearest[h].is_none_or(|n| d < n.2) {
+                        nearest[h] = Some((i, j, d));
+                    }
+                }
+            }
+            best.sort_by(|a, b| b.1.total_cmp(&a.1));
+            let mut kept: Vec<usize> = Vec::new();
+            for (j, s) in best {
+                if kept.len() >= PER_WINDOW {
+                    break;
+                }
+                if kept.iter().all(|&x| (self.ucj.places[x] - self.ucj.places[j]).norm() >= spread_m) {
+                    kept.push(j);
+                    scored.push((i, j, s));
+                }
+            }
+        }
+        scored.sort_by(|a, b| b.2.total_cmp(&a.2));
+        // Then, for half the rest, the scored pair farthest from those taken (places spread
+        // over the whole window, for tours that pass by), then the best.
+        let mut spread: Vec<(usize, usize)> = nearest.iter().flatten().map(|&(i, j, _)| (i, j)).collect();
+        let taken = spread.len();
+        while spread.len() < taken + count / 2 && !scored.is_empty() {
+            let far = |x: &(usize, usize, f64)| spread.iter().map(|&(i, j)| (self.uirs.places[i] - self.uirs.places[x.0]).norm() + (self.ucj.places[j] - self.ucj.places[x.1]).norm()).fold(f64::INFINITY, f64::min);
+            let Some(at) = (0..scored.len()).max_by(|&a, &b| far(&scored[a]).total_cmp(&far(&scored[b]))) else { break };
+            let (i, j, _) = scored.remove(at);
+            spread.push((i, j));
+        }
+        let mut out: Vec<Pair> = Vec::new();
+        let mut tried = 0;
+        let first = spread.into_iter().map(|(i, j)| (i, j, true));
+        for (i, j, hub) in first.chain(scored.into_iter().map(|(i, j, _)| (i, j, false))) {
+            if out.len() >= count || tried >= 4 * count {
+                break;
+            }
+            let (q_r, q_j) = (self.uirs.position(i), self.ucj.position(j));
+            if out.iter().any(|p| (p.q_r - q_r).norm() < spread_m && (p.q_j - q_j).norm() < spread_m) {
+                continue;
+            }
+            tried += usize::from(!hub);
+            let sinr = pair_sinr(scene, solver, bob, &q_r, &q_j, p_j);
+            if sinr > 0.0 {
+                out.push(Pair { ue: bob, q_r, q_j, sinr, places: (i, j) });
+            }
+        }
+        out
+    }
+
+    /// The pair refined on the fine grids about it, one UAV at a time (twice), each move
+    /// confirmed with the ray casts.
+    pub fn refine(&self, scene: &Scene, solver: &SolverSettings, pair: &Pair) -> Pair {
+        let (i, j) = pair.places;
+        self.refine_at(scene, solver, pair.ue, i, j, initial_p_j(scene)).filter(|p| p.sinr >= pair.sinr).unwrap_or(*pair)
+    }
+
+    /// The best pair on the fine grids within three steps of places (i, j), one UAV at a time,
+    /// confirmed with the ray casts; None where the confirmed SINR is 0.
+    fn refine_at(&self, scene: &Scene, solver: &SolverSettings, bob: usize, i: usize, j: usize, p_j: f64) -> Option<Pair> {
+        let apart = 2.0 * scene.safety_distance_m;
+        let near = |layer: &Layer, c: &Vector2<f64>, reach: f64| -> Vec<usize> { (0..layer.places.len()).filter(|&x| (layer.places[x] - c).norm() <= reach).collect() };
+        let reach = 3.0 * self.step_m;
+        let (mut i, mut j) = (i, j);
+        let mut best = pair_sinr(scene, solver, bob, &self.uirs.position(i), &self.ucj.position(j), p_j);
+        for _ in 0..2 {
+            let windows: Vec<usize> = near(&self.uirs, &self.uirs.places[i], reach).into_iter().filter(|x| self.of_ue[bob].binary_search(x).is_ok()).collect();
+            for x in windows {
+                let q_r = self.uirs.position(x);
+                if (q_r - self.ucj.position(j)).norm() < apart || !self.covers(scene, x, j, bob) {
+                    continue;
+                }
+                let s = pair_sinr(scene, solver, bob, &q_r, &self.ucj.position(j), p_j);
+                if s > best {
+                    (i, best) = (x, s);
+                }
+            }
+            for y in near(&self.ucj, &self.ucj.places[j], reach) {
+                let q_j = self.ucj.position(y);
+                if (self.uirs.position(i) - q_j).norm() < apart || !self.covers(scene, i, y, bob) {
+                    continue;
+                }
+                let s = pair_sinr(scene, solver, bob, &self.uirs.position(i), &q_j, p_j);
+                if s > best {
+                    (j, best) = (y, s);
+                }
+            }
+        }
+        (best > 0.0).then(|| Pair { ue: bob, q_r: self.uirs.position(i), q_j: self.ucj.position(j), sinr: best, places: (i, j) })
+    }
+
+    /// |h̃_arm|² toward every UE from UIRS place `i`, at their worst over the margin (the
+    /// distances shortened by it), 0 where the depths hide the path by more than the margin.
+    fn cascaded_gains(&self, scene: &Scene, i: usize) -> Vec<f64> {
+        let prop = &scene.radio.propagation;
+        let q = self.uirs.position(i);
+        let r = self.margin_m;
+        let d_a = ((q - scene.ap).norm() - r).max(1e-3);
+        scene.ues.iter().enumerate().map(|(m, q_m)| if self.heard(i, m) { prop.cascaded_gain(d_a, ((q - q_m).norm() - r).max(1e-3)) } else { 0.0 }).collect()
+    }
+
+    /// g_jm toward every UE from UCJ place `j` at its worst over the margin (0 where a move
+    /// within it could block the path).
+    fn jam_gains(&self, scene: &Scene, j: usize) -> Vec<f64> {
+        let prop = &scene.radio.propagation;
+        let q = self.ucj.position(j);
+        scene.ues.iter().enumerate().map(|(m, q_m)| if self.jams(j, m) { prop.direct_gain((q - q_m).norm() + self.margin_m) } else { 0.0 }).collect()
+    }
+}
+
+/// Whether `p` lies on the lattice of `stride` steps about the AP (a coarser grid).
+fn on_lattice(p: &Vector2<f64>, ap: &Vector3<f64>, step_m: f64, stride: i64) -> bool {
+    let on = |x: f64| ((x / step_m).round() as i64).rem_euclid(stride) == 0;
+    on(p.x - ap.x) && on(p.y - ap.y)
+}
+
+/// IFTR's per-slot peak jamming power (erratum E2), the typical p̂_j a start flies with.
+pub fn initial_p_j(scene: &Scene) -> f64 {
+    (scene.power.p_total_w / (2.0 * scene.slots as f64)).min(scene.power.p_j_max_w)
+}
+
+/// Bob's SINR at the covert cap from the cascaded and jamming gains toward every UE (the
+/// L² bound, Bob's jamming at p̂_j/2).
+fn sinr_at_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
+    let p_a = (links::covert_cap(scene, bob, cascaded, jam) * p_j).min(scene.power.p_a_max_w);
+    p_a * scene.irs.max_array_gain() * cascaded[bob] / (0.5 * p_j * jam[bob] + scene.radio.noise_w)
+}
+
+/// Bob's SINR at the covert cap with the UAVs hovering at (q_r, q_j), the IRS aligned to him,
+/// judged as the planner judges a slot (line of sight by ray casts, the margin's worst case).
+pub fn pair_sinr(scene: &Scene, solver: &SolverSettings, bob: usize, q_r: &Vector3<f64>, q_j: &Vector3<f64>, p_j: f64) -> f64 {
+    let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::planned(scene, solver));
+    if g.cascaded[bob] <= 0.0 {
+        return 0.0;
+    }
+    let p_a = (g.covert_cap(scene, bob) * p_j).min(scene.power.p_a_max_w);
+    let link = g.bob(scene, bob, p_a, p_j);
+    link.signal_w / (0.5 * link.jam_peak_w + link.noise_w)
+}

@@ -1,0 +1,183 @@
+//! Windows: each UE's places of sight at the UIRS's altitude against ray casts, the window
+//! tours (flyable and covert before any block runs), the routes around tall buildings, and
+//! the diagnosis of a plan worth nothing ("no window" against "missed").
+
+mod common;
+
+use std::path::Path;
+
+use nalgebra::{Vector2, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use common::{root, small_scene_text};
+use covert_twin::los;
+use covert_twin::pipeline;
+use covert_twin::planner::starts::{self, routes, Start};
+use covert_twin::windows::{Reach, Windows};
+use covert_twin::{verify, Scene};
+
+fn city(path: &str) -> (Scene, covert_twin::settings::SolverSettings) {
+    Scene::load(&root().join(path)).unwrap()
+}
+
+const CITIES: [&str; 5] = ["scenes/campus.toml", "scenes/street_canyon.toml", "tests/fixtures/cities/downtown.toml", "tests/fixtures/cities/halls.toml", "tests/fixtures/cities/tower.toml"];
+
+/// At random points of the UIRS's altitude, the sign of a window layer's depth outside the
+/// shadows of the AP and of each UE is what a ray cast to that ground point says (points
+/// within 1e-6 m of a shadow's edge left out); every grid window is clear by ray casts.
+#[test]
+fn window_regions_agree_with_ray_casts() {
+    let mut rng = ChaCha8Rng::seed_from_u64(32);
+    for path in ["tests/fixtures/cities/downtown.toml", "tests/fixtures/cities/halls.toml", "scenes/street_canyon.toml"] {
+        let (scene, solver) = city(path);
+        let w = Windows::of(&scene, &solver);
+        let z = w.uirs.altitude_m;
+        let grounds: Vec<Vector3<f64>> = std::iter::once(scene.ap).chain(scene.ues.iter().copied()).collect();
+        let (mut hidden, mut seen) = (0, 0);
+        for _ in 0..4000 {
+            let p = Vector2::new(rng.random_range(-200.0..200.0), rng.random_range(-200.0..200.0));
+            let q = Vector3::new(p.x, p.y, z);
+            if scene.buildings.iter().any(|b| b.contains(&q, 0.0)) {
+                continue;
+            }
+            for (g, ground) in grounds.iter().enumerate() {
+                let depth = w.uirs.depth_at(&p, g);
+                if depth.abs() < 1e-6 {
+                    continue;
+                }
+                let blocked = los::blocker(&scene.buildings, ground, &q).is_some();
+                assert_eq!(depth < 0.0, blocked, "{path}: ground point {g}, place {p:?}, depth {depth}");
+                if blocked {
+                    hidden += 1;
+                } else {
+                    seen += 1;
+                }
+            }
+        }
+        assert!(hidden > 500 && seen > 500, "{path}: {hidden} hidden, {seen} in sight");
+        for (k, places) in w.of_ue.iter().enumerate() {
+            assert!(!places.is_empty(), "{path}: UE {k} has no window");
+            for &i in places {
+                let q = w.uirs.position(i);
+                assert!(los::blocker(&scene.buildings, &scene.ap, &q).is_none() && los::blocker(&scene.buildings, &q, &scene.ues[k]).is_none(), "{path}: window {q:?} of UE {k} is blocked");
+                assert!(scene.horizontal_distance_from_ap(&q) <= scene.zone_radius_m, "{path}: window {q:?} outside the zone");
+            }
+        }
+    }
+}
+
+/// Every window tour of every city scene that is offered as a start passes the verifier's
+/// check of every constraint (flyable, covert, clear of buildings) before any block runs;
+/// one that would break one is refused, naming it. Every scene but the downtown grid (whose
+/// tracked tours break the limits today: refused) has a window tour to offer.
+#[test]
+fn every_window_start_is_flyable_and_covert_before_the_blocks() {
+    for path in CITIES {
+        let (scene, solver) = city(path);
+        let tours = starts::windows::tours(&scene, &solver, 4);
+        assert!(!tours.is_empty(), "{path}: no window tour");
+        let mut made = 0;
+        for t in &tours {
+            let start = starts::make(&scene, &solver, t);
+            let slots = match start.slots {
+                Ok(slots) => slots,
+                Err(e) => {
+                    assert!(matches!(e, covert_twin::planner::PlanError::StartBreaks { .. } | covert_twin::planner::PlanError::TourTracking { .. }), "{path}: {e}");
+                    continue;
+                }
+            };
+            made += 1;
+            let check = verify::check_slots(&scene, &solver, &slots);
+            assert!(check.passed, "{path}: {} breaks {:?}", t.label(), check.failures().next().map(|c| c.name));
+        }
+        assert!(made > 0 || path.ends_with("downtown.toml"), "{path}: every window tour was refused");
+    }
+}
+
+/// A route keeps outside every box that reaches the altitude, and the leg law starts and
+/// ends where it should, never runs backwards and stays within its speed.
+#[test]
+fn routes_go_around_tall_buildings_within_the_law() {
+    let (scene, _) = city("tests/fixtures/cities/downtown.toml");
+    let obstacles = routes::Obstacles::of(&scene, covert_twin::scene::Craft::Uirs);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let tall: Vec<_> = scene.buildings.iter().filter(|b| b.max_m[2] > scene.uirs.start.z).collect();
+    assert_eq!(tall.len(), 2);
+    let mut around = 0;
+    for _ in 0..300 {
+        let p = |rng: &mut ChaCha8Rng| Vector2::new(rng.random_range(-140.0..140.0), rng.random_range(-140.0..140.0));
+        let (a, b) = (p(&mut rng), p(&mut rng));
+        let inside = |x: &Vector2<f64>| tall.iter().any(|t| t.contains(&Vector3::new(x.x, x.y, scene.uirs.start.z), 3.0));
+        if inside(&a) || inside(&b) {
+            continue;
+        }
+        let Some(route) = obstacles.route(&a, &b) else { continue };
+        around += usize::from(route.len() > 2);
+        for w in route.windows(2) {
+            for s in 0..=200 {
+                let x = w[0] + (w[1] - w[0]) * (s as f64 / 200.0);
+                let q = Vector3::new(x.x, x.y, scene.uirs.start.z);
+                assert!(tall.iter().all(|t| !t.contains(&q, scene.uirs.body_radius_m)), "route {route:?} enters a tower at {q:?}");
+            }
+        }
+        assert!(routes::length(&route) + 1e-9 >= (b - a).norm());
+    }
+    assert!(around > 20, "too few routes bent round a tower: {around}");
+    let law = routes::Law { v_in: 5.0, v_out: 0.0, v_max: 20.0, accel: 4.0 };
+    for length in [3.0, 40.0, 300.0] {
+        let least = law.least_time(length);
+        for stretch in [1.0, 1.3, 2.0] {
+            let duration = least * stretch;
+            let mut last = 0.0;
+            for i in 0..=400 {
+                let t = duration * i as f64 / 400.0;
+                let s = law.arc_at(length, duration, t);
+                assert!(s + 1e-9 >= last, "backwards at {t} of {duration} on {length} m");
+                assert!((s - last) <= 20.0 * duration / 400.0 * 1.001 + 1e-9, "too fast at {t}");
+                last = s;
+            }
+            assert!((law.arc_at(length, duration, duration) - length).abs() < 1e-6 * length.max(1.0));
+            assert!(law.arc_at(length, duration, 0.0).abs() < 1e-12);
+        }
+    }
+}
+
+/// The diagnosis of a city plan worth nothing tells a UE that has no window (walled in by
+/// towers), one whose every window is heard by a Willie no UCJ place can jam (Bob and that
+/// Willie in one courtyard, the UCJ below its walls), and windows the planner missed.
+#[test]
+fn diagnosis_tells_no_window_from_missed() {
+    // UE 0 of the small scene walled in by towers above the flight altitude.
+    let (walled, solver) = {
+        let mut text = small_scene_text(0.01);
+        let (scene, _) = Scene::from_toml_str(&text, Path::new("small.toml")).unwrap();
+        let u = scene.ues[0];
+        for [x0, y0, x1, y1] in [[-10.0, -10.0, -8.0, 10.0], [8.0, -10.0, 10.0, 10.0], [-8.0, -10.0, 8.0, -8.0], [-8.0, 8.0, 8.0, 10.0]] {
+            text += &format!("\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 200.0]\n", u.x + x0, u.y + y0, u.x + x1, u.y + y1);
+        }
+        Scene::from_toml_str(&text, Path::new("walled.toml")).unwrap()
+    };
+    assert_eq!(Windows::of(&walled, &solver).reach(&walled)[0], Reach::NoWindow);
+    let text = pipeline::diagnosis(&walled, &solver, 0);
+    assert!(text.contains("UE 0 has no window") && text.contains("cannot serve it"), "{text}");
+    // Every other UE of that scene has windows with serving pairs: "missed".
+    let text = pipeline::diagnosis(&walled, &solver, 1);
+    assert!(text.contains("the planner missed them"), "{text}");
+
+    // UE 1 moved a metre from UE 0, both in one courtyard of 30 m walls, the UCJ flying at
+    // 20 m (below them).
+    let mut text = small_scene_text(0.01).replacen("[128.9, 51.8]", "[-149.7, 56.8]", 1);
+    text = text.replacen("start_m = [3.0, 0.0, 50.0]", "start_m = [3.0, 0.0, 20.0]", 1);
+    assert!(text.contains("start_m = [3.0, 0.0, 20.0]") && text.contains("[-149.7, 56.8]"), "the small scene is not what the test expects");
+    let mid = Vector2::new(-150.2, 56.8);
+    let half = 12.0;
+    for [x0, y0, x1, y1] in [[-half - 2.0, -half - 2.0, -half, half + 2.0], [half, -half - 2.0, half + 2.0, half + 2.0], [-half, -half - 2.0, half, -half], [-half, half, half, half + 2.0]] {
+        text += &format!("\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 30.0]\n", mid.x + x0, mid.y + y0, mid.x + x1, mid.y + y1);
+    }
+    let (yard, solver) = Scene::from_toml_str(&text, Path::new("courtyard.toml")).unwrap();
+    let reach = Windows::of(&yard, &solver).reach(&yard);
+    assert!(matches!(reach[0], Reach::NoJammerPlace { .. }), "{reach:?}");
+    let text = pipeline::diagnosis(&yard, &solver, 0);
+    assert!(text.contains("cannot serve it covertly"), "{text}");
+}
