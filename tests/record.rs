@@ -105,8 +105,9 @@ fn issue_11_inspect_refuses_damaged_recordings() {
     }
 }
 
-/// A city recording draws, at the flight altitude, each building's no-fly footprint and each
-/// Willie's jammer shadow, so a viewer sees why the paths bend.
+/// A city recording draws, at the flight altitude, each building's no-fly footprint, each
+/// UE's windows and serving pair, and slot by slot the jammer shadows of that slot's
+/// Willies, so a viewer sees why the paths bend.
 #[test]
 fn city_recording_draws_no_fly_footprints_and_jammer_shadows() {
     let (scene, solver) = covert_twin::Scene::load(&root().join("scenes/urban.toml")).unwrap();
@@ -120,8 +121,10 @@ fn city_recording_draws_no_fly_footprints_and_jammer_shadows() {
     // The urban buildings are below the flight altitude (50 m): no footprint to keep out of,
     // but shadows for the Willies behind them.
     assert!(!c.entities.contains_key("/world/no_fly/uirs"));
-    let shadows = c.entities.keys().filter(|e| e.starts_with("/world/jammer_shadows/ue")).count();
-    assert!(shadows >= 1, "{:?}", c.entities.keys().collect::<Vec<_>>());
+    assert!(c.entities.contains_key("/world/jammer_shadows"), "{:?}", c.entities.keys().collect::<Vec<_>>());
+    let windows = c.entities.keys().filter(|e| e.starts_with("/world/windows/ue")).count();
+    assert_eq!(windows, scene.ues.len(), "{:?}", c.entities.keys().collect::<Vec<_>>());
+    assert!(c.entities.contains_key("/world/windows/pairs"));
     // A building above the flight altitude is a no-fly footprint for both UAVs.
     let tower = common::small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
     let (scene, solver) = covert_twin::Scene::from_toml_str(&tower, std::path::Path::new("tower.toml")).unwrap();

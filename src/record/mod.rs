@@ -137,7 +137,7 @@ const UIRS_COLOUR: [u8; 3] = [60, 140, 255];
 const UCJ_COLOUR: [u8; 3] = [255, 140, 40];
 
 fn log_all(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), RecordError> {
-    log_static_scene(rec, scene)?;
+    log_static_scene(rec, scene, plan)?;
     log_iterations(rec, plan)?;
     log_flight(rec, flight)?;
     log_slots(rec, scene, plan, report)?;
@@ -145,9 +145,9 @@ fn log_all(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, r
     Ok(())
 }
 
-/// At each UAV's altitude, the regions the planner keeps it out of and why the paths bend:
-/// every building's no-fly footprint (grown by the body radius) for both UAVs, and each
-/// Willie's jammer shadow (where a building hides it from the UCJ) at the UCJ's altitude.
+/// At each UAV's altitude, the regions the planner keeps it out of: every building's no-fly
+/// footprint (grown by the body radius) for both UAVs. (The jammer shadows are drawn slot by
+/// slot, for that slot's Willies alone: all at once they overlap into a web.)
 fn log_shadows(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> {
     let centre = scene.ap.xy();
     let extent = 1.05 * scene.zone_radius_m;
@@ -172,23 +172,63 @@ fn log_shadows(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> 
             rec.log_static(format!("world/no_fly/{}", craft.name()), &LineStrips3D::new(strips).with_colors([Color::from_rgb(255, 90, 60)]).with_radii([Radius::new_ui_points(1.5)])).map_err(rr)?;
         }
     }
-    let z = scene.ucj.start.z;
-    for (m, q_m) in scene.ues.iter().enumerate() {
-        let strips: Vec<Vec<[f32; 3]>> = scene
-            .buildings
-            .iter()
-            .filter_map(|b| crate::los::shadow(b, q_m, z))
-            .map(|sh| closed(sh.region.outline(&centre, extent), z))
-            .filter(|s| s.len() > 2)
-            .collect();
-        if !strips.is_empty() {
-            rec.log_static(format!("world/jammer_shadows/ue{m}"), &LineStrips3D::new(strips).with_colors([Color::from_unmultiplied_rgba(150, 90, 255, 180)]).with_radii([Radius::new_ui_points(1.0)])).map_err(rr)?;
+    Ok(())
+}
+
+/// Each UE's windows at the UIRS's altitude (the places from which the UIRS sees the AP and
+/// that UE, [`crate::windows`]) as translucent points in a colour of its own, and each UE's
+/// best serving pair: the UIRS and UCJ places joined by a line.
+fn log_windows(rec: &RecordingStream, scene: &Scene, solver: &crate::settings::SolverSettings) -> Result<(), RecordError> {
+    let windows = crate::windows::Windows::of(scene, solver);
+    let hubs = [[scene.uirs.start.xy(), scene.ucj.start.xy()]];
+    let mut pairs = Vec::new();
+    let mut labels = Vec::new();
+    for (k, places) in windows.of_ue.iter().enumerate() {
+        let [r, g, b] = ue_colour(k);
+        let points: Vec<[f32; 3]> = places.iter().map(|&i| p3(&windows.uirs.position(i))).collect();
+        if !points.is_empty() {
+            rec.log_static(format!("world/windows/ue{k}"), &Points3D::new(points).with_colors([Color::from_unmultiplied_rgba(r, g, b, 90)]).with_radii([Radius::new_ui_points(2.0)])).map_err(rr)?;
         }
+        if let Some(p) = windows.pairs(scene, solver, k, 1, 20.0, &hubs).first() {
+            pairs.push(vec![p3(&p.q_r), p3(&p.q_j)]);
+            labels.push(format!("UE {k}: serving pair"));
+        }
+    }
+    if !pairs.is_empty() {
+        rec.log_static("world/windows/pairs", &LineStrips3D::new(pairs).with_labels(labels).with_colors([Color::from_rgb(250, 250, 250)]).with_radii([Radius::new_ui_points(1.5)])).map_err(rr)?;
     }
     Ok(())
 }
 
-fn log_static_scene(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> {
+/// A colour per UE for its windows (a fixed palette, repeated past eight).
+fn ue_colour(k: usize) -> [u8; 3] {
+    const PALETTE: [[u8; 3]; 8] = [[230, 25, 75], [60, 180, 75], [255, 225, 25], [0, 130, 200], [245, 130, 48], [145, 30, 180], [70, 240, 240], [240, 50, 230]];
+    PALETTE[k % PALETTE.len()]
+}
+
+/// The jammer shadows that matter in one slot: at the UCJ's altitude, where a building hides
+/// each Willie that hears the UIRS there (translucent outlines; an empty drawing where none).
+fn slot_jammer_shadows(scene: &Scene, slot: &crate::plan::Slot) -> Vec<Vec<[f32; 3]>> {
+    let centre = scene.ap.xy();
+    let extent = 1.05 * scene.zone_radius_m;
+    let z = scene.ucj.start.z;
+    let heard = crate::links::cascaded_gains(scene, &slot.q_r());
+    let mut strips = Vec::new();
+    for (_, q_m) in scene.ues.iter().enumerate().filter(|&(m, _)| m != slot.ue && heard[m] > 0.0) {
+        for sh in scene.buildings.iter().filter_map(|b| crate::los::shadow(b, q_m, z)) {
+            let mut strip: Vec<[f32; 3]> = sh.region.outline(&centre, extent).iter().map(|p| [p.x as f32, p.y as f32, z as f32]).collect();
+            if let Some(first) = strip.first().copied() {
+                strip.push(first);
+            }
+            if strip.len() > 3 {
+                strips.push(strip);
+            }
+        }
+    }
+    strips
+}
+
+fn log_static_scene(rec: &RecordingStream, scene: &Scene, plan: &Plan) -> Result<(), RecordError> {
     rec.log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP()).map_err(rr)?;
     let r = scene.zone_radius_m as f32;
     rec.log_static(
@@ -210,6 +250,7 @@ fn log_static_scene(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordEr
         let labels: Vec<String> = (0..scene.buildings.len()).map(|i| format!("buildings[{i}]")).collect();
         rec.log_static("world/buildings", &Boxes3D::from_centers_and_half_sizes(centres, halves).with_labels(labels).with_colors([Color::from_unmultiplied_rgba(170, 170, 180, 200)])).map_err(rr)?;
         log_shadows(rec, scene)?;
+        log_windows(rec, scene, &plan.solver)?;
     }
     rec.log_static("world/ap", &Points3D::new([p3(&scene.ap)]).with_labels(["AP"]).with_colors([Color::from_rgb(255, 255, 255)]).with_radii([Radius::new_ui_points(8.0)])).map_err(rr)?;
     let labels: Vec<String> = (0..scene.ues.len()).map(|k| format!("UE {k}")).collect();
@@ -308,6 +349,10 @@ fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report)
         let widths: Vec<Radius> = jam.iter().map(|j| Radius::new_ui_points((0.5 + 3.5 * j / top) as f32)).collect();
         let shades: Vec<Color> = jam.iter().map(|j| Color::from_unmultiplied_rgba(255, 120, 20, (60.0 + 195.0 * j / top) as u8)).collect();
         rec.log("world/links/jamming", &LineStrips3D::new(strips).with_radii(widths).with_colors(shades)).map_err(rr)?;
+        if !scene.buildings.is_empty() {
+            let shadows = slot_jammer_shadows(scene, slot);
+            rec.log("world/jammer_shadows", &LineStrips3D::new(shadows).with_colors([Color::from_unmultiplied_rgba(150, 90, 255, 150)]).with_radii([Radius::new_ui_points(1.0)])).map_err(rr)?;
+        }
     }
     rec.reset_time();
     Ok(())
