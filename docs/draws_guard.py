@@ -1,6 +1,6 @@
 """Two planner binaries, compared over random draws of the UEs rather than on one plan (issue 18).
 
-    python3 docs/draws_guard.py BASE_BIN NEW_BIN [--seeds 10] [--work DIR] [--out CSV] [--floor 0.99]
+    python3 docs/draws_guard.py BASE_BIN NEW_BIN [--seeds 10] [--work DIR] [--out CSV] [--floor 0.99] [--scenes A,B]
 
 A single plan of a scene is one interior-point path among equally good ones: a rewrite of
 the trajectory programs that changes no feasible set moved campus TD by −83 % (docs/RESULTS.md,
@@ -77,13 +77,18 @@ def main():
     ap.add_argument("--fresh", action="store_true", help="remove WORK first")
     ap.add_argument("--out", default=None, help="the pairs' CSV (default: WORK/pairs.csv)")
     ap.add_argument("--floor", type=float, default=0.99, help="the lowest geometric mean ratio that passes")
+    ap.add_argument("--scenes", default=",".join(SCENES), help="comma-separated subset of " + ", ".join(SCENES) + " (default: all)")
     a = ap.parse_args()
     if a.fresh and os.path.isdir(a.work):
         shutil.rmtree(a.work)
     os.makedirs(a.work, exist_ok=True)
     rows, low = [], []
     print(f"{'scene':16} {'scheme':6} {'pairs':>5} {'geo-mean':>9} {'s.e.':>6} {'median':>7} {'min':>6} {'max':>6} {'<-1%':>4} {'>+1%':>4}")
-    for name in SCENES:
+    chosen = a.scenes.split(",")
+    unknown = [n for n in chosen if n not in SCENES]
+    if unknown:
+        sys.exit(f"draws_guard: unknown scene(s) {', '.join(unknown)}; the scenes are {', '.join(SCENES)}")
+    for name in chosen:
         base, new = (sweep(b, a.work, name, tag, a.seeds) for b, tag in ((a.base, "base"), (a.new, "new")))
         for scheme in SCHEMES:
             keys = sorted(k for k in base if k[0] == scheme and k in new and base[k] > 0)

@@ -83,26 +83,33 @@ pub fn powers_at_cap(scene: &Scene, solver: &SolverSettings, slots: &mut [Slot])
     }
 }
 
-/// `count` starts: the circles (or the flyable lap or hover of [`circles`]), then, among
-/// buildings, the window tours, then the classic tours.
+/// Window tours planned from among buildings, beyond the `count` starts asked for (the
+/// classic tours keep their places: where a city leaves room, one of them may still win).
+pub const WINDOW_STARTS: usize = 2;
+
+/// `count` starts: the circles (or the flyable lap or hover of [`circles`]), then the classic
+/// tours; among buildings, with up to [`WINDOW_STARTS`] window tours after the circles.
 pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> Result<Vec<Initial>, PlanError> {
     link_budget(scene)?;
-    let mut out = Vec::with_capacity(count);
+    let mut out = Vec::with_capacity(count + WINDOW_STARTS);
     out.push(circles::first(scene, solver));
     if count > 1 && scene.ues.len() > 1 {
         // Candidates that cannot be flown (tracks that cannot be kept D_s apart, say) are
         // skipped: twice as many are made (in parallel), the first that fly are kept, in
         // order.
-        let mut candidates: Vec<Box<dyn Start>> = Vec::new();
-        if !scene.buildings.is_empty() {
-            candidates.extend(windows::tours(scene, solver, count - 1).into_iter().map(|t| Box::new(t) as Box<dyn Start>));
-        }
+        let windows: Vec<Box<dyn Start>> = if scene.buildings.is_empty() {
+            Vec::new()
+        } else {
+            windows::tours(scene, solver, 2 * WINDOW_STARTS).into_iter().map(|t| Box::new(t) as Box<dyn Start>).collect()
+        };
         let best = best_positions(scene);
         let central = central_jammer(scene, &best);
-        candidates.extend((0..2 * (count - 1)).map(|variant| Box::new(tours::Tour::variant(scene, &best, central, variant)) as Box<dyn Start>));
-        let made: Vec<Initial> = candidates.par_iter().map(|s| make(scene, solver, s.as_ref())).collect();
-        let (good, bad): (Vec<Initial>, Vec<Initial>) = made.into_iter().partition(|s| s.slots.is_ok());
-        out.extend(good.into_iter().chain(bad).take(count - 1));
+        let tours: Vec<Box<dyn Start>> = (0..2 * (count - 1)).map(|variant| Box::new(tours::Tour::variant(scene, &best, central, variant)) as Box<dyn Start>).collect();
+        for (group, keep) in [(windows, WINDOW_STARTS), (tours, count - 1)] {
+            let made: Vec<Initial> = group.par_iter().map(|s| make(scene, solver, s.as_ref())).collect();
+            let (good, bad): (Vec<Initial>, Vec<Initial>) = made.into_iter().partition(|s| s.slots.is_ok());
+            out.extend(good.into_iter().chain(bad).take(keep));
+        }
     }
     Ok(out)
 }
