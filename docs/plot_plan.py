@@ -1,9 +1,12 @@
 """Draws a plan's trajectories over its scene: both UAVs' paths (coloured by the slot's
 scheduled UE), the UEs, the AP, the zone and the starts; and each UAV's speed over time.
 
-    python3 docs/plot_plan.py SCENE.toml PLAN.json OUT.png [TITLE]
+    python3 docs/plot_plan.py SCENE.toml PLAN.json OUT.png [TITLE] [--windows WINDOWS.csv]
 
-Needs matplotlib (pip install matplotlib); the scene is read with the standard tomllib.
+A city's buildings are drawn too (hatched where they rise above the UIRS's altitude), and with
+--windows each UE's windows at the UIRS's altitude (a CSV of ue,x_m,y_m rows, as
+`cargo run --release --example windows -- SCENE --out DIR` writes) as translucent points in
+the UE's colour. Needs matplotlib (pip install matplotlib); the scene is read with the standard tomllib.
 """
 import json
 import math
@@ -17,8 +20,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 
 def main():
-    scene_path, plan_path, out = sys.argv[1:4]
-    title = sys.argv[4] if len(sys.argv) > 4 else plan_path
+    args = sys.argv[1:]
+    windows = None
+    if "--windows" in args:
+        i = args.index("--windows")
+        windows = args[i + 1]
+        del args[i:i + 2]
+    scene_path, plan_path, out = args[:3]
+    title = args[3] if len(args) > 3 else plan_path
     scene = tomllib.load(open(scene_path, "rb"))
     plan = json.load(open(plan_path))
     ues = scene["ues"]["positions_m"]
@@ -29,6 +38,18 @@ def main():
 
     fig, (ax, sp) = plt.subplots(1, 2, figsize=(13, 6), gridspec_kw={"width_ratios": [1.1, 1]})
     ax.add_patch(plt.Circle(ap[:2], zone, fill=False, ls="--", color="grey", label="zone"))
+    altitude = scene["uirs"]["start_m"][2]
+    for b in scene.get("buildings", []):
+        (x0, y0, _), (x1, y1, h) = b["min_m"], b["max_m"]
+        tall = h > altitude
+        ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="0.55" if tall else "0.8", edgecolor="0.3", hatch="//" if tall else None, zorder=1))
+    if windows:
+        import csv
+        rows = list(csv.DictReader(open(windows)))
+        for k in sorted({int(r["ue"]) for r in rows}):
+            xs = [float(r["x_m"]) for r in rows if int(r["ue"]) == k]
+            ys = [float(r["y_m"]) for r in rows if int(r["ue"]) == k]
+            ax.scatter(xs, ys, s=4, color=colours(k), alpha=0.25, lw=0, zorder=0.5)
     ax.plot(*ap[:2], "k^", ms=10, label="AP")
     for k, u in enumerate(ues):
         ax.plot(u[0], u[1], "o", color=colours(k), ms=9)

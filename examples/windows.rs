@@ -2,7 +2,10 @@
 //! scene planned with the defaults as it is and with its `[[buildings]]` removed (same UEs,
 //! same UAVs), the city plan verified and flown in the twin.
 //!
-//!     cargo run --release --example windows -- scenes/urban.toml scenes/campus.toml … [--trials N] [--scheme S]
+//!     cargo run --release --example windows -- scenes/urban.toml scenes/campus.toml … [--trials N] [--scheme S] [--out DIR]
+//!
+//! With `--out DIR`, each city plan goes to DIR/NAME.plan.json and each UE's windows to
+//! DIR/NAME.windows.csv (ue,x_m,y_m), for `docs/plot_plan.py … --windows`.
 
 use std::path::PathBuf;
 
@@ -15,9 +18,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut paths = Vec::new();
     let mut trials = 2000usize;
     let mut scheme = Scheme::Jtcd;
+    let mut out: Option<PathBuf> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
+            "--out" => out = Some(PathBuf::from(args.next().ok_or("--out needs a folder")?)),
             "--trials" => trials = args.next().ok_or("--trials needs a value")?.parse()?,
             "--scheme" => {
                 let name = args.next().ok_or("--scheme needs a value")?;
@@ -37,6 +42,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut open = scene.clone();
         open.buildings.clear();
         let free = Pipeline { scene: &open, solver: &solver, scheme, fly: Fly::No }.run(&mut [], &|_, _| {}, &mut Discard)?;
+        if let Some(dir) = &out {
+            std::fs::create_dir_all(dir)?;
+            covert_twin::io::write_json(&dir.join(format!("{}.plan.json", scene.name)), &city.plan)?;
+            let windows = covert_twin::windows::Windows::of(&scene, &solver);
+            let mut csv = String::from("ue,x_m,y_m\n");
+            for (k, places) in windows.of_ue.iter().enumerate() {
+                for &i in places {
+                    let p = windows.uirs.places[i];
+                    csv += &format!("{k},{:.2},{:.2}\n", p.x, p.y);
+                }
+            }
+            std::fs::write(dir.join(format!("{}.windows.csv", scene.name)), csv)?;
+        }
         let (c, f) = (city.plan.metrics.maee, free.plan.metrics.maee);
         let ratio = if f > 0.0 { c / f } else { f64::NAN };
         log_ratio += ratio.max(1e-12).ln();

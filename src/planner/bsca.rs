@@ -199,7 +199,6 @@ struct Run {
 impl Run {
     fn new(scene: &Scene, solver: &SolverSettings, scheme: Scheme, start: starts::Initial, index: usize) -> Run {
         let t0 = Instant::now();
-        let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(solver, start.random_schedule).into_iter().map(blocks::of_kind).collect();
         let (slots, current, error) = match start.slots {
             Ok(slots) => {
                 let m = metrics(scene, &slots);
@@ -207,6 +206,11 @@ impl Run {
             }
             Err(e) => (Vec::new(), None, Some(e)),
         };
+        // A start worth 0 (some UE served in no live slot: a city's tour) schedules first, as
+        // the random schedule does: from mAEE 0 a trajectory block's max–min objective is flat
+        // and its acceptance ("never lower") takes any move, out of the windows too.
+        let worthless = current.as_ref().is_some_and(|m| m.maee <= 0.0);
+        let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(solver, start.random_schedule || worthless).into_iter().map(blocks::of_kind).collect();
         let history = current.iter().map(|m| iteration_record(0, m, Vec::new(), &slots)).collect();
         let done = error.is_some() || blocks.is_empty();
         Run { index, label: start.label, blocks, slots, current, history, done, raced_out: None, error, wall_s: t0.elapsed().as_secs_f64(), last_s: 0.0 }

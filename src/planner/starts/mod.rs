@@ -105,9 +105,14 @@ pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> R
         let best = best_positions(scene);
         let central = central_jammer(scene, &best);
         let tours: Vec<Box<dyn Start>> = (0..2 * (count - 1)).map(|variant| Box::new(tours::Tour::variant(scene, &best, central, variant)) as Box<dyn Start>).collect();
-        for (group, keep) in [(windows, WINDOW_STARTS), (tours, count - 1)] {
+        for (group, keep, by_worth) in [(windows, WINDOW_STARTS, true), (tours, count - 1, false)] {
             let made: Vec<Initial> = group.par_iter().map(|s| make(scene, solver, s.as_ref())).collect();
-            let (good, bad): (Vec<Initial>, Vec<Initial>) = made.into_iter().partition(|s| s.slots.is_ok());
+            let (mut good, bad): (Vec<Initial>, Vec<Initial>) = made.into_iter().partition(|s| s.slots.is_ok());
+            if by_worth {
+                // The window tours worth most first (a stable sort: ties keep their order).
+                let worth = |s: &Initial| s.slots.as_ref().map_or(0.0, |x| crate::plan::metrics(scene, x).maee);
+                good.sort_by(|a, b| worth(b).total_cmp(&worth(a)));
+            }
             out.extend(good.into_iter().chain(bad).take(keep));
         }
     }
