@@ -1,7 +1,7 @@
 //! Window tours: in a city, both UAVs fly from one UE's serving pair of places to the next
 //! ([`crate::windows`]), around the buildings that reach their altitude, and dwell at each
 //! pair for a share of the mission ∝ 1/R_k (so that the UEs' efficiencies come out even);
-//! the slots of the legs between pairs serve whichever UE the UAVs reach on the way.
+//! every slot then serves whichever UE the UAVs reach there ([`super::tours`] chooses).
 //!
 //! The order of the pairs is the one with the shortest flying time (exact for up to
 //! [`EXACT_ORDER_UES`] UEs, nearest neighbour and 2-opt beyond); the starts differ in the
@@ -10,12 +10,8 @@
 use nalgebra::{Vector2, Vector3};
 use rayon::prelude::*;
 
-use super::circles::initial_powers;
 use super::routes::{self, Obstacles};
 use super::tours::Tour;
-use crate::links::{Judging, SlotGains};
-use crate::plan::Slot;
-use crate::planner::covert_cap::capped_p_a;
 use crate::scene::{Craft, Scene};
 use crate::settings::SolverSettings;
 use crate::windows::{initial_p_j, pair_sinr, Pair, Windows};
@@ -363,44 +359,4 @@ fn two_opt(time: &[Vec<f64>], mut order: Vec<usize>) -> Vec<usize> {
         }
     }
     order
-}
-
-/// Bob `bob`'s rate with the UAVs at (q_r, q_j), the IRS aligned to him, IFTR's p̂_j and p_a at
-/// the covert cap as a tour gives it.
-fn served_rate(scene: &Scene, solver: &SolverSettings, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> f64 {
-    let (p_a0, p_j0) = initial_powers(scene);
-    let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::planned(scene, solver));
-    if g.cascaded[bob] <= 0.0 {
-        return 0.0;
-    }
-    let p_a = p_a0.min(capped_p_a(solver, g.covert_cap(scene, bob), p_j0));
-    g.bob(scene, bob, p_a, p_j0).rate_lower_bound(scene.radio.bandwidth_hz)
-}
-
-/// The Bob of each open slot, from where the UAVs were flown: slots that can serve few UEs
-/// first, each to the UE whose efficiency it raises most in proportion to what that UE
-/// already has (the slots not open count as theirs); a slot that serves none keeps its UE
-/// (its p_a will be 0).
-pub fn choose_open(scene: &Scene, solver: &SolverSettings, slots: &mut [Slot], open: &[bool]) {
-    let k = scene.ues.len();
-    let mut have = vec![0.0; k];
-    for (s, _) in slots.iter().zip(open).filter(|(_, &o)| !o) {
-        have[s.ue] += served_rate(scene, solver, &s.q_r(), &s.q_j(), s.ue);
-    }
-    let rates: Vec<Vec<f64>> = slots
-        .par_iter()
-        .zip(open)
-        .map(|(s, &o)| if o { (0..k).map(|b| served_rate(scene, solver, &s.q_r(), &s.q_j(), b)).collect() } else { Vec::new() })
-        .collect();
-    let servable = |r: &Vec<f64>| r.iter().filter(|&&x| x > 0.0).count();
-    let mut order: Vec<usize> = (0..slots.len()).filter(|&i| servable(&rates[i]) > 0).collect();
-    order.sort_by_key(|&i| servable(&rates[i]));
-    for i in order {
-        let r = &rates[i];
-        let best = (0..k).filter(|&b| r[b] > 0.0).max_by(|&a, &b| (r[a] / (have[a] + 1.0)).total_cmp(&(r[b] / (have[b] + 1.0))));
-        if let Some(b) = best {
-            slots[i].ue = b;
-            have[b] += r[b];
-        }
-    }
 }
