@@ -19,6 +19,11 @@ use crate::windows::{initial_p_j, pair_sinr, Pair, Windows};
 /// Most UEs whose order is found exactly (Held–Karp, 2^K·K² steps).
 pub const EXACT_ORDER_UES: usize = 9;
 
+/// Most UEs a window tour is made for: the local search rates every UE at every candidate and
+/// orders the stops at each of its steps, which grows as K³ and beyond; past this the city
+/// plans from the circles and the classic tours alone.
+pub const MAX_WINDOW_UES: usize = 24;
+
 /// Candidate serving pairs per UE (fewer with many UEs, so that the legs between every two
 /// stay few), and how far apart two candidates' places are at least, m.
 const CANDIDATES_PER_UE: usize = 12;
@@ -41,8 +46,8 @@ const COMPRESSION_MIN: f64 = 0.6;
 /// its window rather than circle about it to save power.
 const ENERGY_WEIGHT: f64 = 0.05;
 
-/// Up to `count` window tours of `scene` (none where some UE has no serving pair: the
-/// diagnosis of a plan worth 0 says which).
+/// Up to `count` window tours of `scene` (none where some UE has no serving pair, which the
+/// diagnosis of a plan worth 0 names, or with more than [`MAX_WINDOW_UES`] UEs).
 ///
 /// Each UE's candidate pairs are scored on the windows' grids, and every UE is rated at
 /// every candidate (a pair found for one UE may serve others: one stop, time-shared). The
@@ -52,8 +57,11 @@ const ENERGY_WEIGHT: f64 = 0.05;
 /// win. A second search, from each UE's second candidate, gives the later starts their stops
 /// where it ends elsewhere.
 pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> {
-    let windows = Windows::of(scene, solver);
     let k = scene.ues.len();
+    if k > MAX_WINDOW_UES {
+        return Vec::new();
+    }
+    let windows = Windows::of(scene, solver);
     let per_ue = (CANDIDATE_STOPS / k).clamp(1, CANDIDATES_PER_UE);
     // Hubs that keep tours short: both UAVs' starts, and the AP with the UCJ's start.
     let hubs = [[scene.uirs.start.xy(), scene.ucj.start.xy()], [scene.ap.xy(), scene.ucj.start.xy()]];
