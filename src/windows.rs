@@ -47,7 +47,7 @@ impl Layer {
             .collect();
         let grow = uav.body_radius_m + scene.waypoint_deviation_m() + CLEARANCE_M;
         let footprints: Vec<los::Region> = scene.buildings.iter().filter_map(|b| los::footprint(b, z, 0.5 * uav.body_height_m, grow)).collect();
-        let places: Vec<Vector2<f64>> = grid(scene, step_m).into_iter().filter(|p| footprints.iter().all(|f| !f.contains(p))).collect();
+        let places: Vec<Vector2<f64>> = zone_grid(scene, step_m).into_iter().filter(|p| footprints.iter().all(|f| !f.contains(p))).collect();
         let mut layer = Layer { altitude_m: z, places, shadows, clearance: Vec::new() };
         layer.clearance = layer.places.iter().flat_map(|p| (0..layer.shadows.len()).map(|g| layer.depth_at(p, g) as f32).collect::<Vec<_>>()).collect();
         layer
@@ -88,8 +88,9 @@ fn signed_depth(r: &los::Region, p: &Vector2<f64>) -> f64 {
     }
 }
 
-/// Points of the zone on a square grid of `step_m` about the AP.
-fn grid(scene: &Scene, step_m: f64) -> Vec<Vector2<f64>> {
+/// Points of the zone on a square grid of `step_m` about the AP (every grid search over the
+/// zone uses these, in this order).
+pub fn zone_grid(scene: &Scene, step_m: f64) -> Vec<Vector2<f64>> {
     let r = scene.zone_radius_m;
     let count = (r / step_m).floor() as i64;
     let mut out = Vec::new();
@@ -351,7 +352,7 @@ pub fn initial_p_j(scene: &Scene) -> f64 {
 
 /// Bob's SINR at the covert cap from the cascaded and jamming gains toward every UE (the
 /// L² bound, Bob's jamming at p̂_j/2).
-fn sinr_at_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
+pub fn sinr_at_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
     let p_a = (links::covert_cap(scene, bob, cascaded, jam) * p_j).min(scene.power.p_a_max_w);
     p_a * scene.irs.max_array_gain() * cascaded[bob] / (0.5 * p_j * jam[bob] + scene.radio.noise_w)
 }

@@ -70,7 +70,7 @@ pub fn hover(scene: &Scene, uav: &Uav) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>)
 pub fn initial_powers(scene: &Scene) -> (f64, f64) {
     let n = scene.slots as f64;
     let p_a = (scene.power.p_total_w / (4.0 * n)).min(scene.power.p_a_max_w);
-    let p_j = (scene.power.p_total_w / (2.0 * n)).min(scene.power.p_j_max_w);
+    let p_j = crate::windows::initial_p_j(scene);
     (p_a, p_j)
 }
 

@@ -14,7 +14,7 @@
 //! verifier's check of every constraint, and [`PlanError::StartBreaks`] naming the first one
 //! broken.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use circles::initial_powers;
@@ -109,9 +109,11 @@ pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> R
             let made: Vec<Initial> = group.par_iter().map(|s| make(scene, solver, s.as_ref())).collect();
             let (mut good, bad): (Vec<Initial>, Vec<Initial>) = made.into_iter().partition(|s| s.slots.is_ok());
             if by_worth {
-                // The window tours worth most first (a stable sort: ties keep their order).
-                let worth = |s: &Initial| s.slots.as_ref().map_or(0.0, |x| crate::plan::metrics(scene, x).maee);
-                good.sort_by(|a, b| worth(b).total_cmp(&worth(a)));
+                // The window tours worth most first (a stable sort: ties keep their order),
+                // each start's mAEE computed once.
+                let mut worth: Vec<(f64, Initial)> = good.into_iter().map(|s| (s.slots.as_ref().map_or(0.0, |x| crate::plan::metrics(scene, x).maee), s)).collect();
+                worth.sort_by(|a, b| b.0.total_cmp(&a.0));
+                good = worth.into_iter().map(|(_, s)| s).collect();
             }
             out.extend(good.into_iter().chain(bad).take(keep));
         }
@@ -167,7 +169,7 @@ pub struct Best {
 /// Bob k's SINR with the UAVs at (q_r, q_j), p̂_j at its typical value and p_a at the covert
 /// cap (within its own limit): ≈ 2ε·Γ where jamming dominates the noise.
 fn sinr_at_cap(scene: &Scene, k: usize, q_r: &Vector3<f64>, q_j: &Vector3<f64>, p_j: f64) -> f64 {
-    sinr_from(scene, k, &links::cascaded_gains(scene, q_r), &links::jam_gains(scene, q_j), p_j)
+    crate::windows::sinr_at_cap(scene, k, &links::cascaded_gains(scene, q_r), &links::jam_gains(scene, q_j), p_j)
 }
 
 /// Whether a UAV's body may be at `q` (outside every building, grown by its radius).
@@ -176,25 +178,9 @@ fn flyable(scene: &Scene, craft: Craft, q: &Vector3<f64>) -> bool {
     scene.buildings.iter().all(|b| !b.contains(q, uav.body_radius_m + 0.5 * uav.body_height_m))
 }
 
-fn sinr_from(scene: &Scene, k: usize, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
-    let p_a = (links::covert_cap(scene, k, cascaded, jam) * p_j).min(scene.power.p_a_max_w);
-    p_a * scene.irs.max_array_gain() * cascaded[k] / (0.5 * p_j * jam[k] + scene.radio.noise_w)
-}
-
 /// Points of the zone on a square grid of `step_m`, at altitude `z`.
 fn grid(scene: &Scene, z: f64, step_m: f64) -> Vec<Vector3<f64>> {
-    let r = scene.zone_radius_m;
-    let count = (r / step_m).floor() as i64;
-    let mut out = Vec::new();
-    for i in -count..=count {
-        for j in -count..=count {
-            let p = Vector2::new(i as f64 * step_m, j as f64 * step_m);
-            if p.norm() <= r * (1.0 - 1e-9) {
-                out.push(Vector3::new(scene.ap.x + p.x, scene.ap.y + p.y, z));
-            }
-        }
-    }
-    out
+    crate::windows::zone_grid(scene, step_m).into_iter().map(|p| Vector3::new(p.x, p.y, z)).collect()
 }
 
 /// Each UE's best static (q_r, q_j): a coarse grid over the zone for both, then finer grids
@@ -218,7 +204,7 @@ pub fn best_positions(scene: &Scene) -> Vec<Best> {
                     if (gr[i] - gj[j]).norm() < apart {
                         continue;
                     }
-                    let s = sinr_from(scene, b, c, g, p_j);
+                    let s = crate::windows::sinr_at_cap(scene, b, c, g, p_j);
                     if s > best.2 {
                         best = (i, j, s);
                     }
