@@ -79,7 +79,7 @@ impl Pipeline<'_> {
             Fly::Verified(o) => verification.passed.then_some(o),
             Fly::Always(o) => Some(o),
         };
-        let flown = options.map(|o| twin::simulate_with_progress(self.scene, &plan, o, progress));
+        let flown = options.map(|o| twin::simulate_verified(self.scene, &plan, &verification, o, progress));
         if let Some(Ok((report, _))) = &flown {
             outputs.report(report).map_err(PipelineError::Output)?;
         }

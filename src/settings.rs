@@ -176,6 +176,11 @@ pub struct SettingsError {
     pub problem: String,
 }
 
+/// Most iterations or steps any loop of the planner may be given, and most Gaussian draws
+/// of the SDR's randomisation (each is an L-element beam judged against every Willie).
+pub const MAX_ITERATIONS: usize = 10_000;
+pub const MAX_RANDOMISATIONS: usize = 100_000;
+
 fn err(field: &'static str, problem: impl Into<String>) -> SettingsError {
     SettingsError { field, problem: problem.into() }
 }
@@ -191,11 +196,24 @@ fn positive(field: &'static str, x: f64) -> Result<f64, SettingsError> {
     }
 }
 
-fn count(field: &'static str, n: usize) -> Result<usize, SettingsError> {
+/// A count of steps, draws or iterations: at least 1, at most `max` (beyond which a run
+/// would not end in any time a user waits for).
+fn count(field: &'static str, n: usize, max: usize) -> Result<usize, SettingsError> {
     if n == 0 {
         Err(err(field, "must be at least 1"))
+    } else if n > max {
+        Err(err(field, format!("must be at most {max}, got {n}")))
     } else {
         Ok(n)
+    }
+}
+
+/// A factor a penalty grows by per step: more than 1 and finite.
+fn growth(field: &'static str, x: f64) -> Result<f64, SettingsError> {
+    if x > 1.0 && x.is_finite() {
+        Ok(x)
+    } else {
+        Err(err(field, format!("must be more than 1, got {x}")))
     }
 }
 
@@ -207,8 +225,8 @@ impl SolverSettings {
         positive("outer_tolerance", s.outer_tolerance)?;
         positive("uirs_tolerance", s.uirs_tolerance)?;
         positive("ucj_tolerance", s.ucj_tolerance)?;
-        count("max_outer_iterations", s.max_outer_iterations)?;
-        count("max_inner_iterations", s.max_inner_iterations)?;
+        count("max_outer_iterations", s.max_outer_iterations, MAX_ITERATIONS)?;
+        count("max_inner_iterations", s.max_inner_iterations, MAX_ITERATIONS)?;
         check_starts(s.starts).map_err(|e| err("starts", e))?;
         if !(s.race_margin >= 0.0 && s.race_margin <= 1e6) {
             return Err(err("race_margin", format!("must lie in [0, 1e6] (a fraction of the leader's mAEE; `race = false` turns the race off), got {}", s.race_margin)));
@@ -234,16 +252,26 @@ impl SolverSettings {
             return Err(err("kinematic_margin", format!("must lie in (0, 0.5), got {}", s.kinematic_margin)));
         }
         positive("penalty_start", s.penalty_start)?;
-        if !(s.penalty_growth > 1.0 && s.penalty_growth.is_finite()) {
-            return Err(err("penalty_growth", format!("must be more than 1, got {}", s.penalty_growth)));
-        }
+        growth("penalty_growth", s.penalty_growth)?;
         positive("binary_tolerance", s.binary_tolerance)?;
-        count("max_penalty_steps", s.max_penalty_steps)?;
+        count("max_penalty_steps", s.max_penalty_steps, MAX_ITERATIONS)?;
+        // Algorithm 1 (the SDR beam block).
+        positive("beam_penalty_start", s.beam_penalty_start)?;
+        growth("beam_penalty_growth", s.beam_penalty_growth)?;
+        positive("beam_penalty_max", s.beam_penalty_max)?;
+        if s.beam_penalty_max < s.beam_penalty_start {
+            return Err(err("beam_penalty_max", format!("must be at least beam_penalty_start ({}), got {}", s.beam_penalty_start, s.beam_penalty_max)));
+        }
+        if !(s.beam_rank_tolerance > 0.0 && s.beam_rank_tolerance < 1.0) {
+            return Err(err("beam_rank_tolerance", format!("must lie in (0, 1) (a ratio of eigenvalues, λ_(L−1)/λ_L), got {}", s.beam_rank_tolerance)));
+        }
+        count("beam_max_steps", s.beam_max_steps, MAX_ITERATIONS)?;
+        count("beam_randomisations", s.beam_randomisations, MAX_RANDOMISATIONS)?;
         check_position_margin(s.position_margin_m).map_err(|e| err("position_margin_m", e))?;
-        count("schedule_power_max_steps", s.schedule_power_max_steps)?;
+        count("schedule_power_max_steps", s.schedule_power_max_steps, MAX_ITERATIONS)?;
         positive("schedule_power_tolerance", s.schedule_power_tolerance)?;
         positive("paper_power_tolerance", s.paper_power_tolerance)?;
-        count("clarabel_max_iter", s.clarabel_max_iter as usize)?;
+        count("clarabel_max_iter", s.clarabel_max_iter as usize, MAX_ITERATIONS)?;
         positive("clarabel_tol_feas", s.clarabel_tol_feas)?;
         positive("clarabel_tol_gap", s.clarabel_tol_gap)?;
         positive("clarabel_step_gap_rel", s.clarabel_step_gap_rel)?;

@@ -146,6 +146,24 @@ pub enum OverSlot {
     Listed { samples: usize },
 }
 
+/// C5 of one slot: 0 where its phases are L finite numbers in [0, 2π], ∞ where not.
+fn phase_violation(scene: &Scene, s: &Slot) -> f64 {
+    let ok = s.irs_phases.len() == scene.irs.elements() && s.irs_phases.iter().all(|p| p.is_finite() && (0.0..=std::f64::consts::TAU).contains(p));
+    if ok { 0.0 } else { f64::INFINITY }
+}
+
+/// C6 of one slot: how far p_a and p̂_j lie outside [0, max], relative to their maxima.
+fn power_violations(scene: &Scene, s: &Slot) -> [f64; 2] {
+    let pw = &scene.power;
+    [(s.p_a - pw.p_a_max_w).max(-s.p_a) / pw.p_a_max_w, (s.p_j_hat - pw.p_j_max_w).max(-s.p_j_hat) / pw.p_j_max_w]
+}
+
+/// Whether one slot's phases and powers pass C5 and C6 as `verify` judges them (one pass
+/// mark: the twin flies a slot as valid exactly when this holds). NaN fails.
+pub fn slot_boxes_hold(scene: &Scene, s: &Slot) -> bool {
+    phase_violation(scene, s) <= TOLERANCE && power_violations(scene, s).iter().all(|v| *v <= TOLERANCE)
+}
+
 /// Checks every constraint of the slots (not the objective) as the planner judges them
 /// ([`Judging::planned`]): the planner's acceptance rule.
 pub fn check_slots(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Verification {
@@ -168,13 +186,10 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
         (scene.safety_distance_m - (s.q_r() - s.q_j()).norm()) / scene.safety_distance_m.max(1e-9)
     }));
     c.add("C4/E7 one UE per slot", "a valid UE index in every slot", slots.iter().map(|s| if s.ue < k { 0.0 } else { f64::INFINITY }));
-    c.add("C5 IRS phases", "L finite phases in [0, 2π]", slots.iter().map(|s| {
-        let ok = s.irs_phases.len() == l && s.irs_phases.iter().all(|p| p.is_finite() && (0.0..=2.0 * std::f64::consts::PI).contains(p));
-        if ok { 0.0 } else { f64::INFINITY }
-    }));
+    c.add("C5 IRS phases", "L finite phases in [0, 2π]", slots.iter().map(|s| phase_violation(scene, s)));
     let pw = &scene.power;
-    c.add("C6 p_a range", "0 ≤ p_a ≤ p_a^max; relative to p_a^max", slots.iter().map(|s| (s.p_a - pw.p_a_max_w).max(-s.p_a) / pw.p_a_max_w));
-    c.add("C6 p̂_j range", "0 ≤ p̂_j ≤ p_j^max; relative to p_j^max", slots.iter().map(|s| (s.p_j_hat - pw.p_j_max_w).max(-s.p_j_hat) / pw.p_j_max_w));
+    c.add("C6 p_a range", "0 ≤ p_a ≤ p_a^max; relative to p_a^max", slots.iter().map(|s| power_violations(scene, s)[0]));
+    c.add("C6 p̂_j range", "0 ≤ p̂_j ≤ p_j^max; relative to p_j^max", slots.iter().map(|s| power_violations(scene, s)[1]));
     let total: f64 = slots.iter().map(|s| s.p_a + s.p_j_hat).sum();
     c.add("C6 total power", "Σ(p_a + p̂_j) ≤ p_tot; relative to p_tot", [(total - pw.p_total_w) / pw.p_total_w]);
 

@@ -244,6 +244,31 @@ fn issue_21_allowed_violations_mark_nonsense_slots_invalid() {
     assert!(report.to_text().contains("1 slots (the first: 5) have powers or phases out of their range"), "{}", report.to_text());
 }
 
+/// Regression (issue 37, two pass marks for one rule): the twin judged C5/C6 with a 10⁻⁹
+/// absolute tolerance where verify uses 10⁻⁶ relative, so a slot with p_a = −10⁻⁷·p_a^max
+/// passed verify and was flown as invalid (no rate, not covert). One pass mark now: the slot
+/// verify passes is flown as valid (its p_a sent as 0); one beyond the tolerance is refused
+/// by both.
+#[test]
+fn issue_37_c6_within_verify_tolerance_is_valid_in_the_twin() {
+    let (scene, solver) = small_scene(0.01);
+    let mut p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
+    p.slots[5].p_a = -1e-7 * scene.power.p_a_max_w;
+    p.metrics = p.evaluate(&scene);
+    assert!(covert_twin::verify::verify(&scene, &p).passed);
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(50), ..Options::default() }).unwrap();
+    let row = &report.slots[5];
+    assert!(!row.flags.contains(&twin::SlotFlag::Invalid), "{:?}", row.flags);
+    assert!(!row.willies.is_empty() && row.willies.iter().all(|w| w.covert));
+    assert!(row.rate_flown_bps == 0.0 && row.mean_rate_flown_bps == 0.0, "p_a sent as 0: {} {}", row.rate_flown_bps, row.mean_rate_flown_bps);
+    p.slots[5].p_a = -1e-5 * scene.power.p_a_max_w;
+    p.metrics = p.evaluate(&scene);
+    assert!(!covert_twin::verify::verify(&scene, &p).passed);
+    assert!(refusal(&scene, &p).contains("C6 p_a range"));
+    let report = twin::simulate(&scene, &p, Options { trials: Some(50), allow_violations: true, ..Options::default() }).unwrap().0;
+    assert!(report.slots[5].flags.contains(&twin::SlotFlag::Invalid));
+}
+
 /// Issue 21.3: a UAV starting on the zone's edge: the planner keeps the mission's end
 /// q[N−1] + v[N−1]δt inside the zone, verify checks it, and the twin flies inside (it left
 /// by 0.13 m, with verify passing).

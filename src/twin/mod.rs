@@ -328,9 +328,16 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
 /// any thread; long runs of many trials show progress this way).
 pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(Report, Flight), TwinError> {
     check_plan_fits(scene, plan)?;
+    simulate_verified(scene, plan, &crate::verify::verify(scene, plan), options, progress)
+}
+
+/// [`simulate_with_progress`] of a plan already verified (`verification` is
+/// `verify::verify(scene, plan)`; the pipeline verifies once).
+pub fn simulate_verified(scene: &Scene, plan: &Plan, verification: &crate::verify::Verification, options: Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(Report, Flight), TwinError> {
+    check_plan_fits(scene, plan)?;
     // The twin flies only what the verifier passes, unless told otherwise: its verdicts on
     // an unverified plan would say "covert" about a plan that is not.
-    let plan_violations: Vec<String> = crate::verify::verify(scene, plan)
+    let plan_violations: Vec<String> = verification
         .failures()
         .map(|c| format!("{}: {:.3e} relative at slot {} ({}){}", c.name, c.worst_relative, c.slot.map_or("-".into(), |s| s.to_string()), c.meaning, c.detail.as_ref().map_or(String::new(), |d| format!(": {d}"))))
         .collect();
@@ -365,22 +372,23 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
             // What blocks at any instant of the slot's window (which a shortfall of its
             // average may come from).
             let blocked = average.blocked.clone();
-            let bob = gains.bob(scene, s.ue, s.p_a, s.p_j_hat);
+            // A slot whose powers or phases break their boxes as verify judges them (flown
+            // with --allow-violations) is not evaluated: its ζ*, thresholds and rates would be
+            // numbers of no meaning. Within verify's tolerance a power may lie a hair outside
+            // its range; the radios send what their range allows.
+            let valid = crate::verify::slot_boxes_hold(scene, s);
+            let pw = &scene.power;
+            let (p_a, p_j) = (s.p_a.clamp(0.0, pw.p_a_max_w), s.p_j_hat.clamp(0.0, pw.p_j_max_w));
+            let bob = gains.bob(scene, s.ue, p_a, p_j);
             let end = (i + flight.substeps).min(flight.time_s.len() - 1);
             let steps = (end - i).max(1);
             let power_flown_w = (i..i + steps).map(|x| flight.uirs[x].power_w + flight.ucj[x].power_w).sum::<f64>() / steps as f64;
-            // A slot whose powers or phases break their boxes (flown with --allow-violations)
-            // is not evaluated: its ζ*, thresholds and rates would be numbers of no meaning.
-            let pw = &scene.power;
-            let valid = (0.0..=pw.p_a_max_w * (1.0 + 1e-9)).contains(&s.p_a)
-                && (0.0..=pw.p_j_max_w * (1.0 + 1e-9)).contains(&s.p_j_hat)
-                && s.irs_phases.iter().all(|p| (0.0..=std::f64::consts::TAU).contains(p));
             let willies: Vec<WillieRow> = (0..k)
                 .filter(|&m| valid && m != s.ue)
                 .map(|m| {
                     // What the radiometer integrates: the slot's mean powers as flown.
-                    let exact = average.willie(scene, m, s.p_a, s.p_j_hat, Covertness::Exact);
-                    let bound = average.willie(scene, m, s.p_a, s.p_j_hat, Covertness::Bound);
+                    let exact = average.willie(scene, m, p_a, p_j, Covertness::Exact);
+                    let bound = average.willie(scene, m, p_a, p_j, Covertness::Bound);
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
                     rng.set_stream((n * k + m) as u64);
                     let mut draw = |h| -> Vec<f64> { (0..trials).map(|_| radiometer::sample_statistic(&exact, h, uses, sampling, &mut rng)).collect() };
@@ -393,8 +401,8 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                         ue: m,
                         zeta_bound: bound.zeta_star(),
                         zeta_exact: exact.zeta_star(),
-                        zeta_exact_instant: gains.willie_exact(scene, m, s.p_a, s.p_j_hat).zeta_star(),
-                        zeta_exact_worst_instant: average.worst_instant_zeta(m, s.p_a, s.p_j_hat, Covertness::Exact),
+                        zeta_exact_instant: gains.willie_exact(scene, m, p_a, p_j).zeta_star(),
+                        zeta_exact_worst_instant: average.worst_instant_zeta(m, p_a, p_j, Covertness::Exact),
                         threshold_w: learned.threshold,
                         false_alarm: e.false_alarm,
                         false_alarm_ci: e.false_alarm_ci95(),
@@ -409,7 +417,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                 .collect();
             let rate = |r: f64| if valid { r } else { 0.0 };
             let rate_planned_bps = rate(plan::slot_rate(scene, s));
-            let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, s.p_a, s.p_j_hat));
+            let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, p_a, p_j));
             let mut flags: Vec<SlotFlag> = blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();
             if !valid {
                 flags.push(SlotFlag::Invalid);
@@ -432,7 +440,7 @@ pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, prog
                 rate_flown_instant_bps: rate(bob.rate_lower_bound(bandwidth)),
                 mean_rate_flown_bps: rate(bob.mean_rate(bandwidth)),
                 power_flown_w,
-                jam_received_w: gains.jam.iter().map(|g| if valid { g * s.p_j_hat } else { 0.0 }).collect(),
+                jam_received_w: gains.jam.iter().map(|g| if valid { g * p_j } else { 0.0 }).collect(),
                 blocked: blocked.iter().map(|&(link, building)| BlockedIn { link, building }).collect(),
                 willies,
                 flags,
