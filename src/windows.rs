@@ -279,6 +279,44 @@ impl Windows {
         out
     }
 
+    /// The serving pair of Bob `bob` that a tour passing from `from` to `to` (each a UIRS and
+    /// a UCJ point) reaches with the least detour, Σ over both UAVs of |p − from| + |p − to|:
+    /// on the coarse grids as [`Windows::pairs`], SINR 0 dB or more where any pair reaches
+    /// it, confirmed with the ray casts (the nearest few tried in turn). None where no pair is
+    /// confirmed.
+    pub fn pair_between(&self, scene: &Scene, solver: &SolverSettings, bob: usize, from: [Vector2<f64>; 2], to: [Vector2<f64>; 2]) -> Option<Pair> {
+        const TRIED: usize = 8;
+        let p_j = initial_p_j(scene);
+        let apart = 2.0 * scene.safety_distance_m;
+        let detour = |p: &Vector2<f64>, c: usize| (p - from[c]).norm() + (p - to[c]).norm();
+        let coarse_j: Vec<usize> = (0..self.ucj.places.len()).filter(|&j| on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3)).collect();
+        let jam: Vec<Vec<f64>> = coarse_j.iter().map(|&j| self.jam_gains(scene, j)).collect();
+        // (detour, whether 0 dB is reached, i, j)
+        let mut found: Vec<(f64, bool, usize, usize)> = Vec::new();
+        for &i in self.of_ue[bob].iter().filter(|&&i| on_lattice(&self.uirs.places[i], &scene.ap, self.step_m, 2)) {
+            let casc = self.cascaded_gains(scene, i);
+            let q_r = self.uirs.position(i);
+            let d_r = detour(&self.uirs.places[i], 0);
+            let best = coarse_j
+                .iter()
+                .zip(&jam)
+                .filter(|(&j, _)| (self.ucj.position(j) - q_r).norm() >= apart && self.covers(scene, i, j, bob))
+                .filter_map(|(&j, g)| {
+                    let sinr = sinr_at_cap(scene, bob, &casc, g, p_j);
+                    (sinr > 0.0).then(|| (d_r + detour(&self.ucj.places[j], 1), sinr >= 1.0, i, j))
+                })
+                .min_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));
+            found.extend(best);
+        }
+        // Pairs reaching 0 dB first, each by its detour.
+        found.sort_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));
+        found.into_iter().take(TRIED).find_map(|(_, _, i, j)| {
+            let (q_r, q_j) = (self.uirs.position(i), self.ucj.position(j));
+            let sinr = pair_sinr(scene, solver, bob, &q_r, &q_j, p_j);
+            (sinr > 0.0).then_some(Pair { ue: bob, q_r, q_j, sinr, places: (i, j) })
+        })
+    }
+
     /// The pair refined on the fine grids about it, one UAV at a time (twice), each move
     /// confirmed with the ray casts.
     pub fn refine(&self, scene: &Scene, solver: &SolverSettings, pair: &Pair) -> Pair {

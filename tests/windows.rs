@@ -91,7 +91,33 @@ fn every_window_start_is_flyable_and_covert_before_the_blocks() {
             let check = verify::check_slots(&scene, &solver, &slots);
             assert!(check.passed, "{path}: {} breaks {:?}", t.label(), check.failures().next().map(|c| c.name));
         }
-        assert!(made > 0 || path.ends_with("downtown.toml"), "{path}: every window tour was refused");
+        // Downtown's were all refused once: its tracking programs ended inexact far outside
+        // the acceleration limit and were accepted, their legs cutting the towers' corners.
+        assert!(made > 0, "{path}: every window tour was refused");
+    }
+}
+
+/// The pair a passing tour moves a stop to is a serving pair of that UE (a window of the
+/// UIRS, a UCJ place that covers it, confirmed by ray casts), and no farther out of the way
+/// than a serving pair of the same grids: asked to pass one of `pairs`' own, it detours by
+/// at most that pair's step on either grid.
+#[test]
+fn a_passed_pair_serves_its_ue_with_the_least_detour() {
+    for path in ["scenes/street_canyon.toml", "tests/fixtures/cities/halls.toml"] {
+        let (scene, solver) = city(path);
+        let w = Windows::of(&scene, &solver);
+        for bob in 0..scene.ues.len() {
+            let hub = [[scene.uirs.start.xy(), scene.ucj.start.xy()]];
+            for p in w.pairs(&scene, &solver, bob, 4, 20.0, &hub).into_iter().filter(|p| p.sinr >= 10.0) {
+                let at = [p.q_r.xy(), p.q_j.xy()];
+                let got = w.pair_between(&scene, &solver, bob, at, at).unwrap_or_else(|| panic!("{path}: UE {bob} has no pair passing {at:?}"));
+                assert!(w.of_ue[bob].contains(&got.places.0) && w.covers(&scene, got.places.0, got.places.1, bob), "{path}: UE {bob}: not a serving pair");
+                let again = covert_twin::windows::pair_sinr(&scene, &solver, bob, &got.q_r, &got.q_j, covert_twin::windows::initial_p_j(&scene));
+                assert!(got.sinr > 0.0 && again == got.sinr, "{path}: UE {bob}: SINR {} against {again}", got.sinr);
+                let detour = 2.0 * ((got.q_r - p.q_r).norm() + (got.q_j - p.q_j).norm());
+                assert!(detour <= 2.0 * (2.0 + 3.0) * w.step_m * 2f64.sqrt() + 1e-9, "{path}: UE {bob}: detour {detour:.1} m past {at:?}");
+            }
+        }
     }
 }
 
@@ -139,6 +165,40 @@ fn routes_go_around_tall_buildings_within_the_law() {
             }
             assert!((law.arc_at(length, duration, duration) - length).abs() < 1e-6 * length.max(1.0));
             assert!(law.arc_at(length, duration, 0.0).abs() < 1e-12);
+        }
+    }
+}
+
+/// A leg timed along a bent route: it starts and ends where it should, never runs
+/// backwards, keeps its speed, and takes each corner no faster than its turn allows
+/// (a right angle within the corner deviation; a reversal at rest).
+#[test]
+fn a_leg_slows_for_the_corners_of_its_route() {
+    let law = routes::Law { v_in: 0.0, v_out: 0.0, v_max: 24.0, accel: 5.4 };
+    let route = [Vector2::new(0.0, 0.0), Vector2::new(100.0, 0.0), Vector2::new(100.0, 80.0), Vector2::new(40.0, 80.0)];
+    let profile = routes::Profile::along(&route, law);
+    let straight = law.least_time(routes::length(&route));
+    assert!(profile.least_time() > straight, "the corners cost no time: {} against {straight}", profile.least_time());
+    let corner = routes::turn_speed(Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0), law.accel, law.v_max, routes::CORNER_DEVIATION_M);
+    assert!(corner > 0.0 && corner < law.v_max);
+    assert_eq!(routes::turn_speed(Vector2::new(1.0, 0.0), Vector2::new(-1.0, 0.0), law.accel, law.v_max, 3.0), 0.0);
+    assert_eq!(routes::turn_speed(Vector2::new(1.0, 0.0), Vector2::new(2.0, 0.0), law.accel, law.v_max, 3.0), law.v_max);
+    for stretch in [0.8, 1.0, 1.5] {
+        let duration = profile.least_time() * stretch;
+        let steps = 2000;
+        let dt = duration / steps as f64;
+        let arc: Vec<f64> = (0..=steps).map(|i| profile.arc_at(duration, i as f64 * dt)).collect();
+        assert!(arc[0].abs() < 1e-9 && (arc[steps] - routes::length(&route)).abs() < 1e-6, "ends {} {}", arc[0], arc[steps]);
+        for (i, w) in arc.windows(2).enumerate() {
+            assert!(w[1] + 1e-9 >= w[0], "backwards at step {i}");
+            assert!((w[1] - w[0]) / dt <= law.v_max / stretch.min(1.0) * 1.001 + 1e-9, "too fast at step {i}");
+        }
+        if stretch >= 1.0 {
+            // Through the corners (arc 100 and 180) no faster than the turn allows.
+            for c in [100.0, 180.0] {
+                let i = arc.iter().position(|&s| s >= c).unwrap().clamp(1, steps);
+                assert!((arc[i] - arc[i - 1]) / dt <= corner * 1.05 + 0.5, "{:.2} m/s through the corner at {c} m (stretch {stretch})", (arc[i] - arc[i - 1]) / dt);
+            }
         }
     }
 }

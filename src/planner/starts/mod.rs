@@ -100,7 +100,7 @@ pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> R
         let windows: Vec<Box<dyn Start>> = if scene.buildings.is_empty() {
             Vec::new()
         } else {
-            windows::tours(scene, solver, 2 * WINDOW_STARTS).into_iter().map(|t| Box::new(t) as Box<dyn Start>).collect()
+            windows::tours(scene, solver, 4 * WINDOW_STARTS).into_iter().map(|t| Box::new(t) as Box<dyn Start>).collect()
         };
         let best = best_positions(scene);
         let central = central_jammer(scene, &best);

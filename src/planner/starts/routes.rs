@@ -211,3 +211,83 @@ impl Law {
         s.clamp(0.0, length_m)
     }
 }
+
+/// How far inside a route's corner (toward the building it goes round) a UAV may swing on
+/// its turn there, m: the room the routes keep beyond the programs' own.
+pub const CORNER_DEVIATION_M: f64 = ROUTE_ROOM_M;
+
+/// The speed at which a UAV turns from the segment along `into` onto the one along `out`
+/// within `deviation_m` of the corner: on the arc tangent to both whose middle lies that far
+/// inside the corner, v = √(a·r); at most `v_max`, 0 on a reversal or where a segment has no
+/// length.
+pub fn turn_speed(into: Vector2<f64>, out: Vector2<f64>, accel: f64, v_max: f64, deviation_m: f64) -> f64 {
+    if into.norm() < 1e-9 || out.norm() < 1e-9 {
+        return 0.0;
+    }
+    let cos_turn = (into.dot(&out) / (into.norm() * out.norm())).clamp(-1.0, 1.0);
+    // cos(θ/2) of the deflection θ.
+    let half = (0.5 * (1.0 + cos_turn)).sqrt();
+    if half >= 1.0 - 1e-12 {
+        return v_max;
+    }
+    let radius = deviation_m * half / (1.0 - half);
+    (accel * radius).sqrt().min(v_max)
+}
+
+/// A leg's timing along its route: one law per segment, the route's own corners taken at
+/// the speeds their turns allow ([`CORNER_DEVIATION_M`]), the leg's ends at its law's.
+#[derive(Debug, Clone)]
+pub struct Profile {
+    /// Per segment of the route: its length and its law.
+    segments: Vec<(f64, Law)>,
+}
+
+impl Profile {
+    pub fn along(route: &[Vector2<f64>], law: Law) -> Profile {
+        let steps: Vec<Vector2<f64>> = route.windows(2).map(|w| w[1] - w[0]).collect();
+        let m = steps.len();
+        let mut speeds: Vec<f64> = (0..=m)
+            .map(|j| match j {
+                0 => law.v_in,
+                _ if j == m => law.v_out,
+                _ => turn_speed(steps[j - 1], steps[j], law.accel, law.v_max, CORNER_DEVIATION_M),
+            })
+            .collect();
+        // Corners no faster than braking or speeding up from their neighbours allows (the
+        // leg's ends stay what the stops say).
+        for j in 1..m {
+            speeds[j] = speeds[j].min((speeds[j - 1].powi(2) + 2.0 * law.accel * steps[j - 1].norm()).sqrt());
+        }
+        for j in (1..m).rev() {
+            speeds[j] = speeds[j].min((speeds[j + 1].powi(2) + 2.0 * law.accel * steps[j].norm()).sqrt());
+        }
+        Profile { segments: (0..m).map(|j| (steps[j].norm(), Law { v_in: speeds[j], v_out: speeds[j + 1], ..law })).collect() }
+    }
+
+    /// The shortest time to fly the leg.
+    pub fn least_time(&self) -> f64 {
+        self.segments.iter().map(|(l, law)| law.least_time(*l)).sum()
+    }
+
+    /// Arc length at time `t` of the leg flown in `duration_s`: each segment's share of it in
+    /// proportion to its least time, stretched within its law ([`Law::arc_at`]) where the
+    /// leg is slower than its least time, flown faster in step where it is quicker.
+    pub fn arc_at(&self, duration_s: f64, t: f64) -> f64 {
+        let least = self.least_time();
+        if least <= 0.0 {
+            return self.segments.iter().map(|s| s.0).sum();
+        }
+        let scale = duration_s / least;
+        let (mut t, mut done) = (t.max(0.0), 0.0);
+        for (l, law) in &self.segments {
+            let own = law.least_time(*l);
+            let d = own * scale;
+            if t <= d {
+                return done + if scale >= 1.0 { law.arc_at(*l, d, t) } else { law.arc_at(*l, own, t / scale) };
+            }
+            t -= d;
+            done += l;
+        }
+        done
+    }
+}

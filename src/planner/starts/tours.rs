@@ -36,13 +36,16 @@ pub struct Tour {
     open: Vec<bool>,
     /// Per slot, the weight of its tracking distance (None: 1 in every slot).
     weights: Option<Vec<f64>>,
+    /// Per slot, how far at most each UAV may be from its target (∞: no bound), where the
+    /// track must reach a window; a tour whose bounds cannot be kept is flown without them.
+    reach: Option<Vec<f64>>,
 }
 
 impl Tour {
     /// A tour with the given per-slot UEs and targets.
     pub fn new(name: String, ues: Vec<usize>, targets: [Vec<Vector3<f64>>; 2], energy_weight: f64) -> Tour {
         let open = vec![false; ues.len()];
-        Tour { name, ues, targets, energy_weight, around: None, open, weights: None }
+        Tour { name, ues, targets, energy_weight, around: None, open, weights: None, reach: None }
     }
 
     /// Keeps each UAV's track on the sides of the buildings where `paths` pass.
@@ -54,6 +57,12 @@ impl Tour {
     /// Weighs each slot's tracking distance by `weights`.
     pub fn weighted(mut self, weights: Vec<f64>) -> Tour {
         self.weights = Some(weights);
+        self
+    }
+
+    /// Keeps each UAV within `radii` of its target in each slot (∞: free).
+    pub fn reaching(mut self, radii: Vec<f64>) -> Tour {
+        self.reach = Some(radii);
         self
     }
 
@@ -105,6 +114,13 @@ impl Tour {
     /// power: hovering keeps that bound valid at every speed), chooses the open slots' Bobs,
     /// and gives it IFTR's powers, capped where covertness needs it.
     pub fn fly(&self, scene: &Scene, solver: &SolverSettings, base: &[Slot]) -> Result<Vec<Slot>, PlanError> {
+        match self.fly_reaching(scene, solver, base, self.reach.as_deref()) {
+            Err(_) if self.reach.is_some() => self.fly_reaching(scene, solver, base, None),
+            flown => flown,
+        }
+    }
+
+    fn fly_reaching(&self, scene: &Scene, solver: &SolverSettings, base: &[Slot], reach: Option<&[f64]>) -> Result<Vec<Slot>, PlanError> {
         let mut slots = base.to_vec();
         for (s, &b) in slots.iter_mut().zip(&self.ues) {
             s.ue = b;
@@ -112,16 +128,16 @@ impl Tour {
         // Each UAV tracks its targets on its own; then C3, linearised at the tracks, is
         // imposed on the UCJ until it holds at every instant and midpoint.
         for craft in [Craft::Uirs, Craft::Ucj] {
-            slots = self.track(scene, solver, &slots, craft, false)?;
+            slots = self.track(scene, solver, &slots, craft, false, reach)?;
         }
         for _ in 0..4 {
             if separated(scene, &slots) {
                 break;
             }
             // The UCJ gives way; where it cannot (near its pinned ends), the UIRS does.
-            slots = match self.track(scene, solver, &apart(scene, &slots, Craft::Ucj), Craft::Ucj, true) {
+            slots = match self.track(scene, solver, &apart(scene, &slots, Craft::Ucj), Craft::Ucj, true, reach) {
                 Ok(s) => s,
-                Err(_) => self.track(scene, solver, &apart(scene, &slots, Craft::Uirs), Craft::Uirs, true)?,
+                Err(_) => self.track(scene, solver, &apart(scene, &slots, Craft::Uirs), Craft::Uirs, true, reach)?,
             };
         }
         if self.open.iter().any(|&o| o) {
@@ -133,25 +149,26 @@ impl Tour {
 
     /// One tracking program for `craft`: minimise Σ‖q[n] − target[n]‖ (+ the energy weight
     /// times the propulsion power) under the exact flight constraints.
-    fn track(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool) -> Result<Vec<Slot>, PlanError> {
+    fn track(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, reach: Option<&[f64]>) -> Result<Vec<Slot>, PlanError> {
         if let Some(paths) = &self.around {
             // Where the given path's sides leave the program no room (it may not be flyable),
             // the sides of the free track, as for the other tours.
-            if let Ok(s) = self.track_around(scene, solver, slots, craft, with_safety, Some(&paths[craft as usize])) {
+            if let Ok(s) = self.track_around(scene, solver, slots, craft, with_safety, Some(&paths[craft as usize]), reach) {
                 return Ok(s);
             }
         }
-        let free = self.track_around(scene, solver, slots, craft, with_safety, None)?;
+        let free = self.track_around(scene, solver, slots, craft, with_safety, None, reach)?;
         if scene.buildings.is_empty() {
             return Ok(free);
         }
         // Around buildings: again, each kept on the side of each building where the free
         // track passes (a track that cuts through one is refused by the start's check).
         let around: Vec<Vector3<f64>> = free.iter().map(|s| s.position(craft)).collect();
-        self.track_around(scene, solver, slots, craft, with_safety, Some(&around))
+        self.track_around(scene, solver, slots, craft, with_safety, Some(&around), reach)
     }
 
-    fn track_around(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, around: Option<&[Vector3<f64>]>) -> Result<Vec<Slot>, PlanError> {
+    #[allow(clippy::too_many_arguments)]
+    fn track_around(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, around: Option<&[Vector3<f64>]>, reach: Option<&[f64]>) -> Result<Vec<Slot>, PlanError> {
         let mut prog = Program::new();
         // A trust region as large as the zone leaves the positions free.
         let flight = flight::flight_with(&mut prog, scene, solver, slots, craft, 4.0 * scene.zone_radius_m, with_safety, around);
@@ -164,12 +181,30 @@ impl Tour {
                 None => Affine::from(r),
             };
             cost = cost + distance + flight.g[i].clone() * self.energy_weight;
+            if let Some(&radius) = reach.and_then(|r| r.get(i)).filter(|r| r.is_finite()) {
+                prog.soc(Affine::constant(radius / flight::LENGTH_M), flight::offset_scaled(&flight.q(i), target));
+            }
         }
         prog.maximize(-cost);
         let sol = prog
             .solve(&solver.limits())
             .map_err(|e| PlanError::TourTracking { tour: self.name.clone(), craft, problem: e.to_string() })?;
-        Ok(flight::with_trajectory(scene, slots, craft, &flight, &sol))
+        let out = flight::with_trajectory(scene, slots, craft, &flight, &sol);
+        // A solve short of full accuracy (clarabel's "almost") can end far outside the
+        // limits of a nearly infeasible program: such a track is no track.
+        if sol.stats.almost {
+            let uav = scene.uav(craft);
+            let speed = out.iter().map(|s| s.velocity(craft).norm()).fold(0.0, f64::max);
+            let accel = out.windows(2).map(|w| (w[1].velocity(craft) - w[0].velocity(craft)).norm() / scene.slot_s).fold(0.0, f64::max);
+            if speed > uav.v_max_mps * (1.0 + 1e-6) || accel > uav.a_max_mps2 * (1.0 + 1e-6) {
+                return Err(PlanError::TourTracking {
+                    tour: self.name.clone(),
+                    craft,
+                    problem: format!("the inexact solve flies {speed:.2} m/s and {accel:.2} m/s² against limits of {} m/s and {} m/s²", uav.v_max_mps, uav.a_max_mps2),
+                });
+            }
+        }
+        Ok(out)
     }
 }
 

@@ -2,6 +2,9 @@
 //! ([`crate::windows`]), around the buildings that reach their altitude, and dwell at each
 //! pair for a share of the mission ∝ 1/R_k (so that the UEs' efficiencies come out even);
 //! every slot then serves whichever UE the UAVs reach there ([`super::tours`] chooses).
+//! Where the mission leaves no time to dwell, the UAVs pass the pairs without stopping, each
+//! stop moved to the pair its neighbours reach with the least detour
+//! ([`crate::windows::Windows::pair_between`]).
 //!
 //! The order of the pairs is the one with the shortest flying time (exact for up to
 //! [`EXACT_ORDER_UES`] UEs, nearest neighbour and 2-opt beyond); the starts differ in the
@@ -38,6 +41,10 @@ const CRUISE_ACCEL: f64 = 0.9;
 
 /// How much more the tracking weighs the slots at a pair than those between.
 const STOP_WEIGHT: f64 = 5.0;
+
+/// How much more the tracking weighs the slots about the instant a pair is passed (no dwell
+/// there: a track that cuts the turn misses the window, one that lags elsewhere costs little).
+const PASS_WEIGHT: f64 = 25.0;
 
 /// The least fraction of its law's time a tour's legs may be flown in.
 const COMPRESSION_MIN: f64 = 0.6;
@@ -76,17 +83,23 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
     let obstacles = [Obstacles::of(scene, Craft::Uirs), Obstacles::of(scene, Craft::Ucj)];
     let legs = Legs::between(scene, &obstacles, &pool);
     let available = (scene.slots - 1) as f64 * scene.slot_s;
-    let share = |assign: &[usize]| -> f64 {
+    // What an assignment is worth: the worst UE's share where its legs leave time to dwell;
+    // where they do not, only the flying time counts (shorter is better, whatever the
+    // rates: dividing a negative spare by Σ 1/R_k would favour the worthless pairs).
+    let share = |assign: &[usize]| -> Worth {
         let (_, flying) = legs.order(&distinct(assign));
+        let spare = available - flying;
+        if spare <= 0.0 {
+            return Worth { fits: false, value: spare };
+        }
         let inverse: f64 = assign.iter().enumerate().map(|(b, &x)| 1.0 / rate(sinr[x][b])).sum();
-        (available - flying) / inverse
+        Worth { fits: true, value: spare / inverse }
     };
     let first_of: Vec<usize> = candidates.iter().scan(0, |at, c| Some(std::mem::replace(at, *at + c.len()))).collect();
     let mut assignments: Vec<Vec<usize>> = Vec::new();
     for first in 0..2 {
         let mut assign: Vec<usize> = (0..k).map(|b| first_of[b] + first.min(candidates[b].len() - 1)).collect();
         let mut value = share(&assign);
-        // (Negative where the legs are longer than the mission: then the shortest wins.)
         for _ in 0..10 {
             let mut improved = false;
             for b in 0..k {
@@ -94,7 +107,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                     let old = assign[b];
                     assign[b] = x;
                     let v = share(&assign);
-                    if v > value * (1.0 + 1e-9) {
+                    if v.beats(&value) {
                         value = v;
                         improved = true;
                     } else {
@@ -127,22 +140,86 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
             })
             .collect();
         let served: Vec<Vec<(usize, f64)>> = chosen.iter().zip(served).map(|(p, ues)| if ues.len() == 1 { vec![(ues[0].0, p.sinr)] } else { ues }).collect();
+        let all: Vec<usize> = (0..chosen.len()).collect();
         let legs = Legs::between(scene, &obstacles, &chosen);
-        let (order, _) = legs.order(&(0..chosen.len()).collect::<Vec<_>>());
-        let mut reversed = order.clone();
-        reversed.reverse();
-        for (dir, o) in [("", order), (", reversed", reversed)] {
-            if out.len() >= count {
-                return out;
+        let (order, _) = legs.order(&all);
+        // Where the legs leave no time to dwell, the dwelling tour is flown compressed, and a
+        // second flies through the pairs without stopping: then each stop that serves one
+        // UE moves to the pair of that UE its neighbours reach with the least detour, while
+        // the tour gets quicker.
+        let mut variants = vec![(Through::Dwell, chosen.clone(), served.clone(), legs, order.clone())];
+        if available - variants[0].3.flying(&order, Through::Dwell) < k as f64 * scene.slot_s {
+            let (mut chosen, mut served, mut order) = (chosen, served, order);
+            let mut legs = Legs::between(scene, &obstacles, &chosen);
+            let mut flying = legs.flying(&order, Through::Pass);
+            for _ in 0..3 {
+                let mut quicker = false;
+                for at in 0..order.len() {
+                    let x = order[at];
+                    let [(b, _)] = served[x][..] else { continue };
+                    let near = |p: Option<&usize>| -> [Vector2<f64>; 2] {
+                        let pair = p.map(|&y| chosen[y]);
+                        [Craft::Uirs, Craft::Ucj].map(|c| pair.map_or(scene.uav(c).start.xy(), |q| q.position(c).xy()))
+                    };
+                    let (from, to) = (near(at.checked_sub(1).and_then(|a| order.get(a))), near(order.get(at + 1)));
+                    let Some(pair) = windows.pair_between(scene, solver, b, from, to) else { continue };
+                    let mut trial = chosen.clone();
+                    trial[x] = pair;
+                    let trial_legs = Legs::between(scene, &obstacles, &trial);
+                    let (trial_order, _) = trial_legs.order(&all);
+                    let trial_flying = trial_legs.flying(&trial_order, Through::Pass);
+                    if trial_flying < flying - 1e-6 {
+                        (chosen, legs, order, flying) = (trial, trial_legs, trial_order, trial_flying);
+                        served[x] = vec![(b, pair.sinr)];
+                        quicker = true;
+                    }
+                }
+                if !quicker {
+                    break;
+                }
             }
-            let ues: Vec<String> = o.iter().map(|&x| served[x].iter().map(|(b, _)| b.to_string()).collect::<Vec<_>>().join("+")).collect();
-            let name = format!("window tour {}{}{dir}", ues.join("-"), if n > 0 { ", other windows" } else { "" });
-            if let Some(t) = legs.tour(scene, &chosen, &served, &o, &name) {
-                out.push(t);
+            variants.push((Through::Pass, chosen, served, legs, order));
+        }
+        for (through, chosen, served, legs, order) in variants {
+            let mut reversed = order.clone();
+            reversed.reverse();
+            for (dir, o) in [("", order), (", reversed", reversed)] {
+                if out.len() >= count {
+                    return out;
+                }
+                let ues: Vec<String> = o.iter().map(|&x| served[x].iter().map(|(b, _)| b.to_string()).collect::<Vec<_>>().join("+")).collect();
+                let how = match through {
+                    Through::Dwell => "",
+                    Through::Pass => ", passing",
+                };
+                let name = format!("window tour {}{}{how}{dir}", ues.join("-"), if n > 0 { ", other windows" } else { "" });
+                if let Some(t) = legs.tour(scene, &chosen, &served, &o, &name, through) {
+                    out.push(t);
+                }
             }
         }
     }
     out
+}
+
+/// An assignment's worth in the local search: one whose legs fit the mission beats one whose
+/// legs do not; among those that fit, the larger worst-UE share wins, among the others the
+/// shorter flight.
+#[derive(Debug, Clone, Copy)]
+struct Worth {
+    fits: bool,
+    /// The worst UE's share where it fits, the (negative) spare time where not.
+    value: f64,
+}
+
+impl Worth {
+    fn beats(&self, other: &Worth) -> bool {
+        match (self.fits, other.fits) {
+            (true, false) => true,
+            (false, true) => false,
+            _ => self.value > other.value + 1e-9 * other.value.abs(),
+        }
+    }
 }
 
 /// The distinct pool pairs of an assignment, in first-use order.
@@ -194,6 +271,42 @@ impl Legs {
         routes::Law { v_in: if a == 0 { 0.0 } else { law.v_in }, v_out: if b == 0 { 0.0 } else { law.v_out }, ..law }
     }
 
+    /// The flying time of the tour through the pairs in `order`.
+    fn flying(&self, order: &[usize], through: Through) -> f64 {
+        let stops: Vec<usize> = std::iter::once(0).chain(order.iter().map(|x| x + 1)).chain([0]).collect();
+        self.timed(&stops, through).iter().map(|l| l.0).sum()
+    }
+
+    /// The legs between consecutive `stops` (indices of stops, the starts first and last),
+    /// each with its least time (the slower UAV's) and each UAV's law, at rest at the starts
+    /// and through the pairs as `through` says.
+    fn timed(&self, stops: &[usize], through: Through) -> Vec<(f64, [routes::Profile; 2])> {
+        let route = |c: usize, i: usize| self.routes[c][stops[i]][stops[i + 1]].as_ref().expect("a tour's legs have routes");
+        let speeds: Vec<Vec<f64>> = (0..2)
+            .map(|c| {
+                (0..stops.len())
+                    .map(|i| match through {
+                        _ if i == 0 || i + 1 == stops.len() => 0.0,
+                        Through::Dwell => self.law.v_in,
+                        Through::Pass => {
+                            // The last step into the pair and the first out of it.
+                            let (into, out) = (route(c, i - 1), route(c, i));
+                            let (n, m) = (into.len(), out.len());
+                            routes::turn_speed(into[n - 1] - into[n.saturating_sub(2)], out[m.min(2) - 1] - out[0], self.law.accel, self.law.v_in, PASS_DEVIATION_M)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        (0..stops.len() - 1)
+            .map(|i| {
+                let profiles = [0, 1].map(|c| routes::Profile::along(route(c, i), routes::Law { v_in: speeds[c][i], v_out: speeds[c][i + 1], ..self.law }));
+                let time = profiles.iter().map(routes::Profile::least_time).fold(0.0, f64::max);
+                (time, profiles)
+            })
+            .collect()
+    }
+
     /// The quickest order of the pairs `stops` from the starts back to them, and its flying
     /// time (∞ where some leg has no route).
     fn order(&self, stops: &[usize]) -> (Vec<usize>, f64) {
@@ -206,32 +319,43 @@ impl Legs {
     }
 
     /// The tour flying the pairs in `order`, pair x serving the UEs `served[x]` (with their
-    /// SINRs there): each leg at the cruise law in the slower UAV's time, each UE dwelt at
-    /// ∝ 1/R_k. None where the legs leave no time to dwell.
-    fn tour(&self, scene: &Scene, pairs: &[Pair], served: &[Vec<(usize, f64)>], order: &[usize], name: &str) -> Option<Tour> {
+    /// SINRs there). Where the legs leave time, each UE is dwelt at ∝ 1/R_k ([`Through::Dwell`]);
+    /// where not, every pair is passed without a stop, at a speed that keeps the turn there
+    /// within [`PASS_DEVIATION_M`] of it, the legs stretched to fill the mission (or flown
+    /// faster than their law, down to [`COMPRESSION_MIN`] of its time: the tracking program
+    /// keeps the limits and falls behind), so that the track reaches the windows rather than
+    /// cut the turns at them. None where it cannot fit.
+    fn tour(&self, scene: &Scene, pairs: &[Pair], served: &[Vec<(usize, f64)>], order: &[usize], name: &str, through: Through) -> Option<Tour> {
         let stops: Vec<usize> = std::iter::once(0).chain(order.iter().map(|x| x + 1)).chain([0]).collect();
-        let flying: f64 = stops.windows(2).map(|w| self.time[w[0]][w[1]]).sum();
         let available = (scene.slots - 1) as f64 * scene.slot_s;
         let ues: usize = served.iter().map(Vec::len).sum();
-        // Legs too long for the mission are flown faster than the law (the tracking program
-        // keeps the limits and falls behind), down to COMPRESSION_MIN of their time.
         let least_dwell = ues as f64 * scene.slot_s;
-        let compression = ((available - least_dwell) / flying).min(1.0);
-        if !(compression >= COMPRESSION_MIN) {
+        let legs = self.timed(&stops, through);
+        let flying: f64 = legs.iter().map(|l| l.0).sum();
+        // Dwelling, the legs are flown in their time where it leaves each UE a slot, faster
+        // where not; passing, they are stretched or squeezed to fill the mission.
+        let (scale, dwell_total) = match through {
+            Through::Dwell => {
+                let scale = ((available - least_dwell) / flying).min(1.0);
+                (scale, available - scale * flying)
+            }
+            Through::Pass => (available / flying, 0.0),
+        };
+        if !(scale >= COMPRESSION_MIN) {
             return None;
         }
-        let dwell_total = available - compression * flying;
+        let legs: Vec<(f64, [routes::Profile; 2])> = legs.into_iter().map(|(d, profiles)| (d * scale, profiles)).collect();
         let inverse: f64 = served.iter().flatten().map(|&(_, s)| 1.0 / rate(s)).sum();
-        // Segments of the timeline: a leg (stops a → b) or a dwell at a UE's pair.
+        // Segments of the timeline: a leg (stops a → b, each UAV on its own law) or a dwell
+        // at a UE's pair.
         enum Segment {
-            Leg { a: usize, b: usize, duration: f64, nominal: f64 },
+            Leg { a: usize, b: usize, duration: f64, profiles: [routes::Profile; 2] },
             Dwell { stop: usize, ue: usize, duration: f64 },
         }
         let mut timeline = Vec::new();
-        for (i, w) in stops.windows(2).enumerate() {
-            let nominal = self.time[w[0]][w[1]];
-            timeline.push(Segment::Leg { a: w[0], b: w[1], duration: compression * nominal, nominal });
-            if let Some(&x) = order.get(i) {
+        for (i, (w, (duration, profiles))) in stops.windows(2).zip(legs).enumerate() {
+            timeline.push(Segment::Leg { a: w[0], b: w[1], duration, profiles });
+            if let (Some(&x), true) = (order.get(i), dwell_total > 0.0) {
                 for &(ue, s) in &served[x] {
                     timeline.push(Segment::Dwell { stop: x, ue, duration: dwell_total / rate(s) / inverse });
                 }
@@ -240,6 +364,9 @@ impl Legs {
         let n = scene.slots;
         let mut ues = Vec::with_capacity(n);
         let mut weights = Vec::with_capacity(n);
+        // Passing, each pair is reached within PASS_DEVIATION_M in the slot nearest to the
+        // instant it is passed (where the program can keep that).
+        let mut reach = vec![f64::INFINITY; n];
         let mut targets: [Vec<Vector3<f64>>; 2] = [Vec::with_capacity(n), Vec::with_capacity(n)];
         for i in 0..n {
             let mut t = i as f64 * scene.slot_s;
@@ -257,10 +384,9 @@ impl Legs {
             for c in [Craft::Uirs, Craft::Ucj] {
                 let z = scene.uav(c).start.z;
                 let q = match &timeline[at] {
-                    Segment::Leg { a, b, nominal, .. } => {
+                    Segment::Leg { a, b, duration, profiles } => {
                         let route = self.routes[c as usize][*a][*b].as_ref().expect("a timed leg has a route");
-                        let s = Legs::law_of(self.law, *a, *b).arc_at(routes::length(route), *nominal, t / compression);
-                        routes::point_at(route, s)
+                        routes::point_at(route, profiles[c as usize].arc_at(*duration, t))
                     }
                     Segment::Dwell { stop, .. } => pairs[*stop].position(c).xy(),
                 };
@@ -274,7 +400,16 @@ impl Legs {
                 Segment::Dwell { ue, .. } => (*ue, STOP_WEIGHT),
                 Segment::Leg { a, b, duration, .. } => {
                     let at_pair = (*b > 0 && duration - t <= near) || (*a > 0 && t <= near);
-                    (served[if *b > 0 { b - 1 } else { order[order.len() - 1] }][0].0, if at_pair { STOP_WEIGHT } else { 1.0 })
+                    let passed = (*b > 0 && duration - t < 0.5 * scene.slot_s) || (*a > 0 && t <= 0.5 * scene.slot_s);
+                    if passed && dwell_total == 0.0 {
+                        reach[i] = PASS_DEVIATION_M;
+                    }
+                    let weight = match (at_pair, dwell_total > 0.0) {
+                        (false, _) => 1.0,
+                        (true, true) => STOP_WEIGHT,
+                        (true, false) => PASS_WEIGHT,
+                    };
+                    (served[if *b > 0 { b - 1 } else { order[order.len() - 1] }][0].0, weight)
                 }
             };
             ues.push(ue);
@@ -286,9 +421,23 @@ impl Legs {
             targets[c as usize][n - 1] = scene.uav(c).start;
         }
         let around = targets.clone();
-        Some(Tour::new(name.to_string(), ues, targets, ENERGY_WEIGHT).around(around).weighted(weights).open(vec![true; n]))
+        let tour = Tour::new(name.to_string(), ues, targets, ENERGY_WEIGHT).around(around).weighted(weights).open(vec![true; n]);
+        Some(if reach.iter().any(|r| r.is_finite()) { tour.reaching(reach) } else { tour })
     }
 }
+
+/// How a tour goes through its pairs.
+#[derive(Debug, Clone, Copy)]
+enum Through {
+    /// Arriving and leaving at the law's pass speed, with a dwell between (the tracking
+    /// program rounds the stop; what the starts have flown best where the time allows).
+    Dwell,
+    /// Without a stop, each at the speed its turn allows.
+    Pass,
+}
+
+/// How far from a pair a UAV passing it may swing out on its turn, m.
+const PASS_DEVIATION_M: f64 = 3.0;
 
 /// The quickest closed tour from stop 0 through every other stop (Held–Karp), as the stops
 /// in order without 0.
