@@ -147,10 +147,10 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
         // second flies through the pairs without stopping: then each stop that serves one
         // UE moves to the pair of that UE its neighbours reach with the least detour, while
         // the tour gets quicker.
-        let mut variants = vec![(Through::Dwell, chosen.clone(), served.clone(), legs, order.clone())];
-        if available - variants[0].3.flying(&order, Through::Dwell) < k as f64 * scene.slot_s {
-            let (mut chosen, mut served, mut order) = (chosen, served, order);
-            let mut legs = Legs::between(scene, &obstacles, &chosen);
+        let fits = available - legs.flying(&order, Through::Dwell) >= k as f64 * scene.slot_s;
+        let mut variants = vec![(Through::Dwell, chosen.clone(), served.clone(), legs.clone(), order.clone())];
+        if !fits {
+            let (mut chosen, mut served, mut legs, mut order) = (chosen, served, legs, order);
             let mut flying = legs.flying(&order, Through::Pass);
             for _ in 0..3 {
                 let mut quicker = false;
@@ -239,6 +239,7 @@ fn rate(sinr: f64) -> f64 {
 }
 
 /// The routes between the stops (the UAVs' starts, then the pairs), per UAV.
+#[derive(Clone)]
 struct Legs {
     /// routes[c][a][b]: UAV c's route from stop a to stop b (None where there is none).
     routes: [Vec<Vec<Option<Vec<Vector2<f64>>>>>; 2],
