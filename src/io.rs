@@ -79,7 +79,8 @@ pub fn clean_up_on_signals() {
                 // created) after the clean-up.
                 let mut registered = partial();
                 remove_all(&mut registered);
-                eprintln!("interrupted: partial outputs removed");
+                // A closed stderr must not stop the exit.
+                let _ = writeln!(std::io::stderr(), "interrupted: partial outputs removed");
                 std::process::exit(128 + byte as i32);
             }
         });
@@ -108,10 +109,59 @@ pub fn wait_if_interrupted() {
     }
 }
 
+/// Which standard stream [`write_std`] writes to.
+#[derive(Debug, Clone, Copy)]
+pub enum Std {
+    Out,
+    Err,
+}
+
+/// Writes to stdout or stderr. A stream the reader closed (`covert-twin check … | head -1`)
+/// ends the program as it ends a shell tool, by SIGPIPE, after the partial outputs are
+/// removed; never a panic. Other write errors are dropped, as a terminal's would be.
+/// [`say!`](crate::say) and [`tell!`](crate::tell) call it.
+pub fn write_std(stream: Std, args: std::fmt::Arguments<'_>) {
+    let written = match stream {
+        Std::Out => std::io::stdout().lock().write_fmt(args),
+        Std::Err => std::io::stderr().lock().write_fmt(args),
+    };
+    if written.is_err_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) {
+        closed_stream();
+    }
+}
+
+/// The end of a program whose output stream is closed: another thread handling a signal
+/// meanwhile finishes its own clean-up; else the partial outputs go, and SIGPIPE (its default
+/// action restored) ends the process, as it ends `cat` or `grep`.
+fn closed_stream() -> ! {
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+    let mut registered = partial();
+    remove_all(&mut registered);
+    #[cfg(unix)]
+    // SAFETY: restoring a signal's default action and raising it are plain libc calls.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        libc::raise(libc::SIGPIPE);
+    }
+    std::process::exit(128 + 13)
+}
+
+/// `println!` that ends the program quietly on a closed stdout ([`write_std`]).
+#[macro_export]
+macro_rules! say {
+    () => { $crate::io::write_std($crate::io::Std::Out, format_args!("\n")) };
+    ($($arg:tt)*) => { $crate::io::write_std($crate::io::Std::Out, format_args!("{}\n", format_args!($($arg)*))) };
+}
+
+/// `eprintln!` that ends the program quietly on a closed stderr ([`write_std`]).
+#[macro_export]
+macro_rules! tell {
+    ($($arg:tt)*) => { $crate::io::write_std($crate::io::Std::Err, format_args!("{}\n", format_args!($($arg)*))) };
+}
+
 /// Removes every registered path (on a signal). A folder is removed again while it still
 /// exists: a writer that had its file open (a recording's sink thread) may recreate an entry
 /// between the listing and the rmdir.
-#[cfg_attr(not(unix), allow(dead_code))]
 fn remove_all(registered: &mut Vec<PathBuf>) {
     for p in registered.drain(..) {
         if p.is_dir() {
@@ -179,12 +229,32 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Resul
     write_atomic(path, &text)
 }
 
-/// Reads a text file of at most `limit` bytes; a longer one (or an endless one, such as
-/// /dev/zero) is an error, not a read until memory runs out.
+/// Opens a regular file for reading, refusing anything else (a FIFO, a device, a folder)
+/// before any read: the open does not block (a FIFO without a writer would wait forever), and
+/// the type is the opened file's own, so a file swapped in after a look is caught too.
+pub fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path)?;
+    let kind = file.metadata()?.file_type();
+    if !kind.is_file() {
+        let what = if kind.is_dir() { "a folder" } else { "a device, a pipe or a socket" };
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("not a regular file ({what})")));
+    }
+    Ok(file)
+}
+
+/// Reads a regular text file of at most `limit` bytes ([`open_regular`]); a longer one is an
+/// error, not a read until memory runs out.
 pub fn read_limited(path: &Path, limit: u64) -> std::io::Result<String> {
     use std::io::Read;
     let mut bytes = Vec::new();
-    std::fs::File::open(path)?.take(limit + 1).read_to_end(&mut bytes)?;
+    open_regular(path)?.take(limit + 1).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
         return Err(std::io::Error::other(format!("larger than the {} MiB this tool reads", limit >> 20)));
     }

@@ -13,6 +13,7 @@ use covert_twin::verify;
 use covert_twin::summary::SceneSummary;
 use covert_twin::twin::{self, flight::Flight, Report};
 use covert_twin::Scene;
+use covert_twin::{say, tell};
 
 #[derive(Parser)]
 #[command(name = "covert-twin", version, about = "Covert THz communication via a UAV-mounted IRS: plan, fly, evaluate, record")]
@@ -224,7 +225,7 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,
         Err(message) => {
-            eprintln!("error: {message}");
+            tell!("error: {message}");
             ExitCode::FAILURE
         }
     }
@@ -247,9 +248,9 @@ fn run(cli: Cli) -> Result<bool, String> {
             let (scene, solver) = load_scene(&scene)?;
             let summary = SceneSummary::of(&scene, &solver);
             if json {
-                println!("{}", serde_json::to_string(&summary).map_err(|e| e.to_string())?);
+                say!("{}", serde_json::to_string(&summary).map_err(|e| e.to_string())?);
             } else {
-                print!("{}", summary.to_text());
+                covert_twin::io::write_std(covert_twin::io::Std::Out, format_args!("{}", summary.to_text()));
             }
             Ok(true)
         }
@@ -260,7 +261,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             let mut progress = Progress::new();
             let run = Pipeline { scene: &scene, solver: &solver, scheme, fly: Fly::No }.run(&mut [&mut progress], &|_, _| {}, &mut PlanFile(&out)).map_err(|e| pipeline_error(&scene, e))?;
             let (plan, v) = (&run.plan, &run.verification);
-            println!(
+            say!(
                 "{}: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W after {} iterations in {:.2} s; verify: {}; wrote {}",
                 scheme.name(),
                 plan.metrics.maee,
@@ -272,10 +273,10 @@ fn run(cli: Cli) -> Result<bool, String> {
                 out.display()
             );
             if let Some(note) = pipeline::margin_note(&scene, &solver) {
-                println!("note: {note}");
+                say!("note: {note}");
             }
             if let Some(note) = pipeline::zero_note(&scene, plan) {
-                println!("WARNING: {note}");
+                say!("WARNING: {note}");
             }
             Ok(v.passed)
         }
@@ -288,8 +289,8 @@ fn run(cli: Cli) -> Result<bool, String> {
             }
             let (report, flight) = simulate(&scene, &plan_value, trials, seed, allow_violations, &plan)?;
             covert_twin::io::write_json(&out, &report).map_err(|e| format!("{}: {e}", out.display()))?;
-            print!("{}", report.to_text());
-            println!("wrote {}", out.display());
+            covert_twin::io::write_std(covert_twin::io::Std::Out, format_args!("{}", report.to_text()));
+            say!("wrote {}", out.display());
             if let Some(path) = rrd {
                 record(Some((&path, &path)), &scene, &plan_value, &flight, &report)?;
             }
@@ -314,7 +315,7 @@ fn run(cli: Cli) -> Result<bool, String> {
                 }
             };
             let passed = published?;
-            println!("published {}/plan.json, report.json{}", out.display(), if cfg!(feature = "record") { " and recording.rrd" } else { "" });
+            say!("published {}/plan.json, report.json{}", out.display(), if cfg!(feature = "record") { " and recording.rrd" } else { "" });
             Ok(passed)
         }
         Command::Sweep(args) => sweep(args),
@@ -324,9 +325,9 @@ fn run(cli: Cli) -> Result<bool, String> {
             verify::fits(&scene, &plan_value).map_err(|e| format!("{} does not belong to {}: {e}", plan.display(), scene.source.display()))?;
             let v = verify::verify(&scene, &plan_value);
             if json {
-                println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
+                say!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
             } else {
-                print!("{}", v.to_text());
+                covert_twin::io::write_std(covert_twin::io::Std::Out, format_args!("{}", v.to_text()));
             }
             Ok(v.passed)
         }
@@ -354,7 +355,7 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
                     b.set_position(p.done as u64);
                     b.println(p.result.to_line());
                 }
-                None => eprintln!("[{}/{}] {}{}", p.done, p.total, p.result.to_line(), if p.resumed { " (resumed)" } else { "" }),
+                None => tell!("[{}/{}] {}{}", p.done, p.total, p.result.to_line(), if p.resumed { " (resumed)" } else { "" }),
             };
             let results = sweep::run(&s, &out, args.shard, jobs, &progress).map_err(|e| e.to_string())?;
             progress::finish(&bar);
@@ -363,7 +364,7 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
     };
     let rows: usize = results.iter().map(|r| r.rows.len()).sum();
     let errors: usize = results.iter().flat_map(|r| &r.rows).filter(|row| row.error.is_some()).count();
-    println!("{} points, {rows} rows ({errors} errors): wrote {}", results.len(), out.join("results.csv").display());
+    say!("{} points, {rows} rows ({errors} errors): wrote {}", results.len(), out.join("results.csv").display());
     Ok(true)
 }
 
@@ -378,16 +379,16 @@ fn run_into(scene: &Scene, solver: &SolverSettings, scheme: Scheme, staged: &cov
     let run = run.map_err(|e| pipeline_error(scene, e))?;
     let (plan, v) = (&run.plan, &run.verification);
     let (report, flight) = run.flown.expect("`run` flies every plan").map_err(|e| format!("{}: {e}", staged.path("plan.json").display()))?;
-    eprintln!("planned and simulated {} slots in {:.2} s", scene.slots, t0.elapsed().as_secs_f64());
-    println!("plan: {} iterations in {:.2} s, verify {}", plan.history.len().saturating_sub(1), plan.wall_s, if v.passed { "passed" } else { "FAILED" });
+    tell!("planned and simulated {} slots in {:.2} s", scene.slots, t0.elapsed().as_secs_f64());
+    say!("plan: {} iterations in {:.2} s, verify {}", plan.history.len().saturating_sub(1), plan.wall_s, if v.passed { "passed" } else { "FAILED" });
     if let Some(note) = pipeline::zero_note(scene, plan) {
-        println!("WARNING: {note}");
+        say!("WARNING: {note}");
     }
-    print!("{}", report.to_text());
+    covert_twin::io::write_std(covert_twin::io::Std::Out, format_args!("{}", report.to_text()));
     if cfg!(feature = "record") {
         record(Some((&staged.path("recording.rrd"), &staged.target.join("recording.rrd"))), scene, plan, &flight, &report)?;
     } else {
-        println!("(built without the `record` feature: no recording)");
+        say!("(built without the `record` feature: no recording)");
     }
     if spawn {
         record(None, scene, plan, &flight, &report)?;
@@ -411,7 +412,7 @@ fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>
     let out = twin::simulate_with_progress(scene, plan, options, &progress::ticker(&bar)).map_err(|e| format!("{}: {e}", path.display()));
     progress::finish(&bar);
     let out = out?;
-    eprintln!("simulated {} slots in {:.2} s", scene.slots, start.elapsed().as_secs_f64());
+    tell!("simulated {} slots in {:.2} s", scene.slots, start.elapsed().as_secs_f64());
     Ok(out)
 }
 
@@ -424,8 +425,8 @@ fn record(path: Option<(&Path, &Path)>, scene: &Scene, plan: &Plan, flight: &Fli
     let sink = path.map_or(Sink::Spawn, |(p, _)| Sink::File(p));
     record::record(sink, scene, plan, flight, report).map_err(|e| e.to_string())?;
     match path {
-        Some((_, shown)) => println!("wrote {} in {:.2} s (open it with `rerun {}`)", shown.display(), start.elapsed().as_secs_f64(), shown.display()),
-        None => println!("streamed the recording to a Rerun viewer"),
+        Some((_, shown)) => say!("wrote {} in {:.2} s (open it with `rerun {}`)", shown.display(), start.elapsed().as_secs_f64(), shown.display()),
+        None => say!("streamed the recording to a Rerun viewer"),
     }
     Ok(())
 }
@@ -445,9 +446,9 @@ fn inspect(path: &Path, json: bool) -> Result<bool, String> {
     std::panic::set_hook(hook);
     let c = read.map_err(|e| e.to_string())?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&c).map_err(|e| e.to_string())?);
+        say!("{}", serde_json::to_string_pretty(&c).map_err(|e| e.to_string())?);
     } else {
-        print!("{}: {}", path.display(), c.to_text());
+        covert_twin::io::write_std(covert_twin::io::Std::Out, format_args!("{}: {}", path.display(), c.to_text()));
     }
     Ok(true)
 }

@@ -47,7 +47,7 @@ impl Progress {
     fn say(&mut self, start: usize, line: String) {
         match (&self.multi, self.bars.get(&start)) {
             (Some(_), Some(b)) => b.set_message(line),
-            _ => eprintln!("[start {start}] {line}"),
+            _ => crate::tell!("[start {start}] {line}"),
         }
     }
 }
@@ -56,7 +56,7 @@ impl Observer for Progress {
     fn observe(&mut self, event: &Event<'_>) {
         match event {
             Event::Preparing { starts, ues, slots } => {
-                eprintln!("planning: {ues} UEs over {slots} slots; preparing {starts} initial point{}", if *starts == 1 { "" } else { "s" });
+                crate::tell!("planning: {ues} UEs over {slots} slots; preparing {starts} initial point{}", if *starts == 1 { "" } else { "s" });
             }
             Event::Start { start, starts, label, scheme, initial } => {
                 if let Some(m) = &self.multi {
@@ -94,14 +94,14 @@ impl Observer for Progress {
                 };
                 match self.bars.remove(start) {
                     Some(b) => b.finish_with_message(line),
-                    None => eprintln!("[start {start}] {line}"),
+                    None => crate::tell!("[start {start}] {line}"),
                 }
             }
             Event::Finished(p) => {
                 if let Some(m) = &self.multi {
                     let _ = m.clear();
                 }
-                eprintln!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee);
+                crate::tell!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee);
             }
         }
     }

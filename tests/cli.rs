@@ -161,7 +161,84 @@ fn issue_11_check_refuses_endless_input() {
     let out = bin().args(["check", "/dev/zero"]).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("/dev/zero") && err.contains("larger than"), "{err}");
+    assert!(err.contains("/dev/zero") && err.contains("not a regular file"), "{err}");
+}
+
+/// The exit of a child given `limit` to end (killed after it, and then None).
+fn wait_at_most(child: &mut std::process::Child, limit: std::time::Duration) -> Option<std::process::ExitStatus> {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < limit {
+        if let Some(status) = child.try_wait().unwrap() {
+            return Some(status);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
+
+/// Regression (issue 35): every command blocked forever in `open()` on a FIFO without a
+/// writer given as a scene, plan, sweep or recording. Now each refuses it (and a folder) at
+/// once, naming the path.
+#[cfg(unix)]
+#[test]
+fn issue_35_fifos_and_folders_are_refused_without_blocking() {
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = small_scene_file(dir.path());
+    let fifo = dir.path().join("a_fifo");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let out = dir.path().join("out.json");
+    let (run, sweep) = (dir.path().join("run"), dir.path().join("sweep"));
+    let (f, s, o) = (fifo.as_os_str(), scene.as_os_str(), out.as_os_str());
+    let mut cases: Vec<Vec<&std::ffi::OsStr>> = vec![
+        vec!["check".as_ref(), f],
+        vec!["plan".as_ref(), f, "--out".as_ref(), o],
+        vec!["verify".as_ref(), f, s],
+        vec!["verify".as_ref(), s, f],
+        vec!["simulate".as_ref(), s, f, "--out".as_ref(), o],
+        vec!["run".as_ref(), f, "--out".as_ref(), run.as_os_str()],
+        vec!["sweep".as_ref(), f, "--out".as_ref(), sweep.as_os_str()],
+        vec!["check".as_ref(), dir.path().as_os_str()],
+    ];
+    if cfg!(feature = "record") {
+        cases.push(vec!["inspect".as_ref(), f]);
+    }
+    for args in cases {
+        let mut child = bin().args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+        let status = wait_at_most(&mut child, std::time::Duration::from_secs(20));
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert_eq!(status.and_then(|s| s.code()), Some(1), "{args:?} blocked or ended otherwise: {err}");
+        assert!(err.contains("not a regular file") && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+/// Regression (issue 35): `covert-twin check SCENE | head -1` on a large scene ended with
+/// "failed printing to stdout: Broken pipe" and exit 101. Now a closed stdout ends it as it
+/// ends a shell tool: by SIGPIPE, nothing on stderr.
+#[cfg(unix)]
+#[test]
+fn issue_35_a_closed_stdout_ends_the_program_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(root().join("scenes/paper_drawn_ues.toml")).unwrap();
+    let scene = dir.path().join("many.toml");
+    std::fs::write(&scene, base.replace("count = 5", "count = 1000")).unwrap();
+    // More than a pipe's buffer (64 KiB), so that some write meets the closed end.
+    let whole = bin().arg("check").arg(&scene).output().unwrap();
+    assert!(whole.status.success() && whole.stdout.len() > 1 << 16, "{}", whole.stdout.len());
+    let mut child = bin().arg("check").arg(&scene).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut first = [0u8; 16];
+    std::io::Read::read_exact(child.stdout.as_mut().unwrap(), &mut first).unwrap();
+    drop(child.stdout.take());
+    let status = wait_at_most(&mut child, std::time::Duration::from_secs(20)).expect("ends");
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert_eq!(status.signal(), Some(libc::SIGPIPE), "{status:?}: {err}");
+    assert!(err.is_empty(), "{err}");
 }
 
 /// `run` publishes plan, report and recording together: a run that fails after planning

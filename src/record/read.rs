@@ -90,11 +90,11 @@ struct Stream<'a> {
 /// Reads the whole file, refusing what is not a regular file (`/dev/zero` never ends).
 fn read_file(path: &Path) -> Result<Vec<u8>, RecordError> {
     let io = |source| RecordError::Io { path: path.to_path_buf(), source };
-    let file = std::fs::File::open(path).map_err(io)?;
+    let file = crate::io::open_regular(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::InvalidInput => RecordError::Damaged { path: path.to_path_buf(), problem: e.to_string() },
+        _ => io(e),
+    })?;
     let meta = file.metadata().map_err(io)?;
-    if !meta.is_file() {
-        return Err(RecordError::Damaged { path: path.to_path_buf(), problem: "not a regular file (a device, a pipe or a folder)".into() });
-    }
     let mut bytes = Vec::new();
     file.take(meta.len()).read_to_end(&mut bytes).map_err(io)?;
     Ok(bytes)
