@@ -4,6 +4,7 @@ use serde::Serialize;
 
 use crate::planner::starts::circles::initial_powers;
 use crate::links::{Judging, SlotGains};
+use crate::los::Link;
 use crate::scene::{Scene, Uav};
 use crate::settings::SolverSettings;
 
@@ -50,12 +51,19 @@ pub struct LinkBudget {
     pub position_m: [f64; 3],
     pub distance_uirs_m: f64,
     pub distance_ucj_m: f64,
-    /// |h̃_ark|²·L² in dB (phases aligned to this UE).
-    pub cascaded_gain_db: f64,
-    /// g_jk in dB.
-    pub jam_gain_db: f64,
-    /// Received signal over the mean jamming plus noise.
-    pub sinr_db: f64,
+    /// |h̃_ark|²·L² in dB (phases aligned to this UE); None where a building blocks the
+    /// cascade (`cascade_blocked`).
+    pub cascaded_gain_db: Option<f64>,
+    /// g_jk in dB; None where a building blocks it (`jam_blocked`).
+    pub jam_gain_db: Option<f64>,
+    /// Received signal over the mean jamming plus noise; None where the cascade is blocked.
+    pub sinr_db: Option<f64>,
+    /// The link of the cascade (AP→UIRS or UIRS→UE) a building blocks, and the building.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cascade_blocked: Option<Blocked>,
+    /// The building that blocks UCJ→UE.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jam_blocked: Option<Blocked>,
     pub rate_lower_bound_bps: f64,
     pub mean_rate_bps: f64,
     /// Least ζ* over the Willies with the planner's L² bound, and with the exact array factor.
@@ -63,6 +71,21 @@ pub struct LinkBudget {
     pub worst_zeta_exact: Option<f64>,
     /// The Willie that attains `worst_zeta_bound`.
     pub strongest_willie: Option<usize>,
+}
+
+/// A link a building blocks at the start positions.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Blocked {
+    #[serde(flatten)]
+    pub link: Link,
+    /// Index into the scene's `[[buildings]]`.
+    pub building: usize,
+}
+
+impl std::fmt::Display for Blocked {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} blocked by buildings[{}]", self.link, self.building)
+    }
 }
 
 fn uav_summary(name: &str, uav: &Uav) -> UavSummary {
@@ -96,14 +119,19 @@ impl SceneSummary {
                 };
                 let bound = worst(&|m| gains.willie_bound(scene, m, p_a, p_j).zeta_star());
                 let exact = worst(&|m| gains.willie_exact(scene, m, p_a, p_j).zeta_star());
+                let blocked = |of: &dyn Fn(&Link) -> bool| gains.blocked.iter().find(|(l, _)| of(l)).map(|&(link, building)| Blocked { link, building });
+                let cascade_blocked = blocked(&|l| matches!(l, Link::ApUirs) || *l == Link::UirsUe { ue: k });
+                let jam_blocked = blocked(&|l| *l == Link::UcjUe { ue: k });
                 LinkBudget {
                     ue: k,
                     position_m: scene.ues[k].into(),
                     distance_uirs_m: (q_r - scene.ues[k]).norm(),
                     distance_ucj_m: (q_j - scene.ues[k]).norm(),
-                    cascaded_gain_db: db(gains.cascaded[k] * gains.array[k]),
-                    jam_gain_db: db(gains.jam[k]),
-                    sinr_db: db(bob.signal_w / (0.5 * bob.jam_peak_w + bob.noise_w)),
+                    cascaded_gain_db: cascade_blocked.is_none().then(|| db(gains.cascaded[k] * gains.array[k])),
+                    jam_gain_db: jam_blocked.is_none().then(|| db(gains.jam[k])),
+                    sinr_db: cascade_blocked.is_none().then(|| db(bob.signal_w / (0.5 * bob.jam_peak_w + bob.noise_w))),
+                    cascade_blocked,
+                    jam_blocked,
                     rate_lower_bound_bps: bob.rate_lower_bound(bandwidth),
                     mean_rate_bps: bob.mean_rate(bandwidth),
                     worst_zeta_bound: bound.map(|b| b.0),
@@ -156,20 +184,23 @@ impl SceneSummary {
         let _ = writeln!(s, "UE  d_UIRS[m]  d_UCJ[m]  cascaded[dB]  jam[dB]  SINR[dB]  R_lb[Mb/s]  E[R][Mb/s]  min ζ* (L² / exact)  Willie");
         for l in &self.links {
             let z = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.4}"));
+            let dbs = |x: Option<f64>| x.map_or("blocked".to_string(), |v| format!("{v:.2}"));
+            let blocked: Vec<String> = [l.cascade_blocked, l.jam_blocked].iter().flatten().map(|b| b.to_string()).collect();
             let _ = writeln!(
                 s,
-                "{:<3} {:>9.2} {:>9.2} {:>13.2} {:>8.2} {:>9.2} {:>11.4} {:>11.4}  {:>8} / {:<8}  {}",
+                "{:<3} {:>9.2} {:>9.2} {:>13} {:>8} {:>9} {:>11.4} {:>11.4}  {:>8} / {:<8}  {}{}",
                 l.ue,
                 l.distance_uirs_m,
                 l.distance_ucj_m,
-                l.cascaded_gain_db,
-                l.jam_gain_db,
-                l.sinr_db,
+                dbs(l.cascaded_gain_db),
+                dbs(l.jam_gain_db),
+                l.sinr_db.map_or("-".to_string(), |v| format!("{v:.2}")),
                 l.rate_lower_bound_bps / 1e6,
                 l.mean_rate_bps / 1e6,
                 z(l.worst_zeta_bound),
                 z(l.worst_zeta_exact),
-                l.strongest_willie.map_or("-".into(), |m| m.to_string())
+                l.strongest_willie.map_or("-".into(), |m| m.to_string()),
+                if blocked.is_empty() { String::new() } else { format!("  ({})", blocked.join("; ")) }
             );
         }
         s

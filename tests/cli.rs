@@ -28,6 +28,24 @@ fn check_paper_scene_json() {
     assert_eq!(v["links"].as_array().unwrap().len(), 5);
 }
 
+/// Regression (issue 35): a link blocked at the start positions printed `-inf` dB (`null` in
+/// the JSON) and nothing said "blocked". Now the building is named, in both forms.
+#[test]
+fn issue_35_check_names_the_building_that_blocks_a_link() {
+    let scene = root().join("tests/fixtures/cities/halls.toml");
+    let out = bin().arg("check").arg(&scene).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("UIRS→UE 0 blocked by buildings[0]") && !text.contains("inf"), "{text}");
+    let out = bin().args(["check", "--json"]).arg(&scene).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ue0 = &v["links"][0];
+    assert_eq!(ue0["cascade_blocked"], serde_json::json!({"link": "uirs_ue", "ue": 0, "building": 0}));
+    assert!(ue0["cascaded_gain_db"].is_null() && ue0["sinr_db"].is_null());
+    let ue4 = &v["links"][4];
+    assert!(ue4["cascaded_gain_db"].as_f64().unwrap().is_finite() && ue4.get("cascade_blocked").is_none());
+}
+
 #[test]
 fn check_prints_text() {
     let out = bin().arg("check").arg(root().join("scenes/urban.toml")).output().unwrap();
