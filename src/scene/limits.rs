@@ -14,6 +14,9 @@ pub const MAX_IRS_ELEMENTS: usize = 10_000;
 pub const MAX_PLAN_PHASES: usize = 20_000_000;
 pub const MAX_BODY_M: f64 = 50.0;
 pub const MAX_SCENE_BYTES: u64 = 16 << 20;
+/// The largest coordinate of any point of a scene, m: every point is refused at its own field
+/// beyond it, before any distance is computed from it.
+pub const MAX_COORD_M: f64 = 1e5;
 /// Monte-Carlo trials per hypothesis the twin takes at most.
 pub const MAX_TRIALS: usize = 10_000_000;
 /// The coarsest physics step (slot_s / physics_substeps) the twin's controller tracks with
@@ -38,19 +41,33 @@ pub fn mission_ranges(duration_s: f64, slot_s: f64, safety_distance_m: f64) -> [
     ]
 }
 
+/// The zone's radius and its range.
+pub fn zone_range(radius_m: f64) -> (&'static str, f64, (f64, f64)) {
+    ("zone.radius_m", radius_m, (1.0, MAX_COORD_M))
+}
+
+/// The ranges of the atmosphere's inputs, checked before the κ they give (so that a pressure
+/// of 10⁻³⁰⁰ Pa is named, not the NaN it makes of κ).
+pub fn atmosphere_ranges(a: &crate::model::thz::Atmosphere) -> [(&'static str, f64, (f64, f64)); 3] {
+    [
+        ("radio.atmosphere.temperature_k", a.temperature_k, (150.0, 350.0)),
+        ("radio.atmosphere.pressure_pa", a.pressure_pa, (1e3, 2e5)),
+        ("radio.atmosphere.humidity_percent", a.humidity_percent, (0.0, 100.0)),
+    ]
+}
+
 /// Each numeric field's physical range, as (field as the user wrote it, value, [min, max]):
 /// docs/SCENES.md's table. Kept wide: what a THz UAV mission could be, not what the paper chose.
 pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
     let mut r: Vec<(String, f64, (f64, f64))> = mission_ranges(s.duration_s, s.slot_s, s.safety_distance_m).into_iter().map(|(f, v, range)| (f.to_string(), v, range)).collect();
     // The atmosphere before the κ it gives, so that a wrong temperature is named as such.
     if let Some(a) = &s.radio.atmosphere {
-        r.push(("radio.atmosphere.temperature_k".into(), a.temperature_k, (150.0, 350.0)));
-        r.push(("radio.atmosphere.pressure_pa".into(), a.pressure_pa, (1e3, 2e5)));
-        r.push(("radio.atmosphere.humidity_percent".into(), a.humidity_percent, (0.0, 100.0)));
+        r.extend(atmosphere_ranges(a).into_iter().map(|(f, v, range)| (f.to_string(), v, range)));
     }
+    let (zone, radius, range) = zone_range(s.zone_radius_m);
+    r.push((zone.into(), radius, range));
     let kappa = if s.radio.atmosphere.is_some() { "radio.atmosphere (the κ it gives)" } else { "radio.kappa_per_m" };
     r.extend([
-        ("zone.radius_m".into(), s.zone_radius_m, (1.0, 1e5)),
         ("irs.spacing_x_m".into(), s.irs.spacing_x_m, (1e-6, 1.0)),
         ("irs.spacing_y_m".into(), s.irs.spacing_y_m, (1e-6, 1.0)),
         ("radio.carrier_hz".into(), s.radio.carrier_hz, (1e9, 1e13)),
@@ -67,14 +84,14 @@ pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
         ("power.p_a_max_w".into(), s.power.p_a_max_w, (1e-9, 1e4)),
         ("power.p_j_max_w".into(), s.power.p_j_max_w, (1e-9, 1e4)),
         ("power.p_total_w".into(), s.power.p_total_w, (1e-9, 1e7)),
-        ("ap.position_m".into(), s.ap.abs().max(), (0.0, 1e5)),
+        ("ap.position_m".into(), s.ap.abs().max(), (0.0, MAX_COORD_M)),
     ]);
     for craft in Craft::BOTH {
         let u = s.uav(craft);
         let n = craft.name();
         let p = &u.propulsion;
         r.extend([
-            (format!("{n}.start_m"), u.start.abs().max(), (0.0, 1e5)),
+            (format!("{n}.start_m"), u.start.abs().max(), (0.0, MAX_COORD_M)),
             (format!("{n}.v_max_mps"), u.v_max_mps, (0.1, 200.0)),
             (format!("{n}.a_max_mps2"), u.a_max_mps2, (0.01, 100.0)),
             (format!("{n}.mass_kg"), u.mass_kg, (0.01, 1e4)),
@@ -94,7 +111,7 @@ pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
     }
     for (b, building) in s.buildings.iter().enumerate() {
         let far = building.min_m.iter().chain(&building.max_m).fold(0.0f64, |m, x| m.max(x.abs()));
-        r.push((format!("buildings[{b}]"), far, (0.0, 1e5)));
+        r.push((format!("buildings[{b}]"), far, (0.0, MAX_COORD_M)));
     }
     r
 }

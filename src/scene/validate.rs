@@ -61,9 +61,12 @@ impl Validator<'_> {
         }
     }
 
+    /// A point, each coordinate finite and within ±MAX_COORD_M, named by its own index.
     fn point(&self, field: &str, p: [f64; 3]) -> Result<Vector3<f64>, SceneError> {
         for (i, x) in p.iter().enumerate() {
-            self.finite(&format!("{field}[{i}]"), *x)?;
+            let at = format!("{field}[{i}]");
+            self.finite(&at, *x)?;
+            self.within(&at, *x, (-MAX_COORD_M, MAX_COORD_M))?;
         }
         Ok(Vector3::from(p))
     }
@@ -88,6 +91,9 @@ impl Validator<'_> {
         let slots = slots as usize;
         let safety_distance_m = self.non_negative("mission.safety_distance_m", f.mission.safety_distance_m)?;
         let zone_radius_m = self.positive("zone.radius_m", f.zone.radius_m)?;
+        // In range before the UEs and the starts are measured against it.
+        let (field, value, range) = zone_range(zone_radius_m);
+        self.within(field, value, range)?;
         let ap = self.point("ap.position_m", f.ap.position_m)?;
 
         let buildings = self.buildings(&f.buildings)?;
@@ -357,12 +363,10 @@ impl Validator<'_> {
             (None, None) => return Err(self.err("radio", "missing: give `kappa_per_m` or a `[radio.atmosphere]` table")),
             (Some(k), None) => self.non_negative("radio.kappa_per_m", k)?,
             (None, Some(a)) => {
-                let h = self.finite("radio.atmosphere.humidity_percent", a.humidity_percent)?;
-                if !(0.0..=100.0).contains(&h) {
-                    return Err(self.err("radio.atmosphere.humidity_percent", format!("must lie in [0, 100], got {h}")));
+                for (field, value, range) in atmosphere_ranges(a) {
+                    self.finite(field, value)?;
+                    self.within(field, value, range)?;
                 }
-                self.positive("radio.atmosphere.temperature_k", a.temperature_k)?;
-                self.positive("radio.atmosphere.pressure_pa", a.pressure_pa)?;
                 let valid = a.model.valid_hz();
                 if !valid.contains(&carrier_hz) {
                     return Err(self.err(
