@@ -5,7 +5,8 @@ use std::io::IsTerminal;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-use crate::planner::{Event, Observer};
+use crate::plan::StartRun;
+use crate::planner::{Event, Observer, PlanError};
 
 /// A bar of `len` steps on a terminal (`template` after the spinner and the elapsed time),
 /// nothing elsewhere.
@@ -83,15 +84,8 @@ impl Observer for Progress {
                 *start,
                 format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w),
             ),
-            Event::StartDone { start, result } => {
-                let line = match (&result.maee, &result.error) {
-                    (Some(v), _) if result.raced_out.is_some() => {
-                        format!("stopped by the race: mAEE {v:.2} bits/J after {} iterations in {:.2} s, far below the leader", result.outer_iterations, result.wall_s)
-                    }
-                    (Some(v), Some(e)) => format!("ended by a failure in iteration {}: {e}; it keeps the plan it had, mAEE {v:.2} bits/J, in {:.2} s", result.outer_iterations, result.wall_s),
-                    (Some(v), None) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
-                    (None, e) => format!("failed: {}", e.clone().unwrap_or_default()),
-                };
+            Event::StartDone { start, result, error } => {
+                let line = start_done(result, *error);
                 match self.bars.remove(start) {
                     Some(b) => b.finish_with_message(line),
                     None => crate::tell!("[start {start}] {line}"),
@@ -104,5 +98,48 @@ impl Observer for Progress {
                 crate::tell!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee);
             }
         }
+    }
+}
+
+/// The line that ends a start, the reason in the user's terms: the solver's words stay in
+/// the plan's history (`result.error`).
+fn start_done(result: &StartRun, error: Option<&PlanError>) -> String {
+    let error = error.map(PlanError::plain);
+    match (&result.maee, &error) {
+        (Some(v), _) if result.raced_out.is_some() => {
+            format!("stopped by the race: mAEE {v:.2} bits/J after {} iterations in {:.2} s, far below the leader", result.outer_iterations, result.wall_s)
+        }
+        (Some(v), Some(e)) => format!("ended by a failure in iteration {}: {e}; it keeps the plan it had, mAEE {v:.2} bits/J, in {:.2} s", result.outer_iterations, result.wall_s),
+        (Some(v), None) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
+        (None, e) => format!("failed: {}", e.clone().unwrap_or_default()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::BlockKind;
+    use crate::scene::Craft;
+
+    /// Regression (issue 35): "[start 2] failed: power (P2) block: clarabel ended with status
+    /// InsufficientProgress" and "… the uirs tracking program failed: clarabel ended with
+    /// status AlmostPrimalInfeasible (primal residual 4.0e-7)" on the screen.
+    #[test]
+    fn issue_35_progress_lines_carry_no_solver_words() {
+        let status = "clarabel ended with status InsufficientProgress (primal residual 4.0e-7)".to_string();
+        let run = |maee: Option<f64>| StartRun { index: 2, label: "circles".into(), initial_maee: maee, maee, error: Some(status.clone()), outer_iterations: 1, raced_out: None, wall_s: 1.0, solver_s: 0.5, conic_solves: 3, ipm_iterations: 40 };
+        let errors = [
+            PlanError::Block { block: BlockKind::Power, slot: None, problem: status.clone() },
+            PlanError::Block { block: BlockKind::Power, slot: Some(7), problem: status.clone() },
+            PlanError::TourTracking { tour: "window tour 0-1".into(), craft: Craft::Uirs, problem: status.clone() },
+        ];
+        for e in &errors {
+            for maee in [None, Some(10.0)] {
+                let line = start_done(&run(maee), Some(e));
+                assert!(!line.contains("clarabel") && !line.contains("status") && !line.contains("residual"), "{line}");
+            }
+        }
+        assert_eq!(start_done(&run(None), Some(&errors[1])), "failed: the power (P2) block found no usable solution in slot 7");
+        assert!(start_done(&run(None), Some(&errors[2])).contains("the UIRS cannot fly the window tour 0-1 within its limits"));
     }
 }

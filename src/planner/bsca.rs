@@ -26,7 +26,8 @@ pub enum Event<'a> {
     Start { start: usize, starts: usize, label: &'a str, scheme: Scheme, initial: &'a Metrics },
     BlockDone { start: usize, iteration: usize, run: &'a BlockRun },
     IterationDone { start: usize, iteration: &'a Iteration },
-    StartDone { start: usize, result: &'a StartRun },
+    /// A start ended; `error` is why, where it failed (`result.error` holds its message).
+    StartDone { start: usize, result: &'a StartRun, error: Option<&'a PlanError> },
     Finished(&'a Plan),
 }
 
@@ -70,7 +71,7 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
             if let Some(m) = &run.current {
                 notify(Event::Start { start: index, starts: total, label: &run.label, scheme, initial: m });
             } else {
-                notify(Event::StartDone { start: index, result: &run.record() });
+                notify(Event::StartDone { start: index, result: &run.record(), error: run.error.as_ref() });
             }
             run
         })
@@ -133,7 +134,7 @@ fn iterate_all(runs: &mut [Run], scene: &Scene, solver: &SolverSettings, it: usi
                 while let Some(r) = next() {
                     r.iterate(scene, solver, it, notify);
                     if r.done {
-                        notify(Event::StartDone { start: r.index, result: &r.record() });
+                        notify(Event::StartDone { start: r.index, result: &r.record(), error: r.error.as_ref() });
                     }
                 }
             });
@@ -171,7 +172,7 @@ fn race(runs: &mut [Run], solver: &SolverSettings, it: usize, notify: &(impl Fn(
         if slowed && now.maee * (1.0 + margin) < leader {
             r.done = true;
             r.raced_out = Some(it);
-            notify(Event::StartDone { start: r.index, result: &r.record() });
+            notify(Event::StartDone { start: r.index, result: &r.record(), error: r.error.as_ref() });
         }
     }
 }

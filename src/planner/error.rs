@@ -40,3 +40,15 @@ pub enum PlanError {
     #[error("all {count} starts failed; the first: {first}")]
     AllStarts { count: usize, first: Box<PlanError> },
 }
+
+impl PlanError {
+    /// The reason in the user's terms, for a progress line: what could not be done, without
+    /// the conic solver's status (the plan's history of the start keeps the whole message).
+    pub fn plain(&self) -> String {
+        match self {
+            PlanError::Block { block, slot, .. } => format!("the {block} block found no usable solution{}", slot.map_or(String::new(), |s| format!(" in slot {s}"))),
+            PlanError::TourTracking { tour, craft, .. } => format!("no initial point: the {} cannot fly the {tour} within its limits", craft.name().to_uppercase()),
+            other => other.to_string(),
+        }
+    }
+}
