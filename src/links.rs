@@ -271,6 +271,21 @@ impl SlotGains {
         SlotGains::with_phases(scene, q_r, q_j, &phases, judging)
     }
 
+    /// Every Bob's covert cap with the IRS aligned to him ([`SlotGains::covert_cap`] of
+    /// [`SlotGains::aligned`] for each): under the L² bound the leakage does not depend on the
+    /// phases, so one set of gains and a Willie's least two caps give every Bob's in O(K);
+    /// with the exact leakage each Bob's own alignment.
+    pub fn covert_caps_aligned(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, judging: Judging) -> Vec<f64> {
+        let k = scene.ues.len();
+        if judging.covertness == Covertness::Exact || k == 0 {
+            return (0..k).map(|b| SlotGains::aligned(scene, q_r, q_j, b, judging).covert_cap(scene, b)).collect();
+        }
+        let g = SlotGains::aligned(scene, q_r, q_j, 0, judging);
+        let (cascaded, jam): (Vec<f64>, Vec<f64>) = (0..k).map(|m| g.willie_gains(m)).unzip();
+        let caps = Caps::of(scene, &cascaded, &jam);
+        (0..k).map(|b| caps.of_bob(b)).collect()
+    }
+
     /// Gains for explicit IRS phases.
     pub fn with_phases(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, phases: &[f64], judging: Judging) -> SlotGains {
         let prop = &scene.radio.propagation;
@@ -385,6 +400,41 @@ pub fn covert_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64]) -> f
         .filter(|&m| m != bob)
         .map(|m| cap_of(scene.epsilon * jam[m], l2 * cascaded[m]))
         .fold(f64::INFINITY, f64::min)
+}
+
+/// [`covert_cap`] for every Bob at once, from one pass over the UEs: each Bob's cap is the
+/// least Willie cap of the others, so the least and the second least (and where the least
+/// is) give them all, in O(K) for K Bobs rather than O(K²).
+#[derive(Debug, Clone, Copy)]
+pub struct Caps {
+    least: f64,
+    at: usize,
+    second: f64,
+}
+
+impl Caps {
+    pub fn of(scene: &Scene, cascaded: &[f64], jam: &[f64]) -> Caps {
+        let l2 = scene.irs.max_array_gain();
+        let mut caps = Caps { least: f64::INFINITY, at: usize::MAX, second: f64::INFINITY };
+        for (m, (c, g)) in cascaded.iter().zip(jam).enumerate() {
+            let cap = cap_of(scene.epsilon * g, l2 * c);
+            if cap < caps.least {
+                (caps.second, caps.least, caps.at) = (caps.least, cap, m);
+            } else if cap < caps.second {
+                caps.second = cap;
+            }
+        }
+        caps
+    }
+
+    /// Bob `bob`'s cap: [`covert_cap`]`(scene, bob, cascaded, jam)`.
+    pub fn of_bob(&self, bob: usize) -> f64 {
+        if bob == self.at {
+            self.second
+        } else {
+            self.least
+        }
+    }
 }
 
 /// |h̃_ark|² toward every UE from a UIRS at `q_r`, 0 where a building blocks the path (for

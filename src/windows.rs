@@ -391,7 +391,12 @@ pub fn initial_p_j(scene: &Scene) -> f64 {
 /// Bob's SINR at the covert cap from the cascaded and jamming gains toward every UE (the
 /// L² bound, Bob's jamming at p̂_j/2).
 pub fn sinr_at_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
-    let p_a = (links::covert_cap(scene, bob, cascaded, jam) * p_j).min(scene.power.p_a_max_w);
+    sinr_under(scene, bob, links::covert_cap(scene, bob, cascaded, jam), cascaded, jam, p_j)
+}
+
+/// [`sinr_at_cap`] with Bob's covert cap given ([`links::Caps`] gives every Bob's at once).
+pub fn sinr_under(scene: &Scene, bob: usize, cap: f64, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
+    let p_a = (cap * p_j).min(scene.power.p_a_max_w);
     p_a * scene.irs.max_array_gain() * cascaded[bob] / (0.5 * p_j * jam[bob] + scene.radio.noise_w)
 }
 

@@ -294,3 +294,34 @@ fn issue_21_tiny_power_budget_plans_or_is_refused_in_the_users_terms() {
         assert!(e.contains("power.p_total_w") && e.contains("power_form = \"exact\""), "{e}");
     }
 }
+
+/// Issue 35: every Bob's serving cap at once (one set of gains under the L² bound) is each
+/// Bob's own, exactly, in the open and among buildings, under the bound and the exact leakage,
+/// with and without a position margin; so is every Bob's cap from a Willie's least two.
+#[test]
+fn issue_35_every_bobs_cap_at_once_is_each_bobs_own() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(35);
+    for path in ["scenes/paper.toml", "scenes/urban.toml", "tests/fixtures/cities/halls.toml"] {
+        let (scene, base) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
+        for (covertness, margin) in [("bound", 0.0), ("bound", 2.0), ("exact", 0.0), ("exact", 2.0)] {
+            let mut solver = base.clone();
+            solver.covertness = if covertness == "bound" { covert_twin::settings::Covertness::Bound } else { covert_twin::settings::Covertness::Exact };
+            solver.position_margin_m = margin;
+            for _ in 0..20 {
+                let at = |rng: &mut rand_chacha::ChaCha8Rng, z: f64| nalgebra::Vector3::new(rng.random_range(-150.0..150.0), rng.random_range(-150.0..150.0), z);
+                let (q_r, q_j) = (at(&mut rng, scene.uirs.start.z), at(&mut rng, scene.ucj.start.z));
+                let all = circles::serving_caps(&scene, &solver, &q_r, &q_j);
+                for (b, cap) in all.iter().enumerate() {
+                    assert_eq!(*cap, circles::serving_cap(&scene, &solver, &q_r, &q_j, b), "{path} {covertness} {margin}: UE {b}");
+                }
+                let cascaded: Vec<f64> = (0..scene.ues.len()).map(|_| if rng.random_bool(0.3) { 0.0 } else { rng.random_range(0.0..1e-12) }).collect();
+                let jam: Vec<f64> = (0..scene.ues.len()).map(|_| if rng.random_bool(0.3) { 0.0 } else { rng.random_range(0.0..1e-9) }).collect();
+                let caps = covert_twin::links::Caps::of(&scene, &cascaded, &jam);
+                for b in 0..scene.ues.len() {
+                    assert_eq!(caps.of_bob(b), covert_twin::links::covert_cap(&scene, b, &cascaded, &jam));
+                }
+            }
+        }
+    }
+}

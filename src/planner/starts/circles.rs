@@ -4,12 +4,13 @@
 //! every UE gets slots, lowering p_a where it must.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use rand::seq::IndexedRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::settings::SolverSettings;
-use crate::links::{Judging, SlotGains};
+use crate::links::{self, Judging, SlotGains};
 use crate::plan::Slot;
 use super::{make, Initial, Start};
 use crate::planner::covert_cap::capped_p_a;
@@ -138,7 +139,7 @@ fn on_paths(scene: &Scene, solver: &SolverSettings, uirs: &Path, ucj: &Path) -> 
 
     // cap[n][k]: the largest p_a/p̂_j that keeps Bob k covert in slot n; 0 where a building
     // blocks his path (the slot could carry him nothing).
-    let caps: Vec<Vec<f64>> = (0..n).map(|i| (0..k).map(|b| serving_cap(scene, solver, &q_r[i], &q_j[i], b)).collect()).collect();
+    let caps: Vec<Vec<f64>> = (0..n).into_par_iter().map(|i| serving_caps(scene, solver, &q_r[i], &q_j[i])).collect();
     let ratio0 = p_a0 / p_j0;
     let mut slots = Vec::with_capacity(n);
     for i in 0..n {
@@ -199,6 +200,13 @@ fn on_paths(scene: &Scene, solver: &SolverSettings, uirs: &Path, ucj: &Path) -> 
         }
     }
     Ok(slots)
+}
+
+/// [`serving_cap`] for every Bob at once ([`SlotGains::covert_caps_aligned`]).
+pub fn serving_caps(scene: &Scene, solver: &SolverSettings, q_r: &Vector3<f64>, q_j: &Vector3<f64>) -> Vec<f64> {
+    let judging = Judging::planned(scene, solver);
+    let reached = links::cascaded_gains(scene, q_r);
+    SlotGains::covert_caps_aligned(scene, q_r, q_j, judging).into_iter().zip(reached).map(|(cap, g)| if g > 0.0 { cap } else { 0.0 }).collect()
 }
 
 /// The covert cap on p_a/p̂_j of a slot with Bob `bob`, the IRS aligned to him, or 0 where a

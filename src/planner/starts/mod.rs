@@ -194,22 +194,34 @@ pub fn best_positions(scene: &Scene) -> Vec<Best> {
     let mut gj = grid(scene, scene.ucj.start.z, coarse);
     gr.retain(|q| flyable(scene, Craft::Uirs, q));
     gj.retain(|q| flyable(scene, Craft::Ucj, q));
-    let cascaded: Vec<Vec<f64>> = gr.iter().map(|q| links::cascaded_gains(scene, q)).collect();
-    let jam: Vec<Vec<f64>> = gj.iter().map(|q| links::jam_gains(scene, q)).collect();
-    (0..k)
-        .map(|b| {
-            let mut best = (0usize, 0usize, f64::NEG_INFINITY);
-            for (i, c) in cascaded.iter().enumerate() {
-                for (j, g) in jam.iter().enumerate() {
-                    if (gr[i] - gj[j]).norm() < apart {
-                        continue;
-                    }
-                    let s = crate::windows::sinr_at_cap(scene, b, c, g, p_j);
-                    if s > best.2 {
-                        best = (i, j, s);
+    let cascaded: Vec<Vec<f64>> = gr.par_iter().map(|q| links::cascaded_gains(scene, q)).collect();
+    let jam: Vec<Vec<f64>> = gj.par_iter().map(|q| links::jam_gains(scene, q)).collect();
+    // Every UE's best coarse pair in one pass over the pairs (each UIRS place on its own
+    // thread), every Bob's cap from the pair's least two Willie caps: O(places²·K).
+    let per_place: Vec<Vec<(usize, usize, f64)>> = cascaded
+        .par_iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let mut best = vec![(0usize, 0usize, f64::NEG_INFINITY); k];
+            for (j, g) in jam.iter().enumerate() {
+                if (gr[i] - gj[j]).norm() < apart {
+                    continue;
+                }
+                let caps = links::Caps::of(scene, c, g);
+                for (b, at) in best.iter_mut().enumerate() {
+                    let s = crate::windows::sinr_under(scene, b, caps.of_bob(b), c, g, p_j);
+                    if s > at.2 {
+                        *at = (i, j, s);
                     }
                 }
             }
+            best
+        })
+        .collect();
+    (0..k)
+        .into_par_iter()
+        .map(|b| {
+            let best = per_place.iter().map(|p| p[b]).fold((0usize, 0usize, f64::NEG_INFINITY), |a, x| if x.2 > a.2 { x } else { a });
             let (mut q_r, mut q_j, mut sinr) = (gr[best.0], gj[best.1], best.2);
             // Refine one UAV at a time on grids about the current best.
             for scale in [coarse / 4.0, coarse / 16.0] {
