@@ -2,6 +2,8 @@
 //! on a terminal (several starts run at once), plain lines otherwise.
 
 use std::io::IsTerminal;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
@@ -38,14 +40,69 @@ pub fn finish(bar: &Option<ProgressBar>) {
 pub struct Progress {
     multi: Option<MultiProgress>,
     bars: std::collections::BTreeMap<usize, ProgressBar>,
+    /// What each start is doing, for the heartbeat (plain lines only: a terminal's spinners
+    /// tick by themselves).
+    doing: Arc<Mutex<Doing>>,
+    heartbeat: Option<std::thread::JoinHandle<()>>,
+}
+
+/// Longest quiet spell of the plain lines, s: a long block says where it is in between.
+pub const HEARTBEAT_S: f64 = 10.0;
+
+/// What the heartbeat knows: when the last line was said, and each start's current work.
+#[derive(Default)]
+struct Doing {
+    said: Option<Instant>,
+    began: Option<Instant>,
+    work: std::collections::BTreeMap<usize, (String, Instant)>,
+    over: bool,
+}
+
+impl Doing {
+    /// The heartbeat's line where nothing was said for HEARTBEAT_S.
+    fn due(&mut self, now: Instant) -> Option<String> {
+        let said = self.said?;
+        if self.over || now.duration_since(said).as_secs_f64() < HEARTBEAT_S {
+            return None;
+        }
+        self.said = Some(now);
+        let total = self.began.map_or(0.0, |b| now.duration_since(b).as_secs_f64());
+        let work: Vec<String> = self.work.iter().map(|(s, (what, since))| format!("[start {s}] {what} for {:.0} s", now.duration_since(*since).as_secs_f64())).collect();
+        Some(if work.is_empty() {
+            format!("still preparing the initial points ({total:.0} s)")
+        } else {
+            format!("still planning ({total:.0} s): {}", work.join("; "))
+        })
+    }
 }
 
 impl Progress {
     pub fn new() -> Progress {
-        Progress { multi: std::io::stderr().is_terminal().then(MultiProgress::new), bars: Default::default() }
+        let multi = std::io::stderr().is_terminal().then(MultiProgress::new);
+        let doing = Arc::new(Mutex::new(Doing::default()));
+        let heartbeat = multi.is_none().then(|| {
+            let doing = Arc::clone(&doing);
+            std::thread::spawn(move || loop {
+                std::thread::park_timeout(std::time::Duration::from_millis(250));
+                let mut d = doing.lock().unwrap_or_else(|p| p.into_inner());
+                if d.over {
+                    return;
+                }
+                if let Some(line) = d.due(Instant::now()) {
+                    drop(d);
+                    crate::tell!("{line}");
+                }
+            })
+        });
+        Progress { multi, bars: Default::default(), doing, heartbeat }
+    }
+
+    fn doing(&self) -> std::sync::MutexGuard<'_, Doing> {
+        self.doing.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     fn say(&mut self, start: usize, line: String) {
+        self.doing().said = Some(Instant::now());
         match (&self.multi, self.bars.get(&start)) {
             (Some(_), Some(b)) => b.set_message(line),
             _ => crate::tell!("[start {start}] {line}"),
@@ -53,10 +110,34 @@ impl Progress {
     }
 }
 
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.doing().over = true;
+        if let Some(h) = self.heartbeat.take() {
+            h.thread().unpark();
+            let _ = h.join();
+        }
+    }
+}
+
+/// A start's label as a line shows it: a tour of many UEs by its first and last few.
+fn shown(label: &str) -> String {
+    const MOST: usize = 100;
+    if label.chars().count() <= MOST {
+        return label.to_string();
+    }
+    let head: String = label.chars().take(MOST / 2).collect();
+    let tail: String = label.chars().rev().take(MOST / 2).collect::<Vec<_>>().into_iter().rev().collect();
+    format!("{head}…{tail}")
+}
+
 impl Observer for Progress {
     fn observe(&mut self, event: &Event<'_>) {
         match event {
             Event::Preparing { starts, ues, slots } => {
+                let mut d = self.doing();
+                (d.said, d.began) = (Some(Instant::now()), Some(Instant::now()));
+                drop(d);
                 crate::tell!("planning: {ues} UEs over {slots} slots; preparing {starts} initial point{}", if *starts == 1 { "" } else { "s" });
             }
             Event::Start { start, starts, label, scheme, initial } => {
@@ -67,7 +148,10 @@ impl Observer for Progress {
                     b.enable_steady_tick(std::time::Duration::from_millis(120));
                     self.bars.insert(*start, b);
                 }
-                self.say(*start, format!("{}: {label}, initial mAEE {:.2} bits/J", scheme.name(), initial.maee));
+                self.say(*start, format!("{}: {}, initial mAEE {:.2} bits/J", scheme.name(), shown(label), initial.maee));
+            }
+            Event::BlockBegin { start, iteration, block } => {
+                self.doing().work.insert(*start, (format!("{block} of iteration {iteration}"), Instant::now()));
             }
             Event::BlockDone { start, iteration, run } => self.say(
                 *start,
@@ -85,13 +169,18 @@ impl Observer for Progress {
                 format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w),
             ),
             Event::StartDone { start, result, error } => {
+                self.doing().work.remove(start);
                 let line = start_done(result, *error);
                 match self.bars.remove(start) {
                     Some(b) => b.finish_with_message(line),
-                    None => crate::tell!("[start {start}] {line}"),
+                    None => {
+                        self.doing().said = Some(Instant::now());
+                        crate::tell!("[start {start}] {line}")
+                    }
                 }
             }
             Event::Finished(p) => {
+                self.doing().over = true;
                 if let Some(m) = &self.multi {
                     let _ = m.clear();
                 }

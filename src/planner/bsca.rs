@@ -14,7 +14,7 @@ use super::error::PlanError;
 use super::sca;
 use super::starts;
 use crate::settings::{BlockForm, SolverSettings};
-use crate::plan::{metrics, BlockRun, Iteration, Metrics, Plan, Scheme, Slot, StartRun};
+use crate::plan::{metrics, BlockKind, BlockRun, Iteration, Metrics, Plan, Scheme, Slot, StartRun};
 use crate::scene::Scene;
 
 /// What the loop reports; `start` is the index of the initial point.
@@ -24,6 +24,8 @@ pub enum Event<'a> {
     /// large scene, and a user should see something at once).
     Preparing { starts: usize, ues: usize, slots: usize },
     Start { start: usize, starts: usize, label: &'a str, scheme: Scheme, initial: &'a Metrics },
+    /// A block begins (a long one says nothing else until it is done).
+    BlockBegin { start: usize, iteration: usize, block: BlockKind },
     BlockDone { start: usize, iteration: usize, run: &'a BlockRun },
     IterationDone { start: usize, iteration: &'a Iteration },
     /// A start ended; `error` is why, where it failed (`result.error` holds its message).
@@ -230,6 +232,7 @@ impl Run {
         let mut runs = Vec::with_capacity(self.blocks.len());
         for block in &self.blocks {
             let t1 = Instant::now();
+            notify(Event::BlockBegin { start: self.index, iteration: it, block: block.kind() });
             let (proposal, outcome) = match block.propose(scene, solver, &self.slots) {
                 Ok(p) => p,
                 Err(e) => {
