@@ -39,6 +39,11 @@ fn crosses(b: &Building, a: &Vector3<f64>, to: &Vector3<f64>, grow: f64) -> bool
     if half.min() <= 0.0 {
         return false;
     }
+    // A segment lies in its bounding box: one that misses the box is crossed by nothing
+    // (the cheap test first; a city of 10 000 buildings is mostly far from any link).
+    if (0..3).any(|i| a[i].max(to[i]) < centre[i] - half[i] || a[i].min(to[i]) > centre[i] + half[i]) {
+        return false;
+    }
     let d = to - a;
     let len = d.norm();
     if len == 0.0 {

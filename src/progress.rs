@@ -210,6 +210,23 @@ mod tests {
     use crate::plan::BlockKind;
     use crate::scene::Craft;
 
+    /// Issue 35: plans of 200 UEs said nothing for 200 s. The heartbeat speaks once nothing
+    /// was said for HEARTBEAT_S, naming each start's work, and never after the end.
+    #[test]
+    fn issue_35_the_heartbeat_speaks_after_ten_quiet_seconds() {
+        let t0 = Instant::now();
+        let at = |s: f64| t0 + std::time::Duration::from_secs_f64(s);
+        let mut d = Doing { said: Some(t0), began: Some(t0), ..Doing::default() };
+        assert_eq!(d.due(at(9.9)), None);
+        assert_eq!(d.due(at(10.0)).as_deref(), Some("still preparing the initial points (10 s)"));
+        assert_eq!(d.due(at(15.0)), None, "said at 10 s");
+        d.work.insert(1, ("UCJ trajectory (P4) of iteration 2".into(), at(12.0)));
+        assert_eq!(d.due(at(20.0)).as_deref(), Some("still planning (20 s): [start 1] UCJ trajectory (P4) of iteration 2 for 8 s"));
+        d.over = true;
+        assert_eq!(d.due(at(100.0)), None);
+        assert_eq!(Doing::default().due(at(100.0)), None, "silent before the planning begins");
+    }
+
     /// Regression (issue 35): "[start 2] failed: power (P2) block: clarabel ended with status
     /// InsufficientProgress" and "… the uirs tracking program failed: clarabel ended with
     /// status AlmostPrimalInfeasible (primal residual 4.0e-7)" on the screen.
