@@ -90,7 +90,7 @@ impl Progress {
                 }
                 if let Some(line) = d.due(Instant::now()) {
                     drop(d);
-                    crate::tell!("{line}");
+                    emit(format_args!("{line}"));
                 }
             })
         });
@@ -105,7 +105,7 @@ impl Progress {
         self.doing().said = Some(Instant::now());
         match (&self.multi, self.bars.get(&start)) {
             (Some(_), Some(b)) => b.set_message(line),
-            _ => crate::tell!("[start {start}] {line}"),
+            _ => emit(format_args!("[start {start}] {line}")),
         }
     }
 }
@@ -118,6 +118,11 @@ impl Drop for Progress {
             let _ = h.join();
         }
     }
+}
+
+/// One line on stderr ([`crate::io::write_std`]: a closed stderr ends the program quietly).
+fn emit(args: std::fmt::Arguments<'_>) {
+    crate::io::write_std(crate::io::Std::Err, format_args!("{args}\n"));
 }
 
 /// A start's label as a line shows it: a tour of many UEs by its first and last few.
@@ -138,7 +143,7 @@ impl Observer for Progress {
                 let mut d = self.doing();
                 (d.said, d.began) = (Some(Instant::now()), Some(Instant::now()));
                 drop(d);
-                crate::tell!("planning: {ues} UEs over {slots} slots; preparing {starts} initial point{}", if *starts == 1 { "" } else { "s" });
+                emit(format_args!("planning: {ues} UEs over {slots} slots; preparing {starts} initial point{}", if *starts == 1 { "" } else { "s" }));
             }
             Event::Start { start, starts, label, scheme, initial } => {
                 if let Some(m) = &self.multi {
@@ -175,7 +180,7 @@ impl Observer for Progress {
                     Some(b) => b.finish_with_message(line),
                     None => {
                         self.doing().said = Some(Instant::now());
-                        crate::tell!("[start {start}] {line}")
+                        emit(format_args!("[start {start}] {line}"))
                     }
                 }
             }
@@ -184,7 +189,7 @@ impl Observer for Progress {
                 if let Some(m) = &self.multi {
                     let _ = m.clear();
                 }
-                crate::tell!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee);
+                emit(format_args!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee));
             }
         }
     }
@@ -206,8 +211,11 @@ fn start_done(result: &StartRun, error: Option<&PlanError>) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-    use crate::plan::BlockKind;
+    use std::time::Instant;
+
+    use crate::plan::{BlockKind, StartRun};
+    use crate::planner::PlanError;
+    use crate::progress::{start_done, Doing};
     use crate::scene::Craft;
 
     /// Issue 35: plans of 200 UEs said nothing for 200 s. The heartbeat speaks once nothing
