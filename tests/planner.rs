@@ -325,3 +325,33 @@ fn issue_35_every_bobs_cap_at_once_is_each_bobs_own() {
         }
     }
 }
+
+/// Issue 35: a scene with thousands of buildings outside the zone spent minutes on line of
+/// sight and shadows that can never matter. The planner now plans without them: the plan is
+/// the one of the scene without them, slot for slot, stamped with the whole scene's
+/// fingerprint, and it verifies on the whole scene. A building near the zone is kept.
+#[test]
+fn issue_35_buildings_that_cannot_touch_the_mission_are_planned_without() {
+    use rand::{Rng, SeedableRng};
+    let (open, solver) = small_scene(0.01);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(35);
+    let mut far = open.clone();
+    let outside = open.zone_radius_m + 80.0;
+    for _ in 0..2000 {
+        let (r, a) = (rng.random_range(outside..10.0 * outside), rng.random_range(0.0..std::f64::consts::TAU));
+        let (x, y) = (open.ap.x + r * a.cos(), open.ap.y + r * a.sin());
+        far.buildings.push(covert_twin::scene::Building { min_m: [x, y, 0.0], max_m: [x + 5.0, y + 5.0, 200.0] });
+    }
+    assert!(far.buildings_near_zone(10.0).is_empty());
+    assert_ne!(far.fingerprint(), open.fingerprint());
+    let a = planner::plan(&open, &solver, Scheme::Jtcd, &mut []).unwrap();
+    let b = planner::plan(&far, &solver, Scheme::Jtcd, &mut []).unwrap();
+    assert_eq!(a.slots, b.slots);
+    assert_eq!(b.scene_fingerprint, far.fingerprint());
+    assert!(verify::verify(&far, &b).passed);
+    // A building just outside the zone still counts.
+    let mut near = open.clone();
+    let edge = open.zone_radius_m + 1.0;
+    near.buildings.push(covert_twin::scene::Building { min_m: [open.ap.x + edge, open.ap.y, 0.0], max_m: [open.ap.x + edge + 5.0, open.ap.y + 5.0, 200.0] });
+    assert_eq!(near.buildings_near_zone(10.0), vec![0]);
+}

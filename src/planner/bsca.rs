@@ -49,6 +49,19 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
         Scheme::Td => SolverSettings { blocks: BlockForm::Paper, ..*solver },
         _ => *solver,
     };
+    // A building that cannot touch the mission (outside the zone by more than any position
+    // the planner judges) costs every line-of-sight test, shadow and program row its time:
+    // the planner plans without it. The plan is the whole scene's (its fingerprint), and
+    // verify, on the whole scene, has the last word.
+    let whole = scene;
+    let near = scene.buildings_near_zone(near_reach_m(scene, solver));
+    let culled;
+    let scene = if near.len() < whole.buildings.len() {
+        culled = Scene { buildings: near.iter().map(|&i| whole.buildings[i]).collect(), ..whole.clone() };
+        &culled
+    } else {
+        whole
+    };
     let observers = Mutex::new(observers);
     let notify = |e: Event<'_>| {
         let mut obs = observers.lock().unwrap_or_else(|p| p.into_inner());
@@ -63,7 +76,7 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
     }
     let count = if scheme == Scheme::Iftr { 1 } else { solver.starts };
     notify(Event::Preparing { starts: count, ues: scene.ues.len(), slots: scene.slots });
-    let initial = starts::initial_points(scene, solver, count)?;
+    let initial = starts::initial_points(scene, solver, count).map_err(|e| e.renumbered(&near))?;
     let total = initial.len();
     let mut runs: Vec<Run> = initial
         .into_iter()
@@ -95,15 +108,16 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
     let Some(winner) = best(&runs) else {
         // Every start failed: the first one's reason is the plan's.
         let first = runs.into_iter().find_map(|r| r.error).unwrap_or(PlanError::NoStart);
+        let first = first.renumbered(&near);
         return Err(if total == 1 { first } else { PlanError::AllStarts { count: total, first: Box::new(first) } });
     };
     let won = runs.swap_remove(winner);
     let (slots, history, metrics) = (won.slots, won.history, won.current.expect("the winner has a plan"));
     let plan = Plan {
         format: crate::plan::PLAN_FORMAT,
-        scene: scene.name.clone(),
-        scene_fingerprint: scene.fingerprint(),
-        scene_inputs: scene.plan_inputs(),
+        scene: whole.name.clone(),
+        scene_fingerprint: whole.fingerprint(),
+        scene_inputs: whole.plan_inputs(),
         scheme,
         epsilon: scene.epsilon,
         slot_s: scene.slot_s,
@@ -117,6 +131,14 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
     };
     notify(Event::Finished(&plan));
     Ok(plan)
+}
+
+/// How far beyond the zone a building may still touch the mission: every position the
+/// planner judges (the slot's reach, the position margin), the bodies, and room to spare.
+fn near_reach_m(scene: &Scene, solver: &SolverSettings) -> f64 {
+    const SLACK_M: f64 = 10.0;
+    let body = [&scene.uirs, &scene.ucj].iter().map(|u| u.body_radius_m + u.body_height_m).fold(0.0, f64::max);
+    scene.slot_reach_m() + solver.position_margin_m + body + SLACK_M
 }
 
 /// Outer iteration `it` of every running start, in parallel. The starts wait in one queue,

@@ -42,6 +42,16 @@ pub enum PlanError {
 }
 
 impl PlanError {
+    /// The error with its building indices taken from a list of some of the scene's
+    /// buildings (`kept[i]` is the scene's index of the list's building i) back to the scene's.
+    pub fn renumbered(self, kept: &[usize]) -> PlanError {
+        match self {
+            PlanError::Unreachable { ue, altitude_m, buildings } => PlanError::Unreachable { ue, altitude_m, buildings: buildings.into_iter().map(|b| kept.get(b).copied().unwrap_or(b)).collect() },
+            PlanError::AllStarts { count, first } => PlanError::AllStarts { count, first: Box::new(first.renumbered(kept)) },
+            other => other,
+        }
+    }
+
     /// The reason in the user's terms, for a progress line: what could not be done, without
     /// the conic solver's status (the plan's history of the start keeps the whole message).
     pub fn plain(&self) -> String {

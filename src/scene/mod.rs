@@ -138,6 +138,23 @@ impl Scene {
         validate::Validator { file: origin }.scene(file)
     }
 
+    /// The indices of the buildings whose footprint comes within `reach_m` of the zone's disc.
+    /// Every link of a mission flown inside the zone joins two points of the disc (the AP, a
+    /// UE, a UAV), and the disc is convex, so no such link crosses a box outside it; no UAV
+    /// there meets one.
+    pub fn buildings_near_zone(&self, reach_m: f64) -> Vec<usize> {
+        let limit = self.zone_radius_m + reach_m;
+        let (x, y) = (self.ap.x, self.ap.y);
+        (0..self.buildings.len())
+            .filter(|&i| {
+                let b = &self.buildings[i];
+                let dx = (b.min_m[0] - x).max(x - b.max_m[0]).max(0.0);
+                let dy = (b.min_m[1] - y).max(y - b.max_m[1]).max(0.0);
+                dx.hypot(dy) <= limit
+            })
+            .collect()
+    }
+
     /// Horizontal distance of a point from the AP (the zone is a vertical cylinder about it).
     pub fn horizontal_distance_from_ap(&self, p: &Vector3<f64>) -> f64 {
         (p.xy() - self.ap.xy()).norm()
