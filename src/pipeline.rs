@@ -105,7 +105,8 @@ pub fn margin_note(scene: &Scene, solver: &SolverSettings) -> Option<String> {
 /// carries rate, so the plan is valid and worth nothing. In a city it says why, from the
 /// windows ([`crate::windows`]): the UE has no window at all, or windows at none of which the
 /// UCJ can jam every Willie (the scene cannot serve it covertly), or windows with serving
-/// pairs that the planner missed.
+/// pairs too far from the starts for the mission, or windows with serving pairs that the
+/// planner missed.
 pub fn zero_note(scene: &Scene, plan: &Plan) -> Option<String> {
     (plan.metrics.maee <= 0.0).then(|| {
         let k = plan.metrics.worst_ue;
@@ -120,10 +121,16 @@ pub fn zero_note(scene: &Scene, plan: &Plan) -> Option<String> {
 pub fn diagnosis(scene: &Scene, solver: &SolverSettings, k: usize) -> String {
     let windows = crate::windows::Windows::of(scene, solver);
     let z = windows.uirs.altitude_m;
+    let mission = (scene.slots - 1) as f64 * scene.slot_s;
     match windows.reach(scene)[k] {
         crate::windows::Reach::NoWindow => format!("UE {k} has no window: no place at the UIRS's altitude ({z} m) inside the zone sees both the AP and UE {k} with the planner's margin ({:.2} m); the scene cannot serve it", windows.margin_m),
         crate::windows::Reach::NoJammerPlace { windows: w } => format!("UE {k} has {w} window places at the UIRS's altitude ({z} m), but at none of them can the UCJ jam every Willie that hears the UIRS; the scene cannot serve it covertly"),
-        crate::windows::Reach::Served { windows: w, pairs } => format!("UE {k} has {w} window places at the UIRS's altitude ({z} m), {pairs} of them with a UCJ place that jams every Willie heard there: the planner missed them"),
+        crate::windows::Reach::OutOfReach { windows: w, pairs, round_trip_s } => format!(
+            "UE {k} has {w} window places at the UIRS's altitude ({z} m), {pairs} of them with a UCJ place that jams every Willie heard there, but the nearest is a round trip of at least {round_trip_s:.1} s from the UAVs' starts at their speed and acceleration limits, longer than the mission's {mission:.1} s; the scene cannot serve it in this mission"
+        ),
+        crate::windows::Reach::Served { windows: w, pairs, round_trip_s } => format!(
+            "UE {k} has {w} window places at the UIRS's altitude ({z} m), {pairs} of them with a UCJ place that jams every Willie heard there, the nearest a round trip of at least {round_trip_s:.1} s of the mission's {mission:.1} s: the planner missed them"
+        ),
     }
 }
 

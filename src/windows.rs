@@ -13,6 +13,7 @@
 //! with the ray casts every stage uses ([`crate::links`]).
 
 use nalgebra::{Vector2, Vector3};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::links::{self, Judging, SlotGains};
@@ -127,15 +128,29 @@ impl Pair {
 }
 
 /// What the windows say of one UE.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case", tag = "verdict")]
 pub enum Reach {
     /// No place of the UIRS's altitude sees both the AP and the UE.
     NoWindow,
     /// Windows, but at none of them can the UCJ see every Willie the UIRS is heard by.
     NoJammerPlace { windows: usize },
-    /// Windows with serving pairs.
-    Served { windows: usize, pairs: usize },
+    /// Windows with serving pairs, the nearest to the starts a round trip of at least
+    /// `round_trip_s` ([`least_round_trip_s`]) within the mission.
+    Served { windows: usize, pairs: usize, round_trip_s: f64 },
+    /// Windows with serving pairs, every one farther from the starts than the UAVs can fly
+    /// out to and back within the mission.
+    OutOfReach { windows: usize, pairs: usize, round_trip_s: f64 },
+}
+
+/// A lower bound on the time a UAV at rest at its start needs to be at a point `distance_m`
+/// away and back at rest, at speed ≤ `v_max` and acceleration ≤ `a_max`: twice the least
+/// time to cover the distance from rest at any final speed, less a slot each way (the plan
+/// samples the flight at the slots' instants).
+pub fn least_round_trip_s(distance_m: f64, v_max: f64, a_max: f64, slot_s: f64) -> f64 {
+    let d = distance_m.max(0.0);
+    let one_way = if d <= v_max * v_max / (2.0 * a_max) { (2.0 * d / a_max).sqrt() } else { d / v_max + v_max / (2.0 * a_max) };
+    (2.0 * (one_way - slot_s)).max(0.0)
 }
 
 /// Every UE's windows on one scene, and the UCJ's view of the UEs.
@@ -182,19 +197,40 @@ impl Windows {
     }
 
     /// What the windows say of each UE: no window, windows without a UCJ place, or how many
-    /// windows have serving pairs (on the UCJ grid).
+    /// windows have serving pairs (on the UCJ grid) and whether the nearest can be flown to
+    /// and back within the mission: both UAVs' least round trips ([`least_round_trip_s`]) to
+    /// a serving pair's places, each distance less half a grid cell's diagonal (a window
+    /// reaches that far between its places), the larger of the two against the mission.
     pub fn reach(&self, scene: &Scene) -> Vec<Reach> {
+        let slack = self.step_m * std::f64::consts::FRAC_1_SQRT_2;
+        let trip = |craft: Craft, p: &Vector2<f64>| {
+            let uav = scene.uav(craft);
+            least_round_trip_s((p - uav.start.xy()).norm() - slack, uav.v_max_mps, uav.a_max_mps2, scene.slot_s)
+        };
+        // The UCJ's places, nearest in time first: each window's first covering one is its
+        // quickest.
+        let mut by_trip: Vec<(f64, usize)> = self.ucj.places.iter().enumerate().map(|(j, p)| (trip(Craft::Ucj, p), j)).collect();
+        by_trip.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mission = (scene.slots - 1) as f64 * scene.slot_s;
         (0..scene.ues.len())
+            .into_par_iter()
             .map(|k| {
                 let w = &self.of_ue[k];
                 if w.is_empty() {
                     return Reach::NoWindow;
                 }
-                let pairs = w.iter().filter(|&&i| (0..self.ucj.places.len()).any(|j| self.covers(scene, i, j, k))).count();
+                let quickest: Vec<f64> = w
+                    .iter()
+                    .filter_map(|&i| by_trip.iter().find(|&&(_, j)| self.covers(scene, i, j, k)).map(|&(t, _)| t.max(trip(Craft::Uirs, &self.uirs.places[i]))))
+                    .collect();
+                let pairs = quickest.len();
+                let round_trip_s = quickest.iter().copied().fold(f64::INFINITY, f64::min);
                 if pairs == 0 {
                     Reach::NoJammerPlace { windows: w.len() }
+                } else if round_trip_s > mission {
+                    Reach::OutOfReach { windows: w.len(), pairs, round_trip_s }
                 } else {
-                    Reach::Served { windows: w.len(), pairs }
+                    Reach::Served { windows: w.len(), pairs, round_trip_s }
                 }
             })
             .collect()

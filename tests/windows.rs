@@ -241,3 +241,58 @@ fn diagnosis_tells_no_window_from_missed() {
     let text = pipeline::diagnosis(&yard, &solver, 0);
     assert!(text.contains("cannot serve it covertly"), "{text}");
 }
+
+/// The diagnosis tells windows that no flight of the mission can reach from windows the
+/// planner missed: halls' UE 0 has windows only in the far south-west (the library beside
+/// the AP hides the rest), a round trip of about 20 s from the starts; in 30 s it is
+/// missed, in 10 s out of reach, and the other UEs, whose windows lie about the starts,
+/// stay served.
+#[test]
+fn issue_32_diagnosis_tells_windows_out_of_reach_from_missed() {
+    let path = root().join("tests/fixtures/cities/halls.toml");
+    let full = std::fs::read_to_string(&path).unwrap();
+    let (scene, solver) = Scene::from_toml_str(&full, &path).unwrap();
+    let Reach::Served { round_trip_s, .. } = Windows::of(&scene, &solver).reach(&scene)[0] else { panic!("UE 0 of halls has windows in reach") };
+    assert!((15.0..29.9).contains(&round_trip_s), "UE 0's nearest window is a round trip of {round_trip_s} s");
+    assert!(pipeline::diagnosis(&scene, &solver, 0).contains("the planner missed them"));
+
+    let short = full.replacen("duration_s = 30.0", "duration_s = 10.0", 1);
+    assert_ne!(short, full, "halls is not what the test expects");
+    let (scene, solver) = Scene::from_toml_str(&short, &path).unwrap();
+    let reach = Windows::of(&scene, &solver).reach(&scene);
+    assert!(matches!(reach[0], Reach::OutOfReach { round_trip_s, .. } if round_trip_s > 9.9), "{reach:?}");
+    let text = pipeline::diagnosis(&scene, &solver, 0);
+    assert!(text.contains("longer than the mission's 9.9 s") && text.contains("cannot serve it in this mission"), "{text}");
+    assert!(matches!(reach[4], Reach::Served { .. }), "{reach:?}");
+}
+
+/// The round-trip bound lies below the quickest flight the planner's dynamics allow: a
+/// UAV at rest flown at full acceleration (to the speed limit), braked to rest at the far
+/// point and flown back the same way, stepped slot by slot as the plan's states are.
+#[test]
+fn issue_32_the_round_trip_bound_is_below_the_quickest_flight() {
+    let (v_max, a_max, dt) = (25.0, 6.0, 0.1);
+    for d in [5.0, 30.0, 52.0, 104.0, 200.0, 380.0] {
+        // Out: the quickest rest-to-rest flight over d on the slot grid (bang-bang with a
+        // cruise), by stepping until braking from the next speed would overshoot.
+        let (mut x, mut v, mut t) = (0.0f64, 0.0f64, 0.0f64);
+        while x < d - 1e-9 {
+            let faster = (v + a_max * dt).min(v_max);
+            let brake = faster * faster / (2.0 * a_max);
+            let next = if x + 0.5 * (v + faster) * dt + brake <= d { faster } else { (v - a_max * dt).max(0.0) };
+            let step = 0.5 * (v + next) * dt;
+            if step <= 1e-12 {
+                // Creep the last bit at the least speed a slot allows.
+                x = d;
+            } else {
+                x += step;
+            }
+            v = next;
+            t += dt;
+        }
+        let flown = 2.0 * t;
+        let bound = covert_twin::windows::least_round_trip_s(d, v_max, a_max, dt);
+        assert!(bound <= flown + 1e-9, "d = {d} m: bound {bound} s above a flight of {flown} s");
+        assert!(bound >= 0.5 * flown - 2.0 * dt, "d = {d} m: bound {bound} s far below the flight of {flown} s");
+    }
+}
