@@ -321,7 +321,8 @@ impl Windows {
     /// it, confirmed with the ray casts (the nearest few tried in turn). None where no pair is
     /// confirmed.
     pub fn pair_between(&self, scene: &Scene, solver: &SolverSettings, bob: usize, from: [Vector2<f64>; 2], to: [Vector2<f64>; 2]) -> Option<Pair> {
-        const TRIED: usize = 8;
+        const TRIED: usize = 32;
+        const PER_WINDOW: usize = 3;
         let p_j = initial_p_j(scene);
         let apart = 2.0 * scene.safety_distance_m;
         let detour = |p: &Vector2<f64>, c: usize| (p - from[c]).norm() + (p - to[c]).norm();
@@ -333,7 +334,7 @@ impl Windows {
             let casc = self.cascaded_gains(scene, i);
             let q_r = self.uirs.position(i);
             let d_r = detour(&self.uirs.places[i], 0);
-            let best = coarse_j
+            let mut best: Vec<(f64, bool, usize, usize)> = coarse_j
                 .iter()
                 .zip(&jam)
                 .filter(|(&j, _)| (self.ucj.position(j) - q_r).norm() >= apart && self.covers(scene, i, j, bob))
@@ -341,8 +342,11 @@ impl Windows {
                     let sinr = sinr_at_cap(scene, bob, &casc, g, p_j);
                     (sinr > 0.0).then(|| (d_r + detour(&self.ucj.places[j], 1), sinr >= 1.0, i, j))
                 })
-                .min_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));
-            found.extend(best);
+                .collect();
+            // A few UCJ places per window: the least detour is often at the edge of the
+            // UCJ's view, where the ray casts may not confirm it.
+            best.sort_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));
+            found.extend(best.into_iter().take(PER_WINDOW));
         }
         // Pairs reaching 0 dB first, each by its detour.
         found.sort_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));

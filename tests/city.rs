@@ -10,7 +10,7 @@ use nalgebra::{Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use common::{root, small_scene_text};
+use common::{root, small_scene, small_scene_text};
 use covert_twin::los;
 use covert_twin::plan::Scheme;
 use covert_twin::scene::Building;
@@ -226,4 +226,52 @@ fn a_plan_worth_nothing_says_so() {
             assert!(text.contains("window places") && text.contains("the planner missed them"), "{text}");
         }
     }
+}
+
+/// A slot whose UIRS crosses the edge of Bob's shadow within the slot carries, as the plan
+/// counts it, only what it carries in flight: its rate is the mean over the slot's planned
+/// path (as the twin takes it over the flown one), below the waypoint's where the waypoint
+/// is clear and the slot's later part behind the building; without the building, the
+/// waypoint's rate bit for bit (the paper's model). Downtown's plan had counted such slots
+/// whole at their waypoints and flown 0.94 of its mAEE.
+#[test]
+fn issue_32_a_slot_crossing_a_shadow_edge_counts_what_it_flies() {
+    let (open, _) = small_scene(0.01);
+    let bob = open.ues[0];
+    // A low wall just east of Bob: it hides him from the UIRS's altitude east of some x.
+    let wall = format!("\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 10.0]\n", bob.x + 4.0, bob.y - 50.0, bob.x + 6.0, bob.y + 50.0);
+    let (city, _) = Scene::from_toml_str(&(small_scene_text(0.01) + &wall), Path::new("walled.toml")).unwrap();
+    let z = city.uirs.start.z;
+    let hidden = |x: f64| los::blocker(&city.buildings, &Vector3::new(x, bob.y, z), &bob).is_some();
+    let (mut lo, mut hi) = (bob.x + 6.5, bob.x + 150.0);
+    assert!(!hidden(lo) && hidden(hi), "the wall does not cast the shadow the test expects");
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if hidden(mid) { hi = mid } else { lo = mid }
+    }
+    // Slot n's waypoint 0.3 m short of the edge, flying east at 12.5 m/s: clear at the
+    // waypoint, hidden for the rest of the slot's second half.
+    let v = 12.5;
+    let n = 5;
+    let slot_rates = |scene: &Scene| {
+        let mut slots = planner::starts::hover_slots(scene);
+        for (i, s) in slots.iter_mut().enumerate().take(n + 2).skip(n - 1) {
+            let x = hi - 0.3 + v * scene.slot_s * (i as f64 - n as f64);
+            s.set_state(covert_twin::scene::Craft::Uirs, Vector3::new(x, bob.y, z), Vector3::new(v, 0.0, 0.0));
+            s.ue = 0;
+            s.p_a = 0.1;
+            s.irs_phases = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &bob, scene.radio.propagation.wavelength_m);
+        }
+        (covert_twin::plan::slot_rate(scene, &slots[n]), covert_twin::plan::slot_rate_on(scene, &slots, n))
+    };
+    let (at_waypoint, on_path) = slot_rates(&city);
+    assert!(at_waypoint > 0.0, "the waypoint is clear");
+    let share = on_path / at_waypoint;
+    // The clear part of the slot's path, (0.3 + h) / 2h for the half-slot's travel h; a
+    // little less (the phases, held, fall out of alignment away from the waypoint).
+    let h = 0.5 * v * city.slot_s;
+    let clear = (0.3 + h) / (2.0 * h);
+    assert!(share <= clear + 0.02 && share >= clear - 0.08, "the slot counts {share} of its waypoint's rate, its path is clear for {clear}");
+    let (at_waypoint, on_path) = slot_rates(&open);
+    assert!(at_waypoint > 0.0 && on_path.to_bits() == at_waypoint.to_bits(), "open field: {on_path} against {at_waypoint}");
 }

@@ -7,7 +7,8 @@ pub mod history;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::links::{trapezoid, Judging, PathPoint, SlotGains};
+use crate::links::{trapezoid, Judging, PathPoint, SlotAverage, SlotGains};
+use crate::los;
 use crate::scene::{Craft, Scene};
 use crate::settings::{Beam, BlockForm, SchedulePower, SolverSettings};
 
@@ -236,6 +237,29 @@ pub fn slot_rate(scene: &Scene, slot: &Slot) -> f64 {
     gains.bob(scene, slot.ue, slot.p_a, slot.p_j_hat).rate_lower_bound(scene.radio.bandwidth_hz)
 }
 
+/// Bob's rate in slot `n` of `slots` as the plan counts it: [`slot_rate`] at the waypoint
+/// (the paper's model) where each of Bob's links (AP→UIRS, UIRS→Bob, UCJ→Bob) is clear or
+/// blocked over the whole slot as at its waypoint, which is always so without buildings;
+/// where a building blocks or frees one for part of the slot, his mean R^lb over the slot's
+/// planned path ([`slot_path`], the scene's `slot_samples` instants), as the twin takes it
+/// over the flown one: a slot that crosses a shadow's edge carries nothing for the part
+/// behind it.
+pub fn slot_rate_on(scene: &Scene, slots: &[Slot], n: usize) -> f64 {
+    let s = &slots[n];
+    if scene.buildings.is_empty() || s.ue >= scene.ues.len() || s.p_a <= 0.0 {
+        return slot_rate(scene, s);
+    }
+    let b = &scene.buildings;
+    let q_k = &scene.ues[s.ue];
+    let state = |q_r: &Vector3<f64>, q_j: &Vector3<f64>| (los::blocker(b, &scene.ap, q_r).is_some() || los::blocker(b, q_r, q_k).is_some(), los::blocker(b, q_j, q_k).is_some());
+    let at_waypoint = state(&s.q_r(), &s.q_j());
+    let path = slot_path(slots, n, scene.slot_s, scene.simulation.slot_samples);
+    if path.iter().all(|p| state(&p.q_r, &p.q_j) == at_waypoint) {
+        return slot_rate(scene, s);
+    }
+    SlotAverage::over(scene, &s.irs_phases, s.ue, &path).mean_rate_lower_bound(scene, s.p_a, s.p_j_hat)
+}
+
 /// Both UAVs' planned positions over slot `n`, at `samples` equally spaced instants
 /// τ ∈ [−δt/2, δt/2] about t_n with trapezoid weights: on the half-segments to the
 /// neighbouring slots' midpoints, q[n] + v[n−1]τ before t_n and q[n] + v[n]τ after (where
@@ -262,7 +286,7 @@ pub fn slot_power(scene: &Scene, slot: &Slot) -> f64 {
 
 /// mAEE, mACT and APC of a list of slots, from the true formulas.
 pub fn metrics(scene: &Scene, slots: &[Slot]) -> Metrics {
-    Metrics::of_slots(scene.ues.len(), slots.iter().map(|s| (s.ue, slot_rate(scene, s), slot_power(scene, s))))
+    Metrics::of_slots(scene.ues.len(), slots.iter().enumerate().map(|(n, s)| (s.ue, slot_rate_on(scene, slots, n), slot_power(scene, s))))
 }
 
 impl Metrics {

@@ -416,7 +416,7 @@ pub fn simulate_verified(scene: &Scene, plan: &Plan, verification: &crate::verif
                 })
                 .collect();
             let rate = |r: f64| if valid { r } else { 0.0 };
-            let rate_planned_bps = rate(plan::slot_rate(scene, s));
+            let rate_planned_bps = rate(plan::slot_rate_on(scene, &plan.slots, n));
             let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, p_a, p_j));
             let mut flags: Vec<SlotFlag> = blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();
             if !valid {

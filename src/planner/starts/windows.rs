@@ -8,7 +8,8 @@
 //!
 //! The order of the pairs is the one with the shortest flying time (exact for up to
 //! [`EXACT_ORDER_UES`] UEs, nearest neighbour and 2-opt beyond); the starts differ in the
-//! pairs chosen (the best, then the best elsewhere) and the direction of the order.
+//! pairs chosen (the nearest by insertion, the best, then the best elsewhere) and the
+//! direction of the order.
 
 use nalgebra::{Vector2, Vector3};
 use rayon::prelude::*;
@@ -62,7 +63,9 @@ const ENERGY_WEIGHT: f64 = 0.05;
 /// share of the mission: with each UE dwelt at ∝ 1/R_k, every UE gets (T − flying
 /// time)/Σ_k(1/R_k) per unit of its rate, so a pair that serves less but saves flying can
 /// win. A second search, from each UE's second candidate, gives the later starts their stops
-/// where it ends elsewhere.
+/// where it ends elsewhere. Before both come the stops found by insertion ([`inserted`]),
+/// which a mission short against the zone needs: the searches' pairs serve best, and can lie
+/// farther apart than the mission can fly.
 pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> {
     let k = scene.ues.len();
     if k > MAX_WINDOW_UES {
@@ -125,21 +128,32 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
             assignments.push(assign);
         }
     }
+    // The stops of each assignment, a stop that serves one UE refined on the fine grid for
+    // it; first of all, the stops found by insertion.
+    let mut sets: Vec<(&str, Vec<Pair>, Vec<Vec<(usize, f64)>>)> = assignments
+        .iter()
+        .enumerate()
+        .map(|(n, assign)| {
+            let stops = distinct(assign);
+            let served: Vec<Vec<(usize, f64)>> = stops.iter().map(|&x| (0..k).filter(|&b| assign[b] == x).map(|b| (b, sinr[x][b])).collect()).collect();
+            let chosen: Vec<Pair> = stops
+                .iter()
+                .zip(&served)
+                .map(|(&x, ues)| match ues.as_slice() {
+                    [(b, _)] if *b == pool[x].ue => windows.refine(scene, solver, &pool[x]),
+                    _ => pool[x],
+                })
+                .collect();
+            let served = chosen.iter().zip(served).map(|(p, ues)| if ues.len() == 1 { vec![(ues[0].0, p.sinr)] } else { ues }).collect();
+            (if n > 0 { ", other windows" } else { "" }, chosen, served)
+        })
+        .collect();
+    if let Some(chosen) = inserted(scene, solver, &windows) {
+        let served = chosen.iter().map(|p| vec![(p.ue, p.sinr)]).collect();
+        sets.insert(0, (", nearest windows", chosen, served));
+    }
     let mut out = Vec::new();
-    for (n, assign) in assignments.iter().enumerate() {
-        // The stops, a stop that serves one UE refined on the fine grid for it, and their
-        // own legs.
-        let stops = distinct(assign);
-        let served: Vec<Vec<(usize, f64)>> = stops.iter().map(|&x| (0..k).filter(|&b| assign[b] == x).map(|b| (b, sinr[x][b])).collect()).collect();
-        let chosen: Vec<Pair> = stops
-            .iter()
-            .zip(&served)
-            .map(|(&x, ues)| match ues.as_slice() {
-                [(b, _)] if *b == pool[x].ue => windows.refine(scene, solver, &pool[x]),
-                _ => pool[x],
-            })
-            .collect();
-        let served: Vec<Vec<(usize, f64)>> = chosen.iter().zip(served).map(|(p, ues)| if ues.len() == 1 { vec![(ues[0].0, p.sinr)] } else { ues }).collect();
+    for (label, chosen, served) in sets {
         let all: Vec<usize> = (0..chosen.len()).collect();
         let legs = Legs::between(scene, &obstacles, &chosen);
         let (order, _) = legs.order(&all);
@@ -148,8 +162,14 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
         // UE moves to the pair of that UE its neighbours reach with the least detour, while
         // the tour gets quicker.
         let fits = available - legs.flying(&order, Through::Dwell) >= k as f64 * scene.slot_s;
-        let mut variants = vec![(Through::Dwell, chosen.clone(), served.clone(), legs.clone(), order.clone())];
+        let mut variants = vec![(Through::Dwell, "", chosen.clone(), served.clone(), legs.clone(), order.clone())];
         if !fits {
+            // Dwelling at the UAVs' full limits, where that leaves every UE a slot.
+            let flat = legs.clone().flat_out(scene);
+            let (flat_order, _) = flat.order(&all);
+            if available - flat.flying(&flat_order, Through::Dwell) >= k as f64 * scene.slot_s {
+                variants.push((Through::Dwell, ", at the limits", chosen.clone(), served.clone(), flat, flat_order));
+            }
             let (mut chosen, mut served, mut legs, mut order) = (chosen, served, legs, order);
             let mut flying = legs.flying(&order, Through::Pass);
             for _ in 0..3 {
@@ -178,9 +198,9 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                     break;
                 }
             }
-            variants.push((Through::Pass, chosen, served, legs, order));
+            variants.push((Through::Pass, ", passing", chosen, served, legs, order));
         }
-        for (through, chosen, served, legs, order) in variants {
+        for (through, how, chosen, served, legs, order) in variants {
             let mut reversed = order.clone();
             reversed.reverse();
             for (dir, o) in [("", order), (", reversed", reversed)] {
@@ -188,11 +208,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                     return out;
                 }
                 let ues: Vec<String> = o.iter().map(|&x| served[x].iter().map(|(b, _)| b.to_string()).collect::<Vec<_>>().join("+")).collect();
-                let how = match through {
-                    Through::Dwell => "",
-                    Through::Pass => ", passing",
-                };
-                let name = format!("window tour {}{}{how}{dir}", ues.join("-"), if n > 0 { ", other windows" } else { "" });
+                let name = format!("window tour {}{label}{how}{dir}", ues.join("-"));
                 if let Some(t) = legs.tour(scene, &chosen, &served, &o, &name, through) {
                     out.push(t);
                 }
@@ -200,6 +216,36 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
         }
     }
     out
+}
+
+/// The stops of a tour by cheapest insertion, for missions short against the zone: the UE
+/// whose windows lie farthest from the starts first, at its pair nearest to them; then each
+/// other UE, farthest first, at the pair that some leg of the tour reaches with the least
+/// detour (straight-line distances of both UAVs), inserted there. None where some UE has no
+/// confirmed pair.
+fn inserted(scene: &Scene, solver: &SolverSettings, windows: &Windows) -> Option<Vec<Pair>> {
+    let starts = [scene.uirs.start.xy(), scene.ucj.start.xy()];
+    let nearest: Vec<Option<Pair>> = (0..scene.ues.len()).into_par_iter().map(|b| windows.pair_between(scene, solver, b, starts, starts)).collect();
+    let nearest: Vec<Pair> = nearest.into_iter().collect::<Option<_>>()?;
+    let away = |p: &Pair| (p.q_r.xy() - starts[0]).norm() + (p.q_j.xy() - starts[1]).norm();
+    let mut by_distance: Vec<usize> = (0..nearest.len()).collect();
+    by_distance.sort_by(|&a, &b| away(&nearest[b]).total_cmp(&away(&nearest[a])));
+    let mut stops = vec![nearest[by_distance[0]]];
+    let xy = |p: &Pair| [p.q_r.xy(), p.q_j.xy()];
+    for &b in &by_distance[1..] {
+        let points: Vec<[Vector2<f64>; 2]> = std::iter::once(starts).chain(stops.iter().map(xy)).chain([starts]).collect();
+        let best = (0..points.len() - 1)
+            .into_par_iter()
+            .filter_map(|i| {
+                let (from, to) = (points[i], points[i + 1]);
+                let p = windows.pair_between(scene, solver, b, from, to)?;
+                let detour: f64 = (0..2).map(|c| (xy(&p)[c] - from[c]).norm() + (xy(&p)[c] - to[c]).norm() - (to[c] - from[c]).norm()).sum();
+                Some((detour, i, p))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))?;
+        stops.insert(best.1, best.2);
+    }
+    Some(stops)
 }
 
 /// An assignment's worth in the local search: one whose legs fit the mission beats one whose
@@ -261,10 +307,25 @@ impl Legs {
             let s = stops(c);
             s.par_iter().map(|a| s.iter().map(|b| obstacles[c as usize].route(a, b)).collect::<Vec<_>>()).collect::<Vec<_>>()
         });
-        let n = pairs.len() + 1;
-        let leg = |c: usize, a: usize, b: usize| routes[c][a][b].as_ref().map_or(f64::INFINITY, |r| Legs::law_of(law, a, b).least_time(routes::length(r)));
+        Legs { routes, time: Vec::new(), law }.timed_at(law)
+    }
+
+    /// The same routes flown at `law` (their least times recomputed).
+    fn timed_at(self, law: routes::Law) -> Legs {
+        let n = self.routes[0].len();
+        let leg = |c: usize, a: usize, b: usize| self.routes[c][a][b].as_ref().map_or(f64::INFINITY, |r| Legs::law_of(law, a, b).least_time(routes::length(r)));
         let time = (0..n).map(|a| (0..n).map(|b| leg(0, a, b).max(leg(1, a, b))).collect()).collect();
-        Legs { routes, time, law }
+        Legs { time, law, ..self }
+    }
+
+    /// The same routes at the UAVs' full limits: what is left where the cruise law does not
+    /// fit the mission (the tracking program then has no room to cut corners, only the stops
+    /// it must reach).
+    fn flat_out(self, scene: &Scene) -> Legs {
+        let v_max = scene.uirs.v_max_mps.min(scene.ucj.v_max_mps);
+        let accel = scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2);
+        let pass = PASS_SPEED * v_max;
+        self.timed_at(routes::Law { v_in: pass, v_out: pass, v_max, accel })
     }
 
     /// The law of the leg from stop a to stop b: at rest at the starts (stop 0).
@@ -365,9 +426,24 @@ impl Legs {
         let n = scene.slots;
         let mut ues = Vec::with_capacity(n);
         let mut weights = Vec::with_capacity(n);
-        // Passing, each pair is reached within PASS_DEVIATION_M in the slot nearest to the
-        // instant it is passed (where the program can keep that).
+        // Each pair is reached within PASS_DEVIATION_M (where the program can keep that):
+        // passing, in the slot nearest to the instant it is passed; dwelling, in the slot
+        // nearest to the middle of each dwell there (a window can be narrow, and a track that
+        // rounds the stop may miss it).
         let mut reach = vec![f64::INFINITY; n];
+        let mut start = 0.0;
+        for seg in &timeline {
+            match seg {
+                Segment::Leg { duration, .. } => start += duration,
+                Segment::Dwell { duration, .. } => {
+                    let i = ((start + duration / 2.0) / scene.slot_s).round() as usize;
+                    if let Some(r) = reach.get_mut(i) {
+                        *r = PASS_DEVIATION_M;
+                    }
+                    start += duration;
+                }
+            }
+        }
         let mut targets: [Vec<Vector3<f64>>; 2] = [Vec::with_capacity(n), Vec::with_capacity(n)];
         for i in 0..n {
             let mut t = i as f64 * scene.slot_s;
