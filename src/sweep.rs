@@ -299,7 +299,13 @@ impl Sweep {
         let run = match run {
             Ok(run) => run,
             Err(PipelineError::Output(e)) => return Err(SweepError::Output(e)),
-            Err(e) => return Ok((Row::error(scheme, e.to_string()), timing)),
+            Err(PipelineError::Plan(e)) => {
+                // The row and the progress line in the user's terms; the solver's status
+                // beside the point's other outputs.
+                let path = folder.join(format!("{}.error.txt", scheme.name()));
+                crate::io::write_atomic(&path, format!("{e}\n").as_bytes()).map_err(|x| output(x, &path))?;
+                return Ok((Row::error(scheme, format!("plan: {}", e.plain())), timing));
+            }
         };
         let verified = run.verification.passed;
         let mut row = Row {

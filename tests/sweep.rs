@@ -202,3 +202,27 @@ fn issue_21_sweep_out_refuses_a_users_folder_and_a_symlink() {
     sweep::run(&s, &out, None, 1, &quiet).unwrap();
     sweep::run(&s, &out, None, 1, &quiet).unwrap();
 }
+
+/// A point whose plan fails says so in the user's terms, in its row and its progress line
+/// (which block, which start), with the solver's status in the point's `SCHEME.error.txt`:
+/// before, the row read "plan: all 4 starts failed; the first: scheduling (P1) block:
+/// clarabel ended with status MaxIterations (primal residual 1.6e-1)".
+#[test]
+fn issue_35_a_failed_plan_row_carries_no_solver_words() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("small.toml"), common::small_scene_text(0.01)).unwrap();
+    let file = dir.path().join("sweep.toml");
+    std::fs::write(&file, "scene = \"small.toml\"\nschemes = [\"jtcd\"]\ndo = \"plan\"\n[axes]\n\"solver.clarabel_max_iter\" = [1]\n").unwrap();
+    let s = Sweep::load(&file, false).unwrap();
+    let out = dir.path().join("out");
+    let results = sweep::run(&s, &out, None, 1, &quiet).unwrap();
+    let line = results[0].to_line();
+    let table = csv(&out);
+    let row = table.lines().nth(1).unwrap().to_string();
+    for text in [&line, &row] {
+        assert!(text.contains("starts failed") && text.contains("found no usable solution"), "{text}");
+        assert!(!text.to_lowercase().contains("clarabel") && !text.contains("MaxIterations"), "{text}");
+    }
+    let detail = std::fs::read_to_string(out.join("points/0000/jtcd.error.txt")).unwrap();
+    assert!(detail.contains("clarabel ended with status MaxIterations"), "{detail}");
+}

@@ -58,6 +58,7 @@ impl PlanError {
         match self {
             PlanError::Block { block, slot, .. } => format!("the {block} block found no usable solution{}", slot.map_or(String::new(), |s| format!(" in slot {s}"))),
             PlanError::TourTracking { tour, craft, .. } => format!("no initial point: the {} cannot fly the {tour} within its limits", craft.name().to_uppercase()),
+            PlanError::AllStarts { count, first } => format!("all {count} starts failed; the first: {}", first.plain()),
             other => other.to_string(),
         }
     }
