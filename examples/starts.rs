@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use covert_twin::plan::{metrics, slot_rate};
+use covert_twin::plan::{metrics, slot_rate_on};
 use covert_twin::planner::starts;
 use covert_twin::Scene;
 
@@ -43,7 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let label = t.label();
             match starts::make(&scene, &solver, &t).slots {
                 Ok(slots) => {
-                    let live: Vec<usize> = (0..scene.ues.len()).map(|k| slots.iter().filter(|x| x.ue == k && slot_rate(&scene, x) > 0.0).count()).collect();
+                    let live: Vec<usize> = (0..scene.ues.len()).map(|k| (0..slots.len()).filter(|&n| slots[n].ue == k && slot_rate_on(&scene, &slots, n) > 0.0).count()).collect();
                     println!("{label}: initial mAEE {:.1} bits/J, slots carrying rate per UE {live:?}", metrics(&scene, &slots).maee);
                 }
                 Err(e) => println!("{label}: {e}"),
@@ -62,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         eprintln!("slot {n} ue {} dr {:.1} dj {:.1} p_a {:.3e} cascaded {:.2e} cap {:.3e} blocked {:?}", x.ue, (x.q_r() - best[x.ue].q_r).norm(), (x.q_j() - best[x.ue].q_j).norm(), x.p_a, g.cascaded[x.ue], g.covert_cap(&scene, x.ue), g.blocked);
                     }
                 }
-                let live: Vec<usize> = (0..scene.ues.len()).map(|k| slots.iter().filter(|x| x.ue == k && slot_rate(&scene, x) > 0.0).count()).collect();
+                let live: Vec<usize> = (0..scene.ues.len()).map(|k| (0..slots.len()).filter(|&n| slots[n].ue == k && slot_rate_on(&scene, &slots, n) > 0.0).count()).collect();
                 println!("{}: initial mAEE {:.1} bits/J, slots carrying rate per UE {live:?}", s.label, metrics(&scene, &slots).maee)
             }
             Err(e) => println!("{}: {e}", s.label),
