@@ -272,18 +272,25 @@ impl SlotGains {
     }
 
     /// Every Bob's covert cap with the IRS aligned to him ([`SlotGains::covert_cap`] of
-    /// [`SlotGains::aligned`] for each): under the L² bound the leakage does not depend on the
-    /// phases, so one set of gains and a Willie's least two caps give every Bob's in O(K);
-    /// with the exact leakage each Bob's own alignment.
-    pub fn covert_caps_aligned(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, judging: Judging) -> Vec<f64> {
+    /// [`SlotGains::aligned`] for each), 0 where a building blocks his own AP→UIRS→Bob path
+    /// (no power serves him there): under the L² bound neither the leakage nor the blocking
+    /// depends on the phases, so one set of gains and a Willie's least two caps give every
+    /// Bob's in O(K); with the exact leakage each Bob's own alignment.
+    pub fn serving_caps_aligned(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, judging: Judging) -> Vec<f64> {
         let k = scene.ues.len();
+        let serving = |g: &SlotGains, b: usize, cap: f64| if g.cascaded[b] > 0.0 { cap } else { 0.0 };
         if judging.covertness == Covertness::Exact || k == 0 {
-            return (0..k).map(|b| SlotGains::aligned(scene, q_r, q_j, b, judging).covert_cap(scene, b)).collect();
+            return (0..k)
+                .map(|b| {
+                    let g = SlotGains::aligned(scene, q_r, q_j, b, judging);
+                    serving(&g, b, g.covert_cap(scene, b))
+                })
+                .collect();
         }
         let g = SlotGains::aligned(scene, q_r, q_j, 0, judging);
         let (cascaded, jam): (Vec<f64>, Vec<f64>) = (0..k).map(|m| g.willie_gains(m)).unzip();
         let caps = Caps::of(scene, &cascaded, &jam);
-        (0..k).map(|b| caps.of_bob(b)).collect()
+        (0..k).map(|b| serving(&g, b, caps.of_bob(b))).collect()
     }
 
     /// Gains for explicit IRS phases.

@@ -121,7 +121,7 @@ pub fn zero_note(scene: &Scene, plan: &Plan) -> Option<String> {
 pub fn diagnosis(scene: &Scene, solver: &SolverSettings, k: usize) -> String {
     let windows = crate::windows::Windows::of(scene, solver);
     let z = windows.uirs.altitude_m;
-    let mission = (scene.slots - 1) as f64 * scene.slot_s;
+    let mission = scene.slot_time(scene.slots - 1);
     match windows.reach(scene)[k] {
         crate::windows::Reach::NoWindow => format!("UE {k} has no window: no place at the UIRS's altitude ({z} m) inside the zone sees both the AP and UE {k} with the planner's margin ({:.2} m); the scene cannot serve it", windows.margin_m),
         crate::windows::Reach::NoJammerPlace { windows: w } => format!("UE {k} has {w} window places at the UIRS's altitude ({z} m), but at none of them can the UCJ jam every Willie that hears the UIRS; the scene cannot serve it covertly"),

@@ -211,7 +211,7 @@ impl Windows {
         // quickest.
         let mut by_trip: Vec<(f64, usize)> = self.ucj.places.iter().enumerate().map(|(j, p)| (trip(Craft::Ucj, p), j)).collect();
         by_trip.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mission = (scene.slots - 1) as f64 * scene.slot_s;
+        let mission = scene.slot_time(scene.slots - 1);
         (0..scene.ues.len())
             .into_par_iter()
             .map(|k| {

@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::settings::SolverSettings;
-use crate::links::{self, Judging, SlotGains};
+use crate::links::{Judging, SlotGains};
 use crate::plan::Slot;
 use super::{make, Initial, Start};
 use crate::planner::covert_cap::capped_p_a;
@@ -202,11 +202,9 @@ fn on_paths(scene: &Scene, solver: &SolverSettings, uirs: &Path, ucj: &Path) -> 
     Ok(slots)
 }
 
-/// [`serving_cap`] for every Bob at once ([`SlotGains::covert_caps_aligned`]).
+/// [`serving_cap`] for every Bob at once ([`SlotGains::serving_caps_aligned`]).
 pub fn serving_caps(scene: &Scene, solver: &SolverSettings, q_r: &Vector3<f64>, q_j: &Vector3<f64>) -> Vec<f64> {
-    let judging = Judging::planned(scene, solver);
-    let reached = links::cascaded_gains(scene, q_r);
-    SlotGains::covert_caps_aligned(scene, q_r, q_j, judging).into_iter().zip(reached).map(|(cap, g)| if g > 0.0 { cap } else { 0.0 }).collect()
+    SlotGains::serving_caps_aligned(scene, q_r, q_j, Judging::planned(scene, solver))
 }
 
 /// The covert cap on p_a/p̂_j of a slot with Bob `bob`, the IRS aligned to him, or 0 where a

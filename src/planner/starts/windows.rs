@@ -85,7 +85,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
     let sinr: Vec<Vec<f64>> = pool.par_iter().map(|p| (0..k).map(|b| if b == p.ue { p.sinr } else { pair_sinr(scene, solver, b, &p.q_r, &p.q_j, p_j) }).collect()).collect();
     let obstacles = [Obstacles::of(scene, Craft::Uirs), Obstacles::of(scene, Craft::Ucj)];
     let legs = Legs::between(scene, &obstacles, &pool);
-    let available = (scene.slots - 1) as f64 * scene.slot_s;
+    let available = scene.slot_time(scene.slots - 1);
     // What an assignment is worth: the worst UE's share where its legs leave time to dwell;
     // where they do not, only the flying time counts (shorter is better, whatever the
     // rates: dividing a negative spare by Σ 1/R_k would favour the worthless pairs).
@@ -389,7 +389,7 @@ impl Legs {
     /// cut the turns at them. None where it cannot fit.
     fn tour(&self, scene: &Scene, pairs: &[Pair], served: &[Vec<(usize, f64)>], order: &[usize], name: &str, through: Through) -> Option<Tour> {
         let stops: Vec<usize> = std::iter::once(0).chain(order.iter().map(|x| x + 1)).chain([0]).collect();
-        let available = (scene.slots - 1) as f64 * scene.slot_s;
+        let available = scene.slot_time(scene.slots - 1);
         let ues: usize = served.iter().map(Vec::len).sum();
         let least_dwell = ues as f64 * scene.slot_s;
         let legs = self.timed(&stops, through);
