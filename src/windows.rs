@@ -72,6 +72,9 @@ impl Layer {
     }
 }
 
+/// The most room [`Windows::rooms`] gives a pair's places, m.
+pub const ROOM_MAX_M: f64 = 12.0;
+
 /// Room kept from a footprint beyond the body radius and the waypoint deviation: more than
 /// the routes between places keep (`planner::starts::routes`), so that every place can be
 /// flown to.
@@ -318,9 +321,17 @@ impl Windows {
     /// The serving pair of Bob `bob` that a tour passing from `from` to `to` (each a UIRS and
     /// a UCJ point) reaches with the least detour, Σ over both UAVs of |p − from| + |p − to|:
     /// on the coarse grids as [`Windows::pairs`], SINR 0 dB or more where any pair reaches
-    /// it, confirmed with the ray casts (the nearest few tried in turn). None where no pair is
-    /// confirmed.
-    pub fn pair_between(&self, scene: &Scene, solver: &SolverSettings, bob: usize, from: [Vector2<f64>; 2], to: [Vector2<f64>; 2]) -> Option<Pair> {
+    /// it, confirmed with the ray casts (the nearest few tried in turn). `roomy`: for a tour
+    /// that passes within the pair's [`Windows::rooms`] rather than through its places, the
+    /// detour less twice both rooms. None where no pair is confirmed.
+    pub fn pair_between(&self, scene: &Scene, solver: &SolverSettings, bob: usize, from: [Vector2<f64>; 2], to: [Vector2<f64>; 2], roomy: bool) -> Option<Pair> {
+        self.pairs_between(scene, solver, bob, from, to, roomy, 1).pop()
+    }
+
+    /// Up to `count` pairs as [`Windows::pair_between`] finds them, in its order, each at
+    /// its own UIRS place.
+    #[allow(clippy::too_many_arguments)]
+    pub fn pairs_between(&self, scene: &Scene, solver: &SolverSettings, bob: usize, from: [Vector2<f64>; 2], to: [Vector2<f64>; 2], roomy: bool, count: usize) -> Vec<Pair> {
         const TRIED: usize = 32;
         const PER_WINDOW: usize = 3;
         let p_j = initial_p_j(scene);
@@ -334,6 +345,7 @@ impl Windows {
             let casc = self.cascaded_gains(scene, i);
             let q_r = self.uirs.position(i);
             let d_r = detour(&self.uirs.places[i], 0);
+            let room_r = if roomy { self.uirs_room(scene, bob, i) } else { 0.0 };
             let mut best: Vec<(f64, bool, usize, usize)> = coarse_j
                 .iter()
                 .zip(&jam)
@@ -346,15 +358,99 @@ impl Windows {
             // A few UCJ places per window: the least detour is often at the edge of the
             // UCJ's view, where the ray casts may not confirm it.
             best.sort_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));
+            if roomy {
+                // A pass need only come within the rooms: the nearest few UCJ places again,
+                // by the detour less twice the rooms.
+                best.truncate(4 * PER_WINDOW);
+                let willies = self.heard_within(scene, i, room_r, bob);
+                for b in &mut best {
+                    b.0 -= 2.0 * (room_r + self.ucj_room(scene, b.3, &willies));
+                }
+                best.sort_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));
+            }
             found.extend(best.into_iter().take(PER_WINDOW));
         }
         // Pairs reaching 0 dB first, each by its detour.
         found.sort_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));
-        found.into_iter().take(TRIED).find_map(|(_, _, i, j)| {
+        let mut out: Vec<Pair> = Vec::new();
+        for (_, _, i, j) in found.into_iter().take(TRIED * count) {
+            if out.len() >= count {
+                break;
+            }
+            if out.iter().any(|p| p.places.0 == i) {
+                continue;
+            }
             let (q_r, q_j) = (self.uirs.position(i), self.ucj.position(j));
             let sinr = pair_sinr(scene, solver, bob, &q_r, &q_j, p_j);
-            (sinr > 0.0).then_some(Pair { ue: bob, q_r, q_j, sinr, places: (i, j) })
-        })
+            if sinr > 0.0 {
+                out.push(Pair { ue: bob, q_r, q_j, sinr, places: (i, j) });
+            }
+        }
+        out
+    }
+
+    /// How far each UAV may swing from a pair's place and the pair still serve (at most
+    /// [`ROOM_MAX_M`]): the UIRS within Bob's windows, the UCJ where it jams every Willie that
+    /// may hear the UIRS anywhere within the UIRS's room.
+    pub fn rooms(&self, scene: &Scene, pair: &Pair) -> [f64; 2] {
+        let (i, j) = pair.places;
+        let room = self.uirs_room(scene, pair.ue, i);
+        [room, self.ucj_room(scene, j, &self.heard_within(scene, i, room, pair.ue))]
+    }
+
+    /// The places a tour passing Bob `bob`'s windows may turn at, each with its room: the
+    /// UIRS's coarse windows (twice the step) where some coarse UCJ place
+    /// ([`Windows::jamming_places`]) serves.
+    pub fn passing_places(&self, scene: &Scene, bob: usize) -> Vec<(usize, f64)> {
+        let coarse: Vec<usize> = self.of_ue[bob].iter().copied().filter(|&i| on_lattice(&self.uirs.places[i], &scene.ap, self.step_m, 2)).collect();
+        coarse
+            .into_par_iter()
+            .filter_map(|i| {
+                let room = self.uirs_room(scene, bob, i);
+                (!self.jamming_places(scene, bob, i, room).is_empty()).then_some((i, room))
+            })
+            .collect()
+    }
+
+    /// The coarse UCJ places (three times the step) that serve Bob `bob` with the UIRS
+    /// anywhere within `room_m` of window `i`: at least 2·D_s from it, jamming every Willie
+    /// that may hear the UIRS there, Bob's SINR estimate from the depths positive; each with
+    /// its room.
+    pub fn jamming_places(&self, scene: &Scene, bob: usize, i: usize, room_m: f64) -> Vec<(usize, f64)> {
+        let p_j = initial_p_j(scene);
+        let apart = 2.0 * scene.safety_distance_m;
+        let q_r = self.uirs.position(i);
+        let willies = self.heard_within(scene, i, room_m, bob);
+        let casc = self.cascaded_gains(scene, i);
+        (0..self.ucj.places.len())
+            .filter(|&j| on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3) && (self.ucj.position(j) - q_r).norm() >= apart && willies.iter().all(|&m| self.jams(j, m)))
+            .filter(|&j| sinr_at_cap(scene, bob, &casc, &self.jam_gains(scene, j), p_j) > 0.0)
+            .map(|j| (j, self.ucj_room(scene, j, &willies)))
+            .collect()
+    }
+
+    /// How far the UIRS may move from window `i` of Bob `bob` and still see the AP and Bob by
+    /// the margin, inside the zone: the depths are lower bounds on the distance to a shadow
+    /// (so that a move shrinks them by at most its length), less the margin.
+    fn uirs_room(&self, scene: &Scene, bob: usize, i: usize) -> f64 {
+        let depth = self.uirs.depth(i, 0).min(self.uirs.depth(i, 1 + bob));
+        let edge = scene.zone_radius_m - (self.uirs.places[i] - scene.ap.xy()).norm();
+        (depth - self.margin_m).min(edge).clamp(0.0, ROOM_MAX_M)
+    }
+
+    /// The Willies (UEs other than `bob`) that may hear the UIRS somewhere within `radius_m`
+    /// of place `i`: those whose path and the AP's are not both hidden from it by more than
+    /// the margin and the radius.
+    fn heard_within(&self, scene: &Scene, i: usize, radius_m: f64, bob: usize) -> Vec<usize> {
+        let hidden = -self.margin_m - radius_m;
+        (0..scene.ues.len()).filter(|&m| m != bob && self.uirs.depth(i, 0) > hidden && self.uirs.depth(i, 1 + m) > hidden).collect()
+    }
+
+    /// How far the UCJ may move from place `j` and still jam every one of `willies` by the
+    /// margin, inside the zone.
+    fn ucj_room(&self, scene: &Scene, j: usize, willies: &[usize]) -> f64 {
+        let edge = scene.zone_radius_m - (self.ucj.places[j] - scene.ap.xy()).norm();
+        willies.iter().map(|&m| self.ucj.depth(j, 1 + m) - self.margin_m).fold(edge, f64::min).clamp(0.0, ROOM_MAX_M)
     }
 
     /// The pair refined on the fine grids about it, one UAV at a time (twice), each move

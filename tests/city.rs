@@ -210,12 +210,18 @@ fn a_ue_no_position_reaches_is_a_plan_error_naming_it() {
 
 /// A plan worth nothing (mAEE 0: some UE carries rate in no slot) says so, naming the UE and
 /// why; a plan worth something does not. The harder street canyon of tests/fixtures, which
-/// every start served at 0 before the window tours, plans above 0 now.
+/// every start served at 0 before the window tours, and the halls, which they served at 0
+/// before the passing tour's search, plan above 0 now; the halls in 22 s, where UE 0's
+/// windows are a round trip of 19.5 s, do not.
 #[test]
 fn a_plan_worth_nothing_says_so() {
-    for (scene, warned) in [("tests/fixtures/street_canyon_hard.toml", false), ("tests/fixtures/cities/halls.toml", true)] {
-        let dir = tempfile::tempdir().unwrap();
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_covert-twin")).arg("plan").arg(root().join(scene)).args(["--scheme", "cd", "--out"]).arg(dir.path().join("p.json")).output().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let halls = std::fs::read_to_string(root().join("tests/fixtures/cities/halls.toml")).unwrap();
+    let short = dir.path().join("halls_22s.toml");
+    std::fs::write(&short, halls.replace("duration_s = 30.0", "duration_s = 22.0")).unwrap();
+    for (scene, warned) in [(root().join("tests/fixtures/street_canyon_hard.toml"), false), (root().join("tests/fixtures/cities/halls.toml"), false), (short, true)] {
+        let scene = scene.display().to_string();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_covert-twin")).arg("plan").arg(&scene).args(["--scheme", "cd", "--out"]).arg(dir.path().join("p.json")).output().unwrap();
         assert!(out.status.success());
         let text = String::from_utf8_lossy(&out.stdout);
         let p = covert_twin::plan::Plan::from_json(&std::fs::read_to_string(dir.path().join("p.json")).unwrap()).unwrap();

@@ -110,7 +110,7 @@ fn a_passed_pair_serves_its_ue_with_the_least_detour() {
             let hub = [[scene.uirs.start.xy(), scene.ucj.start.xy()]];
             for p in w.pairs(&scene, &solver, bob, 4, 20.0, &hub).into_iter().filter(|p| p.sinr >= 10.0) {
                 let at = [p.q_r.xy(), p.q_j.xy()];
-                let got = w.pair_between(&scene, &solver, bob, at, at).unwrap_or_else(|| panic!("{path}: UE {bob} has no pair passing {at:?}"));
+                let got = w.pair_between(&scene, &solver, bob, at, at, false).unwrap_or_else(|| panic!("{path}: UE {bob} has no pair passing {at:?}"));
                 assert!(w.of_ue[bob].contains(&got.places.0) && w.covers(&scene, got.places.0, got.places.1, bob), "{path}: UE {bob}: not a serving pair");
                 let again = covert_twin::windows::pair_sinr(&scene, &solver, bob, &got.q_r, &got.q_j, covert_twin::windows::initial_p_j(&scene));
                 assert!(got.sinr > 0.0 && again == got.sinr, "{path}: UE {bob}: SINR {} against {again}", got.sinr);
@@ -295,4 +295,86 @@ fn issue_32_the_round_trip_bound_is_below_the_quickest_flight() {
         assert!(bound <= flown + 1e-9, "d = {d} m: bound {bound} s above a flight of {flown} s");
         assert!(bound >= 0.5 * flown - 2.0 * dt, "d = {d} m: bound {bound} s far below the flight of {flown} s");
     }
+}
+
+/// A passing tour turns within a pair's rooms: wherever in them the two UAVs are, the UIRS
+/// sees the AP and Bob, inside the zone, and the UCJ sees every Willie that hears the UIRS
+/// there (ray casts at random points of the rooms of every UE's passing places).
+#[test]
+fn issue_32_a_pairs_rooms_keep_it_serving_at_random_points() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3232);
+    for path in ["tests/fixtures/cities/halls.toml", "scenes/street_canyon.toml", "tests/fixtures/cities/downtown.toml"] {
+        let (scene, solver) = city(path);
+        let w = Windows::of(&scene, &solver);
+        let (z_r, z_j) = (w.uirs.altitude_m, w.ucj.altitude_m);
+        let seen = |a: &Vector3<f64>, b: &Vector3<f64>| los::blocker(&scene.buildings, a, b).is_none();
+        let within = |rng: &mut ChaCha8Rng, c: Vector3<f64>, r: f64| loop {
+            let d = Vector3::new(rng.random_range(-r..=r), rng.random_range(-r..=r), 0.0);
+            if d.norm() <= r {
+                return c + d;
+            }
+        };
+        let mut roomy = 0;
+        for bob in 0..scene.ues.len() {
+            let places = w.passing_places(&scene, bob);
+            assert!(!places.is_empty(), "{path}: UE {bob} has no passing place");
+            for &(i, room) in places.iter().step_by(places.len().div_ceil(12)) {
+                let q_r = w.uirs.position(i);
+                assert_eq!(q_r.z, z_r);
+                let jam = w.jamming_places(&scene, bob, i, room);
+                assert!(!jam.is_empty(), "{path}: UE {bob}: passing place {q_r:?} has no jamming place");
+                roomy += usize::from(room >= 3.0);
+                for &(j, room_j) in jam.iter().step_by(jam.len().div_ceil(4)) {
+                    for _ in 0..20 {
+                        let (p, q) = (within(&mut rng, q_r, room), within(&mut rng, w.ucj.position(j), room_j));
+                        assert!(q.z == z_j && scene.horizontal_distance_from_ap(&p) <= scene.zone_radius_m && scene.horizontal_distance_from_ap(&q) <= scene.zone_radius_m, "{path}: outside the zone");
+                        assert!(seen(&scene.ap, &p) && seen(&p, &scene.ues[bob]), "{path}: UE {bob}: the UIRS at {p:?}, {room:.2} m from {q_r:?}, is blocked");
+                        for (m, willie) in scene.ues.iter().enumerate().filter(|&(m, _)| m != bob) {
+                            if seen(&p, willie) {
+                                assert!(seen(&q, willie), "{path}: UE {bob}: Willie {m} hears the UIRS at {p:?} and the UCJ at {q:?} ({room_j:.2} m from its place) does not jam him");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(roomy > 0, "{path}: every room is under 3 m");
+    }
+}
+
+/// A stop passed on a straight line is passed at full speed, one at the end of a spur at
+/// rest, a right angle at the speed its room allows (more room, faster); the ends at the
+/// speed asked, and no stop faster than speeding up from the one before allows.
+#[test]
+fn issue_32_pass_speeds_follow_the_turns_and_the_rooms() {
+    let (a, v) = (6.0, 25.0);
+    let p = |x: f64, y: f64| Vector2::new(x, y);
+    let straight = [vec![p(0.0, 0.0), p(100.0, 0.0)], vec![p(100.0, 0.0), p(200.0, 0.0)]];
+    let legs: Vec<&[Vector2<f64>]> = straight.iter().map(Vec::as_slice).collect();
+    assert_eq!(routes::pass_speeds(&legs, &[0.0, 3.0, 0.0], a, v, v), vec![v, v, v]);
+    let spur = [vec![p(0.0, 0.0), p(100.0, 0.0)], vec![p(100.0, 0.0), p(0.0, 0.0)]];
+    let legs: Vec<&[Vector2<f64>]> = spur.iter().map(Vec::as_slice).collect();
+    assert_eq!(routes::pass_speeds(&legs, &[0.0, 12.0, 0.0], a, v, v)[1], 0.0);
+    let corner = [vec![p(0.0, 0.0), p(100.0, 0.0)], vec![p(100.0, 0.0), p(100.0, 100.0)]];
+    let legs: Vec<&[Vector2<f64>]> = corner.iter().map(Vec::as_slice).collect();
+    let tight = routes::pass_speeds(&legs, &[0.0, 3.0, 0.0], a, v, 0.0);
+    let wide = routes::pass_speeds(&legs, &[0.0, 12.0, 0.0], a, v, 0.0);
+    assert!(tight[1] > 0.0 && tight[1] < wide[1] && wide[1] < v, "{tight:?} {wide:?}");
+    assert_eq!((tight[0], tight[2]), (0.0, 0.0));
+    let short = [vec![p(0.0, 0.0), p(1.0, 0.0)], vec![p(1.0, 0.0), p(200.0, 0.0)]];
+    let legs: Vec<&[Vector2<f64>]> = short.iter().map(Vec::as_slice).collect();
+    assert!((routes::pass_speeds(&legs, &[0.0, 12.0, 0.0], a, v, 0.0)[1] - (2.0 * a).sqrt()).abs() < 1e-12);
+}
+
+/// The halls, whose window tours all served some UE in no slot before the passing tour's
+/// search (UE 0's windows far south-west, UE 2's at the end of a spur: the dwelling tours
+/// miss them, and a tour through them at rest at the starts does not fit 30 s), have a
+/// start that serves every UE before the blocks run, and it passes every check.
+#[test]
+fn issue_32_halls_have_a_start_that_serves_every_ue() {
+    let (scene, solver) = city("tests/fixtures/cities/halls.toml");
+    let tours = starts::windows::tours(&scene, &solver, 2);
+    let serving = tours.iter().filter_map(|t| starts::make(&scene, &solver, t).slots.ok()).find(|slots| covert_twin::plan::metrics(&scene, slots).maee > 0.0);
+    let slots = serving.unwrap_or_else(|| panic!("no window tour of {:?} serves every UE", tours.iter().map(|t| t.label()).collect::<Vec<_>>()));
+    assert!(verify::check_slots(&scene, &solver, &slots).passed);
 }

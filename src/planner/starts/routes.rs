@@ -234,6 +234,32 @@ pub fn turn_speed(into: Vector2<f64>, out: Vector2<f64>, accel: f64, v_max: f64,
     (accel * radius).sqrt().min(v_max)
 }
 
+/// The speeds at which a UAV passes the stops joined by `legs` (each a route from one stop
+/// to the next), at `end_speed` at the first and the last: each the speed its turn allows
+/// within that stop's room (`rooms_m`, one per stop), at most `v_max`, and none faster than
+/// braking or speeding up along the legs allows.
+pub fn pass_speeds(legs: &[&[Vector2<f64>]], rooms_m: &[f64], accel: f64, v_max: f64, end_speed: f64) -> Vec<f64> {
+    let n = legs.len() + 1;
+    let mut speeds: Vec<f64> = (0..n)
+        .map(|i| {
+            if i == 0 || i + 1 == n {
+                return end_speed;
+            }
+            // The last step into the stop and the first out of it.
+            let (into, out) = (legs[i - 1], legs[i]);
+            let (a, b) = (into.len(), out.len());
+            turn_speed(into[a - 1] - into[a.saturating_sub(2)], out[b.min(2) - 1] - out[0], accel, v_max, rooms_m[i])
+        })
+        .collect();
+    for i in 1..n {
+        speeds[i] = speeds[i].min((speeds[i - 1].powi(2) + 2.0 * accel * length(legs[i - 1])).sqrt());
+    }
+    for i in (0..n - 1).rev() {
+        speeds[i] = speeds[i].min((speeds[i + 1].powi(2) + 2.0 * accel * length(legs[i])).sqrt());
+    }
+    speeds
+}
+
 /// A leg's timing along its route: one law per segment, the route's own corners taken at
 /// the speeds their turns allow ([`CORNER_DEVIATION_M`]), the leg's ends at its law's.
 #[derive(Debug, Clone)]

@@ -38,7 +38,7 @@ pub struct Tour {
     weights: Option<Vec<f64>>,
     /// Per slot, how far at most each UAV may be from its target (∞: no bound), where the
     /// track must reach a window; a tour whose bounds cannot be kept is flown without them.
-    reach: Option<Vec<f64>>,
+    reach: Option<[Vec<f64>; 2]>,
 }
 
 impl Tour {
@@ -60,8 +60,8 @@ impl Tour {
         self
     }
 
-    /// Keeps each UAV within `radii` of its target in each slot (∞: free).
-    pub fn reaching(mut self, radii: Vec<f64>) -> Tour {
+    /// Keeps each UAV within `radii` (per UAV, per slot) of its target (∞: free).
+    pub fn reaching(mut self, radii: [Vec<f64>; 2]) -> Tour {
         self.reach = Some(radii);
         self
     }
@@ -114,13 +114,13 @@ impl Tour {
     /// power: hovering keeps that bound valid at every speed), chooses the open slots' Bobs,
     /// and gives it IFTR's powers, capped where covertness needs it.
     pub fn fly(&self, scene: &Scene, solver: &SolverSettings, base: &[Slot]) -> Result<Vec<Slot>, PlanError> {
-        match self.fly_reaching(scene, solver, base, self.reach.as_deref()) {
+        match self.fly_reaching(scene, solver, base, self.reach.as_ref()) {
             Err(_) if self.reach.is_some() => self.fly_reaching(scene, solver, base, None),
             flown => flown,
         }
     }
 
-    fn fly_reaching(&self, scene: &Scene, solver: &SolverSettings, base: &[Slot], reach: Option<&[f64]>) -> Result<Vec<Slot>, PlanError> {
+    fn fly_reaching(&self, scene: &Scene, solver: &SolverSettings, base: &[Slot], reach: Option<&[Vec<f64>; 2]>) -> Result<Vec<Slot>, PlanError> {
         let mut slots = base.to_vec();
         for (s, &b) in slots.iter_mut().zip(&self.ues) {
             s.ue = b;
@@ -149,7 +149,7 @@ impl Tour {
 
     /// One tracking program for `craft`: minimise Σ‖q[n] − target[n]‖ (+ the energy weight
     /// times the propulsion power) under the exact flight constraints.
-    fn track(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, reach: Option<&[f64]>) -> Result<Vec<Slot>, PlanError> {
+    fn track(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, reach: Option<&[Vec<f64>; 2]>) -> Result<Vec<Slot>, PlanError> {
         if let Some(paths) = &self.around {
             // Where the given path's sides leave the program no room (it may not be flyable),
             // the sides of the free track, as for the other tours.
@@ -168,7 +168,7 @@ impl Tour {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn track_around(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, around: Option<&[Vector3<f64>]>, reach: Option<&[f64]>) -> Result<Vec<Slot>, PlanError> {
+    fn track_around(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, around: Option<&[Vector3<f64>]>, reach: Option<&[Vec<f64>; 2]>) -> Result<Vec<Slot>, PlanError> {
         let mut prog = Program::new();
         // A trust region as large as the zone leaves the positions free.
         let flight = flight::flight_with(&mut prog, scene, solver, slots, craft, 4.0 * scene.zone_radius_m, with_safety, around);
@@ -181,7 +181,7 @@ impl Tour {
                 None => Affine::from(r),
             };
             cost = cost + distance + flight.g[i].clone() * self.energy_weight;
-            if let Some(&radius) = reach.and_then(|r| r.get(i)).filter(|r| r.is_finite()) {
+            if let Some(&radius) = reach.and_then(|r| r[craft as usize].get(i)).filter(|r| r.is_finite()) {
                 prog.soc(Affine::constant(radius / flight::LENGTH_M), flight::offset_scaled(&flight.q(i), target));
             }
         }

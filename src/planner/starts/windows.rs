@@ -3,8 +3,11 @@
 //! pair for a share of the mission ∝ 1/R_k (so that the UEs' efficiencies come out even);
 //! every slot then serves whichever UE the UAVs reach there ([`super::tours`] chooses).
 //! Where the mission leaves no time to dwell, the UAVs pass the pairs without stopping, each
-//! stop moved to the pair its neighbours reach with the least detour
-//! ([`crate::windows::Windows::pair_between`]).
+//! turned within the pair's rooms ([`crate::windows::Windows::rooms`]) and moved to the pair
+//! that makes the tour quickest among those its neighbours reach with the least detour
+//! ([`crate::windows::Windows::pairs_between`]). Beyond those, one passing tour is searched
+//! for over the windows themselves ([`quickest_pass`]): for a mission that the tours through
+//! a UE's pairs do not fit once their turns are counted.
 //!
 //! The order of the pairs is the one with the shortest flying time (exact for up to
 //! [`EXACT_ORDER_UES`] UEs, nearest neighbour and 2-opt beyond); the starts differ in the
@@ -54,7 +57,8 @@ const COMPRESSION_MIN: f64 = 0.6;
 /// its window rather than circle about it to save power.
 const ENERGY_WEIGHT: f64 = 0.05;
 
-/// Up to `count` window tours of `scene` (none where some UE has no serving pair, which the
+/// Up to `count` window tours of `scene`, and beyond them the quickest passing tour
+/// ([`quickest_pass`]) and its reverse (none where some UE has no serving pair, which the
 /// diagnosis of a plan worth 0 names, or with more than [`MAX_WINDOW_UES`] UEs).
 ///
 /// Each UE's candidate pairs are scored on the windows' grids, and every UE is rated at
@@ -153,7 +157,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
         sets.insert(0, (", nearest windows", chosen, served));
     }
     let mut out = Vec::new();
-    for (label, chosen, served) in sets {
+    'sets: for (label, chosen, served) in sets {
         let all: Vec<usize> = (0..chosen.len()).collect();
         let legs = Legs::between(scene, &obstacles, &chosen);
         let (order, _) = legs.order(&all);
@@ -170,7 +174,8 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
             if available - flat.flying(&flat_order, Through::Dwell) >= k as f64 * scene.slot_s {
                 variants.push((Through::Dwell, ", at the limits", chosen.clone(), served.clone(), flat, flat_order));
             }
-            let (mut chosen, mut served, mut legs, mut order) = (chosen, served, legs, order);
+            let (mut chosen, mut served, mut order) = (chosen, served, order);
+            let mut legs = legs.flat_out(scene).with_rooms(scene, &windows, &chosen, &served);
             let mut flying = legs.flying(&order, Through::Pass);
             for _ in 0..3 {
                 let mut quicker = false;
@@ -182,12 +187,20 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                         [Craft::Uirs, Craft::Ucj].map(|c| pair.map_or(scene.uav(c).start.xy(), |q| q.position(c).xy()))
                     };
                     let (from, to) = (near(at.checked_sub(1).and_then(|a| order.get(a))), near(order.get(at + 1)));
-                    let Some(pair) = windows.pair_between(scene, solver, b, from, to) else { continue };
-                    let mut trial = chosen.clone();
-                    trial[x] = pair;
-                    let trial_legs = Legs::between(scene, &obstacles, &trial);
-                    let (trial_order, _) = trial_legs.order(&all);
-                    let trial_flying = trial_legs.flying(&trial_order, Through::Pass);
+                    // The few that pass best by distance, judged by the time with the turns.
+                    let trials: Vec<(Pair, Vec<Pair>, Legs, Vec<usize>, f64)> = windows
+                        .pairs_between(scene, solver, b, from, to, true, PASS_CANDIDATES)
+                        .into_par_iter()
+                        .map(|pair| {
+                            let mut trial = chosen.clone();
+                            trial[x] = pair;
+                            let trial_legs = Legs::between(scene, &obstacles, &trial).flat_out(scene).with_rooms(scene, &windows, &trial, &served);
+                            let (trial_order, _) = trial_legs.order(&all);
+                            let trial_flying = trial_legs.flying(&trial_order, Through::Pass);
+                            (pair, trial, trial_legs, trial_order, trial_flying)
+                        })
+                        .collect();
+                    let Some((pair, trial, trial_legs, trial_order, trial_flying)) = trials.into_iter().min_by(|a, b| a.4.total_cmp(&b.4)) else { continue };
                     if trial_flying < flying - 1e-6 {
                         (chosen, legs, order, flying) = (trial, trial_legs, trial_order, trial_flying);
                         served[x] = vec![(b, pair.sinr)];
@@ -205,13 +218,31 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
             reversed.reverse();
             for (dir, o) in [("", order), (", reversed", reversed)] {
                 if out.len() >= count {
-                    return out;
+                    break 'sets;
                 }
                 let ues: Vec<String> = o.iter().map(|&x| served[x].iter().map(|(b, _)| b.to_string()).collect::<Vec<_>>().join("+")).collect();
                 let name = format!("window tour {}{label}{how}{dir}", ues.join("-"));
                 if let Some(t) = legs.tour(scene, &chosen, &served, &o, &name, through) {
                     out.push(t);
                 }
+            }
+        }
+    }
+    // Beyond `count`, the quickest passing tour through the windows and its reverse.
+    if let Some(chosen) = quickest_pass(scene, solver, &windows, &obstacles) {
+        let served: Vec<Vec<(usize, f64)>> = chosen.iter().map(|p| vec![(p.ue, p.sinr)]).collect();
+        // At the cruise law where it fits the mission (the tracking program has room to
+        // follow), at the UAVs' limits where not.
+        let order: Vec<usize> = (0..chosen.len()).collect();
+        let cruise = Legs::between(scene, &obstacles, &chosen).with_rooms(scene, &windows, &chosen, &served);
+        let fits = cruise.flying(&order, Through::Pass) <= available;
+        let legs = if fits { cruise } else { cruise.flat_out(scene) };
+        let mut reversed = order.clone();
+        reversed.reverse();
+        for (dir, o) in [("", order), (", reversed", reversed)] {
+            let ues: Vec<String> = o.iter().map(|&x| chosen[x].ue.to_string()).collect();
+            if let Some(t) = legs.tour(scene, &chosen, &served, &o, &format!("window tour {}, quickest pass{dir}", ues.join("-")), Through::Pass) {
+                out.push(t);
             }
         }
     }
@@ -225,7 +256,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
 /// confirmed pair.
 fn inserted(scene: &Scene, solver: &SolverSettings, windows: &Windows) -> Option<Vec<Pair>> {
     let starts = [scene.uirs.start.xy(), scene.ucj.start.xy()];
-    let nearest: Vec<Option<Pair>> = (0..scene.ues.len()).into_par_iter().map(|b| windows.pair_between(scene, solver, b, starts, starts)).collect();
+    let nearest: Vec<Option<Pair>> = (0..scene.ues.len()).into_par_iter().map(|b| windows.pair_between(scene, solver, b, starts, starts, false)).collect();
     let nearest: Vec<Pair> = nearest.into_iter().collect::<Option<_>>()?;
     let away = |p: &Pair| (p.q_r.xy() - starts[0]).norm() + (p.q_j.xy() - starts[1]).norm();
     let mut by_distance: Vec<usize> = (0..nearest.len()).collect();
@@ -238,7 +269,7 @@ fn inserted(scene: &Scene, solver: &SolverSettings, windows: &Windows) -> Option
             .into_par_iter()
             .filter_map(|i| {
                 let (from, to) = (points[i], points[i + 1]);
-                let p = windows.pair_between(scene, solver, b, from, to)?;
+                let p = windows.pair_between(scene, solver, b, from, to, false)?;
                 let detour: f64 = (0..2).map(|c| (xy(&p)[c] - from[c]).norm() + (xy(&p)[c] - to[c]).norm() - (to[c] - from[c]).norm()).sum();
                 Some((detour, i, p))
             })
@@ -246,6 +277,143 @@ fn inserted(scene: &Scene, solver: &SolverSettings, windows: &Windows) -> Option
         stops.insert(best.1, best.2);
     }
     Some(stops)
+}
+
+/// Most UEs whose every order a passing tour's search tries (K!/2 orders; beyond, the
+/// order of the stops found by insertion).
+const PASS_ORDER_UES: usize = 5;
+
+/// Most places per UE and UAV that a passing tour's search tries at each step.
+const PASS_PLACES: usize = 160;
+
+/// The passing tour found by search over the windows themselves, its pairs in the order
+/// flown: for each order of the UEs, the UIRS's window places ([`Windows::passing_places`]) by
+/// coordinate descent on its least time through them at the UAVs' limits, each turned
+/// within its room; then, for the best few orders, the UCJ's places
+/// ([`Windows::jamming_places`]) the same way on the legs' time (the slower UAV's), each pair
+/// confirmed with the ray casts. The time counts what the tours that dwell ignore: a stop at
+/// the end of a spur must be all but stopped at, one passed on a straight line costs
+/// nothing. None where some UE has no place or no confirmed pair.
+fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obstacles: &[Obstacles; 2]) -> Option<Vec<Pair>> {
+    let k = scene.ues.len();
+    let thin = |mut v: Vec<(usize, f64)>| {
+        let every = v.len().div_ceil(PASS_PLACES).max(1);
+        v = v.into_iter().step_by(every).collect();
+        v
+    };
+    let places: Vec<Vec<(usize, f64)>> = (0..k).map(|b| thin(windows.passing_places(scene, b))).collect();
+    if places.iter().any(Vec::is_empty) {
+        return None;
+    }
+    let law = routes::Law { v_in: 0.0, v_out: 0.0, v_max: scene.uirs.v_max_mps.min(scene.ucj.v_max_mps), accel: scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2) };
+    let orders: Vec<Vec<usize>> = if k <= PASS_ORDER_UES {
+        permutations(k).into_iter().filter(|o| o[0] <= o[k - 1]).collect()
+    } else {
+        vec![inserted(scene, solver, windows)?.iter().map(|p| p.ue).collect()]
+    };
+    let uirs_xy = |i: usize| windows.uirs.places[i];
+    // The UIRS alone, per order: its places and per-leg times.
+    let mut uirs: Vec<(f64, Vec<usize>, Vec<usize>, Vec<f64>)> = orders
+        .into_par_iter()
+        .filter_map(|order| {
+            let cands: Vec<Vec<(Vector2<f64>, f64)>> = order.iter().map(|&b| places[b].iter().map(|&(i, r)| (uirs_xy(i), r.max(PASS_DEVIATION_M))).collect()).collect();
+            let (pick, legs) = descend(&obstacles[0], law, scene.uirs.start.xy(), &cands, |legs| legs.iter().sum())?;
+            Some((legs.iter().sum(), order, pick, legs))
+        })
+        .collect();
+    uirs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let p_j = initial_p_j(scene);
+    uirs.into_iter()
+        .take(3)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .filter_map(|(_, order, pick, uirs_legs)| {
+            let at: Vec<(usize, usize, f64)> = order.iter().zip(&pick).map(|(&b, &c)| (b, places[b][c].0, places[b][c].1)).collect();
+            let mut jam: Vec<Vec<(usize, f64)>> = at.iter().map(|&(b, i, r)| thin(windows.jamming_places(scene, b, i, r))).collect();
+            // Descend, confirm each pair, drop a UCJ place the ray casts refuse, again.
+            for _ in 0..8 {
+                if jam.iter().any(Vec::is_empty) {
+                    return None;
+                }
+                let cands: Vec<Vec<(Vector2<f64>, f64)>> = jam.iter().map(|c| c.iter().map(|&(j, r)| (windows.ucj.places[j], r.max(PASS_DEVIATION_M))).collect()).collect();
+                let slower = |legs: &[f64]| legs.iter().zip(&uirs_legs).map(|(a, b)| a.max(*b)).sum();
+                let (jpick, legs) = descend(&obstacles[1], law, scene.ucj.start.xy(), &cands, slower)?;
+                let mut refused = false;
+                let mut pairs = Vec::with_capacity(k);
+                for (s, &(b, i, _)) in at.iter().enumerate() {
+                    let j = jam[s][jpick[s]].0;
+                    let (q_r, q_j) = (windows.uirs.position(i), windows.ucj.position(j));
+                    let sinr = pair_sinr(scene, solver, b, &q_r, &q_j, p_j);
+                    if sinr > 0.0 {
+                        pairs.push(Pair { ue: b, q_r, q_j, sinr, places: (i, j) });
+                    } else {
+                        jam[s].remove(jpick[s]);
+                        refused = true;
+                    }
+                }
+                if !refused {
+                    return Some((slower(&legs), pairs));
+                }
+            }
+            None
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, pairs)| pairs)
+}
+
+/// Coordinate descent on the places of a tour from `start` through one place of each
+/// `cands[s]` in turn and back, at rest at the ends, each place turned within its room at
+/// `law`'s limits: from the nearest place to the previous, each stop moved to its best place
+/// while the cost of the legs' least times falls. The picks and the legs' times; None where
+/// some leg has no route.
+fn descend(obstacles: &Obstacles, law: routes::Law, start: Vector2<f64>, cands: &[Vec<(Vector2<f64>, f64)>], cost: impl Fn(&[f64]) -> f64) -> Option<(Vec<usize>, Vec<f64>)> {
+    let legs_of = |pick: &[usize]| -> Option<Vec<f64>> {
+        let points: Vec<(Vector2<f64>, f64)> = std::iter::once((start, 0.0)).chain(pick.iter().enumerate().map(|(s, &c)| cands[s][c])).chain([(start, 0.0)]).collect();
+        let routes: Vec<Vec<Vector2<f64>>> = points.windows(2).map(|w| obstacles.route(&w[0].0, &w[1].0)).collect::<Option<_>>()?;
+        let legs: Vec<&[Vector2<f64>]> = routes.iter().map(Vec::as_slice).collect();
+        let rooms: Vec<f64> = points.iter().map(|p| p.1).collect();
+        let speeds = routes::pass_speeds(&legs, &rooms, law.accel, law.v_max, law.v_max);
+        Some(legs.iter().enumerate().map(|(i, r)| routes::Profile::along(r, routes::Law { v_in: speeds[i], v_out: speeds[i + 1], ..law }).least_time()).collect())
+    };
+    let mut pick = Vec::with_capacity(cands.len());
+    let mut at = start;
+    for c in cands {
+        let (best, _) = c.iter().enumerate().map(|(x, p)| (x, (p.0 - at).norm())).fold((0, f64::INFINITY), |a, x| if x.1 < a.1 { x } else { a });
+        pick.push(best);
+        at = c[best].0;
+    }
+    let mut legs = legs_of(&pick)?;
+    let mut value = cost(&legs);
+    for _ in 0..6 {
+        let mut improved = false;
+        for s in 0..cands.len() {
+            for x in 0..cands[s].len() {
+                let old = pick[s];
+                pick[s] = x;
+                match legs_of(&pick) {
+                    Some(l) if cost(&l) < value - 1e-9 => {
+                        value = cost(&l);
+                        legs = l;
+                        improved = true;
+                    }
+                    _ => pick[s] = old,
+                }
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    Some((pick, legs))
+}
+
+/// Every order of 0..k.
+fn permutations(k: usize) -> Vec<Vec<usize>> {
+    let mut out = vec![Vec::new()];
+    for _ in 0..k {
+        out = out.iter().flat_map(|o: &Vec<usize>| (0..k).filter(|x| !o.contains(x)).map(|x| [o.as_slice(), &[x]].concat())).collect();
+    }
+    out
 }
 
 /// An assignment's worth in the local search: one whose legs fit the mission beats one whose
@@ -294,6 +462,9 @@ struct Legs {
     /// The law of a leg between two pairs (passed at the pass speed); legs from and to the
     /// starts begin and end at rest.
     law: routes::Law,
+    /// Per stop (the starts first), per UAV: how far from it a turn there may swing (a
+    /// pair's [`Windows::rooms`] where the tour passes it, [`PASS_DEVIATION_M`] at least).
+    rooms: Vec<[f64; 2]>,
 }
 
 impl Legs {
@@ -307,7 +478,15 @@ impl Legs {
             let s = stops(c);
             s.par_iter().map(|a| s.iter().map(|b| obstacles[c as usize].route(a, b)).collect::<Vec<_>>()).collect::<Vec<_>>()
         });
-        Legs { routes, time: Vec::new(), law }.timed_at(law)
+        let rooms = vec![[PASS_DEVIATION_M; 2]; pairs.len() + 1];
+        Legs { routes, time: Vec::new(), law, rooms }.timed_at(law)
+    }
+
+    /// The same legs, each pair that serves one UE passed within its rooms.
+    fn with_rooms(self, scene: &Scene, windows: &Windows, pairs: &[Pair], served: &[Vec<(usize, f64)>]) -> Legs {
+        let room = |(p, ues): (&Pair, &Vec<(usize, f64)>)| if ues.len() == 1 { windows.rooms(scene, p).map(|r| r.max(PASS_DEVIATION_M)) } else { [PASS_DEVIATION_M; 2] };
+        let rooms = std::iter::once([PASS_DEVIATION_M; 2]).chain(pairs.iter().zip(served).map(room)).collect();
+        Legs { rooms, ..self }
     }
 
     /// The same routes flown at `law` (their least times recomputed).
@@ -343,21 +522,15 @@ impl Legs {
     /// each with its least time (the slower UAV's) and each UAV's law, at rest at the starts
     /// and through the pairs as `through` says.
     fn timed(&self, stops: &[usize], through: Through) -> Vec<(f64, [routes::Profile; 2])> {
-        let route = |c: usize, i: usize| self.routes[c][stops[i]][stops[i + 1]].as_ref().expect("a tour's legs have routes");
+        let route = |c: usize, i: usize| self.routes[c][stops[i]][stops[i + 1]].as_deref().expect("a tour's legs have routes");
         let speeds: Vec<Vec<f64>> = (0..2)
-            .map(|c| {
-                (0..stops.len())
-                    .map(|i| match through {
-                        _ if i == 0 || i + 1 == stops.len() => 0.0,
-                        Through::Dwell => self.law.v_in,
-                        Through::Pass => {
-                            // The last step into the pair and the first out of it.
-                            let (into, out) = (route(c, i - 1), route(c, i));
-                            let (n, m) = (into.len(), out.len());
-                            routes::turn_speed(into[n - 1] - into[n.saturating_sub(2)], out[m.min(2) - 1] - out[0], self.law.accel, self.law.v_in, PASS_DEVIATION_M)
-                        }
-                    })
-                    .collect()
+            .map(|c| match through {
+                Through::Dwell => (0..stops.len()).map(|i| if i == 0 || i + 1 == stops.len() { 0.0 } else { self.law.v_in }).collect(),
+                Through::Pass => {
+                    let legs: Vec<&[Vector2<f64>]> = (0..stops.len() - 1).map(|i| route(c, i)).collect();
+                    let rooms: Vec<f64> = stops.iter().map(|&s| self.rooms[s][c]).collect();
+                    routes::pass_speeds(&legs, &rooms, self.law.accel, self.law.v_max, self.law.v_max)
+                }
             })
             .collect();
         (0..stops.len() - 1)
@@ -426,18 +599,18 @@ impl Legs {
         let n = scene.slots;
         let mut ues = Vec::with_capacity(n);
         let mut weights = Vec::with_capacity(n);
-        // Each pair is reached within PASS_DEVIATION_M (where the program can keep that):
-        // passing, in the slot nearest to the instant it is passed; dwelling, in the slot
-        // nearest to the middle of each dwell there (a window can be narrow, and a track that
-        // rounds the stop may miss it).
-        let mut reach = vec![f64::INFINITY; n];
+        // Each pair is reached (where the program can keep that): passing, within its rooms in
+        // the slot nearest to the instant it is passed; dwelling, within PASS_DEVIATION_M in
+        // the slot nearest to the middle of each dwell there (a window can be narrow, and a
+        // track that rounds the stop may miss it). Per UAV.
+        let mut reach = [vec![f64::INFINITY; n], vec![f64::INFINITY; n]];
         let mut start = 0.0;
         for seg in &timeline {
             match seg {
                 Segment::Leg { duration, .. } => start += duration,
                 Segment::Dwell { duration, .. } => {
                     let i = ((start + duration / 2.0) / scene.slot_s).round() as usize;
-                    if let Some(r) = reach.get_mut(i) {
+                    for r in reach.iter_mut().filter_map(|r| r.get_mut(i)) {
                         *r = PASS_DEVIATION_M;
                     }
                     start += duration;
@@ -479,7 +652,10 @@ impl Legs {
                     let at_pair = (*b > 0 && duration - t <= near) || (*a > 0 && t <= near);
                     let passed = (*b > 0 && duration - t < 0.5 * scene.slot_s) || (*a > 0 && t <= 0.5 * scene.slot_s);
                     if passed && dwell_total == 0.0 {
-                        reach[i] = PASS_DEVIATION_M;
+                        let stop = if duration - t < 0.5 * scene.slot_s { *b } else { *a };
+                        for c in 0..2 {
+                            reach[c][i] = self.rooms[stop][c];
+                        }
                     }
                     let weight = match (at_pair, dwell_total > 0.0) {
                         (false, _) => 1.0,
@@ -499,7 +675,7 @@ impl Legs {
         }
         let around = targets.clone();
         let tour = Tour::new(name.to_string(), ues, targets, ENERGY_WEIGHT).around(around).weighted(weights).open(vec![true; n]);
-        Some(if reach.iter().any(|r| r.is_finite()) { tour.reaching(reach) } else { tour })
+        Some(if reach[0].iter().any(|r| r.is_finite()) { tour.reaching(reach) } else { tour })
     }
 }
 
@@ -512,6 +688,9 @@ enum Through {
     /// Without a stop, each at the speed its turn allows.
     Pass,
 }
+
+/// Pairs tried for each stop of a passing tour at each step of its search.
+const PASS_CANDIDATES: usize = 8;
 
 /// How far from a pair a UAV passing it may swing out on its turn, m.
 const PASS_DEVIATION_M: f64 = 3.0;
