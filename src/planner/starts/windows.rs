@@ -37,8 +37,9 @@ const CANDIDATES_PER_UE: usize = 12;
 const CANDIDATE_STOPS: usize = 120;
 const PAIR_SPREAD_M: f64 = 20.0;
 
-/// The legs' cruise speed, the speed a pair is passed at, and the acceleration, as fractions
-/// of the limits: the tracking program cuts the routes' corners with what is left.
+/// The legs' cruise speed, the speed a dwelling tour passes a pair at, and the
+/// acceleration, as fractions of the limits: the tracking program cuts the routes' corners
+/// with what is left.
 const CRUISE_SPEED: f64 = 0.97;
 const PASS_SPEED: f64 = 0.7;
 const CRUISE_ACCEL: f64 = 0.9;
@@ -188,7 +189,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                     };
                     let (from, to) = (near(at.checked_sub(1).and_then(|a| order.get(a))), near(order.get(at + 1)));
                     // The few that pass best by distance, judged by the time with the turns.
-                    let trials: Vec<(Pair, Vec<Pair>, Legs, Vec<usize>, f64)> = windows
+                    let trials = windows
                         .pairs_between(scene, solver, b, from, to, true, PASS_CANDIDATES)
                         .into_par_iter()
                         .map(|pair| {
@@ -199,7 +200,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                             let trial_flying = trial_legs.flying(&trial_order, Through::Pass);
                             (pair, trial, trial_legs, trial_order, trial_flying)
                         })
-                        .collect();
+                        .collect::<Vec<_>>();
                     let Some((pair, trial, trial_legs, trial_order, trial_flying)) = trials.into_iter().min_by(|a, b| a.4.total_cmp(&b.4)) else { continue };
                     if trial_flying < flying - 1e-6 {
                         (chosen, legs, order, flying) = (trial, trial_legs, trial_order, trial_flying);
@@ -296,10 +297,10 @@ const PASS_PLACES: usize = 160;
 /// nothing. None where some UE has no place or no confirmed pair.
 fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obstacles: &[Obstacles; 2]) -> Option<Vec<Pair>> {
     let k = scene.ues.len();
-    let thin = |mut v: Vec<(usize, f64)>| {
+    // Every n-th place where a UE has more than PASS_PLACES.
+    let thin = |v: Vec<(usize, f64)>| -> Vec<(usize, f64)> {
         let every = v.len().div_ceil(PASS_PLACES).max(1);
-        v = v.into_iter().step_by(every).collect();
-        v
+        v.into_iter().step_by(every).collect()
     };
     let places: Vec<Vec<(usize, f64)>> = (0..k).map(|b| thin(windows.passing_places(scene, b))).collect();
     if places.iter().any(Vec::is_empty) {
@@ -312,7 +313,8 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
         vec![inserted(scene, solver, windows)?.iter().map(|p| p.ue).collect()]
     };
     let uirs_xy = |i: usize| windows.uirs.places[i];
-    // The UIRS alone, per order: its places and per-leg times.
+    // The UIRS alone, per order: its time, the order, its places (indices into `places`) and
+    // per-leg times.
     let mut uirs: Vec<(f64, Vec<usize>, Vec<usize>, Vec<f64>)> = orders
         .into_par_iter()
         .filter_map(|order| {
@@ -320,7 +322,7 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
             let (pick, legs) = descend(&obstacles[0], law, scene.uirs.start.xy(), &cands, |legs| legs.iter().sum())?;
             Some((legs.iter().sum(), order, pick, legs))
         })
-        .collect();
+        .collect::<Vec<_>>();
     uirs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let p_j = initial_p_j(scene);
     uirs.into_iter()
@@ -555,8 +557,9 @@ impl Legs {
 
     /// The tour flying the pairs in `order`, pair x serving the UEs `served[x]` (with their
     /// SINRs there). Where the legs leave time, each UE is dwelt at ∝ 1/R_k ([`Through::Dwell`]);
-    /// where not, every pair is passed without a stop, at a speed that keeps the turn there
-    /// within [`PASS_DEVIATION_M`] of it, the legs stretched to fill the mission (or flown
+    /// where not, every pair is passed without a stop, at the speed that keeps the turn there
+    /// within the pair's rooms ([`Legs::with_rooms`]), the ends at full speed, the legs
+    /// stretched to fill the mission (or flown
     /// faster than their law, down to [`COMPRESSION_MIN`] of its time: the tracking program
     /// keeps the limits and falls behind), so that the track reaches the windows rather than
     /// cut the turns at them. None where it cannot fit.
@@ -692,7 +695,8 @@ enum Through {
 /// Pairs tried for each stop of a passing tour at each step of its search.
 const PASS_CANDIDATES: usize = 8;
 
-/// How far from a pair a UAV passing it may swing out on its turn, m.
+/// How far from a pair a UAV passing it may swing out on its turn at least (its rooms where
+/// they are larger), and how near a dwelling track must come to it, m.
 const PASS_DEVIATION_M: f64 = 3.0;
 
 /// The quickest closed tour from stop 0 through every other stop (Held–Karp), as the stops
