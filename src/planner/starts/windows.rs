@@ -14,6 +14,10 @@
 //! pairs chosen (the nearest by insertion, the best, then the best elsewhere) and the
 //! direction of the order.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
+
 use nalgebra::{Vector2, Vector3};
 use rayon::prelude::*;
 
@@ -369,10 +373,16 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
 /// while the cost of the legs' least times falls. The picks and the legs' times; None where
 /// some leg has no route.
 fn descend(obstacles: &Obstacles, law: routes::Law, start: Vector2<f64>, cands: &[Vec<(Vector2<f64>, f64)>], cost: impl Fn(&[f64]) -> f64) -> Option<(Vec<usize>, Vec<f64>)> {
+    // Each leg's route once per pair of places (among many tall buildings a route is a
+    // shortest-path search, and the descent tries each place against the same neighbours).
+    let known: RefCell<HashMap<(usize, usize, usize), Option<Rc<[Vector2<f64>]>>>> = RefCell::new(HashMap::new());
     let legs_of = |pick: &[usize]| -> Option<Vec<f64>> {
         let points: Vec<(Vector2<f64>, f64)> = std::iter::once((start, 0.0)).chain(pick.iter().enumerate().map(|(s, &c)| cands[s][c])).chain([(start, 0.0)]).collect();
-        let routes: Vec<Vec<Vector2<f64>>> = points.windows(2).map(|w| obstacles.route(&w[0].0, &w[1].0)).collect::<Option<_>>()?;
-        let legs: Vec<&[Vector2<f64>]> = routes.iter().map(Vec::as_slice).collect();
+        let place = |p: usize| if p == 0 || p > pick.len() { usize::MAX } else { pick[p - 1] };
+        let routes: Vec<Rc<[Vector2<f64>]>> = (0..points.len() - 1)
+            .map(|i| known.borrow_mut().entry((i, place(i), place(i + 1))).or_insert_with(|| obstacles.route(&points[i].0, &points[i + 1].0).map(Rc::from)).clone())
+            .collect::<Option<_>>()?;
+        let legs: Vec<&[Vector2<f64>]> = routes.iter().map(|r| &r[..]).collect();
         let rooms: Vec<f64> = points.iter().map(|p| p.1).collect();
         let speeds = routes::pass_speeds(&legs, &rooms, law.accel, law.v_max, law.v_max);
         Some(legs.iter().enumerate().map(|(i, r)| routes::Profile::along(r, routes::Law { v_in: speeds[i], v_out: speeds[i + 1], ..law }).least_time()).collect())
