@@ -368,7 +368,8 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
 }
 
 /// Coordinate descent on the places of a tour from `start` through one place of each
-/// `cands[s]` in turn and back, at rest at the ends, each place turned within its room at
+/// `cands[s]` in turn and back, at full speed at the ends (the flight pins the start's
+/// position, not its velocity), each place turned within its room at
 /// `law`'s limits: from the nearest place to the previous, each stop moved to its best place
 /// while the cost of the legs' least times falls. The picks and the legs' times; None where
 /// some leg has no route.
