@@ -407,7 +407,7 @@ impl Windows {
             .into_par_iter()
             .filter_map(|i| {
                 let room = self.uirs_room(scene, bob, i);
-                (!self.jamming_places(scene, bob, i, room).is_empty()).then_some((i, room))
+                self.jamming_places(scene, bob, i, room).next().map(|_| (i, room))
             })
             .collect()
     }
@@ -415,18 +415,21 @@ impl Windows {
     /// The coarse UCJ places (three times the step) that serve Bob `bob` with the UIRS
     /// anywhere within `room_m` of window `i`: at least 2·D_s from it, jamming every Willie
     /// that may hear the UIRS there, Bob's SINR estimate from the depths positive; each with
-    /// its room.
-    pub fn jamming_places(&self, scene: &Scene, bob: usize, i: usize, room_m: f64) -> Vec<(usize, f64)> {
+    /// its room. Lazily, in the order of the places (a caller that asks whether there is one
+    /// stops at the first).
+    pub fn jamming_places<'a>(&'a self, scene: &'a Scene, bob: usize, i: usize, room_m: f64) -> impl Iterator<Item = (usize, f64)> + 'a {
         let p_j = initial_p_j(scene);
         let apart = 2.0 * scene.safety_distance_m;
         let q_r = self.uirs.position(i);
         let willies = self.heard_within(scene, i, room_m, bob);
         let casc = self.cascaded_gains(scene, i);
-        (0..self.ucj.places.len())
-            .filter(|&j| on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3) && (self.ucj.position(j) - q_r).norm() >= apart && willies.iter().all(|&m| self.jams(j, m)))
-            .filter(|&j| sinr_at_cap(scene, bob, &casc, &self.jam_gains(scene, j), p_j) > 0.0)
-            .map(|j| (j, self.ucj_room(scene, j, &willies)))
-            .collect()
+        (0..self.ucj.places.len()).filter_map(move |j| {
+            let serves = on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3)
+                && (self.ucj.position(j) - q_r).norm() >= apart
+                && willies.iter().all(|&m| self.jams(j, m))
+                && sinr_at_cap(scene, bob, &casc, &self.jam_gains(scene, j), p_j) > 0.0;
+            serves.then(|| (j, self.ucj_room(scene, j, &willies)))
+        })
     }
 
     /// How far the UIRS may move from window `i` of Bob `bob` and still see the AP and Bob by
@@ -434,7 +437,7 @@ impl Windows {
     /// (so that a move shrinks them by at most its length), less the margin.
     fn uirs_room(&self, scene: &Scene, bob: usize, i: usize) -> f64 {
         let depth = self.uirs.depth(i, 0).min(self.uirs.depth(i, 1 + bob));
-        let edge = scene.zone_radius_m - (self.uirs.places[i] - scene.ap.xy()).norm();
+        let edge = scene.zone_radius_m - scene.horizontal_distance_from_ap(&self.uirs.position(i));
         (depth - self.margin_m).min(edge).clamp(0.0, ROOM_MAX_M)
     }
 
@@ -449,7 +452,7 @@ impl Windows {
     /// How far the UCJ may move from place `j` and still jam every one of `willies` by the
     /// margin, inside the zone.
     fn ucj_room(&self, scene: &Scene, j: usize, willies: &[usize]) -> f64 {
-        let edge = scene.zone_radius_m - (self.ucj.places[j] - scene.ap.xy()).norm();
+        let edge = scene.zone_radius_m - scene.horizontal_distance_from_ap(&self.ucj.position(j));
         willies.iter().map(|&m| self.ucj.depth(j, 1 + m) - self.margin_m).fold(edge, f64::min).clamp(0.0, ROOM_MAX_M)
     }
 

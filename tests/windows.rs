@@ -321,7 +321,7 @@ fn issue_32_a_pairs_rooms_keep_it_serving_at_random_points() {
             for &(i, room) in places.iter().step_by(places.len().div_ceil(12)) {
                 let q_r = w.uirs.position(i);
                 assert_eq!(q_r.z, z_r);
-                let jam = w.jamming_places(&scene, bob, i, room);
+                let jam: Vec<(usize, f64)> = w.jamming_places(&scene, bob, i, room).collect();
                 assert!(!jam.is_empty(), "{path}: UE {bob}: passing place {q_r:?} has no jamming place");
                 roomy += usize::from(room >= 3.0);
                 for &(j, room_j) in jam.iter().step_by(jam.len().div_ceil(4)) {

@@ -234,6 +234,20 @@ pub fn turn_speed(into: Vector2<f64>, out: Vector2<f64>, accel: f64, v_max: f64,
     (accel * radius).sqrt().min(v_max)
 }
 
+/// Lowers the speeds at points joined by segments of `lengths` (one fewer) so that none is
+/// faster than braking or speeding up at `accel` from its neighbours allows: the first and
+/// last points kept as they are where `keep_ends`.
+fn within_accel(speeds: &mut [f64], lengths: &[f64], accel: f64, keep_ends: bool) {
+    let n = speeds.len();
+    let (first, last) = if keep_ends { (1, n - 1) } else { (0, n) };
+    for i in first.max(1)..last {
+        speeds[i] = speeds[i].min((speeds[i - 1].powi(2) + 2.0 * accel * lengths[i - 1]).sqrt());
+    }
+    for i in (first..last.min(n - 1)).rev() {
+        speeds[i] = speeds[i].min((speeds[i + 1].powi(2) + 2.0 * accel * lengths[i]).sqrt());
+    }
+}
+
 /// The speeds at which a UAV passes the stops joined by `legs` (each a route from one stop
 /// to the next), at `end_speed` at the first and the last: each the speed its turn allows
 /// within that stop's room (`rooms_m`, one per stop), at most `v_max`, and none faster than
@@ -251,13 +265,17 @@ pub fn pass_speeds(legs: &[&[Vector2<f64>]], rooms_m: &[f64], accel: f64, v_max:
             turn_speed(into[a - 1] - into[a.saturating_sub(2)], out[b.min(2) - 1] - out[0], accel, v_max, rooms_m[i])
         })
         .collect();
-    for i in 1..n {
-        speeds[i] = speeds[i].min((speeds[i - 1].powi(2) + 2.0 * accel * length(legs[i - 1])).sqrt());
-    }
-    for i in (0..n - 1).rev() {
-        speeds[i] = speeds[i].min((speeds[i + 1].powi(2) + 2.0 * accel * length(legs[i])).sqrt());
-    }
+    let lengths: Vec<f64> = legs.iter().map(|l| length(l)).collect();
+    within_accel(&mut speeds, &lengths, accel, false);
     speeds
+}
+
+/// The legs of a tour that passes its stops without stopping, each stop turned within its
+/// room ([`pass_speeds`]) and the ends at `law`'s full speed (the flight pins a start's
+/// position, not its velocity): each leg's timing along its route.
+pub fn pass_profiles(legs: &[&[Vector2<f64>]], rooms_m: &[f64], law: Law) -> Vec<Profile> {
+    let speeds = pass_speeds(legs, rooms_m, law.accel, law.v_max, law.v_max);
+    legs.iter().enumerate().map(|(i, r)| Profile::along(r, Law { v_in: speeds[i], v_out: speeds[i + 1], ..law })).collect()
 }
 
 /// A leg's timing along its route: one law per segment, the route's own corners taken at
@@ -281,12 +299,8 @@ impl Profile {
             .collect();
         // Corners no faster than braking or speeding up from their neighbours allows (the
         // leg's ends stay what the stops say).
-        for j in 1..m {
-            speeds[j] = speeds[j].min((speeds[j - 1].powi(2) + 2.0 * law.accel * steps[j - 1].norm()).sqrt());
-        }
-        for j in (1..m).rev() {
-            speeds[j] = speeds[j].min((speeds[j + 1].powi(2) + 2.0 * law.accel * steps[j].norm()).sqrt());
-        }
+        let lengths: Vec<f64> = steps.iter().map(|d| d.norm()).collect();
+        within_accel(&mut speeds, &lengths, law.accel, true);
         Profile { segments: (0..m).map(|j| (steps[j].norm(), Law { v_in: speeds[j], v_out: speeds[j + 1], ..law })).collect() }
     }
 

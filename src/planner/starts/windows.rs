@@ -335,7 +335,7 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
         .into_par_iter()
         .filter_map(|(_, order, pick, uirs_legs)| {
             let at: Vec<(usize, usize, f64)> = order.iter().zip(&pick).map(|(&b, &c)| (b, places[b][c].0, places[b][c].1)).collect();
-            let mut jam: Vec<Vec<(usize, f64)>> = at.iter().map(|&(b, i, r)| thin(windows.jamming_places(scene, b, i, r))).collect();
+            let mut jam: Vec<Vec<(usize, f64)>> = at.iter().map(|&(b, i, r)| thin(windows.jamming_places(scene, b, i, r).collect())).collect();
             // Descend, confirm each pair, drop a UCJ place the ray casts refuse, again.
             for _ in 0..8 {
                 if jam.iter().any(Vec::is_empty) {
@@ -385,8 +385,7 @@ fn descend(obstacles: &Obstacles, law: routes::Law, start: Vector2<f64>, cands: 
             .collect::<Option<_>>()?;
         let legs: Vec<&[Vector2<f64>]> = routes.iter().map(|r| &r[..]).collect();
         let rooms: Vec<f64> = points.iter().map(|p| p.1).collect();
-        let speeds = routes::pass_speeds(&legs, &rooms, law.accel, law.v_max, law.v_max);
-        Some(legs.iter().enumerate().map(|(i, r)| routes::Profile::along(r, routes::Law { v_in: speeds[i], v_out: speeds[i + 1], ..law }).least_time()).collect())
+        Some(routes::pass_profiles(&legs, &rooms, law).iter().map(routes::Profile::least_time).collect())
     };
     let mut pick = Vec::with_capacity(cands.len());
     let mut at = start;
@@ -536,23 +535,21 @@ impl Legs {
     /// and through the pairs as `through` says.
     fn timed(&self, stops: &[usize], through: Through) -> Vec<(f64, [routes::Profile; 2])> {
         let route = |c: usize, i: usize| self.routes[c][stops[i]][stops[i + 1]].as_deref().expect("a tour's legs have routes");
-        let speeds: Vec<Vec<f64>> = (0..2)
-            .map(|c| match through {
-                Through::Dwell => (0..stops.len()).map(|i| if i == 0 || i + 1 == stops.len() { 0.0 } else { self.law.v_in }).collect(),
-                Through::Pass => {
-                    let legs: Vec<&[Vector2<f64>]> = (0..stops.len() - 1).map(|i| route(c, i)).collect();
-                    let rooms: Vec<f64> = stops.iter().map(|&s| self.rooms[s][c]).collect();
-                    routes::pass_speeds(&legs, &rooms, self.law.accel, self.law.v_max, self.law.v_max)
-                }
-            })
-            .collect();
-        (0..stops.len() - 1)
-            .map(|i| {
-                let profiles = [0, 1].map(|c| routes::Profile::along(route(c, i), routes::Law { v_in: speeds[c][i], v_out: speeds[c][i + 1], ..self.law }));
-                let time = profiles.iter().map(routes::Profile::least_time).fold(0.0, f64::max);
-                (time, profiles)
-            })
-            .collect()
+        let [uirs, ucj]: [Vec<routes::Profile>; 2] = [0, 1].map(|c| match through {
+            Through::Dwell => (0..stops.len() - 1)
+                .map(|i| {
+                    let end = |i: usize| if i == 0 || i + 1 == stops.len() { 0.0 } else { self.law.v_in };
+                    routes::Profile::along(route(c, i), routes::Law { v_in: end(i), v_out: end(i + 1), ..self.law })
+                })
+                .collect(),
+            Through::Pass => {
+                let legs: Vec<&[Vector2<f64>]> = (0..stops.len() - 1).map(|i| route(c, i)).collect();
+                let rooms: Vec<f64> = stops.iter().map(|&s| self.rooms[s][c]).collect();
+                routes::pass_profiles(&legs, &rooms, self.law)
+            }
+        });
+        // Each leg in the slower UAV's time.
+        uirs.into_iter().zip(ucj).map(|(r, j)| (r.least_time().max(j.least_time()), [r, j])).collect()
     }
 
     /// The quickest order of the pairs `stops` from the starts back to them, and its flying
