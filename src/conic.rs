@@ -189,6 +189,20 @@ pub struct SolveStats {
     pub objective: f64,
 }
 
+impl SolveStats {
+    /// These solves and then `next`'s (one step solved more than once): the sizes and the
+    /// objective are the last program's, the iterations and times add up.
+    pub fn and(&self, next: &SolveStats) -> SolveStats {
+        SolveStats {
+            iterations: self.iterations + next.iterations,
+            solver_s: self.solver_s + next.solver_s,
+            wall_s: self.wall_s + next.wall_s,
+            almost: self.almost || next.almost,
+            ..*next
+        }
+    }
+}
+
 impl Solution {
     pub fn stats(&self) -> SolveStats {
         self.stats

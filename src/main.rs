@@ -20,6 +20,10 @@ use covert_twin::{say, tell};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Say a planning failure whole, with the conic solver's status (by default in the
+    /// user's terms; a plan's history keeps the whole message either way).
+    #[arg(long, global = true)]
+    verbose: bool,
 }
 
 #[derive(Subcommand)]
@@ -215,6 +219,7 @@ struct TwinArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    progress::set_verbose(cli.verbose);
     // On SIGINT/SIGTERM, remove the temporary files and staging folder being written.
     covert_twin::io::clean_up_on_signals();
     let outcome = run(cli);
@@ -399,7 +404,7 @@ fn run_into(scene: &Scene, solver: &SolverSettings, scheme: Scheme, staged: &cov
 /// A pipeline error as the command line says it: a planning failure names the scene file.
 fn pipeline_error(scene: &Scene, e: PipelineError) -> String {
     match e {
-        PipelineError::Plan(e) => format!("{}: {e}", scene.source.display()),
+        PipelineError::Plan(e) => format!("{}: {}", scene.source.display(), progress::failure(&e)),
         PipelineError::Output(e) => e,
     }
 }

@@ -120,6 +120,24 @@ impl Drop for Progress {
     }
 }
 
+/// `--verbose`: failures are said whole, with the conic solver's own words.
+static VERBOSE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Sets how the command line says a failure, once at start.
+pub fn set_verbose(on: bool) {
+    VERBOSE.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// A planning failure as a line says it: in the user's terms ([`PlanError::plain`]), or
+/// whole with `--verbose`.
+pub fn failure(e: &PlanError) -> String {
+    if VERBOSE.load(std::sync::atomic::Ordering::Relaxed) {
+        e.to_string()
+    } else {
+        e.plain()
+    }
+}
+
 /// One line on stderr ([`crate::io::write_std`]: a closed stderr ends the program quietly).
 fn emit(args: std::fmt::Arguments<'_>) {
     crate::io::write_std(crate::io::Std::Err, format_args!("{args}\n"));
@@ -149,7 +167,7 @@ impl Observer for Progress {
                 if let Some(m) = &self.multi {
                     let b = m.add(ProgressBar::new_spinner());
                     b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {prefix} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
-                    b.set_prefix(format!("start {}/{starts} ({label}):", start + 1));
+                    b.set_prefix(format!("start {}/{starts} ({}):", start + 1, shown(label)));
                     b.enable_steady_tick(std::time::Duration::from_millis(120));
                     self.bars.insert(*start, b);
                 }
@@ -189,7 +207,7 @@ impl Observer for Progress {
                 if let Some(m) = &self.multi {
                     let _ = m.clear();
                 }
-                emit(format_args!("best start: {} ({}), mAEE {:.2} bits/J", p.start, p.starts[p.start].label, p.metrics.maee));
+                emit(format_args!("best start: {} ({}), mAEE {:.2} bits/J", p.start, shown(&p.starts[p.start].label), p.metrics.maee));
             }
         }
     }
@@ -198,7 +216,7 @@ impl Observer for Progress {
 /// The line that ends a start, the reason in the user's terms: the solver's words stay in
 /// the plan's history (`result.error`).
 fn start_done(result: &StartRun, error: Option<&PlanError>) -> String {
-    let error = error.map(PlanError::plain);
+    let error = error.map(failure);
     match (&result.maee, &error) {
         (Some(v), _) if result.raced_out.is_some() => {
             format!("stopped by the race: mAEE {v:.2} bits/J after {} iterations in {:.2} s, far below the leader", result.outer_iterations, result.wall_s)

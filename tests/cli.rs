@@ -555,3 +555,34 @@ fn issue_21_simulate_checks_every_output_before_flying() {
     assert!(folder.is_dir() && std::fs::read_dir(&folder).unwrap().next().is_none());
     assert!(t0.elapsed().as_secs_f64() < 5.0, "refused only after flying");
 }
+
+/// Regression (issue 35): a failed plan's last line said "all 4 starts failed; the first:
+/// scheduling and power (P̃3.1, Appendix A) block: clarabel ended with status
+/// InsufficientProgress (primal residual 9.0e-2); …". It says what failed and what to change
+/// in the user's terms; `--verbose` gives the solver's words.
+#[test]
+fn issue_35_a_failed_plans_last_line_carries_no_solver_words() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("tests/fixtures/small.toml")).unwrap().replace("\np_total_w = 5.0\n", "\np_total_w = 1e-9\n");
+    assert!(text.contains("p_total_w = 1e-9"));
+    let scene = dir.path().join("tiny_budget.toml");
+    std::fs::write(&scene, text).unwrap();
+    let plan = |verbose: bool| {
+        let mut c = bin();
+        c.args(["plan", "--power-form", "paper", "--schedule-power", "joint", "--starts", "2", "--out"]).arg(dir.path().join("plan.json")).arg(&scene);
+        if verbose {
+            c.arg("--verbose");
+        }
+        let out = c.output().unwrap();
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let quiet = plan(false);
+    let last = quiet.lines().last().unwrap();
+    assert!(last.starts_with("error: ") && last.contains("all 2 starts failed") && last.contains("found no usable solution"), "{last}");
+    assert!(last.contains("power.p_total_w"), "the hint went with the solver's words: {last}");
+    for line in quiet.lines() {
+        assert!(!line.contains("clarabel") && !line.contains("residual"), "{line}");
+    }
+    assert!(plan(true).lines().last().unwrap().contains("clarabel ended with status"));
+}

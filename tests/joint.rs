@@ -263,3 +263,33 @@ fn issue_8_last_slot_end_keeps_the_safety_distance() {
         assert!(end.norm() >= scene.safety_distance_m);
     }
 }
+
+/// The small scene with `k` UEs drawn in its annulus (more than the active set's threshold).
+fn many_ues_scene(k: usize) -> (Scene, SolverSettings) {
+    let text = small_scene_text(0.01);
+    let (start, end) = (text.find("positions_m = [").unwrap(), text.find("]\n\n[uirs]").unwrap() + 1);
+    let text = format!("{}count = {k}\ninner_radius_m = 60.0\nouter_radius_m = 200.0\nseed = 3{}", &text[..start], &text[end..]);
+    Scene::from_toml_str(&text, Path::new("many_ues.toml")).unwrap()
+}
+
+/// With many Willies a slot takes its covertness rows as an active set (screened, then the
+/// rows a solution breaks, solved again): each step reaches the full program's optimum, and
+/// its point keeps every true constraint.
+#[test]
+fn issue_35_active_covertness_rows_reach_the_full_programs_optimum() {
+    let (scene, solver) = many_ues_scene(24);
+    assert!(covert_twin::planner::blocks::flight::screens_rows(&scene));
+    let start = perturbed_start(&scene, &solver, 1);
+    for craft in [Craft::Uirs, Craft::Ucj] {
+        for trust in [40.0, 10.0, 2.0] {
+            let (_, full) = trajectory_joint::step_every_row(&scene, &solver, &start, craft, trust).unwrap();
+            // The default first set, and one row a slot, which the rounds must grow.
+            for (first, (next, active)) in [(8, trajectory_joint::step(&scene, &solver, &start, craft, trust).unwrap()), (1, trajectory_joint::step_active(&scene, &solver, &start, craft, trust, 1).unwrap())] {
+                assert!(active.rows < full.rows, "{craft:?} at {trust} m from {first}: the active set left no row out ({} rows)", full.rows);
+                let gap = (active.objective - full.objective).abs() / full.objective.abs();
+                assert!(gap <= 1e-5, "{craft:?} at {trust} m from {first}: active-set optimum {} vs the full program's {} ({gap:.1e})", active.objective, full.objective);
+                assert_feasible(&scene, &solver, &next, "active-set step");
+            }
+        }
+    }
+}

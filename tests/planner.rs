@@ -326,6 +326,33 @@ fn issue_35_every_bobs_cap_at_once_is_each_bobs_own() {
     }
 }
 
+/// Issue 35: the scheduling blocks judged each (slot, UE) from a set of gains of its own,
+/// O(N·K²·L), 26 s a block at 200 UEs. Every UE's cap and link from one set of gains is
+/// each UE's own, exactly, in the open and among buildings, under the bound and the exact
+/// leakage, with and without a margin, for the slot's own Bob and the others.
+#[test]
+fn issue_35_every_ues_schedule_gains_are_each_ues_own() {
+    use covert_twin::planner::covert_cap::{gains_toward, toward_every_ue};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(36);
+    for path in ["scenes/paper.toml", "scenes/urban.toml", "tests/fixtures/cities/halls.toml"] {
+        let (scene, base) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
+        let slots = circles::initial_slots(&scene, &base).unwrap();
+        for (covertness, margin) in [(covert_twin::settings::Covertness::Bound, 0.0), (covert_twin::settings::Covertness::Bound, 2.0), (covert_twin::settings::Covertness::Exact, 1.0)] {
+            let solver = covert_twin::settings::SolverSettings { covertness, position_margin_m: margin, ..base.clone() };
+            for _ in 0..10 {
+                let s = &slots[rng.random_range(0..slots.len())];
+                for (b, t) in toward_every_ue(&scene, &solver, s).iter().enumerate() {
+                    let g = gains_toward(&scene, &solver, s, b);
+                    let own = (g.covert_cap(&scene, b), g.cascaded[b], g.array[b], g.jam[b]);
+                    assert_eq!((t.cap, t.cascaded, t.array, t.jam), own, "{path} {covertness:?} {margin}: UE {b} (Bob {})", s.ue);
+                    assert_eq!(t.bob(&scene, s.p_a, s.p_j_hat), g.bob(&scene, b, s.p_a, s.p_j_hat));
+                }
+            }
+        }
+    }
+}
+
 /// Issue 35: a scene with thousands of buildings outside the zone spent minutes on line of
 /// sight and shadows that can never matter. The planner now plans without them: the plan is
 /// the one of the scene without them, slot for slot, stamped with the whole scene's

@@ -2,7 +2,9 @@
 //! scheduling block judges a UE by.
 
 use crate::settings::SolverSettings;
-use crate::links::{Judging, SlotGains};
+use crate::links::{Caps, Judging, SlotGains};
+use crate::model::covert::BobLink;
+use crate::settings::Covertness;
 use crate::plan::Slot;
 use crate::scene::Scene;
 
@@ -22,6 +24,60 @@ pub fn gains_toward(scene: &Scene, solver: &SolverSettings, s: &Slot, ue: usize)
     }
 }
 
+/// What a scheduling block judges a UE by as a slot's Bob: his covert cap, and the gains of
+/// his link with the phases he would have ([`gains_toward`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Toward {
+    pub cap: f64,
+    /// |h̃_ark|², |e_kᴴΦe_a|² and g_jk.
+    pub cascaded: f64,
+    pub array: f64,
+    pub jam: f64,
+}
+
+impl Toward {
+    fn of(g: &SlotGains, b: usize, cap: f64) -> Toward {
+        Toward { cap, cascaded: g.cascaded[b], array: g.array[b], jam: g.jam[b] }
+    }
+
+    /// His link at powers p_a, p̂_j.
+    pub fn bob(&self, scene: &Scene, p_a: f64, p_j_hat: f64) -> BobLink {
+        BobLink { signal_w: p_a * self.cascaded * self.array, jam_peak_w: p_j_hat * self.jam, noise_w: scene.radio.noise_w }
+    }
+}
+
+/// [`Toward`] every UE in slot `s`, as [`gains_toward`] and [`SlotGains::covert_cap`] give
+/// them one UE at a time. Under the L² bound neither a Willie's gains nor the leakage depend
+/// on the phases, so the slot's one set of gains gives every UE's cap (from a Willie's least
+/// two, [`Caps`]) and link, all but his own array gain: O(K·L) a slot, not O(K²·L). With the
+/// exact leakage, each UE's own gains.
+pub fn toward_every_ue(scene: &Scene, solver: &SolverSettings, s: &Slot) -> Vec<Toward> {
+    let k = scene.ues.len();
+    if solver.covertness == Covertness::Exact {
+        return (0..k)
+            .map(|b| {
+                let g = gains_toward(scene, solver, s, b);
+                Toward::of(&g, b, g.covert_cap(scene, b))
+            })
+            .collect();
+    }
+    let own = gains_toward(scene, solver, s, s.ue);
+    let (cascaded, jam): (Vec<f64>, Vec<f64>) = (0..k).map(|m| own.willie_gains(m)).unzip();
+    let caps = Caps::of(scene, &cascaded, &jam);
+    let lambda = scene.radio.propagation.wavelength_m;
+    let q_r = s.q_r();
+    (0..k)
+        .map(|b| {
+            let mut t = Toward::of(&own, b, caps.of_bob(b));
+            if b != s.ue {
+                let phases = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[b], lambda);
+                t.array = scene.irs.array_gain(&phases, &scene.ap, &q_r, &scene.ues[b], lambda);
+            }
+            t
+        })
+        .collect()
+}
+
 /// Budgets below this (W) are written to clarabel divided by themselves: a row of 10⁻⁹ W sits
 /// under its absolute tolerance. Above it the row stays as it always was (plans bit for bit).
 pub const BUDGET_SCALE_BELOW_W: f64 = 1e-3;
@@ -34,6 +90,15 @@ pub fn budget_row(prog: &mut crate::conic::Program, scene: &Scene, spend: crate:
     } else {
         prog.le(spend, p_tot);
     }
+}
+
+/// A block's failure on its first program with [`budget_hint`], where it has one.
+pub fn with_budget_hint(scene: &Scene, error: crate::planner::error::PlanError) -> crate::planner::error::PlanError {
+    let hint = budget_hint(scene);
+    if hint.is_empty() || !matches!(error, crate::planner::error::PlanError::Block { .. }) {
+        return error;
+    }
+    crate::planner::error::PlanError::Hinted { error: Box::new(error), hint }
 }
 
 /// What a block that failed on its first program adds for the user where the budget is the

@@ -36,6 +36,10 @@ pub enum PlanError {
     /// Bob's link is too weak to carry any rate: UE `ue`'s best SNR over the zone.
     #[error("the link budget leaves nothing to plan: UE {ue}'s best SNR is {snr_db:.1} dB (p_a_max_w = {p_a_max_w} W, L = {elements}, radio.noise_dbm = {noise_dbm} dBm, the zone at the UIRS altitude): raise the power or the IRS, or lower the noise")]
     WeakLink { ue: usize, snr_db: f64, p_a_max_w: f64, elements: usize, noise_dbm: f64 },
+    /// A failure with what the user can do about it (a budget too small for the program's
+    /// scale, [`crate::planner::covert_cap::budget_hint`]).
+    #[error("{error}{hint}")]
+    Hinted { error: Box<PlanError>, hint: String },
     /// Every start failed; the first start's reason.
     #[error("all {count} starts failed; the first: {first}")]
     AllStarts { count: usize, first: Box<PlanError> },
@@ -48,17 +52,22 @@ impl PlanError {
         match self {
             PlanError::Unreachable { ue, altitude_m, buildings } => PlanError::Unreachable { ue, altitude_m, buildings: buildings.into_iter().map(|b| kept.get(b).copied().unwrap_or(b)).collect() },
             PlanError::AllStarts { count, first } => PlanError::AllStarts { count, first: Box::new(first.renumbered(kept)) },
+            PlanError::Hinted { error, hint } => PlanError::Hinted { error: Box::new(error.renumbered(kept)), hint },
             other => other,
         }
     }
 
-    /// The reason in the user's terms, for a progress line: what could not be done, without
-    /// the conic solver's status (the plan's history of the start keeps the whole message).
+    /// The reason in the user's terms, for a progress line or a failed command's last line:
+    /// what could not be done and what to change, without the conic solver's status (the
+    /// plan's history of the start, and `--verbose`, keep the whole message).
     pub fn plain(&self) -> String {
+        // (The final line of a failed command is said in these terms too; `--verbose` gives
+        // the whole message.)
         match self {
             PlanError::Block { block, slot, .. } => format!("the {block} block found no usable solution{}", slot.map_or(String::new(), |s| format!(" in slot {s}"))),
             PlanError::TourTracking { tour, craft, .. } => format!("no initial point: the {} cannot fly the {tour} within its limits", craft.name().to_uppercase()),
             PlanError::AllStarts { count, first } => format!("all {count} starts failed; the first: {}", first.plain()),
+            PlanError::Hinted { error, hint } => format!("{}{hint}", error.plain()),
             other => other.to_string(),
         }
     }

@@ -47,6 +47,11 @@ impl Flight {
         [self.p[i][0] * LENGTH_M, self.p[i][1] * LENGTH_M, Affine::constant(self.altitude_m)]
     }
 
+    /// Slot i's position in a solution, m.
+    pub fn solved_position(&self, sol: &Solution, i: usize) -> Vector3<f64> {
+        Vector3::new(sol.get(self.p[i][0]) * LENGTH_M, sol.get(self.p[i][1]) * LENGTH_M, self.altitude_m)
+    }
+
     /// Both UAVs' propulsion power at the local point, 100 W.
     pub fn g_lo(&self, scene: &Scene, slots: &[Slot], craft: Craft, i: usize) -> f64 {
         (scene.uav(craft).propulsion.power(self.v_lo[i].norm()) + other_power(scene, &slots[i], craft)) / 100.0
@@ -389,12 +394,38 @@ pub fn with_trajectory(scene: &Scene, slots: &[Slot], craft: Craft, flight: &Fli
 /// ([`Worst::realigned_array`]). So the step's covertness rows hold for its raw solution, and a
 /// large trust region plans as the bound does.
 pub fn uirs_step_leakage(scene: &Scene, s: &Slot, gains: &SlotGains, trust_m: f64) -> Vec<f64> {
-    let reach = std::f64::consts::SQRT_2 * trust_m + gains.judging.margin_m;
+    let reach = step_reach_m(trust_m) + gains.judging.margin_m;
     // From the phases aligned where the UIRS is (the slot's may be the SDR's).
     let aligned = SlotGains::aligned(scene, &s.q_r(), &s.q_j(), s.ue, Judging::NOMINAL);
     let array = Worst::realigned_array(scene, &s.q_r(), s.ue, &aligned.array, reach);
     array.into_iter().map(|a| taken_leakage(scene, gains.judging.covertness, a)).collect()
 }
+
+/// How far one step may carry the moving UAV from its local point in a slot: the trust box
+/// bounds each horizontal coordinate by `trust_m`, so its half-diagonal bounds the move.
+pub fn step_reach_m(trust_m: f64) -> f64 {
+    std::f64::consts::SQRT_2 * trust_m
+}
+
+/// A scene with more Willies than this a slot screens its covertness rows: those that cannot
+/// bind anywhere in the step's reach stay out, and the joint blocks take the rest as an
+/// active set (the rows near binding at the local point, then any row a solution breaks,
+/// solved again until none does: the optimum of the full program, a point of a larger
+/// feasible set that satisfies every row). With fewer, every row goes in at once: they are
+/// few, and the plans of such scenes stay as they were.
+pub const ACTIVE_ROWS_ABOVE: usize = 16;
+
+/// Whether a slot of `scene` has more Willies than [`ACTIVE_ROWS_ABOVE`].
+pub fn screens_rows(scene: &Scene) -> bool {
+    scene.ues.len() > ACTIVE_ROWS_ABOVE + 1
+}
+
+/// The slack (in nats, or relative for a distance) a covertness row must keep at its worst
+/// over the step's reach to be left out of the program. A row that holds at every position
+/// the trust box allows cannot bind, so leaving it out changes no feasible set; with hundreds
+/// of UEs most Willies are far from both UAVs and their rows (and cones) are most of the
+/// program.
+pub const IDLE_ROW_SLACK: f64 = 1e-3;
 
 /// Where solver tolerance left a covertness constraint short (by ~1e-8), p_a drops to the
 /// cap (restrictive; the true mAEE check that follows sees the cost).

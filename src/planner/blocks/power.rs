@@ -186,10 +186,7 @@ fn exact(scene: &Scene, solver: &SolverSettings, slots: &[Slot], coefs: &[Coef])
 
 fn paper(scene: &Scene, solver: &SolverSettings, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     // The first step's failure is the block's; later ones end the SCA at the last kept point.
-    let first = paper_step(scene, solver, slots, coefs).map_err(|f| match f.error {
-        PlanError::Block { block, slot, problem } => PlanError::Block { block, slot, problem: problem + &crate::planner::covert_cap::budget_hint(scene) },
-        e => e,
-    })?;
+    let first = paper_step(scene, solver, slots, coefs).map_err(|f| crate::planner::covert_cap::with_budget_hint(scene, f.error))?;
     let mut first = Some(first);
     let how = Loop { trust: None, tolerance: solver.paper_power_tolerance, max_steps: PAPER_FORM_MAX_STEPS };
     Ok(sca::run(scene, solver, slots, how, |current, _| match first.take() {

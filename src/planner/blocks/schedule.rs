@@ -10,7 +10,7 @@ use super::{beam, Block};
 use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, Var};
 use crate::plan::{slot_power, BlockKind, Slot, Termination};
-use crate::planner::covert_cap::gains_toward;
+use crate::planner::covert_cap::toward_every_ue;
 use crate::planner::error::PlanError;
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
@@ -39,13 +39,14 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let mut a_max: f64 = 0.0;
     for s in slots {
         let p = slot_power(scene, s);
-        let row: Vec<Option<f64>> = (0..k)
-            .map(|b| {
-                let g = gains_toward(scene, solver, s, b);
+        let row: Vec<Option<f64>> = toward_every_ue(scene, solver, s)
+            .iter()
+            .enumerate()
+            .map(|(b, t)| {
                 // With buildings the slot's own Bob stays a choice whatever his cap reads (a
                 // proposal that breaks covertness is refused by the acceptance rule).
-                let covert = (b == s.ue && !scene.buildings.is_empty()) || s.p_a <= g.covert_cap(scene, b) * s.p_j_hat;
-                covert.then(|| g.bob(scene, b, s.p_a, s.p_j_hat).rate_lower_bound(bandwidth) / p)
+                let covert = (b == s.ue && !scene.buildings.is_empty()) || s.p_a <= t.cap * s.p_j_hat;
+                covert.then(|| t.bob(scene, s.p_a, s.p_j_hat).rate_lower_bound(bandwidth) / p)
             })
             .collect();
         for x in row.iter().flatten() {

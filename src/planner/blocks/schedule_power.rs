@@ -29,7 +29,7 @@ use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, Var};
 use crate::links::{Judging, SlotGains};
 use crate::plan::{metrics, slot_power, BlockKind, InnerStep, Slot, Termination};
-use crate::planner::covert_cap::{capped_p_a, gains_toward};
+use crate::planner::covert_cap::{capped_p_a, toward_every_ue};
 use crate::planner::error::PlanError;
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::{self, Outcome};
@@ -99,12 +99,9 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let noise = scene.radio.noise_w;
     let mut pairs = Vec::with_capacity(slots.len());
     for (i, s) in slots.iter().enumerate() {
-        let row: Vec<Pair> = (0..k)
-            .map(|b| {
-                let g = gains_toward(scene, solver, s, b);
-                let cap = g.covert_cap(scene, b);
-                Pair { b: g.cascaded[b] * g.array[b] / noise, c: g.jam[b] / (2.0 * noise), d: scene.epsilon / cap }
-            })
+        let row: Vec<Pair> = toward_every_ue(scene, solver, s)
+            .iter()
+            .map(|t| Pair { b: t.cascaded * t.array / noise, c: t.jam / (2.0 * noise), d: scene.epsilon / t.cap })
             .collect();
         if row.iter().any(|q| !(q.b > 0.0 && q.c > 0.0 && q.d >= 0.0 && q.d.is_finite())) {
             return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: Some(i), problem: "degenerate gains toward some UE".into() });
@@ -137,7 +134,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         let (prog, vars) = step_program(scene, &pairs, &a, scale, &local, mu, floor);
         let sol = match prog.solve(&solver.limits()) {
             Ok(sol) => sol,
-            Err(e) if step == 0 => return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.to_string() + &crate::planner::covert_cap::budget_hint(scene) }),
+            Err(e) if step == 0 => return Err(crate::planner::covert_cap::with_budget_hint(scene, PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.to_string() })),
             Err(e) => {
                 outcome.count(&e.stats());
                 return Ok(Flow::Stop(Termination::SolverFailure));

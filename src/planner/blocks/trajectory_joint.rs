@@ -29,7 +29,7 @@ use nalgebra::Vector3;
 use super::flight::{self, Flight, LENGTH_M};
 use super::power;
 use crate::settings::SolverSettings;
-use crate::conic::{Affine, Program, SolveStats, Var};
+use crate::conic::{Affine, Program, Solution, SolveStats, Var};
 use crate::plan::{BlockKind, Slot};
 use crate::planner::sca::Failed;
 use crate::links::{Judging, SlotGains};
@@ -117,10 +117,80 @@ struct SlotBounds {
     ln_jam: Option<Affine>,
 }
 
+/// The first program of a step takes this many of a slot's rows, those nearest binding at
+/// the local point; each later one adds the left-out rows that the last solution broke or
+/// left within [`ACTIVE_MARGIN_NATS`] of binding.
+pub const ACTIVE_FIRST: usize = 8;
+pub const ACTIVE_MARGIN_NATS: f64 = 0.05;
+
+/// Solves of one step at most before every row that can bind goes in.
+const ACTIVE_ROUNDS: usize = 4;
+
+/// A covertness row a − b ≤ B_m(q) left out of a program, to be checked at its solution.
+#[derive(Debug, Clone, Copy)]
+struct Unchecked {
+    slot: usize,
+    willie: usize,
+    /// The row's constant, and for the UCJ the tangent's point d0 + R (m).
+    c: f64,
+    d0: f64,
+}
+
+/// What a slot's covertness rows need: the log-power ratio a − b with its largest value in
+/// the step (the boxes and the trust region), the Willies that may hear, how far the step may
+/// carry the moving UAV ([`flight::step_reach_m`]), and which rows go in.
+struct CovertRows<'a> {
+    slot: usize,
+    ratio: Affine,
+    ratio_max: f64,
+    willies: &'a [usize],
+    reach_m: f64,
+    /// None: every row. Otherwise the active set: the rows near binding and those forced in
+    /// (a solution broke them).
+    active: Option<(&'a [usize], usize)>,
+}
+
+impl CovertRows<'_> {
+    /// Which of the slot's rows a − b ≤ B_m(q) go in, from each row's bound at the local
+    /// point and at its least (None where it cannot be had) and most over the reach. Wherever
+    /// the program is feasible, a − b lies below the boxes' `ratio_max` and below every kept
+    /// row's bound, hence below the least of the rows' largest bounds (whose own row is
+    /// kept); a row whose least bound is above that, with [`flight::IDLE_ROW_SLACK`] to
+    /// spare, holds wherever the others do and never goes in. Returns, per row, whether it
+    /// goes in and whether it could bind.
+    fn choose(&self, bounds: &[RowBounds]) -> Vec<(bool, bool)> {
+        let Some((forced, first)) = self.active else {
+            return vec![(true, true); bounds.len()];
+        };
+        let ceiling = bounds.iter().map(|b| b.most).fold(self.ratio_max, f64::min);
+        let mut nearest: Vec<f64> = bounds.iter().map(|b| b.here).collect();
+        nearest.sort_by(f64::total_cmp);
+        let near = nearest.get(first - 1).copied().unwrap_or(f64::INFINITY);
+        bounds
+            .iter()
+            .zip(self.willies)
+            .map(|(b, m)| {
+                let can_bind = !b.least.is_some_and(|l| ceiling + flight::IDLE_ROW_SLACK <= l);
+                (can_bind && (b.here <= near || forced.contains(m)), can_bind)
+            })
+            .collect()
+    }
+}
+
+/// A row's bound B_m at the local point, and at its least and most over the step's reach.
+struct RowBounds {
+    here: f64,
+    least: Option<f64>,
+    most: f64,
+}
+
+/// The rows of a slot that could bind but were left out.
+type LeftOut = Vec<Unchecked>;
+
 /// UIRS moving: s⁻ = ln(L²c_r) − φ̄(x) − φ̄(y); covertness through u ≤ d_a, z ≤ d_m.
 /// `leakage`: the step's [`flight::uirs_step_leakage`]; u, z shifted by the judging's margin
 /// and g_jm at its worst over it.
-fn uirs_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Slot, gains: &SlotGains, (q, q_lo): (&[Affine; 3], &Vector3<f64>), a_minus_b: Affine, willies: &[usize], leakage: &[f64]) -> SlotBounds {
+fn uirs_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Slot, gains: &SlotGains, (q, q_lo): (&[Affine; 3], &Vector3<f64>), rows: &CovertRows<'_>, leakage: &[f64]) -> (SlotBounds, LeftOut) {
     let phi = PathExponent::of(scene);
     let c_r = scene.radio.propagation.cascaded_constant();
     let l2 = scene.irs.max_array_gain();
@@ -133,40 +203,191 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &S
     let margin = gains.judging.margin_m;
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a, margin);
     let tighten = (1.0 - solver.covert_slack).ln();
-    for &m in willies {
+    let c: Vec<f64> = rows.willies.iter().map(|&m| (scene.epsilon * gains.willie_gains(m).1 / (leakage[m] * c_r)).ln() + tighten).collect();
+    // φ(u) + φ(z) + c: u and z at the local point and at their smallest and largest.
+    let phi_at = |d: f64| (d > 0.0).then(|| phi.value(d));
+    let span = |g: &Vector3<f64>| {
+        let d = (q_lo - g).norm() - margin;
+        (phi_at(d).unwrap_or(f64::NEG_INFINITY), phi_at(d - rows.reach_m), phi_at(d + rows.reach_m).unwrap_or(f64::NEG_INFINITY))
+    };
+    let (a_here, a_least, a_most) = span(&q_a);
+    let bounds: Vec<RowBounds> = rows
+        .willies
+        .iter()
+        .zip(&c)
+        .map(|(&m, c)| {
+            let (here, least, most) = span(&scene.ues[m]);
+            RowBounds { here: a_here + here + c, least: a_least.zip(least).map(|(x, y)| x + y + c), most: a_most + most + c }
+        })
+        .collect();
+    let mut left_out = Vec::new();
+    for ((&m, c), (put, can_bind)) in rows.willies.iter().zip(c).zip(rows.choose(&bounds)) {
+        if !put {
+            if can_bind {
+                left_out.push(Unchecked { slot: rows.slot, willie: m, c, d0: 0.0 });
+            }
+            continue;
+        }
         let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m], margin);
-        let c = (scene.epsilon * gains.willie_gains(m).1 / (leakage[m] * c_r)).ln() + tighten;
         // φ(u) + φ(z) with u, z in 100 m: ρ(ln u + ln z + 2 ln 100) + 100κ(u + z).
         let phis = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * phi.rho + (u + z) * (phi.kappa * LENGTH_M);
-        prog.le(a_minus_b.clone(), phis + c);
+        prog.le(rows.ratio.clone(), phis + c);
     }
     // Bob in a building's shadow from the UCJ is not jammed: no jamming term.
-    SlotBounds { ln_signal, ln_jam: (gains.jam[s.ue] > 0.0).then(|| Affine::constant(gains.jam[s.ue].ln())) }
+    (SlotBounds { ln_signal, ln_jam: (gains.jam[s.ue] > 0.0).then(|| Affine::constant(gains.jam[s.ue].ln())) }, left_out)
 }
 
 /// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D + R),
 /// R the judging's margin (the worst jamming), |h̃_arm|² and the leakage at their worst.
-fn ucj_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, a_minus_b: Affine, willies: &[usize]) -> SlotBounds {
+fn ucj_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, rows: &CovertRows<'_>) -> (SlotBounds, LeftOut) {
     let phi = PathExponent::of(scene);
     let c_j = scene.radio.propagation.direct_constant();
     let q_k = scene.ues[s.ue];
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k, 0.0);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);
     let tighten = (1.0 - solver.covert_slack).ln();
-    for &m in willies {
-        let q_m = scene.ues[m];
+    let margin = gains.judging.margin_m;
+    // Each row's c and the tangent's point d0 + R; the bound c − φ̄(D + R) at the local point
+    // and over the reach, D at its largest and smallest.
+    let rows_at: Vec<(f64, f64)> = rows
+        .willies
+        .iter()
+        .map(|&m| ((scene.epsilon * c_j / (gains.leakage(scene, m) * gains.willie_gains(m).0)).ln() + tighten, (q_lo - scene.ues[m]).norm() + margin))
+        .collect();
+    let bounds: Vec<RowBounds> = rows_at
+        .iter()
+        .map(|&(c, d0)| {
+            let here = c - phi.value(d0);
+            RowBounds { here, least: Some(here - phi.slope(d0) * rows.reach_m), most: here + phi.slope(d0) * rows.reach_m.min(d0 - margin) }
+        })
+        .collect();
+    let mut left_out = Vec::new();
+    for ((&m, (c, d0)), (put, can_bind)) in rows.willies.iter().zip(rows_at).zip(rows.choose(&bounds)) {
+        if !put {
+            if can_bind {
+                left_out.push(Unchecked { slot: rows.slot, willie: m, c, d0 });
+            }
+            continue;
+        }
         let d = prog.var();
-        prog.soc(d, flight::offset_scaled(q, &q_m));
-        let margin = gains.judging.margin_m;
-        let c = (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.willie_gains(m).0)).ln() + tighten;
-        prog.le(a_minus_b.clone(), Affine::constant(c) - phi.tangent((q_lo - q_m).norm() + margin, Affine::from(d) + margin / LENGTH_M));
+        prog.soc(d, flight::offset_scaled(q, &scene.ues[m]));
+        prog.le(rows.ratio.clone(), Affine::constant(c) - phi.tangent(d0, Affine::from(d) + margin / LENGTH_M));
     }
-    SlotBounds { ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()), ln_jam: Some(ln_jam) }
+    (SlotBounds { ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()), ln_jam: Some(ln_jam) }, left_out)
 }
 
+/// A row left out of the program at its solution: its bound less a − b (nats, negative where
+/// broken), the UAV at `q` (m), a − b = `ratio`; u, z and D at the values the solution allows
+/// them.
+fn slack(scene: &Scene, craft: Craft, (q, q_lo): (&Vector3<f64>, &Vector3<f64>), margin: f64, ratio: f64, row: &Unchecked) -> f64 {
+    let phi = PathExponent::of(scene);
+    let q_m = scene.ues[row.willie];
+    let bound = match craft {
+        Craft::Uirs => {
+            let lower = |g: &Vector3<f64>| (q_lo - g).normalize().dot(&(q - g)) - margin;
+            let (u, z) = (lower(&scene.ap), lower(&q_m));
+            if !(u > 0.0 && z > 0.0) {
+                return f64::NEG_INFINITY;
+            }
+            phi.value(u) + phi.value(z) + row.c
+        }
+        Craft::Ucj => row.c - ((q - q_m).norm() + margin - row.d0) * phi.slope(row.d0) - phi.value(row.d0),
+    };
+    bound - ratio
+}
+
+/// How far a left-out row may be broken at a solution before it goes in (nats; clarabel's
+/// own tolerance on the rows that are in).
+const ROW_TOLERANCE: f64 = 1e-8;
+
 /// One convex step of the joint block of `craft` at the local point `slots`: the candidate
-/// slots (trajectory, powers, phases), unchecked.
+/// slots (trajectory, powers, phases), unchecked. Slots with more than
+/// [`flight::ACTIVE_ROWS_ABOVE`] Willies take their covertness rows as an active set, solved again
+/// with the rows a solution breaks until it breaks none; the stats add up every solve.
 pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
+    step_with(scene, solver, slots, craft, trust_m, flight::screens_rows(scene).then_some(ACTIVE_FIRST))
+}
+
+/// [`step`] with every row in one program whatever the scene's size: the optimum the active
+/// set reaches, for tests and benchmarks.
+pub fn step_every_row(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
+    step_with(scene, solver, slots, craft, trust_m, None)
+}
+
+/// [`step`] with an active set that starts from the `first` rows of each slot nearest
+/// binding, whatever the scene's size (for tests and benchmarks).
+pub fn step_active(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64, first: usize) -> Result<(Vec<Slot>, SolveStats), Failed> {
+    step_with(scene, solver, slots, craft, trust_m, Some(first.max(1)))
+}
+
+fn step_with(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64, first: Option<usize>) -> Result<(Vec<Slot>, SolveStats), Failed> {
+    // Per slot, the rows forced in; None: every row that can bind.
+    let mut forced: Option<Vec<Vec<usize>>> = first.map(|_| vec![Vec::new(); slots.len()]);
+    let mut total = SolveStats::default();
+    for round in 1.. {
+        let built = build(scene, solver, slots, craft, trust_m, forced.as_deref().zip(first));
+        let solved = built.prog.solve(&solver.step_limits());
+        let stats = match &solved {
+            Ok(sol) => sol.stats(),
+            Err(e) => e.stats(),
+        };
+        total = total.and(&stats);
+        let sol = solved.map_err(|e| Failed { stats: total, ..Failed::solve(BlockKind::trajectory(craft), e) })?;
+        let ratio = |i: usize| match (built.powers.a[i], built.powers.b[i]) {
+            (Some(a), Some(b)) => sol.get(a) - sol.get(b),
+            _ => 0.0,
+        };
+        let slacks: Vec<(&Unchecked, f64)> = built
+            .left_out
+            .iter()
+            .map(|r| {
+                let q = built.flight.solved_position(&sol, r.slot);
+                (r, slack(scene, craft, (&q, &built.flight.q_lo[r.slot]), built.margins[r.slot], ratio(r.slot), r))
+            })
+            .collect();
+        let broken = slacks.iter().any(|(_, slack)| *slack < -ROW_TOLERANCE);
+        match forced.as_mut() {
+            Some(f) if broken => {
+                if round < ACTIVE_ROUNDS {
+                    for (r, _) in slacks.iter().filter(|(_, slack)| *slack < ACTIVE_MARGIN_NATS) {
+                        f[r.slot].push(r.willie);
+                    }
+                } else {
+                    forced = None;
+                }
+            }
+            _ => return Ok((built.finish(scene, slots, craft, &sol), total)),
+        }
+    }
+    unreachable!("the rounds end by returning")
+}
+
+/// A step's program and what reads its solution.
+struct Built {
+    prog: Program,
+    flight: Flight,
+    powers: LogPowers,
+    /// The rows that could bind but were left out, and each slot's judging margin.
+    left_out: Vec<Unchecked>,
+    margins: Vec<f64>,
+}
+
+impl Built {
+    /// The candidate slots from a solution.
+    fn finish(&self, scene: &Scene, slots: &[Slot], craft: Craft, sol: &Solution) -> Vec<Slot> {
+        let moved = flight::with_trajectory(scene, slots, craft, &self.flight, sol);
+        let p: Vec<(f64, f64)> = (0..slots.len())
+            .map(|i| match (self.powers.a[i], self.powers.b[i]) {
+                (Some(a), Some(b)) => (sol.get(a).min(scene.power.p_a_max_w.ln()).exp(), sol.get(b).min(scene.power.p_j_max_w.ln()).exp()),
+                _ => (slots[i].p_a, slots[i].p_j_hat),
+            })
+            .collect();
+        power::with_powers(scene, &moved, &p)
+    }
+}
+
+/// The program of one step: every row, or (with `forced`) each slot's active set.
+fn build(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64, active: Option<(&[Vec<usize>], usize)>) -> Built {
     let mut prog = Program::new();
     let flight: Flight = flight::flight(&mut prog, scene, solver, slots, craft, trust_m);
     let trust_log = solver.trust_log_power * trust_m / solver.trust_initial_m;
@@ -174,9 +395,11 @@ pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
     let ln_noise = scene.radio.noise_w.ln();
     let mut rate = Vec::with_capacity(slots.len());
+    let (mut left_out, mut margins) = (Vec::new(), Vec::with_capacity(slots.len()));
     let n = slots.len();
     for (i, s) in slots.iter().enumerate() {
         let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver));
+        margins.push(gains.judging.margin_m);
         let q = flight.q(i);
         let interior = i > 0 && i < n - 1;
         // The pinned ends keep their rows as the paper's blocks never did (they are constants);
@@ -187,10 +410,20 @@ pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft
             rate.push((Affine::constant(0.0), 0.0));
             continue;
         };
-        let bounds = match craft {
-            Craft::Uirs => uirs_bounds(&mut prog, scene, solver, s, &gains, (&q, &flight.q_lo[i]), a - b, &sight.willies, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
-            Craft::Ucj => ucj_bounds(&mut prog, scene, solver, s, &gains, &q, &flight.q_lo[i], a - b, &sight.willies),
+        let pw = &scene.power;
+        let rows = CovertRows {
+            slot: i,
+            ratio: a - b,
+            ratio_max: pw.p_a_max_w.ln().min(s.p_a.ln() + trust_log) - (s.p_j_hat.ln() - trust_log),
+            willies: &sight.willies,
+            reach_m: flight::step_reach_m(trust_m),
+            active: active.map(|(f, first)| (f[i].as_slice(), first)),
         };
+        let (bounds, out) = match craft {
+            Craft::Uirs => uirs_bounds(&mut prog, scene, solver, s, &gains, (&q, &flight.q_lo[i]), &rows, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
+            Craft::Ucj => ucj_bounds(&mut prog, scene, solver, s, &gains, &q, &flight.q_lo[i], &rows),
+        };
+        left_out.extend(out);
         // S ≤ a + s⁻ − LSE(b + j⁺ − ln 2, ln σ²): e^{S−a−s⁻+b+j⁺−ln 2} + e^{S−a−s⁻+ln σ²} ≤ 1.
         let big_s = prog.var();
         let head = Affine::from(big_s) - a - bounds.ln_signal;
@@ -217,16 +450,5 @@ pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft
         rate.push((f_lb, f_lo));
     }
     flight::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
-    let sol = prog
-        .solve(&solver.step_limits())
-        .map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
-    let moved = flight::with_trajectory(scene, slots, craft, &flight, &sol);
-    let p: Vec<(f64, f64)> = (0..slots.len())
-        .map(|i| match (powers.a[i], powers.b[i]) {
-            (Some(a), Some(b)) => (sol.get(a).min(scene.power.p_a_max_w.ln()).exp(), sol.get(b).min(scene.power.p_j_max_w.ln()).exp()),
-            _ => (slots[i].p_a, slots[i].p_j_hat),
-        })
-        .collect();
-    let out = power::with_powers(scene, &moved, &p);
-    Ok((out, sol.stats()))
+    Built { prog, flight, powers, left_out, margins }
 }

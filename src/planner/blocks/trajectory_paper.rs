@@ -14,6 +14,7 @@
 use nalgebra::Vector3;
 
 use super::flight::{self, Sight};
+use super::trajectory_joint::PathExponent;
 use super::flight::{distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M};
 use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, SolveStats};
@@ -37,7 +38,7 @@ pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft
             rate.push((Affine::constant(0.0), 0.0));
             continue;
         }
-        let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), willies: sight.willies, nats_to_mbps };
+        let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), willies: sight.willies, nats_to_mbps, reach_m: flight::step_reach_m(trust_m) };
         rate.push(match craft {
             Craft::Ucj => ucj_link(scene, solver, &mut prog, &at),
             Craft::Uirs => uirs_link(scene, solver, &mut prog, &at, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
@@ -60,13 +61,17 @@ struct SlotPoint<'a> {
     /// slots 1 and N, whose covertness is a constant).
     willies: Vec<usize>,
     nats_to_mbps: f64,
+    /// How far the step may carry the moving UAV ([`flight::step_reach_m`]).
+    reach_m: f64,
 }
 
 /// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
 /// inside the ball where its jamming keeps ζ* ≥ 1 − ε. Returns (f_lb, f at the local point).
 fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
-    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps } = at;
-    let (q_lo, nats_to_mbps) = (*q_lo, *nats_to_mbps);
+    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps, reach_m } = at;
+    let (q_lo, nats_to_mbps, reach_m) = (*q_lo, *nats_to_mbps, *reach_m);
+    // Rows that cannot bind anywhere in the reach stay out (with many Willies).
+    let screen = flight::screens_rows(scene);
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
     let c_j = prop.direct_constant();
@@ -98,6 +103,10 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
             // it (the worst jamming is at d + margin).
             let tau = s.p_a * gains.leakage(scene, m) * gains.willie_gains(m).0 / (scene.epsilon * s.p_j_hat);
             let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - solver.linear_margin) - margin;
+            // Inside the ball wherever the step can go: the row cannot bind.
+            if screen && ((q_lo - scene.ues[m]).norm() + reach_m) * (1.0 + flight::IDLE_ROW_SLACK) <= d_max {
+                continue;
+            }
             prog.soc(d_max / LENGTH_M, offset_scaled(&q, &scene.ues[m]));
         }
     }
@@ -108,8 +117,10 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
 /// covertness through lower bounds of the two distances (E5).
 /// `leakage`: the step's [`flight::uirs_step_leakage`].
 fn uirs_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &SlotPoint<'_>, leakage: &[f64]) -> (Affine, f64) {
-    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps } = at;
-    let (q_lo, nats_to_mbps) = (*q_lo, *nats_to_mbps);
+    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps, reach_m } = at;
+    let (q_lo, nats_to_mbps, reach_m) = (*q_lo, *nats_to_mbps, *reach_m);
+    // Rows that cannot bind anywhere in the reach stay out (with many Willies).
+    let screen = flight::screens_rows(scene);
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
     let c_r = prop.cascaded_constant();
@@ -136,11 +147,18 @@ fn uirs_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Sl
         // margin: the cascaded gain at its worst over it.
         let margin = gains.judging.margin_m;
         let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a, margin);
+        // φ at the least distances the step can reach (u and z at their smallest).
+        let phi = PathExponent::of(scene);
+        let nearest = |c: &Vector3<f64>| Some((q_lo - c).norm() - reach_m - margin).filter(|d| *d > 0.0).map(|d| phi.value(d));
+        let phi_a = nearest(&q_a);
         for &m in willies {
-            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m], margin);
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)),
             // g_jm at its worst over the margin (the UCJ does not move).
             let rhs = (s.p_a * leakage[m] * c_r / (scene.epsilon * s.p_j_hat * gains.willie_gains(m).1)).ln() + solver.linear_margin;
+            if screen && phi_a.zip(nearest(&scene.ues[m])).is_some_and(|(pa, pm)| rhs + flight::IDLE_ROW_SLACK <= pa + pm) {
+                continue;
+            }
+            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m], margin);
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
             prog.le(rhs, lhs);
         }

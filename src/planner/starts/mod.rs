@@ -252,22 +252,29 @@ pub fn best_positions(scene: &Scene) -> Vec<Best> {
 
 /// One UCJ position for the whole mission: the grid point that maximises the worst UE's SINR
 /// with the UIRS at that UE's best position (it saves the UCJ the longest legs of a tour).
+/// Each UE's cascaded gains from its best UIRS place are computed once, and a place's worst
+/// UE stops being sought once it falls below the best place's so far (it cannot win):
+/// O(places·K) gains, not O(places·K²).
 pub fn central_jammer(scene: &Scene, best: &[Best]) -> Vector3<f64> {
     let (_, p_j) = initial_powers(scene);
     let apart = 2.0 * scene.safety_distance_m;
     let step = (scene.zone_radius_m / 40.0).max(1.0);
-    grid(scene, scene.ucj.start.z, step)
-        .into_iter()
-        .filter(|q| flyable(scene, Craft::Ucj, q))
-        .map(|q| {
-            let worst = best
-                .iter()
-                .enumerate()
-                .map(|(k, b)| if (b.q_r - q).norm() < apart { 0.0 } else { sinr_at_cap(scene, k, &b.q_r, &q, p_j) })
-                .fold(f64::INFINITY, f64::min);
-            (q, worst)
-        })
-        .fold((scene.ucj.start, f64::NEG_INFINITY), |acc, x| if x.1 > acc.1 { x } else { acc })
-        .0
+    let cascaded: Vec<Vec<f64>> = best.par_iter().map(|b| links::cascaded_gains(scene, &b.q_r)).collect();
+    let mut winner = (scene.ucj.start, f64::NEG_INFINITY);
+    for q in grid(scene, scene.ucj.start.z, step).into_iter().filter(|q| flyable(scene, Craft::Ucj, q)) {
+        let jam = links::jam_gains(scene, &q);
+        let mut worst = f64::INFINITY;
+        for (k, b) in best.iter().enumerate() {
+            let s = if (b.q_r - q).norm() < apart { 0.0 } else { crate::windows::sinr_at_cap(scene, k, &cascaded[k], &jam, p_j) };
+            worst = worst.min(s);
+            if worst < winner.1 {
+                break;
+            }
+        }
+        if worst > winner.1 {
+            winner = (q, worst);
+        }
+    }
+    winner.0
 }
 
