@@ -586,3 +586,23 @@ fn issue_35_a_failed_plans_last_line_carries_no_solver_words() {
     }
     assert!(plan(true).lines().last().unwrap().contains("clarabel ended with status"));
 }
+
+/// Issue 35: a 1 000-UE scene ran for minutes before it said anything and never ended in
+/// the time a user waits. A scene with more (slot, UE) pairs than the planner plans in
+/// minutes is refused at once, naming the size, the limit and what to change.
+#[test]
+fn issue_35_a_scene_too_large_to_plan_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("scenes/paper_drawn_ues.toml")).unwrap().replace("\ncount = 5\n", "\ncount = 1000\n").replace("\nduration_s = 30.0 ", "\nduration_s = 100.0 ");
+    assert!(text.contains("\ncount = 1000\n") && text.contains("\nduration_s = 100.0 "));
+    let scene = dir.path().join("thousand.toml");
+    std::fs::write(&scene, text).unwrap();
+    let t0 = std::time::Instant::now();
+    let out = bin().args(["plan", "--out"]).arg(dir.path().join("plan.json")).arg(&scene).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    let last = stderr.lines().last().unwrap();
+    assert!(last.contains("1000 UEs over 1000 slots are 1000000 (slot, UE) pairs") && last.contains(&covert_twin::planner::bsca::MAX_PAIRS.to_string()) && last.contains("mission.slot_s"), "{last}");
+    assert!(t0.elapsed().as_secs_f64() < 20.0, "refused after {:.1} s", t0.elapsed().as_secs_f64());
+    assert!(!dir.path().join("plan.json").exists());
+}

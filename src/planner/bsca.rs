@@ -39,6 +39,10 @@ pub trait Observer: Send {
     fn observe(&mut self, event: &Event<'_>);
 }
 
+/// Most (slot, UE) pairs a plan may have; beyond, it is refused at once rather than run for
+/// an hour (docs/RESULTS.md, "Large scenes", measures the sizes on either side).
+pub const MAX_PAIRS: usize = 250_000;
+
 /// Plans `scene` with `scheme` as `solver` says: the BSCA from each of the starts (IFTR: the
 /// circles only), the best verified plan kept.
 pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &mut [&mut dyn Observer]) -> Result<Plan, PlanError> {
@@ -73,6 +77,9 @@ pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &
     // plan: say so before any work.
     if scene.slots < scene.ues.len() {
         return Err(PlanError::TooFewSlots { slots: scene.slots, ues: scene.ues.len() });
+    }
+    if scheme != Scheme::Iftr && scene.slots * scene.ues.len() > MAX_PAIRS {
+        return Err(PlanError::TooLarge { slots: scene.slots, ues: scene.ues.len(), limit: MAX_PAIRS });
     }
     let count = if scheme == Scheme::Iftr { 1 } else { solver.starts };
     notify(Event::Preparing { starts: count, ues: scene.ues.len(), slots: scene.slots });

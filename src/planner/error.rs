@@ -10,6 +10,10 @@ pub enum PlanError {
     /// Fewer slots than UEs: some UE gets none, so mAEE is 0 whatever the plan.
     #[error("{slots} slots cannot serve {ues} UEs: mAEE is 0 whatever the plan (lengthen mission.duration_s or shorten mission.slot_s)")]
     TooFewSlots { slots: usize, ues: usize },
+    /// More (slot, UE) pairs than the planner plans in bounded time: each block's programs
+    /// grow with them (the scheduling program has a variable per pair).
+    #[error("{ues} UEs over {slots} slots are {} (slot, UE) pairs, more than the {} the planner plans in minutes on 2 cores (every block grows with them; the scheduling program has a variable per pair): plan fewer UEs, a shorter mission (mission.duration_s) or longer slots (mission.slot_s), or `--scheme iftr` for the initial point alone", slots * ues, limit)]
+    TooLarge { slots: usize, ues: usize, limit: usize },
     /// The initial point cannot give UE `ue` its `quota` slots covertly.
     #[error("covertness cannot be met: UE {ue} cannot be given {quota} slots of the initial point")]
     Starved { ue: usize, quota: usize },
