@@ -472,15 +472,16 @@ fn issue_21_sweep_jobs_are_capped_at_the_points() {
     assert!(t0.elapsed().as_secs_f64() < 120.0, "{:?}", t0.elapsed());
 }
 
-/// Issue 21.4: on a scene that takes long to plan (1 000 UEs over 1 000 slots) `plan` says
-/// what it is doing within a second, before the initial points.
+/// Issue 21.4: on a scene that takes long to plan (500 UEs over 500 slots, the most
+/// (slot, UE) pairs the planner takes) `plan` says what it is doing within a second, before
+/// the initial points.
 #[test]
 fn issue_21_a_large_plan_shows_progress_within_a_second() {
     use std::io::{BufRead, BufReader};
     let dir = tempfile::tempdir().unwrap();
     let base = std::fs::read_to_string(root().join("scenes/paper_drawn_ues.toml")).unwrap();
-    let text = base.replace("count = 5", "count = 1000").replace("duration_s = 30.0", "duration_s = 100.0");
-    assert!(text.contains("count = 1000") && text.contains("duration_s = 100.0"), "the edits did not apply");
+    let text = base.replace("count = 5", "count = 500").replace("duration_s = 30.0", "duration_s = 50.0");
+    assert!(text.contains("count = 500") && text.contains("duration_s = 50.0"), "the edits did not apply");
     let scene = dir.path().join("big.toml");
     std::fs::write(&scene, text).unwrap();
     let mut child = bin().arg("plan").arg(&scene).args(["--out"]).arg(dir.path().join("p.json")).stderr(std::process::Stdio::piped()).stdout(std::process::Stdio::null()).spawn().unwrap();
@@ -495,7 +496,7 @@ fn issue_21_a_large_plan_shows_progress_within_a_second() {
     let _ = child.kill();
     let _ = child.wait();
     let first = first.expect("nothing on stderr within 3 s");
-    assert!(first.contains("planning: 1000 UEs over 1000 slots"), "{first}");
+    assert!(first.contains("planning: 500 UEs over 500 slots"), "{first}");
 }
 
 /// Regression (issue 21): `inspect` on a damaged recording panicked inside arrow-ipc (exit 101)
