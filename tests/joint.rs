@@ -290,6 +290,9 @@ fn issue_35_active_covertness_rows_reach_the_full_programs_optimum() {
                 assert!(gap <= 1e-5, "{craft:?} at {trust} m from {first}: active-set optimum {} vs the full program's {} ({gap:.1e})", active.objective, full.objective);
                 assert_feasible(&scene, &solver, &next, "active-set step");
             }
+            // The paper's blocks leave out only the rows that cannot bind.
+            let (next, _) = trajectory_paper::step(&scene, &solver, &start, craft, trust).unwrap();
+            assert_feasible(&scene, &solver, &next, "paper step with rows screened");
         }
     }
 }

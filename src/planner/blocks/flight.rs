@@ -407,8 +407,8 @@ pub fn step_reach_m(trust_m: f64) -> f64 {
     std::f64::consts::SQRT_2 * trust_m
 }
 
-/// A scene with more Willies than this a slot screens its covertness rows: those that cannot
-/// bind anywhere in the step's reach stay out, and the joint blocks take the rest as an
+/// With more Willies a slot than this, the trajectory blocks screen their covertness rows:
+/// those that cannot bind anywhere in the step's reach stay out, and the joint blocks take the rest as an
 /// active set (the rows near binding at the local point, then any row a solution breaks,
 /// solved again until none does: the optimum of the full program, a point of a larger
 /// feasible set that satisfies every row). With fewer, every row goes in at once: they are
