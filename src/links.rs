@@ -288,9 +288,16 @@ impl SlotGains {
                 .collect();
         }
         let g = SlotGains::aligned(scene, q_r, q_j, 0, judging);
-        let (cascaded, jam): (Vec<f64>, Vec<f64>) = (0..k).map(|m| g.willie_gains(m)).unzip();
-        let caps = Caps::of(scene, &cascaded, &jam);
+        let caps = g.bound_caps(scene);
         (0..k).map(|b| serving(&g, b, caps.of_bob(b))).collect()
+    }
+
+    /// Every Bob's covert cap under the L² bound from these gains ([`Caps`]): the leakage
+    /// and a Willie's gains do not depend on the phases there, so one set of gains serves
+    /// whichever UE the IRS is aligned to.
+    pub fn bound_caps(&self, scene: &Scene) -> Caps {
+        let (cascaded, jam): (Vec<f64>, Vec<f64>) = (0..self.cascaded.len()).map(|m| self.willie_gains(m)).unzip();
+        Caps::of(scene, &cascaded, &jam)
     }
 
     /// Gains for explicit IRS phases.

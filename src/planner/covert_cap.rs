@@ -2,7 +2,7 @@
 //! scheduling block judges a UE by.
 
 use crate::settings::SolverSettings;
-use crate::links::{Caps, Judging, SlotGains};
+use crate::links::{Judging, SlotGains};
 use crate::model::covert::BobLink;
 use crate::settings::Covertness;
 use crate::plan::Slot;
@@ -48,9 +48,9 @@ impl Toward {
 
 /// [`Toward`] every UE in slot `s`, as [`gains_toward`] and [`SlotGains::covert_cap`] give
 /// them one UE at a time. Under the L² bound neither a Willie's gains nor the leakage depend
-/// on the phases, so the slot's one set of gains gives every UE's cap (from a Willie's least
-/// two, [`Caps`]) and link, all but his own array gain: O(K·L) a slot, not O(K²·L). With the
-/// exact leakage, each UE's own gains.
+/// on the phases, so the slot's one set of gains gives every UE's cap
+/// ([`SlotGains::bound_caps`]) and link, all but his own array gain: O(K·L) a slot, not
+/// O(K²·L). With the exact leakage, each UE's own gains.
 pub fn toward_every_ue(scene: &Scene, solver: &SolverSettings, s: &Slot) -> Vec<Toward> {
     let k = scene.ues.len();
     if solver.covertness == Covertness::Exact {
@@ -62,8 +62,7 @@ pub fn toward_every_ue(scene: &Scene, solver: &SolverSettings, s: &Slot) -> Vec<
             .collect();
     }
     let own = gains_toward(scene, solver, s, s.ue);
-    let (cascaded, jam): (Vec<f64>, Vec<f64>) = (0..k).map(|m| own.willie_gains(m)).unzip();
-    let caps = Caps::of(scene, &cascaded, &jam);
+    let caps = own.bound_caps(scene);
     let lambda = scene.radio.propagation.wavelength_m;
     let q_r = s.q_r();
     (0..k)

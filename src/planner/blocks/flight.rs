@@ -442,13 +442,18 @@ pub fn clip_to_covert_cap(scene: &Scene, solver: &SolverSettings, slots: &mut [S
 /// bounds the distance from anywhere within it) and ln d, through the first-order bound of
 /// the norm at the local point, ‖x‖ ≥ x_loᵀx/‖x_lo‖ (Cauchy–Schwarz, so restrictive).
 pub fn lower_distance(prog: &mut Program, q: &[Affine; 3], q_lo: &Vector3<f64>, c: &Vector3<f64>, shift_m: f64) -> (Var, Var) {
-    let dir = (q_lo - c) / (q_lo - c).norm();
-    let lin = (0..3).fold(Affine::constant(0.0), |acc, i| acc + (q[i].clone() - c[i]) * dir[i]);
+    let lin = projected_distance(q, q_lo, c);
     let d = prog.var();
     let ln_d = prog.var();
     prog.le(Affine::from(d) * LENGTH_M + shift_m, lin);
     prog.log_le(ln_d, d);
     (d, ln_d)
+}
+
+/// The first-order lower bound of ‖q − c‖ at the local point, x_loᵀ(q − c)/‖x_lo‖ (m).
+pub fn projected_distance(q: &[Affine; 3], q_lo: &Vector3<f64>, c: &Vector3<f64>) -> Affine {
+    let dir = (q_lo - c) / (q_lo - c).norm();
+    (0..3).fold(Affine::constant(0.0), |acc, i| acc + (q[i].clone() - c[i]) * dir[i])
 }
 
 /// (q − c)/100 m, coordinate by coordinate, for a norm constraint.

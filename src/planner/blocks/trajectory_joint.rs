@@ -79,10 +79,13 @@ pub fn sigmoid(s: f64) -> f64 {
 struct LogPowers {
     a: Vec<Option<Var>>,
     b: Vec<Option<Var>>,
+    /// The largest a − b the boxes and the trust region allow (where the slot has both).
+    ratio_max: Vec<f64>,
 }
 
 fn log_powers(prog: &mut Program, scene: &Scene, slots: &[Slot], trust_log: f64) -> LogPowers {
     let (mut a, mut b) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
+    let mut ratio_max = Vec::with_capacity(slots.len());
     let mut spend = Affine::constant(0.0);
     let pw = &scene.power;
     for s in slots {
@@ -90,13 +93,16 @@ fn log_powers(prog: &mut Program, scene: &Scene, slots: &[Slot], trust_log: f64)
             spend = spend + s.p_a + s.p_j_hat;
             a.push(None);
             b.push(None);
+            ratio_max.push(f64::NAN);
             continue;
         }
         let (ai, bi) = (prog.var(), prog.var());
-        for (v, p, max) in [(ai, s.p_a, pw.p_a_max_w), (bi, s.p_j_hat, pw.p_j_max_w)] {
+        let mut range = [(0.0, 0.0); 2];
+        for (k, (v, p, max)) in [(ai, s.p_a, pw.p_a_max_w), (bi, s.p_j_hat, pw.p_j_max_w)].into_iter().enumerate() {
             let lo = p.ln();
-            prog.le(v, max.ln().min(lo + trust_log));
-            prog.le(lo - trust_log, v);
+            range[k] = (lo - trust_log, max.ln().min(lo + trust_log));
+            prog.le(v, range[k].1);
+            prog.le(range[k].0, v);
             // e^v ≤ P, so Σ P ≤ p_tot bounds the true spend.
             let big = prog.var();
             prog.exp_cone(v, 1.0, big);
@@ -104,9 +110,10 @@ fn log_powers(prog: &mut Program, scene: &Scene, slots: &[Slot], trust_log: f64)
         }
         a.push(Some(ai));
         b.push(Some(bi));
+        ratio_max.push(range[0].1 - range[1].0);
     }
     crate::planner::covert_cap::budget_row(prog, scene, spend);
-    LogPowers { a, b }
+    LogPowers { a, b, ratio_max }
 }
 
 /// One slot's bounds: (ln-signal lower bound, ln-jamming upper bound) of Bob's link, and the
@@ -277,21 +284,25 @@ fn ucj_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Sl
 }
 
 /// A row left out of the program at its solution: its bound less a − b (nats, negative where
-/// broken), the UAV at `q` (m), a − b = `ratio`; u, z and D at the values the solution allows
-/// them.
-fn slack(scene: &Scene, craft: Craft, (q, q_lo): (&Vector3<f64>, &Vector3<f64>), margin: f64, ratio: f64, row: &Unchecked) -> f64 {
+/// broken), a − b = `ratio`; u, z and D at the values the solution allows them (the program's
+/// own first-order distances for the UIRS).
+fn slack(scene: &Scene, craft: Craft, (flight, sol): (&Flight, &Solution), margin: f64, ratio: f64, row: &Unchecked) -> f64 {
     let phi = PathExponent::of(scene);
     let q_m = scene.ues[row.willie];
+    let q_lo = &flight.q_lo[row.slot];
     let bound = match craft {
         Craft::Uirs => {
-            let lower = |g: &Vector3<f64>| (q_lo - g).normalize().dot(&(q - g)) - margin;
+            let lower = |g: &Vector3<f64>| sol.eval(&flight::projected_distance(&flight.q(row.slot), q_lo, g)) - margin;
             let (u, z) = (lower(&scene.ap), lower(&q_m));
             if !(u > 0.0 && z > 0.0) {
                 return f64::NEG_INFINITY;
             }
             phi.value(u) + phi.value(z) + row.c
         }
-        Craft::Ucj => row.c - ((q - q_m).norm() + margin - row.d0) * phi.slope(row.d0) - phi.value(row.d0),
+        Craft::Ucj => {
+            let d = (flight.solved_position(sol, row.slot) - q_m).norm();
+            row.c - phi.tangent(row.d0, (d + margin) / LENGTH_M).value(&[])
+        }
     };
     bound - ratio
 }
@@ -340,10 +351,7 @@ fn step_with(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craf
         let slacks: Vec<(&Unchecked, f64)> = built
             .left_out
             .iter()
-            .map(|r| {
-                let q = built.flight.solved_position(&sol, r.slot);
-                (r, slack(scene, craft, (&q, &built.flight.q_lo[r.slot]), built.margins[r.slot], ratio(r.slot), r))
-            })
+            .map(|r| (r, slack(scene, craft, (&built.flight, &sol), built.margins[r.slot], ratio(r.slot), r)))
             .collect();
         let broken = slacks.iter().any(|(_, slack)| *slack < -ROW_TOLERANCE);
         match forced.as_mut() {
@@ -410,11 +418,10 @@ fn build(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, t
             rate.push((Affine::constant(0.0), 0.0));
             continue;
         };
-        let pw = &scene.power;
         let rows = CovertRows {
             slot: i,
             ratio: a - b,
-            ratio_max: pw.p_a_max_w.ln().min(s.p_a.ln() + trust_log) - (s.p_j_hat.ln() - trust_log),
+            ratio_max: powers.ratio_max[i],
             willies: &sight.willies,
             reach_m: flight::step_reach_m(trust_m),
             active: active.map(|(f, first)| (f[i].as_slice(), first)),
