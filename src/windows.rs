@@ -119,6 +119,9 @@ pub struct Pair {
     pub sinr: f64,
     /// The pair's indices into the UIRS's and the UCJ's grid places.
     pub places: (usize, usize),
+    /// Whether the UCJ's room keeps it hidden from Bob ([`Windows::hides`]), as a pass
+    /// through the windows where the UCJ hides chose it.
+    pub hidden: bool,
 }
 
 impl Pair {
@@ -312,7 +315,7 @@ impl Windows {
             tried += usize::from(!hub);
             let sinr = pair_sinr(scene, solver, bob, &q_r, &q_j, p_j);
             if sinr > 0.0 {
-                out.push(Pair { ue: bob, q_r, q_j, sinr, places: (i, j) });
+                out.push(Pair { ue: bob, q_r, q_j, sinr, places: (i, j), hidden: false });
             }
         }
         out
@@ -364,7 +367,7 @@ impl Windows {
                 best.truncate(4 * PER_WINDOW);
                 let willies = self.heard_within(scene, i, room_r, bob);
                 for b in &mut best {
-                    b.0 -= 2.0 * (room_r + self.ucj_room(scene, b.3, &willies));
+                    b.0 -= 2.0 * (room_r + self.ucj_room(scene, b.3, &willies, None));
                 }
                 best.sort_by(|a, b| (!a.1, a.0).partial_cmp(&(!b.1, b.0)).expect("finite detours"));
             }
@@ -383,7 +386,7 @@ impl Windows {
             let (q_r, q_j) = (self.uirs.position(i), self.ucj.position(j));
             let sinr = pair_sinr(scene, solver, bob, &q_r, &q_j, p_j);
             if sinr > 0.0 {
-                out.push(Pair { ue: bob, q_r, q_j, sinr, places: (i, j) });
+                out.push(Pair { ue: bob, q_r, q_j, sinr, places: (i, j), hidden: false });
             }
         }
         out
@@ -391,33 +394,42 @@ impl Windows {
 
     /// How far each UAV may swing from a pair's place and the pair still serve (at most
     /// [`ROOM_MAX_M`]): the UIRS within Bob's windows, the UCJ where it jams every Willie that
-    /// may hear the UIRS anywhere within the UIRS's room.
+    /// may hear the UIRS anywhere within the UIRS's room (and, for a pair chosen
+    /// [`Pair::hidden`], stays hidden from Bob).
     pub fn rooms(&self, scene: &Scene, pair: &Pair) -> [f64; 2] {
         let (i, j) = pair.places;
         let room = self.uirs_room(scene, pair.ue, i);
-        [room, self.ucj_room(scene, j, &self.heard_within(scene, i, room, pair.ue))]
+        let hide = pair.hidden.then_some(pair.ue);
+        [room, self.ucj_room(scene, j, &self.heard_within(scene, i, room, pair.ue), hide)]
+    }
+
+    /// Whether UCJ place `j` is hidden from UE `bob` wherever it moves within the margin (Bob
+    /// unjammed: in a city his SINR at the covert cap is then 10⁴–10⁶ against below 1 jammed).
+    pub fn hides(&self, j: usize, bob: usize) -> bool {
+        self.ucj.depth(j, 1 + bob) < -self.margin_m
     }
 
     /// The places a tour passing Bob `bob`'s windows may turn at, each with its room: the
     /// UIRS's coarse windows (twice the step) where some coarse UCJ place
-    /// ([`Windows::jamming_places`]) serves.
-    pub fn passing_places(&self, scene: &Scene, bob: usize) -> Vec<(usize, f64)> {
+    /// ([`Windows::jamming_places`], hidden from Bob where `hide`) serves.
+    pub fn passing_places(&self, scene: &Scene, bob: usize, hide: bool) -> Vec<(usize, f64)> {
         let coarse: Vec<usize> = self.of_ue[bob].iter().copied().filter(|&i| on_lattice(&self.uirs.places[i], &scene.ap, self.step_m, 2)).collect();
         coarse
             .into_par_iter()
             .filter_map(|i| {
                 let room = self.uirs_room(scene, bob, i);
-                self.jamming_places(scene, bob, i, room).next().map(|_| (i, room))
+                self.jamming_places(scene, bob, i, room, hide).next().map(|_| (i, room))
             })
             .collect()
     }
 
     /// The coarse UCJ places (three times the step) that serve Bob `bob` with the UIRS
     /// anywhere within `room_m` of window `i`: at least 2·D_s from it, jamming every Willie
-    /// that may hear the UIRS there, Bob's SINR estimate from the depths positive; each with
-    /// its room. Lazily, in the order of the places (a caller that asks whether there is one
-    /// stops at the first).
-    pub fn jamming_places<'a>(&'a self, scene: &'a Scene, bob: usize, i: usize, room_m: f64) -> impl Iterator<Item = (usize, f64)> + 'a {
+    /// that may hear the UIRS there, Bob's SINR estimate from the depths positive, and where
+    /// `hide`, hidden from Bob ([`Windows::hides`]); each with its room (which then keeps it
+    /// hidden). Lazily, in the order of the places (a caller that asks whether there
+    /// is one stops at the first).
+    pub fn jamming_places<'a>(&'a self, scene: &'a Scene, bob: usize, i: usize, room_m: f64, hide: bool) -> impl Iterator<Item = (usize, f64)> + 'a {
         let p_j = initial_p_j(scene);
         let apart = 2.0 * scene.safety_distance_m;
         let q_r = self.uirs.position(i);
@@ -425,10 +437,11 @@ impl Windows {
         let casc = self.cascaded_gains(scene, i);
         (0..self.ucj.places.len()).filter_map(move |j| {
             let serves = on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3)
+                && (!hide || self.hides(j, bob))
                 && (self.ucj.position(j) - q_r).norm() >= apart
                 && willies.iter().all(|&m| self.jams(j, m))
                 && sinr_at_cap(scene, bob, &casc, &self.jam_gains(scene, j), p_j) > 0.0;
-            serves.then(|| (j, self.ucj_room(scene, j, &willies)))
+            serves.then(|| (j, self.ucj_room(scene, j, &willies, hide.then_some(bob))))
         })
     }
 
@@ -450,10 +463,11 @@ impl Windows {
     }
 
     /// How far the UCJ may move from place `j` and still jam every one of `willies` by the
-    /// margin, inside the zone.
-    fn ucj_room(&self, scene: &Scene, j: usize, willies: &[usize]) -> f64 {
+    /// margin, inside the zone, and stay hidden from `hidden_from` by the margin.
+    fn ucj_room(&self, scene: &Scene, j: usize, willies: &[usize], hidden_from: Option<usize>) -> f64 {
         let edge = scene.zone_radius_m - scene.horizontal_distance_from_ap(&self.ucj.position(j));
-        willies.iter().map(|&m| self.ucj.depth(j, 1 + m) - self.margin_m).fold(edge, f64::min).clamp(0.0, ROOM_MAX_M)
+        let hidden = hidden_from.map_or(f64::INFINITY, |b| -self.ucj.depth(j, 1 + b) - self.margin_m);
+        willies.iter().map(|&m| self.ucj.depth(j, 1 + m) - self.margin_m).fold(edge.min(hidden), f64::min).clamp(0.0, ROOM_MAX_M)
     }
 
     /// The pair refined on the fine grids about it, one UAV at a time (twice), each move
@@ -494,7 +508,7 @@ impl Windows {
                 }
             }
         }
-        (best > 0.0).then(|| Pair { ue: bob, q_r: self.uirs.position(i), q_j: self.ucj.position(j), sinr: best, places: (i, j) })
+        (best > 0.0).then(|| Pair { ue: bob, q_r: self.uirs.position(i), q_j: self.ucj.position(j), sinr: best, places: (i, j), hidden: false })
     }
 
     /// |h̃_arm|² toward every UE from UIRS place `i`, at their worst over the margin (the

@@ -299,7 +299,8 @@ fn issue_32_the_round_trip_bound_is_below_the_quickest_flight() {
 
 /// A passing tour turns within a pair's rooms: wherever in them the two UAVs are, the UIRS
 /// sees the AP and Bob, inside the zone, and the UCJ sees every Willie that hears the UIRS
-/// there (ray casts at random points of the rooms of every UE's passing places).
+/// there, and Bob not where its place hides from him (ray casts at random points of the
+/// rooms of every UE's passing places, with and without hiding).
 #[test]
 fn issue_32_a_pairs_rooms_keep_it_serving_at_random_points() {
     let mut rng = ChaCha8Rng::seed_from_u64(3232);
@@ -314,14 +315,15 @@ fn issue_32_a_pairs_rooms_keep_it_serving_at_random_points() {
                 return c + d;
             }
         };
-        let mut roomy = 0;
-        for bob in 0..scene.ues.len() {
-            let places = w.passing_places(&scene, bob);
-            assert!(!places.is_empty(), "{path}: UE {bob} has no passing place");
-            for &(i, room) in places.iter().step_by(places.len().div_ceil(12)) {
+        let (mut roomy, mut hidden) = (0, 0);
+        for (bob, hide) in (0..scene.ues.len()).flat_map(|b| [(b, false), (b, true)]) {
+            let places = w.passing_places(&scene, bob, hide);
+            assert!(hide || !places.is_empty(), "{path}: UE {bob} has no passing place");
+            hidden += usize::from(hide && !places.is_empty());
+            for &(i, room) in places.iter().step_by(places.len().div_ceil(12).max(1)) {
                 let q_r = w.uirs.position(i);
                 assert_eq!(q_r.z, z_r);
-                let jam: Vec<(usize, f64)> = w.jamming_places(&scene, bob, i, room).collect();
+                let jam: Vec<(usize, f64)> = w.jamming_places(&scene, bob, i, room, hide).collect();
                 assert!(!jam.is_empty(), "{path}: UE {bob}: passing place {q_r:?} has no jamming place");
                 roomy += usize::from(room >= 3.0);
                 for &(j, room_j) in jam.iter().step_by(jam.len().div_ceil(4)) {
@@ -329,6 +331,7 @@ fn issue_32_a_pairs_rooms_keep_it_serving_at_random_points() {
                         let (p, q) = (within(&mut rng, q_r, room), within(&mut rng, w.ucj.position(j), room_j));
                         assert!(q.z == z_j && scene.horizontal_distance_from_ap(&p) <= scene.zone_radius_m && scene.horizontal_distance_from_ap(&q) <= scene.zone_radius_m, "{path}: outside the zone");
                         assert!(seen(&scene.ap, &p) && seen(&p, &scene.ues[bob]), "{path}: UE {bob}: the UIRS at {p:?}, {room:.2} m from {q_r:?}, is blocked");
+                        assert!(!hide || !seen(&q, &scene.ues[bob]), "{path}: UE {bob}: the UCJ at {q:?}, {room_j:.2} m from a place hidden from him, sees him");
                         for (m, willie) in scene.ues.iter().enumerate().filter(|&(m, _)| m != bob) {
                             if seen(&p, willie) {
                                 assert!(seen(&q, willie), "{path}: UE {bob}: Willie {m} hears the UIRS at {p:?} and the UCJ at {q:?} ({room_j:.2} m from its place) does not jam him");
@@ -339,6 +342,7 @@ fn issue_32_a_pairs_rooms_keep_it_serving_at_random_points() {
             }
         }
         assert!(roomy > 0, "{path}: every room is under 3 m");
+        assert!(hidden > 0, "{path}: no UE has a passing place with the UCJ hidden from him");
     }
 }
 
@@ -377,4 +381,27 @@ fn issue_32_halls_have_a_start_that_serves_every_ue() {
     let serving = tours.iter().filter_map(|t| starts::make(&scene, &solver, t).slots.ok()).find(|slots| covert_twin::plan::metrics(&scene, slots).maee > 0.0);
     let slots = serving.unwrap_or_else(|| panic!("no window tour of {:?} serves every UE", tours.iter().map(|t| t.label()).collect::<Vec<_>>()));
     assert!(verify::check_slots(&scene, &solver, &slots).passed);
+}
+
+/// The halls' quickest pass planned only UCJ places that see Bob: every served slot was
+/// jammed (SINR below 1, the plan 0.018 of free space). Through the windows where the UCJ
+/// hides from each Bob, the start serves every UE unjammed in some slot, passes every check,
+/// and is worth more than every window start that does not hide.
+#[test]
+fn issue_32_halls_unjammed_pass_serves_each_bob_unjammed() {
+    let (scene, solver) = city("tests/fixtures/cities/halls.toml");
+    let tours = starts::windows::tours(&scene, &solver, 2);
+    let worth = |t: &starts::tours::Tour| starts::make(&scene, &solver, t).slots.ok().map(|s| (covert_twin::plan::metrics(&scene, &s).maee, s));
+    let (hiding, others): (Vec<_>, Vec<_>) = tours.iter().partition(|t| t.label().contains("unjammed"));
+    assert!(!hiding.is_empty(), "no unjammed pass among {:?}", tours.iter().map(|t| t.label()).collect::<Vec<_>>());
+    let best_other = others.iter().filter_map(|&t| worth(t)).map(|w| w.0).fold(0.0, f64::max);
+    for t in hiding {
+        let (maee, slots) = worth(t).unwrap_or_else(|| panic!("{} cannot be flown", t.label()));
+        assert!(verify::check_slots(&scene, &solver, &slots).passed, "{}", t.label());
+        assert!(maee > best_other, "{}: {maee} bits/J, not above the other window starts' {best_other}", t.label());
+        for bob in 0..scene.ues.len() {
+            let unjammed = slots.iter().any(|s| s.ue == bob && s.p_a > 0.0 && covert_twin::links::jam_gains(&scene, &Vector3::from(s.q_j))[bob] == 0.0);
+            assert!(unjammed, "{}: UE {bob} is never served unjammed", t.label());
+        }
+    }
 }

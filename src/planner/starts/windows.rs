@@ -233,8 +233,10 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
             }
         }
     }
-    // Beyond `count`, the quickest passing tour through the windows and its reverse.
-    if let Some(chosen) = quickest_pass(scene, solver, &windows, &obstacles) {
+    // Beyond `count`, the quickest passing tour through the windows and its reverse; then
+    // the quickest through the windows where the UCJ hides from each Bob.
+    for (hide, how) in [(false, ""), (true, ", unjammed")] {
+        let Some(chosen) = quickest_pass(scene, solver, &windows, &obstacles, hide) else { continue };
         let served: Vec<Vec<(usize, f64)>> = chosen.iter().map(|p| vec![(p.ue, p.sinr)]).collect();
         // At the cruise law where it fits the mission (the tracking program has room to
         // follow), at the UAVs' limits where not.
@@ -246,7 +248,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
         reversed.reverse();
         for (dir, o) in [("", order), (", reversed", reversed)] {
             let ues: Vec<String> = o.iter().map(|&x| chosen[x].ue.to_string()).collect();
-            if let Some(t) = legs.tour(scene, &chosen, &served, &o, &format!("window tour {}, quickest pass{dir}", ues.join("-")), Through::Pass) {
+            if let Some(t) = legs.tour(scene, &chosen, &served, &o, &format!("window tour {}, quickest pass{how}{dir}", ues.join("-")), Through::Pass) {
                 out.push(t);
             }
         }
@@ -299,14 +301,21 @@ const PASS_PLACES: usize = 160;
 /// confirmed with the ray casts. The time counts what the tours that dwell ignore: a stop at
 /// the end of a spur must be all but stopped at, one passed on a straight line costs
 /// nothing. None where some UE has no place or no confirmed pair.
-fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obstacles: &[Obstacles; 2]) -> Option<Vec<Pair>> {
+fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obstacles: &[Obstacles; 2], hide: bool) -> Option<Vec<Pair>> {
     let k = scene.ues.len();
     // Every n-th place where a UE has more than PASS_PLACES.
     let thin = |v: Vec<(usize, f64)>| -> Vec<(usize, f64)> {
         let every = v.len().div_ceil(PASS_PLACES).max(1);
         v.into_iter().step_by(every).collect()
     };
-    let places: Vec<Vec<(usize, f64)>> = (0..k).map(|b| thin(windows.passing_places(scene, b))).collect();
+    // Where `hide`, each UE whose windows have a UCJ place hidden from him is passed there
+    // only; the others as without.
+    let hidden: Vec<Vec<(usize, f64)>> = (0..k).map(|b| if hide { thin(windows.passing_places(scene, b, true)) } else { Vec::new() }).collect();
+    let hides: Vec<bool> = hidden.iter().map(|h| !h.is_empty()).collect();
+    if hide && !hides.contains(&true) {
+        return None;
+    }
+    let places: Vec<Vec<(usize, f64)>> = hidden.into_iter().enumerate().map(|(b, h)| if h.is_empty() { thin(windows.passing_places(scene, b, false)) } else { h }).collect();
     if places.iter().any(Vec::is_empty) {
         return None;
     }
@@ -335,7 +344,7 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
         .into_par_iter()
         .filter_map(|(_, order, pick, uirs_legs)| {
             let at: Vec<(usize, usize, f64)> = order.iter().zip(&pick).map(|(&b, &c)| (b, places[b][c].0, places[b][c].1)).collect();
-            let mut jam: Vec<Vec<(usize, f64)>> = at.iter().map(|&(b, i, r)| thin(windows.jamming_places(scene, b, i, r).collect())).collect();
+            let mut jam: Vec<Vec<(usize, f64)>> = at.iter().map(|&(b, i, r)| thin(windows.jamming_places(scene, b, i, r, hides[b]).collect())).collect();
             // Descend, confirm each pair, drop a UCJ place the ray casts refuse, again.
             for _ in 0..8 {
                 if jam.iter().any(Vec::is_empty) {
@@ -351,7 +360,7 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
                     let (q_r, q_j) = (windows.uirs.position(i), windows.ucj.position(j));
                     let sinr = pair_sinr(scene, solver, b, &q_r, &q_j, p_j);
                     if sinr > 0.0 {
-                        pairs.push(Pair { ue: b, q_r, q_j, sinr, places: (i, j) });
+                        pairs.push(Pair { ue: b, q_r, q_j, sinr, places: (i, j), hidden: hides[b] });
                     } else {
                         jam[s].remove(jpick[s]);
                         refused = true;
