@@ -217,7 +217,7 @@ fn one_and_two_threads_give_the_same_plan() {
     }
 }
 
-/// The race stops only starts that have slowed down and trail, each keeps a valid plan that
+/// The race stops only starts that trail (slowed down, or hopelessly behind), each keeps a valid plan that
 /// loses, the plan is the same on one thread and two (the race looks at every start at the
 /// same outer iteration), and it is the plan of every start run to its end. Regression (issue 18): a
 /// first rule, on the gap to the leader alone, stopped CD's start 1 on paper_eps003 after one

@@ -185,12 +185,18 @@ fn best(runs: &[Run]) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
+/// How far behind the leader the race stops a start whatever its climb (a factor).
+const HOPELESS: f64 = 100.0;
+
 /// Stops, after outer iteration `it`, each running start that has slowed down and trails:
 /// its last iteration gained less than `race_margin` (a fraction) and it would have to grow by
 /// more than `race_margin` to reach the leader. A start still climbing fast is never stopped:
 /// on paper_eps003, CD's start 1 stood at 21 % of the leader after one iteration (up 2.8×
-/// from its initial point) and won after the next (up 5.8×). A stopped start keeps its plan,
-/// which is valid, and loses.
+/// from its initial point) and won after the next (up 5.8×). A start below 1/[`HOPELESS`] of
+/// the leader is stopped however fast it climbs: in a city the window tours start at 10⁶
+/// bits/J where the circles and the classic tours stand at 10³ after an iteration, and their
+/// further iterations cost as much as the leader's. A stopped start keeps its plan, which is
+/// valid, and loses.
 fn race(runs: &mut [Run], solver: &SolverSettings, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
     if !solver.race {
         return;
@@ -200,7 +206,7 @@ fn race(runs: &mut [Run], solver: &SolverSettings, it: usize, notify: &(impl Fn(
     for r in runs.iter_mut().filter(|r| !r.done) {
         let [.., before, now] = &r.history[..] else { continue };
         let slowed = sca::relative_gain(before.maee, now.maee) < margin;
-        if slowed && now.maee * (1.0 + margin) < leader {
+        if (slowed && now.maee * (1.0 + margin) < leader) || now.maee * HOPELESS < leader {
             r.done = true;
             r.raced_out = Some(it);
             notify(Event::StartDone { start: r.index, result: &r.record(), error: r.error.as_ref() });
@@ -419,6 +425,27 @@ mod tests {
         assert_eq!(record.maee, Some(kept.maee), "the start's record has its plan");
         assert!(record.error.as_deref().is_some_and(|e| e.contains("InsufficientProgress")), "and the reason it ended");
         assert_eq!(best(&[run]), Some(0), "it competes for the plan");
+    }
+
+    /// The race after one iteration: a start 200× behind the leader is stopped though it
+    /// climbed 100× (a city's circles against its window tours), one at 21 % that climbed
+    /// 2.8× runs on (paper_eps003's CD start 1, which won), and the leader runs on.
+    #[test]
+    fn the_race_stops_a_hopeless_start_however_fast_it_climbs() {
+        let (_, solver, run) = flaky_start(usize::MAX);
+        let at = |mut run: Run, index: usize, before: f64, now: f64| {
+            run.index = index;
+            run.history.push(run.history[0].clone());
+            run.history[0].maee = before;
+            run.history[1].maee = now;
+            run.current.as_mut().expect("a plan").maee = now;
+            run
+        };
+        let clone = |r: &Run| Run { blocks: Vec::new(), slots: r.slots.clone(), current: r.current.clone(), history: r.history.clone(), label: r.label.clone(), error: None, ..*r };
+        let mut runs = vec![at(clone(&run), 0, 1e5, 1e6), at(clone(&run), 1, 50.0, 5e3), at(clone(&run), 2, 0.075e6, 0.21e6)];
+        race(&mut runs, &solver, 1, &|_| ());
+        let raced: Vec<Option<usize>> = runs.iter().map(|r| r.raced_out).collect();
+        assert_eq!(raced, vec![None, Some(1), None]);
     }
 
     /// A failure in the first iteration still fails the start: the blocks cannot run here.

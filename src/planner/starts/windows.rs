@@ -5,9 +5,10 @@
 //! Where the mission leaves no time to dwell, the UAVs pass the pairs without stopping, each
 //! turned within the pair's rooms ([`crate::windows::Windows::rooms`]) and moved to the pair
 //! that makes the tour quickest among those its neighbours reach with the least detour
-//! ([`crate::windows::Windows::pairs_between`]). Beyond those, one passing tour is searched
+//! ([`crate::windows::Windows::pairs_between`]). Beyond those, passing tours are searched
 //! for over the windows themselves ([`quickest_pass`]): for a mission that the tours through
-//! a UE's pairs do not fit once their turns are counted.
+//! a UE's pairs do not fit once their turns are counted; once through every window, once
+//! through those where the UCJ hides from Bob (he is then unjammed).
 //!
 //! The order of the pairs is the one with the shortest flying time (exact for up to
 //! [`EXACT_ORDER_UES`] UEs, nearest neighbour and 2-opt beyond); the starts differ in the
@@ -62,8 +63,9 @@ const COMPRESSION_MIN: f64 = 0.6;
 /// its window rather than circle about it to save power.
 const ENERGY_WEIGHT: f64 = 0.05;
 
-/// Up to `count` window tours of `scene`, and beyond them the quickest passing tour
-/// ([`quickest_pass`]) and its reverse (none where some UE has no serving pair, which the
+/// Up to `count` window tours of `scene`, and beyond them the quickest passing tours
+/// ([`quickest_pass`], through every window and through those where the UCJ hides from Bob)
+/// and their reverses (none where some UE has no serving pair, which the
 /// diagnosis of a plan worth 0 names, or with more than [`MAX_WINDOW_UES`] UEs).
 ///
 /// Each UE's candidate pairs are scored on the windows' grids, and every UE is rated at
@@ -300,7 +302,9 @@ const PASS_PLACES: usize = 160;
 /// ([`Windows::jamming_places`]) the same way on the legs' time (the slower UAV's), each pair
 /// confirmed with the ray casts. The time counts what the tours that dwell ignore: a stop at
 /// the end of a spur must be all but stopped at, one passed on a straight line costs
-/// nothing. None where some UE has no place or no confirmed pair.
+/// nothing. With `hide`, each UE whose windows have a UCJ place hidden from him
+/// ([`Windows::hides`]) is passed only where one serves. None where some UE has no place or
+/// no confirmed pair, or with `hide` where no UE has a hidden place.
 fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obstacles: &[Obstacles; 2], hide: bool) -> Option<Vec<Pair>> {
     let k = scene.ues.len();
     // Every n-th place where a UE has more than PASS_PLACES.
