@@ -1,12 +1,12 @@
 //! The covert cap as every block takes it: p_a at the cap less the covert slack, and the gains a
 //! scheduling block judges a UE by.
 
-use crate::settings::SolverSettings;
 use crate::links::{Judging, SlotGains};
 use crate::model::covert::BobLink;
-use crate::settings::Covertness;
 use crate::plan::Slot;
+use crate::planner::error::PlanError;
 use crate::scene::Scene;
+use crate::settings::{Covertness, SolverSettings};
 
 /// p_a at the covert cap `cap`·p̂_j, less the scene's covert slack.
 pub fn capped_p_a(solver: &SolverSettings, cap: f64, p_j_hat: f64) -> f64 {
@@ -92,12 +92,12 @@ pub fn budget_row(prog: &mut crate::conic::Program, scene: &Scene, spend: crate:
 }
 
 /// A block's failure on its first program with [`budget_hint`], where it has one.
-pub fn with_budget_hint(scene: &Scene, error: crate::planner::error::PlanError) -> crate::planner::error::PlanError {
+pub fn with_budget_hint(scene: &Scene, error: PlanError) -> PlanError {
     let hint = budget_hint(scene);
-    if hint.is_empty() || !matches!(error, crate::planner::error::PlanError::Block { .. }) {
+    if hint.is_empty() || !matches!(error, PlanError::Block { .. }) {
         return error;
     }
-    crate::planner::error::PlanError::Hinted { error: Box::new(error), hint }
+    PlanError::Hinted { error: Box::new(error), hint }
 }
 
 /// What a block that failed on its first program adds for the user where the budget is the
