@@ -146,3 +146,37 @@ fn issue_10_joint_block_solves_after_the_sdr_phases() {
     let after = metrics(&scene, &joint).maee;
     assert!(after > base * 1.001, "{base} → {after}");
 }
+
+/// Regression (issue 32, the joint block among buildings): on a city scene every start of
+/// `schedule_power = "joint"` failed: "degenerate gains" where a Bob is hidden from the UIRS
+/// (B = 0) or a Willie hears it with no jamming (cap 0), and, where a start leaves slots
+/// silent, clarabel's InsufficientProgress on the first program (a silent slot's free r and
+/// repeated Σ α = 1 rows, p_a's scale at 0). From the circles start and the window tours of
+/// the street canyon the block now solves, proposes a point that passes every check and is
+/// worth at least its start, and leaves no power where nothing can be carried.
+#[test]
+fn issue_32_joint_block_plans_among_buildings() {
+    use covert_twin::planner::starts::{self, Start};
+    let (scene, solver) = covert_twin::Scene::load(&common::root().join("scenes/street_canyon.toml")).unwrap();
+    let tours = starts::windows::tours(&scene, &solver, 1);
+    let mut inputs: Vec<(String, Vec<plan::Slot>)> = vec![("circles".into(), circles::initial_slots(&scene, &solver).unwrap())];
+    inputs.extend(tours.iter().filter_map(|t| starts::make(&scene, &solver, t).slots.ok().map(|s| (t.label(), s))));
+    assert!(inputs.len() >= 3, "{} starts", inputs.len());
+    let mut served = 0;
+    for (label, start) in inputs {
+        let base = metrics(&scene, &start).maee;
+        let (joint, _) = schedule_power::optimise(&scene, &solver, &start).unwrap_or_else(|e| panic!("{label}: {e}"));
+        let v = verify::check_slots(&scene, &solver, &joint);
+        assert!(v.passed, "{label}: {:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
+        let after = metrics(&scene, &joint).maee;
+        assert!(after >= base, "{label}: {base} → {after}");
+        served += usize::from(after > 0.0);
+        for s in &joint {
+            let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene, &solver));
+            if g.cascaded[s.ue] == 0.0 || g.covert_cap(&scene, s.ue) == 0.0 {
+                assert_eq!(s.p_a, 0.0, "{label}: power in a slot whose UE cannot be served covertly");
+            }
+        }
+    }
+    assert!(served >= 2, "only {served} starts are worth more than 0");
+}

@@ -15,6 +15,14 @@
 //! η ≥ Σ (1 − 2α⁰)α + (α⁰)². The next local point takes w and 1 − s at their true values for
 //! the solved powers, so it is feasible and the relaxed objective never drops.
 //!
+//! Among buildings a pair may be dead: its Bob hidden from the UIRS (B = 0), or one of its
+//! Willies hearing the UIRS with no jamming to hide it (cap 0, D infinite). A dead pair is
+//! never scheduled where its slot has a live one, and a slot with none stays as it is, silent
+//! (p_a = 0). The local point starts consistent with that: a slot scheduled to a dead pair
+//! starts silent, at its live pair of largest B, so that every switch the program makes is
+//! from a covert point (Lemma xy's bound on α·(1 − s) costs a switch to a pair its full
+//! detection term at the local powers, whatever the new p_a).
+//!
 //! Lemma xy is applied to scaled variables, which keeps it a global bound: w and 1 − s by
 //! their local values per pair, p_a and p̂_j by theirs per slot. Unscaled, p_a ≪ p̂_j under
 //! the L² bound, and the bound's gap ¼(Δp_a + Δp̂_j)² would be ruled by p̂_j's step.
@@ -57,6 +65,14 @@ struct Pair {
     d: f64,
 }
 
+impl Pair {
+    /// Can carry nothing covertly: no rate at any power (B = 0), or detected at any power
+    /// (D infinite).
+    fn dead(&self) -> bool {
+        self.b == 0.0 || self.d.is_infinite()
+    }
+}
+
 /// A local point of the SCA: the relaxed schedule, the powers, and w, u = 1 − s at their true
 /// values.
 #[derive(Debug, Clone)]
@@ -72,7 +88,7 @@ struct Local {
 impl Local {
     fn at(pairs: &[Vec<Pair>], alpha: Vec<Vec<f64>>, p_a: Vec<f64>, p_j: Vec<f64>, floor: f64) -> Local {
         let w = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| (q.b * p_a[n] / (q.c * p_j[n] + 1.0)).ln_1p()).collect()).collect();
-        let u = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| q.d * p_a[n] / p_j[n].max(floor)).collect()).collect();
+        let u = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| if p_a[n] == 0.0 { 0.0 } else { q.d * p_a[n] / p_j[n].max(floor) }).collect()).collect();
         Local { alpha, p_a, p_j, w, u }
     }
 
@@ -103,7 +119,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
             .iter()
             .map(|t| Pair { b: t.cascaded * t.array / noise, c: t.jam / (2.0 * noise), d: scene.epsilon / t.cap })
             .collect();
-        if row.iter().any(|q| !(q.b > 0.0 && q.c > 0.0 && q.d >= 0.0 && q.d.is_finite())) {
+        if row.iter().any(|q| !(q.b >= 0.0 && q.b.is_finite() && q.c >= 0.0 && q.c.is_finite() && q.d >= 0.0)) {
             return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: Some(i), problem: "degenerate gains toward some UE".into() });
         }
         pairs.push(row);
@@ -113,16 +129,38 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let a: Vec<f64> = slots.iter().map(|s| scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n).collect();
     let floor = 1e-9 * scene.power.p_total_w / n;
 
-    let alpha0 = slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
-    let mut local = Local::at(&pairs, alpha0, slots.iter().map(|s| s.p_a).collect(), slots.iter().map(|s| s.p_j_hat).collect(), floor);
-    // ψ's scale: the UEs' mean weighted rate at the start, so that ψ ~ 1 and μ means the same
-    // on every scene.
+    // The start's schedule and powers, except that a slot scheduled to a dead pair starts
+    // silent at its live pair of largest B (the module's note).
+    let (mut ue0, mut pa0) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
+    for (s, row) in slots.iter().zip(&pairs) {
+        let live = (0..k).filter(|&b| !row[b].dead()).max_by(|&x, &y| row[x].b.total_cmp(&row[y].b));
+        match live {
+            Some(best) if row[s.ue].dead() => {
+                ue0.push(best);
+                pa0.push(0.0);
+            }
+            _ => {
+                ue0.push(s.ue);
+                pa0.push(s.p_a);
+            }
+        }
+    }
+    let alpha0 = ue0.iter().map(|&u| (0..k).map(|b| if b == u { 1.0 } else { 0.0 }).collect()).collect();
+    let mut local = Local::at(&pairs, alpha0, pa0, slots.iter().map(|s| s.p_j_hat).collect(), floor);
+    // ψ's scale: the UEs' mean weighted rate at the start (where that is 0, at the reference
+    // powers of each slot's best pair), so that ψ ~ 1 and μ means the same on every scene.
     let scale = {
         let mut per_ue = vec![0.0; k];
-        for (i, s) in slots.iter().enumerate() {
-            per_ue[s.ue] += a[i] * local.w[i][s.ue];
+        let mut reference = vec![0.0; k];
+        for (i, row) in pairs.iter().enumerate() {
+            per_ue[ue0[i]] += a[i] * local.w[i][ue0[i]];
+            let refs = Scales::at(scene, row, local.p_a[i], local.p_j[i], floor);
+            for (b, q) in row.iter().enumerate() {
+                reference[b] += a[i] * refs.rate(q, local.w[i][b]) / k as f64;
+            }
         }
-        (per_ue.iter().sum::<f64>() / k as f64).max(f64::MIN_POSITIVE)
+        let start = per_ue.iter().sum::<f64>() / k as f64;
+        if start > 0.0 { start } else { (reference.iter().sum::<f64>() / k as f64).max(f64::MIN_POSITIVE) }
     };
 
     let mut outcome = Outcome::default();
@@ -180,36 +218,56 @@ fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local
     let mut vars = StepVars { alpha: Vec::new(), p_a: Vec::new(), p_j: Vec::new(), sigma_a: Vec::new(), sigma_j: Vec::new(), psi };
     for (n, row) in pairs.iter().enumerate() {
         let (pa0, pj0) = (local.p_a[n], local.p_j[n]);
-        let (sa, sj) = (pa0.max(floor), pj0.max(floor));
+        let refs = Scales::at(scene, row, pa0, pj0, floor);
+        let (sa, sj) = (refs.p_a, refs.p_j);
         let (x, y, r) = (prog.var(), prog.var(), prog.var()); // p_a/σ_a, p̂_j/σ_j, r/(σ_a σ_j)
         prog.nonneg(x.into());
         prog.nonneg(y.into());
         prog.le(x, scene.power.p_a_max_w / sa);
         prog.le(y, scene.power.p_j_max_w / sj);
         spend = spend + x * sa + y * sj;
-        bilinear::at_most_lower(&mut prog, r, x, y, pa0 / sa, pj0 / sj);
 
         let mut one = Affine::constant(-1.0);
         let mut covert = Affine::constant(0.0); // Σ_k α_k u_k ≤ ε
         let mut alpha_row = Vec::with_capacity(k);
+        let silent = row.iter().all(Pair::dead);
+        if silent {
+            // p_a = 0 and r = 0: only live pairs' covertness rows hold r from below, and left
+            // free it would be a ray that leaves the dual no interior.
+            prog.eq(x.into());
+            prog.eq(r.into());
+        } else {
+            bilinear::at_most_lower(&mut prog, r, x, y, pa0 / sa, pj0 / sj);
+        }
         for (b, q) in row.iter().enumerate() {
             let (alpha0, w0, u0) = (local.alpha[n][b], local.w[n][b], local.u[n][b]);
             let alpha = prog.var();
-            prog.nonneg(alpha.into());
-            prog.le(alpha, 1.0);
+            alpha_row.push(alpha);
+            if silent {
+                prog.eq(Affine::from(alpha) - alpha0);
+            } else if q.dead() {
+                prog.eq(alpha.into());
+            } else {
+                prog.nonneg(alpha.into());
+                prog.le(alpha, 1.0);
+            }
             one = one + alpha;
             penalty = penalty + alpha * (1.0 - 2.0 * alpha0) + alpha0 * alpha0;
+            if q.dead() {
+                continue;
+            }
 
             // Rate: w_ref·ŵ ≤ ln(1 + B p_a + C p̂) − [ln d + C(p̂ − p̂⁰)/d], d = 1 + C p̂⁰. The
-            // first logarithm's argument is divided by its value at the local point, d·e⁰
-            // (e⁰ = 1 + SINR⁰), so that its row is O(1) whatever C p̂ (≫ 1 on the paper scene)
-            // and the SINR (10⁸ with the SDR's phases under the exact leakage) are.
-            let w_ref = w0.max(1e-6);
+            // first logarithm's argument is divided by its value at p_a = σ_a, p̂ = p̂⁰, d·e⁰
+            // (e⁰ = 1 + B σ_a/d, the local point's 1 + SINR⁰ but where p_a⁰ = 0), so that its
+            // row is O(1) whatever C p̂ (≫ 1 on the paper scene, 0 where the UCJ is hidden from
+            // Bob) and the SINR (10⁸ with the SDR's phases under the exact leakage) are.
+            let w_ref = refs.rate(q, w0);
             let (w, ln_rate) = (prog.var(), prog.var()); // ln_rate ≤ ln((1 + B p_a + C p̂)/(d e⁰))
             let d = 1.0 + q.c * pj0;
-            let de = d * (1.0 + q.b * pa0 / d);
+            let de = d * (1.0 + q.b * sa / d);
             prog.log_le(ln_rate, Affine::constant(1.0 / de) + x * (q.b * sa / de) + y * (q.c * sj / de));
-            let ln_e0 = (q.b * pa0 / d).ln_1p();
+            let ln_e0 = (q.b * sa / d).ln_1p();
             prog.le(w * w_ref, Affine::from(ln_rate) + ln_e0 - (Affine::from(y) * sj - pj0) * (q.c / d));
             let gain = prog.var(); // ≤ α·ŵ
             bilinear::at_most_lower(&mut prog, gain, alpha, w, alpha0, w0 / w_ref);
@@ -221,16 +279,18 @@ fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local
             // its lower bound on α·s, gap ¼(Δα − Δu)² in both (E22): written in u, a pair far
             // from covert (u⁰ ~ 10⁴ after the SDR's phases) carries no ¼(s⁰)² constants that
             // cancel.
-            let u_ref = u0.max(1e-12);
+            let u_ref = refs.detection(q, u0);
             let u = prog.var();
             prog.rotated_soc(u, r, vec![x * (q.d * sa / (sj * u_ref)).sqrt()]);
             let heard = prog.var(); // ≥ α·ũ
             bilinear::at_least_upper(&mut prog, heard, alpha, u, alpha0, u0 / u_ref);
             covert = covert + heard * u_ref;
-            alpha_row.push(alpha);
         }
-        prog.eq(one);
-        prog.le(covert, scene.epsilon);
+        if !silent {
+            // (In a silent slot α is fixed, and Σ α = 1 would repeat those rows.)
+            prog.eq(one);
+            prog.le(covert, scene.epsilon);
+        }
         vars.alpha.push(alpha_row);
         vars.p_a.push(x);
         vars.p_j.push(y);
@@ -249,6 +309,42 @@ fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local
     prog.nonneg(eta.into());
     prog.maximize(objective);
     (prog, vars)
+}
+
+/// One slot's scales for the scaled variables of Lemma xy. Any positive scale keeps its
+/// bounds global; these keep the program's rows O(1) where the local point has none (p_a⁰ = 0:
+/// a slot a start left silent among buildings).
+struct Scales {
+    p_a: f64,
+    p_j: f64,
+}
+
+impl Scales {
+    /// p̂_j's scale is its local value; p_a's too, or where that is 0, the largest covert p_a
+    /// of the slot's live pairs at p̂_j⁰ (p_a's cap in a silent slot).
+    fn at(scene: &Scene, row: &[Pair], pa0: f64, pj0: f64, floor: f64) -> Scales {
+        let p_j = pj0.max(floor);
+        let p_a = if row.iter().all(Pair::dead) {
+            scene.power.p_a_max_w
+        } else if pa0 >= floor {
+            pa0
+        } else {
+            let covert = |q: &Pair| if q.d > 0.0 { scene.epsilon * p_j / q.d } else { f64::INFINITY };
+            row.iter().filter(|q| !q.dead()).map(covert).fold(0.0, f64::max).min(scene.power.p_a_max_w).max(floor)
+        };
+        Scales { p_a, p_j }
+    }
+
+    /// A pair's rate reference: its local rate w⁰, or where that is 0, its rate at p_a = σ_a.
+    fn rate(&self, q: &Pair, w0: f64) -> f64 {
+        if w0 > 1e-6 { w0 } else { (q.b * self.p_a / (q.c * self.p_j + 1.0)).ln_1p().max(1e-6) }
+    }
+
+    /// A pair's detection reference: its local D p_a⁰/p̂_j⁰, or where that is 0, its value at
+    /// p_a = σ_a.
+    fn detection(&self, q: &Pair, u0: f64) -> f64 {
+        if u0 > 0.0 { u0.max(1e-12) } else { (q.d * self.p_a / self.p_j).max(1e-12) }
+    }
 }
 
 /// The binary point of `local`: each slot's UE with the largest α, p_a within that UE's covert
