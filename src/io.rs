@@ -229,6 +229,20 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> std::io::Resul
     write_atomic(path, &text)
 }
 
+/// A file that could not be written, named by its path.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", path.display())]
+pub struct WriteError {
+    pub path: PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
+/// [`write_json`], its error naming the file.
+pub fn save_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), WriteError> {
+    write_json(path, value).map_err(|source| WriteError { path: path.to_path_buf(), source })
+}
+
 /// Opens a regular file for reading, refusing anything else (a FIFO, a device, a folder)
 /// before any read: the open does not block (a FIFO without a writer would wait forever), and
 /// the type is the opened file's own, so a file swapped in after a look is caught too.

@@ -405,7 +405,7 @@ fn run_into(scene: &Scene, solver: &SolverSettings, scheme: Scheme, staged: &cov
 fn pipeline_error(scene: &Scene, e: PipelineError) -> String {
     match e {
         PipelineError::Plan(e) => format!("{}: {}", scene.source.display(), progress::failure(&e)),
-        PipelineError::Output(e) => e,
+        PipelineError::Output(e) => e.to_string(),
     }
 }
 

@@ -7,6 +7,7 @@ use crate::planner::{self, Observer, PlanError};
 use crate::scene::Scene;
 use crate::settings::SolverSettings;
 use crate::twin::{self, flight::Flight, Options, Report, TwinError};
+use crate::io::WriteError;
 use crate::verify::{self, Verification};
 
 /// Whether, and which plans, the pipeline flies.
@@ -23,18 +24,18 @@ pub enum Fly {
 
 /// Where the stages' outputs go as they are made (files, for the commands and the sweep).
 pub trait Outputs {
-    fn plan(&mut self, plan: &Plan) -> Result<(), String>;
-    fn report(&mut self, report: &Report) -> Result<(), String>;
+    fn plan(&mut self, plan: &Plan) -> Result<(), WriteError>;
+    fn report(&mut self, report: &Report) -> Result<(), WriteError>;
 }
 
 /// Outputs that go nowhere (a caller that only wants the values).
 pub struct Discard;
 
 impl Outputs for Discard {
-    fn plan(&mut self, _: &Plan) -> Result<(), String> {
+    fn plan(&mut self, _: &Plan) -> Result<(), WriteError> {
         Ok(())
     }
-    fn report(&mut self, _: &Report) -> Result<(), String> {
+    fn report(&mut self, _: &Report) -> Result<(), WriteError> {
         Ok(())
     }
 }
@@ -45,9 +46,9 @@ impl Outputs for Discard {
 pub enum PipelineError {
     #[error("plan: {0}")]
     Plan(#[from] PlanError),
-    /// An output that could not be written; the message names it.
+    /// An output that could not be written.
     #[error("{0}")]
-    Output(String),
+    Output(#[from] WriteError),
 }
 
 /// What the stages produced.
@@ -72,7 +73,7 @@ impl Pipeline<'_> {
     /// `progress(slots done, slots)` while the twin evaluates.
     pub fn run(&self, observers: &mut [&mut dyn Observer], progress: &(dyn Fn(usize, usize) + Sync), outputs: &mut dyn Outputs) -> Result<Run, PipelineError> {
         let plan = planner::plan(self.scene, self.solver, self.scheme, observers)?;
-        outputs.plan(&plan).map_err(PipelineError::Output)?;
+        outputs.plan(&plan)?;
         let verification = verify::verify(self.scene, &plan);
         let options = match self.fly {
             Fly::No => None,
@@ -81,7 +82,7 @@ impl Pipeline<'_> {
         };
         let flown = options.map(|o| twin::simulate_verified(self.scene, &plan, &verification, o, progress));
         if let Some(Ok((report, _))) = &flown {
-            outputs.report(report).map_err(PipelineError::Output)?;
+            outputs.report(report)?;
         }
         Ok(Run { plan, verification, flown })
     }
@@ -138,10 +139,10 @@ pub fn diagnosis(scene: &Scene, solver: &SolverSettings, k: usize) -> String {
 pub struct PlanFile<'a>(pub &'a std::path::Path);
 
 impl Outputs for PlanFile<'_> {
-    fn plan(&mut self, plan: &Plan) -> Result<(), String> {
-        crate::io::write_json(self.0, plan).map_err(|e| format!("{}: {e}", self.0.display()))
+    fn plan(&mut self, plan: &Plan) -> Result<(), WriteError> {
+        crate::io::save_json(self.0, plan)
     }
-    fn report(&mut self, _: &Report) -> Result<(), String> {
+    fn report(&mut self, _: &Report) -> Result<(), WriteError> {
         Ok(())
     }
 }
@@ -151,12 +152,10 @@ impl Outputs for PlanFile<'_> {
 pub struct RunFiles<'a>(pub &'a std::path::Path);
 
 impl Outputs for RunFiles<'_> {
-    fn plan(&mut self, plan: &Plan) -> Result<(), String> {
-        let path = self.0.join("plan.json");
-        crate::io::write_json(&path, plan).map_err(|e| format!("{}: {e}", path.display()))
+    fn plan(&mut self, plan: &Plan) -> Result<(), WriteError> {
+        crate::io::save_json(&self.0.join("plan.json"), plan)
     }
-    fn report(&mut self, report: &Report) -> Result<(), String> {
-        let path = self.0.join("report.json");
-        crate::io::write_json(&path, report).map_err(|e| format!("{}: {e}", path.display()))
+    fn report(&mut self, report: &Report) -> Result<(), WriteError> {
+        crate::io::save_json(&self.0.join("report.json"), report)
     }
 }

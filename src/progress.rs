@@ -232,6 +232,8 @@ mod tests {
     use std::time::Instant;
 
     use crate::plan::{BlockKind, StartRun};
+    use crate::conic::ConicError;
+    use crate::planner::error::BlockProblem;
     use crate::planner::PlanError;
     use crate::progress::{start_done, Doing};
     use crate::scene::Craft;
@@ -261,8 +263,8 @@ mod tests {
         let status = "clarabel ended with status InsufficientProgress (primal residual 4.0e-7)".to_string();
         let run = |maee: Option<f64>| StartRun { index: 2, label: "circles".into(), initial_maee: maee, maee, error: Some(status.clone()), outer_iterations: 1, raced_out: None, wall_s: 1.0, solver_s: 0.5, conic_solves: 3, ipm_iterations: 40 };
         let errors = [
-            PlanError::Block { block: BlockKind::Power, slot: None, problem: status.clone() },
-            PlanError::Block { block: BlockKind::Power, slot: Some(7), problem: status.clone() },
+            PlanError::Block { block: BlockKind::Power, slot: None, problem: BlockProblem::Conic(ConicError::Status { status: "InsufficientProgress (primal residual 4.0e-7)".into(), stats: Default::default() }) },
+            PlanError::Block { block: BlockKind::Power, slot: Some(7), problem: BlockProblem::Conic(ConicError::Status { status: "InsufficientProgress (primal residual 4.0e-7)".into(), stats: Default::default() }) },
             PlanError::TourTracking { tour: "window tour 0-1".into(), craft: Craft::Uirs, problem: status.clone() },
         ];
         for e in &errors {

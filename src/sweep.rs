@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::io::WriteError;
 use crate::settings::SolverSettings;
 use crate::pipeline::{Fly, Outputs, Pipeline, PipelineError};
 use crate::plan::{Plan, Scheme};
@@ -298,7 +299,7 @@ impl Sweep {
         let mut timing = Timing { scheme, plan_s, simulate_s: None };
         let run = match run {
             Ok(run) => run,
-            Err(PipelineError::Output(e)) => return Err(SweepError::Output(e)),
+            Err(PipelineError::Output(e)) => return Err(SweepError::Output(e.to_string())),
             Err(PipelineError::Plan(e)) => {
                 // The row and the progress line in the user's terms; the solver's status
                 // beside the point's other outputs.
@@ -338,14 +339,12 @@ struct PointFiles<'a> {
 }
 
 impl Outputs for PointFiles<'_> {
-    fn plan(&mut self, plan: &Plan) -> Result<(), String> {
+    fn plan(&mut self, plan: &Plan) -> Result<(), WriteError> {
         self.planned_at = Some(self.start.elapsed().as_secs_f64());
-        let path = self.folder.join(format!("{}.plan.json", self.scheme.name()));
-        crate::io::write_json(&path, plan).map_err(|e| format!("{}: {e}", path.display()))
+        crate::io::save_json(&self.folder.join(format!("{}.plan.json", self.scheme.name())), plan)
     }
-    fn report(&mut self, report: &Report) -> Result<(), String> {
-        let path = self.folder.join(format!("{}.report.json", self.scheme.name()));
-        crate::io::write_json(&path, report).map_err(|e| format!("{}: {e}", path.display()))
+    fn report(&mut self, report: &Report) -> Result<(), WriteError> {
+        crate::io::save_json(&self.folder.join(format!("{}.report.json", self.scheme.name())), report)
     }
 }
 

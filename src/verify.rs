@@ -32,6 +32,18 @@ pub struct Check {
     pub detail: Option<String>,
 }
 
+/// One line: the check, its worst relative violation and slot, what it means, and the detail.
+impl std::fmt::Display for Check {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let slot = self.slot.map_or("-".into(), |s| s.to_string());
+        write!(f, "{}: {:.3e} relative at slot {slot} ({})", self.name, self.worst_relative, self.meaning)?;
+        match &self.detail {
+            Some(d) => write!(f, ": {d}"),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Every check, in the order of the paper's constraints.
 #[derive(Debug, Clone, Serialize)]
 pub struct Verification {

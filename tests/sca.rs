@@ -85,7 +85,7 @@ fn the_step_cap_failed_solves_and_a_missing_trust_region_report_their_terminatio
     assert_eq!(end, scaled(&cap, 0.5));
 
     let fail = |_: &[Slot], _: f64| -> Result<(Vec<Slot>, SolveStats), Failed> {
-        Err(Failed { error: PlanError::Block { block: BlockKind::Power, slot: None, problem: "test".into() }, stats: SolveStats { iterations: 7, ..SolveStats::default() } })
+        Err(Failed { error: PlanError::Block { block: BlockKind::Power, slot: None, problem: covert_twin::planner::error::BlockProblem::Data("test".into()) }, stats: SolveStats { iterations: 7, ..SolveStats::default() } })
     };
     let (end, outcome) = sca::run(&scene, &solver, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 30 }, fail);
     assert_eq!((end, outcome.termination, outcome.steps.len()), (start.clone(), Termination::SolverFailure, 4));

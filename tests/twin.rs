@@ -160,7 +160,7 @@ fn a_plan_flown_into_a_building_is_a_violation() {
     p.scene_inputs = scene.plan_inputs();
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
     let hit = report.summary.violations.iter().find(|v| v.kind == ViolationKind::BuildingContact).expect("building contact reported");
-    assert_eq!(hit.uav, "uirs");
+    assert_eq!(hit.uav, covert_twin::twin::collide::Uavs::Uirs);
     assert!(hit.detail.contains("buildings[0]"));
     // The lap reaches the far side (x < 0) about halfway through the 10 s mission.
     assert!(hit.start_s > 2.0 && hit.start_s < 8.0, "{}", hit.start_s);
@@ -374,7 +374,7 @@ fn low_thrust_authority_reports_tracking_violations() {
     let p = jtcd(&scene, &solver);
     let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
     let v = report.summary.violations.iter().find(|v| v.kind == ViolationKind::Tracking).expect("tracking violation");
-    assert_eq!(v.uav, "uirs");
+    assert_eq!(v.uav, covert_twin::twin::collide::Uavs::Uirs);
     assert!(v.worst > twin::collide::tracking_limit_m(&scene));
 }
 

@@ -370,6 +370,7 @@ mod tests {
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     use super::*;
+    use crate::planner::error::BlockProblem;
     use crate::plan::BlockKind;
     use crate::planner::sca::Outcome;
 
@@ -386,7 +387,7 @@ mod tests {
         }
         fn propose(&self, _: &Scene, _: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
             if self.calls.fetch_add(1, Ordering::SeqCst) + 1 >= self.fails_at {
-                return Err(PlanError::Block { block: BlockKind::Schedule, slot: None, problem: "clarabel ended with status InsufficientProgress".into() });
+                return Err(PlanError::Block { block: BlockKind::Schedule, slot: None, problem: BlockProblem::Conic(crate::conic::ConicError::Status { status: "InsufficientProgress".into(), stats: Default::default() }) });
             }
             Ok((slots.to_vec(), Outcome::default()))
         }

@@ -1,8 +1,23 @@
 //! Why planning failed, as data: the recorder of a sweep row, a test or a caller reads the
 //! variant; the message is for the user.
 
+use crate::conic::ConicError;
 use crate::plan::BlockKind;
 use crate::scene::Craft;
+
+/// What stopped a block.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum BlockProblem {
+    /// The conic solver could not solve the block's program.
+    #[error("{0}")]
+    Conic(#[from] ConicError),
+    /// The block's data admit no program (degenerate gains, no covert UE).
+    #[error("{0}")]
+    Data(String),
+    /// This build lacks what the block needs.
+    #[error("{0}")]
+    Unavailable(&'static str),
+}
 
 /// Why planning failed.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -22,11 +37,11 @@ pub enum PlanError {
     Uncovert { slot: usize, ue: usize },
     /// A block that could not produce a point; `slot` where one slot is to blame.
     #[error("{block} block{}: {problem}", slot.map_or(String::new(), |s| format!(", slot {s}")))]
-    Block { block: BlockKind, slot: Option<usize>, problem: String },
+    Block { block: BlockKind, slot: Option<usize>, problem: BlockProblem },
     /// Start `start`'s initial point breaks the constraint `constraint` (as the verifier names
     /// it) in `slot`, by `relative`.
     #[error("no initial point: {start} breaks `{constraint}` (slot {}, {relative:.3e} relative)", slot.map_or("-".into(), |s| s.to_string()))]
-    StartBreaks { start: String, constraint: String, slot: Option<usize>, relative: f64 },
+    StartBreaks { start: String, constraint: &'static str, slot: Option<usize>, relative: f64 },
     /// A tour's tracking program for `craft` that the conic solver could not solve.
     #[error("no initial point: {tour}: the {} tracking program failed: {problem}", craft.name())]
     TourTracking { tour: String, craft: Craft, problem: String },

@@ -23,7 +23,7 @@ pub struct Failed {
 impl Failed {
     /// A failed conic solve of `block`.
     pub fn solve(block: BlockKind, e: ConicError) -> Failed {
-        Failed { stats: e.stats(), error: PlanError::Block { block, slot: None, problem: e.to_string() } }
+        Failed { stats: e.stats(), error: PlanError::Block { block, slot: None, problem: e.into() } }
     }
 }
 

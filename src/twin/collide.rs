@@ -35,6 +35,35 @@ pub enum ViolationKind {
     Tracking,
 }
 
+/// Which UAVs a violation concerns: one of them, or both (their separation, their bodies).
+/// Written as `uirs`, `ucj` or `both`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Uavs {
+    Uirs,
+    Ucj,
+    Both,
+}
+
+impl From<Craft> for Uavs {
+    fn from(c: Craft) -> Uavs {
+        match c {
+            Craft::Uirs => Uavs::Uirs,
+            Craft::Ucj => Uavs::Ucj,
+        }
+    }
+}
+
+impl std::fmt::Display for Uavs {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Uavs::Uirs => "uirs",
+            Uavs::Ucj => "ucj",
+            Uavs::Both => "both",
+        })
+    }
+}
+
 /// How far a UAV may stray from the plan's reference: a quarter of D_s. Beyond it the
 /// planner's C3 margin no longer covers the flown path, and the flown links and radiometers
 /// describe another plan than the one being judged.
@@ -46,8 +75,7 @@ pub fn tracking_limit_m(scene: &Scene) -> f64 {
 #[derive(Debug, Clone, Serialize)]
 pub struct Violation {
     pub kind: ViolationKind,
-    /// `uirs`, `ucj` or `both`.
-    pub uav: &'static str,
+    pub uav: Uavs,
     pub start_s: f64,
     pub end_s: f64,
     /// The worst value seen (metres, m/s, m/s², as the kind says) and the limit it broke.
@@ -60,14 +88,14 @@ pub struct Violation {
 #[derive(Debug, Default)]
 pub struct Violations {
     pub list: Vec<Violation>,
-    open: Vec<(ViolationKind, &'static str, usize, usize)>,
+    open: Vec<(ViolationKind, Uavs, usize, usize)>,
 }
 
 impl Violations {
     /// Records that at `time_s` (step `step`) `kind` holds with value `value`; `worse` says
     /// whether larger values are worse.
     #[allow(clippy::too_many_arguments)]
-    pub fn record(&mut self, kind: ViolationKind, uav: &'static str, step: usize, time_s: f64, value: f64, limit: f64, larger_is_worse: bool, detail: impl FnOnce() -> String) {
+    pub fn record(&mut self, kind: ViolationKind, uav: Uavs, step: usize, time_s: f64, value: f64, limit: f64, larger_is_worse: bool, detail: impl FnOnce() -> String) {
         if let Some(slot) = self.open.iter_mut().find(|o| o.0 == kind && o.1 == uav && o.3 + 1 == step) {
             slot.3 = step;
             let v = &mut self.list[slot.2];
@@ -103,21 +131,21 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
         // edge, v_max, a_max) passes both or neither.
         let tol = crate::verify::TOLERANCE;
         if separation < scene.safety_distance_m * (1.0 - tol) {
-            v.record(ViolationKind::Separation, "both", k, t, separation, scene.safety_distance_m, false, || format!("UAVs {separation:.3} m apart, closer than D_s"));
+            v.record(ViolationKind::Separation, Uavs::Both, k, t, separation, scene.safety_distance_m, false, || format!("UAVs {separation:.3} m apart, closer than D_s"));
         }
         let pr = Pose::new(GVec::new(qr.x, qr.y, qr.z), upright);
         let pj = Pose::new(GVec::new(qj.x, qj.y, qj.z), upright);
         let clearance = query::distance(&pr, &shapes[0], &pj, &shapes[1]).map(|d| d.distance).unwrap_or(separation);
         checks.min_clearance_m = checks.min_clearance_m.min(clearance);
         if clearance <= 0.0 {
-            v.record(ViolationKind::UavCollision, "both", k, t, clearance, 0.0, false, || "the UAV bodies touch".into());
+            v.record(ViolationKind::UavCollision, Uavs::Both, k, t, clearance, 0.0, false, || "the UAV bodies touch".into());
         }
         for (craft, s) in [(Craft::Uirs, r), (Craft::Ucj, j)] {
             let uav = scene.uav(craft);
             let q = Vector3::from(s.q);
             let out = scene.horizontal_distance_from_ap(&q);
             if out > scene.zone_radius_m * (1.0 + tol) {
-                v.record(ViolationKind::Zone, craft.name(), k, t, out, scene.zone_radius_m, true, || format!("{:.3} m from the AP", out));
+                v.record(ViolationKind::Zone, craft.into(), k, t, out, scene.zone_radius_m, true, || format!("{:.3} m from the AP", out));
             }
             let speed = Vector3::from(s.v).norm();
             let accel = Vector3::from(s.a).norm();
@@ -125,15 +153,15 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
             checks.max_accel_mps2 = checks.max_accel_mps2.max(accel);
             checks.max_tracking_error_m = checks.max_tracking_error_m.max(s.tracking_error_m);
             if speed > uav.v_max_mps * (1.0 + tol) {
-                v.record(ViolationKind::Speed, craft.name(), k, t, speed, uav.v_max_mps, true, || "flown speed above v_max".into());
+                v.record(ViolationKind::Speed, craft.into(), k, t, speed, uav.v_max_mps, true, || "flown speed above v_max".into());
             }
             if accel > uav.a_max_mps2 * (1.0 + tol) {
-                v.record(ViolationKind::Acceleration, craft.name(), k, t, accel, uav.a_max_mps2, true, || "flown acceleration above a_max".into());
+                v.record(ViolationKind::Acceleration, craft.into(), k, t, accel, uav.a_max_mps2, true, || "flown acceleration above a_max".into());
             }
             let limit = tracking_limit_m(scene);
             if s.tracking_error_m > limit {
                 let e = s.tracking_error_m;
-                v.record(ViolationKind::Tracking, craft.name(), k, t, e, limit, true, || format!("{e:.3} m off the plan's reference (limit D_s/4)"));
+                v.record(ViolationKind::Tracking, craft.into(), k, t, e, limit, true, || format!("{e:.3} m off the plan's reference (limit D_s/4)"));
             }
         }
     }
@@ -148,7 +176,7 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
         };
         v.list.push(Violation {
             kind,
-            uav: c.uav.name(),
+            uav: c.uav.into(),
             start_s: flight.time_s[c.step.min(last)],
             end_s: flight.time_s[end.min(last)],
             worst: 0.0,

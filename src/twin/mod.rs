@@ -32,8 +32,8 @@ pub enum TwinError {
     #[error("trials: {0}")]
     Trials(String),
     /// The verifier found violations and the caller did not allow them.
-    #[error("the plan breaks {} of its constraints (fly it anyway with --allow-violations):\n{}", .0.len(), .0.join("\n"))]
-    PlanViolations(Vec<String>),
+    #[error("the plan breaks {} of its constraints (fly it anyway with --allow-violations):\n{}", .0.len(), .0.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n"))]
+    PlanViolations(Vec<crate::verify::Check>),
 }
 
 /// The most Monte-Carlo trials per hypothesis the twin takes (the scene's own limit too).
@@ -337,13 +337,11 @@ pub fn simulate_verified(scene: &Scene, plan: &Plan, verification: &crate::verif
     check_plan_fits(scene, plan)?;
     // The twin flies only what the verifier passes, unless told otherwise: its verdicts on
     // an unverified plan would say "covert" about a plan that is not.
-    let plan_violations: Vec<String> = verification
-        .failures()
-        .map(|c| format!("{}: {:.3e} relative at slot {} ({}){}", c.name, c.worst_relative, c.slot.map_or("-".into(), |s| s.to_string()), c.meaning, c.detail.as_ref().map_or(String::new(), |d| format!(": {d}"))))
-        .collect();
-    if !plan_violations.is_empty() && !options.allow_violations {
-        return Err(TwinError::PlanViolations(plan_violations));
+    let failures: Vec<crate::verify::Check> = verification.failures().cloned().collect();
+    if !failures.is_empty() && !options.allow_violations {
+        return Err(TwinError::PlanViolations(failures));
     }
+    let plan_violations: Vec<String> = failures.iter().map(ToString::to_string).collect();
     let trials = options.trials.unwrap_or(scene.simulation.trials);
     if !(2..=MAX_TRIALS).contains(&trials) {
         return Err(TwinError::Trials(format!("{trials} per hypothesis; the twin takes 2 to {MAX_TRIALS}")));

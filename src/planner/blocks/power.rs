@@ -22,7 +22,7 @@ use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, SolveStats, Solution, Var};
 use crate::plan::{slot_power, BlockKind, Slot};
 use crate::planner::covert_cap::capped_p_a;
-use crate::planner::error::PlanError;
+use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::sca::{self, Failed, Loop, Outcome};
 use crate::links::{Judging, SlotGains};
 use crate::scene::Scene;
@@ -78,7 +78,7 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         // unjammed) or no path to Bob (G = 0): it transmits nothing. One may shield Bob from
         // the jammer (g = 0). Anything else is degenerate.
         if cap.is_nan() || !(signal_gain >= 0.0) || !(jam_gain >= 0.0) || (scene.buildings.is_empty() && !(cap > 0.0 && signal_gain > 0.0 && jam_gain > 0.0)) {
-            return Err(PlanError::Block { block: BlockKind::Power, slot: Some(i), problem: format!("degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})") });
+            return Err(PlanError::Block { block: BlockKind::Power, slot: Some(i), problem: BlockProblem::Data(format!("degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})")) });
         }
         // With no Willie (cap = ∞) only p_a's own limit binds.
         let cap = cap.min(1e12);

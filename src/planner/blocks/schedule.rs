@@ -11,7 +11,7 @@ use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, Var};
 use crate::plan::{slot_power, BlockKind, Slot, Termination};
 use crate::planner::covert_cap::toward_every_ue;
-use crate::planner::error::PlanError;
+use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
 use crate::scene::Scene;
@@ -86,7 +86,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
                 }
             }
             if vrow.iter().all(Option::is_none) {
-                return Err(PlanError::Block { block: BlockKind::Schedule, slot: Some(i), problem: "no UE is covert at this slot's powers".into() });
+                return Err(PlanError::Block { block: BlockKind::Schedule, slot: Some(i), problem: BlockProblem::Data("no UE is covert at this slot's powers".into()) });
             }
             prog.eq(one);
             vars.push(vrow);
@@ -97,7 +97,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         prog.le(penalty, eta);
         prog.nonneg(eta.into());
         prog.maximize(psi - eta * mu);
-        let sol = prog.solve(&solver.limits()).map_err(|e| PlanError::Block { block: BlockKind::Schedule, slot: None, problem: e.to_string() })?;
+        let sol = prog.solve(&solver.limits()).map_err(|e| PlanError::Block { block: BlockKind::Schedule, slot: None, problem: e.into() })?;
         outcome.count(&sol.stats());
         let mut fractional = 0.0;
         for (i, vrow) in vars.iter().enumerate() {

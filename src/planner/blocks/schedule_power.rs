@@ -38,7 +38,7 @@ use crate::conic::{Affine, Program, Var};
 use crate::links::{Judging, SlotGains};
 use crate::plan::{metrics, slot_power, BlockKind, InnerStep, Slot, Termination};
 use crate::planner::covert_cap::{capped_p_a, toward_every_ue};
-use crate::planner::error::PlanError;
+use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::{self, Outcome};
 use crate::scene::Scene;
@@ -120,7 +120,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
             .map(|t| Pair { b: t.cascaded * t.array / noise, c: t.jam / (2.0 * noise), d: scene.epsilon / t.cap })
             .collect();
         if row.iter().any(|q| !(q.b >= 0.0 && q.b.is_finite() && q.c >= 0.0 && q.c.is_finite() && q.d >= 0.0)) {
-            return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: Some(i), problem: "degenerate gains toward some UE".into() });
+            return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: Some(i), problem: BlockProblem::Data("degenerate gains toward some UE".into()) });
         }
         pairs.push(row);
     }
@@ -172,7 +172,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         let (prog, vars) = step_program(scene, &pairs, &a, scale, &local, mu, floor);
         let sol = match prog.solve(&solver.limits()) {
             Ok(sol) => sol,
-            Err(e) if step == 0 => return Err(crate::planner::covert_cap::with_budget_hint(scene, PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.to_string() })),
+            Err(e) if step == 0 => return Err(crate::planner::covert_cap::with_budget_hint(scene, PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.into() })),
             Err(e) => {
                 outcome.count(&e.stats());
                 return Ok(Flow::Stop(Termination::SolverFailure));

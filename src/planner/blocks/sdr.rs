@@ -40,7 +40,7 @@ use crate::settings::{Covertness, SolverSettings};
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
 use crate::sdp;
 use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
-use crate::planner::error::PlanError;
+use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
 use crate::links::{Judging, SlotGains};
@@ -535,7 +535,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         .with_max_len(1)
         .map(|(n, s)| {
             let mut outcome = Outcome::default();
-            let (phases, report) = slot(scene, solver, n, s, &mut outcome).map_err(|problem| PlanError::Block { block: BlockKind::Beam, slot: Some(n), problem })?;
+            let (phases, report) = slot(scene, solver, n, s, &mut outcome).map_err(|problem| PlanError::Block { block: BlockKind::Beam, slot: Some(n), problem: BlockProblem::Data(problem) })?;
             Ok((phases, report, outcome))
         })
         .collect();

@@ -65,7 +65,7 @@ pub fn make(scene: &Scene, solver: &SolverSettings, start: &dyn Start) -> Initia
 pub fn finish(scene: &Scene, solver: &SolverSettings, label: &str, mut slots: Vec<Slot>) -> Result<Vec<Slot>, PlanError> {
     beam::align(scene, &mut slots);
     let check = verify::check_slots(scene, solver, &slots);
-    let broken = check.failures().next().map(|c| PlanError::StartBreaks { start: label.to_string(), constraint: c.name.to_string(), slot: c.slot, relative: c.worst_relative });
+    let broken = check.failures().next().map(|c| PlanError::StartBreaks { start: label.to_string(), constraint: c.name, slot: c.slot, relative: c.worst_relative });
     match broken {
         None => Ok(slots),
         Some(e) => Err(e),
