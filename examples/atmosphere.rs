@@ -16,8 +16,15 @@ fn main() {
         for i in 0..=180 {
             let f_hz = 100e9 + 5e9 * i as f64;
             let at = |model| thz::kappa(f_hz, &Atmosphere { model, humidity_percent, temperature_k, pressure_pa });
-            let paper = if AtmosphereModel::Paper.valid_hz().contains(&f_hz) { format!("{:e}", at(AtmosphereModel::Paper)) } else { String::new() };
-            println!("{f_hz:e},{humidity_percent},{temperature_k},{pressure_pa},{paper},{:e}", at(AtmosphereModel::ItuP676));
+            let paper = if AtmosphereModel::Paper.valid_hz().contains(&f_hz) {
+                format!("{:e}", at(AtmosphereModel::Paper))
+            } else {
+                String::new()
+            };
+            println!(
+                "{f_hz:e},{humidity_percent},{temperature_k},{pressure_pa},{paper},{:e}",
+                at(AtmosphereModel::ItuP676)
+            );
         }
     }
 }

@@ -17,7 +17,8 @@ use covert_twin::Scene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let (scene, mut solver) = Scene::load(std::path::Path::new(&args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
+    let (scene, mut solver) =
+        Scene::load(std::path::Path::new(&args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
     let count = args.next().unwrap_or_else(|| "3".into());
     if args.next().as_deref() == Some("exact") {
         solver.covertness = Covertness::Exact;
@@ -27,7 +28,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => circles::initial_point(&scene, &solver)?.1,
     };
     let count = if count == "all" { slots.len() } else { count.parse()? };
-    println!("L = {}, covertness {:?}, {} of {} slots", scene.irs.elements(), solver.covertness, count.min(slots.len()), slots.len());
+    println!(
+        "L = {}, covertness {:?}, {} of {} slots",
+        scene.irs.elements(),
+        solver.covertness,
+        count.min(slots.len()),
+        slots.len()
+    );
     println!("| slot | Hermitian s | clarabel s | solves | IPM iterations | steps | extraction | objective | relaxation Δ | objective Δ | phases Δ rad |");
     println!("|---:|---:|---:|---|---|---|---|---:|---:|---:|---:|");
     let step = (slots.len() / count.max(1)).max(1);
@@ -36,7 +43,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let run = |relax: sdr::Relax| -> Result<(f64, Outcome, Vec<f64>, BeamSlot), String> {
             let mut outcome = Outcome::default();
             let t = Instant::now();
-            let (phases, report) = sdr::slot_with(&scene, &solver, n, &slots[n], &mut outcome, relax).map_err(|e| format!("slot {n}: {e}"))?;
+            let (phases, report) = sdr::slot_with(&scene, &solver, n, &slots[n], &mut outcome, relax)
+                .map_err(|e| format!("slot {n}: {e}"))?;
             Ok((t.elapsed().as_secs_f64(), outcome, phases, report))
         };
         let (th, oh, ph, rh) = run(SlotObjective::relax)?;
@@ -46,7 +54,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             (Some(a), Some(b)) => a / b - 1.0,
             _ => f64::NAN,
         };
-        let d = [relative(rh.sdr_objective, rc.sdr_objective), relative(Some(rh.objective), Some(rc.objective)), sdr::phase_distance(&ph, &pc)];
+        let d = [
+            relative(rh.sdr_objective, rc.sdr_objective),
+            relative(Some(rh.objective), Some(rc.objective)),
+            sdr::phase_distance(&ph, &pc),
+        ];
         for (w, x) in worst.iter_mut().zip(d) {
             *w = w.max(x.abs());
         }

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use covert_twin::model::radiometer::ChannelUses;
-use covert_twin::planner;
 use covert_twin::plan::Scheme;
+use covert_twin::planner;
 use covert_twin::twin::{self, collide, flight, Options};
 use covert_twin::Scene;
 
@@ -19,7 +19,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(10_000);
     let plan = planner::plan(&scene, &solver, Scheme::Jtcd, &mut [])?;
     let steps = scene.slots * scene.simulation.physics_substeps;
-    println!("scene {} (N = {}, {} physics steps, K = {}), {} trials per hypothesis per Willie per slot\n", scene.name, scene.slots, steps, scene.ues.len(), trials);
+    println!(
+        "scene {} (N = {}, {} physics steps, K = {}), {} trials per hypothesis per Willie per slot\n",
+        scene.name,
+        scene.slots,
+        steps,
+        scene.ues.len(),
+        trials
+    );
     println!("| stage | threads | wall s |");
     println!("|---|---:|---:|");
     let t = Instant::now();
@@ -34,7 +41,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for threads in [1, cores] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
             let t = Instant::now();
-            let (report, _) = pool.install(|| twin::simulate(&scene, &plan, Options { trials: Some(trials), channel_uses: Some(uses), ..Options::default() }))?;
+            let (report, _) = pool.install(|| {
+                twin::simulate(
+                    &scene,
+                    &plan,
+                    Options { trials: Some(trials), channel_uses: Some(uses), ..Options::default() },
+                )
+            })?;
             println!("| whole simulation, {name} | {threads} | {:.3} |", t.elapsed().as_secs_f64());
             assert!(report.slots.len() == scene.slots);
         }

@@ -20,7 +20,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             println!(
                 "{t:.4},{name},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.5},{:.5},{:.3}",
-                s.q[0], s.q[1], s.q[2], s.v[0], s.v[1], s.v[2], norm(s.v), norm(s.a), norm(s.a_cmd), s.tracking_error_m, s.power_w
+                s.q[0],
+                s.q[1],
+                s.q[2],
+                s.v[0],
+                s.v[1],
+                s.v[2],
+                norm(s.v),
+                norm(s.a),
+                norm(s.a_cmd),
+                s.tracking_error_m,
+                s.power_w
             );
         }
     }

@@ -109,6 +109,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ucj.cylinder([0.0, 0.0, -0.2], 0.006, 0.08, 8);
     ucj.cylinder([0.0, 0.0, -0.285], 0.02, 0.006, 12);
     covert_twin::io::write_atomic(&dir.join("ucj.obj"), ucj.obj("ucj").as_bytes())?;
-    println!("wrote {} and {} (IRS {lx}×{ly} tiles of {:.3} m)", dir.join("uirs.obj").display(), dir.join("ucj.obj").display(), pitch);
+    println!(
+        "wrote {} and {} (IRS {lx}×{ly} tiles of {:.3} m)",
+        dir.join("uirs.obj").display(),
+        dir.join("ucj.obj").display(),
+        pitch
+    );
     Ok(())
 }

@@ -13,14 +13,15 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use covert_twin::plan::{self, Scheme};
-use covert_twin::verify;
-use covert_twin::settings::{BlockForm, SolverSettings};
 use covert_twin::planner::{self, bsca, starts, starts::circles};
+use covert_twin::settings::{BlockForm, SolverSettings};
+use covert_twin::verify;
 use covert_twin::Scene;
 
 fn main() -> ExitCode {
     let paths: Vec<PathBuf> = std::env::args().skip(1).map(PathBuf::from).collect();
-    let paths = if paths.is_empty() { vec!["scenes/paper.toml".into(), "scenes/paper_eps003.toml".into()] } else { paths };
+    let paths =
+        if paths.is_empty() { vec!["scenes/paper.toml".into(), "scenes/paper_eps003.toml".into()] } else { paths };
     let mut failures = Vec::new();
     for path in &paths {
         let (base, base_solver) = match Scene::load(path) {
@@ -35,7 +36,11 @@ fn main() -> ExitCode {
         println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|");
         let (circle_r, _) = circles::circle(&base, &base.uirs);
         let (circle_j, _) = circles::circle(&base, &base.ucj);
-        let configs = [("paper, 1 start", BlockForm::Paper, 1), ("joint, 1 start", BlockForm::Joint, 1), ("joint, N starts (default)", BlockForm::Joint, base_solver.starts)];
+        let configs = [
+            ("paper, 1 start", BlockForm::Paper, 1),
+            ("joint, 1 start", BlockForm::Joint, 1),
+            ("joint, N starts (default)", BlockForm::Joint, base_solver.starts),
+        ];
         for (name, blocks, count) in configs {
             let scene = &base;
             let solver = SolverSettings { blocks, starts: count, ..base_solver };
@@ -51,7 +56,11 @@ fn main() -> ExitCode {
                 };
                 let v = verify::verify(scene, &p);
                 if !v.passed {
-                    failures.push(format!("{tag}/{}: verify failed: {:?}", scheme.name(), v.failures().map(|c| c.name).collect::<Vec<_>>()));
+                    failures.push(format!(
+                        "{tag}/{}: verify failed: {:?}",
+                        scheme.name(),
+                        v.failures().map(|c| c.name).collect::<Vec<_>>()
+                    ));
                 }
                 if p.history.windows(2).any(|w| w[1].maee < w[0].maee) {
                     failures.push(format!("{tag}/{}: mAEE history decreased", scheme.name()));
@@ -65,11 +74,18 @@ fn main() -> ExitCode {
                     points
                         .map(|mut s| s.swap_remove(p.start))
                         .and_then(|s| s.slots.ok().map(|slots| (slots, s.random_schedule)))
-                        .and_then(|(slots, random)| bsca::run_from(scene, &solver, Scheme::Cd, slots, random, p.start, &|_| {}).ok())
+                        .and_then(|(slots, random)| {
+                            bsca::run_from(scene, &solver, Scheme::Cd, slots, random, p.start, &|_| {}).ok()
+                        })
                         .map(|r| r.2.maee)
                 };
                 let moved = |circle: &[nalgebra::Vector3<f64>], pick: fn(&plan::Slot) -> [f64; 3]| {
-                    let d: Vec<f64> = p.slots.iter().zip(circle).map(|(s, c)| (nalgebra::Vector3::from(pick(s)) - c).xy().norm()).collect();
+                    let d: Vec<f64> = p
+                        .slots
+                        .iter()
+                        .zip(circle)
+                        .map(|(s, c)| (nalgebra::Vector3::from(pick(s)) - c).xy().norm())
+                        .collect();
                     (d.iter().copied().fold(0.0, f64::max), d.iter().sum::<f64>() / d.len() as f64)
                 };
                 let (rmax, rmean) = moved(&circle_r, |s| s.q_r);
@@ -103,7 +119,9 @@ fn main() -> ExitCode {
                 );
             }
             let get = |s| maee.get(&s).copied().unwrap_or(f64::NAN);
-            let ordered = get(Scheme::Jtcd) >= get(Scheme::Cd) && get(Scheme::Cd) >= get(Scheme::Iftr) && get(Scheme::Td) >= get(Scheme::Iftr);
+            let ordered = get(Scheme::Jtcd) >= get(Scheme::Cd)
+                && get(Scheme::Cd) >= get(Scheme::Iftr)
+                && get(Scheme::Td) >= get(Scheme::Iftr);
             if !ordered {
                 failures.push(format!("{tag}: schemes out of order"));
             }

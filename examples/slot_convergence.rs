@@ -21,7 +21,11 @@ fn ratios(scene: &Scene, plan: &Plan, averages: &[SlotAverage]) -> Vec<f64> {
     let mut out = Vec::new();
     for (s, a) in plan.slots.iter().zip(averages) {
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
-            out.push(if a.jam[m] > 0.0 { s.p_a * a.leak_exact[m] / (s.p_j_hat * a.jam[m]) / scene.epsilon } else { f64::INFINITY });
+            out.push(if a.jam[m] > 0.0 {
+                s.p_a * a.leak_exact[m] / (s.p_j_hat * a.jam[m]) / scene.epsilon
+            } else {
+                f64::INFINITY
+            });
         }
     }
     out
@@ -29,7 +33,11 @@ fn ratios(scene: &Scene, plan: &Plan, averages: &[SlotAverage]) -> Vec<f64> {
 
 /// The largest difference between two lists of 1 − ζ* (in units of ε; finite entries).
 fn worst_error(a: &[f64], reference: &[f64]) -> f64 {
-    a.iter().zip(reference).filter(|(x, r)| x.is_finite() && r.is_finite()).map(|(x, r)| (x - r).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(reference)
+        .filter(|(x, r)| x.is_finite() && r.is_finite())
+        .map(|(x, r)| (x - r).abs())
+        .fold(0.0, f64::max)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -37,17 +45,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (scene, _) = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
     let plan = Plan::from_json(&std::fs::read_to_string(args.next().ok_or("give a plan.json")?)?)?;
     let covertness = plan.solver.covertness;
-    println!("scene {}, plan {:?} {:?} covert over {:?}, mAEE {:.1} bits/J\n", scene.name, plan.scheme, covertness, plan.solver.covert_over, plan.metrics.maee);
+    println!(
+        "scene {}, plan {:?} {:?} covert over {:?}, mAEE {:.1} bits/J\n",
+        scene.name, plan.scheme, covertness, plan.solver.covert_over, plan.metrics.maee
+    );
 
-    let planned = |samples: usize| -> Vec<SlotAverage> { (0..plan.slots.len()).map(|n| SlotAverage::over(&scene, &plan.slots[n].irs_phases, plan.slots[n].ue, &slot_path(&plan.slots, n, scene.slot_s, samples))).collect() };
+    let planned = |samples: usize| -> Vec<SlotAverage> {
+        (0..plan.slots.len())
+            .map(|n| {
+                SlotAverage::over(
+                    &scene,
+                    &plan.slots[n].irs_phases,
+                    plan.slots[n].ue,
+                    &slot_path(&plan.slots, n, scene.slot_s, samples),
+                )
+            })
+            .collect()
+    };
     let reference = ratios(&scene, &plan, &planned(1001));
     println!("verify: S positions per slot on the plan's path\n");
     println!("| S | C7s worst shortfall (relative to ε) | worst error of a slot-averaged ζ* vs S = 1001 (in ε) |");
     println!("|---:|---:|---:|");
     for samples in [3, 5, 11, 21, 41, 101] {
-        let v = verify::check_slots_with(&scene, &plan.slots, Judging { covertness, margin_m: 0.0 }, verify::OverSlot::Required { samples });
-        let c7s = v.checks.iter().find(|c| c.name == "C7s covertness (slot average)").map_or(f64::NAN, |c| c.worst_relative);
-        println!("| {samples} | {c7s:.3e} | {:.3e} |", worst_error(&ratios(&scene, &plan, &planned(samples)), &reference));
+        let v = verify::check_slots_with(
+            &scene,
+            &plan.slots,
+            Judging { covertness, margin_m: 0.0 },
+            verify::OverSlot::Required { samples },
+        );
+        let c7s =
+            v.checks.iter().find(|c| c.name == "C7s covertness (slot average)").map_or(f64::NAN, |c| c.worst_relative);
+        println!(
+            "| {samples} | {c7s:.3e} | {:.3e} |",
+            worst_error(&ratios(&scene, &plan, &planned(samples)), &reference)
+        );
     }
 
     println!("\ntwin: physics steps per slot (the flown path, phases held)\n");
@@ -63,9 +94,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("|---:|---:|---:|---:|");
     for substeps in [10, 20, 40, 80] {
         let (averages, s) = flown(substeps);
-        let (report, _) = twin::simulate(&s, &plan, Options { trials: Some(2), allow_violations: true, ..Options::default() })?;
-        let short = report.slots.iter().filter(|r| r.willies.iter().any(|w| w.zeta_exact < 1.0 - scene.epsilon)).count();
-        println!("| {substeps} | {:.6} | {short} of {} | {:.3e} |", report.summary.min_zeta_exact, scene.slots, worst_error(&ratios(&scene, &plan, &averages), &fine));
+        let (report, _) =
+            twin::simulate(&s, &plan, Options { trials: Some(2), allow_violations: true, ..Options::default() })?;
+        let short =
+            report.slots.iter().filter(|r| r.willies.iter().any(|w| w.zeta_exact < 1.0 - scene.epsilon)).count();
+        println!(
+            "| {substeps} | {:.6} | {short} of {} | {:.3e} |",
+            report.summary.min_zeta_exact,
+            scene.slots,
+            worst_error(&ratios(&scene, &plan, &averages), &fine)
+        );
     }
     Ok(())
 }

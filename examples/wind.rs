@@ -23,10 +23,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // position error does to covertness, free of the Monte-Carlo noise of the covert verdict.
     println!("| mean wind m/s | gust σ m/s | max tracking error m | violations | flown mAEE bits/J | flown / planned | covert slots | min exact ζ* flown | slots with exact ζ* < 1 − ε |");
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    let cases = [(0.0, 0.0), (0.0, 0.25), (0.0, 0.5), (0.0, 1.0), (0.0, 2.0), (0.0, 3.0), (0.0, 5.0), (2.0, 0.0), (5.0, 0.0), (10.0, 0.0)];
+    let cases = [
+        (0.0, 0.0),
+        (0.0, 0.25),
+        (0.0, 0.5),
+        (0.0, 1.0),
+        (0.0, 2.0),
+        (0.0, 3.0),
+        (0.0, 5.0),
+        (2.0, 0.0),
+        (5.0, 0.0),
+        (10.0, 0.0),
+    ];
     for (mean, gust) in cases {
         let mut s = scene.clone();
-        s.simulation.wind = Some(Wind { mean_mps: [mean, 0.0, 0.0], gust_std_mps: gust, gust_time_constant_s: 2.0, drag_per_s: drag });
+        s.simulation.wind =
+            Some(Wind { mean_mps: [mean, 0.0, 0.0], gust_std_mps: gust, gust_time_constant_s: 2.0, drag_per_s: drag });
         let (report, _) = twin::simulate(&s, &plan, Options { trials: Some(trials), ..Options::default() })?;
         let r = &report.summary;
         let n = report.slots.len();

@@ -41,7 +41,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let city = Pipeline { scene: &scene, solver: &solver, scheme, fly }.run(&mut [], &|_, _| {}, &mut Discard)?;
         let mut open = scene.clone();
         open.buildings.clear();
-        let free = Pipeline { scene: &open, solver: &solver, scheme, fly: Fly::No }.run(&mut [], &|_, _| {}, &mut Discard)?;
+        let free =
+            Pipeline { scene: &open, solver: &solver, scheme, fly: Fly::No }.run(&mut [], &|_, _| {}, &mut Discard)?;
         if let Some(dir) = &out {
             std::fs::create_dir_all(dir)?;
             covert_twin::io::write_json(&dir.join(format!("{}.plan.json", scene.name)), &city.plan)?;
@@ -60,7 +61,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         log_ratio += ratio.max(1e-12).ln();
         count += 1;
         let (covert, flown) = match &city.flown {
-            Some(Ok((r, _))) => (format!("{:.1} %", 100.0 * r.summary.exact_covert_slot_fraction), format!("{:.4}", r.summary.maee_flown / c.max(1e-300))),
+            Some(Ok((r, _))) => (
+                format!("{:.1} %", 100.0 * r.summary.exact_covert_slot_fraction),
+                format!("{:.4}", r.summary.maee_flown / c.max(1e-300)),
+            ),
             Some(Err(e)) => (format!("refused: {e}"), "-".into()),
             None => ("not flown".into(), "-".into()),
         };

@@ -219,7 +219,15 @@ impl Solution {
 
 impl Program {
     pub fn new() -> Program {
-        Program { n: 0, objective: Vec::new(), objective_scale: 1.0, zeros: Vec::new(), nonnegatives: Vec::new(), rows: Vec::new(), cones: Vec::new() }
+        Program {
+            n: 0,
+            objective: Vec::new(),
+            objective_scale: 1.0,
+            zeros: Vec::new(),
+            nonnegatives: Vec::new(),
+            rows: Vec::new(),
+            cones: Vec::new(),
+        }
     }
 
     pub fn var(&mut self) -> Var {
@@ -339,14 +347,14 @@ impl Program {
             cones.push(SupportedConeT::NonnegativeConeT(self.nonnegatives.len()));
         }
         cones.extend(self.cones.iter().map(|c| match *c {
-                Cone::SecondOrder(n) => SupportedConeT::SecondOrderConeT(n),
-                Cone::Exponential => SupportedConeT::ExponentialConeT(),
-                Cone::Power(a) => SupportedConeT::PowerConeT(a),
-                #[cfg(feature = "sdr")]
-                Cone::Psd(n) => SupportedConeT::PSDTriangleConeT(n),
-                #[cfg(not(feature = "sdr"))]
-                Cone::Psd(_) => unreachable!("PSD cones are only built with the `sdr` feature"),
-            }));
+            Cone::SecondOrder(n) => SupportedConeT::SecondOrderConeT(n),
+            Cone::Exponential => SupportedConeT::ExponentialConeT(),
+            Cone::Power(a) => SupportedConeT::PowerConeT(a),
+            #[cfg(feature = "sdr")]
+            Cone::Psd(n) => SupportedConeT::PSDTriangleConeT(n),
+            #[cfg(not(feature = "sdr"))]
+            Cone::Psd(_) => unreachable!("PSD cones are only built with the `sdr` feature"),
+        }));
         let has_psd = self.has_psd();
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
@@ -390,7 +398,12 @@ impl Program {
             // The dense PSD programs of the SDR can end in a numerical error next to the
             // optimum; their candidates are checked with the true formulas like any other.
             SolverStatus::NumericalError if has_psd && solver.solution.r_prim < 1e-6 => true,
-            other => return Err(ConicError::Status { status: format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim), stats }),
+            other => {
+                return Err(ConicError::Status {
+                    status: format!("{other:?} (primal residual {:.1e})", solver.solution.r_prim),
+                    stats,
+                })
+            }
         };
         stats.objective = -solver.solution.obj_val / self.objective_scale;
         Ok(Solution { x: solver.solution.x.clone(), stats })

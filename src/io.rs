@@ -202,7 +202,11 @@ pub fn check_writable(path: &Path) -> std::io::Result<()> {
 /// The one whole-file write: `fill` writes a temporary file beside `path` (registered for
 /// removal on SIGINT/SIGTERM), which is synced and renamed over `path` (through a symlink to
 /// its target; a special file is refused); on any error the temporary file goes.
-pub fn write_whole<E>(path: &Path, fill: impl FnOnce(&Path) -> Result<(), E>, io: impl Fn(std::io::Error) -> E) -> Result<(), E> {
+pub fn write_whole<E>(
+    path: &Path,
+    fill: impl FnOnce(&Path) -> Result<(), E>,
+    io: impl Fn(std::io::Error) -> E,
+) -> Result<(), E> {
     let target = output_target(path).map_err(&io)?;
     let tmp = folder_of(&target).join(format!(".{}.tmp{}", name_of(&target, "out"), std::process::id()));
     remove_on_interrupt(&tmp);
@@ -320,7 +324,8 @@ impl From<OutFolderError> for std::io::Error {
 /// The entries of `folder` that a `run` did not write: all of them where the marker is
 /// absent, else those outside [`RUN_FILES`]. Names are sorted, so messages are stable.
 fn foreign_entries(folder: &Path) -> std::io::Result<Vec<String>> {
-    let mut names: Vec<String> = std::fs::read_dir(folder)?.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> =
+        std::fs::read_dir(folder)?.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
     names.sort();
     let ours = names.iter().any(|n| n == RUN_MARKER);
     names.retain(|n| !ours || !RUN_FILES.contains(&n.as_str()));
@@ -389,7 +394,11 @@ impl Staged {
     /// there (a file the user put in while this run planned) is moved into the new folder,
     /// never removed.
     pub fn publish(self) -> std::io::Result<()> {
-        let swapped = if self.target.exists() { exchange(&self.staging, &self.target) } else { std::fs::rename(&self.staging, &self.target) };
+        let swapped = if self.target.exists() {
+            exchange(&self.staging, &self.target)
+        } else {
+            std::fs::rename(&self.staging, &self.target)
+        };
         if swapped.is_ok() && self.staging.exists() {
             for name in RUN_FILES {
                 let _ = std::fs::remove_file(self.staging.join(name));
@@ -423,7 +432,8 @@ fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
     let ca = std::ffi::CString::new(a.as_os_str().as_bytes()).map_err(std::io::Error::other)?;
     let cb = std::ffi::CString::new(b.as_os_str().as_bytes()).map_err(std::io::Error::other)?;
     // SAFETY: two valid NUL-terminated paths; renameat2 reads them and returns a status.
-    let rc = unsafe { libc::renameat2(libc::AT_FDCWD, ca.as_ptr(), libc::AT_FDCWD, cb.as_ptr(), libc::RENAME_EXCHANGE) };
+    let rc =
+        unsafe { libc::renameat2(libc::AT_FDCWD, ca.as_ptr(), libc::AT_FDCWD, cb.as_ptr(), libc::RENAME_EXCHANGE) };
     if rc == 0 {
         Ok(())
     } else {

@@ -98,8 +98,24 @@ impl SlotAverage {
     pub fn over(scene: &Scene, phases: &[f64], bob: usize, path: &[PathPoint]) -> SlotAverage {
         let k = scene.ues.len();
         let l2 = scene.irs.max_array_gain();
-        let mut a = SlotAverage { leak_exact: vec![0.0; k], cascaded: vec![0.0; k], jam: vec![0.0; k], peak_exact: vec![0.0; k], peak_bound: vec![0.0; k], blocked: Vec::new(), rate_terms: Vec::with_capacity(path.len()) };
-        let ratio = |leak: f64, jam: f64| if leak <= 0.0 { 0.0 } else if jam <= 0.0 { f64::INFINITY } else { leak / jam };
+        let mut a = SlotAverage {
+            leak_exact: vec![0.0; k],
+            cascaded: vec![0.0; k],
+            jam: vec![0.0; k],
+            peak_exact: vec![0.0; k],
+            peak_bound: vec![0.0; k],
+            blocked: Vec::new(),
+            rate_terms: Vec::with_capacity(path.len()),
+        };
+        let ratio = |leak: f64, jam: f64| {
+            if leak <= 0.0 {
+                0.0
+            } else if jam <= 0.0 {
+                f64::INFINITY
+            } else {
+                leak / jam
+            }
+        };
         for p in path {
             let g = SlotGains::with_phases(scene, &p.q_r, &p.q_j, phases, Judging::NOMINAL);
             for b in &g.blocked {
@@ -149,7 +165,14 @@ impl SlotAverage {
     /// Bob's R^lb averaged over the slot's instants.
     pub fn mean_rate_lower_bound(&self, scene: &Scene, p_a: f64, p_j_hat: f64) -> f64 {
         let w = scene.radio.bandwidth_hz;
-        self.rate_terms.iter().map(|&(weight, signal, jam)| weight * BobLink { signal_w: p_a * signal, jam_peak_w: p_j_hat * jam, noise_w: scene.radio.noise_w }.rate_lower_bound(w)).sum()
+        self.rate_terms
+            .iter()
+            .map(|&(weight, signal, jam)| {
+                weight
+                    * BobLink { signal_w: p_a * signal, jam_peak_w: p_j_hat * jam, noise_w: scene.radio.noise_w }
+                        .rate_lower_bound(w)
+            })
+            .sum()
     }
 }
 
@@ -222,7 +245,12 @@ impl Worst {
         let spread = Spread::of(scene);
         let d_a = (q_r - scene.ap).norm();
         let realign = turn(r, d_a) + turn(r, (q_r - scene.ues[bob]).norm());
-        scene.ues.iter().zip(array).map(|(q_k, nominal)| spread.widen(*nominal, realign + turn(r, d_a) + turn(r, (q_r - q_k).norm()))).collect()
+        scene
+            .ues
+            .iter()
+            .zip(array)
+            .map(|(q_k, nominal)| spread.widen(*nominal, realign + turn(r, d_a) + turn(r, (q_r - q_k).norm())))
+            .collect()
     }
 }
 
@@ -301,10 +329,17 @@ impl SlotGains {
     }
 
     /// Gains for explicit IRS phases.
-    pub fn with_phases(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, phases: &[f64], judging: Judging) -> SlotGains {
+    pub fn with_phases(
+        scene: &Scene,
+        q_r: &Vector3<f64>,
+        q_j: &Vector3<f64>,
+        phases: &[f64],
+        judging: Judging,
+    ) -> SlotGains {
         let prop = &scene.radio.propagation;
         let lambda = prop.wavelength_m;
-        let array: Vec<f64> = scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect();
+        let array: Vec<f64> =
+            scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect();
         let margin = judging.margin_m;
         let mut gains = SlotGains {
             cascaded: scene.ues.iter().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
@@ -457,13 +492,35 @@ pub fn cascaded_gains(scene: &Scene, q_r: &Vector3<f64>) -> Vec<f64> {
     let prop = &scene.radio.propagation;
     let b = &scene.buildings;
     let ap_clear = los::blocker(b, &scene.ap, q_r).is_none();
-    scene.ues.iter().map(|q_k| if ap_clear && los::blocker(b, q_r, q_k).is_none() { prop.cascaded_gain_via(&scene.ap, q_r, q_k) } else { 0.0 }).collect()
+    scene
+        .ues
+        .iter()
+        .map(|q_k| {
+            if ap_clear && los::blocker(b, q_r, q_k).is_none() {
+                prop.cascaded_gain_via(&scene.ap, q_r, q_k)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// g_jk toward every UE from a UCJ at `q_j`, 0 where a building blocks the path.
 pub fn jam_gains(scene: &Scene, q_j: &Vector3<f64>) -> Vec<f64> {
     let prop = &scene.radio.propagation;
-    scene.ues.iter().map(|q_k| if los::blocker(&scene.buildings, q_j, q_k).is_none() { prop.direct_gain_between(q_j, q_k) } else { 0.0 }).collect()
+    scene
+        .ues
+        .iter()
+        .map(
+            |q_k| {
+                if los::blocker(&scene.buildings, q_j, q_k).is_none() {
+                    prop.direct_gain_between(q_j, q_k)
+                } else {
+                    0.0
+                }
+            },
+        )
+        .collect()
 }
 
 /// One Willie's cap ε·g_jm / leakage: no bound where it hears nothing (a blocked path or a

@@ -116,7 +116,12 @@ impl Region {
     /// order (for drawing).
     pub fn outline(&self, centre: &Vector2<f64>, extent_m: f64) -> Vec<Vector2<f64>> {
         let e = extent_m;
-        let mut poly = vec![centre + Vector2::new(-e, -e), centre + Vector2::new(e, -e), centre + Vector2::new(e, e), centre + Vector2::new(-e, e)];
+        let mut poly = vec![
+            centre + Vector2::new(-e, -e),
+            centre + Vector2::new(e, -e),
+            centre + Vector2::new(e, e),
+            centre + Vector2::new(-e, e),
+        ];
         for &(n, c) in &self.planes {
             let mut next = Vec::with_capacity(poly.len() + 1);
             for i in 0..poly.len() {
@@ -147,7 +152,12 @@ pub fn footprint(b: &Building, z: f64, half_height: f64, r: f64) -> Option<Regio
     }
     let (x0, y0, x1, y1) = (b.min_m[0] - r, b.min_m[1] - r, b.max_m[0] + r, b.max_m[1] + r);
     Some(Region {
-        planes: vec![(Vector2::new(-1.0, 0.0), -x0), (Vector2::new(1.0, 0.0), x1), (Vector2::new(0.0, -1.0), -y0), (Vector2::new(0.0, 1.0), y1)],
+        planes: vec![
+            (Vector2::new(-1.0, 0.0), -x0),
+            (Vector2::new(1.0, 0.0), x1),
+            (Vector2::new(0.0, -1.0), -y0),
+            (Vector2::new(0.0, 1.0), y1),
+        ],
     })
 }
 
@@ -176,7 +186,12 @@ pub fn shadow(b: &Building, g: &Vector3<f64>, z: f64) -> Option<Shadow> {
     let mut planes = Vec::with_capacity(4);
     // The sides g sees (outward normal toward g), each moved away from g by the scaling:
     // beyond a side, n·p' ≤ n·(its line) with p' = g + τ(p − g).
-    let sides = [(Vector2::new(0.0, -1.0), -y0), (Vector2::new(1.0, 0.0), x1), (Vector2::new(0.0, 1.0), y1), (Vector2::new(-1.0, 0.0), -x0)];
+    let sides = [
+        (Vector2::new(0.0, -1.0), -y0),
+        (Vector2::new(1.0, 0.0), x1),
+        (Vector2::new(0.0, 1.0), y1),
+        (Vector2::new(-1.0, 0.0), -x0),
+    ];
     for (n, line) in sides {
         let offset = n.dot(&g2) - line;
         if offset > 0.0 {
@@ -184,7 +199,8 @@ pub fn shadow(b: &Building, g: &Vector3<f64>, z: f64) -> Option<Shadow> {
         }
     }
     // The cone from g spanned by the corners (within a half-plane, as g is outside F).
-    let dirs = [Vector2::new(x0, y0) - g2, Vector2::new(x1, y0) - g2, Vector2::new(x1, y1) - g2, Vector2::new(x0, y1) - g2];
+    let dirs =
+        [Vector2::new(x0, y0) - g2, Vector2::new(x1, y0) - g2, Vector2::new(x1, y1) - g2, Vector2::new(x0, y1) - g2];
     let (mut right, mut left) = (dirs[0], dirs[0]);
     for d in dirs {
         if cross(right, d) < 0.0 {

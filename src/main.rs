@@ -5,18 +5,22 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use covert_twin::pipeline::{self, Fly, Pipeline, PipelineError, PlanFile, RunFiles};
 use covert_twin::plan::{Plan, Scheme};
-use covert_twin::pipeline::{self, Fly, PipelineError, Pipeline, PlanFile, RunFiles};
 use covert_twin::progress::{self, Progress};
 use covert_twin::settings::{BlockForm, PowerForm, SolverSettings};
-use covert_twin::verify;
 use covert_twin::summary::SceneSummary;
 use covert_twin::twin::{self, flight::Flight, Report};
+use covert_twin::verify;
 use covert_twin::Scene;
 use covert_twin::{say, tell};
 
 #[derive(Parser)]
-#[command(name = "covert-twin", version, about = "Covert THz communication via a UAV-mounted IRS: plan, fly, evaluate, record")]
+#[command(
+    name = "covert-twin",
+    version,
+    about = "Covert THz communication via a UAV-mounted IRS: plan, fly, evaluate, record"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -243,7 +247,8 @@ fn load_scene(path: &Path) -> Result<(Scene, SolverSettings), String> {
 fn load_plan(path: &Path) -> Result<Plan, String> {
     // A plan holds at most MAX_PLAN_PHASES phases, ~20 bytes each in JSON.
     let limit = (covert_twin::scene::MAX_PLAN_PHASES as u64) * 24 + (64 << 20);
-    let text = covert_twin::io::read_limited(path, limit).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text =
+        covert_twin::io::read_limited(path, limit).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     Plan::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
@@ -264,7 +269,9 @@ fn run(cli: Cli) -> Result<bool, String> {
             planner.apply(&mut solver)?;
             covert_twin::io::check_writable(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
             let mut progress = Progress::new();
-            let run = Pipeline { scene: &scene, solver: &solver, scheme, fly: Fly::No }.run(&mut [&mut progress], &|_, _| {}, &mut PlanFile(&out)).map_err(|e| pipeline_error(&scene, e))?;
+            let run = Pipeline { scene: &scene, solver: &solver, scheme, fly: Fly::No }
+                .run(&mut [&mut progress], &|_, _| {}, &mut PlanFile(&out))
+                .map_err(|e| pipeline_error(&scene, e))?;
             let (plan, v) = (&run.plan, &run.verification);
             say!(
                 "{}: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W after {} iterations in {:.2} s; verify: {}; wrote {}",
@@ -313,21 +320,29 @@ fn run(cli: Cli) -> Result<bool, String> {
             let staged = covert_twin::io::Staged::begin(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
             // Whatever fails, the old set stays as it was and no staging folder is left.
             let published = match run_into(&scene, &solver, scheme, &staged, trials, seed, allow_violations, spawn) {
-                Ok(passed) => staged.publish().map(|_| passed).map_err(|e| format!("{}: cannot publish the outputs: {e}", out.display())),
+                Ok(passed) => staged
+                    .publish()
+                    .map(|_| passed)
+                    .map_err(|e| format!("{}: cannot publish the outputs: {e}", out.display())),
                 Err(e) => {
                     staged.abandon();
                     Err(e)
                 }
             };
             let passed = published?;
-            say!("published {}/plan.json, report.json{}", out.display(), if cfg!(feature = "record") { " and recording.rrd" } else { "" });
+            say!(
+                "published {}/plan.json, report.json{}",
+                out.display(),
+                if cfg!(feature = "record") { " and recording.rrd" } else { "" }
+            );
             Ok(passed)
         }
         Command::Sweep(args) => sweep(args),
         Command::Verify { scene, plan, json } => {
             let (scene, _) = load_scene(&scene)?;
             let plan_value = load_plan(&plan)?;
-            verify::fits(&scene, &plan_value).map_err(|e| format!("{} does not belong to {}: {e}", plan.display(), scene.source.display()))?;
+            verify::fits(&scene, &plan_value)
+                .map_err(|e| format!("{} does not belong to {}: {e}", plan.display(), scene.source.display()))?;
             let v = verify::verify(&scene, &plan_value);
             if json {
                 say!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
@@ -344,7 +359,9 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
     let (results, out) = match args.merge {
         Some(SweepCommand::Merge { dirs, out }) => (sweep::merge(&dirs, &out).map_err(|e| e.to_string())?, out),
         None => {
-            let (Some(file), Some(out)) = (args.file, args.out) else { return Err("sweep: give SWEEP.toml and --out DIR".into()) };
+            let (Some(file), Some(out)) = (args.file, args.out) else {
+                return Err("sweep: give SWEEP.toml and --out DIR".into());
+            };
             let s = sweep::Sweep::load(&file, args.quick).map_err(|e| e.to_string())?;
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let total = s.points().iter().filter(|p| sweep::Shard::covers(args.shard, p.index)).count();
@@ -360,7 +377,13 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
                     b.set_position(p.done as u64);
                     b.println(p.result.to_line());
                 }
-                None => tell!("[{}/{}] {}{}", p.done, p.total, p.result.to_line(), if p.resumed { " (resumed)" } else { "" }),
+                None => tell!(
+                    "[{}/{}] {}{}",
+                    p.done,
+                    p.total,
+                    p.result.to_line(),
+                    if p.resumed { " (resumed)" } else { "" }
+                ),
             };
             let results = sweep::run(&s, &out, args.shard, jobs, &progress).map_err(|e| e.to_string())?;
             progress::finish(&bar);
@@ -374,24 +397,51 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
 }
 
 /// `run`'s work, its outputs written into the staging folder.
-fn run_into(scene: &Scene, solver: &SolverSettings, scheme: Scheme, staged: &covert_twin::io::Staged, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, spawn: bool) -> Result<bool, String> {
+fn run_into(
+    scene: &Scene,
+    solver: &SolverSettings,
+    scheme: Scheme,
+    staged: &covert_twin::io::Staged,
+    trials: Option<usize>,
+    seed: Option<u64>,
+    allow_violations: bool,
+    spawn: bool,
+) -> Result<bool, String> {
     let mut progress = Progress::new();
     let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
     let bar = progress::bar(scene.slots as u64, "twin: slot {pos}/{len} {bar:30}");
     let t0 = std::time::Instant::now();
-    let run = Pipeline { scene, solver, scheme, fly: Fly::Always(options) }.run(&mut [&mut progress], &progress::ticker(&bar), &mut RunFiles(&staged.staging));
+    let run = Pipeline { scene, solver, scheme, fly: Fly::Always(options) }.run(
+        &mut [&mut progress],
+        &progress::ticker(&bar),
+        &mut RunFiles(&staged.staging),
+    );
     progress::finish(&bar);
     let run = run.map_err(|e| pipeline_error(scene, e))?;
     let (plan, v) = (&run.plan, &run.verification);
-    let (report, flight) = run.flown.expect("`run` flies every plan").map_err(|e| format!("{}: {e}", staged.path("plan.json").display()))?;
+    let (report, flight) = run
+        .flown
+        .expect("`run` flies every plan")
+        .map_err(|e| format!("{}: {e}", staged.path("plan.json").display()))?;
     tell!("planned and simulated {} slots in {:.2} s", scene.slots, t0.elapsed().as_secs_f64());
-    say!("plan: {} iterations in {:.2} s, verify {}", plan.history.len().saturating_sub(1), plan.wall_s, if v.passed { "passed" } else { "FAILED" });
+    say!(
+        "plan: {} iterations in {:.2} s, verify {}",
+        plan.history.len().saturating_sub(1),
+        plan.wall_s,
+        if v.passed { "passed" } else { "FAILED" }
+    );
     if let Some(note) = pipeline::zero_note(scene, plan) {
         say!("WARNING: {note}");
     }
     covert_twin::io::write_std(covert_twin::io::Std::Out, format_args!("{}", report.to_text()));
     if cfg!(feature = "record") {
-        record(Some((&staged.path("recording.rrd"), &staged.target.join("recording.rrd"))), scene, plan, &flight, &report)?;
+        record(
+            Some((&staged.path("recording.rrd"), &staged.target.join("recording.rrd"))),
+            scene,
+            plan,
+            &flight,
+            &report,
+        )?;
     } else {
         say!("(built without the `record` feature: no recording)");
     }
@@ -409,12 +459,20 @@ fn pipeline_error(scene: &Scene, e: PipelineError) -> String {
     }
 }
 
-fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>, allow_violations: bool, path: &Path) -> Result<(Report, Flight), String> {
+fn simulate(
+    scene: &Scene,
+    plan: &Plan,
+    trials: Option<usize>,
+    seed: Option<u64>,
+    allow_violations: bool,
+    path: &Path,
+) -> Result<(Report, Flight), String> {
     let start = std::time::Instant::now();
     let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
     // A bar on a terminal: with many trials the radiometers take long.
     let bar = progress::bar(scene.slots as u64, "twin: slot {pos}/{len} {bar:30}");
-    let out = twin::simulate_with_progress(scene, plan, options, &progress::ticker(&bar)).map_err(|e| format!("{}: {e}", path.display()));
+    let out = twin::simulate_with_progress(scene, plan, options, &progress::ticker(&bar))
+        .map_err(|e| format!("{}: {e}", path.display()));
     progress::finish(&bar);
     let out = out?;
     tell!("simulated {} slots in {:.2} s", scene.slots, start.elapsed().as_secs_f64());
@@ -424,13 +482,24 @@ fn simulate(scene: &Scene, plan: &Plan, trials: Option<usize>, seed: Option<u64>
 /// Records to a file (`Some((written, shown))`: written at one path, named in the message by
 /// the path it will have, e.g. after `run` publishes its staging folder) or a spawned viewer.
 #[cfg(feature = "record")]
-fn record(path: Option<(&Path, &Path)>, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), String> {
+fn record(
+    path: Option<(&Path, &Path)>,
+    scene: &Scene,
+    plan: &Plan,
+    flight: &Flight,
+    report: &Report,
+) -> Result<(), String> {
     use covert_twin::record::{self, Sink};
     let start = std::time::Instant::now();
     let sink = path.map_or(Sink::Spawn, |(p, _)| Sink::File(p));
     record::record(sink, scene, plan, flight, report).map_err(|e| e.to_string())?;
     match path {
-        Some((_, shown)) => say!("wrote {} in {:.2} s (open it with `rerun {}`)", shown.display(), start.elapsed().as_secs_f64(), shown.display()),
+        Some((_, shown)) => say!(
+            "wrote {} in {:.2} s (open it with `rerun {}`)",
+            shown.display(),
+            start.elapsed().as_secs_f64(),
+            shown.display()
+        ),
         None => say!("streamed the recording to a Rerun viewer"),
     }
     Ok(())

@@ -2,12 +2,12 @@
 //! each stage's output handed to an [`Outputs`] as soon as it exists (the recording is made
 //! from the result, by the caller that wants one).
 
+use crate::io::WriteError;
 use crate::plan::{Plan, Scheme};
 use crate::planner::{self, Observer, PlanError};
 use crate::scene::Scene;
 use crate::settings::SolverSettings;
 use crate::twin::{self, flight::Flight, Options, Report, TwinError};
-use crate::io::WriteError;
 use crate::verify::{self, Verification};
 
 /// Whether, and which plans, the pipeline flies.
@@ -71,7 +71,12 @@ pub struct Pipeline<'a> {
 impl Pipeline<'_> {
     /// Plans (observers watch the BSCA), verifies, and flies as [`Fly`] says, calling
     /// `progress(slots done, slots)` while the twin evaluates.
-    pub fn run(&self, observers: &mut [&mut dyn Observer], progress: &(dyn Fn(usize, usize) + Sync), outputs: &mut dyn Outputs) -> Result<Run, PipelineError> {
+    pub fn run(
+        &self,
+        observers: &mut [&mut dyn Observer],
+        progress: &(dyn Fn(usize, usize) + Sync),
+        outputs: &mut dyn Outputs,
+    ) -> Result<Run, PipelineError> {
         let plan = planner::plan(self.scene, self.solver, self.scheme, observers)?;
         outputs.plan(&plan)?;
         let verification = verify::verify(self.scene, &plan);

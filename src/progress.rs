@@ -15,7 +15,10 @@ use crate::planner::{Event, Observer, PlanError};
 pub fn bar(len: u64, template: &str) -> Option<ProgressBar> {
     std::io::stderr().is_terminal().then(|| {
         let b = ProgressBar::new(len);
-        b.set_style(ProgressStyle::with_template(&format!("{{spinner}} [{{elapsed}}] {template}")).unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b.set_style(
+            ProgressStyle::with_template(&format!("{{spinner}} [{{elapsed}}] {template}"))
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
         b
     })
 }
@@ -67,7 +70,13 @@ impl Doing {
         }
         self.said = Some(now);
         let total = self.began.map_or(0.0, |b| now.duration_since(b).as_secs_f64());
-        let work: Vec<String> = self.work.iter().map(|(s, (what, since))| format!("[start {s}] {what} for {:.0} s", now.duration_since(*since).as_secs_f64())).collect();
+        let work: Vec<String> = self
+            .work
+            .iter()
+            .map(|(s, (what, since))| {
+                format!("[start {s}] {what} for {:.0} s", now.duration_since(*since).as_secs_f64())
+            })
+            .collect();
         Some(if work.is_empty() {
             format!("still preparing the initial points ({total:.0} s)")
         } else {
@@ -161,17 +170,26 @@ impl Observer for Progress {
                 let mut d = self.doing();
                 (d.said, d.began) = (Some(Instant::now()), Some(Instant::now()));
                 drop(d);
-                emit(format_args!("planning: {ues} UEs over {slots} slots; preparing {starts} initial point{}", if *starts == 1 { "" } else { "s" }));
+                emit(format_args!(
+                    "planning: {ues} UEs over {slots} slots; preparing {starts} initial point{}",
+                    if *starts == 1 { "" } else { "s" }
+                ));
             }
             Event::Start { start, starts, label, scheme, initial } => {
                 if let Some(m) = &self.multi {
                     let b = m.add(ProgressBar::new_spinner());
-                    b.set_style(ProgressStyle::with_template("{spinner} [{elapsed}] {prefix} {msg}").unwrap_or_else(|_| ProgressStyle::default_spinner()));
+                    b.set_style(
+                        ProgressStyle::with_template("{spinner} [{elapsed}] {prefix} {msg}")
+                            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+                    );
                     b.set_prefix(format!("start {}/{starts} ({}):", start + 1, shown(label)));
                     b.enable_steady_tick(std::time::Duration::from_millis(120));
                     self.bars.insert(*start, b);
                 }
-                self.say(*start, format!("{}: {}, initial mAEE {:.2} bits/J", scheme.name(), shown(label), initial.maee));
+                self.say(
+                    *start,
+                    format!("{}: {}, initial mAEE {:.2} bits/J", scheme.name(), shown(label), initial.maee),
+                );
             }
             Event::BlockBegin { start, iteration, block } => {
                 self.doing().work.insert(*start, (format!("{block} of iteration {iteration}"), Instant::now()));
@@ -189,7 +207,13 @@ impl Observer for Progress {
             ),
             Event::IterationDone { start, iteration: it } => self.say(
                 *start,
-                format!("iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W", it.iteration, it.maee, it.mact_bps / 1e6, it.apc_w),
+                format!(
+                    "iteration {} done: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W",
+                    it.iteration,
+                    it.maee,
+                    it.mact_bps / 1e6,
+                    it.apc_w
+                ),
             ),
             Event::StartDone { start, result, error } => {
                 self.doing().work.remove(start);
@@ -207,7 +231,12 @@ impl Observer for Progress {
                 if let Some(m) = &self.multi {
                     let _ = m.clear();
                 }
-                emit(format_args!("best start: {} ({}), mAEE {:.2} bits/J", p.start, shown(&p.starts[p.start].label), p.metrics.maee));
+                emit(format_args!(
+                    "best start: {} ({}), mAEE {:.2} bits/J",
+                    p.start,
+                    shown(&p.starts[p.start].label),
+                    p.metrics.maee
+                ));
             }
         }
     }
@@ -219,10 +248,18 @@ fn start_done(result: &StartRun, error: Option<&PlanError>) -> String {
     let error = error.map(failure);
     match (&result.maee, &error) {
         (Some(v), _) if result.raced_out.is_some() => {
-            format!("stopped by the race: mAEE {v:.2} bits/J after {} iterations in {:.2} s, far below the leader", result.outer_iterations, result.wall_s)
+            format!(
+                "stopped by the race: mAEE {v:.2} bits/J after {} iterations in {:.2} s, far below the leader",
+                result.outer_iterations, result.wall_s
+            )
         }
-        (Some(v), Some(e)) => format!("ended by a failure in iteration {}: {e}; it keeps the plan it had, mAEE {v:.2} bits/J, in {:.2} s", result.outer_iterations, result.wall_s),
-        (Some(v), None) => format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s),
+        (Some(v), Some(e)) => format!(
+            "ended by a failure in iteration {}: {e}; it keeps the plan it had, mAEE {v:.2} bits/J, in {:.2} s",
+            result.outer_iterations, result.wall_s
+        ),
+        (Some(v), None) => {
+            format!("done: mAEE {v:.2} bits/J after {} iterations in {:.2} s", result.outer_iterations, result.wall_s)
+        }
         (None, e) => format!("failed: {}", e.clone().unwrap_or_default()),
     }
 }
@@ -231,8 +268,8 @@ fn start_done(result: &StartRun, error: Option<&PlanError>) -> String {
 mod tests {
     use std::time::Instant;
 
-    use crate::plan::{BlockKind, StartRun};
     use crate::conic::ConicError;
+    use crate::plan::{BlockKind, StartRun};
     use crate::planner::error::BlockProblem;
     use crate::planner::PlanError;
     use crate::progress::{start_done, Doing};
@@ -249,7 +286,10 @@ mod tests {
         assert_eq!(d.due(at(10.0)).as_deref(), Some("still preparing the initial points (10 s)"));
         assert_eq!(d.due(at(15.0)), None, "said at 10 s");
         d.work.insert(1, ("UCJ trajectory (P4) of iteration 2".into(), at(12.0)));
-        assert_eq!(d.due(at(20.0)).as_deref(), Some("still planning (20 s): [start 1] UCJ trajectory (P4) of iteration 2 for 8 s"));
+        assert_eq!(
+            d.due(at(20.0)).as_deref(),
+            Some("still planning (20 s): [start 1] UCJ trajectory (P4) of iteration 2 for 8 s")
+        );
         d.over = true;
         assert_eq!(d.due(at(100.0)), None);
         assert_eq!(Doing::default().due(at(100.0)), None, "silent before the planning begins");
@@ -261,10 +301,36 @@ mod tests {
     #[test]
     fn issue_35_progress_lines_carry_no_solver_words() {
         let status = "clarabel ended with status InsufficientProgress (primal residual 4.0e-7)".to_string();
-        let run = |maee: Option<f64>| StartRun { index: 2, label: "circles".into(), initial_maee: maee, maee, error: Some(status.clone()), outer_iterations: 1, raced_out: None, wall_s: 1.0, solver_s: 0.5, conic_solves: 3, ipm_iterations: 40 };
+        let run = |maee: Option<f64>| StartRun {
+            index: 2,
+            label: "circles".into(),
+            initial_maee: maee,
+            maee,
+            error: Some(status.clone()),
+            outer_iterations: 1,
+            raced_out: None,
+            wall_s: 1.0,
+            solver_s: 0.5,
+            conic_solves: 3,
+            ipm_iterations: 40,
+        };
         let errors = [
-            PlanError::Block { block: BlockKind::Power, slot: None, problem: BlockProblem::Conic(ConicError::Status { status: "InsufficientProgress (primal residual 4.0e-7)".into(), stats: Default::default() }) },
-            PlanError::Block { block: BlockKind::Power, slot: Some(7), problem: BlockProblem::Conic(ConicError::Status { status: "InsufficientProgress (primal residual 4.0e-7)".into(), stats: Default::default() }) },
+            PlanError::Block {
+                block: BlockKind::Power,
+                slot: None,
+                problem: BlockProblem::Conic(ConicError::Status {
+                    status: "InsufficientProgress (primal residual 4.0e-7)".into(),
+                    stats: Default::default(),
+                }),
+            },
+            PlanError::Block {
+                block: BlockKind::Power,
+                slot: Some(7),
+                problem: BlockProblem::Conic(ConicError::Status {
+                    status: "InsufficientProgress (primal residual 4.0e-7)".into(),
+                    stats: Default::default(),
+                }),
+            },
             PlanError::TourTracking { tour: "window tour 0-1".into(), craft: Craft::Uirs, problem: status.clone() },
         ];
         for e in &errors {
@@ -273,7 +339,11 @@ mod tests {
                 assert!(!line.contains("clarabel") && !line.contains("status") && !line.contains("residual"), "{line}");
             }
         }
-        assert_eq!(start_done(&run(None), Some(&errors[1])), "failed: the power (P2) block found no usable solution in slot 7");
-        assert!(start_done(&run(None), Some(&errors[2])).contains("the UIRS cannot fly the window tour 0-1 within its limits"));
+        assert_eq!(
+            start_done(&run(None), Some(&errors[1])),
+            "failed: the power (P2) block found no usable solution in slot 7"
+        );
+        assert!(start_done(&run(None), Some(&errors[2]))
+            .contains("the UIRS cannot fly the window tour 0-1 within its limits"));
     }
 }

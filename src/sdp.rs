@@ -166,7 +166,8 @@ impl Program {
                 let sdp = match (&self.rows[i].matrix, &self.rows[j].matrix) {
                     (None, _) | (_, None) => 0.0,
                     (Some(Matrix::Diagonal(p)), Some(Matrix::Diagonal(q))) => (x[(*p, *q)] * zinv[(*q, *p)]).re,
-                    (Some(Matrix::Diagonal(p)), Some(Matrix::RankOne(w, _))) | (Some(Matrix::RankOne(w, _)), Some(Matrix::Diagonal(p))) => {
+                    (Some(Matrix::Diagonal(p)), Some(Matrix::RankOne(w, _)))
+                    | (Some(Matrix::RankOne(w, _)), Some(Matrix::Diagonal(p))) => {
                         let k = if matches!(self.rows[i].matrix, Some(Matrix::RankOne(..))) { i } else { j };
                         let (xa, za) = images[k].as_ref().expect("a rank-one row's images");
                         w * (xa[*p] * za[*p].conj()).re
@@ -176,7 +177,18 @@ impl Program {
                         wi * wj * (b.dotc(xa) * za.dotc(b)).re
                     }
                 };
-                let lp: f64 = self.rows[i].scalars.iter().map(|&(k, gi)| self.rows[j].scalars.iter().filter(|(l, _)| *l == k).map(|&(_, gj)| gi * gj * ratio[k]).sum::<f64>()).sum();
+                let lp: f64 = self.rows[i]
+                    .scalars
+                    .iter()
+                    .map(|&(k, gi)| {
+                        self.rows[j]
+                            .scalars
+                            .iter()
+                            .filter(|(l, _)| *l == k)
+                            .map(|&(_, gj)| gi * gj * ratio[k])
+                            .sum::<f64>()
+                    })
+                    .sum();
                 out[(i, j)] = sdp + lp;
                 out[(j, i)] = sdp + lp;
             }
@@ -198,7 +210,11 @@ impl Program {
         let row_norm = |r: &Row| (norm(&r.matrix).powi(2) + r.scalars.iter().map(|(_, g)| g * g).sum::<f64>()).sqrt();
         // SDPT3's starting point: X = ξI, Z = ηI, x = ξ, z = η, y = 0.
         let rootn = ((n + p) as f64).sqrt();
-        let xi = self.rows.iter().map(|r| rootn * (1.0 + r.rhs.abs()) / (1.0 + row_norm(r))).fold(10.0_f64.max(rootn), f64::max);
+        let xi = self
+            .rows
+            .iter()
+            .map(|r| rootn * (1.0 + r.rhs.abs()) / (1.0 + row_norm(r)))
+            .fold(10.0_f64.max(rootn), f64::max);
         let eta = self.rows.iter().map(row_norm).fold(10.0_f64.max(rootn).max(cmat.norm()).max(c.norm()), f64::max);
         let mut x = DMatrix::from_diagonal_element(n, n, C64::new(xi, 0.0));
         let mut z = DMatrix::from_diagonal_element(n, n, C64::new(eta, 0.0));
@@ -221,7 +237,13 @@ impl Program {
             let gap = (primal - dual).abs().max(inner(&x, &z) + xs.dot(&zs)) / (1.0 + primal.abs() + dual.abs());
             let measures = (rp.norm() / b_scale, (rd.norm_squared() + rds.norm_squared()).sqrt() / c_scale, gap);
             let worst = measures.0.max(measures.1).max(measures.2);
-            let done = |almost: bool| Solution { x: x.clone(), scalars: xs.clone(), objective: primal, iterations: iteration, almost };
+            let done = |almost: bool| Solution {
+                x: x.clone(),
+                scalars: xs.clone(),
+                objective: primal,
+                iterations: iteration,
+                almost,
+            };
             if worst <= limits.tolerance {
                 return Ok(done(false));
             }
@@ -230,7 +252,13 @@ impl Program {
             }
             let fail = |why: &'static str| match &kept {
                 Some((w, s)) if *w <= limits.reduced => Ok(Solution { iterations: iteration, ..s.clone() }),
-                _ => Err(NotConverged { iterations: iteration, why, primal: measures.0, dual: measures.1, gap: measures.2 }),
+                _ => Err(NotConverged {
+                    iterations: iteration,
+                    why,
+                    primal: measures.0,
+                    dual: measures.1,
+                    gap: measures.2,
+                }),
             };
             if iteration == limits.max_iterations {
                 return fail("the iteration limit");
@@ -243,11 +271,15 @@ impl Program {
             let Some(zchol) = Cholesky::new(z.clone()) else { return fail("Z lost definiteness") };
             let zinv = zchol.inverse();
             let ratio = xs.component_div(&zs);
-            let Some(schur) = Cholesky::new(self.schur(&x, &zinv, &ratio)) else { return fail("a singular Schur complement") };
+            let Some(schur) = Cholesky::new(self.schur(&x, &zinv, &ratio)) else {
+                return fail("a singular Schur complement");
+            };
             let mu = (inner(&x, &z) + xs.dot(&zs)) / order;
             // One Newton direction for the complementarity targets Rc (matrix) and rc (scalars).
             let direction = |rc_mat: &DMatrix<C64>, rc: &DVector<f64>| {
-                let rhs = self.apply(&((rc_mat + &x * &rd) * &zinv)) + self.scalar_apply(&(rc + xs.component_mul(&rds)).component_div(&zs)) - &rp;
+                let rhs = self.apply(&((rc_mat + &x * &rd) * &zinv))
+                    + self.scalar_apply(&(rc + xs.component_mul(&rds)).component_div(&zs))
+                    - &rp;
                 let dy = schur.solve(&rhs);
                 let dz = self.adjoint(&dy) - &rd;
                 let dx = hermitian_part(&((rc_mat - &x * &dz) * &zinv));
@@ -260,7 +292,9 @@ impl Program {
             let Some(ap) = max_step(&x, &dx_a, &xs, &dxs_a) else { return fail("X lost definiteness") };
             let Some(ad) = max_step(&z, &dz_a, &zs, &dzs_a) else { return fail("Z lost definiteness") };
             let (ap, ad) = (ap.min(1.0), ad.min(1.0));
-            let mu_aff = (inner(&(&x + &dx_a * C64::new(ap, 0.0)), &(&z + &dz_a * C64::new(ad, 0.0))) + (&xs + &dxs_a * ap).dot(&(&zs + &dzs_a * ad))) / order;
+            let mu_aff = (inner(&(&x + &dx_a * C64::new(ap, 0.0)), &(&z + &dz_a * C64::new(ad, 0.0)))
+                + (&xs + &dxs_a * ap).dot(&(&zs + &dzs_a * ad)))
+                / order;
             let sigma = (mu_aff / mu).clamp(0.0, 1.0).powf((3.0 * ap.min(ad).powi(2)).max(1.0));
             let target = DMatrix::from_diagonal_element(n, n, C64::new(sigma * mu, 0.0)) - &xz - &dx_a * &dz_a;
             let target_s = DVector::from_element(p, sigma * mu) - xs.component_mul(&zs) - dxs_a.component_mul(&dzs_a);

@@ -229,12 +229,24 @@ impl SolverSettings {
         count("max_inner_iterations", s.max_inner_iterations, MAX_ITERATIONS)?;
         check_starts(s.starts).map_err(|e| err("starts", e))?;
         if !(s.race_margin >= 0.0 && s.race_margin <= 1e6) {
-            return Err(err("race_margin", format!("must lie in [0, 1e6] (a fraction of the leader's mAEE; `race = false` turns the race off), got {}", s.race_margin)));
+            return Err(err(
+                "race_margin",
+                format!(
+                    "must lie in [0, 1e6] (a fraction of the leader's mAEE; `race = false` turns the race off), got {}",
+                    s.race_margin
+                ),
+            ));
         }
         positive("trust_initial_m", s.trust_initial_m)?;
         positive("trust_min_m", s.trust_min_m)?;
         if !(s.trust_max_m >= s.trust_initial_m && s.trust_initial_m >= s.trust_min_m) {
-            return Err(err("trust_max_m", format!("needs trust_min_m ≤ trust_initial_m ≤ trust_max_m, got {} ≤ {} ≤ {}", s.trust_min_m, s.trust_initial_m, s.trust_max_m)));
+            return Err(err(
+                "trust_max_m",
+                format!(
+                    "needs trust_min_m ≤ trust_initial_m ≤ trust_max_m, got {} ≤ {} ≤ {}",
+                    s.trust_min_m, s.trust_initial_m, s.trust_max_m
+                ),
+            ));
         }
         if !(s.trust_grow >= 1.0 && s.trust_grow.is_finite()) {
             return Err(err("trust_grow", format!("must be at least 1, got {}", s.trust_grow)));
@@ -260,10 +272,16 @@ impl SolverSettings {
         growth("beam_penalty_growth", s.beam_penalty_growth)?;
         positive("beam_penalty_max", s.beam_penalty_max)?;
         if s.beam_penalty_max < s.beam_penalty_start {
-            return Err(err("beam_penalty_max", format!("must be at least beam_penalty_start ({}), got {}", s.beam_penalty_start, s.beam_penalty_max)));
+            return Err(err(
+                "beam_penalty_max",
+                format!("must be at least beam_penalty_start ({}), got {}", s.beam_penalty_start, s.beam_penalty_max),
+            ));
         }
         if !(s.beam_rank_tolerance > 0.0 && s.beam_rank_tolerance < 1.0) {
-            return Err(err("beam_rank_tolerance", format!("must lie in (0, 1) (a ratio of eigenvalues, λ_(L−1)/λ_L), got {}", s.beam_rank_tolerance)));
+            return Err(err(
+                "beam_rank_tolerance",
+                format!("must lie in (0, 1) (a ratio of eigenvalues, λ_(L−1)/λ_L), got {}", s.beam_rank_tolerance),
+            ));
         }
         count("beam_max_steps", s.beam_max_steps, MAX_ITERATIONS)?;
         count("beam_randomisations", s.beam_randomisations, MAX_RANDOMISATIONS)?;
@@ -280,7 +298,12 @@ impl SolverSettings {
 
     /// clarabel's limits.
     pub fn limits(&self) -> crate::conic::Limits {
-        crate::conic::Limits { max_iter: self.clarabel_max_iter, tol_feas: self.clarabel_tol_feas, tol_gap: self.clarabel_tol_gap, tol_gap_rel: self.clarabel_tol_gap }
+        crate::conic::Limits {
+            max_iter: self.clarabel_max_iter,
+            tol_feas: self.clarabel_tol_feas,
+            tol_gap: self.clarabel_tol_gap,
+            tol_gap_rel: self.clarabel_tol_gap,
+        }
     }
 
     /// clarabel's limits for a trajectory block's SCA step.

@@ -2,9 +2,9 @@
 
 use serde::Serialize;
 
-use crate::planner::starts::circles::initial_powers;
 use crate::links::{Judging, SlotGains};
 use crate::los::Link;
+use crate::planner::starts::circles::initial_powers;
 use crate::scene::{Scene, Uav};
 use crate::settings::SolverSettings;
 
@@ -114,12 +114,13 @@ impl SceneSummary {
                 let gains = SlotGains::aligned(scene, &q_r, &q_j, k, Judging::planned(scene, solver));
                 let bob = gains.bob(scene, k, p_a, p_j);
                 let willies = (0..scene.ues.len()).filter(|&m| m != k);
-                let worst = |f: &dyn Fn(usize) -> f64| {
-                    willies.clone().map(|m| (f(m), m)).min_by(|a, b| a.0.total_cmp(&b.0))
-                };
+                let worst =
+                    |f: &dyn Fn(usize) -> f64| willies.clone().map(|m| (f(m), m)).min_by(|a, b| a.0.total_cmp(&b.0));
                 let bound = worst(&|m| gains.willie_bound(scene, m, p_a, p_j).zeta_star());
                 let exact = worst(&|m| gains.willie_exact(scene, m, p_a, p_j).zeta_star());
-                let blocked = |of: &dyn Fn(&Link) -> bool| gains.blocked.iter().find(|(l, _)| of(l)).map(|&(link, building)| Blocked { link, building });
+                let blocked = |of: &dyn Fn(&Link) -> bool| {
+                    gains.blocked.iter().find(|(l, _)| of(l)).map(|&(link, building)| Blocked { link, building })
+                };
                 let cascade_blocked = blocked(&|l| matches!(l, Link::ApUirs) || *l == Link::UirsUe { ue: k });
                 let jam_blocked = blocked(&|l| *l == Link::UcjUe { ue: k });
                 LinkBudget {
@@ -180,12 +181,17 @@ impl SceneSummary {
                 u.name, u.altitude_m, u.hover_power_w, u.min_power_w, u.min_power_speed_mps, u.power_at_v_max_w
             );
         }
-        let _ = writeln!(s, "initial powers: p_a = {:.4e} W, p̂_j = {:.4e} W per slot", self.initial_p_a_w, self.initial_p_j_hat_w);
+        let _ = writeln!(
+            s,
+            "initial powers: p_a = {:.4e} W, p̂_j = {:.4e} W per slot",
+            self.initial_p_a_w, self.initial_p_j_hat_w
+        );
         let _ = writeln!(s, "UE  d_UIRS[m]  d_UCJ[m]  cascaded[dB]  jam[dB]  SINR[dB]  R_lb[Mb/s]  E[R][Mb/s]  min ζ* (L² / exact)  Willie");
         for l in &self.links {
             let z = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.4}"));
             let dbs = |x: Option<f64>| x.map_or("blocked".to_string(), |v| format!("{v:.2}"));
-            let blocked: Vec<String> = [l.cascade_blocked, l.jam_blocked].iter().flatten().map(|b| b.to_string()).collect();
+            let blocked: Vec<String> =
+                [l.cascade_blocked, l.jam_blocked].iter().flatten().map(|b| b.to_string()).collect();
             let _ = writeln!(
                 s,
                 "{:<3} {:>9.2} {:>9.2} {:>13} {:>8} {:>9} {:>11.4} {:>11.4}  {:>8} / {:<8}  {}{}",

@@ -15,12 +15,12 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::io::WriteError;
-use crate::settings::SolverSettings;
 use crate::pipeline::{Fly, Outputs, Pipeline, PipelineError};
 use crate::plan::{Plan, Scheme};
-use crate::twin::Report;
 use crate::scene::{Scene, SceneError, MAX_SCENE_BYTES};
+use crate::settings::SolverSettings;
 use crate::twin;
+use crate::twin::Report;
 
 /// The most points one sweep may have.
 pub const MAX_POINTS: usize = 100_000;
@@ -167,7 +167,8 @@ impl Sweep {
         let err = |problem: String| SweepError::File { file: path.to_path_buf(), problem };
         let text = crate::io::read_limited(path, MAX_SCENE_BYTES).map_err(|e| err(format!("cannot read: {e}")))?;
         let de = toml::Deserializer::parse(&text).map_err(|e| err(e.message().trim().replace('\n', " ")))?;
-        let file: SweepFile = serde_path_to_error::deserialize(de).map_err(|e| err(format!("field `{}`: {}", e.path(), e.inner().message().trim())))?;
+        let file: SweepFile = serde_path_to_error::deserialize(de)
+            .map_err(|e| err(format!("field `{}`: {}", e.path(), e.inner().message().trim())))?;
         if file.schemes.is_empty() {
             return Err(err("field `schemes`: give at least one scheme".into()));
         }
@@ -189,13 +190,16 @@ impl Sweep {
             }
             axes.push(Axis { path: axis, values });
         }
-        let points: usize = axes.iter().map(|a| a.values.len()).try_fold(1usize, |n, k| n.checked_mul(k)).unwrap_or(usize::MAX);
+        let points: usize =
+            axes.iter().map(|a| a.values.len()).try_fold(1usize, |n, k| n.checked_mul(k)).unwrap_or(usize::MAX);
         if points > MAX_POINTS {
             return Err(err(format!("the axes make {points} points, more than the {MAX_POINTS} a sweep may have")));
         }
         let scene_path = path.parent().unwrap_or(Path::new(".")).join(&file.scene);
-        let scene_text = crate::io::read_limited(&scene_path, MAX_SCENE_BYTES).map_err(|e| err(format!("field `scene`: {}: {e}", scene_path.display())))?;
-        let base: toml::Table = toml::from_str(&scene_text).map_err(|e| err(format!("field `scene`: {}: {}", scene_path.display(), e.message().trim())))?;
+        let scene_text = crate::io::read_limited(&scene_path, MAX_SCENE_BYTES)
+            .map_err(|e| err(format!("field `scene`: {}: {e}", scene_path.display())))?;
+        let base: toml::Table = toml::from_str(&scene_text)
+            .map_err(|e| err(format!("field `scene`: {}: {}", scene_path.display(), e.message().trim())))?;
         // An axis must name fields of the scene: set alone at its first value, it may make the
         // scene invalid (an error row), but not unknown to the schema (every row an error).
         for axis in &axes {
@@ -203,7 +207,9 @@ impl Sweep {
             let unknown = match set(&mut table, &axis.path, &axis.values[0]) {
                 Err(e) => Some(e),
                 Ok(()) => match Scene::from_toml_str(&toml::to_string(&table).unwrap_or_default(), &scene_path) {
-                    Err(SceneError::Parse { field, problem, .. }) if problem.starts_with("unknown field") => Some(format!("`{field}`: {problem}")),
+                    Err(SceneError::Parse { field, problem, .. }) if problem.starts_with("unknown field") => {
+                        Some(format!("`{field}`: {problem}"))
+                    }
                     _ => None,
                 },
             };
@@ -287,7 +293,13 @@ impl Sweep {
         Ok(result)
     }
 
-    fn run_scheme(&self, scene: &Scene, solver: &SolverSettings, scheme: Scheme, folder: &Path) -> Result<(Row, Timing), SweepError> {
+    fn run_scheme(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        scheme: Scheme,
+        folder: &Path,
+    ) -> Result<(Row, Timing), SweepError> {
         let fly = match self.action {
             Action::PlanSimulate => Fly::Verified(twin::Options::default()),
             _ => Fly::No,
@@ -350,7 +362,15 @@ impl Outputs for PointFiles<'_> {
 
 impl Row {
     fn error(scheme: Scheme, message: String) -> Row {
-        Row { scheme, error: Some(message), maee: None, mact_bps: None, apc_w: None, covert_slot_fraction: None, verified: None }
+        Row {
+            scheme,
+            error: Some(message),
+            maee: None,
+            mact_bps: None,
+            apc_w: None,
+            covert_slot_fraction: None,
+            verified: None,
+        }
     }
 }
 
@@ -398,7 +418,13 @@ pub struct Progress<'a> {
 /// Runs a sweep (or its shard) into `out`, `jobs` points at a time, skipping the points whose
 /// `result.json` is complete and belongs to this sweep; writes `sweep.json`, `results.csv`
 /// and `timings.csv` of the points covered.
-pub fn run(sweep: &Sweep, out: &Path, shard: Option<Shard>, jobs: usize, progress: &(dyn Fn(Progress<'_>) + Sync)) -> Result<Vec<PointResult>, SweepError> {
+pub fn run(
+    sweep: &Sweep,
+    out: &Path,
+    shard: Option<Shard>,
+    jobs: usize,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<Vec<PointResult>, SweepError> {
     use rayon::prelude::*;
     check_out(out)?;
     std::fs::create_dir_all(out.join("points")).map_err(|e| output(e, out))?;
@@ -408,7 +434,10 @@ pub fn run(sweep: &Sweep, out: &Path, shard: Option<Shard>, jobs: usize, progres
     let points: Vec<Point> = sweep.points().into_iter().filter(|p| Shard::covers(shard, p.index)).collect();
     let total = points.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().map_err(|e| SweepError::Output(format!("cannot start {jobs} jobs: {e}")))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| SweepError::Output(format!("cannot start {jobs} jobs: {e}")))?;
     let results: Result<Vec<PointResult>, SweepError> = pool.install(|| {
         points
             .par_iter()
@@ -446,7 +475,8 @@ pub fn check_out(out: &Path) -> Result<(), SweepError> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         Err(e) => return refuse(format!("cannot be read as a folder: {e}")),
     };
-    let mut names: Vec<String> = entries.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> =
+        entries.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
     if names.is_empty() || names.iter().any(|n| n == "sweep.json") {
         return Ok(());
     }
@@ -463,7 +493,10 @@ fn read_result(folder: &Path) -> Option<PointResult> {
     let text = std::fs::read_to_string(folder.join("result.json")).ok()?;
     let result: PointResult = serde_json::from_str(&text).ok()?;
     let present = |scheme: Scheme, what: &str| folder.join(format!("{}.{what}.json", scheme.name())).is_file();
-    let whole = result.rows.iter().all(|r| (r.maee.is_none() || present(r.scheme, "plan")) && (r.covert_slot_fraction.is_none() || present(r.scheme, "report")));
+    let whole = result.rows.iter().all(|r| {
+        (r.maee.is_none() || present(r.scheme, "plan"))
+            && (r.covert_slot_fraction.is_none() || present(r.scheme, "report"))
+    });
     whole.then_some(result)
 }
 
@@ -475,7 +508,8 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Vec<PointResult>, SweepEr
     let mut manifests = Vec::new();
     for dir in shards {
         let path = dir.join("sweep.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| fail(dir, format!("not a sweep folder (sweep.json: {e})")))?;
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| fail(dir, format!("not a sweep folder (sweep.json: {e})")))?;
         let m: Manifest = serde_json::from_str(&text).map_err(|e| fail(dir, format!("sweep.json: {e}")))?;
         manifests.push(m);
     }
@@ -489,12 +523,21 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Vec<PointResult>, SweepEr
     for dir in shards {
         let d = canonical(dir);
         if target.starts_with(&d) || d.starts_with(&target) {
-            return Err(fail(dir, format!("is, holds or lies in the merge's output {}: merge into a new folder", out.display())));
+            return Err(fail(
+                dir,
+                format!("is, holds or lies in the merge's output {}: merge into a new folder", out.display()),
+            ));
         }
     }
     for (dir, m) in shards.iter().zip(&manifests) {
         if (&m.axes, &m.schemes, m.action, &m.keys) != (&first.axes, &first.schemes, first.action, &first.keys) {
-            return Err(fail(dir, format!("is a shard of another sweep than {} (axes, schemes, action or points differ)", shards[0].display())));
+            return Err(fail(
+                dir,
+                format!(
+                    "is a shard of another sweep than {} (axes, schemes, action or points differ)",
+                    shards[0].display()
+                ),
+            ));
         }
     }
     let mut owner: BTreeMap<usize, (&PathBuf, PointResult)> = BTreeMap::new();
@@ -513,10 +556,16 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Vec<PointResult>, SweepEr
             owner.insert(r.index, (dir, r));
         }
     }
-    let missing: Vec<String> = (0..first.keys.len()).filter(|i| !owner.contains_key(i)).map(|i| format!("{i:04}")).collect();
+    let missing: Vec<String> =
+        (0..first.keys.len()).filter(|i| !owner.contains_key(i)).map(|i| format!("{i:04}")).collect();
     if !missing.is_empty() {
         let shown = missing.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
-        return Err(SweepError::Output(format!("sweep merge: {} of {} points have no complete output in the shards given: {shown}{}", missing.len(), first.keys.len(), if missing.len() > 10 { ", …" } else { "" })));
+        return Err(SweepError::Output(format!(
+            "sweep merge: {} of {} points have no complete output in the shards given: {shown}{}",
+            missing.len(),
+            first.keys.len(),
+            if missing.len() > 10 { ", …" } else { "" }
+        )));
     }
     for (index, (dir, _)) in &owner {
         let from = dir.join("points").join(format!("{index:04}"));
@@ -551,14 +600,17 @@ fn write_tables(out: &Path, axes: &[String], results: &[PointResult]) -> Result<
     let mut sorted: Vec<&PointResult> = results.iter().collect();
     sorted.sort_by_key(|r| r.index);
     let path = out.join("results.csv");
-    crate::io::write_atomic(&path, results_csv(axes, &sorted).as_bytes()).map_err(|e| SweepError::Output(format!("{}: {e}", path.display())))?;
+    crate::io::write_atomic(&path, results_csv(axes, &sorted).as_bytes())
+        .map_err(|e| SweepError::Output(format!("{}: {e}", path.display())))?;
     let path = out.join("timings.csv");
-    crate::io::write_atomic(&path, timings_csv(&sorted).as_bytes()).map_err(|e| SweepError::Output(format!("{}: {e}", path.display())))?;
+    crate::io::write_atomic(&path, timings_csv(&sorted).as_bytes())
+        .map_err(|e| SweepError::Output(format!("{}: {e}", path.display())))?;
     Ok(())
 }
 
 /// The columns of `results.csv` after `point`, `scheme` and the axes.
-pub const RESULT_COLUMNS: [&str; 7] = ["status", "error", "maee", "mact_bps", "apc_w", "covert_slot_fraction", "verified"];
+pub const RESULT_COLUMNS: [&str; 7] =
+    ["status", "error", "maee", "mact_bps", "apc_w", "covert_slot_fraction", "verified"];
 
 fn results_csv(axes: &[String], results: &[&PointResult]) -> String {
     let mut header: Vec<String> = vec!["point".into(), "scheme".into()];
@@ -584,7 +636,12 @@ fn timings_csv(results: &[&PointResult]) -> String {
     let mut text = csv_line(&["point".into(), "scheme".into(), "plan_s".into(), "simulate_s".into()]);
     for r in results {
         for t in &r.timings {
-            text.push_str(&csv_line(&[format!("{:04}", r.index), t.scheme.name().into(), format!("{:.3}", t.plan_s), t.simulate_s.map_or(String::new(), |s| format!("{s:.3}"))]));
+            text.push_str(&csv_line(&[
+                format!("{:04}", r.index),
+                t.scheme.name().into(),
+                format!("{:.3}", t.plan_s),
+                t.simulate_s.map_or(String::new(), |s| format!("{s:.3}")),
+            ]));
         }
     }
     text

@@ -4,10 +4,10 @@
 
 use serde::Serialize;
 
-use crate::plan::{metrics, slot_path, Plan, Slot};
 use crate::links::{taken_leakage, Judging, SlotAverage, SlotGains};
-use crate::model::WillieLink;
 use crate::los::Link;
+use crate::model::WillieLink;
+use crate::plan::{metrics, slot_path, Plan, Slot};
 use crate::scene::{Craft, Scene, Uav};
 use crate::settings::{CovertOver, Covertness, SolverSettings};
 
@@ -81,7 +81,6 @@ impl Verification {
     pub fn failures(&self) -> impl Iterator<Item = &Check> {
         self.checks.iter().filter(|c| c.required && c.worst_relative > TOLERANCE)
     }
-
 }
 
 struct Collector {
@@ -99,12 +98,24 @@ impl Collector {
         self.record(name, meaning, violations, false);
     }
 
-    fn record(&mut self, name: &'static str, meaning: &'static str, violations: impl IntoIterator<Item = f64>, required: bool) {
+    fn record(
+        &mut self,
+        name: &'static str,
+        meaning: &'static str,
+        violations: impl IntoIterator<Item = f64>,
+        required: bool,
+    ) {
         self.detailed(name, meaning, violations.into_iter().map(|v| (v, None)), required);
     }
 
     /// Records `(violation, what is wrong)` per slot; the worst slot's words go with it.
-    fn detailed(&mut self, name: &'static str, meaning: &'static str, violations: impl IntoIterator<Item = (f64, Option<String>)>, required: bool) {
+    fn detailed(
+        &mut self,
+        name: &'static str,
+        meaning: &'static str,
+        violations: impl IntoIterator<Item = (f64, Option<String>)>,
+        required: bool,
+    ) {
         let mut worst = (0.0, None, None);
         for (i, (v, detail)) in violations.into_iter().enumerate() {
             // NaN counts as the worst possible violation.
@@ -117,31 +128,57 @@ impl Collector {
     }
 }
 
-fn flight(c: &mut Collector, scene: &Scene, slots: &[Slot], uav: &Uav, pos: fn(&Slot) -> [f64; 3], vel: fn(&Slot) -> [f64; 3], names: [&'static str; 6]) {
+fn flight(
+    c: &mut Collector,
+    scene: &Scene,
+    slots: &[Slot],
+    uav: &Uav,
+    pos: fn(&Slot) -> [f64; 3],
+    vel: fn(&Slot) -> [f64; 3],
+    names: [&'static str; 6],
+) {
     let n = slots.len();
     let q: Vec<nalgebra::Vector3<f64>> = slots.iter().map(|s| pos(s).into()).collect();
     let v: Vec<nalgebra::Vector3<f64>> = slots.iter().map(|s| vel(s).into()).collect();
     let scale_pos = uav.v_max_mps * scene.slot_s;
-    c.add(names[0], "q[1] = q[N] = start; metres / (v_max·δt)", (0..n).map(|i| {
-        if i == 0 || i == n - 1 { (q[i] - uav.start).norm() / scale_pos } else { 0.0 }
-    }));
+    c.add(
+        names[0],
+        "q[1] = q[N] = start; metres / (v_max·δt)",
+        (0..n).map(|i| if i == 0 || i == n - 1 { (q[i] - uav.start).norm() / scale_pos } else { 0.0 }),
+    );
     // The zone at every waypoint and where the last slot ends (q[N] = q[N−1] + v[N−1]δt,
     // which the twin flies to).
-    c.add(names[1], "inside the permitted zone at every waypoint and the mission's end; metres / R_o", (0..n).map(|i| {
-        let out = |p: &nalgebra::Vector3<f64>| (scene.horizontal_distance_from_ap(p) - scene.zone_radius_m) / scene.zone_radius_m;
-        if i + 1 == n { out(&q[i]).max(out(&(q[i] + v[i] * scene.slot_s))) } else { out(&q[i]) }
-    }));
-    c.add(names[2], "q[n+1] = q[n] + v[n]δt; metres / (v_max·δt)", (0..n).map(|i| {
-        if i + 1 < n { (q[i + 1] - q[i] - v[i] * scene.slot_s).norm() / scale_pos } else { 0.0 }
-    }));
+    c.add(
+        names[1],
+        "inside the permitted zone at every waypoint and the mission's end; metres / R_o",
+        (0..n).map(|i| {
+            let out = |p: &nalgebra::Vector3<f64>| {
+                (scene.horizontal_distance_from_ap(p) - scene.zone_radius_m) / scene.zone_radius_m
+            };
+            if i + 1 == n {
+                out(&q[i]).max(out(&(q[i] + v[i] * scene.slot_s)))
+            } else {
+                out(&q[i])
+            }
+        }),
+    );
+    c.add(
+        names[2],
+        "q[n+1] = q[n] + v[n]δt; metres / (v_max·δt)",
+        (0..n).map(|i| if i + 1 < n { (q[i + 1] - q[i] - v[i] * scene.slot_s).norm() / scale_pos } else { 0.0 }),
+    );
     c.add(names[3], "‖v[n]‖ ≤ v_max; relative to v_max", v.iter().map(|x| (x.norm() - uav.v_max_mps) / uav.v_max_mps));
     let dv = uav.a_max_mps2 * scene.slot_s;
-    c.add(names[4], "‖v[n+1] − v[n]‖ ≤ a_max·δt (E1); relative to a_max·δt", (0..n).map(|i| {
-        if i + 1 < n { ((v[i + 1] - v[i]).norm() - dv) / dv } else { 0.0 }
-    }));
-    c.add(names[5], "fixed altitude: z = H and no vertical velocity; metres / (v_max·δt)", (0..n).map(|i| {
-        (q[i].z - uav.start.z).abs().max(v[i].z.abs() * scene.slot_s) / scale_pos
-    }));
+    c.add(
+        names[4],
+        "‖v[n+1] − v[n]‖ ≤ a_max·δt (E1); relative to a_max·δt",
+        (0..n).map(|i| if i + 1 < n { ((v[i + 1] - v[i]).norm() - dv) / dv } else { 0.0 }),
+    );
+    c.add(
+        names[5],
+        "fixed altitude: z = H and no vertical velocity; metres / (v_max·δt)",
+        (0..n).map(|i| (q[i].z - uav.start.z).abs().max(v[i].z.abs() * scene.slot_s) / scale_pos),
+    );
 }
 
 /// Whether the covertness of each slot is also checked over its motion (C7s): the slot's
@@ -160,8 +197,13 @@ pub enum OverSlot {
 
 /// C5 of one slot: 0 where its phases are L finite numbers in [0, 2π], ∞ where not.
 fn phase_violation(scene: &Scene, s: &Slot) -> f64 {
-    let ok = s.irs_phases.len() == scene.irs.elements() && s.irs_phases.iter().all(|p| p.is_finite() && (0.0..=std::f64::consts::TAU).contains(p));
-    if ok { 0.0 } else { f64::INFINITY }
+    let ok = s.irs_phases.len() == scene.irs.elements()
+        && s.irs_phases.iter().all(|p| p.is_finite() && (0.0..=std::f64::consts::TAU).contains(p));
+    if ok {
+        0.0
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// C6 of one slot: how far p_a and p̂_j lie outside [0, max], relative to their maxima.
@@ -191,17 +233,67 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
     let mut c = Collector { checks: Vec::new() };
     let k = scene.ues.len();
     let l = scene.irs.elements();
-    c.add("slot count", "one slot per δt of the mission", [if slots.len() == scene.slots { 0.0 } else { f64::INFINITY }]);
-    flight(&mut c, scene, slots, &scene.uirs, |s| s.q_r, |s| s.v_r, ["C1 UIRS start/end", "C1 UIRS zone", "C1 UIRS dynamics", "C1 UIRS speed", "C1 UIRS acceleration", "C1 UIRS altitude"]);
-    flight(&mut c, scene, slots, &scene.ucj, |s| s.q_j, |s| s.v_j, ["C2 UCJ start/end", "C2 UCJ zone", "C2 UCJ dynamics", "C2 UCJ speed", "C2 UCJ acceleration", "C2 UCJ altitude"]);
-    c.add("C3 safety distance", "‖q_r − q_j‖ ≥ D_s; relative to D_s", slots.iter().map(|s| {
-        (scene.safety_distance_m - (s.q_r() - s.q_j()).norm()) / scene.safety_distance_m.max(1e-9)
-    }));
-    c.add("C4/E7 one UE per slot", "a valid UE index in every slot", slots.iter().map(|s| if s.ue < k { 0.0 } else { f64::INFINITY }));
+    c.add(
+        "slot count",
+        "one slot per δt of the mission",
+        [if slots.len() == scene.slots { 0.0 } else { f64::INFINITY }],
+    );
+    flight(
+        &mut c,
+        scene,
+        slots,
+        &scene.uirs,
+        |s| s.q_r,
+        |s| s.v_r,
+        [
+            "C1 UIRS start/end",
+            "C1 UIRS zone",
+            "C1 UIRS dynamics",
+            "C1 UIRS speed",
+            "C1 UIRS acceleration",
+            "C1 UIRS altitude",
+        ],
+    );
+    flight(
+        &mut c,
+        scene,
+        slots,
+        &scene.ucj,
+        |s| s.q_j,
+        |s| s.v_j,
+        [
+            "C2 UCJ start/end",
+            "C2 UCJ zone",
+            "C2 UCJ dynamics",
+            "C2 UCJ speed",
+            "C2 UCJ acceleration",
+            "C2 UCJ altitude",
+        ],
+    );
+    c.add(
+        "C3 safety distance",
+        "‖q_r − q_j‖ ≥ D_s; relative to D_s",
+        slots
+            .iter()
+            .map(|s| (scene.safety_distance_m - (s.q_r() - s.q_j()).norm()) / scene.safety_distance_m.max(1e-9)),
+    );
+    c.add(
+        "C4/E7 one UE per slot",
+        "a valid UE index in every slot",
+        slots.iter().map(|s| if s.ue < k { 0.0 } else { f64::INFINITY }),
+    );
     c.add("C5 IRS phases", "L finite phases in [0, 2π]", slots.iter().map(|s| phase_violation(scene, s)));
     let pw = &scene.power;
-    c.add("C6 p_a range", "0 ≤ p_a ≤ p_a^max; relative to p_a^max", slots.iter().map(|s| power_violations(scene, s)[0]));
-    c.add("C6 p̂_j range", "0 ≤ p̂_j ≤ p_j^max; relative to p_j^max", slots.iter().map(|s| power_violations(scene, s)[1]));
+    c.add(
+        "C6 p_a range",
+        "0 ≤ p_a ≤ p_a^max; relative to p_a^max",
+        slots.iter().map(|s| power_violations(scene, s)[0]),
+    );
+    c.add(
+        "C6 p̂_j range",
+        "0 ≤ p̂_j ≤ p_j^max; relative to p_j^max",
+        slots.iter().map(|s| power_violations(scene, s)[1]),
+    );
     let total: f64 = slots.iter().map(|s| s.p_a + s.p_j_hat).sum();
     c.add("C6 total power", "Σ(p_a + p̂_j) ≤ p_tot; relative to p_tot", [(total - pw.p_total_w) / pw.p_total_w]);
 
@@ -209,9 +301,15 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
     // with the planner's L² bound (C7~). Violations are relative to ε.
     // One set of gains per judgeable slot (a valid Bob and L phases) serves every check below.
     let judgeable = |s: &Slot| s.ue < k && s.irs_phases.len() == l;
-    let gains: Vec<Option<SlotGains>> = slots.iter().map(|s| judgeable(s).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging))).collect();
-    let shortfall = |s: &Slot, f: &dyn Fn(usize) -> f64| (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max);
-    let (mut exact, mut bound, mut robust) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
+    let gains: Vec<Option<SlotGains>> = slots
+        .iter()
+        .map(|s| judgeable(s).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging)))
+        .collect();
+    let shortfall = |s: &Slot, f: &dyn Fn(usize) -> f64| {
+        (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)
+    };
+    let (mut exact, mut bound, mut robust) =
+        (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
     for (s, gains) in slots.iter().zip(&gains) {
         let Some(gains) = gains else {
             exact.push(f64::INFINITY);
@@ -225,14 +323,31 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
         if let Some(w) = &gains.worst {
             robust.push(shortfall(s, &|m| {
                 let leak = taken_leakage(scene, covertness, w.array[m]);
-                WillieLink { signal_w: s.p_a * w.cascaded[m] * leak, jam_peak_w: s.p_j_hat * w.jam[m], noise_w: scene.radio.noise_w }.zeta_star()
+                WillieLink {
+                    signal_w: s.p_a * w.cascaded[m] * leak,
+                    jam_peak_w: s.p_j_hat * w.jam[m],
+                    noise_w: scene.radio.noise_w,
+                }
+                .zeta_star()
             }));
         }
     }
-    c.add("C7 covertness (exact array)", "min_m ζ* ≥ 1 − ε with the plan's phases at the waypoint; relative to ε", exact);
+    c.add(
+        "C7 covertness (exact array)",
+        "min_m ζ* ≥ 1 − ε with the plan's phases at the waypoint; relative to ε",
+        exact,
+    );
     match covertness {
-        Covertness::Bound => c.add("C7~ covertness (L² bound)", "min_m ζ* ≥ 1 − ε with |e_mᴴΦe_a|² ≤ L² at the waypoint; relative to ε", bound),
-        Covertness::Exact => c.note("C7~ covertness (L² bound)", "not required: the plan was made for exact covertness (C7); relative to ε", bound),
+        Covertness::Bound => c.add(
+            "C7~ covertness (L² bound)",
+            "min_m ζ* ≥ 1 − ε with |e_mᴴΦe_a|² ≤ L² at the waypoint; relative to ε",
+            bound,
+        ),
+        Covertness::Exact => c.note(
+            "C7~ covertness (L² bound)",
+            "not required: the plan was made for exact covertness (C7); relative to ε",
+            bound,
+        ),
     }
     if margin_m > 0.0 {
         c.add("C7r covertness (position margin)", "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the margin about the waypoint; relative to ε", robust);
@@ -276,38 +391,60 @@ fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], gains: &[Option<SlotG
             })
             .max_by(|a, b| a.0.total_cmp(&b.0))
     };
-    c.detailed("LOS bodies outside buildings", "each body clear of every building at each waypoint and chord midpoint; metres inside / body radius", (0..slots.len()).map(|n| {
-        let mut worst = (0.0, None);
-        for craft in Craft::BOTH {
-            let here = slots[n].position(craft);
-            let mid = slots.get(n + 1).map(|next| (here + next.position(craft)) * 0.5);
-            for q in std::iter::once(here).chain(mid) {
-                if let Some((depth, i)) = inside(&q, craft) {
-                    if depth > worst.0 {
-                        worst = (depth, Some(format!("the {} in buildings[{i}]", craft.name().to_uppercase())));
+    c.detailed(
+        "LOS bodies outside buildings",
+        "each body clear of every building at each waypoint and chord midpoint; metres inside / body radius",
+        (0..slots.len()).map(|n| {
+            let mut worst = (0.0, None);
+            for craft in Craft::BOTH {
+                let here = slots[n].position(craft);
+                let mid = slots.get(n + 1).map(|next| (here + next.position(craft)) * 0.5);
+                for q in std::iter::once(here).chain(mid) {
+                    if let Some((depth, i)) = inside(&q, craft) {
+                        if depth > worst.0 {
+                            worst = (depth, Some(format!("the {} in buildings[{i}]", craft.name().to_uppercase())));
+                        }
                     }
                 }
             }
-        }
-        worst
-    }), true);
+            worst
+        }),
+        true,
+    );
     let blocker_of = |g: &SlotGains, link: Link| g.blocked.iter().find(|(l, _)| *l == link).map(|(_, i)| *i);
-    c.detailed("LOS Bob's link", "a slot that transmits (p_a > 0) has AP→UIRS and UIRS→Bob clear; 1 per blocked slot", slots.iter().zip(gains).map(|(s, g)| {
-        let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
-        let blocked = [Link::ApUirs, Link::UirsUe { ue: s.ue }].into_iter().find_map(|l| blocker_of(g, l).map(|i| (l, i)));
-        blocked.map_or((0.0, None), |(l, i)| (1.0, Some(format!("{l} blocked by buildings[{i}] while p_a = {:.3e} W", s.p_a))))
-    }), true);
-    c.detailed("LOS Willies jammed", "every Willie that hears the UIRS in a slot that transmits gets jamming; 1 per unjammed Willie", slots.iter().zip(gains).map(|(s, g)| {
-        let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
-        let unjammed: Vec<usize> = (0..k).filter(|&m| m != s.ue && g.cascaded[m] > 0.0 && g.jam[m] == 0.0).collect();
-        match unjammed.first() {
-            None => (0.0, None),
-            Some(&m) => {
-                let i = blocker_of(g, Link::UcjUe { ue: m }).unwrap_or(usize::MAX);
-                (unjammed.len() as f64, Some(format!("UCJ→UE {m} blocked by buildings[{i}] while UIRS→UE {m} is clear")))
+    c.detailed(
+        "LOS Bob's link",
+        "a slot that transmits (p_a > 0) has AP→UIRS and UIRS→Bob clear; 1 per blocked slot",
+        slots.iter().zip(gains).map(|(s, g)| {
+            let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
+            let blocked =
+                [Link::ApUirs, Link::UirsUe { ue: s.ue }].into_iter().find_map(|l| blocker_of(g, l).map(|i| (l, i)));
+            blocked.map_or((0.0, None), |(l, i)| {
+                (1.0, Some(format!("{l} blocked by buildings[{i}] while p_a = {:.3e} W", s.p_a)))
+            })
+        }),
+        true,
+    );
+    c.detailed(
+        "LOS Willies jammed",
+        "every Willie that hears the UIRS in a slot that transmits gets jamming; 1 per unjammed Willie",
+        slots.iter().zip(gains).map(|(s, g)| {
+            let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
+            let unjammed: Vec<usize> =
+                (0..k).filter(|&m| m != s.ue && g.cascaded[m] > 0.0 && g.jam[m] == 0.0).collect();
+            match unjammed.first() {
+                None => (0.0, None),
+                Some(&m) => {
+                    let i = blocker_of(g, Link::UcjUe { ue: m }).unwrap_or(usize::MAX);
+                    (
+                        unjammed.len() as f64,
+                        Some(format!("UCJ→UE {m} blocked by buildings[{i}] while UIRS→UE {m} is clear")),
+                    )
+                }
             }
-        }
-    }), true);
+        }),
+        true,
+    );
 }
 
 /// Checks a plan: every constraint, and that its stated metrics are the true ones.
@@ -321,9 +458,21 @@ pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
     let truth = metrics(scene, &plan.slots);
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
     let mut c = Collector { checks: std::mem::take(&mut v.checks) };
-    c.add("objective mAEE", "the plan's mAEE equals the recomputed one; relative", [rel(plan.metrics.maee, truth.maee)]);
-    c.add("objective mACT", "the plan's mACT equals the recomputed one; relative", [rel(plan.metrics.mact_bps, truth.mact_bps)]);
-    c.add("objective APC", "the plan's APC equals the recomputed one; relative", [rel(plan.metrics.apc_w, truth.apc_w)]);
+    c.add(
+        "objective mAEE",
+        "the plan's mAEE equals the recomputed one; relative",
+        [rel(plan.metrics.maee, truth.maee)],
+    );
+    c.add(
+        "objective mACT",
+        "the plan's mACT equals the recomputed one; relative",
+        [rel(plan.metrics.mact_bps, truth.mact_bps)],
+    );
+    c.add(
+        "objective APC",
+        "the plan's APC equals the recomputed one; relative",
+        [rel(plan.metrics.apc_w, truth.apc_w)],
+    );
     c.add("epsilon", "the plan was made for the scene's ε", [rel(plan.epsilon, scene.epsilon)]);
     let passed = c.checks.iter().all(|x| !x.required || x.worst_relative <= TOLERANCE);
     Verification { checks: c.checks, passed }
@@ -361,7 +510,11 @@ fn list_differences(differ: &[(String, Option<serde_json::Value>, Option<serde_j
         return "the fingerprint differs".into();
     }
     let show = |v: &Option<serde_json::Value>| v.as_ref().map_or("absent".to_string(), |v| v.to_string());
-    let list: Vec<String> = differ.iter().take(8).map(|(k, plan, scene)| format!("{k} (plan: {}, scene: {})", show(plan), show(scene))).collect();
+    let list: Vec<String> = differ
+        .iter()
+        .take(8)
+        .map(|(k, plan, scene)| format!("{k} (plan: {}, scene: {})", show(plan), show(scene)))
+        .collect();
     let more = if differ.len() > 8 { format!(" and {} more", differ.len() - 8) } else { String::new() };
     format!("{}{more}", list.join("; "))
 }

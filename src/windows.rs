@@ -47,10 +47,16 @@ impl Layer {
             .map(|g| scene.buildings.iter().filter_map(|b| los::shadow(b, g, z)).map(|s| s.region).collect())
             .collect();
         let grow = uav.body_radius_m + scene.waypoint_deviation_m() + CLEARANCE_M;
-        let footprints: Vec<los::Region> = scene.buildings.iter().filter_map(|b| los::footprint(b, z, 0.5 * uav.body_height_m, grow)).collect();
-        let places: Vec<Vector2<f64>> = zone_grid(scene, step_m).into_iter().filter(|p| footprints.iter().all(|f| !f.contains(p))).collect();
+        let footprints: Vec<los::Region> =
+            scene.buildings.iter().filter_map(|b| los::footprint(b, z, 0.5 * uav.body_height_m, grow)).collect();
+        let places: Vec<Vector2<f64>> =
+            zone_grid(scene, step_m).into_iter().filter(|p| footprints.iter().all(|f| !f.contains(p))).collect();
         let mut layer = Layer { altitude_m: z, places, shadows, clearance: Vec::new() };
-        layer.clearance = layer.places.iter().flat_map(|p| (0..layer.shadows.len()).map(|g| layer.depth_at(p, g) as f32).collect::<Vec<_>>()).collect();
+        layer.clearance = layer
+            .places
+            .iter()
+            .flat_map(|p| (0..layer.shadows.len()).map(|g| layer.depth_at(p, g) as f32).collect::<Vec<_>>())
+            .collect();
         layer
     }
 
@@ -155,7 +161,8 @@ pub enum Reach {
 /// samples the flight at the slots' instants).
 pub fn least_round_trip_s(distance_m: f64, v_max: f64, a_max: f64, slot_s: f64) -> f64 {
     let d = distance_m.max(0.0);
-    let one_way = if d <= v_max * v_max / (2.0 * a_max) { (2.0 * d / a_max).sqrt() } else { d / v_max + v_max / (2.0 * a_max) };
+    let one_way =
+        if d <= v_max * v_max / (2.0 * a_max) { (2.0 * d / a_max).sqrt() } else { d / v_max + v_max / (2.0 * a_max) };
     (2.0 * (one_way - slot_s)).max(0.0)
 }
 
@@ -180,7 +187,11 @@ impl Windows {
         let uirs = Layer::new(scene, Craft::Uirs, step_m);
         let ucj = Layer::new(scene, Craft::Ucj, step_m);
         let of_ue = (0..scene.ues.len())
-            .map(|k| (0..uirs.places.len()).filter(|&i| uirs.depth(i, 0) > margin_m && uirs.depth(i, 1 + k) > margin_m).collect())
+            .map(|k| {
+                (0..uirs.places.len())
+                    .filter(|&i| uirs.depth(i, 0) > margin_m && uirs.depth(i, 1 + k) > margin_m)
+                    .collect()
+            })
             .collect();
         Windows { step_m, margin_m, uirs, ucj, of_ue }
     }
@@ -215,7 +226,8 @@ impl Windows {
         };
         // The UCJ's places, nearest in time first: each window's first covering one is its
         // quickest.
-        let mut by_trip: Vec<(f64, usize)> = self.ucj.places.iter().enumerate().map(|(j, p)| (trip(Craft::Ucj, p), j)).collect();
+        let mut by_trip: Vec<(f64, usize)> =
+            self.ucj.places.iter().enumerate().map(|(j, p)| (trip(Craft::Ucj, p), j)).collect();
         by_trip.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mission = scene.slot_time(scene.slots - 1);
         (0..scene.ues.len())
@@ -227,7 +239,12 @@ impl Windows {
                 }
                 let quickest: Vec<f64> = w
                     .iter()
-                    .filter_map(|&i| by_trip.iter().find(|&&(_, j)| self.covers(scene, i, j, k)).map(|&(t, _)| t.max(trip(Craft::Uirs, &self.uirs.places[i]))))
+                    .filter_map(|&i| {
+                        by_trip
+                            .iter()
+                            .find(|&&(_, j)| self.covers(scene, i, j, k))
+                            .map(|&(t, _)| t.max(trip(Craft::Uirs, &self.uirs.places[i])))
+                    })
                     .collect();
                 let pairs = quickest.len();
                 let round_trip_s = quickest.iter().copied().fold(f64::INFINITY, f64::min);
@@ -251,12 +268,26 @@ impl Windows {
     /// carry nothing); each coarse window keeps its best few UCJ places, so that pairs differ
     /// in either UAV's place. Each pair is confirmed with the ray casts ([`pair_sinr`]); one
     /// whose confirmed SINR is 0 is dropped.
-    pub fn pairs(&self, scene: &Scene, solver: &SolverSettings, bob: usize, count: usize, spread_m: f64, hubs: &[[Vector2<f64>; 2]]) -> Vec<Pair> {
+    pub fn pairs(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        bob: usize,
+        count: usize,
+        spread_m: f64,
+        hubs: &[[Vector2<f64>; 2]],
+    ) -> Vec<Pair> {
         const PER_WINDOW: usize = 3;
         let p_j = initial_p_j(scene);
         let apart = 2.0 * scene.safety_distance_m;
-        let coarse_r: Vec<usize> = self.of_ue[bob].iter().copied().filter(|&i| on_lattice(&self.uirs.places[i], &scene.ap, self.step_m, 2)).collect();
-        let coarse_j: Vec<usize> = (0..self.ucj.places.len()).filter(|&j| on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3)).collect();
+        let coarse_r: Vec<usize> = self.of_ue[bob]
+            .iter()
+            .copied()
+            .filter(|&i| on_lattice(&self.uirs.places[i], &scene.ap, self.step_m, 2))
+            .collect();
+        let coarse_j: Vec<usize> = (0..self.ucj.places.len())
+            .filter(|&j| on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3))
+            .collect();
         let jam: Vec<Vec<f64>> = coarse_j.iter().map(|&j| self.jam_gains(scene, j)).collect();
         let mut scored: Vec<(usize, usize, f64)> = Vec::new();
         let mut nearest: Vec<Option<(usize, usize, f64)>> = vec![None; hubs.len()];
@@ -296,8 +327,18 @@ impl Windows {
         let mut spread: Vec<(usize, usize)> = nearest.iter().flatten().map(|&(i, j, _)| (i, j)).collect();
         let taken = spread.len();
         while spread.len() < taken + count / 2 && !scored.is_empty() {
-            let far = |x: &(usize, usize, f64)| spread.iter().map(|&(i, j)| (self.uirs.places[i] - self.uirs.places[x.0]).norm() + (self.ucj.places[j] - self.ucj.places[x.1]).norm()).fold(f64::INFINITY, f64::min);
-            let Some(at) = (0..scored.len()).max_by(|&a, &b| far(&scored[a]).total_cmp(&far(&scored[b]))) else { break };
+            let far = |x: &(usize, usize, f64)| {
+                spread
+                    .iter()
+                    .map(|&(i, j)| {
+                        (self.uirs.places[i] - self.uirs.places[x.0]).norm()
+                            + (self.ucj.places[j] - self.ucj.places[x.1]).norm()
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let Some(at) = (0..scored.len()).max_by(|&a, &b| far(&scored[a]).total_cmp(&far(&scored[b]))) else {
+                break;
+            };
             let (i, j, _) = scored.remove(at);
             spread.push((i, j));
         }
@@ -327,20 +368,39 @@ impl Windows {
     /// it, confirmed with the ray casts (the nearest few tried in turn). `roomy`: for a tour
     /// that passes within the pair's [`Windows::rooms`] rather than through its places, the
     /// detour less twice both rooms. None where no pair is confirmed.
-    pub fn pair_between(&self, scene: &Scene, solver: &SolverSettings, bob: usize, from: [Vector2<f64>; 2], to: [Vector2<f64>; 2], roomy: bool) -> Option<Pair> {
+    pub fn pair_between(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        bob: usize,
+        from: [Vector2<f64>; 2],
+        to: [Vector2<f64>; 2],
+        roomy: bool,
+    ) -> Option<Pair> {
         self.pairs_between(scene, solver, bob, from, to, roomy, 1).pop()
     }
 
     /// Up to `count` pairs as [`Windows::pair_between`] finds them, in its order, each at
     /// its own UIRS place.
     #[allow(clippy::too_many_arguments)]
-    pub fn pairs_between(&self, scene: &Scene, solver: &SolverSettings, bob: usize, from: [Vector2<f64>; 2], to: [Vector2<f64>; 2], roomy: bool, count: usize) -> Vec<Pair> {
+    pub fn pairs_between(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        bob: usize,
+        from: [Vector2<f64>; 2],
+        to: [Vector2<f64>; 2],
+        roomy: bool,
+        count: usize,
+    ) -> Vec<Pair> {
         const TRIED: usize = 32;
         const PER_WINDOW: usize = 3;
         let p_j = initial_p_j(scene);
         let apart = 2.0 * scene.safety_distance_m;
         let detour = |p: &Vector2<f64>, c: usize| (p - from[c]).norm() + (p - to[c]).norm();
-        let coarse_j: Vec<usize> = (0..self.ucj.places.len()).filter(|&j| on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3)).collect();
+        let coarse_j: Vec<usize> = (0..self.ucj.places.len())
+            .filter(|&j| on_lattice(&self.ucj.places[j], &scene.ap, self.step_m, 3))
+            .collect();
         let jam: Vec<Vec<f64>> = coarse_j.iter().map(|&j| self.jam_gains(scene, j)).collect();
         // (detour, whether 0 dB is reached, i, j)
         let mut found: Vec<(f64, bool, usize, usize)> = Vec::new();
@@ -413,7 +473,11 @@ impl Windows {
     /// UIRS's coarse windows (twice the step) where some coarse UCJ place
     /// ([`Windows::jamming_places`], hidden from Bob where `hide`) serves.
     pub fn passing_places(&self, scene: &Scene, bob: usize, hide: bool) -> Vec<(usize, f64)> {
-        let coarse: Vec<usize> = self.of_ue[bob].iter().copied().filter(|&i| on_lattice(&self.uirs.places[i], &scene.ap, self.step_m, 2)).collect();
+        let coarse: Vec<usize> = self.of_ue[bob]
+            .iter()
+            .copied()
+            .filter(|&i| on_lattice(&self.uirs.places[i], &scene.ap, self.step_m, 2))
+            .collect();
         coarse
             .into_par_iter()
             .filter_map(|i| {
@@ -429,7 +493,14 @@ impl Windows {
     /// `hide`, hidden from Bob ([`Windows::hides`]); each with its room (which then keeps it
     /// hidden). Lazily, in the order of the places (a caller that asks whether there
     /// is one stops at the first).
-    pub fn jamming_places<'a>(&'a self, scene: &'a Scene, bob: usize, i: usize, room_m: f64, hide: bool) -> impl Iterator<Item = (usize, f64)> + 'a {
+    pub fn jamming_places<'a>(
+        &'a self,
+        scene: &'a Scene,
+        bob: usize,
+        i: usize,
+        room_m: f64,
+        hide: bool,
+    ) -> impl Iterator<Item = (usize, f64)> + 'a {
         let p_j = initial_p_j(scene);
         let apart = 2.0 * scene.safety_distance_m;
         let q_r = self.uirs.position(i);
@@ -459,7 +530,9 @@ impl Windows {
     /// the margin and the radius.
     fn heard_within(&self, scene: &Scene, i: usize, radius_m: f64, bob: usize) -> Vec<usize> {
         let hidden = -self.margin_m - radius_m;
-        (0..scene.ues.len()).filter(|&m| m != bob && self.uirs.depth(i, 0) > hidden && self.uirs.depth(i, 1 + m) > hidden).collect()
+        (0..scene.ues.len())
+            .filter(|&m| m != bob && self.uirs.depth(i, 0) > hidden && self.uirs.depth(i, 1 + m) > hidden)
+            .collect()
     }
 
     /// How far the UCJ may move from place `j` and still jam every one of `willies` by the
@@ -467,26 +540,45 @@ impl Windows {
     fn ucj_room(&self, scene: &Scene, j: usize, willies: &[usize], hidden_from: Option<usize>) -> f64 {
         let edge = scene.zone_radius_m - scene.horizontal_distance_from_ap(&self.ucj.position(j));
         let hidden = hidden_from.map_or(f64::INFINITY, |b| -self.ucj.depth(j, 1 + b) - self.margin_m);
-        willies.iter().map(|&m| self.ucj.depth(j, 1 + m) - self.margin_m).fold(edge.min(hidden), f64::min).clamp(0.0, ROOM_MAX_M)
+        willies
+            .iter()
+            .map(|&m| self.ucj.depth(j, 1 + m) - self.margin_m)
+            .fold(edge.min(hidden), f64::min)
+            .clamp(0.0, ROOM_MAX_M)
     }
 
     /// The pair refined on the fine grids about it, one UAV at a time (twice), each move
     /// confirmed with the ray casts.
     pub fn refine(&self, scene: &Scene, solver: &SolverSettings, pair: &Pair) -> Pair {
         let (i, j) = pair.places;
-        self.refine_at(scene, solver, pair.ue, i, j, initial_p_j(scene)).filter(|p| p.sinr >= pair.sinr).unwrap_or(*pair)
+        self.refine_at(scene, solver, pair.ue, i, j, initial_p_j(scene))
+            .filter(|p| p.sinr >= pair.sinr)
+            .unwrap_or(*pair)
     }
 
     /// The best pair on the fine grids within three steps of places (i, j), one UAV at a time,
     /// confirmed with the ray casts; None where the confirmed SINR is 0.
-    fn refine_at(&self, scene: &Scene, solver: &SolverSettings, bob: usize, i: usize, j: usize, p_j: f64) -> Option<Pair> {
+    fn refine_at(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        bob: usize,
+        i: usize,
+        j: usize,
+        p_j: f64,
+    ) -> Option<Pair> {
         let apart = 2.0 * scene.safety_distance_m;
-        let near = |layer: &Layer, c: &Vector2<f64>, reach: f64| -> Vec<usize> { (0..layer.places.len()).filter(|&x| (layer.places[x] - c).norm() <= reach).collect() };
+        let near = |layer: &Layer, c: &Vector2<f64>, reach: f64| -> Vec<usize> {
+            (0..layer.places.len()).filter(|&x| (layer.places[x] - c).norm() <= reach).collect()
+        };
         let reach = 3.0 * self.step_m;
         let (mut i, mut j) = (i, j);
         let mut best = pair_sinr(scene, solver, bob, &self.uirs.position(i), &self.ucj.position(j), p_j);
         for _ in 0..2 {
-            let windows: Vec<usize> = near(&self.uirs, &self.uirs.places[i], reach).into_iter().filter(|x| self.of_ue[bob].binary_search(x).is_ok()).collect();
+            let windows: Vec<usize> = near(&self.uirs, &self.uirs.places[i], reach)
+                .into_iter()
+                .filter(|x| self.of_ue[bob].binary_search(x).is_ok())
+                .collect();
             for x in windows {
                 let q_r = self.uirs.position(x);
                 if (q_r - self.ucj.position(j)).norm() < apart || !self.covers(scene, x, j, bob) {
@@ -508,7 +600,14 @@ impl Windows {
                 }
             }
         }
-        (best > 0.0).then(|| Pair { ue: bob, q_r: self.uirs.position(i), q_j: self.ucj.position(j), sinr: best, places: (i, j), hidden: false })
+        (best > 0.0).then(|| Pair {
+            ue: bob,
+            q_r: self.uirs.position(i),
+            q_j: self.ucj.position(j),
+            sinr: best,
+            places: (i, j),
+            hidden: false,
+        })
     }
 
     /// |h̃_arm|² toward every UE from UIRS place `i`, at their worst over the margin (the
@@ -518,7 +617,20 @@ impl Windows {
         let q = self.uirs.position(i);
         let r = self.margin_m;
         let d_a = ((q - scene.ap).norm() - r).max(1e-3);
-        scene.ues.iter().enumerate().map(|(m, q_m)| if self.heard(i, m) { prop.cascaded_gain(d_a, ((q - q_m).norm() - r).max(1e-3)) } else { 0.0 }).collect()
+        scene
+            .ues
+            .iter()
+            .enumerate()
+            .map(
+                |(m, q_m)| {
+                    if self.heard(i, m) {
+                        prop.cascaded_gain(d_a, ((q - q_m).norm() - r).max(1e-3))
+                    } else {
+                        0.0
+                    }
+                },
+            )
+            .collect()
     }
 
     /// g_jm toward every UE from UCJ place `j` at its worst over the margin (0 where a move
@@ -526,7 +638,12 @@ impl Windows {
     fn jam_gains(&self, scene: &Scene, j: usize) -> Vec<f64> {
         let prop = &scene.radio.propagation;
         let q = self.ucj.position(j);
-        scene.ues.iter().enumerate().map(|(m, q_m)| if self.jams(j, m) { prop.direct_gain((q - q_m).norm() + self.margin_m) } else { 0.0 }).collect()
+        scene
+            .ues
+            .iter()
+            .enumerate()
+            .map(|(m, q_m)| if self.jams(j, m) { prop.direct_gain((q - q_m).norm() + self.margin_m) } else { 0.0 })
+            .collect()
     }
 }
 
@@ -555,7 +672,14 @@ pub fn sinr_under(scene: &Scene, bob: usize, cap: f64, cascaded: &[f64], jam: &[
 
 /// Bob's SINR at the covert cap with the UAVs hovering at (q_r, q_j), the IRS aligned to him,
 /// judged as the planner judges a slot (line of sight by ray casts, the margin's worst case).
-pub fn pair_sinr(scene: &Scene, solver: &SolverSettings, bob: usize, q_r: &Vector3<f64>, q_j: &Vector3<f64>, p_j: f64) -> f64 {
+pub fn pair_sinr(
+    scene: &Scene,
+    solver: &SolverSettings,
+    bob: usize,
+    q_r: &Vector3<f64>,
+    q_j: &Vector3<f64>,
+    p_j: f64,
+) -> f64 {
     let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::planned(scene, solver));
     if g.cascaded[bob] <= 0.0 {
         return 0.0;

@@ -14,8 +14,8 @@ use common::{root, small_scene, small_scene_text};
 use covert_twin::los;
 use covert_twin::plan::Scheme;
 use covert_twin::scene::Building;
-use covert_twin::twin::{self, Options};
 use covert_twin::settings::SolverSettings;
+use covert_twin::twin::{self, Options};
 use covert_twin::{planner, verify, Scene};
 
 fn random_building(rng: &mut ChaCha8Rng) -> Building {
@@ -50,7 +50,11 @@ fn segment_blockage_agrees_with_dense_sampling() {
         let a = Vector3::new(rng.random_range(-120.0..120.0), rng.random_range(-120.0..120.0), 0.0);
         // Half the segments aim through a point of the box (grazing and crossing), half anywhere.
         let c = if rng.random_bool(0.5) {
-            let inner = Vector3::new(rng.random_range(b.min_m[0]..b.max_m[0]), rng.random_range(b.min_m[1]..b.max_m[1]), rng.random_range(0.0..b.max_m[2]));
+            let inner = Vector3::new(
+                rng.random_range(b.min_m[0]..b.max_m[0]),
+                rng.random_range(b.min_m[1]..b.max_m[1]),
+                rng.random_range(0.0..b.max_m[2]),
+            );
             a + (inner - a) * rng.random_range(0.5..3.0)
         } else {
             Vector3::new(rng.random_range(-120.0..120.0), rng.random_range(-120.0..120.0), rng.random_range(20.0..80.0))
@@ -60,7 +64,9 @@ fn segment_blockage_agrees_with_dense_sampling() {
         }
         let samples = 4000;
         let step = (c - a).norm() / samples as f64;
-        let nearest = (0..=samples).map(|i| distance_to(&b, &(a + (c - a) * (i as f64 / samples as f64)))).fold(f64::INFINITY, f64::min);
+        let nearest = (0..=samples)
+            .map(|i| distance_to(&b, &(a + (c - a) * (i as f64 / samples as f64))))
+            .fold(f64::INFINITY, f64::min);
         match los::blocker(std::slice::from_ref(&b), &a, &c) {
             Some(0) => {
                 blocked += 1;
@@ -140,14 +146,22 @@ fn verify_names_the_slot_and_building_of_an_unjammed_willie() {
         .filter(|&n| slots[n].p_a > 0.0)
         .find_map(|n| {
             let s = &slots[n];
-            let g = covert_twin::links::SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&solver));
+            let g = covert_twin::links::SlotGains::with_phases(
+                &scene,
+                &s.q_r(),
+                &s.q_j(),
+                &s.irs_phases,
+                covert_twin::links::Judging::of(&solver),
+            );
             (0..scene.ues.len()).filter(|&m| m != s.ue && g.cascaded[m] > 0.0).find_map(|m| {
                 scene.buildings.iter().enumerate().find_map(|(i, b)| {
                     let (c, _) = b.centre_and_half();
                     let target = Vector3::new(c.x, c.y, 0.5 * b.max_m[2]);
                     let w = scene.ues[m];
                     let q = w + (target - w) * (s.q_j[2] / target.z);
-                    (scene.horizontal_distance_from_ap(&q) < scene.zone_radius_m && los::blocker(&scene.buildings, &q, &w) == Some(i)).then_some((n, m, i, q))
+                    (scene.horizontal_distance_from_ap(&q) < scene.zone_radius_m
+                        && los::blocker(&scene.buildings, &q, &w) == Some(i))
+                    .then_some((n, m, i, q))
                 })
             })
         })
@@ -167,7 +181,9 @@ fn verify_names_the_slot_and_building_of_an_unjammed_willie() {
 fn twin_diagnosis_on_a_free_space_plan_names_buildings() {
     let (scene, solver) = urban();
     let p = common::free_space_plan(&scene, &solver, Scheme::Cd);
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
+    let (report, _) =
+        twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() })
+            .unwrap();
     let s = &report.summary;
     assert!(s.exact_covert_slot_fraction < 0.99, "{}", s.exact_covert_slot_fraction);
     assert!(!s.unjammed.is_empty());
@@ -198,7 +214,12 @@ fn city_scenes_plan_verify_and_fly_covert() {
 #[test]
 fn a_ue_no_position_reaches_is_a_plan_error_naming_it() {
     // Four 200 m walls round UE 0 at (−150.7, 56.8).
-    let walls = [[-160.0, 46.0, -158.0, 68.0], [-144.0, 46.0, -142.0, 68.0], [-158.0, 46.0, -144.0, 48.0], [-158.0, 66.0, -144.0, 68.0]];
+    let walls = [
+        [-160.0, 46.0, -158.0, 68.0],
+        [-144.0, 46.0, -142.0, 68.0],
+        [-158.0, 46.0, -144.0, 48.0],
+        [-158.0, 66.0, -144.0, 68.0],
+    ];
     let mut text = small_scene_text(0.01);
     for w in walls {
         text += &format!("\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 200.0]\n", w[0], w[1], w[2], w[3]);
@@ -219,12 +240,23 @@ fn a_plan_worth_nothing_says_so() {
     let halls = std::fs::read_to_string(root().join("tests/fixtures/cities/halls.toml")).unwrap();
     let short = dir.path().join("halls_22s.toml");
     std::fs::write(&short, halls.replace("duration_s = 30.0", "duration_s = 22.0")).unwrap();
-    for (scene, warned) in [(root().join("tests/fixtures/street_canyon_hard.toml"), false), (root().join("tests/fixtures/cities/halls.toml"), false), (short, true)] {
+    for (scene, warned) in [
+        (root().join("tests/fixtures/street_canyon_hard.toml"), false),
+        (root().join("tests/fixtures/cities/halls.toml"), false),
+        (short, true),
+    ] {
         let scene = scene.display().to_string();
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_covert-twin")).arg("plan").arg(&scene).args(["--scheme", "cd", "--out"]).arg(dir.path().join("p.json")).output().unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_covert-twin"))
+            .arg("plan")
+            .arg(&scene)
+            .args(["--scheme", "cd", "--out"])
+            .arg(dir.path().join("p.json"))
+            .output()
+            .unwrap();
         assert!(out.status.success());
         let text = String::from_utf8_lossy(&out.stdout);
-        let p = covert_twin::plan::Plan::from_json(&std::fs::read_to_string(dir.path().join("p.json")).unwrap()).unwrap();
+        let p =
+            covert_twin::plan::Plan::from_json(&std::fs::read_to_string(dir.path().join("p.json")).unwrap()).unwrap();
         let zero = p.metrics.maee == 0.0;
         assert_eq!(zero, warned, "{scene}: mAEE {}", p.metrics.maee);
         assert_eq!(text.contains(&format!("WARNING: mAEE is 0: UE {}", p.metrics.worst_ue)), zero, "{text}");
@@ -245,7 +277,13 @@ fn issue_32_a_slot_crossing_a_shadow_edge_counts_what_it_flies() {
     let (open, _) = small_scene(0.01);
     let bob = open.ues[0];
     // A low wall just east of Bob: it hides him from the UIRS's altitude east of some x.
-    let wall = format!("\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 10.0]\n", bob.x + 4.0, bob.y - 50.0, bob.x + 6.0, bob.y + 50.0);
+    let wall = format!(
+        "\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 10.0]\n",
+        bob.x + 4.0,
+        bob.y - 50.0,
+        bob.x + 6.0,
+        bob.y + 50.0
+    );
     let (city, _) = Scene::from_toml_str(&(small_scene_text(0.01) + &wall), Path::new("walled.toml")).unwrap();
     let z = city.uirs.start.z;
     let hidden = |x: f64| los::blocker(&city.buildings, &Vector3::new(x, bob.y, z), &bob).is_some();
@@ -253,7 +291,11 @@ fn issue_32_a_slot_crossing_a_shadow_edge_counts_what_it_flies() {
     assert!(!hidden(lo) && hidden(hi), "the wall does not cast the shadow the test expects");
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if hidden(mid) { hi = mid } else { lo = mid }
+        if hidden(mid) {
+            hi = mid
+        } else {
+            lo = mid
+        }
     }
     // Slot n's waypoint 0.3 m short of the edge, flying east at 12.5 m/s: clear at the
     // waypoint, hidden for the rest of the slot's second half.
@@ -277,7 +319,13 @@ fn issue_32_a_slot_crossing_a_shadow_edge_counts_what_it_flies() {
     // little less (the phases, held, fall out of alignment away from the waypoint).
     let h = 0.5 * v * city.slot_s;
     let clear = (0.3 + h) / (2.0 * h);
-    assert!(share <= clear + 0.02 && share >= clear - 0.08, "the slot counts {share} of its waypoint's rate, its path is clear for {clear}");
+    assert!(
+        share <= clear + 0.02 && share >= clear - 0.08,
+        "the slot counts {share} of its waypoint's rate, its path is clear for {clear}"
+    );
     let (at_waypoint, on_path) = slot_rates(&open);
-    assert!(at_waypoint > 0.0 && on_path.to_bits() == at_waypoint.to_bits(), "open field: {on_path} against {at_waypoint}");
+    assert!(
+        at_waypoint > 0.0 && on_path.to_bits() == at_waypoint.to_bits(),
+        "open field: {on_path} against {at_waypoint}"
+    );
 }

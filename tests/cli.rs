@@ -124,24 +124,45 @@ fn run_writes_plan_and_report_and_simulate_refuses_foreign_plans() {
     let dir = tempfile::tempdir().unwrap();
     let scene = small_scene_file(dir.path());
     let out = dir.path().join("out");
-    let r = bin().arg("run").arg(&scene).args(["--scheme", "cd", "--trials", "500", "--out"]).arg(&out).output().unwrap();
+    let r =
+        bin().arg("run").arg(&scene).args(["--scheme", "cd", "--trials", "500", "--out"]).arg(&out).output().unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert!(stdout.contains("mAEE (bits/J)") && stdout.contains("covert slots"), "{stdout}");
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
-    for key in ["maee_planned", "maee_flown", "covert_slot_fraction", "max_accel_mps2", "max_speed_mps", "min_uav_separation_m", "violations"] {
+    for key in [
+        "maee_planned",
+        "maee_flown",
+        "covert_slot_fraction",
+        "max_accel_mps2",
+        "max_speed_mps",
+        "min_uav_separation_m",
+        "violations",
+    ] {
         assert!(report["summary"].get(key).is_some(), "summary lacks {key}");
     }
     assert!(report["summary"]["violations"].is_array());
     assert_eq!(report["trials"], 500);
     assert!(out.join("plan.json").exists());
     // No temporary files are left behind.
-    let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
     assert!(leftovers.is_empty());
 
-    let s = bin().arg("simulate").arg(&scene).arg(out.join("plan.json")).args(["--trials", "200", "--seed", "5", "--out"]).arg(dir.path().join("r2.json")).output().unwrap();
+    let s = bin()
+        .arg("simulate")
+        .arg(&scene)
+        .arg(out.join("plan.json"))
+        .args(["--trials", "200", "--seed", "5", "--out"])
+        .arg(dir.path().join("r2.json"))
+        .output()
+        .unwrap();
     assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
-    let foreign = bin().arg("simulate").arg(root().join("scenes/paper.toml")).arg(out.join("plan.json")).output().unwrap();
+    let foreign =
+        bin().arg("simulate").arg(root().join("scenes/paper.toml")).arg(out.join("plan.json")).output().unwrap();
     assert!(!foreign.status.success());
     let err = String::from_utf8_lossy(&foreign.stderr);
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
@@ -161,11 +182,27 @@ fn simulate_refuses_violating_plans_unless_allowed() {
     v["slots"][3]["p_j_hat"] = serde_json::json!(-0.5);
     std::fs::write(&plan, serde_json::to_vec(&v).unwrap()).unwrap();
     let report = dir.path().join("report.json");
-    let out = bin().arg("simulate").arg(&scene).arg(&plan).arg("--out").arg(&report).args(["--trials", "50"]).output().unwrap();
+    let out = bin()
+        .arg("simulate")
+        .arg(&scene)
+        .arg(&plan)
+        .arg("--out")
+        .arg(&report)
+        .args(["--trials", "50"])
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("C6 p̂_j range") && err.contains("--allow-violations"), "{err}");
     assert!(!report.exists(), "a refused plan leaves no report");
-    let out = bin().arg("simulate").arg(&scene).arg(&plan).arg("--out").arg(&report).args(["--trials", "50", "--allow-violations"]).output().unwrap();
+    let out = bin()
+        .arg("simulate")
+        .arg(&scene)
+        .arg(&plan)
+        .arg("--out")
+        .arg(&report)
+        .args(["--trials", "50", "--allow-violations"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.starts_with("WARNING: this plan FAILS verify"), "{text}");
@@ -269,18 +306,34 @@ fn run_publishes_plan_report_and_recording_together() {
     let out = dir.path().join("out");
     let stale = dir.path().join(".out.staging-999999999");
     std::fs::create_dir(&stale).unwrap();
-    let run = |extra: &[&str]| bin().arg("run").arg(&scene).arg("--out").arg(&out).args(["--starts", "1", "--trials", "50"]).args(extra).output().unwrap();
+    let run = |extra: &[&str]| {
+        bin()
+            .arg("run")
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .args(["--starts", "1", "--trials", "50"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
     let first = run(&[]);
     assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
     let names = ["plan.json", "report.json", "recording.rrd"];
     let before: Vec<Vec<u8>> = names.iter().map(|n| std::fs::read(out.join(n)).unwrap()).collect();
     assert!(!stale.exists(), "a crashed run's staging folder is removed");
     // Fails in the twin, after planning: one trial per hypothesis is refused.
-    let failed = bin().arg("run").arg(&scene).arg("--out").arg(&out).args(["--starts", "1", "--trials", "1"]).output().unwrap();
+    let failed =
+        bin().arg("run").arg(&scene).arg("--out").arg(&out).args(["--starts", "1", "--trials", "1"]).output().unwrap();
     assert!(!failed.status.success());
     let after: Vec<Vec<u8>> = names.iter().map(|n| std::fs::read(out.join(n)).unwrap()).collect();
     assert_eq!(before, after, "the old set must stay whole");
-    let leftovers: Vec<String> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n.starts_with('.')).collect();
+    let leftovers: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
 
@@ -315,7 +368,15 @@ fn interrupted_run_leaves_no_partial_outputs() {
     for signal in ["-INT", "-TERM"] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");
-        let mut child = bin().arg("run").arg(root().join("scenes/paper.toml")).arg("--out").arg(&out).stderr(std::process::Stdio::null()).stdout(std::process::Stdio::null()).spawn().unwrap();
+        let mut child = bin()
+            .arg("run")
+            .arg(root().join("scenes/paper.toml"))
+            .arg("--out")
+            .arg(&out)
+            .stderr(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
         // Planning the paper scene takes tens of seconds: the staging folder exists by now.
         let staging = dir.path().join(format!(".out.staging-{}", child.id()));
         let t0 = std::time::Instant::now();
@@ -386,14 +447,19 @@ fn issue_21_run_out_never_deletes_a_users_files() {
         let r = run_from(&work, &home, &scene, out);
         let err = String::from_utf8_lossy(&r.stderr);
         assert!(!r.status.success(), "--out {out} was taken: {err}");
-        let expected = if out == "u" || out == "lookalike" { "did not write" } else { "current folder or one above it" };
+        let expected =
+            if out == "u" || out == "lookalike" { "did not write" } else { "current folder or one above it" };
         assert!(err.contains(expected) && err.contains("--out"), "--out {out}: {err}");
         assert!(t0.elapsed().as_secs_f64() < 5.0, "--out {out} refused only after planning");
         assert_eq!(tree(dir.path()), before, "--out {out} changed the user's files");
     }
     // `~` elsewhere than above the current folder: refused for its files all the same.
     let r = run_from(dir.path(), &home, &scene, "~");
-    assert!(!r.status.success() && String::from_utf8_lossy(&r.stderr).contains("did not write (.bashrc, work)"), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        !r.status.success() && String::from_utf8_lossy(&r.stderr).contains("did not write (.bashrc, work)"),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
     assert_eq!(tree(dir.path()), before);
 }
 
@@ -407,7 +473,8 @@ fn issue_21_run_out_replaces_only_its_own_files() {
     std::fs::create_dir(&out).unwrap();
     let first = run_from(dir.path(), dir.path(), &scene, "empty");
     assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
-    let mut names: Vec<String> = std::fs::read_dir(&out).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
     names.sort();
     let mut expected: Vec<String> = covert_twin::io::RUN_FILES.iter().map(|s| s.to_string()).collect();
     if !cfg!(feature = "record") {
@@ -454,9 +521,18 @@ fn issue_21_fewer_slots_than_ues_is_refused_at_once() {
     std::fs::write(&path, common::small_scene_text(0.01).replace("duration_s = 10.0", "duration_s = 0.75")).unwrap();
     for starts in ["1", "2"] {
         let t0 = std::time::Instant::now();
-        let out = bin().arg("plan").arg(&path).args(["--starts", starts, "--out"]).arg(dir.path().join("p.json")).output().unwrap();
+        let out = bin()
+            .arg("plan")
+            .arg(&path)
+            .args(["--starts", starts, "--out"])
+            .arg(dir.path().join("p.json"))
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success() && err.contains("3 slots cannot serve 5 UEs: mAEE is 0 whatever the plan"), "{err}");
+        assert!(
+            !out.status.success() && err.contains("3 slots cannot serve 5 UEs: mAEE is 0 whatever the plan"),
+            "{err}"
+        );
         assert!(t0.elapsed().as_secs_f64() < 5.0);
     }
 }
@@ -467,7 +543,13 @@ fn issue_21_fewer_slots_than_ues_is_refused_at_once() {
 fn issue_21_sweep_jobs_are_capped_at_the_points() {
     let dir = tempfile::tempdir().unwrap();
     let t0 = std::time::Instant::now();
-    let out = bin().args(["sweep"]).arg(root().join("scenes/sweeps/ci.toml")).args(["--jobs", "100000", "--out"]).arg(dir.path().join("s")).output().unwrap();
+    let out = bin()
+        .args(["sweep"])
+        .arg(root().join("scenes/sweeps/ci.toml"))
+        .args(["--jobs", "100000", "--out"])
+        .arg(dir.path().join("s"))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(t0.elapsed().as_secs_f64() < 120.0, "{:?}", t0.elapsed());
 }
@@ -484,7 +566,15 @@ fn issue_21_a_large_plan_shows_progress_within_a_second() {
     assert!(text.contains("count = 500") && text.contains("duration_s = 50.0"), "the edits did not apply");
     let scene = dir.path().join("big.toml");
     std::fs::write(&scene, text).unwrap();
-    let mut child = bin().arg("plan").arg(&scene).args(["--out"]).arg(dir.path().join("p.json")).stderr(std::process::Stdio::piped()).stdout(std::process::Stdio::null()).spawn().unwrap();
+    let mut child = bin()
+        .arg("plan")
+        .arg(&scene)
+        .args(["--out"])
+        .arg(dir.path().join("p.json"))
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
     let stderr = child.stderr.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
@@ -508,7 +598,8 @@ fn issue_21_inspect_refuses_damaged_files_in_one_line() {
     let dir = tempfile::tempdir().unwrap();
     let scene = small_scene_file(dir.path());
     let out = dir.path().join("out");
-    let run = bin().arg("run").arg(&scene).arg("--out").arg(&out).args(["--starts", "1", "--trials", "20"]).output().unwrap();
+    let run =
+        bin().arg("run").arg(&scene).arg("--out").arg(&out).args(["--starts", "1", "--trials", "20"]).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let whole = std::fs::read(out.join("recording.rrd")).unwrap();
     // A flip that gets past the checks of lengths and makes rerun's decoder panic, caught.
@@ -549,7 +640,16 @@ fn issue_21_simulate_checks_every_output_before_flying() {
     std::fs::create_dir(&folder).unwrap();
     let report = dir.path().join("report.json");
     let t0 = std::time::Instant::now();
-    let out = bin().arg("simulate").arg(&scene).arg(&plan).arg("--out").arg(&report).arg("--rrd").arg(&folder).output().unwrap();
+    let out = bin()
+        .arg("simulate")
+        .arg(&scene)
+        .arg(&plan)
+        .arg("--out")
+        .arg(&report)
+        .arg("--rrd")
+        .arg(&folder)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("a_folder"), "{err}");
     assert!(!report.exists(), "report.json was written before the refusal");
@@ -564,13 +664,17 @@ fn issue_21_simulate_checks_every_output_before_flying() {
 #[test]
 fn issue_35_a_failed_plans_last_line_carries_no_solver_words() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(root().join("tests/fixtures/small.toml")).unwrap().replace("\np_total_w = 5.0\n", "\np_total_w = 1e-9\n");
+    let text = std::fs::read_to_string(root().join("tests/fixtures/small.toml"))
+        .unwrap()
+        .replace("\np_total_w = 5.0\n", "\np_total_w = 1e-9\n");
     assert!(text.contains("p_total_w = 1e-9"));
     let scene = dir.path().join("tiny_budget.toml");
     std::fs::write(&scene, text).unwrap();
     let plan = |verbose: bool| {
         let mut c = bin();
-        c.args(["plan", "--power-form", "paper", "--schedule-power", "joint", "--starts", "2", "--out"]).arg(dir.path().join("plan.json")).arg(&scene);
+        c.args(["plan", "--power-form", "paper", "--schedule-power", "joint", "--starts", "2", "--out"])
+            .arg(dir.path().join("plan.json"))
+            .arg(&scene);
         if verbose {
             c.arg("--verbose");
         }
@@ -580,7 +684,12 @@ fn issue_35_a_failed_plans_last_line_carries_no_solver_words() {
     };
     let quiet = plan(false);
     let last = quiet.lines().last().unwrap();
-    assert!(last.starts_with("error: ") && last.contains("all 2 starts failed") && last.contains("found no usable solution"), "{last}");
+    assert!(
+        last.starts_with("error: ")
+            && last.contains("all 2 starts failed")
+            && last.contains("found no usable solution"),
+        "{last}"
+    );
     assert!(last.contains("power.p_total_w"), "the hint went with the solver's words: {last}");
     for line in quiet.lines() {
         assert!(!line.contains("clarabel") && !line.contains("residual"), "{line}");
@@ -594,7 +703,10 @@ fn issue_35_a_failed_plans_last_line_carries_no_solver_words() {
 #[test]
 fn issue_35_a_scene_too_large_to_plan_is_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(root().join("scenes/paper_drawn_ues.toml")).unwrap().replace("\ncount = 5\n", "\ncount = 1000\n").replace("\nduration_s = 30.0 ", "\nduration_s = 100.0 ");
+    let text = std::fs::read_to_string(root().join("scenes/paper_drawn_ues.toml"))
+        .unwrap()
+        .replace("\ncount = 5\n", "\ncount = 1000\n")
+        .replace("\nduration_s = 30.0 ", "\nduration_s = 100.0 ");
     assert!(text.contains("\ncount = 1000\n") && text.contains("\nduration_s = 100.0 "));
     let scene = dir.path().join("thousand.toml");
     std::fs::write(&scene, text).unwrap();
@@ -603,7 +715,12 @@ fn issue_35_a_scene_too_large_to_plan_is_refused_at_once() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     let last = stderr.lines().last().unwrap();
-    assert!(last.contains("1000 UEs over 1000 slots are 1000000 (slot, UE) pairs") && last.contains(&covert_twin::planner::bsca::MAX_PAIRS.to_string()) && last.contains("mission.slot_s"), "{last}");
+    assert!(
+        last.contains("1000 UEs over 1000 slots are 1000000 (slot, UE) pairs")
+            && last.contains(&covert_twin::planner::bsca::MAX_PAIRS.to_string())
+            && last.contains("mission.slot_s"),
+        "{last}"
+    );
     assert!(t0.elapsed().as_secs_f64() < 20.0, "refused after {:.1} s", t0.elapsed().as_secs_f64());
     assert!(!dir.path().join("plan.json").exists());
 }

@@ -10,14 +10,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use common::{root, small_scene, small_scene_text};
-use covert_twin::settings::{BlockForm, Covertness, SolverSettings};
-use covert_twin::planner::blocks::trajectory_joint::{sigmoid, softplus, PathExponent};
-use covert_twin::plan::{self, metrics, Scheme, Slot};
-use covert_twin::verify;
 use covert_twin::links::Judging;
+use covert_twin::plan::{self, metrics, Scheme, Slot};
+use covert_twin::planner::blocks::trajectory_joint::{sigmoid, softplus, PathExponent};
 use covert_twin::planner::blocks::{trajectory_joint, trajectory_paper};
 use covert_twin::planner::{self, starts, starts::circles};
 use covert_twin::scene::Craft;
+use covert_twin::settings::{BlockForm, Covertness, SolverSettings};
+use covert_twin::verify;
 use covert_twin::Scene;
 
 fn assert_feasible(scene: &Scene, solver: &SolverSettings, slots: &[Slot], what: &str) {
@@ -89,8 +89,14 @@ fn joint_steps_are_restrictive_and_tight() {
                 assert_feasible(&scene, &solver, &next, "joint step");
                 let promised = stats.objective * 1e4; // Mb/s per 100 W → bits/J
                 let truth = metrics(&scene, &next).maee;
-                assert!(truth >= promised * (1.0 - 1e-6), "{craft:?} seed {seed}: true {truth} below promised {promised}");
-                assert!(promised >= here * (1.0 - 1e-6), "{craft:?} seed {seed}: the local point is not feasible for the step ({promised} < {here})");
+                assert!(
+                    truth >= promised * (1.0 - 1e-6),
+                    "{craft:?} seed {seed}: true {truth} below promised {promised}"
+                );
+                assert!(
+                    promised >= here * (1.0 - 1e-6),
+                    "{craft:?} seed {seed}: the local point is not feasible for the step ({promised} < {here})"
+                );
             }
             let (_, stats) = trajectory_joint::step(&scene, &solver, &start, craft, 1e-4).unwrap();
             let promised = stats.objective * 1e4;
@@ -126,19 +132,35 @@ fn issue_17_raw_trajectory_steps_are_slot_covert_and_keep_their_promise() {
                         // The paper's UIRS step holds p_a, which the exact leakage's bound over a
                         // trust region may not allow: an infeasible program proposes nothing.
                         let Ok((raw, stats)) = step(&scene, &solver, &start, craft, trust) else {
-                            assert!(blocks == BlockForm::Paper && covertness == Covertness::Exact && craft == Craft::Uirs, "{what}: the step failed");
+                            assert!(
+                                blocks == BlockForm::Paper && covertness == Covertness::Exact && craft == Craft::Uirs,
+                                "{what}: the step failed"
+                            );
                             continue;
                         };
                         solved += 1;
                         assert_feasible(&scene, &solver, &raw, &what);
-                        let over_slot = verify::check_slots_with(&scene, &raw, Judging { covertness, margin_m: 0.0 }, verify::OverSlot::Required { samples: 11 });
+                        let over_slot = verify::check_slots_with(
+                            &scene,
+                            &raw,
+                            Judging { covertness, margin_m: 0.0 },
+                            verify::OverSlot::Required { samples: 11 },
+                        );
                         let c7s = over_slot.checks.iter().find(|c| c.name == "C7s covertness (slot average)").unwrap();
-                        assert!(c7s.worst_relative <= 1e-6, "{what}: C7s {:e} at slot {:?}", c7s.worst_relative, c7s.slot);
+                        assert!(
+                            c7s.worst_relative <= 1e-6,
+                            "{what}: C7s {:e} at slot {:?}",
+                            c7s.worst_relative,
+                            c7s.slot
+                        );
                         let promised = stats.objective * 1e4; // Mb/s per 100 W → bits/J
                         let truth = metrics(&scene, &raw).maee;
                         assert!(truth >= promised * (1.0 - 1e-6), "{what}: true {truth} below promised {promised}");
                         if covertness == Covertness::Bound {
-                            assert!(promised >= here * (1.0 - 1e-6), "{what}: the local point is not feasible for the step ({promised} < {here})");
+                            assert!(
+                                promised >= here * (1.0 - 1e-6),
+                                "{what}: the local point is not feasible for the step ({promised} < {here})"
+                            );
                         }
                     }
                 }
@@ -232,12 +254,19 @@ fn issue_18_the_race_keeps_a_start_still_climbing_and_gives_the_same_plan() {
     };
     let (one, two) = (run(&solver, 1), run(&solver, 2));
     assert_eq!(one.slots, two.slots);
-    let record = |p: &plan::Plan| p.starts.iter().map(|s| (s.maee, s.raced_out, s.outer_iterations)).collect::<Vec<_>>();
+    let record =
+        |p: &plan::Plan| p.starts.iter().map(|s| (s.maee, s.raced_out, s.outer_iterations)).collect::<Vec<_>>();
     assert_eq!(record(&one), record(&two));
     let raced: Vec<_> = one.starts.iter().filter(|s| s.raced_out.is_some()).collect();
     assert!(!raced.is_empty(), "{:?}", record(&one));
     for s in &raced {
-        assert!(s.maee.unwrap() * (1.0 + solver.race_margin) < one.metrics.maee, "start {} was stopped at {:?}, the plan has {}", s.index, s.maee, one.metrics.maee);
+        assert!(
+            s.maee.unwrap() * (1.0 + solver.race_margin) < one.metrics.maee,
+            "start {} was stopped at {:?}, the plan has {}",
+            s.index,
+            s.maee,
+            one.metrics.maee
+        );
         assert_eq!(s.outer_iterations, s.raced_out.unwrap());
     }
     assert!(verify::verify(&scene, &one).passed);
@@ -268,7 +297,11 @@ fn issue_8_last_slot_end_keeps_the_safety_distance() {
 fn many_ues_scene(k: usize) -> (Scene, SolverSettings) {
     let text = small_scene_text(0.01);
     let (start, end) = (text.find("positions_m = [").unwrap(), text.find("]\n\n[uirs]").unwrap() + 1);
-    let text = format!("{}count = {k}\ninner_radius_m = 60.0\nouter_radius_m = 200.0\nseed = 3{}", &text[..start], &text[end..]);
+    let text = format!(
+        "{}count = {k}\ninner_radius_m = 60.0\nouter_radius_m = 200.0\nseed = 3{}",
+        &text[..start],
+        &text[end..]
+    );
     Scene::from_toml_str(&text, Path::new("many_ues.toml")).unwrap()
 }
 
@@ -284,10 +317,22 @@ fn issue_35_active_covertness_rows_reach_the_full_programs_optimum() {
         for trust in [40.0, 10.0, 2.0] {
             let (_, full) = trajectory_joint::step_every_row(&scene, &solver, &start, craft, trust).unwrap();
             // The default first set, and one row a slot, which the rounds must grow.
-            for (first, (next, active)) in [(8, trajectory_joint::step(&scene, &solver, &start, craft, trust).unwrap()), (1, trajectory_joint::step_active(&scene, &solver, &start, craft, trust, 1).unwrap())] {
-                assert!(active.rows < full.rows, "{craft:?} at {trust} m from {first}: the active set left no row out ({} rows)", full.rows);
+            for (first, (next, active)) in [
+                (8, trajectory_joint::step(&scene, &solver, &start, craft, trust).unwrap()),
+                (1, trajectory_joint::step_active(&scene, &solver, &start, craft, trust, 1).unwrap()),
+            ] {
+                assert!(
+                    active.rows < full.rows,
+                    "{craft:?} at {trust} m from {first}: the active set left no row out ({} rows)",
+                    full.rows
+                );
                 let gap = (active.objective - full.objective).abs() / full.objective.abs();
-                assert!(gap <= 1e-5, "{craft:?} at {trust} m from {first}: active-set optimum {} vs the full program's {} ({gap:.1e})", active.objective, full.objective);
+                assert!(
+                    gap <= 1e-5,
+                    "{craft:?} at {trust} m from {first}: active-set optimum {} vs the full program's {} ({gap:.1e})",
+                    active.objective,
+                    full.objective
+                );
                 assert_feasible(&scene, &solver, &next, "active-set step");
             }
             // The paper's blocks leave out only the rows that cannot bind.

@@ -7,11 +7,11 @@ mod common;
 
 use common::{root, small_scene};
 use covert_twin::links::{Judging, SlotGains, Worst};
-use covert_twin::planner;
 use covert_twin::plan::{Plan, Scheme};
-use covert_twin::verify;
+use covert_twin::planner;
 use covert_twin::settings::{CovertOver, Covertness, SolverSettings};
 use covert_twin::twin::{self, Options};
+use covert_twin::verify;
 use covert_twin::Scene;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -56,9 +56,20 @@ fn worst_case_gains_bound_every_displacement_within_the_margin() {
         for r in [0.001, 0.0075, 0.05, 0.5, 5.0] {
             let worst = Worst::new(&scene, &q_r, &q_j, &nominal.array, r);
             for _ in 0..200 {
-                let moved = SlotGains::with_phases(&scene, &(q_r + in_ball(&mut rng, r)), &(q_j + in_ball(&mut rng, r)), &phases, Judging::NOMINAL);
+                let moved = SlotGains::with_phases(
+                    &scene,
+                    &(q_r + in_ball(&mut rng, r)),
+                    &(q_j + in_ball(&mut rng, r)),
+                    &phases,
+                    Judging::NOMINAL,
+                );
                 for k in 0..scene.ues.len() {
-                    assert!(moved.array[k] <= worst.array[k] * (1.0 + 1e-9) + 1e-12, "r {r}: array {} > worst {}", moved.array[k], worst.array[k]);
+                    assert!(
+                        moved.array[k] <= worst.array[k] * (1.0 + 1e-9) + 1e-12,
+                        "r {r}: array {} > worst {}",
+                        moved.array[k],
+                        worst.array[k]
+                    );
                     assert!(moved.cascaded[k] <= worst.cascaded[k] * (1.0 + 1e-12), "r {r}: cascaded");
                     assert!(moved.jam[k] >= worst.jam[k] * (1.0 - 1e-12), "r {r}: jam");
                 }
@@ -69,7 +80,12 @@ fn worst_case_gains_bound_every_displacement_within_the_margin() {
         let tiny = Worst::new(&scene, &q_r, &q_j, &nominal.array, 1e-3);
         let l = scene.irs.elements() as f64;
         for k in 0..scene.ues.len() {
-            assert!(tiny.array[k].sqrt() - nominal.array[k].sqrt() <= 0.05 * l, "UE {k}: {} from {}", tiny.array[k], nominal.array[k]);
+            assert!(
+                tiny.array[k].sqrt() - nominal.array[k].sqrt() <= 0.05 * l,
+                "UE {k}: {} from {}",
+                tiny.array[k],
+                nominal.array[k]
+            );
             assert!(tiny.cascaded[k] <= nominal.cascaded[k] * 1.001 && tiny.jam[k] >= nominal.jam[k] * 0.999);
         }
     }
@@ -108,12 +124,16 @@ fn worst_case_survives_an_adversarial_search_on_the_sphere() {
                     let p = scene.irs.aligned_phases(&scene.ap, &r_, &scene.ues[bob], lambda);
                     scene.irs.array_gain(&p, &scene.ap, &r_, &scene.ues[k], lambda)
                 };
-                let random = |rng: &mut rand::rngs::StdRng| -> [f64; 6] { std::array::from_fn(|_| rng.random_range(-1.0..1.0)) };
+                let random =
+                    |rng: &mut rand::rngs::StdRng| -> [f64; 6] { std::array::from_fn(|_| rng.random_range(-1.0..1.0)) };
                 for (objective, bound) in [
                     (&ratio as &dyn Fn(&[f64; 6]) -> (f64, f64), worst.cascaded[k] * worst.array[k] / worst.jam[k]),
                     (&|d: &[f64; 6]| (realigned_gain(d), 0.0), realigned[k]),
                 ] {
-                    let mut best = (0..64).map(|_| random(&mut rng)).max_by(|a, b| objective(a).0.total_cmp(&objective(b).0)).unwrap();
+                    let mut best = (0..64)
+                        .map(|_| random(&mut rng))
+                        .max_by(|a, b| objective(a).0.total_cmp(&objective(b).0))
+                        .unwrap();
                     let mut step = 0.5;
                     for _ in 0..300 {
                         let mut trial = best;
@@ -126,7 +146,10 @@ fn worst_case_survives_an_adversarial_search_on_the_sphere() {
                         }
                     }
                     let found = objective(&best).0;
-                    assert!(found <= bound * (1.0 + 1e-9) + 1e-300, "UE {k}, r {r}: the search found {found:e} above the bound {bound:e}");
+                    assert!(
+                        found <= bound * (1.0 + 1e-9) + 1e-300,
+                        "UE {k}, r {r}: the search found {found:e} above the bound {bound:e}"
+                    );
                 }
             }
         }
@@ -150,7 +173,11 @@ fn issue_17_exact_plans_are_covert_over_the_whole_slot() {
     let v = verify::verify(&scene, &old);
     assert!(v.passed, "{:?}", v.failures().collect::<Vec<_>>());
     let c7s = v.checks.iter().find(|c| c.name == "C7s covertness (slot average)").unwrap();
-    assert!(!c7s.required && c7s.worst_relative > 1e-3, "the waypoint plan leaks {} over its slots", c7s.worst_relative);
+    assert!(
+        !c7s.required && c7s.worst_relative > 1e-3,
+        "the waypoint plan leaks {} over its slots",
+        c7s.worst_relative
+    );
     let (report, _) = twin::simulate(&scene, &old, options).unwrap();
     assert!(report.summary.exact_covert_slot_fraction < 1.0);
     let text = report.to_text();
@@ -161,10 +188,18 @@ fn issue_17_exact_plans_are_covert_over_the_whole_slot() {
 
     let slot = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
     let v = verify::verify(&scene, &slot);
-    assert!(v.passed && v.checks.iter().any(|c| c.name == "C7s covertness (slot average)" && c.required), "{:?}", v.failures().collect::<Vec<_>>());
+    assert!(
+        v.passed && v.checks.iter().any(|c| c.name == "C7s covertness (slot average)" && c.required),
+        "{:?}",
+        v.failures().collect::<Vec<_>>()
+    );
     assert!(worst_over_slots(&scene, &slot, 11) <= 1e-6);
     let (report, _) = twin::simulate(&scene, &slot, options).unwrap();
-    assert_eq!(report.summary.exact_covert_slot_fraction, 1.0, "least slot-averaged ζ* flown {}", report.summary.min_zeta_exact);
+    assert_eq!(
+        report.summary.exact_covert_slot_fraction, 1.0,
+        "least slot-averaged ζ* flown {}",
+        report.summary.min_zeta_exact
+    );
     assert!(!report.to_text().contains("WARNING"), "{}", report.to_text());
 
     let bound_solver = SolverSettings { covertness: Covertness::Bound, ..solver };
@@ -191,7 +226,13 @@ fn worst_over_slots(scene: &Scene, plan: &Plan, s: usize) -> f64 {
                 (true, _) => (plan.slots[n - 1].v_r(), plan.slots[n - 1].v_j()),
                 _ => (slot.v_r(), slot.v_j()),
             };
-            let g = SlotGains::with_phases(scene, &(slot.q_r() + v_r * tau), &(slot.q_j() + v_j * tau), &slot.irs_phases, Judging::NOMINAL);
+            let g = SlotGains::with_phases(
+                scene,
+                &(slot.q_r() + v_r * tau),
+                &(slot.q_j() + v_j * tau),
+                &slot.irs_phases,
+                Judging::NOMINAL,
+            );
             for m in 0..scene.ues.len() {
                 let a = match plan.solver.covertness {
                     Covertness::Exact => g.array[m],

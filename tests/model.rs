@@ -10,7 +10,12 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const PAPER_ATMOSPHERE: Atmosphere = Atmosphere { model: covert_twin::model::thz::AtmosphereModel::Paper, humidity_percent: 0.6, temperature_k: 296.0, pressure_pa: 101325.0 };
+const PAPER_ATMOSPHERE: Atmosphere = Atmosphere {
+    model: covert_twin::model::thz::AtmosphereModel::Paper,
+    humidity_percent: 0.6,
+    temperature_k: 296.0,
+    pressure_pa: 101325.0,
+};
 
 fn paper_propagation() -> Propagation {
     Propagation { wavelength_m: thz::wavelength(0.3e12), path_loss_exponent: 2.3, kappa_per_m: 3.2094e-4 }
@@ -44,7 +49,9 @@ fn kappa_at_fifty_percent_humidity() {
 fn itu_p676_carries_the_recommendations_lines_and_its_values() {
     use covert_twin::model::{p676, thz::AtmosphereModel};
     assert_eq!(p676::line_counts(), (44, 35));
-    let itu = |f_hz: f64, humidity_percent: f64| thz::kappa(f_hz, &Atmosphere { model: AtmosphereModel::ItuP676, humidity_percent, ..PAPER_ATMOSPHERE });
+    let itu = |f_hz: f64, humidity_percent: f64| {
+        thz::kappa(f_hz, &Atmosphere { model: AtmosphereModel::ItuP676, humidity_percent, ..PAPER_ATMOSPHERE })
+    };
     // Values of the Python `itur` package (P.676-12), which CI compares at 1 086 points.
     for (f, h, want) in [(0.3e12, 0.6, 2.0769e-5), (0.3e12, 50.0, 1.5655e-3), (0.55e12, 50.0, 0.94132)] {
         let k = itu(f, h);
@@ -202,7 +209,8 @@ fn finite_blocklength_paths_agree_and_only_help_the_covert_side() {
     let uses = ChannelUses::Finite(8);
     let trials = 40_000;
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let mut draw = |h, s| -> Vec<f64> { (0..trials).map(|_| radiometer::sample_statistic(&w, h, uses, s, &mut rng)).collect() };
+    let mut draw =
+        |h, s| -> Vec<f64> { (0..trials).map(|_| radiometer::sample_statistic(&w, h, uses, s, &mut rng)).collect() };
     let mut gamma = draw(Hypothesis::H1, Sampling::Gamma);
     let mut direct = draw(Hypothesis::H1, Sampling::PerChannelUse);
     // Same distribution: compare a few quantiles (KS-style, loose for 40k draws).

@@ -28,7 +28,8 @@ fn plan_of_the_previous_release_verifies_and_flies() {
     assert!(verified.status.success(), "{}", text(&verified));
     let dir = tempfile::tempdir().unwrap();
     let report = dir.path().join("report.json");
-    let flown = bin().arg("simulate").arg(&scene).arg(&plan).args(["--trials", "50", "--out"]).arg(&report).output().unwrap();
+    let flown =
+        bin().arg("simulate").arg(&scene).arg(&plan).args(["--trials", "50", "--out"]).arg(&report).output().unwrap();
     assert!(flown.status.success(), "{}", text(&flown));
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(r["format"], covert_twin::twin::REPORT_FORMAT);
@@ -39,7 +40,8 @@ fn plan_of_the_previous_release_verifies_and_flies() {
 /// history is left out.
 #[test]
 fn issue_21_plan_with_an_older_history_is_judged_by_its_slots() {
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(fixture("plan_format1_small.json")).unwrap()).unwrap();
+    let mut v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(fixture("plan_format1_small.json")).unwrap()).unwrap();
     for it in v["history"].as_array_mut().unwrap() {
         it.as_object_mut().unwrap().remove("blocks");
     }
@@ -57,7 +59,14 @@ fn issue_21_plan_with_an_older_history_is_judged_by_its_slots() {
         v.as_object_mut().unwrap().remove(key);
     }
     std::fs::write(&plan, serde_json::to_vec(&v).unwrap()).unwrap();
-    let out = bin().arg("simulate").arg(fixture("small.toml")).arg(&plan).args(["--trials", "50", "--out"]).arg(dir.path().join("r.json")).output().unwrap();
+    let out = bin()
+        .arg("simulate")
+        .arg(fixture("small.toml"))
+        .arg(&plan)
+        .args(["--trials", "50", "--out"])
+        .arg(dir.path().join("r.json"))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", text(&out));
 }
 
@@ -65,14 +74,20 @@ fn issue_21_plan_with_an_older_history_is_judged_by_its_slots() {
 /// are refused naming the format.
 #[test]
 fn newer_or_unreadable_plans_are_refused_naming_the_formats() {
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(fixture("plan_format1_small.json")).unwrap()).unwrap();
+    let mut v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(fixture("plan_format1_small.json")).unwrap()).unwrap();
     v["format"] = serde_json::json!(99);
     let dir = tempfile::tempdir().unwrap();
     let plan = dir.path().join("newer.json");
     std::fs::write(&plan, serde_json::to_vec(&v).unwrap()).unwrap();
     let out = bin().arg("verify").arg(fixture("small.toml")).arg(&plan).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("format 99") && err.contains(&format!("format {}", covert_twin::plan::PLAN_FORMAT)), "{err}");
+    assert!(
+        !out.status.success()
+            && err.contains("format 99")
+            && err.contains(&format!("format {}", covert_twin::plan::PLAN_FORMAT)),
+        "{err}"
+    );
     v["format"] = serde_json::json!(2);
     v["slots"] = serde_json::json!("none");
     std::fs::write(&plan, serde_json::to_vec(&v).unwrap()).unwrap();
@@ -86,7 +101,8 @@ fn newer_or_unreadable_plans_are_refused_naming_the_formats() {
 fn written_plans_carry_the_format() {
     let dir = tempfile::tempdir().unwrap();
     let plan = dir.path().join("plan.json");
-    let out = bin().arg("plan").arg(fixture("small.toml")).args(["--scheme", "iftr", "--out"]).arg(&plan).output().unwrap();
+    let out =
+        bin().arg("plan").arg(fixture("small.toml")).args(["--scheme", "iftr", "--out"]).arg(&plan).output().unwrap();
     assert!(out.status.success(), "{}", text(&out));
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&plan).unwrap()).unwrap();
     assert_eq!(v["format"], covert_twin::plan::PLAN_FORMAT);

@@ -7,14 +7,14 @@ mod common;
 use std::path::Path;
 
 use common::small_scene;
-use covert_twin::settings::SolverSettings;
 use covert_twin::links::SlotGains;
-use covert_twin::scene::Craft;
-use covert_twin::planner;
 use covert_twin::plan::{metrics, Plan, Scheme, Slot};
-use covert_twin::verify;
+use covert_twin::planner;
 use covert_twin::planner::blocks::{power, schedule, trajectory};
 use covert_twin::planner::starts::circles;
+use covert_twin::scene::Craft;
+use covert_twin::settings::SolverSettings;
+use covert_twin::verify;
 use covert_twin::Scene;
 
 fn assert_feasible(scene: &Scene, solver: &SolverSettings, slots: &[Slot], what: &str) {
@@ -53,7 +53,14 @@ fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     assert!(after_power >= metrics(&scene, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
     // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot, less the slack.
     for s in &pow {
-        let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene, &solver)).covert_cap(&scene, s.ue);
+        let cap = SlotGains::with_phases(
+            &scene,
+            &s.q_r(),
+            &s.q_j(),
+            &s.irs_phases,
+            covert_twin::links::Judging::planned(&scene, &solver),
+        )
+        .covert_cap(&scene, s.ue);
         assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * solver.covert_slack) - 1e-15, "p_a well below the cap");
     }
@@ -145,7 +152,11 @@ fn verifier_catches_each_kind_of_violation() {
         plant(&mut bad);
         let v = verify::verify(&scene, &bad);
         assert!(!v.passed, "{name}: not caught");
-        assert!(v.failures().any(|c| c.name == name), "{name}: reported {:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
+        assert!(
+            v.failures().any(|c| c.name == name),
+            "{name}: reported {:?}",
+            v.failures().map(|c| c.name).collect::<Vec<_>>()
+        );
     }
 }
 
@@ -159,7 +170,13 @@ fn starving_initial_point_still_gives_a_positive_verified_plan() {
     let (q_j, _) = circles::circle(&scene, &scene.ucj);
     let ratio = 0.5;
     let starved: Vec<usize> = (0..scene.ues.len())
-        .filter(|&k| (0..scene.slots).all(|n| SlotGains::aligned(&scene, &q_r[n], &q_j[n], k, covert_twin::links::Judging::planned(&scene, &solver)).covert_cap(&scene, k) < ratio))
+        .filter(|&k| {
+            (0..scene.slots).all(|n| {
+                SlotGains::aligned(&scene, &q_r[n], &q_j[n], k, covert_twin::links::Judging::planned(&scene, &solver))
+                    .covert_cap(&scene, k)
+                    < ratio
+            })
+        })
         .collect();
     assert!(!starved.is_empty(), "the scene should starve some UE at the paper's initial powers");
     for scheme in [Scheme::Iftr, Scheme::Jtcd] {
@@ -235,12 +252,21 @@ fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
     // Covert over the slot, the exact leakage gains little here: the small scene's UAVs move
     // up to v_max·δt/2 in a slot, which blurs every null (docs/RESULTS.md).
     assert!(exact.metrics.maee > bound.metrics.maee, "exact {} vs bound {}", exact.metrics.maee, bound.metrics.maee);
-    let (report, _) = covert_twin::twin::simulate(&bound_scene, &exact, covert_twin::twin::Options { trials: Some(2000), ..Default::default() }).unwrap();
+    let (report, _) = covert_twin::twin::simulate(
+        &bound_scene,
+        &exact,
+        covert_twin::twin::Options { trials: Some(2000), ..Default::default() },
+    )
+    .unwrap();
     assert!(report.plan_violations.is_empty());
     assert!(report.summary.covert_slot_fraction >= 0.99, "{}", report.summary.covert_slot_fraction);
     // The analytic verdict at the flown positions: the summary and the slot flags agree.
     let eps = bound_scene.epsilon;
-    let short = report.slots.iter().filter(|r| r.flags.iter().any(|f| matches!(f, covert_twin::twin::SlotFlag::ZetaShort { .. }))).count();
+    let short = report
+        .slots
+        .iter()
+        .filter(|r| r.flags.iter().any(|f| matches!(f, covert_twin::twin::SlotFlag::ZetaShort { .. })))
+        .count();
     assert_eq!(report.summary.exact_covert_slot_fraction, 1.0 - short as f64 / report.slots.len() as f64);
     let least = report.slots.iter().flat_map(|r| &r.willies).map(|w| w.zeta_exact).fold(1.0, f64::min);
     assert_eq!(report.summary.min_zeta_exact, least);
@@ -258,8 +284,13 @@ fn exact_covertness_plan_one_percent_over_its_cap_in_one_slot_is_rejected() {
     assert!(verify::verify(&scene, &p).passed);
     // The waypoint's exact cap (the plan's own judging), in a slot where 1 % over it stays
     // within p_a^max.
-    let cap_of = |s: &covert_twin::plan::Slot| SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&p.solver)).covert_cap(&scene, s.ue);
-    let n = (1..p.slots.len()).find(|&n| 1.01 * cap_of(&p.slots[n]) * p.slots[n].p_j_hat <= scene.power.p_a_max_w).expect("a slot whose exact cap is below p_a^max");
+    let cap_of = |s: &covert_twin::plan::Slot| {
+        SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&p.solver))
+            .covert_cap(&scene, s.ue)
+    };
+    let n = (1..p.slots.len())
+        .find(|&n| 1.01 * cap_of(&p.slots[n]) * p.slots[n].p_j_hat <= scene.power.p_a_max_w)
+        .expect("a slot whose exact cap is below p_a^max");
     let s = &p.slots[n];
     let cap = cap_of(s);
     let (p_a, p_j) = (s.p_a, s.p_j_hat);
@@ -306,17 +337,31 @@ fn issue_35_every_bobs_cap_at_once_is_each_bobs_own() {
         let (scene, base) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
         for (covertness, margin) in [("bound", 0.0), ("bound", 2.0), ("exact", 0.0), ("exact", 2.0)] {
             let mut solver = base.clone();
-            solver.covertness = if covertness == "bound" { covert_twin::settings::Covertness::Bound } else { covert_twin::settings::Covertness::Exact };
+            solver.covertness = if covertness == "bound" {
+                covert_twin::settings::Covertness::Bound
+            } else {
+                covert_twin::settings::Covertness::Exact
+            };
             solver.position_margin_m = margin;
             for _ in 0..20 {
-                let at = |rng: &mut rand_chacha::ChaCha8Rng, z: f64| nalgebra::Vector3::new(rng.random_range(-150.0..150.0), rng.random_range(-150.0..150.0), z);
+                let at = |rng: &mut rand_chacha::ChaCha8Rng, z: f64| {
+                    nalgebra::Vector3::new(rng.random_range(-150.0..150.0), rng.random_range(-150.0..150.0), z)
+                };
                 let (q_r, q_j) = (at(&mut rng, scene.uirs.start.z), at(&mut rng, scene.ucj.start.z));
                 let all = circles::serving_caps(&scene, &solver, &q_r, &q_j);
                 for (b, cap) in all.iter().enumerate() {
-                    assert_eq!(*cap, circles::serving_cap(&scene, &solver, &q_r, &q_j, b), "{path} {covertness} {margin}: UE {b}");
+                    assert_eq!(
+                        *cap,
+                        circles::serving_cap(&scene, &solver, &q_r, &q_j, b),
+                        "{path} {covertness} {margin}: UE {b}"
+                    );
                 }
-                let cascaded: Vec<f64> = (0..scene.ues.len()).map(|_| if rng.random_bool(0.3) { 0.0 } else { rng.random_range(0.0..1e-12) }).collect();
-                let jam: Vec<f64> = (0..scene.ues.len()).map(|_| if rng.random_bool(0.3) { 0.0 } else { rng.random_range(0.0..1e-9) }).collect();
+                let cascaded: Vec<f64> = (0..scene.ues.len())
+                    .map(|_| if rng.random_bool(0.3) { 0.0 } else { rng.random_range(0.0..1e-12) })
+                    .collect();
+                let jam: Vec<f64> = (0..scene.ues.len())
+                    .map(|_| if rng.random_bool(0.3) { 0.0 } else { rng.random_range(0.0..1e-9) })
+                    .collect();
                 let caps = covert_twin::links::Caps::of(&scene, &cascaded, &jam);
                 for b in 0..scene.ues.len() {
                     assert_eq!(caps.of_bob(b), covert_twin::links::covert_cap(&scene, b, &cascaded, &jam));
@@ -338,14 +383,24 @@ fn issue_35_every_ues_schedule_gains_are_each_ues_own() {
     for path in ["scenes/paper.toml", "scenes/urban.toml", "tests/fixtures/cities/halls.toml"] {
         let (scene, base) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
         let slots = circles::initial_slots(&scene, &base).unwrap();
-        for (covertness, margin) in [(covert_twin::settings::Covertness::Bound, 0.0), (covert_twin::settings::Covertness::Bound, 2.0), (covert_twin::settings::Covertness::Exact, 1.0)] {
-            let solver = covert_twin::settings::SolverSettings { covertness, position_margin_m: margin, ..base.clone() };
+        for (covertness, margin) in [
+            (covert_twin::settings::Covertness::Bound, 0.0),
+            (covert_twin::settings::Covertness::Bound, 2.0),
+            (covert_twin::settings::Covertness::Exact, 1.0),
+        ] {
+            let solver =
+                covert_twin::settings::SolverSettings { covertness, position_margin_m: margin, ..base.clone() };
             for _ in 0..10 {
                 let s = &slots[rng.random_range(0..slots.len())];
                 for (b, t) in toward_every_ue(&scene, &solver, s).iter().enumerate() {
                     let g = gains_toward(&scene, &solver, s, b);
                     let own = (g.covert_cap(&scene, b), g.cascaded[b], g.array[b], g.jam[b]);
-                    assert_eq!((t.cap, t.cascaded, t.array, t.jam), own, "{path} {covertness:?} {margin}: UE {b} (Bob {})", s.ue);
+                    assert_eq!(
+                        (t.cap, t.cascaded, t.array, t.jam),
+                        own,
+                        "{path} {covertness:?} {margin}: UE {b} (Bob {})",
+                        s.ue
+                    );
                     assert_eq!(t.bob(&scene, s.p_a, s.p_j_hat), g.bob(&scene, b, s.p_a, s.p_j_hat));
                 }
             }
@@ -379,6 +434,9 @@ fn issue_35_buildings_that_cannot_touch_the_mission_are_planned_without() {
     // A building just outside the zone still counts.
     let mut near = open.clone();
     let edge = open.zone_radius_m + 1.0;
-    near.buildings.push(covert_twin::scene::Building { min_m: [open.ap.x + edge, open.ap.y, 0.0], max_m: [open.ap.x + edge + 5.0, open.ap.y + 5.0, 200.0] });
+    near.buildings.push(covert_twin::scene::Building {
+        min_m: [open.ap.x + edge, open.ap.y, 0.0],
+        max_m: [open.ap.x + edge + 5.0, open.ap.y + 5.0, 200.0],
+    });
     assert_eq!(near.buildings_near_zone(10.0), vec![0]);
 }

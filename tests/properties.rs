@@ -11,12 +11,12 @@ use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
 
-use covert_twin::planner;
 use covert_twin::plan::{metrics, Plan, Scheme};
-use covert_twin::verify;
+use covert_twin::planner;
 use covert_twin::planner::starts::circles;
 use covert_twin::summary::SceneSummary;
 use covert_twin::twin::{self, Options};
+use covert_twin::verify;
 use covert_twin::Scene;
 
 /// Values a hostile user might write in place of a number.
@@ -63,7 +63,9 @@ fn all_finite(v: &serde_json::Value) -> bool {
     match v {
         serde_json::Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
         serde_json::Value::Array(a) => a.iter().all(all_finite),
-        serde_json::Value::Object(m) => m.iter().all(|(k, x)| (k == "error" && x.is_null()) || (!x.is_null() && all_finite(x))),
+        serde_json::Value::Object(m) => {
+            m.iter().all(|(k, x)| (k == "error" && x.is_null()) || (!x.is_null() && all_finite(x)))
+        }
         _ => true,
     }
 }

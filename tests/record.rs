@@ -5,13 +5,17 @@
 mod common;
 
 use common::{root, small_scene};
-use covert_twin::planner;
 use covert_twin::plan::{self, Scheme};
+use covert_twin::planner;
 use covert_twin::record::{self, Sink};
 use covert_twin::twin::{self, Options};
 
 /// Plans the small scene with `scheme`, flies it with `trials` and records it to `path`.
-fn record_small_scene(scheme: Scheme, trials: usize, path: &std::path::Path) -> (covert_twin::Scene, plan::Plan, covert_twin::twin::flight::Flight) {
+fn record_small_scene(
+    scheme: Scheme,
+    trials: usize,
+    path: &std::path::Path,
+) -> (covert_twin::Scene, plan::Plan, covert_twin::twin::flight::Flight) {
     let (scene, solver) = small_scene(0.01);
     let p = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
     let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(trials), ..Options::default() }).unwrap();
@@ -25,15 +29,36 @@ fn recording_decodes_with_the_expected_entities_timelines_and_slots() {
     let path = dir.path().join("recording.rrd");
     let (scene, p, flight) = record_small_scene(Scheme::Jtcd, 300, &path);
     // Written whole: no temporary file is left beside it.
-    let names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names: Vec<String> =
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert_eq!(names, vec!["recording.rrd".to_string()]);
 
     let c = record::inspect(&path).unwrap();
     for entity in [
-        "/world", "/world/ground", "/world/zone", "/world/ap", "/world/ues", "/world/uirs", "/world/uirs/model", "/world/ucj", "/world/ucj/model",
-        "/world/plan/uirs", "/world/plan/ucj", "/world/trail/uirs", "/world/trail/ucj", "/world/links/signal", "/world/links/jamming",
-        "/plots/p_a_w", "/plots/p_j_hat_w", "/plots/rate_bps/flown", "/plots/speed_mps/uirs", "/plots/propulsion_w/ucj", "/plots/maee_bits_per_j",
-        "/plots/zeta_star/ue0", "/plots/detection_error/ue0", "/summary",
+        "/world",
+        "/world/ground",
+        "/world/zone",
+        "/world/ap",
+        "/world/ues",
+        "/world/uirs",
+        "/world/uirs/model",
+        "/world/ucj",
+        "/world/ucj/model",
+        "/world/plan/uirs",
+        "/world/plan/ucj",
+        "/world/trail/uirs",
+        "/world/trail/ucj",
+        "/world/links/signal",
+        "/world/links/jamming",
+        "/plots/p_a_w",
+        "/plots/p_j_hat_w",
+        "/plots/rate_bps/flown",
+        "/plots/speed_mps/uirs",
+        "/plots/propulsion_w/ucj",
+        "/plots/maee_bits_per_j",
+        "/plots/zeta_star/ue0",
+        "/plots/detection_error/ue0",
+        "/summary",
     ] {
         assert!(c.entities.contains_key(entity), "missing {entity}; have {:?}", c.entities.keys().collect::<Vec<_>>());
     }
@@ -126,7 +151,8 @@ fn city_recording_draws_no_fly_footprints_and_jammer_shadows() {
     assert_eq!(windows, scene.ues.len(), "{:?}", c.entities.keys().collect::<Vec<_>>());
     assert!(c.entities.contains_key("/world/windows/pairs"));
     // A building above the flight altitude is a no-fly footprint for both UAVs.
-    let tower = common::small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
+    let tower =
+        common::small_scene_text(0.01) + "\n[[buildings]]\nmin_m = [-16.0, -2.0, 0.0]\nmax_m = [-12.0, 2.0, 60.0]\n";
     let (scene, solver) = covert_twin::Scene::from_toml_str(&tower, std::path::Path::new("tower.toml")).unwrap();
     let p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(50), ..Options::default() }).unwrap();
@@ -211,7 +237,8 @@ fn issue_21_inspect_survives_damaged_recordings() {
                 format!("bytes {a}..{end} copied over {at}")
             }
         };
-        let result = std::panic::catch_unwind(|| record::contents(&b)).unwrap_or_else(|_| panic!("case {case} ({what}): inspect panicked"));
+        let result = std::panic::catch_unwind(|| record::contents(&b))
+            .unwrap_or_else(|_| panic!("case {case} ({what}): inspect panicked"));
         match result {
             Err(e) => {
                 assert!(e.contains("byte"), "case {case} ({what}): the message names no byte: {e}");

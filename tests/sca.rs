@@ -6,13 +6,13 @@
 mod common;
 
 use common::small_scene;
-use covert_twin::settings::SolverSettings;
 use covert_twin::conic::SolveStats;
 use covert_twin::plan::{metrics, BlockKind, Slot, Termination};
 use covert_twin::planner::blocks::power;
 use covert_twin::planner::sca::{self, Failed, Loop, TrustRegion};
 use covert_twin::planner::starts::circles;
 use covert_twin::planner::PlanError;
+use covert_twin::settings::SolverSettings;
 use covert_twin::Scene;
 
 /// The circles with p_a at the covert cap (the power block's point).
@@ -61,7 +61,8 @@ fn feasible_better_steps_are_kept_grow_the_trust_region_and_stop_at_the_toleranc
     let mut asked = Vec::new();
     let (end, outcome) = sca::run(&scene, &solver, &start, how, |current, t| {
         asked.push(t);
-        let next: Vec<Slot> = current.iter().zip(&cap).map(|(s, c)| Slot { p_a: (2.0 * s.p_a).min(c.p_a), ..s.clone() }).collect();
+        let next: Vec<Slot> =
+            current.iter().zip(&cap).map(|(s, c)| Slot { p_a: (2.0 * s.p_a).min(c.p_a), ..s.clone() }).collect();
         Ok((next, SolveStats::default()))
     });
     assert_eq!(end, cap, "the loop did not reach the feasible best");
@@ -79,21 +80,38 @@ fn the_step_cap_failed_solves_and_a_missing_trust_region_report_their_terminatio
     let (scene, solver) = small_scene(0.01);
     let cap = at_cap(&scene, &solver);
     let start = scaled(&cap, 0.25);
-    let double = |current: &[Slot], _: f64| -> Result<(Vec<Slot>, SolveStats), Failed> { Ok((scaled(current, 2.0).into_iter().zip(&cap).map(|(s, c)| Slot { p_a: s.p_a.min(c.p_a), ..s }).collect(), SolveStats::default())) };
-    let (end, outcome) = sca::run(&scene, &solver, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 1 }, double);
+    let double = |current: &[Slot], _: f64| -> Result<(Vec<Slot>, SolveStats), Failed> {
+        Ok((
+            scaled(current, 2.0).into_iter().zip(&cap).map(|(s, c)| Slot { p_a: s.p_a.min(c.p_a), ..s }).collect(),
+            SolveStats::default(),
+        ))
+    };
+    let (end, outcome) =
+        sca::run(&scene, &solver, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 1 }, double);
     assert_eq!(outcome.termination, Termination::IterationCap);
     assert_eq!(end, scaled(&cap, 0.5));
 
     let fail = |_: &[Slot], _: f64| -> Result<(Vec<Slot>, SolveStats), Failed> {
-        Err(Failed { error: PlanError::Block { block: BlockKind::Power, slot: None, problem: covert_twin::planner::error::BlockProblem::Data("test".into()) }, stats: SolveStats { iterations: 7, ..SolveStats::default() } })
+        Err(Failed {
+            error: PlanError::Block {
+                block: BlockKind::Power,
+                slot: None,
+                problem: covert_twin::planner::error::BlockProblem::Data("test".into()),
+            },
+            stats: SolveStats { iterations: 7, ..SolveStats::default() },
+        })
     };
-    let (end, outcome) = sca::run(&scene, &solver, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 30 }, fail);
+    let (end, outcome) =
+        sca::run(&scene, &solver, &start, Loop { trust: Some(trust()), tolerance: 1e-9, max_steps: 30 }, fail);
     assert_eq!((end, outcome.termination, outcome.steps.len()), (start.clone(), Termination::SolverFailure, 4));
     assert_eq!((outcome.solves, outcome.ipm_iterations), (4, 28), "a failed solve's cost is counted");
     let (_, outcome) = sca::run(&scene, &solver, &start, Loop { trust: None, tolerance: 1e-9, max_steps: 30 }, fail);
     assert_eq!((outcome.termination, outcome.steps.len()), (Termination::SolverFailure, 1));
 
     let louder = scaled(&cap, 1.1);
-    let (end, outcome) = sca::run(&scene, &solver, &cap, Loop { trust: None, tolerance: 1e-9, max_steps: 30 }, |_, _| Ok((louder.clone(), SolveStats::default())));
+    let (end, outcome) =
+        sca::run(&scene, &solver, &cap, Loop { trust: None, tolerance: 1e-9, max_steps: 30 }, |_, _| {
+            Ok((louder.clone(), SolveStats::default()))
+        });
     assert_eq!((end, outcome.termination, outcome.steps.len()), (cap.clone(), Termination::NoProgress, 1));
 }

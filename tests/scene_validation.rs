@@ -39,7 +39,13 @@ fn apply(base: &str, case: &Case) -> String {
     let mut text = base.to_string();
     for e in &case.edit {
         let from = format!("{}\n", e.from);
-        assert_eq!(text.matches(&from).count(), 1, "case {}: `{}` must occur once in scenes/paper.toml", case.name, e.from);
+        assert_eq!(
+            text.matches(&from).count(),
+            1,
+            "case {}: `{}` must occur once in scenes/paper.toml",
+            case.name,
+            e.from
+        );
         let to = if e.to.is_empty() { String::new() } else { format!("{}\n", e.to) };
         text = text.replacen(&from, &to, 1);
     }
@@ -66,7 +72,8 @@ fn assert_refused(name: &str, text: &str, expects: &[String]) {
 #[test]
 fn every_malformed_scene_is_refused_naming_file_and_field() {
     let base = std::fs::read_to_string(root().join("scenes/paper.toml")).unwrap();
-    let cases: Cases = toml::from_str(&std::fs::read_to_string(root().join("tests/scenes/malformed.toml")).unwrap()).unwrap();
+    let cases: Cases =
+        toml::from_str(&std::fs::read_to_string(root().join("tests/scenes/malformed.toml")).unwrap()).unwrap();
     assert!(cases.case.len() >= 40, "expected the malformed-scene corpus, found {}", cases.case.len());
     for case in &cases.case {
         assert!(!case.expect.is_empty(), "case {} expects nothing", case.name);
@@ -82,7 +89,11 @@ fn too_many_ue_positions_are_refused() {
     let b = a + base[a..].find("\n]").unwrap() + 2;
     let ues: String = (0..1001).map(|i| format!("  [{:.2}, 10.0],\n", 100.0 + 0.05 * i as f64)).collect();
     let text = format!("{}positions_m = [\n{ues}]{}", &base[..a], &base[b..]);
-    assert_refused("too_many_ue_positions", &text, &["ues.positions_m".into(), "1001 UEs is more than the 1000".into()]);
+    assert_refused(
+        "too_many_ue_positions",
+        &text,
+        &["ues.positions_m".into(), "1001 UEs is more than the 1000".into()],
+    );
 }
 
 #[test]
@@ -119,7 +130,11 @@ fn noise_as_a_density_over_the_bandwidth_with_a_noise_figure() {
     assert_eq!(thermal.radio.noise_density, Some((-174.0, 10.0)));
     let paper_text = std::fs::read_to_string(root.join("scenes/paper.toml")).unwrap();
     let line = paper_text.lines().find(|l| l.starts_with("noise_dbm =")).unwrap();
-    let (total, _) = Scene::from_toml_str(&paper_text.replace(line, "noise_dbm = -74.0").replace("name = \"paper\"", "name = \"paper_thermal\""), Path::new("total.toml")).unwrap();
+    let (total, _) = Scene::from_toml_str(
+        &paper_text.replace(line, "noise_dbm = -74.0").replace("name = \"paper\"", "name = \"paper_thermal\""),
+        Path::new("total.toml"),
+    )
+    .unwrap();
     assert_eq!(total.radio.noise_w, thermal.radio.noise_w);
     assert_eq!(total.fingerprint(), thermal.fingerprint());
     let summary = covert_twin::summary::SceneSummary::of(&thermal, &thermal_solver).to_text();

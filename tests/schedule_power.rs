@@ -4,14 +4,14 @@
 mod common;
 
 use common::small_scene;
-use covert_twin::links::SlotGains;
 use covert_twin::conic::{Affine, Program, Var};
-use covert_twin::planner;
+use covert_twin::links::SlotGains;
 use covert_twin::plan::{self, metrics, BlockKind, Scheme};
-use covert_twin::verify;
+use covert_twin::planner;
 use covert_twin::planner::blocks::{bilinear, schedule_power};
 use covert_twin::planner::starts::circles;
 use covert_twin::settings::{Covertness, SchedulePower};
+use covert_twin::verify;
 use rand::{Rng, SeedableRng};
 
 /// f_lb ≤ xy ≤ f_ub at random points, each bound's gap is the square of Lemma xy's proof,
@@ -38,17 +38,30 @@ fn lemma_xy_bounds_hold_at_random_points() {
         for bound in [bilinear::lower, bilinear::upper] {
             let gx = (bound(x0 + h, y0, x0, y0) - bound(x0 - h, y0, x0, y0)) / (2.0 * h);
             let gy = (bound(x0, y0 + h, x0, y0) - bound(x0, y0 - h, x0, y0)) / (2.0 * h);
-            assert!((gx - y0).abs() <= 1e-6 * scale && (gy - x0).abs() <= 1e-6 * scale, "gradient ({gx}, {gy}) vs ({y0}, {x0})");
+            assert!(
+                (gx - y0).abs() <= 1e-6 * scale && (gy - x0).abs() <= 1e-6 * scale,
+                "gradient ({gx}, {gy}) vs ({y0}, {x0})"
+            );
         }
     }
 }
 
 /// At 50 random points, the best t the conic form `add` allows with x, y fixed (the
 /// largest if `largest`, else the smallest), against the closed form `bound`.
-fn check_conic_form(seed: u64, add: fn(&mut Program, Var, Var, Var, f64, f64), largest: bool, bound: fn(f64, f64, f64, f64) -> f64) {
+fn check_conic_form(
+    seed: u64,
+    add: fn(&mut Program, Var, Var, Var, f64, f64),
+    largest: bool,
+    bound: fn(f64, f64, f64, f64) -> f64,
+) {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     for _ in 0..50 {
-        let (x, y, x0, y0): (f64, f64, f64, f64) = (rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+        let (x, y, x0, y0): (f64, f64, f64, f64) = (
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-3.0..3.0),
+        );
         let mut prog = Program::new();
         let (vx, vy, t) = (prog.var(), prog.var(), prog.var());
         prog.eq(vx - x);
@@ -91,7 +104,14 @@ fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
         assert!(after > 1.5 * base, "{covertness:?}: {base} → {after}");
         assert!(outcome.solves > 1 && outcome.steps.iter().any(|s| s.accepted));
         for s in &joint {
-            let cap = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene, &solver)).covert_cap(&scene, s.ue);
+            let cap = SlotGains::with_phases(
+                &scene,
+                &s.q_r(),
+                &s.q_j(),
+                &s.irs_phases,
+                covert_twin::links::Judging::planned(&scene, &solver),
+            )
+            .covert_cap(&scene, s.ue);
             assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         }
         for k in 0..scene.ues.len() {
@@ -109,7 +129,12 @@ fn joint_schedule_power_plans_verify_and_fly_covert() {
     let iftr = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap().metrics.maee;
     for scheme in [Scheme::Cd, Scheme::Jtcd] {
         let blocks = scheme.blocks(&solver, true);
-        assert!(blocks.contains(&BlockKind::SchedulePower) && !blocks.contains(&BlockKind::Schedule) && !blocks.contains(&BlockKind::Power), "{blocks:?}");
+        assert!(
+            blocks.contains(&BlockKind::SchedulePower)
+                && !blocks.contains(&BlockKind::Schedule)
+                && !blocks.contains(&BlockKind::Power),
+            "{blocks:?}"
+        );
         let p = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
         assert_eq!(p.solver.schedule_power, SchedulePower::Joint);
         let v = verify::verify(&scene, &p);
@@ -121,7 +146,12 @@ fn joint_schedule_power_plans_verify_and_fly_covert() {
         assert!(p.metrics.maee > 1.5 * iftr, "{scheme:?}: {} vs IFTR {iftr}", p.metrics.maee);
         let again = planner::plan(&scene, &solver, scheme, &mut []).unwrap();
         assert_eq!(serde_json::to_string(&p.slots).unwrap(), serde_json::to_string(&again.slots).unwrap());
-        let (report, _) = covert_twin::twin::simulate(&scene, &p, covert_twin::twin::Options { trials: Some(2000), ..Default::default() }).unwrap();
+        let (report, _) = covert_twin::twin::simulate(
+            &scene,
+            &p,
+            covert_twin::twin::Options { trials: Some(2000), ..Default::default() },
+        )
+        .unwrap();
         assert!(report.plan_violations.is_empty());
         assert!(report.summary.covert_slot_fraction >= 0.99, "{scheme:?}: {}", report.summary.covert_slot_fraction);
     }
@@ -159,7 +189,8 @@ fn issue_32_joint_block_plans_among_buildings() {
     use covert_twin::planner::starts::{self, Start};
     let (scene, solver) = covert_twin::Scene::load(&common::root().join("scenes/street_canyon.toml")).unwrap();
     let tours = starts::windows::tours(&scene, &solver, 1);
-    let mut inputs: Vec<(String, Vec<plan::Slot>)> = vec![("circles".into(), circles::initial_slots(&scene, &solver).unwrap())];
+    let mut inputs: Vec<(String, Vec<plan::Slot>)> =
+        vec![("circles".into(), circles::initial_slots(&scene, &solver).unwrap())];
     inputs.extend(tours.iter().filter_map(|t| starts::make(&scene, &solver, t).slots.ok().map(|s| (t.label(), s))));
     assert!(inputs.len() >= 3, "{} starts", inputs.len());
     let mut served = 0;
@@ -172,7 +203,13 @@ fn issue_32_joint_block_plans_among_buildings() {
         assert!(after >= base, "{label}: {base} → {after}");
         served += usize::from(after > 0.0);
         for s in &joint {
-            let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::planned(&scene, &solver));
+            let g = SlotGains::with_phases(
+                &scene,
+                &s.q_r(),
+                &s.q_j(),
+                &s.irs_phases,
+                covert_twin::links::Judging::planned(&scene, &solver),
+            );
             if g.cascaded[s.ue] == 0.0 || g.covert_cap(&scene, s.ue) == 0.0 {
                 assert_eq!(s.p_a, 0.0, "{label}: power in a slot whose UE cannot be served covertly");
             }

@@ -29,7 +29,8 @@ fn a_rank_one_objective_under_a_unit_diagonal_is_aligned() {
 #[test]
 fn a_rank_one_row_with_a_slack_binds_at_its_bound() {
     let one = DVector::from_element(2, Complex::new(1.0, 0.0));
-    let mut rows: Vec<Row> = (0..2).map(|j| Row { matrix: Some(Matrix::Diagonal(j)), scalars: Vec::new(), rhs: 1.0 }).collect();
+    let mut rows: Vec<Row> =
+        (0..2).map(|j| Row { matrix: Some(Matrix::Diagonal(j)), scalars: Vec::new(), rhs: 1.0 }).collect();
     rows.push(Row { matrix: Some(Matrix::RankOne(1.0, one.clone())), scalars: vec![(0, 1.0)], rhs: 3.0 });
     let program = Program { n: 2, scalars: 1, objective: &one * one.adjoint(), scalar_objective: vec![0.0], rows };
     let s = program.solve(&Limits { tolerance: 1e-9, reduced: 1e-6, max_iterations: 100 }).unwrap();
@@ -66,6 +67,7 @@ fn issue_18_a_stalled_hermitian_sdr_keeps_its_best_iterate() {
     let relative = residual.iter().map(|v| v * v).sum::<f64>().sqrt() / (1.0 + b);
     assert!(relative <= limits.reduced, "relative primal residual {relative:.1e}");
     assert!(s.x.symmetric_eigenvalues().min() > -1e-9 && s.scalars.min() >= 0.0);
-    let objective = (program.objective.adjoint() * &s.x).trace().re + program.scalar_objective.iter().zip(s.scalars.iter()).map(|(c, x)| c * x).sum::<f64>();
+    let objective = (program.objective.adjoint() * &s.x).trace().re
+        + program.scalar_objective.iter().zip(s.scalars.iter()).map(|(c, x)| c * x).sum::<f64>();
     assert!((objective / s.objective - 1.0).abs() < 1e-12, "{objective} against {}", s.objective);
 }

@@ -7,11 +7,11 @@ use nalgebra::{Complex, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use covert_twin::settings::{Covertness, SolverSettings};
 use covert_twin::plan::Extraction;
-use covert_twin::planner::sca::Outcome;
 use covert_twin::planner::blocks::sdr;
+use covert_twin::planner::sca::Outcome;
 use covert_twin::planner::starts::circles;
+use covert_twin::settings::{Covertness, SolverSettings};
 use covert_twin::Scene;
 
 fn random_complex(rng: &mut ChaCha8Rng) -> Complex<f64> {
@@ -59,7 +59,11 @@ fn the_relaxed_w_is_hermitian_psd_with_unit_diagonal_and_matches_the_closed_form
             let (values, _) = sdr::eigen(&w);
             assert!(values[0] >= -1e-6 * values[values.len() - 1], "{covertness:?} slot {n}: eigenvalues {values:?}");
             for i in 0..w.nrows() {
-                assert!((w[(i, i)].re - 1.0).abs() <= 1e-6 && w[(i, i)].im == 0.0, "{covertness:?} slot {n}: W[{i},{i}] = {}", w[(i, i)]);
+                assert!(
+                    (w[(i, i)].re - 1.0).abs() <= 1e-6 && w[(i, i)].im == 0.0,
+                    "{covertness:?} slot {n}: W[{i},{i}] = {}",
+                    w[(i, i)]
+                );
             }
         }
     }
@@ -70,7 +74,12 @@ fn the_relaxed_w_is_hermitian_psd_with_unit_diagonal_and_matches_the_closed_form
     let s = &slots[5];
     let (w, _) = sdr::SlotObjective::new(&scene, &solver, s).relax(&solver, None).unwrap();
     let lambda = scene.radio.propagation.wavelength_m;
-    let u: Vec<Complex<f64>> = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], lambda).iter().map(|p| Complex::from_polar(1.0, *p)).collect();
+    let u: Vec<Complex<f64>> = scene
+        .irs
+        .aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], lambda)
+        .iter()
+        .map(|p| Complex::from_polar(1.0, *p))
+        .collect();
     for i in 0..2 {
         for j in 0..2 {
             let want = u[i] * u[j].conj();
@@ -80,7 +89,10 @@ fn the_relaxed_w_is_hermitian_psd_with_unit_diagonal_and_matches_the_closed_form
         }
     }
     let c = sdr::gain_vector(&scene, &s.q_r(), &scene.ues[s.ue]);
-    let bob = (0..2).flat_map(|i| (0..2).map(move |j| (i, j))).map(|(i, j)| c[i] * w[(i, j)] * c[j].conj()).sum::<Complex<f64>>();
+    let bob = (0..2)
+        .flat_map(|i| (0..2).map(move |j| (i, j)))
+        .map(|(i, j)| c[i] * w[(i, j)] * c[j].conj())
+        .sum::<Complex<f64>>();
     assert!((bob.re - 4.0).abs() <= 1e-5 && bob.im.abs() <= 1e-9, "relaxed Bob gain {bob}");
 }
 
@@ -132,19 +144,30 @@ fn the_relaxation_bounds_every_feasible_rank_one_choice() {
             let (mut best, mut feasible) = (0.0_f64, 0);
             // Uniform phases, and the aligned ones perturbed (few uniform draws keep all four
             // leakages within the aligned phases').
-            let aligned = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
+            let aligned =
+                scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
             for i in 0..20_000 {
                 let spread = [0.05, 0.2, 0.5, std::f64::consts::PI][i % 4];
-                let candidate: Vec<f64> = aligned.iter().map(|a| (a + spread * (2.0 * rng.random::<f64>() - 1.0)).rem_euclid(std::f64::consts::TAU)).collect();
+                let candidate: Vec<f64> = aligned
+                    .iter()
+                    .map(|a| (a + spread * (2.0 * rng.random::<f64>() - 1.0)).rem_euclid(std::f64::consts::TAU))
+                    .collect();
                 if let Some(v) = problem.value(&candidate) {
                     best = best.max(v);
                     feasible += 1;
                 }
             }
-            assert!(feasible >= 10, "{covertness:?} slot {n}: only {feasible} random phases keep every leakage within the aligned phases'");
+            assert!(
+                feasible >= 10,
+                "{covertness:?} slot {n}: only {feasible} random phases keep every leakage within the aligned phases'"
+            );
             let relaxed = report.sdr_objective.expect("the relaxation solved");
             assert!(relaxed >= best * (1.0 - 1e-5), "{covertness:?} slot {n}: relaxation {relaxed} < feasible {best}");
-            assert!(report.objective <= relaxed * (1.0 + 1e-5), "{covertness:?} slot {n}: chosen {} above the relaxation {relaxed} ({report:?})", report.objective);
+            assert!(
+                report.objective <= relaxed * (1.0 + 1e-5),
+                "{covertness:?} slot {n}: chosen {} above the relaxation {relaxed} ({report:?})",
+                report.objective
+            );
             // The chosen phases are what the report says: feasible, with that objective.
             assert_eq!(problem.value(&phases), Some(report.objective), "{covertness:?} slot {n}");
         }
@@ -167,7 +190,8 @@ fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
         assert!((report.bob_gain / l2 - 1.0).abs() < 1e-6, "slot {n}: Bob gain {}", report.bob_gain);
         assert_ne!(report.extraction, Extraction::Randomisation, "slot {n}: gap {:?}", report.gap);
         // And no Willie hears more than with the aligned phases.
-        let aligned = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
+        let aligned =
+            scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
             let c = sdr::gain_vector(&scene, &s.q_r(), &scene.ues[m]);
             assert!(sdr::gain(&c, &phases) <= sdr::gain(&c, &aligned) * (1.0 + 1e-9) + 1e-12, "slot {n}, Willie {m}");
@@ -186,7 +210,10 @@ fn the_sdr_plans_at_least_as_well_as_on_clarabel_and_openblas() {
     struct Reference {
         maee: f64,
     }
-    let reference: Reference = serde_json::from_str(&std::fs::read_to_string(common::root().join("tests/fixtures/sdr_openblas_small_l6.json")).unwrap()).unwrap();
+    let reference: Reference = serde_json::from_str(
+        &std::fs::read_to_string(common::root().join("tests/fixtures/sdr_openblas_small_l6.json")).unwrap(),
+    )
+    .unwrap();
     let (scene, solver) = small_l6();
     let p = covert_twin::planner::plan(&scene, &solver, covert_twin::plan::Scheme::Cd, &mut []).unwrap();
     assert!(p.metrics.maee >= reference.maee * (1.0 - 1e-6), "{} against {}", p.metrics.maee, reference.maee);
@@ -198,7 +225,10 @@ fn the_sdr_plans_at_least_as_well_as_on_clarabel_and_openblas() {
 fn small_l6() -> (Scene, SolverSettings) {
     let text = common::small_scene_text(0.01).replace("lx = 5", "lx = 3").replace("ly = 6", "ly = 2");
     let (scene, solver) = Scene::from_toml_str(&text, std::path::Path::new("small_l6.toml")).unwrap();
-    (scene, SolverSettings { starts: 1, beam: covert_twin::settings::Beam::Sdr, covertness: Covertness::Exact, ..solver })
+    (
+        scene,
+        SolverSettings { starts: 1, beam: covert_twin::settings::Beam::Sdr, covertness: Covertness::Exact, ..solver },
+    )
 }
 
 /// On every slot of an SDR plan, Algorithm 1 with the Hermitian interior-point method against
@@ -222,10 +252,19 @@ fn on_every_slot_of_a_plan_the_hermitian_sdr_matches_clarabels() {
         let (phases, report) = run(sdr::SlotObjective::relax, 0);
         let (reference_phases, reference) = run(sdr::SlotObjective::relax_clarabel, 1);
         let (relaxed, reference_relaxed) = (report.sdr_objective.unwrap(), reference.sdr_objective.unwrap());
-        assert!((relaxed / reference_relaxed - 1.0).abs() < 1e-4 && relaxed >= reference_relaxed * (1.0 - 1e-6), "slot {n}: relaxation {relaxed} against clarabel's {reference_relaxed}");
+        assert!(
+            (relaxed / reference_relaxed - 1.0).abs() < 1e-4 && relaxed >= reference_relaxed * (1.0 - 1e-6),
+            "slot {n}: relaxation {relaxed} against clarabel's {reference_relaxed}"
+        );
         // Gaussian draws from two slightly different W land slightly apart.
         let slack = if report.extraction == Extraction::Randomisation { 1e-3 } else { 1e-6 };
-        assert!(report.objective >= reference.objective * (1.0 - slack), "slot {n}: {} against clarabel's {} ({:?})", report.objective, reference.objective, report.extraction);
+        assert!(
+            report.objective >= reference.objective * (1.0 - slack),
+            "slot {n}: {} against clarabel's {} ({:?})",
+            report.objective,
+            reference.objective,
+            report.extraction
+        );
         better += (report.objective > reference.objective * (1.0 + 1e-3)) as usize;
         if report.extraction == reference.extraction && report.extraction != Extraction::Randomisation {
             let d = sdr::phase_distance(&phases, &reference_phases);

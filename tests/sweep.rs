@@ -62,7 +62,10 @@ fn results_csv_is_the_same_with_one_or_two_jobs_and_as_merged_shards() {
     // 12 rows plus the header; the ε = 1.5 points are error rows naming the field.
     let text = csv(&one);
     assert_eq!(text.lines().count(), 13);
-    assert!(text.starts_with("point,scheme,covertness.epsilon,irs,simulation.trials,solver.starts,status,error,maee,"), "{text}");
+    assert!(
+        text.starts_with("point,scheme,covertness.epsilon,irs,simulation.trials,solver.starts,status,error,maee,"),
+        "{text}"
+    );
     let errors: Vec<&str> = text.lines().skip(1).filter(|l| l.contains(",error,")).collect();
     assert_eq!(errors.len(), 4, "{text}");
     assert!(errors.iter().all(|l| l.contains("1.5") && l.contains("covertness.epsilon")), "{errors:?}");
@@ -105,12 +108,20 @@ fn issue_21_merge_refuses_a_deleted_plan_and_its_own_input_as_output() {
     let e = sweep::merge(&[a.clone(), b.clone()], &a).unwrap_err().to_string();
     assert!(e.contains("merge's output"), "{e}");
     assert!(sweep::merge(&[a.clone(), b.clone()], &dir.path().join("m")).is_ok());
-    let plan = std::fs::read_dir(a.join("points/0000")).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).find(|p| p.to_string_lossy().ends_with(".plan.json")).expect("a plan in point 0");
+    let plan = std::fs::read_dir(a.join("points/0000"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| p.to_string_lossy().ends_with(".plan.json"))
+        .expect("a plan in point 0");
     std::fs::remove_file(&plan).unwrap();
     let e = sweep::merge(&[a.clone(), b.clone()], &dir.path().join("m2")).unwrap_err().to_string();
     assert!(e.contains("1 of 6 points") && e.contains("0000"), "{e}");
     let rerun = Mutex::new(Vec::new());
-    sweep::run(&s, &a, Some(Shard { index: 0, count: 2 }), 1, &|p: sweep::Progress<'_>| rerun.lock().unwrap().push((p.result.index, p.resumed))).unwrap();
+    sweep::run(&s, &a, Some(Shard { index: 0, count: 2 }), 1, &|p: sweep::Progress<'_>| {
+        rerun.lock().unwrap().push((p.result.index, p.resumed))
+    })
+    .unwrap();
     assert!(rerun.into_inner().unwrap().contains(&(0, false)), "point 0 was not planned again");
     assert!(plan.is_file());
 }
@@ -124,11 +135,15 @@ fn a_rerun_resumes_complete_points_and_redoes_broken_ones() {
     let out = dir.path().join("out");
     sweep::run(&s, &out, None, 2, &quiet).unwrap();
     let first = csv(&out);
-    assert!(first.lines().skip(1).all(|l| l.contains(",ok,,") && l.ends_with(",1,true")), "simulated and covert: {first}");
+    assert!(
+        first.lines().skip(1).all(|l| l.contains(",ok,,") && l.ends_with(",1,true")),
+        "simulated and covert: {first}"
+    );
     // A crash mid-write of point 1 (a truncated result.json): only that point runs again.
     std::fs::write(out.join("points/0001/result.json"), "{\"index\": 1, ").unwrap();
     let resumed = Mutex::new(Vec::new());
-    sweep::run(&s, &out, None, 1, &|p: sweep::Progress<'_>| resumed.lock().unwrap().push((p.result.index, p.resumed))).unwrap();
+    sweep::run(&s, &out, None, 1, &|p: sweep::Progress<'_>| resumed.lock().unwrap().push((p.result.index, p.resumed)))
+        .unwrap();
     let mut seen = resumed.into_inner().unwrap();
     seen.sort();
     assert_eq!(seen, vec![(0, true), (1, false)]);
@@ -164,7 +179,11 @@ fn bad_sweep_files_name_the_field() {
 fn issue_21_an_axis_naming_no_field_is_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("small.toml"), common::small_scene_text(0.01)).unwrap();
-    for (axis, named) in [("\"radio.carier_hz\" = [3e11]", "carier_hz"), ("\"solver\" = [{ startz = 1 }]", "startz"), ("\"mission.duration_s.x\" = [1]", "duration_s")] {
+    for (axis, named) in [
+        ("\"radio.carier_hz\" = [3e11]", "carier_hz"),
+        ("\"solver\" = [{ startz = 1 }]", "startz"),
+        ("\"mission.duration_s.x\" = [1]", "duration_s"),
+    ] {
         let file = dir.path().join("bad.toml");
         std::fs::write(&file, format!("scene = \"small.toml\"\nschemes = [\"cd\"]\n[axes]\n{axis}\n")).unwrap();
         let e = Sweep::load(&file, false).unwrap_err().to_string();
@@ -172,7 +191,8 @@ fn issue_21_an_axis_naming_no_field_is_refused_before_any_work() {
         assert!(e.contains(named), "{axis}: {e}");
     }
     let file = dir.path().join("invalid.toml");
-    std::fs::write(&file, "scene = \"small.toml\"\nschemes = [\"cd\"]\n[axes]\n\"covertness.epsilon\" = [1.5]\n").unwrap();
+    std::fs::write(&file, "scene = \"small.toml\"\nschemes = [\"cd\"]\n[axes]\n\"covertness.epsilon\" = [1.5]\n")
+        .unwrap();
     assert!(Sweep::load(&file, false).is_ok(), "an invalid value is a row's error, not the sweep's");
 }
 
@@ -212,7 +232,11 @@ fn issue_35_a_failed_plan_row_carries_no_solver_words() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("small.toml"), common::small_scene_text(0.01)).unwrap();
     let file = dir.path().join("sweep.toml");
-    std::fs::write(&file, "scene = \"small.toml\"\nschemes = [\"jtcd\"]\ndo = \"plan\"\n[axes]\n\"solver.clarabel_max_iter\" = [1]\n").unwrap();
+    std::fs::write(
+        &file,
+        "scene = \"small.toml\"\nschemes = [\"jtcd\"]\ndo = \"plan\"\n[axes]\n\"solver.clarabel_max_iter\" = [1]\n",
+    )
+    .unwrap();
     let s = Sweep::load(&file, false).unwrap();
     let out = dir.path().join("out");
     let results = sweep::run(&s, &out, None, 1, &quiet).unwrap();

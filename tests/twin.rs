@@ -6,11 +6,11 @@ mod common;
 use std::path::Path;
 
 use common::{root, small_scene, small_scene_text};
-use covert_twin::settings::SolverSettings;
 use covert_twin::links::SlotGains;
 use covert_twin::model::radiometer::{ChannelUses, Sampling};
-use covert_twin::planner;
 use covert_twin::plan::{Plan, Scheme};
+use covert_twin::planner;
+use covert_twin::settings::SolverSettings;
 use covert_twin::twin::collide::ViolationKind;
 use covert_twin::twin::{self, Options};
 use covert_twin::Scene;
@@ -21,7 +21,11 @@ fn jtcd(scene: &Scene, solver: &SolverSettings) -> Plan {
 
 /// The mAEE of the flown rates at the slot instants (not averaged over each slot).
 fn instant_maee(scene: &Scene, report: &twin::Report) -> f64 {
-    covert_twin::plan::Metrics::of_slots(scene.ues.len(), report.slots.iter().map(|r| (r.ue, r.rate_flown_instant_bps, r.power_flown_w))).maee
+    covert_twin::plan::Metrics::of_slots(
+        scene.ues.len(),
+        report.slots.iter().map(|r| (r.ue, r.rate_flown_instant_bps, r.power_flown_w)),
+    )
+    .maee
 }
 
 #[test]
@@ -39,8 +43,18 @@ fn flying_a_plan_respects_the_limits_and_tracks_it() {
     // The reference is within ‖Δv‖δt/8 of the plan at slot instants, so the rates there are
     // the planned ones; over the slot Bob's beam drifts as the UIRS moves (the phases held),
     // which the flown mAEE, averaged over each slot, pays for.
-    assert!((instant_maee(&scene, &report) / s.maee_planned - 1.0).abs() < 0.02, "{} vs {}", instant_maee(&scene, &report), s.maee_planned);
-    assert!(s.maee_flown < s.maee_planned && s.maee_flown > 0.9 * s.maee_planned, "{} vs {}", s.maee_flown, s.maee_planned);
+    assert!(
+        (instant_maee(&scene, &report) / s.maee_planned - 1.0).abs() < 0.02,
+        "{} vs {}",
+        instant_maee(&scene, &report),
+        s.maee_planned
+    );
+    assert!(
+        s.maee_flown < s.maee_planned && s.maee_flown > 0.9 * s.maee_planned,
+        "{} vs {}",
+        s.maee_flown,
+        s.maee_planned
+    );
     assert_eq!(flight.time_s.len(), scene.slots * scene.simulation.physics_substeps + 1);
     assert_eq!(report.slots.len(), scene.slots);
 }
@@ -49,7 +63,9 @@ fn flying_a_plan_respects_the_limits_and_tracks_it() {
 fn infinite_blocklength_radiometers_match_zeta_star() {
     let (scene, solver) = small_scene(0.01);
     let p = jtcd(&scene, &solver);
-    let (report, _) = twin::simulate(&scene, &p, Options { channel_uses: Some(ChannelUses::Infinite), ..Options::default() }).unwrap();
+    let (report, _) =
+        twin::simulate(&scene, &p, Options { channel_uses: Some(ChannelUses::Infinite), ..Options::default() })
+            .unwrap();
     assert!(report.summary.zeta_match_fraction >= 0.95, "{}", report.summary.zeta_match_fraction);
     // The planned covertness holds empirically.
     assert!(report.summary.covert_slot_fraction >= 0.95, "{}", report.summary.covert_slot_fraction);
@@ -62,20 +78,34 @@ fn finite_blocklength_only_makes_willie_worse() {
     let (scene, solver) = small_scene(0.01);
     let mut p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     for s in &mut p.slots {
-        let g = SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&solver));
-        let ratio = (0..scene.ues.len()).filter(|&m| m != s.ue).map(|m| g.cascaded[m] * g.array[m] / g.jam[m]).fold(0.0, f64::max);
+        let g =
+            SlotGains::with_phases(&scene, &s.q_r(), &s.q_j(), &s.irs_phases, covert_twin::links::Judging::of(&solver));
+        let ratio = (0..scene.ues.len())
+            .filter(|&m| m != s.ue)
+            .map(|m| g.cascaded[m] * g.array[m] / g.jam[m])
+            .fold(0.0, f64::max);
         // The jamming lowered until 1 − ζ* = 0.3 (raising p_a instead would leave its box,
         // where a slot is not evaluated).
         s.p_j_hat = s.p_a * ratio / 0.3;
     }
-    let run = |uses| twin::simulate(&scene, &p, Options { channel_uses: Some(uses), trials: Some(3000), allow_violations: true, ..Options::default() }).unwrap().0;
+    let run = |uses| {
+        twin::simulate(
+            &scene,
+            &p,
+            Options { channel_uses: Some(uses), trials: Some(3000), allow_violations: true, ..Options::default() },
+        )
+        .unwrap()
+        .0
+    };
     let (finite, infinite) = (run(ChannelUses::Finite(2)), run(ChannelUses::Infinite));
     assert!(finite.summary.zeta_at_least_fraction >= 0.95, "{}", finite.summary.zeta_at_least_fraction);
     let loud: Vec<(f64, f64, f64)> = finite
         .slots
         .iter()
         .zip(&infinite.slots)
-        .flat_map(|(f, i)| f.willies.iter().zip(&i.willies).map(|(a, b)| (a.zeta_exact, a.detection_error, b.detection_error)))
+        .flat_map(|(f, i)| {
+            f.willies.iter().zip(&i.willies).map(|(a, b)| (a.zeta_exact, a.detection_error, b.detection_error))
+        })
         .filter(|x| x.0 < 0.9)
         .collect();
     assert!(!loud.is_empty(), "the loud plan should leave some Willie below ζ* = 0.9");
@@ -90,7 +120,12 @@ fn gamma_and_per_channel_use_paths_agree() {
     let (scene, solver) = small_scene(0.2);
     let p = jtcd(&scene, &solver);
     let run = |sampling| {
-        let opts = Options { channel_uses: Some(ChannelUses::Finite(16)), sampling: Some(sampling), trials: Some(3000), ..Options::default() };
+        let opts = Options {
+            channel_uses: Some(ChannelUses::Finite(16)),
+            sampling: Some(sampling),
+            trials: Some(3000),
+            ..Options::default()
+        };
         twin::simulate(&scene, &p, opts).unwrap().0
     };
     let (a, b) = (run(Sampling::Gamma), run(Sampling::PerChannelUse));
@@ -117,7 +152,9 @@ fn same_seed_gives_byte_identical_reports_with_one_and_two_threads() {
         pool.install(|| serde_json::to_string(&twin::simulate(&scene, &p, Options::default()).unwrap().0).unwrap())
     };
     assert_eq!(run(1), run(2));
-    let other = serde_json::to_string(&twin::simulate(&scene, &p, Options { seed: Some(99), ..Options::default() }).unwrap().0).unwrap();
+    let other =
+        serde_json::to_string(&twin::simulate(&scene, &p, Options { seed: Some(99), ..Options::default() }).unwrap().0)
+            .unwrap();
     assert_ne!(run(1), other, "the seed must matter");
 }
 
@@ -126,7 +163,9 @@ fn urban_buildings_block_links_and_the_report_lists_them() {
     let (scene, solver) = Scene::load(&root().join("scenes/urban.toml")).unwrap();
     // Planned as if in free space, flown in the city: its Bobs fall into shadows.
     let p = common::free_space_plan(&scene, &solver, Scheme::Iftr);
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(200), allow_violations: true, ..Options::default() }).unwrap();
+    let (report, _) =
+        twin::simulate(&scene, &p, Options { trials: Some(200), allow_violations: true, ..Options::default() })
+            .unwrap();
     let blocked = &report.summary.blocked_links;
     assert!(!blocked.is_empty());
     assert!(blocked.iter().all(|b| b.building < scene.buildings.len() && b.start_slot <= b.end_slot));
@@ -158,8 +197,15 @@ fn a_plan_flown_into_a_building_is_a_violation() {
     assert!(los.worst_relative > 0.0 && los.detail.as_deref() == Some("the UIRS in buildings[0]"), "{los:?}");
     p.scene_fingerprint = scene.fingerprint();
     p.scene_inputs = scene.plan_inputs();
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
-    let hit = report.summary.violations.iter().find(|v| v.kind == ViolationKind::BuildingContact).expect("building contact reported");
+    let (report, _) =
+        twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() })
+            .unwrap();
+    let hit = report
+        .summary
+        .violations
+        .iter()
+        .find(|v| v.kind == ViolationKind::BuildingContact)
+        .expect("building contact reported");
     assert_eq!(hit.uav, covert_twin::twin::collide::Uavs::Uirs);
     assert!(hit.detail.contains("buildings[0]"));
     // The lap reaches the far side (x < 0) about halfway through the 10 s mission.
@@ -176,8 +222,11 @@ fn a_plan_flown_too_close_to_the_other_uav_is_a_violation() {
         p.slots[n].q_j = [q[0] + 2.0, q[1], q[2]];
         p.slots[n].v_j = v;
     }
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() }).unwrap();
-    let v = report.summary.violations.iter().find(|v| v.kind == ViolationKind::Separation).expect("separation reported");
+    let (report, _) =
+        twin::simulate(&scene, &p, Options { trials: Some(100), allow_violations: true, ..Options::default() })
+            .unwrap();
+    let v =
+        report.summary.violations.iter().find(|v| v.kind == ViolationKind::Separation).expect("separation reported");
     assert!(v.worst < scene.safety_distance_m && v.start_s > 0.5 && v.end_s < 7.0, "{v:?}");
     assert!(report.summary.min_uav_separation_m < scene.safety_distance_m);
 }
@@ -200,7 +249,9 @@ fn a_plan_for_another_scene_is_refused() {
 #[test]
 fn wind_degrades_tracking_deterministically() {
     let text = small_scene_text(0.01) + "\n[simulation.wind]\nmean_mps = [4.0, 0.0, 0.0]\ngust_std_mps = 2.0\ngust_time_constant_s = 2.0\ndrag_per_s = 0.3\n";
-    let text = text.replace("[simulation]\n", "[simulation]\n").replace("seed = 1\n\n[simulation.wind]", "seed = 1\n\n[simulation.wind]");
+    let text = text
+        .replace("[simulation]\n", "[simulation]\n")
+        .replace("seed = 1\n\n[simulation.wind]", "seed = 1\n\n[simulation.wind]");
     let (scene, solver) = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
     assert!(scene.simulation.wind.is_some());
     let p = jtcd(&scene, &solver);
@@ -237,11 +288,21 @@ fn issue_21_allowed_violations_mark_nonsense_slots_invalid() {
     let row = &report.slots[5];
     assert!(row.flags.contains(&twin::SlotFlag::Invalid), "{:?}", row.flags);
     assert!(row.willies.is_empty());
-    assert_eq!((row.rate_planned_bps, row.rate_flown_bps, row.rate_flown_instant_bps, row.mean_rate_flown_bps), (0.0, 0.0, 0.0, 0.0));
+    assert_eq!(
+        (row.rate_planned_bps, row.rate_flown_bps, row.rate_flown_instant_bps, row.mean_rate_flown_bps),
+        (0.0, 0.0, 0.0, 0.0)
+    );
     assert!(row.jam_received_w.iter().all(|&x| x == 0.0));
-    assert!(report.summary.covert_slot_fraction <= 1.0 - 1.0 / scene.slots as f64, "the invalid slot counted as covert");
+    assert!(
+        report.summary.covert_slot_fraction <= 1.0 - 1.0 / scene.slots as f64,
+        "the invalid slot counted as covert"
+    );
     assert!(report.slots.iter().enumerate().all(|(n, r)| n == 5 || !r.flags.contains(&twin::SlotFlag::Invalid)));
-    assert!(report.to_text().contains("1 slots (the first: 5) have powers or phases out of their range"), "{}", report.to_text());
+    assert!(
+        report.to_text().contains("1 slots (the first: 5) have powers or phases out of their range"),
+        "{}",
+        report.to_text()
+    );
 }
 
 /// Regression (issue 37, two pass marks for one rule): the twin judged C5/C6 with a 10⁻⁹
@@ -260,12 +321,19 @@ fn issue_37_c6_within_verify_tolerance_is_valid_in_the_twin() {
     let row = &report.slots[5];
     assert!(!row.flags.contains(&twin::SlotFlag::Invalid), "{:?}", row.flags);
     assert!(!row.willies.is_empty() && row.willies.iter().all(|w| w.covert));
-    assert!(row.rate_flown_bps == 0.0 && row.mean_rate_flown_bps == 0.0, "p_a sent as 0: {} {}", row.rate_flown_bps, row.mean_rate_flown_bps);
+    assert!(
+        row.rate_flown_bps == 0.0 && row.mean_rate_flown_bps == 0.0,
+        "p_a sent as 0: {} {}",
+        row.rate_flown_bps,
+        row.mean_rate_flown_bps
+    );
     p.slots[5].p_a = -1e-5 * scene.power.p_a_max_w;
     p.metrics = p.evaluate(&scene);
     assert!(!covert_twin::verify::verify(&scene, &p).passed);
     assert!(refusal(&scene, &p).contains("C6 p_a range"));
-    let report = twin::simulate(&scene, &p, Options { trials: Some(50), allow_violations: true, ..Options::default() }).unwrap().0;
+    let report = twin::simulate(&scene, &p, Options { trials: Some(50), allow_violations: true, ..Options::default() })
+        .unwrap()
+        .0;
     assert!(report.slots[5].flags.contains(&twin::SlotFlag::Invalid));
 }
 
@@ -287,7 +355,11 @@ fn issue_21_a_start_on_the_zone_edge_flies_inside_the_zone() {
     let last = p.slots.len() - 1;
     p.slots[last].v_r = [20.0, 0.0, 0.0];
     let v = covert_twin::verify::verify(&scene, &p);
-    assert!(v.failures().any(|c| c.name == "C1 UIRS zone" && c.slot == Some(last)), "{:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
+    assert!(
+        v.failures().any(|c| c.name == "C1 UIRS zone" && c.slot == Some(last)),
+        "{:?}",
+        v.failures().map(|c| c.name).collect::<Vec<_>>()
+    );
 }
 
 /// Regression (issue 11): a plan made for ε = 0.03 flown in the ε = 0.01 scene got 3× the mAEE and
@@ -308,11 +380,16 @@ fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
     let p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
     let text = small_scene_text(0.01).replace("trials = 4000", "trials = 300")
         + "\n[simulation.wind]\nmean_mps = [1.0, 0.0, 0.0]\ngust_std_mps = 0.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
-    let (windy, windy_solver) = Scene::from_toml_str(&text.replace("[solver]\n", "[solver]\nstarts = 2\n"), Path::new("windy.toml")).unwrap();
+    let (windy, windy_solver) =
+        Scene::from_toml_str(&text.replace("[solver]\n", "[solver]\nstarts = 2\n"), Path::new("windy.toml")).unwrap();
     assert_eq!(windy_solver.starts, 2);
     assert_eq!(scene.fingerprint(), windy.fingerprint());
     assert!(twin::simulate(&windy, &p, Options::default()).is_ok());
-    let (moved, _) = Scene::from_toml_str(&small_scene_text(0.01).replace("[-150.7, 56.8]", "[-150.0, 56.8]"), Path::new("moved.toml")).unwrap();
+    let (moved, _) = Scene::from_toml_str(
+        &small_scene_text(0.01).replace("[-150.7, 56.8]", "[-150.0, 56.8]"),
+        Path::new("moved.toml"),
+    )
+    .unwrap();
     let err = twin::simulate(&moved, &p, Options::default()).unwrap_err().to_string();
     assert!(err.contains("ues[0] (plan: [-150.7,56.8,0.0], scene: [-150.0,56.8,0.0])"), "{err}");
 }
@@ -402,11 +479,21 @@ fn c3_boundary_agrees_between_verifier_and_twin() {
             let dv = [0, 1, 2].map(|c| (q.slots[n + 1].q_j[c] - q.slots[n].q_j[c]) / scene.slot_s);
             q.slots[n].v_j = dv;
         }
-        let c3 = covert_twin::verify::check_slots(&scene, &solver, &q.slots).checks.into_iter().find(|c| c.name == "C3 safety distance").unwrap();
+        let c3 = covert_twin::verify::check_slots(&scene, &solver, &q.slots)
+            .checks
+            .into_iter()
+            .find(|c| c.name == "C3 safety distance")
+            .unwrap();
         let verified = c3.worst_relative <= verifier;
-        let (report, _) = twin::simulate(&scene, &q, Options { trials: Some(20), allow_violations: true, ..Options::default() }).unwrap();
+        let (report, _) =
+            twin::simulate(&scene, &q, Options { trials: Some(20), allow_violations: true, ..Options::default() })
+                .unwrap();
         let flown = !report.summary.violations.iter().any(|v| v.kind == ViolationKind::Separation);
-        assert_eq!(verified, flown, "at {factor}·D_s the verifier says {verified}, the twin {flown}: {:?}", report.summary.violations);
+        assert_eq!(
+            verified, flown,
+            "at {factor}·D_s the verifier says {verified}, the twin {flown}: {:?}",
+            report.summary.violations
+        );
         verdicts.push(verified);
     }
     assert_eq!(verdicts, [true, false], "one case inside the pass mark, one outside");

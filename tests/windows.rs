@@ -21,7 +21,13 @@ fn city(path: &str) -> (Scene, covert_twin::settings::SolverSettings) {
     Scene::load(&root().join(path)).unwrap()
 }
 
-const CITIES: [&str; 5] = ["scenes/campus.toml", "scenes/street_canyon.toml", "tests/fixtures/cities/downtown.toml", "tests/fixtures/cities/halls.toml", "tests/fixtures/cities/tower.toml"];
+const CITIES: [&str; 5] = [
+    "scenes/campus.toml",
+    "scenes/street_canyon.toml",
+    "tests/fixtures/cities/downtown.toml",
+    "tests/fixtures/cities/halls.toml",
+    "tests/fixtures/cities/tower.toml",
+];
 
 /// At random points of the UIRS's altitude, the sign of a window layer's depth outside the
 /// shadows of the AP and of each UE is what a ray cast to that ground point says (points
@@ -29,7 +35,8 @@ const CITIES: [&str; 5] = ["scenes/campus.toml", "scenes/street_canyon.toml", "t
 #[test]
 fn window_regions_agree_with_ray_casts() {
     let mut rng = ChaCha8Rng::seed_from_u64(32);
-    for path in ["tests/fixtures/cities/downtown.toml", "tests/fixtures/cities/halls.toml", "scenes/street_canyon.toml"] {
+    for path in ["tests/fixtures/cities/downtown.toml", "tests/fixtures/cities/halls.toml", "scenes/street_canyon.toml"]
+    {
         let (scene, solver) = city(path);
         let w = Windows::of(&scene, &solver);
         let z = w.uirs.altitude_m;
@@ -60,8 +67,15 @@ fn window_regions_agree_with_ray_casts() {
             assert!(!places.is_empty(), "{path}: UE {k} has no window");
             for &i in places {
                 let q = w.uirs.position(i);
-                assert!(los::blocker(&scene.buildings, &scene.ap, &q).is_none() && los::blocker(&scene.buildings, &q, &scene.ues[k]).is_none(), "{path}: window {q:?} of UE {k} is blocked");
-                assert!(scene.horizontal_distance_from_ap(&q) <= scene.zone_radius_m, "{path}: window {q:?} outside the zone");
+                assert!(
+                    los::blocker(&scene.buildings, &scene.ap, &q).is_none()
+                        && los::blocker(&scene.buildings, &q, &scene.ues[k]).is_none(),
+                    "{path}: window {q:?} of UE {k} is blocked"
+                );
+                assert!(
+                    scene.horizontal_distance_from_ap(&q) <= scene.zone_radius_m,
+                    "{path}: window {q:?} outside the zone"
+                );
             }
         }
     }
@@ -83,7 +97,14 @@ fn every_window_start_is_flyable_and_covert_before_the_blocks() {
             let slots = match start.slots {
                 Ok(slots) => slots,
                 Err(e) => {
-                    assert!(matches!(e, covert_twin::planner::PlanError::StartBreaks { .. } | covert_twin::planner::PlanError::TourTracking { .. }), "{path}: {e}");
+                    assert!(
+                        matches!(
+                            e,
+                            covert_twin::planner::PlanError::StartBreaks { .. }
+                                | covert_twin::planner::PlanError::TourTracking { .. }
+                        ),
+                        "{path}: {e}"
+                    );
                     continue;
                 }
             };
@@ -110,12 +131,27 @@ fn a_passed_pair_serves_its_ue_with_the_least_detour() {
             let hub = [[scene.uirs.start.xy(), scene.ucj.start.xy()]];
             for p in w.pairs(&scene, &solver, bob, 4, 20.0, &hub).into_iter().filter(|p| p.sinr >= 10.0) {
                 let at = [p.q_r.xy(), p.q_j.xy()];
-                let got = w.pair_between(&scene, &solver, bob, at, at, false).unwrap_or_else(|| panic!("{path}: UE {bob} has no pair passing {at:?}"));
-                assert!(w.of_ue[bob].contains(&got.places.0) && w.covers(&scene, got.places.0, got.places.1, bob), "{path}: UE {bob}: not a serving pair");
-                let again = covert_twin::windows::pair_sinr(&scene, &solver, bob, &got.q_r, &got.q_j, covert_twin::windows::initial_p_j(&scene));
+                let got = w
+                    .pair_between(&scene, &solver, bob, at, at, false)
+                    .unwrap_or_else(|| panic!("{path}: UE {bob} has no pair passing {at:?}"));
+                assert!(
+                    w.of_ue[bob].contains(&got.places.0) && w.covers(&scene, got.places.0, got.places.1, bob),
+                    "{path}: UE {bob}: not a serving pair"
+                );
+                let again = covert_twin::windows::pair_sinr(
+                    &scene,
+                    &solver,
+                    bob,
+                    &got.q_r,
+                    &got.q_j,
+                    covert_twin::windows::initial_p_j(&scene),
+                );
                 assert!(got.sinr > 0.0 && again == got.sinr, "{path}: UE {bob}: SINR {} against {again}", got.sinr);
                 let detour = 2.0 * ((got.q_r - p.q_r).norm() + (got.q_j - p.q_j).norm());
-                assert!(detour <= 2.0 * (2.0 + 3.0) * w.step_m * 2f64.sqrt() + 1e-9, "{path}: UE {bob}: detour {detour:.1} m past {at:?}");
+                assert!(
+                    detour <= 2.0 * (2.0 + 3.0) * w.step_m * 2f64.sqrt() + 1e-9,
+                    "{path}: UE {bob}: detour {detour:.1} m past {at:?}"
+                );
             }
         }
     }
@@ -134,7 +170,8 @@ fn routes_go_around_tall_buildings_within_the_law() {
     for _ in 0..300 {
         let p = |rng: &mut ChaCha8Rng| Vector2::new(rng.random_range(-140.0..140.0), rng.random_range(-140.0..140.0));
         let (a, b) = (p(&mut rng), p(&mut rng));
-        let inside = |x: &Vector2<f64>| tall.iter().any(|t| t.contains(&Vector3::new(x.x, x.y, scene.uirs.start.z), 3.0));
+        let inside =
+            |x: &Vector2<f64>| tall.iter().any(|t| t.contains(&Vector3::new(x.x, x.y, scene.uirs.start.z), 3.0));
         if inside(&a) || inside(&b) {
             continue;
         }
@@ -144,7 +181,10 @@ fn routes_go_around_tall_buildings_within_the_law() {
             for s in 0..=200 {
                 let x = w[0] + (w[1] - w[0]) * (s as f64 / 200.0);
                 let q = Vector3::new(x.x, x.y, scene.uirs.start.z);
-                assert!(tall.iter().all(|t| !t.contains(&q, scene.uirs.body_radius_m)), "route {route:?} enters a tower at {q:?}");
+                assert!(
+                    tall.iter().all(|t| !t.contains(&q, scene.uirs.body_radius_m)),
+                    "route {route:?} enters a tower at {q:?}"
+                );
             }
         }
         assert!(routes::length(&route) + 1e-9 >= (b - a).norm());
@@ -179,16 +219,30 @@ fn a_leg_slows_for_the_corners_of_its_route() {
     let profile = routes::Profile::along(&route, law);
     let straight = law.least_time(routes::length(&route));
     assert!(profile.least_time() > straight, "the corners cost no time: {} against {straight}", profile.least_time());
-    let corner = routes::turn_speed(Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0), law.accel, law.v_max, routes::CORNER_DEVIATION_M);
+    let corner = routes::turn_speed(
+        Vector2::new(1.0, 0.0),
+        Vector2::new(0.0, 1.0),
+        law.accel,
+        law.v_max,
+        routes::CORNER_DEVIATION_M,
+    );
     assert!(corner > 0.0 && corner < law.v_max);
     assert_eq!(routes::turn_speed(Vector2::new(1.0, 0.0), Vector2::new(-1.0, 0.0), law.accel, law.v_max, 3.0), 0.0);
-    assert_eq!(routes::turn_speed(Vector2::new(1.0, 0.0), Vector2::new(2.0, 0.0), law.accel, law.v_max, 3.0), law.v_max);
+    assert_eq!(
+        routes::turn_speed(Vector2::new(1.0, 0.0), Vector2::new(2.0, 0.0), law.accel, law.v_max, 3.0),
+        law.v_max
+    );
     for stretch in [0.8, 1.0, 1.5] {
         let duration = profile.least_time() * stretch;
         let steps = 2000;
         let dt = duration / steps as f64;
         let arc: Vec<f64> = (0..=steps).map(|i| profile.arc_at(duration, i as f64 * dt)).collect();
-        assert!(arc[0].abs() < 1e-9 && (arc[steps] - routes::length(&route)).abs() < 1e-6, "ends {} {}", arc[0], arc[steps]);
+        assert!(
+            arc[0].abs() < 1e-9 && (arc[steps] - routes::length(&route)).abs() < 1e-6,
+            "ends {} {}",
+            arc[0],
+            arc[steps]
+        );
         for (i, w) in arc.windows(2).enumerate() {
             assert!(w[1] + 1e-9 >= w[0], "backwards at step {i}");
             assert!((w[1] - w[0]) / dt <= law.v_max / stretch.min(1.0) * 1.001 + 1e-9, "too fast at step {i}");
@@ -197,7 +251,11 @@ fn a_leg_slows_for_the_corners_of_its_route() {
             // Through the corners (arc 100 and 180) no faster than the turn allows.
             for c in [100.0, 180.0] {
                 let i = arc.iter().position(|&s| s >= c).unwrap().clamp(1, steps);
-                assert!((arc[i] - arc[i - 1]) / dt <= corner * 1.05 + 0.5, "{:.2} m/s through the corner at {c} m (stretch {stretch})", (arc[i] - arc[i - 1]) / dt);
+                assert!(
+                    (arc[i] - arc[i - 1]) / dt <= corner * 1.05 + 0.5,
+                    "{:.2} m/s through the corner at {c} m (stretch {stretch})",
+                    (arc[i] - arc[i - 1]) / dt
+                );
             }
         }
     }
@@ -213,8 +271,16 @@ fn diagnosis_tells_no_window_from_missed() {
         let mut text = small_scene_text(0.01);
         let (scene, _) = Scene::from_toml_str(&text, Path::new("small.toml")).unwrap();
         let u = scene.ues[0];
-        for [x0, y0, x1, y1] in [[-10.0, -10.0, -8.0, 10.0], [8.0, -10.0, 10.0, 10.0], [-8.0, -10.0, 8.0, -8.0], [-8.0, 8.0, 8.0, 10.0]] {
-            text += &format!("\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 200.0]\n", u.x + x0, u.y + y0, u.x + x1, u.y + y1);
+        for [x0, y0, x1, y1] in
+            [[-10.0, -10.0, -8.0, 10.0], [8.0, -10.0, 10.0, 10.0], [-8.0, -10.0, 8.0, -8.0], [-8.0, 8.0, 8.0, 10.0]]
+        {
+            text += &format!(
+                "\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 200.0]\n",
+                u.x + x0,
+                u.y + y0,
+                u.x + x1,
+                u.y + y1
+            );
         }
         Scene::from_toml_str(&text, Path::new("walled.toml")).unwrap()
     };
@@ -229,11 +295,25 @@ fn diagnosis_tells_no_window_from_missed() {
     // 20 m (below them).
     let mut text = small_scene_text(0.01).replacen("[128.9, 51.8]", "[-149.7, 56.8]", 1);
     text = text.replacen("start_m = [3.0, 0.0, 50.0]", "start_m = [3.0, 0.0, 20.0]", 1);
-    assert!(text.contains("start_m = [3.0, 0.0, 20.0]") && text.contains("[-149.7, 56.8]"), "the small scene is not what the test expects");
+    assert!(
+        text.contains("start_m = [3.0, 0.0, 20.0]") && text.contains("[-149.7, 56.8]"),
+        "the small scene is not what the test expects"
+    );
     let mid = Vector2::new(-150.2, 56.8);
     let half = 12.0;
-    for [x0, y0, x1, y1] in [[-half - 2.0, -half - 2.0, -half, half + 2.0], [half, -half - 2.0, half + 2.0, half + 2.0], [-half, -half - 2.0, half, -half], [-half, half, half, half + 2.0]] {
-        text += &format!("\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 30.0]\n", mid.x + x0, mid.y + y0, mid.x + x1, mid.y + y1);
+    for [x0, y0, x1, y1] in [
+        [-half - 2.0, -half - 2.0, -half, half + 2.0],
+        [half, -half - 2.0, half + 2.0, half + 2.0],
+        [-half, -half - 2.0, half, -half],
+        [-half, half, half, half + 2.0],
+    ] {
+        text += &format!(
+            "\n[[buildings]]\nmin_m = [{}, {}, 0.0]\nmax_m = [{}, {}, 30.0]\n",
+            mid.x + x0,
+            mid.y + y0,
+            mid.x + x1,
+            mid.y + y1
+        );
     }
     let (yard, solver) = Scene::from_toml_str(&text, Path::new("courtyard.toml")).unwrap();
     let reach = Windows::of(&yard, &solver).reach(&yard);
@@ -252,7 +332,9 @@ fn issue_32_diagnosis_tells_windows_out_of_reach_from_missed() {
     let path = root().join("tests/fixtures/cities/halls.toml");
     let full = std::fs::read_to_string(&path).unwrap();
     let (scene, solver) = Scene::from_toml_str(&full, &path).unwrap();
-    let Reach::Served { round_trip_s, .. } = Windows::of(&scene, &solver).reach(&scene)[0] else { panic!("UE 0 of halls has windows in reach") };
+    let Reach::Served { round_trip_s, .. } = Windows::of(&scene, &solver).reach(&scene)[0] else {
+        panic!("UE 0 of halls has windows in reach")
+    };
     assert!((15.0..29.9).contains(&round_trip_s), "UE 0's nearest window is a round trip of {round_trip_s} s");
     assert!(pipeline::diagnosis(&scene, &solver, 0).contains("the planner missed them"));
 
@@ -262,7 +344,10 @@ fn issue_32_diagnosis_tells_windows_out_of_reach_from_missed() {
     let reach = Windows::of(&scene, &solver).reach(&scene);
     assert!(matches!(reach[0], Reach::OutOfReach { round_trip_s, .. } if round_trip_s > 9.9), "{reach:?}");
     let text = pipeline::diagnosis(&scene, &solver, 0);
-    assert!(text.contains("longer than the mission's 9.9 s") && text.contains("cannot serve it in this mission"), "{text}");
+    assert!(
+        text.contains("longer than the mission's 9.9 s") && text.contains("cannot serve it in this mission"),
+        "{text}"
+    );
     assert!(matches!(reach[4], Reach::Served { .. }), "{reach:?}");
 }
 
@@ -304,7 +389,8 @@ fn issue_32_the_round_trip_bound_is_below_the_quickest_flight() {
 #[test]
 fn issue_32_a_pairs_rooms_keep_it_serving_at_random_points() {
     let mut rng = ChaCha8Rng::seed_from_u64(3232);
-    for path in ["tests/fixtures/cities/halls.toml", "scenes/street_canyon.toml", "tests/fixtures/cities/downtown.toml"] {
+    for path in ["tests/fixtures/cities/halls.toml", "scenes/street_canyon.toml", "tests/fixtures/cities/downtown.toml"]
+    {
         let (scene, solver) = city(path);
         let w = Windows::of(&scene, &solver);
         let (z_r, z_j) = (w.uirs.altitude_m, w.ucj.altitude_m);
@@ -329,9 +415,20 @@ fn issue_32_a_pairs_rooms_keep_it_serving_at_random_points() {
                 for &(j, room_j) in jam.iter().step_by(jam.len().div_ceil(4)) {
                     for _ in 0..20 {
                         let (p, q) = (within(&mut rng, q_r, room), within(&mut rng, w.ucj.position(j), room_j));
-                        assert!(q.z == z_j && scene.horizontal_distance_from_ap(&p) <= scene.zone_radius_m && scene.horizontal_distance_from_ap(&q) <= scene.zone_radius_m, "{path}: outside the zone");
-                        assert!(seen(&scene.ap, &p) && seen(&p, &scene.ues[bob]), "{path}: UE {bob}: the UIRS at {p:?}, {room:.2} m from {q_r:?}, is blocked");
-                        assert!(!hide || !seen(&q, &scene.ues[bob]), "{path}: UE {bob}: the UCJ at {q:?}, {room_j:.2} m from a place hidden from him, sees him");
+                        assert!(
+                            q.z == z_j
+                                && scene.horizontal_distance_from_ap(&p) <= scene.zone_radius_m
+                                && scene.horizontal_distance_from_ap(&q) <= scene.zone_radius_m,
+                            "{path}: outside the zone"
+                        );
+                        assert!(
+                            seen(&scene.ap, &p) && seen(&p, &scene.ues[bob]),
+                            "{path}: UE {bob}: the UIRS at {p:?}, {room:.2} m from {q_r:?}, is blocked"
+                        );
+                        assert!(
+                            !hide || !seen(&q, &scene.ues[bob]),
+                            "{path}: UE {bob}: the UCJ at {q:?}, {room_j:.2} m from a place hidden from him, sees him"
+                        );
                         for (m, willie) in scene.ues.iter().enumerate().filter(|&(m, _)| m != bob) {
                             if seen(&p, willie) {
                                 assert!(seen(&q, willie), "{path}: UE {bob}: Willie {m} hears the UIRS at {p:?} and the UCJ at {q:?} ({room_j:.2} m from its place) does not jam him");
@@ -378,8 +475,13 @@ fn issue_32_pass_speeds_follow_the_turns_and_the_rooms() {
 fn issue_32_halls_have_a_start_that_serves_every_ue() {
     let (scene, solver) = city("tests/fixtures/cities/halls.toml");
     let tours = starts::windows::tours(&scene, &solver, 2);
-    let serving = tours.iter().filter_map(|t| starts::make(&scene, &solver, t).slots.ok()).find(|slots| covert_twin::plan::metrics(&scene, slots).maee > 0.0);
-    let slots = serving.unwrap_or_else(|| panic!("no window tour of {:?} serves every UE", tours.iter().map(|t| t.label()).collect::<Vec<_>>()));
+    let serving = tours
+        .iter()
+        .filter_map(|t| starts::make(&scene, &solver, t).slots.ok())
+        .find(|slots| covert_twin::plan::metrics(&scene, slots).maee > 0.0);
+    let slots = serving.unwrap_or_else(|| {
+        panic!("no window tour of {:?} serves every UE", tours.iter().map(|t| t.label()).collect::<Vec<_>>())
+    });
     assert!(verify::check_slots(&scene, &solver, &slots).passed);
 }
 
@@ -391,7 +493,9 @@ fn issue_32_halls_have_a_start_that_serves_every_ue() {
 fn issue_32_halls_unjammed_pass_serves_each_bob_unjammed() {
     let (scene, solver) = city("tests/fixtures/cities/halls.toml");
     let tours = starts::windows::tours(&scene, &solver, 2);
-    let worth = |t: &starts::tours::Tour| starts::make(&scene, &solver, t).slots.ok().map(|s| (covert_twin::plan::metrics(&scene, &s).maee, s));
+    let worth = |t: &starts::tours::Tour| {
+        starts::make(&scene, &solver, t).slots.ok().map(|s| (covert_twin::plan::metrics(&scene, &s).maee, s))
+    };
     let (hiding, others): (Vec<_>, Vec<_>) = tours.iter().partition(|t| t.label().contains("unjammed"));
     assert!(!hiding.is_empty(), "no unjammed pass among {:?}", tours.iter().map(|t| t.label()).collect::<Vec<_>>());
     let best_other = others.iter().filter_map(|&t| worth(t)).map(|w| w.0).fold(0.0, f64::max);
@@ -400,7 +504,9 @@ fn issue_32_halls_unjammed_pass_serves_each_bob_unjammed() {
         assert!(verify::check_slots(&scene, &solver, &slots).passed, "{}", t.label());
         assert!(maee > best_other, "{}: {maee} bits/J, not above the other window starts' {best_other}", t.label());
         for bob in 0..scene.ues.len() {
-            let unjammed = slots.iter().any(|s| s.ue == bob && s.p_a > 0.0 && covert_twin::links::jam_gains(&scene, &Vector3::from(s.q_j))[bob] == 0.0);
+            let unjammed = slots.iter().any(|s| {
+                s.ue == bob && s.p_a > 0.0 && covert_twin::links::jam_gains(&scene, &Vector3::from(s.q_j))[bob] == 0.0
+            });
             assert!(unjammed, "{}: UE {bob} is never served unjammed", t.label());
         }
     }

@@ -58,28 +58,34 @@ impl Irs {
 
     /// Phases φ_l = θ_l − β_l^k (ω = 0, ρ_l = 1) that co-phase every path toward `q_bob`
     /// (eq. `IRSbeamforming_opt`), wrapped to [0, 2π).
-    pub fn aligned_phases(&self, q_a: &Vector3<f64>, q_r: &Vector3<f64>, q_bob: &Vector3<f64>, wavelength_m: f64) -> Vec<f64> {
+    pub fn aligned_phases(
+        &self,
+        q_a: &Vector3<f64>,
+        q_r: &Vector3<f64>,
+        q_bob: &Vector3<f64>,
+        wavelength_m: f64,
+    ) -> Vec<f64> {
         let theta = self.steering_phases(&(q_r - q_a), wavelength_m);
         let beta = self.steering_phases(&(q_bob - q_r), wavelength_m);
-        theta
-            .iter()
-            .zip(&beta)
-            .map(|(t, b)| (t - b).rem_euclid(2.0 * std::f64::consts::PI))
-            .collect()
+        theta.iter().zip(&beta).map(|(t, b)| (t - b).rem_euclid(2.0 * std::f64::consts::PI)).collect()
     }
 
     /// Exact array gain |e_kᴴ Φ e_a|² = |Σ_l ρ_l e^{j(φ_l + β_l^k − θ_l)}|² toward a UE at `q_k`
     /// for unit-amplitude phases `phases` (eq. `cascadedchannelgain`).
-    pub fn array_gain(&self, phases: &[f64], q_a: &Vector3<f64>, q_r: &Vector3<f64>, q_k: &Vector3<f64>, wavelength_m: f64) -> f64 {
+    pub fn array_gain(
+        &self,
+        phases: &[f64],
+        q_a: &Vector3<f64>,
+        q_r: &Vector3<f64>,
+        q_k: &Vector3<f64>,
+        wavelength_m: f64,
+    ) -> f64 {
         // A wrong number of phases (a malformed plan) sums over the shorter list; the
         // verifier reports the length itself.
         let theta = self.steering_phases(&(q_r - q_a), wavelength_m);
         let beta = self.steering_phases(&(q_k - q_r), wavelength_m);
-        let sum: Complex<f64> = phases
-            .iter()
-            .zip(theta.iter().zip(&beta))
-            .map(|(phi, (t, b))| Complex::from_polar(1.0, phi + b - t))
-            .sum();
+        let sum: Complex<f64> =
+            phases.iter().zip(theta.iter().zip(&beta)).map(|(phi, (t, b))| Complex::from_polar(1.0, phi + b - t)).sum();
         sum.norm_sqr()
     }
 }

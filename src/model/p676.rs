@@ -55,7 +55,9 @@ pub fn vapour_pressure_hpa(humidity_percent: f64, t_k: f64, p_hpa: f64) -> f64 {
 
 /// The line shape F_i of Annex 1 eq. (5).
 fn shape(f: f64, f0: f64, width: f64, delta: f64) -> f64 {
-    f / f0 * ((width - delta * (f0 - f)) / ((f0 - f).powi(2) + width * width) + (width - delta * (f0 + f)) / ((f0 + f).powi(2) + width * width))
+    f / f0
+        * ((width - delta * (f0 - f)) / ((f0 - f).powi(2) + width * width)
+            + (width - delta * (f0 + f)) / ((f0 + f).powi(2) + width * width))
 }
 
 /// Specific attenuation of oxygen (lines and dry continuum) in dB/km at `f_ghz`, dry-air
@@ -76,7 +78,11 @@ pub fn oxygen_db_per_km(f_ghz: f64, p_hpa: f64, e_hpa: f64, t_k: f64) -> f64 {
         })
         .sum();
     let d = 5.6e-4 * (p + e) * theta.powf(0.8);
-    let continuum = f * p * theta * theta * (6.14e-5 / (d * (1.0 + (f / d).powi(2))) + 1.4e-12 * p * theta.powf(1.5) / (1.0 + 1.9e-5 * f.powf(1.5)));
+    let continuum = f
+        * p
+        * theta
+        * theta
+        * (6.14e-5 / (d * (1.0 + (f / d).powi(2))) + 1.4e-12 * p * theta.powf(1.5) / (1.0 + 1.9e-5 * f.powf(1.5)));
     0.1820 * f * (lines + continuum)
 }
 

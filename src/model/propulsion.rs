@@ -53,10 +53,7 @@ impl Propulsion {
             }
         }
         let step = v_max_mps / grid as f64;
-        let (mut a, mut b) = (
-            (best_i as f64 - 1.0).max(0.0) * step,
-            (best_i as f64 + 1.0).min(grid as f64) * step,
-        );
+        let (mut a, mut b) = ((best_i as f64 - 1.0).max(0.0) * step, (best_i as f64 + 1.0).min(grid as f64) * step);
         let g = (5f64.sqrt() - 1.0) / 2.0;
         for _ in 0..100 {
             let c = b - g * (b - a);

@@ -61,8 +61,7 @@ impl Atmosphere {
     pub fn mixing_ratio(&self) -> f64 {
         let t_c = self.temperature_k - 273.15;
         let p = self.pressure_pa;
-        6.1121 * (3.46e-8 * p + 1.0007) * self.humidity_percent / p
-            * (17.502 * t_c / (240.97 + t_c)).exp()
+        6.1121 * (3.46e-8 * p + 1.0007) * self.humidity_percent / p * (17.502 * t_c / (240.97 + t_c)).exp()
     }
 }
 
@@ -70,7 +69,12 @@ impl Atmosphere {
 pub fn kappa(carrier_hz: f64, atmosphere: &Atmosphere) -> f64 {
     match atmosphere.model {
         AtmosphereModel::Paper => paper_kappa(carrier_hz, atmosphere),
-        AtmosphereModel::ItuP676 => super::p676::kappa(carrier_hz, atmosphere.humidity_percent, atmosphere.temperature_k, atmosphere.pressure_pa),
+        AtmosphereModel::ItuP676 => super::p676::kappa(
+            carrier_hz,
+            atmosphere.humidity_percent,
+            atmosphere.temperature_k,
+            atmosphere.pressure_pa,
+        ),
     }
 }
 
@@ -83,10 +87,8 @@ pub fn paper_kappa(carrier_hz: f64, atmosphere: &Atmosphere) -> f64 {
     let f = carrier_hz;
     // f/(100c) is the wavenumber in cm⁻¹ (10 at 0.3 THz).
     let nu = f / (100.0 * SPEED_OF_LIGHT_MPS);
-    let line1 = 0.2205 * mu * (0.133 * mu + 0.0294)
-        / ((0.4093 * mu + 0.0925).powi(2) + (nu - 10.835).powi(2));
-    let line2 = 2.014 * mu * (0.1702 * mu + 0.0303)
-        / ((0.537 * mu + 0.0956).powi(2) + (nu - 12.664).powi(2));
+    let line1 = 0.2205 * mu * (0.133 * mu + 0.0294) / ((0.4093 * mu + 0.0925).powi(2) + (nu - 10.835).powi(2));
+    let line2 = 2.014 * mu * (0.1702 * mu + 0.0303) / ((0.537 * mu + 0.0956).powi(2) + (nu - 12.664).powi(2));
     let continuum = 5.54e-37 * f.powi(3) - 3.94e-25 * f.powi(2) + 9.06e-14 * f - 6.36e-3;
     line1 + line2 + continuum
 }

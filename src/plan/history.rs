@@ -180,7 +180,6 @@ pub struct StartRun {
     pub ipm_iterations: u64,
 }
 
-
 /// A plan's history or starts as far as this build reads them: a list of another release's
 /// shape is left out (empty), since the plan's slots, not its history, are what is judged.
 pub fn lenient<'de, D: Deserializer<'de>, T: serde::de::DeserializeOwned>(d: D) -> Result<Vec<T>, D::Error> {

@@ -61,9 +61,15 @@ impl Scheme {
 
     fn base_blocks(self, form: BlockForm, random_schedule: bool) -> &'static [BlockKind] {
         match (self, form) {
-            (Scheme::Jtcd, BlockForm::Paper) => &[BlockKind::Schedule, BlockKind::Power, BlockKind::Ucj, BlockKind::Uirs],
-            (Scheme::Jtcd, BlockForm::Joint) if random_schedule => &[BlockKind::Schedule, BlockKind::Power, BlockKind::Ucj, BlockKind::Uirs],
-            (Scheme::Jtcd, BlockForm::Joint) => &[BlockKind::Ucj, BlockKind::Uirs, BlockKind::Schedule, BlockKind::Power],
+            (Scheme::Jtcd, BlockForm::Paper) => {
+                &[BlockKind::Schedule, BlockKind::Power, BlockKind::Ucj, BlockKind::Uirs]
+            }
+            (Scheme::Jtcd, BlockForm::Joint) if random_schedule => {
+                &[BlockKind::Schedule, BlockKind::Power, BlockKind::Ucj, BlockKind::Uirs]
+            }
+            (Scheme::Jtcd, BlockForm::Joint) => {
+                &[BlockKind::Ucj, BlockKind::Uirs, BlockKind::Schedule, BlockKind::Power]
+            }
             (Scheme::Cd, _) => &[BlockKind::Schedule, BlockKind::Power],
             (Scheme::Td, _) => &[BlockKind::Ucj, BlockKind::Uirs],
             (Scheme::Iftr, _) => &[],
@@ -196,7 +202,9 @@ fn first_format() -> u32 {
 pub enum PlanFileError {
     #[error("not JSON: {0}")]
     Json(serde_json::Error),
-    #[error("plan format {found} is newer than this build reads (format {PLAN_FORMAT}): use the covert-twin that wrote it")]
+    #[error(
+        "plan format {found} is newer than this build reads (format {PLAN_FORMAT}): use the covert-twin that wrote it"
+    )]
     Newer { found: u64 },
     #[error("not a plan of format {found} (this build writes format {PLAN_FORMAT}): {error}")]
     Shape { found: u64, error: serde_json::Error },
@@ -251,7 +259,12 @@ pub fn slot_rate_on(scene: &Scene, slots: &[Slot], n: usize) -> f64 {
     }
     let b = &scene.buildings;
     let q_k = &scene.ues[s.ue];
-    let state = |q_r: &Vector3<f64>, q_j: &Vector3<f64>| (los::blocker(b, &scene.ap, q_r).is_some() || los::blocker(b, q_r, q_k).is_some(), los::blocker(b, q_j, q_k).is_some());
+    let state = |q_r: &Vector3<f64>, q_j: &Vector3<f64>| {
+        (
+            los::blocker(b, &scene.ap, q_r).is_some() || los::blocker(b, q_r, q_k).is_some(),
+            los::blocker(b, q_j, q_k).is_some(),
+        )
+    };
     let at_waypoint = state(&s.q_r(), &s.q_j());
     let path = slot_path(slots, n, scene.slot_s, scene.simulation.slot_samples);
     if path.iter().all(|p| state(&p.q_r, &p.q_j) == at_waypoint) {
@@ -286,7 +299,10 @@ pub fn slot_power(scene: &Scene, slot: &Slot) -> f64 {
 
 /// mAEE, mACT and APC of a list of slots, from the true formulas.
 pub fn metrics(scene: &Scene, slots: &[Slot]) -> Metrics {
-    Metrics::of_slots(scene.ues.len(), slots.iter().enumerate().map(|(n, s)| (s.ue, slot_rate_on(scene, slots, n), slot_power(scene, s))))
+    Metrics::of_slots(
+        scene.ues.len(),
+        slots.iter().enumerate().map(|(n, s)| (s.ue, slot_rate_on(scene, slots, n), slot_power(scene, s))),
+    )
 }
 
 impl Metrics {
@@ -309,4 +325,3 @@ impl Metrics {
         Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }
     }
 }
-

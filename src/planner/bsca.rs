@@ -13,23 +13,48 @@ use super::blocks;
 use super::error::PlanError;
 use super::sca;
 use super::starts;
-use crate::settings::{BlockForm, SolverSettings};
 use crate::plan::{metrics, BlockKind, BlockRun, Iteration, Metrics, Plan, Scheme, Slot, StartRun};
 use crate::scene::Scene;
+use crate::settings::{BlockForm, SolverSettings};
 
 /// What the loop reports; `start` is the index of the initial point.
 #[derive(Debug, Clone)]
 pub enum Event<'a> {
     /// Before any work: what is about to be planned (the initial points can take a while on a
     /// large scene, and a user should see something at once).
-    Preparing { starts: usize, ues: usize, slots: usize },
-    Start { start: usize, starts: usize, label: &'a str, scheme: Scheme, initial: &'a Metrics },
+    Preparing {
+        starts: usize,
+        ues: usize,
+        slots: usize,
+    },
+    Start {
+        start: usize,
+        starts: usize,
+        label: &'a str,
+        scheme: Scheme,
+        initial: &'a Metrics,
+    },
     /// A block begins (a long one says nothing else until it is done).
-    BlockBegin { start: usize, iteration: usize, block: BlockKind },
-    BlockDone { start: usize, iteration: usize, run: &'a BlockRun },
-    IterationDone { start: usize, iteration: &'a Iteration },
+    BlockBegin {
+        start: usize,
+        iteration: usize,
+        block: BlockKind,
+    },
+    BlockDone {
+        start: usize,
+        iteration: usize,
+        run: &'a BlockRun,
+    },
+    IterationDone {
+        start: usize,
+        iteration: &'a Iteration,
+    },
     /// A start ended; `error` is why, where it failed (`result.error` holds its message).
-    StartDone { start: usize, result: &'a StartRun, error: Option<&'a PlanError> },
+    StartDone {
+        start: usize,
+        result: &'a StartRun,
+        error: Option<&'a PlanError>,
+    },
     Finished(&'a Plan),
 }
 
@@ -45,7 +70,12 @@ pub const MAX_PAIRS: usize = 250_000;
 
 /// Plans `scene` with `scheme` as `solver` says: the BSCA from each of the starts (IFTR: the
 /// circles only), the best verified plan kept.
-pub fn plan(scene: &Scene, solver: &SolverSettings, scheme: Scheme, observers: &mut [&mut dyn Observer]) -> Result<Plan, PlanError> {
+pub fn plan(
+    scene: &Scene,
+    solver: &SolverSettings,
+    scheme: Scheme,
+    observers: &mut [&mut dyn Observer],
+) -> Result<Plan, PlanError> {
     let clock = Instant::now();
     // TD keeps the initial schedule and powers by definition: its trajectory blocks are the
     // paper's, whose powers are fixed, whatever the settings say.
@@ -153,7 +183,13 @@ fn near_reach_m(scene: &Scene, solver: &SolverSettings) -> f64 {
 /// one takes the next: the threads end the iteration together as far as the starts' lengths
 /// allow, where rayon's halving of the list would fix the pairs beforehand. The order changes
 /// nothing but the wall time: each start's iteration is its own.
-fn iterate_all(runs: &mut [Run], scene: &Scene, solver: &SolverSettings, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
+fn iterate_all(
+    runs: &mut [Run],
+    scene: &Scene,
+    solver: &SolverSettings,
+    it: usize,
+    notify: &(impl Fn(Event<'_>) + Sync),
+) {
     let mut order: Vec<&mut Run> = runs.iter_mut().filter(|r| !r.done).collect();
     order.sort_by(|a, b| b.last_s.total_cmp(&a.last_s).then(a.index.cmp(&b.index)));
     let threads = rayon::current_num_threads().min(order.len());
@@ -248,10 +284,23 @@ impl Run {
         // the random schedule does: from mAEE 0 a trajectory block's max–min objective is flat
         // and its acceptance ("never lower") takes any move, out of the windows too.
         let worthless = current.as_ref().is_some_and(|m| m.maee <= 0.0);
-        let blocks: Vec<Box<dyn blocks::Block>> = scheme.blocks(solver, start.random_schedule || worthless).into_iter().map(blocks::of_kind).collect();
+        let blocks: Vec<Box<dyn blocks::Block>> =
+            scheme.blocks(solver, start.random_schedule || worthless).into_iter().map(blocks::of_kind).collect();
         let history = current.iter().map(|m| iteration_record(0, m, Vec::new(), &slots)).collect();
         let done = error.is_some() || blocks.is_empty();
-        Run { index, label: start.label, blocks, slots, current, history, done, raced_out: None, error, wall_s: t0.elapsed().as_secs_f64(), last_s: 0.0 }
+        Run {
+            index,
+            label: start.label,
+            blocks,
+            slots,
+            current,
+            history,
+            done,
+            raced_out: None,
+            error,
+            wall_s: t0.elapsed().as_secs_f64(),
+            last_s: 0.0,
+        }
     }
 
     /// Outer iteration `it`: every block in turn, a proposal kept under the acceptance rule;
@@ -299,7 +348,9 @@ impl Run {
         self.last_s = t0.elapsed().as_secs_f64();
         self.wall_s += self.last_s;
         let failed = self.error.is_some();
-        self.done = failed || sca::relative_gain(before, current.maee) < solver.outer_tolerance || it >= solver.max_outer_iterations;
+        self.done = failed
+            || sca::relative_gain(before, current.maee) < solver.outer_tolerance
+            || it >= solver.max_outer_iterations;
         if failed && it == 1 {
             self.current = None;
             return;
@@ -339,7 +390,13 @@ pub fn run_from(
     start: usize,
     notify: &(impl Fn(Event<'_>) + Sync),
 ) -> Result<(Vec<Slot>, Vec<Iteration>, Metrics), PlanError> {
-    let mut run = Run::new(scene, solver, scheme, starts::Initial { label: String::new(), slots: Ok(slots), random_schedule }, start);
+    let mut run = Run::new(
+        scene,
+        solver,
+        scheme,
+        starts::Initial { label: String::new(), slots: Ok(slots), random_schedule },
+        start,
+    );
     for it in 1..=solver.max_outer_iterations {
         if run.done {
             break;
@@ -370,8 +427,8 @@ mod tests {
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     use super::*;
-    use crate::planner::error::BlockProblem;
     use crate::plan::BlockKind;
+    use crate::planner::error::BlockProblem;
     use crate::planner::sca::Outcome;
 
     /// A block that keeps the slots as they are until its `fails_at`-th call, then fails as a
@@ -387,7 +444,14 @@ mod tests {
         }
         fn propose(&self, _: &Scene, _: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
             if self.calls.fetch_add(1, Ordering::SeqCst) + 1 >= self.fails_at {
-                return Err(PlanError::Block { block: BlockKind::Schedule, slot: None, problem: BlockProblem::Conic(crate::conic::ConicError::Status { status: "InsufficientProgress".into(), stats: Default::default() }) });
+                return Err(PlanError::Block {
+                    block: BlockKind::Schedule,
+                    slot: None,
+                    problem: BlockProblem::Conic(crate::conic::ConicError::Status {
+                        status: "InsufficientProgress".into(),
+                        stats: Default::default(),
+                    }),
+                });
             }
             Ok((slots.to_vec(), Outcome::default()))
         }
@@ -395,7 +459,8 @@ mod tests {
 
     /// A start on the small scene whose blocks are the power block, then `Flaky`.
     fn flaky_start(fails_at: usize) -> (Scene, SolverSettings, Run) {
-        let (scene, solver) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/small.toml")).expect("the small scene");
+        let (scene, solver) =
+            Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/small.toml")).expect("the small scene");
         let start = starts::initial_points(&scene, &solver, 1).expect("a start").remove(0);
         let mut run = Run::new(&scene, &solver, Scheme::Cd, start, 0);
         run.blocks = vec![blocks::of_kind(BlockKind::Power), Box::new(Flaky { calls: AtomicUsize::new(0), fails_at })];
@@ -442,8 +507,17 @@ mod tests {
             run.current.as_mut().expect("a plan").maee = now;
             run
         };
-        let clone = |r: &Run| Run { blocks: Vec::new(), slots: r.slots.clone(), current: r.current.clone(), history: r.history.clone(), label: r.label.clone(), error: None, ..*r };
-        let mut runs = vec![at(clone(&run), 0, 1e5, 1e6), at(clone(&run), 1, 50.0, 5e3), at(clone(&run), 2, 0.075e6, 0.21e6)];
+        let clone = |r: &Run| Run {
+            blocks: Vec::new(),
+            slots: r.slots.clone(),
+            current: r.current.clone(),
+            history: r.history.clone(),
+            label: r.label.clone(),
+            error: None,
+            ..*r
+        };
+        let mut runs =
+            vec![at(clone(&run), 0, 1e5, 1e6), at(clone(&run), 1, 50.0, 5e3), at(clone(&run), 2, 0.075e6, 0.21e6)];
         race(&mut runs, &solver, 1, &|_| ());
         let raced: Vec<Option<usize>> = runs.iter().map(|r| r.raced_out).collect();
         assert_eq!(raced, vec![None, Some(1), None]);

@@ -42,7 +42,11 @@ impl Toward {
 
     /// His link at powers p_a, p̂_j.
     pub fn bob(&self, scene: &Scene, p_a: f64, p_j_hat: f64) -> BobLink {
-        BobLink { signal_w: p_a * self.cascaded * self.array, jam_peak_w: p_j_hat * self.jam, noise_w: scene.radio.noise_w }
+        BobLink {
+            signal_w: p_a * self.cascaded * self.array,
+            jam_peak_w: p_j_hat * self.jam,
+            noise_w: scene.radio.noise_w,
+        }
     }
 }
 

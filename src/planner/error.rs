@@ -69,8 +69,14 @@ impl PlanError {
     /// buildings (`kept[i]` is the scene's index of the list's building i) back to the scene's.
     pub fn renumbered(self, kept: &[usize]) -> PlanError {
         match self {
-            PlanError::Unreachable { ue, altitude_m, buildings } => PlanError::Unreachable { ue, altitude_m, buildings: buildings.into_iter().map(|b| kept.get(b).copied().unwrap_or(b)).collect() },
-            PlanError::AllStarts { count, first } => PlanError::AllStarts { count, first: Box::new(first.renumbered(kept)) },
+            PlanError::Unreachable { ue, altitude_m, buildings } => PlanError::Unreachable {
+                ue,
+                altitude_m,
+                buildings: buildings.into_iter().map(|b| kept.get(b).copied().unwrap_or(b)).collect(),
+            },
+            PlanError::AllStarts { count, first } => {
+                PlanError::AllStarts { count, first: Box::new(first.renumbered(kept)) }
+            }
             PlanError::Hinted { error, hint } => PlanError::Hinted { error: Box::new(error.renumbered(kept)), hint },
             other => other,
         }
@@ -83,8 +89,13 @@ impl PlanError {
         // (The final line of a failed command is said in these terms too; `--verbose` gives
         // the whole message.)
         match self {
-            PlanError::Block { block, slot, .. } => format!("the {block} block found no usable solution{}", slot.map_or(String::new(), |s| format!(" in slot {s}"))),
-            PlanError::TourTracking { tour, craft, .. } => format!("no initial point: the {} cannot fly the {tour} within its limits", craft.name().to_uppercase()),
+            PlanError::Block { block, slot, .. } => format!(
+                "the {block} block found no usable solution{}",
+                slot.map_or(String::new(), |s| format!(" in slot {s}"))
+            ),
+            PlanError::TourTracking { tour, craft, .. } => {
+                format!("no initial point: the {} cannot fly the {tour} within its limits", craft.name().to_uppercase())
+            }
             PlanError::AllStarts { count, first } => format!("all {count} starts failed; the first: {}", first.plain()),
             PlanError::Hinted { error, hint } => format!("{}{hint}", error.plain()),
             other => other.to_string(),

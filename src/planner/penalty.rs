@@ -44,7 +44,11 @@ pub enum Flow {
 /// Runs `step(index, μ)` at most `max_steps` times with the weight growing after every
 /// [`Flow::Relaxed`] step; returns why it stopped ([`Termination::IterationCap`] when the steps
 /// ran out). An error from a step ends the loop and is returned.
-pub fn run<E>(mut penalty: Penalty, max_steps: usize, mut step: impl FnMut(usize, f64) -> Result<Flow, E>) -> Result<Termination, E> {
+pub fn run<E>(
+    mut penalty: Penalty,
+    max_steps: usize,
+    mut step: impl FnMut(usize, f64) -> Result<Flow, E>,
+) -> Result<Termination, E> {
     for index in 0..max_steps {
         match step(index, penalty.mu)? {
             Flow::Relaxed => penalty.grow(),

@@ -7,10 +7,10 @@
 //! shrinks on a rejected one, and a recorded reason for stopping.
 
 use super::error::PlanError;
-use crate::settings::SolverSettings;
 use crate::conic::{ConicError, SolveStats};
 use crate::plan::{metrics, BeamSlot, BlockKind, InnerStep, Metrics, Slot, Termination};
 use crate::scene::Scene;
+use crate::settings::SolverSettings;
 use crate::verify;
 
 /// A step that could not propose a point, and what its failed solve cost.
@@ -55,7 +55,15 @@ pub struct Outcome {
 
 impl Default for Outcome {
     fn default() -> Outcome {
-        Outcome { solver_s: 0.0, solves: 0, ipm_iterations: 0, inexact: 0, steps: Vec::new(), termination: Termination::Converged, beam: Vec::new() }
+        Outcome {
+            solver_s: 0.0,
+            solves: 0,
+            ipm_iterations: 0,
+            inexact: 0,
+            steps: Vec::new(),
+            termination: Termination::Converged,
+            beam: Vec::new(),
+        }
     }
 }
 
@@ -106,7 +114,13 @@ pub struct TrustRegion {
 
 impl TrustRegion {
     pub fn of(s: &SolverSettings) -> TrustRegion {
-        TrustRegion { initial: s.trust_initial_m, max: s.trust_max_m, min: s.trust_min_m, grow: s.trust_grow, shrink: s.trust_shrink }
+        TrustRegion {
+            initial: s.trust_initial_m,
+            max: s.trust_max_m,
+            min: s.trust_min_m,
+            grow: s.trust_grow,
+            shrink: s.trust_shrink,
+        }
     }
 }
 

@@ -12,11 +12,11 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
+use re_log_encoding::{Encoder, EncodingOptions};
 use rerun::archetypes::TextDocument;
+use rerun::external::re_build_info::CrateVersion;
 use rerun::log::{Chunk, ChunkError, ChunkId, LogMsg, RowId};
 use rerun::{StoreId, TimePoint};
-use re_log_encoding::{EncodingOptions, Encoder};
-use rerun::external::re_build_info::CrateVersion;
 use sha2::{Digest as _, Sha256};
 
 /// The blueprint entity that holds the digest.
@@ -40,13 +40,16 @@ pub fn seal(msgs: &[LogMsg]) -> Result<Vec<u8>, String> {
     let blueprint = msgs
         .iter()
         .find_map(|m| match m {
-            LogMsg::SetStoreInfo(info) if info.info.store_id.kind() == rerun::StoreKind::Blueprint => Some(&info.info.store_id),
+            LogMsg::SetStoreInfo(info) if info.info.store_id.kind() == rerun::StoreKind::Blueprint => {
+                Some(&info.info.store_id)
+            }
             _ => None,
         })
         .ok_or("the recording has no blueprint store to hold its digest")?;
     let e = |e: re_log_encoding::EncodeError| format!("encoding the recording: {e}");
     let out = Shared::default();
-    let mut encoder = Encoder::new_eager(CrateVersion::LOCAL, EncodingOptions::PROTOBUF_COMPRESSED, out.clone()).map_err(e)?;
+    let mut encoder =
+        Encoder::new_eager(CrateVersion::LOCAL, EncodingOptions::PROTOBUF_COMPRESSED, out.clone()).map_err(e)?;
     encoder.extend(msgs.iter().map(Ok::<_, ChunkError>)).map_err(e)?;
     let sha = sha256(&out.0.borrow());
     encoder.append(&message(blueprint, &sha)?).map_err(e)?;

@@ -16,7 +16,9 @@ mod read;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
-use rerun::archetypes::{Asset3D, Boxes3D, LineStrips3D, Points3D, Scalars, SeriesLines, TextDocument, Transform3D, ViewCoordinates};
+use rerun::archetypes::{
+    Asset3D, Boxes3D, LineStrips3D, Points3D, Scalars, SeriesLines, TextDocument, Transform3D, ViewCoordinates,
+};
 use rerun::components::{Color, MediaType, Radius};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
@@ -86,14 +88,22 @@ pub fn record(sink: Sink<'_>, scene: &Scene, plan: &Plan, flight: &Flight, repor
             crate::io::write_whole(path, |tmp| std::fs::write(tmp, &bytes).map_err(io), io)
         }
         Sink::Spawn => {
-            let rec = builder.spawn().map_err(|e| RecordError::NoViewer(e.to_string().lines().next().unwrap_or_default().trim().to_string()))?;
+            let rec = builder.spawn().map_err(|e| {
+                RecordError::NoViewer(e.to_string().lines().next().unwrap_or_default().trim().to_string())
+            })?;
             fill(&rec, scene, plan, flight, report)
         }
     }
 }
 
 /// Logs the mission to `rec` and waits until it has gone to the sink.
-fn fill(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), RecordError> {
+fn fill(
+    rec: &RecordingStream,
+    scene: &Scene,
+    plan: &Plan,
+    flight: &Flight,
+    report: &Report,
+) -> Result<(), RecordError> {
     rec.set_log_time_enabled(false);
     log_all(rec, scene, plan, flight, report)?;
     rec.flush_blocking().map_err(rr)
@@ -101,8 +111,12 @@ fn fill(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, repo
 
 /// The viewer's default layout: the 3D mission beside the plots that explain it.
 fn layout() -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::{Blueprint, ContainerLike, Horizontal, Spatial3DView, Tabs, TextDocumentView, TimeSeriesView, Vertical};
-    let series = |name: &str, contents: &[&str]| -> ContainerLike { TimeSeriesView::new(name).with_contents(contents.iter().map(|c| c.to_string())).into() };
+    use rerun::blueprint::{
+        Blueprint, ContainerLike, Horizontal, Spatial3DView, Tabs, TextDocumentView, TimeSeriesView, Vertical,
+    };
+    let series = |name: &str, contents: &[&str]| -> ContainerLike {
+        TimeSeriesView::new(name).with_contents(contents.iter().map(|c| c.to_string())).into()
+    };
     let right: ContainerLike = Vertical::new([
         series("Powers (W)", &["/plots/p_a_w", "/plots/p_j_hat_w"]),
         series("Willies: ζ* and empirical FA + MD", &["/plots/zeta_star/**", "/plots/detection_error/**"]),
@@ -116,7 +130,10 @@ fn layout() -> rerun::blueprint::Blueprint {
         .into(),
     ])
     .into();
-    Blueprint::new(Horizontal::new([Spatial3DView::new("Mission").with_origin("/world").into(), right]).with_column_shares([0.6, 0.4]))
+    Blueprint::new(
+        Horizontal::new([Spatial3DView::new("Mission").with_origin("/world").into(), right])
+            .with_column_shares([0.6, 0.4]),
+    )
 }
 
 fn p3(v: &Vector3<f64>) -> [f32; 3] {
@@ -136,7 +153,13 @@ fn traffic_light(x: f64, bad: f64, good: f64) -> Color {
 const UIRS_COLOUR: [u8; 3] = [60, 140, 255];
 const UCJ_COLOUR: [u8; 3] = [255, 140, 40];
 
-fn log_all(rec: &RecordingStream, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), RecordError> {
+fn log_all(
+    rec: &RecordingStream,
+    scene: &Scene,
+    plan: &Plan,
+    flight: &Flight,
+    report: &Report,
+) -> Result<(), RecordError> {
     log_static_scene(rec, scene, plan)?;
     log_iterations(rec, plan)?;
     log_flight(rec, flight)?;
@@ -169,7 +192,13 @@ fn log_shadows(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> 
             .filter(|s| s.len() > 2)
             .collect();
         if !strips.is_empty() {
-            rec.log_static(format!("world/no_fly/{}", craft.name()), &LineStrips3D::new(strips).with_colors([Color::from_rgb(255, 90, 60)]).with_radii([Radius::new_ui_points(1.5)])).map_err(rr)?;
+            rec.log_static(
+                format!("world/no_fly/{}", craft.name()),
+                &LineStrips3D::new(strips)
+                    .with_colors([Color::from_rgb(255, 90, 60)])
+                    .with_radii([Radius::new_ui_points(1.5)]),
+            )
+            .map_err(rr)?;
         }
     }
     Ok(())
@@ -178,7 +207,11 @@ fn log_shadows(rec: &RecordingStream, scene: &Scene) -> Result<(), RecordError> 
 /// Each UE's windows at the UIRS's altitude (the places from which the UIRS sees the AP and
 /// that UE, [`crate::windows`]) as translucent points in a colour of its own, and each UE's
 /// best serving pair: the UIRS and UCJ places joined by a line.
-fn log_windows(rec: &RecordingStream, scene: &Scene, solver: &crate::settings::SolverSettings) -> Result<(), RecordError> {
+fn log_windows(
+    rec: &RecordingStream,
+    scene: &Scene,
+    solver: &crate::settings::SolverSettings,
+) -> Result<(), RecordError> {
     let windows = crate::windows::Windows::of(scene, solver);
     let hubs = [[scene.uirs.start.xy(), scene.ucj.start.xy()]];
     let mut pairs = Vec::new();
@@ -187,7 +220,13 @@ fn log_windows(rec: &RecordingStream, scene: &Scene, solver: &crate::settings::S
         let [r, g, b] = ue_colour(k);
         let points: Vec<[f32; 3]> = places.iter().map(|&i| p3(&windows.uirs.position(i))).collect();
         if !points.is_empty() {
-            rec.log_static(format!("world/windows/ue{k}"), &Points3D::new(points).with_colors([Color::from_unmultiplied_rgba(r, g, b, 90)]).with_radii([Radius::new_ui_points(2.0)])).map_err(rr)?;
+            rec.log_static(
+                format!("world/windows/ue{k}"),
+                &Points3D::new(points)
+                    .with_colors([Color::from_unmultiplied_rgba(r, g, b, 90)])
+                    .with_radii([Radius::new_ui_points(2.0)]),
+            )
+            .map_err(rr)?;
         }
         if let Some(p) = windows.pairs(scene, solver, k, 1, 20.0, &hubs).first() {
             pairs.push(vec![p3(&p.q_r), p3(&p.q_j)]);
@@ -195,14 +234,30 @@ fn log_windows(rec: &RecordingStream, scene: &Scene, solver: &crate::settings::S
         }
     }
     if !pairs.is_empty() {
-        rec.log_static("world/windows/pairs", &LineStrips3D::new(pairs).with_labels(labels).with_colors([Color::from_rgb(250, 250, 250)]).with_radii([Radius::new_ui_points(1.5)])).map_err(rr)?;
+        rec.log_static(
+            "world/windows/pairs",
+            &LineStrips3D::new(pairs)
+                .with_labels(labels)
+                .with_colors([Color::from_rgb(250, 250, 250)])
+                .with_radii([Radius::new_ui_points(1.5)]),
+        )
+        .map_err(rr)?;
     }
     Ok(())
 }
 
 /// A colour per UE for its windows (a fixed palette, repeated past eight).
 fn ue_colour(k: usize) -> [u8; 3] {
-    const PALETTE: [[u8; 3]; 8] = [[230, 25, 75], [60, 180, 75], [255, 225, 25], [0, 130, 200], [245, 130, 48], [145, 30, 180], [70, 240, 240], [240, 50, 230]];
+    const PALETTE: [[u8; 3]; 8] = [
+        [230, 25, 75],
+        [60, 180, 75],
+        [255, 225, 25],
+        [0, 130, 200],
+        [245, 130, 48],
+        [145, 30, 180],
+        [70, 240, 240],
+        [240, 50, 230],
+    ];
     PALETTE[k % PALETTE.len()]
 }
 
@@ -216,7 +271,8 @@ fn slot_jammer_shadows(scene: &Scene, slot: &crate::plan::Slot) -> Vec<Vec<[f32;
     let mut strips = Vec::new();
     for (_, q_m) in scene.ues.iter().enumerate().filter(|&(m, _)| m != slot.ue && heard[m] > 0.0) {
         for sh in scene.buildings.iter().filter_map(|b| crate::los::shadow(b, q_m, z)) {
-            let mut strip: Vec<[f32; 3]> = sh.region.outline(&centre, extent).iter().map(|p| [p.x as f32, p.y as f32, z as f32]).collect();
+            let mut strip: Vec<[f32; 3]> =
+                sh.region.outline(&centre, extent).iter().map(|p| [p.x as f32, p.y as f32, z as f32]).collect();
             if let Some(first) = strip.first().copied() {
                 strip.push(first);
             }
@@ -233,36 +289,75 @@ fn log_static_scene(rec: &RecordingStream, scene: &Scene, plan: &Plan) -> Result
     let r = scene.zone_radius_m as f32;
     rec.log_static(
         "world/ground",
-        &Boxes3D::from_centers_and_half_sizes([[scene.ap.x as f32, scene.ap.y as f32, -0.05]], [[r * 1.1, r * 1.1, 0.05]]).with_colors([Color::from_unmultiplied_rgba(90, 110, 90, 80)]),
+        &Boxes3D::from_centers_and_half_sizes(
+            [[scene.ap.x as f32, scene.ap.y as f32, -0.05]],
+            [[r * 1.1, r * 1.1, 0.05]],
+        )
+        .with_colors([Color::from_unmultiplied_rgba(90, 110, 90, 80)]),
     )
     .map_err(rr)?;
     let circle: Vec<[f32; 3]> = (0..=128)
         .map(|i| {
             let a = 2.0 * std::f64::consts::PI * i as f64 / 128.0;
-            [(scene.ap.x + scene.zone_radius_m * a.cos()) as f32, (scene.ap.y + scene.zone_radius_m * a.sin()) as f32, 0.0]
+            [
+                (scene.ap.x + scene.zone_radius_m * a.cos()) as f32,
+                (scene.ap.y + scene.zone_radius_m * a.sin()) as f32,
+                0.0,
+            ]
         })
         .collect();
-    rec.log_static("world/zone", &LineStrips3D::new([circle]).with_colors([Color::from_rgb(200, 200, 60)]).with_radii([Radius::new_ui_points(1.5)])).map_err(rr)?;
+    rec.log_static(
+        "world/zone",
+        &LineStrips3D::new([circle])
+            .with_colors([Color::from_rgb(200, 200, 60)])
+            .with_radii([Radius::new_ui_points(1.5)]),
+    )
+    .map_err(rr)?;
     if !scene.buildings.is_empty() {
         let boxes: Vec<_> = scene.buildings.iter().map(|b| b.centre_and_half()).collect();
         let centres: Vec<[f32; 3]> = boxes.iter().map(|(c, _)| p3(c)).collect();
         let halves: Vec<[f32; 3]> = boxes.iter().map(|(_, h)| p3(h)).collect();
         let labels: Vec<String> = (0..scene.buildings.len()).map(|i| format!("buildings[{i}]")).collect();
-        rec.log_static("world/buildings", &Boxes3D::from_centers_and_half_sizes(centres, halves).with_labels(labels).with_colors([Color::from_unmultiplied_rgba(170, 170, 180, 200)])).map_err(rr)?;
+        rec.log_static(
+            "world/buildings",
+            &Boxes3D::from_centers_and_half_sizes(centres, halves)
+                .with_labels(labels)
+                .with_colors([Color::from_unmultiplied_rgba(170, 170, 180, 200)]),
+        )
+        .map_err(rr)?;
         log_shadows(rec, scene)?;
         log_windows(rec, scene, &plan.solver)?;
     }
-    rec.log_static("world/ap", &Points3D::new([p3(&scene.ap)]).with_labels(["AP"]).with_colors([Color::from_rgb(255, 255, 255)]).with_radii([Radius::new_ui_points(8.0)])).map_err(rr)?;
+    rec.log_static(
+        "world/ap",
+        &Points3D::new([p3(&scene.ap)])
+            .with_labels(["AP"])
+            .with_colors([Color::from_rgb(255, 255, 255)])
+            .with_radii([Radius::new_ui_points(8.0)]),
+    )
+    .map_err(rr)?;
     let labels: Vec<String> = (0..scene.ues.len()).map(|k| format!("UE {k}")).collect();
-    rec.log_static("world/ues", &Points3D::new(scene.ues.iter().map(p3)).with_labels(labels).with_radii([Radius::new_ui_points(7.0)])).map_err(rr)?;
+    rec.log_static(
+        "world/ues",
+        &Points3D::new(scene.ues.iter().map(p3)).with_labels(labels).with_radii([Radius::new_ui_points(7.0)]),
+    )
+    .map_err(rr)?;
     for (name, obj, colour) in [("uirs", UIRS_OBJ, UIRS_COLOUR), ("ucj", UCJ_OBJ, UCJ_COLOUR)] {
         rec.log_static(
             format!("world/{name}/model"),
-            &Asset3D::from_file_contents(obj.to_vec(), Some(MediaType::obj())).with_albedo_factor(rerun::datatypes::Rgba32::from_rgb(colour[0], colour[1], colour[2])),
+            &Asset3D::from_file_contents(obj.to_vec(), Some(MediaType::obj()))
+                .with_albedo_factor(rerun::datatypes::Rgba32::from_rgb(colour[0], colour[1], colour[2])),
         )
         .map_err(rr)?;
         // The models are a metre across in a 400 m scene: a marker keeps them findable.
-        rec.log_static(format!("world/{name}/marker"), &Points3D::new([[0.0f32, 0.0, 0.0]]).with_labels([name.to_uppercase()]).with_colors([Color::from_rgb(colour[0], colour[1], colour[2])]).with_radii([Radius::new_ui_points(5.0)])).map_err(rr)?;
+        rec.log_static(
+            format!("world/{name}/marker"),
+            &Points3D::new([[0.0f32, 0.0, 0.0]])
+                .with_labels([name.to_uppercase()])
+                .with_colors([Color::from_rgb(colour[0], colour[1], colour[2])])
+                .with_radii([Radius::new_ui_points(5.0)]),
+        )
+        .map_err(rr)?;
     }
     for (path, name, colour) in [
         ("plots/speed_mps/uirs", "UIRS speed", UIRS_COLOUR),
@@ -270,7 +365,11 @@ fn log_static_scene(rec: &RecordingStream, scene: &Scene, plan: &Plan) -> Result
         ("plots/propulsion_w/uirs", "UIRS propulsion", UIRS_COLOUR),
         ("plots/propulsion_w/ucj", "UCJ propulsion", UCJ_COLOUR),
     ] {
-        rec.log_static(path, &SeriesLines::new().with_names([name]).with_colors([Color::from_rgb(colour[0], colour[1], colour[2])])).map_err(rr)?;
+        rec.log_static(
+            path,
+            &SeriesLines::new().with_names([name]).with_colors([Color::from_rgb(colour[0], colour[1], colour[2])]),
+        )
+        .map_err(rr)?;
     }
     Ok(())
 }
@@ -281,8 +380,20 @@ fn log_iterations(rec: &RecordingStream, plan: &Plan) -> Result<(), RecordError>
     for it in &plan.history {
         rec.set_time_sequence("bsca_iteration", it.iteration as i64);
         rec.log("plots/maee_bits_per_j", &Scalars::new([it.maee])).map_err(rr)?;
-        rec.log("world/plan/uirs", &LineStrips3D::new([it.q_r.iter().map(a3).collect::<Vec<_>>()]).with_colors([Color::from_rgb(UIRS_COLOUR[0], UIRS_COLOUR[1], UIRS_COLOUR[2])]).with_radii([Radius::new_ui_points(1.0)])).map_err(rr)?;
-        rec.log("world/plan/ucj", &LineStrips3D::new([it.q_j.iter().map(a3).collect::<Vec<_>>()]).with_colors([Color::from_rgb(UCJ_COLOUR[0], UCJ_COLOUR[1], UCJ_COLOUR[2])]).with_radii([Radius::new_ui_points(1.0)])).map_err(rr)?;
+        rec.log(
+            "world/plan/uirs",
+            &LineStrips3D::new([it.q_r.iter().map(a3).collect::<Vec<_>>()])
+                .with_colors([Color::from_rgb(UIRS_COLOUR[0], UIRS_COLOUR[1], UIRS_COLOUR[2])])
+                .with_radii([Radius::new_ui_points(1.0)]),
+        )
+        .map_err(rr)?;
+        rec.log(
+            "world/plan/ucj",
+            &LineStrips3D::new([it.q_j.iter().map(a3).collect::<Vec<_>>()])
+                .with_colors([Color::from_rgb(UCJ_COLOUR[0], UCJ_COLOUR[1], UCJ_COLOUR[2])])
+                .with_radii([Radius::new_ui_points(1.0)]),
+        )
+        .map_err(rr)?;
     }
     rec.reset_time();
     Ok(())
@@ -301,7 +412,13 @@ fn log_flight(rec: &RecordingStream, flight: &Flight) -> Result<(), RecordError>
             if k % flight.substeps == 0 {
                 trails[i].push(a3(&s.q));
                 let colour = if i == 0 { UIRS_COLOUR } else { UCJ_COLOUR };
-                rec.log(format!("world/trail/{name}"), &LineStrips3D::new([trails[i].clone()]).with_colors([Color::from_unmultiplied_rgba(colour[0], colour[1], colour[2], 160)]).with_radii([Radius::new_ui_points(2.0)])).map_err(rr)?;
+                rec.log(
+                    format!("world/trail/{name}"),
+                    &LineStrips3D::new([trails[i].clone()])
+                        .with_colors([Color::from_unmultiplied_rgba(colour[0], colour[1], colour[2], 160)])
+                        .with_radii([Radius::new_ui_points(2.0)]),
+                )
+                .map_err(rr)?;
             }
         }
     }
@@ -312,12 +429,22 @@ fn log_flight(rec: &RecordingStream, flight: &Flight) -> Result<(), RecordError>
 /// Per slot: powers, Bob, the links, the Willies' detection.
 fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report) -> Result<(), RecordError> {
     let k = scene.ues.len();
-    for (path, name) in [("plots/p_a_w", "p_a"), ("plots/p_j_hat_w", "p̂_j"), ("plots/rate_bps/planned", "R^lb planned"), ("plots/rate_bps/flown", "R^lb flown")] {
+    for (path, name) in [
+        ("plots/p_a_w", "p_a"),
+        ("plots/p_j_hat_w", "p̂_j"),
+        ("plots/rate_bps/planned", "R^lb planned"),
+        ("plots/rate_bps/flown", "R^lb flown"),
+    ] {
         rec.log_static(path, &SeriesLines::new().with_names([name])).map_err(rr)?;
     }
     for m in 0..k {
-        rec.log_static(format!("plots/zeta_star/ue{m}"), &SeriesLines::new().with_names([format!("ζ* UE {m}")])).map_err(rr)?;
-        rec.log_static(format!("plots/detection_error/ue{m}"), &SeriesLines::new().with_names([format!("empirical FA+MD UE {m}")])).map_err(rr)?;
+        rec.log_static(format!("plots/zeta_star/ue{m}"), &SeriesLines::new().with_names([format!("ζ* UE {m}")]))
+            .map_err(rr)?;
+        rec.log_static(
+            format!("plots/detection_error/ue{m}"),
+            &SeriesLines::new().with_names([format!("empirical FA+MD UE {m}")]),
+        )
+        .map_err(rr)?;
     }
     let floor = 1.0 - scene.epsilon;
     for (row, slot) in report.slots.iter().zip(&plan.slots) {
@@ -337,21 +464,36 @@ fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report)
             rec.log(format!("plots/detection_error/ue{}", w.ue), &Scalars::new([w.detection_error])).map_err(rr)?;
         }
         colours[row.ue] = Color::from_rgb(40, 255, 255);
-        rec.log("world/ues", &Points3D::new(scene.ues.iter().map(p3)).with_colors(colours).with_radii(radii)).map_err(rr)?;
+        rec.log("world/ues", &Points3D::new(scene.ues.iter().map(p3)).with_colors(colours).with_radii(radii))
+            .map_err(rr)?;
         // The link AP → UIRS → Bob, and the jamming toward every UE (width by received power).
         let q_r = a3(&row.q_r_flown);
         let q_j = a3(&row.q_j_flown);
-        rec.log("world/links/signal", &LineStrips3D::new([vec![p3(&scene.ap), q_r, p3(&scene.ues[row.ue])]]).with_colors([Color::from_rgb(40, 255, 255)]).with_radii([Radius::new_ui_points(2.5)])).map_err(rr)?;
+        rec.log(
+            "world/links/signal",
+            &LineStrips3D::new([vec![p3(&scene.ap), q_r, p3(&scene.ues[row.ue])]])
+                .with_colors([Color::from_rgb(40, 255, 255)])
+                .with_radii([Radius::new_ui_points(2.5)]),
+        )
+        .map_err(rr)?;
         // The twin's own flown jamming: a link a building blocks carries nothing.
         let jam = &row.jam_received_w;
         let top = jam.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
         let strips: Vec<Vec<[f32; 3]>> = scene.ues.iter().map(|q| vec![q_j, p3(q)]).collect();
         let widths: Vec<Radius> = jam.iter().map(|j| Radius::new_ui_points((0.5 + 3.5 * j / top) as f32)).collect();
-        let shades: Vec<Color> = jam.iter().map(|j| Color::from_unmultiplied_rgba(255, 120, 20, (60.0 + 195.0 * j / top) as u8)).collect();
-        rec.log("world/links/jamming", &LineStrips3D::new(strips).with_radii(widths).with_colors(shades)).map_err(rr)?;
+        let shades: Vec<Color> =
+            jam.iter().map(|j| Color::from_unmultiplied_rgba(255, 120, 20, (60.0 + 195.0 * j / top) as u8)).collect();
+        rec.log("world/links/jamming", &LineStrips3D::new(strips).with_radii(widths).with_colors(shades))
+            .map_err(rr)?;
         if !scene.buildings.is_empty() {
             let shadows = slot_jammer_shadows(scene, slot);
-            rec.log("world/jammer_shadows", &LineStrips3D::new(shadows).with_colors([Color::from_unmultiplied_rgba(150, 90, 255, 150)]).with_radii([Radius::new_ui_points(1.0)])).map_err(rr)?;
+            rec.log(
+                "world/jammer_shadows",
+                &LineStrips3D::new(shadows)
+                    .with_colors([Color::from_unmultiplied_rgba(150, 90, 255, 150)])
+                    .with_radii([Radius::new_ui_points(1.0)]),
+            )
+            .map_err(rr)?;
         }
     }
     rec.reset_time();
@@ -378,7 +520,15 @@ fn summary_markdown(scene: &Scene, plan: &Plan, report: &Report) -> String {
         n => format!("Plan: {} outer BSCA iterations.\n\n", n - 1),
     };
     md += "| | planned | flown |\n|---|---:|---:|\n";
-    md += &format!("| mAEE (bits/J) | {:.2} | {:.2} |\n| mACT (Mb/s) | {:.4} | {:.4} |\n| APC (W) | {:.2} | {:.2} |\n\n", s.maee_planned, s.maee_flown, s.mact_planned_bps / 1e6, s.mact_flown_bps / 1e6, s.apc_planned_w, s.apc_flown_w);
+    md += &format!(
+        "| mAEE (bits/J) | {:.2} | {:.2} |\n| mACT (Mb/s) | {:.4} | {:.4} |\n| APC (W) | {:.2} | {:.2} |\n\n",
+        s.maee_planned,
+        s.maee_flown,
+        s.mact_planned_bps / 1e6,
+        s.mact_flown_bps / 1e6,
+        s.apc_planned_w,
+        s.apc_flown_w
+    );
     md += &format!(
         "Covert slots: {:.1} %. ζ* inside the empirical interval in {:.1} % of (slot, Willie) pairs ({} trials, ℵ {:?}, seed {}).\n\n",
         100.0 * s.covert_slot_fraction,

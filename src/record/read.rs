@@ -43,7 +43,11 @@ impl Contents {
     pub fn to_text(&self) -> String {
         let mut out = format!("{} messages\n", self.messages);
         out += &match self.blueprint_activation {
-            Some([active, default]) => format!("blueprint: {}{}\n", if active { "active" } else { "not active" }, if default { ", default" } else { "" }),
+            Some([active, default]) => format!(
+                "blueprint: {}{}\n",
+                if active { "active" } else { "not active" },
+                if default { ", default" } else { "" }
+            ),
             None => "blueprint: none\n".into(),
         };
         out += &match &self.digest {
@@ -125,7 +129,10 @@ fn streams(b: &[u8]) -> Result<Vec<Stream<'_>>, String> {
         let mut frames = Vec::new();
         let (rrd_footer, rrd_footer_at) = loop {
             if b.len() - pos < FRAME_HEADER {
-                return Err(format!("truncated: the stream ends at byte {} inside a frame header, with no end-of-stream frame", b.len()));
+                return Err(format!(
+                    "truncated: the stream ends at byte {} inside a frame header, with no end-of-stream frame",
+                    b.len()
+                ));
             }
             let kind = u64_at(b, pos);
             let len = u64_at(b, pos + 8);
@@ -201,14 +208,16 @@ fn check_ipc(data: &[u8]) -> Result<(), String> {
         if meta_len < 0 || meta_len as usize > left {
             return Err(format!("an Arrow message claims {meta_len} bytes of metadata, {left} remain"));
         }
-        let message = ipc::root_as_message(&data[pos..pos + meta_len as usize]).map_err(|e| format!("an Arrow message's metadata is malformed: {e}"))?;
+        let message = ipc::root_as_message(&data[pos..pos + meta_len as usize])
+            .map_err(|e| format!("an Arrow message's metadata is malformed: {e}"))?;
         pos += meta_len as usize;
         let body = message.bodyLength();
         let left = data.len() - pos;
         if body < 0 || body as u64 > left as u64 {
             return Err(format!("an Arrow message claims a body of {body} bytes, {left} remain"));
         }
-        let batch = message.header_as_record_batch().or_else(|| message.header_as_dictionary_batch().and_then(|d| d.data()));
+        let batch =
+            message.header_as_record_batch().or_else(|| message.header_as_dictionary_batch().and_then(|d| d.data()));
         if let Some(batch) = batch {
             check_batch(&batch, body as u64)?;
         }
@@ -236,7 +245,11 @@ fn check_batch(batch: &ipc::RecordBatch<'_>, body: u64) -> Result<(), String> {
     }
     for node in batch.nodes().into_iter().flatten() {
         if !fits(node.length()) || node.null_count() < 0 || node.null_count() > node.length() {
-            return Err(format!("an Arrow array claims {} rows ({} null) in a body of {body} bytes", node.length(), node.null_count()));
+            return Err(format!(
+                "an Arrow array claims {} rows ({} null) in a body of {body} bytes",
+                node.length(),
+                node.null_count()
+            ));
         }
     }
     Ok(())
@@ -254,10 +267,14 @@ fn unpack_arrow_payload(msg: &mut proto::ArrowMsg) -> Result<(), String> {
             let size = msg.uncompressed_size;
             let most = (payload.len() as u64).saturating_mul(LZ4_MAX_RATIO).saturating_add(64);
             if size > most {
-                return Err(format!("its LZ4 payload of {} bytes claims to expand to {size}, more than LZ4 can", payload.len()));
+                return Err(format!(
+                    "its LZ4 payload of {} bytes claims to expand to {size}, more than LZ4 can",
+                    payload.len()
+                ));
             }
             let mut out = vec![0u8; size as usize];
-            let n = re_log_encoding::external::lz4_flex::block::decompress_into(payload, &mut out).map_err(|e| format!("its LZ4 payload does not decompress: {e}"))?;
+            let n = re_log_encoding::external::lz4_flex::block::decompress_into(payload, &mut out)
+                .map_err(|e| format!("its LZ4 payload does not decompress: {e}"))?;
             if n as u64 != size {
                 return Err(format!("its LZ4 payload expands to {n} bytes, the message says {size}"));
             }
@@ -276,7 +293,11 @@ fn guarded<T, E: std::fmt::Display>(decode: impl FnOnce() -> Result<T, E>) -> Re
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(e.to_string()),
         Err(panic) => {
-            let what = panic.downcast_ref::<String>().map(String::as_str).or_else(|| panic.downcast_ref::<&str>().copied()).unwrap_or("no message");
+            let what = panic
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| panic.downcast_ref::<&str>().copied())
+                .unwrap_or("no message");
             Err(format!("the decoder failed ({what})"))
         }
     }
@@ -319,7 +340,9 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
             let msg = guarded(|| msg.to_application((&mut ids, None))).map_err(bad)?;
             out.messages += 1;
             match &msg {
-                LogMsg::BlueprintActivationCommand(cmd) => out.blueprint_activation = Some([cmd.make_active, cmd.make_default]),
+                LogMsg::BlueprintActivationCommand(cmd) => {
+                    out.blueprint_activation = Some([cmd.make_active, cmd.make_default])
+                }
                 LogMsg::ArrowMsg(store, arrow) => {
                     let chunk = guarded(|| Chunk::from_arrow_msg(arrow)).map_err(bad)?;
                     held.entry(format!("{store:?}")).or_default().push(ChunkPlace {
@@ -329,11 +352,15 @@ pub fn contents(bytes: &[u8]) -> Result<Contents, String> {
                         entity: chunk.entity_path().to_string(),
                         rows: chunk.num_rows() as u64,
                     });
-                    if store.kind() == rerun::StoreKind::Blueprint && chunk.entity_path() == &rerun::EntityPath::from(digest::ENTITY) {
+                    if store.kind() == rerun::StoreKind::Blueprint
+                        && chunk.entity_path() == &rerun::EntityPath::from(digest::ENTITY)
+                    {
                         if i + 1 != stream.frames.len() {
                             return Err(bad("the digest chunk is not the stream's last".into()));
                         }
-                        let store = blueprint.as_ref().ok_or_else(|| bad("a digest chunk with no blueprint store before it".into()))?;
+                        let store = blueprint
+                            .as_ref()
+                            .ok_or_else(|| bad("a digest chunk with no blueprint store before it".into()))?;
                         let sha = digest::sha256(&bytes[..at]);
                         if digest::frame(&digest::message(store, &sha).map_err(bad)?).map_err(bad)? != frame.bytes {
                             return Err(bad(format!("the digest chunk does not hold the SHA-256 of bytes 0..{at}: a byte before it was changed")));
@@ -380,14 +407,24 @@ fn check_manifests(stream: &Stream<'_>, held: &BTreeMap<String, Vec<ChunkPlace>>
                 .zip(sizes)
                 .zip(entities)
                 .zip(rows)
-                .map(|((((id, offset), size), entity), rows)| ChunkPlace { id: id.to_string(), offset, size, entity: entity.to_string(), rows })
+                .map(|((((id, offset), size), entity), rows)| ChunkPlace {
+                    id: id.to_string(),
+                    offset,
+                    size,
+                    entity: entity.to_string(),
+                    rows,
+                })
                 .collect())
         })
         .map_err(bad)?;
         listed.insert(format!("{store:?}"), rows);
     }
     if listed.len() != held.len() || listed.keys().ne(held.keys()) {
-        return Err(bad(format!("its manifests cover {} stores, the stream holds chunks of {}", listed.len(), held.len())));
+        return Err(bad(format!(
+            "its manifests cover {} stores, the stream holds chunks of {}",
+            listed.len(),
+            held.len()
+        )));
     }
     for (store, chunks) in held {
         let want = &listed[store];

@@ -59,7 +59,10 @@ pub fn atmosphere_ranges(a: &crate::model::thz::Atmosphere) -> [(&'static str, f
 /// Each numeric field's physical range, as (field as the user wrote it, value, [min, max]):
 /// docs/SCENES.md's table. Kept wide: what a THz UAV mission could be, not what the paper chose.
 pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
-    let mut r: Vec<(String, f64, (f64, f64))> = mission_ranges(s.duration_s, s.slot_s, s.safety_distance_m).into_iter().map(|(f, v, range)| (f.to_string(), v, range)).collect();
+    let mut r: Vec<(String, f64, (f64, f64))> = mission_ranges(s.duration_s, s.slot_s, s.safety_distance_m)
+        .into_iter()
+        .map(|(f, v, range)| (f.to_string(), v, range))
+        .collect();
     // The atmosphere before the κ it gives, so that a wrong temperature is named as such.
     if let Some(a) = &s.radio.atmosphere {
         r.extend(atmosphere_ranges(a).into_iter().map(|(f, v, range)| (f.to_string(), v, range)));
@@ -77,7 +80,11 @@ pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
         r.push(("radio.noise_dbm_per_hz".into(), density, (-250.0, -100.0)));
         r.push(("radio.noise_figure_db".into(), figure, (0.0, 40.0)));
     }
-    let noise = if s.radio.noise_density.is_some() { "radio.noise_dbm_per_hz (the σ² it gives over the bandwidth)" } else { "radio.noise_dbm" };
+    let noise = if s.radio.noise_density.is_some() {
+        "radio.noise_dbm_per_hz (the σ² it gives over the bandwidth)"
+    } else {
+        "radio.noise_dbm"
+    };
     r.extend([
         (noise.into(), s.radio.noise_dbm, (-250.0, 30.0)),
         (kappa.into(), s.radio.propagation.kappa_per_m, (0.0, 1.0)),
@@ -138,7 +145,10 @@ pub fn short_numbers(message: &str) -> String {
         token.clear();
     };
     for c in message.chars() {
-        let continues = c.is_ascii_digit() || c == '.' || (!token.is_empty() && matches!(c, 'e' | 'E')) || (matches!(c, '-' | '+') && (token.is_empty() || token.ends_with(['e', 'E'])));
+        let continues = c.is_ascii_digit()
+            || c == '.'
+            || (!token.is_empty() && matches!(c, 'e' | 'E'))
+            || (matches!(c, '-' | '+') && (token.is_empty() || token.ends_with(['e', 'E'])));
         if continues {
             token.push(c);
         } else {

@@ -16,10 +16,10 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 use serde::Serialize;
 
-pub use domain::{Building, Craft, PowerBudget, Radio, SimulationSettings, Uav, Wind};
-pub use limits::*;
 use crate::model::Irs;
 use crate::settings::SolverSettings;
+pub use domain::{Building, Craft, PowerBudget, Radio, SimulationSettings, Uav, Wind};
+pub use limits::*;
 
 /// A scene that could not be loaded.
 #[derive(Debug, thiserror::Error)]

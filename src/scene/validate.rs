@@ -23,7 +23,11 @@ pub(super) struct Validator<'a> {
 
 impl Validator<'_> {
     fn err(&self, field: &str, problem: impl Into<String>) -> SceneError {
-        SceneError::Invalid { file: self.file.to_path_buf(), field: field.to_string(), problem: short_numbers(&problem.into()) }
+        SceneError::Invalid {
+            file: self.file.to_path_buf(),
+            field: field.to_string(),
+            problem: short_numbers(&problem.into()),
+        }
     }
 
     /// A value inside its physical range (limits.rs).
@@ -31,7 +35,15 @@ impl Validator<'_> {
         if value >= lo && value <= hi {
             Ok(())
         } else {
-            Err(self.err(field, format!("{} is outside the range this tool models, [{}, {}]", readable(value), readable(lo), readable(hi))))
+            Err(self.err(
+                field,
+                format!(
+                    "{} is outside the range this tool models, [{}, {}]",
+                    readable(value),
+                    readable(lo),
+                    readable(hi)
+                ),
+            ))
         }
     }
 
@@ -86,7 +98,9 @@ impl Validator<'_> {
             ));
         }
         if !(3.0..=MAX_SLOTS as f64).contains(&slots) {
-            return Err(self.err("mission.slot_s", format!("gives {slots} slots; this tool plans between 3 and {MAX_SLOTS}")));
+            return Err(
+                self.err("mission.slot_s", format!("gives {slots} slots; this tool plans between 3 and {MAX_SLOTS}"))
+            );
         }
         let slots = slots as usize;
         let safety_distance_m = self.non_negative("mission.safety_distance_m", f.mission.safety_distance_m)?;
@@ -111,7 +125,9 @@ impl Validator<'_> {
         if safety_distance_m < bodies {
             return Err(self.err(
                 "mission.safety_distance_m",
-                format!("{safety_distance_m} m is less than the two body radii together ({bodies} m): bodies could touch"),
+                format!(
+                    "{safety_distance_m} m is less than the two body radii together ({bodies} m): bodies could touch"
+                ),
             ));
         }
         for (i, b) in buildings.iter().enumerate() {
@@ -131,12 +147,20 @@ impl Validator<'_> {
 
         for (field, n) in [("irs.lx", f.irs.lx), ("irs.ly", f.irs.ly)] {
             if n > MAX_IRS_SIDE {
-                return Err(self.err(field, format!("{n} elements per side is more than the {MAX_IRS_SIDE} this tool allows")));
+                return Err(
+                    self.err(field, format!("{n} elements per side is more than the {MAX_IRS_SIDE} this tool allows"))
+                );
             }
         }
         let elements = f.irs.lx * f.irs.ly;
         if elements > MAX_IRS_ELEMENTS {
-            return Err(self.err("irs.ly", format!("an IRS of {} × {} = {elements} elements is more than the {MAX_IRS_ELEMENTS} this tool allows", f.irs.lx, f.irs.ly)));
+            return Err(self.err(
+                "irs.ly",
+                format!(
+                    "an IRS of {} × {} = {elements} elements is more than the {MAX_IRS_ELEMENTS} this tool allows",
+                    f.irs.lx, f.irs.ly
+                ),
+            ));
         }
         if elements.saturating_mul(slots) > MAX_PLAN_PHASES {
             return Err(self.err("irs.ly", format!("{elements} elements × {slots} slots = {} IRS phases in a plan is more than the {MAX_PLAN_PHASES} this tool writes", elements * slots)));
@@ -170,9 +194,9 @@ impl Validator<'_> {
                 format!("a physics step of slot_s/physics_substeps = {step_s} s is too coarse for the twin's controller (at most {max_step_s} s): use at least {need} physics_substeps"),
             ));
         }
-        let name = f.name.unwrap_or_else(|| {
-            self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
-        });
+        let name = f
+            .name
+            .unwrap_or_else(|| self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
         let scene = Scene {
             name,
             source: self.file.to_path_buf(),
@@ -211,7 +235,14 @@ impl Validator<'_> {
             let u = scene.uav(craft);
             let floor = 0.5 * u.body_height_m + TRACKING_ALLOWANCE_M;
             if u.start.z < floor {
-                return Err(self.err(&format!("{}.start_m", craft.name()), format!("altitude {} m puts the body ({} m tall) on the ground: fly at least {floor} m up", readable(u.start.z), u.body_height_m)));
+                return Err(self.err(
+                    &format!("{}.start_m", craft.name()),
+                    format!(
+                        "altitude {} m puts the body ({} m tall) on the ground: fly at least {floor} m up",
+                        readable(u.start.z),
+                        u.body_height_m
+                    ),
+                ));
             }
         }
         // Derived quantities the planner divides by or takes logs of.
@@ -219,7 +250,10 @@ impl Validator<'_> {
             let u = scene.uav(craft);
             let p_max = u.propulsion.power(u.v_max_mps);
             if !(p_max.is_finite() && p_max > 0.0) {
-                return Err(self.err(&format!("{}.propulsion", craft.name()), format!("gives a propulsion power of {} at v_max", readable(p_max))));
+                return Err(self.err(
+                    &format!("{}.propulsion", craft.name()),
+                    format!("gives a propulsion power of {} at v_max", readable(p_max)),
+                ));
             }
         }
         Ok((scene, solver))
@@ -245,14 +279,23 @@ impl Validator<'_> {
         let drawn = u.count.is_some() || u.inner_radius_m.is_some() || u.outer_radius_m.is_some() || u.seed.is_some();
         let ues: Vec<Vector3<f64>> = match (&u.positions_m, drawn) {
             (Some(_), true) => {
-                return Err(self.err("ues", "give either `positions_m` or `count`/`inner_radius_m`/`outer_radius_m`/`seed`, not both"))
+                return Err(self.err(
+                    "ues",
+                    "give either `positions_m` or `count`/`inner_radius_m`/`outer_radius_m`/`seed`, not both",
+                ))
             }
             (None, false) => {
-                return Err(self.err("ues", "missing: give `positions_m`, or `count`, `inner_radius_m`, `outer_radius_m` and `seed`"))
+                return Err(self.err(
+                    "ues",
+                    "missing: give `positions_m`, or `count`, `inner_radius_m`, `outer_radius_m` and `seed`",
+                ))
             }
             (Some(list), false) => {
                 if list.len() > MAX_UES {
-                    return Err(self.err("ues.positions_m", format!("{} UEs is more than the {MAX_UES} this tool plans for", list.len())));
+                    return Err(self.err(
+                        "ues.positions_m",
+                        format!("{} UEs is more than the {MAX_UES} this tool plans for", list.len()),
+                    ));
                 }
                 let mut out = Vec::with_capacity(list.len());
                 for (k, p) in list.iter().enumerate() {
@@ -263,21 +306,33 @@ impl Validator<'_> {
                 out
             }
             (None, true) => {
-                let need = |name: &str, x: Option<f64>| x.ok_or_else(|| self.err(&format!("ues.{name}"), "missing (needed with `count`)"));
+                let need = |name: &str, x: Option<f64>| {
+                    x.ok_or_else(|| self.err(&format!("ues.{name}"), "missing (needed with `count`)"))
+                };
                 let count = u.count.ok_or_else(|| self.err("ues.count", "missing (needed with the annulus radii)"))?;
                 let inner = self.non_negative("ues.inner_radius_m", need("inner_radius_m", u.inner_radius_m)?)?;
                 let outer = self.positive("ues.outer_radius_m", need("outer_radius_m", u.outer_radius_m)?)?;
                 let seed = u.seed.ok_or_else(|| self.err("ues.seed", "missing (needed with `count`)"))?;
                 if inner >= outer {
-                    return Err(self.err("ues.inner_radius_m", format!("{inner} m must be less than ues.outer_radius_m = {outer} m")));
+                    return Err(self.err(
+                        "ues.inner_radius_m",
+                        format!("{inner} m must be less than ues.outer_radius_m = {outer} m"),
+                    ));
                 }
                 if outer > zone {
-                    return Err(self.err("ues.outer_radius_m", format!("{outer} m reaches outside zone.radius_m = {zone} m")));
+                    return Err(
+                        self.err("ues.outer_radius_m", format!("{outer} m reaches outside zone.radius_m = {zone} m"))
+                    );
                 }
                 if count > MAX_UES {
-                    return Err(self.err("ues.count", format!("{count} UEs is more than the {MAX_UES} this tool plans for")));
+                    return Err(
+                        self.err("ues.count", format!("{count} UEs is more than the {MAX_UES} this tool plans for"))
+                    );
                 }
-                draw_annulus(count, inner, outer, seed).into_iter().map(|p| Vector3::new(ap.x + p[0], ap.y + p[1], 0.0)).collect()
+                draw_annulus(count, inner, outer, seed)
+                    .into_iter()
+                    .map(|p| Vector3::new(ap.x + p[0], ap.y + p[1], 0.0))
+                    .collect()
             }
         };
         if ues.is_empty() {
@@ -303,7 +358,9 @@ impl Validator<'_> {
         }
         let r = (start.xy() - ap.xy()).norm();
         if r > zone {
-            return Err(self.err(&f("start_m"), format!("starts {r:.3} m from the AP, outside zone.radius_m = {zone} m")));
+            return Err(
+                self.err(&f("start_m"), format!("starts {r:.3} m from the AP, outside zone.radius_m = {zone} m"))
+            );
         }
         let p = &u.propulsion;
         let propulsion = Propulsion {
@@ -320,13 +377,26 @@ impl Validator<'_> {
             start,
             v_max_mps: self.positive(&f("v_max_mps"), u.v_max_mps)?,
             a_max_mps2: self.positive(&f("a_max_mps2"), u.a_max_mps2)?,
-            body_radius_m: self.at_most(&f("body_radius_m"), self.positive(&f("body_radius_m"), u.body_radius_m)?, MAX_BODY_M)?,
-            body_height_m: self.at_most(&f("body_height_m"), self.positive(&f("body_height_m"), u.body_height_m)?, MAX_BODY_M)?,
+            body_radius_m: self.at_most(
+                &f("body_radius_m"),
+                self.positive(&f("body_radius_m"), u.body_radius_m)?,
+                MAX_BODY_M,
+            )?,
+            body_height_m: self.at_most(
+                &f("body_height_m"),
+                self.positive(&f("body_height_m"), u.body_height_m)?,
+                MAX_BODY_M,
+            )?,
             mass_kg: self.positive(&f("mass_kg"), u.mass_kg)?,
             max_thrust_accel_mps2: match u.max_thrust_accel_mps2 {
                 None => None,
                 Some(x) if x.is_finite() && x >= u.a_max_mps2 => Some(x),
-                Some(x) => return Err(self.err(&f("max_thrust_accel_mps2"), format!("must be finite and at least a_max_mps2 = {}, got {x}", u.a_max_mps2))),
+                Some(x) => {
+                    return Err(self.err(
+                        &f("max_thrust_accel_mps2"),
+                        format!("must be finite and at least a_max_mps2 = {}, got {x}", u.a_max_mps2),
+                    ))
+                }
             },
             propulsion,
         })
@@ -359,8 +429,12 @@ impl Validator<'_> {
             return Err(self.err("radio.path_loss_exponent", format!("ρ = {rho} is outside the model's range [2, 4]")));
         }
         let kappa_per_m = match (r.kappa_per_m, &r.atmosphere) {
-            (Some(_), Some(_)) => return Err(self.err("radio", "give either `kappa_per_m` or `[radio.atmosphere]`, not both")),
-            (None, None) => return Err(self.err("radio", "missing: give `kappa_per_m` or a `[radio.atmosphere]` table")),
+            (Some(_), Some(_)) => {
+                return Err(self.err("radio", "give either `kappa_per_m` or `[radio.atmosphere]`, not both"))
+            }
+            (None, None) => {
+                return Err(self.err("radio", "missing: give `kappa_per_m` or a `[radio.atmosphere]` table"))
+            }
             (Some(k), None) => self.non_negative("radio.kappa_per_m", k)?,
             (None, Some(a)) => {
                 for (field, value, range) in atmosphere_ranges(a) {
@@ -381,7 +455,9 @@ impl Validator<'_> {
                 }
                 let k = thz::kappa(carrier_hz, a);
                 if !(k.is_finite() && k >= 0.0) {
-                    return Err(self.err("radio.atmosphere", format!("gives an unusable absorption coefficient κ = {k}")));
+                    return Err(
+                        self.err("radio.atmosphere", format!("gives an unusable absorption coefficient κ = {k}"))
+                    );
                 }
                 k
             }
@@ -392,7 +468,11 @@ impl Validator<'_> {
             noise_dbm,
             noise_w: thz::dbm_to_w(noise_dbm),
             noise_density,
-            propagation: Propagation { wavelength_m: thz::wavelength(carrier_hz), path_loss_exponent: rho, kappa_per_m },
+            propagation: Propagation {
+                wavelength_m: thz::wavelength(carrier_hz),
+                path_loss_exponent: rho,
+                kappa_per_m,
+            },
             atmosphere: r.atmosphere,
         })
     }
@@ -407,7 +487,10 @@ impl Validator<'_> {
         let channel_uses = match &s.channel_uses {
             ChannelUsesFile::Word(w) if w == "infinite" => ChannelUses::Infinite,
             ChannelUsesFile::Word(w) => {
-                return Err(self.err("simulation.channel_uses", format!("must be a positive integer or \"infinite\", got \"{w}\"")))
+                return Err(self.err(
+                    "simulation.channel_uses",
+                    format!("must be a positive integer or \"infinite\", got \"{w}\""),
+                ))
             }
             ChannelUsesFile::Count(n) if *n >= 1 => ChannelUses::Finite(*n as u64),
             ChannelUsesFile::Count(n) => {
@@ -415,7 +498,9 @@ impl Validator<'_> {
             }
         };
         if s.trials < 2 {
-            return Err(self.err("simulation.trials", format!("needs at least 2 trials per hypothesis, got {}", s.trials)));
+            return Err(
+                self.err("simulation.trials", format!("needs at least 2 trials per hypothesis, got {}", s.trials))
+            );
         }
         let wind = match &s.wind {
             None => None,
@@ -428,14 +513,25 @@ impl Validator<'_> {
             }
         };
         if s.trials > MAX_TRIALS {
-            return Err(self.err("simulation.trials", format!("{} trials per hypothesis is more than the {} this tool allows", s.trials, MAX_TRIALS)));
+            return Err(self.err(
+                "simulation.trials",
+                format!("{} trials per hypothesis is more than the {} this tool allows", s.trials, MAX_TRIALS),
+            ));
         }
         if s.physics_substeps > 1000 {
-            return Err(self.err("simulation.physics_substeps", format!("{} steps per slot is more than the 1000 this tool allows", s.physics_substeps)));
+            return Err(self.err(
+                "simulation.physics_substeps",
+                format!("{} steps per slot is more than the 1000 this tool allows", s.physics_substeps),
+            ));
         }
         let slot_samples = s.slot_samples.unwrap_or(DEFAULT_SLOT_SAMPLES);
         if !(3..=MAX_SLOT_SAMPLES).contains(&slot_samples) || slot_samples % 2 == 0 {
-            return Err(self.err("simulation.slot_samples", format!("must be odd and in 3..={MAX_SLOT_SAMPLES} (the waypoint is the middle one), got {slot_samples}")));
+            return Err(self.err(
+                "simulation.slot_samples",
+                format!(
+                    "must be odd and in 3..={MAX_SLOT_SAMPLES} (the waypoint is the middle one), got {slot_samples}"
+                ),
+            ));
         }
         Ok(SimulationSettings {
             physics_substeps: self.count("simulation.physics_substeps", s.physics_substeps)?,

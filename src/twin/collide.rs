@@ -95,7 +95,17 @@ impl Violations {
     /// Records that at `time_s` (step `step`) `kind` holds with value `value`; `worse` says
     /// whether larger values are worse.
     #[allow(clippy::too_many_arguments)]
-    pub fn record(&mut self, kind: ViolationKind, uav: Uavs, step: usize, time_s: f64, value: f64, limit: f64, larger_is_worse: bool, detail: impl FnOnce() -> String) {
+    pub fn record(
+        &mut self,
+        kind: ViolationKind,
+        uav: Uavs,
+        step: usize,
+        time_s: f64,
+        value: f64,
+        limit: f64,
+        larger_is_worse: bool,
+        detail: impl FnOnce() -> String,
+    ) {
         if let Some(slot) = self.open.iter_mut().find(|o| o.0 == kind && o.1 == uav && o.3 + 1 == step) {
             slot.3 = step;
             let v = &mut self.list[slot.2];
@@ -121,7 +131,8 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
     let shapes = [cyl(Craft::Uirs), cyl(Craft::Ucj)];
     // parry's cylinders stand along y; the UAVs' along z.
     let upright = GVec::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0);
-    let mut checks = FlightChecks { min_separation_m: f64::INFINITY, min_clearance_m: f64::INFINITY, ..FlightChecks::default() };
+    let mut checks =
+        FlightChecks { min_separation_m: f64::INFINITY, min_clearance_m: f64::INFINITY, ..FlightChecks::default() };
     for (k, &t) in flight.time_s.iter().enumerate() {
         let (r, j) = (&flight.uirs[k], &flight.ucj[k]);
         let (qr, qj) = (Vector3::from(r.q), Vector3::from(j.q));
@@ -131,21 +142,27 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
         // edge, v_max, a_max) passes both or neither.
         let tol = crate::verify::TOLERANCE;
         if separation < scene.safety_distance_m * (1.0 - tol) {
-            v.record(ViolationKind::Separation, Uavs::Both, k, t, separation, scene.safety_distance_m, false, || format!("UAVs {separation:.3} m apart, closer than D_s"));
+            v.record(ViolationKind::Separation, Uavs::Both, k, t, separation, scene.safety_distance_m, false, || {
+                format!("UAVs {separation:.3} m apart, closer than D_s")
+            });
         }
         let pr = Pose::new(GVec::new(qr.x, qr.y, qr.z), upright);
         let pj = Pose::new(GVec::new(qj.x, qj.y, qj.z), upright);
         let clearance = query::distance(&pr, &shapes[0], &pj, &shapes[1]).map(|d| d.distance).unwrap_or(separation);
         checks.min_clearance_m = checks.min_clearance_m.min(clearance);
         if clearance <= 0.0 {
-            v.record(ViolationKind::UavCollision, Uavs::Both, k, t, clearance, 0.0, false, || "the UAV bodies touch".into());
+            v.record(ViolationKind::UavCollision, Uavs::Both, k, t, clearance, 0.0, false, || {
+                "the UAV bodies touch".into()
+            });
         }
         for (craft, s) in [(Craft::Uirs, r), (Craft::Ucj, j)] {
             let uav = scene.uav(craft);
             let q = Vector3::from(s.q);
             let out = scene.horizontal_distance_from_ap(&q);
             if out > scene.zone_radius_m * (1.0 + tol) {
-                v.record(ViolationKind::Zone, craft.into(), k, t, out, scene.zone_radius_m, true, || format!("{:.3} m from the AP", out));
+                v.record(ViolationKind::Zone, craft.into(), k, t, out, scene.zone_radius_m, true, || {
+                    format!("{:.3} m from the AP", out)
+                });
             }
             let speed = Vector3::from(s.v).norm();
             let accel = Vector3::from(s.a).norm();
@@ -153,22 +170,31 @@ pub fn check_flight(scene: &Scene, flight: &Flight, contacts: &[Contact]) -> (Vi
             checks.max_accel_mps2 = checks.max_accel_mps2.max(accel);
             checks.max_tracking_error_m = checks.max_tracking_error_m.max(s.tracking_error_m);
             if speed > uav.v_max_mps * (1.0 + tol) {
-                v.record(ViolationKind::Speed, craft.into(), k, t, speed, uav.v_max_mps, true, || "flown speed above v_max".into());
+                v.record(ViolationKind::Speed, craft.into(), k, t, speed, uav.v_max_mps, true, || {
+                    "flown speed above v_max".into()
+                });
             }
             if accel > uav.a_max_mps2 * (1.0 + tol) {
-                v.record(ViolationKind::Acceleration, craft.into(), k, t, accel, uav.a_max_mps2, true, || "flown acceleration above a_max".into());
+                v.record(ViolationKind::Acceleration, craft.into(), k, t, accel, uav.a_max_mps2, true, || {
+                    "flown acceleration above a_max".into()
+                });
             }
             let limit = tracking_limit_m(scene);
             if s.tracking_error_m > limit {
                 let e = s.tracking_error_m;
-                v.record(ViolationKind::Tracking, craft.into(), k, t, e, limit, true, || format!("{e:.3} m off the plan's reference (limit D_s/4)"));
+                v.record(ViolationKind::Tracking, craft.into(), k, t, e, limit, true, || {
+                    format!("{e:.3} m off the plan's reference (limit D_s/4)")
+                });
             }
         }
     }
     // rapier's contact events: intervals from Started to Stopped.
     let last = flight.time_s.len() - 1;
     for (i, c) in contacts.iter().enumerate().filter(|(_, c)| c.started) {
-        let end = contacts[i + 1..].iter().find(|d| !d.started && d.uav == c.uav && d.touched == c.touched).map_or(last, |d| d.step);
+        let end = contacts[i + 1..]
+            .iter()
+            .find(|d| !d.started && d.uav == c.uav && d.touched == c.touched)
+            .map_or(last, |d| d.step);
         let (kind, detail) = match c.touched {
             Touched::Ground => (ViolationKind::GroundContact, "contact with the ground".to_string()),
             Touched::Building(b) => (ViolationKind::BuildingContact, format!("contact with buildings[{b}]")),

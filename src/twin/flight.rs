@@ -127,7 +127,13 @@ impl Flight {
 
 /// The controller: PD on position and velocity error plus the reference's acceleration,
 /// then the acceleration clipped to a_max and the next velocity kept within v_max.
-pub fn command(uav: &Uav, q: &Vector3<f64>, v: &Vector3<f64>, reference: (Vector3<f64>, Vector3<f64>, Vector3<f64>), h: f64) -> Vector3<f64> {
+pub fn command(
+    uav: &Uav,
+    q: &Vector3<f64>,
+    v: &Vector3<f64>,
+    reference: (Vector3<f64>, Vector3<f64>, Vector3<f64>),
+    h: f64,
+) -> Vector3<f64> {
     let (q_ref, v_ref, a_ref) = reference;
     let kp = TRACKING_OMEGA_RAD_S * TRACKING_OMEGA_RAD_S;
     let kd = 2.0 * TRACKING_DAMPING * TRACKING_OMEGA_RAD_S;
@@ -209,7 +215,13 @@ struct ContactCollector {
 }
 
 impl EventHandler for ContactCollector {
-    fn handle_collision_event(&self, _: &RigidBodySet, _: &ColliderSet, event: CollisionEvent, _: Option<&ContactPair>) {
+    fn handle_collision_event(
+        &self,
+        _: &RigidBodySet,
+        _: &ColliderSet,
+        event: CollisionEvent,
+        _: Option<&ContactPair>,
+    ) {
         if let Ok(mut e) = self.events.lock() {
             e.push(event);
         }
@@ -240,7 +252,8 @@ impl World {
         let mut handles = Vec::new();
         for craft in Craft::BOTH {
             let uav = scene.uav(craft);
-            let body = RigidBodyBuilder::dynamic().translation(g(&uav.start)).lock_rotations().ccd_enabled(true).build();
+            let body =
+                RigidBodyBuilder::dynamic().translation(g(&uav.start)).lock_rotations().ccd_enabled(true).build();
             let handle = physics.bodies.insert(body);
             // A cylinder about the vertical axis (parry's cylinders stand along y).
             let collider = ColliderBuilder::cylinder(0.5 * uav.body_height_m, uav.body_radius_m)
@@ -251,13 +264,16 @@ impl World {
             let ch = physics.colliders.insert_with_parent(collider, handle, &mut physics.bodies);
             handles.push((handle, ch));
         }
-        let ground = physics.colliders.insert(ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(GVec::Z)).build());
+        let ground =
+            physics.colliders.insert(ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(GVec::Z)).build());
         let buildings = scene
             .buildings
             .iter()
             .map(|b| {
                 let (centre, half) = b.centre_and_half();
-                physics.colliders.insert(ColliderBuilder::cuboid(half.x, half.y, half.z).translation(g(&centre)).build())
+                physics
+                    .colliders
+                    .insert(ColliderBuilder::cuboid(half.x, half.y, half.z).translation(g(&centre)).build())
             })
             .collect();
         World {
@@ -296,8 +312,16 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
     let h = scene.slot_s / substeps as f64;
     let total = scene.slots * substeps;
     let refs = [
-        Reference::new(plan.slots.iter().map(|s| s.q_r()).collect(), plan.slots.iter().map(|s| s.v_r()).collect(), scene.slot_s),
-        Reference::new(plan.slots.iter().map(|s| s.q_j()).collect(), plan.slots.iter().map(|s| s.v_j()).collect(), scene.slot_s),
+        Reference::new(
+            plan.slots.iter().map(|s| s.q_r()).collect(),
+            plan.slots.iter().map(|s| s.v_r()).collect(),
+            scene.slot_s,
+        ),
+        Reference::new(
+            plan.slots.iter().map(|s| s.q_j()).collect(),
+            plan.slots.iter().map(|s| s.v_j()).collect(),
+            scene.slot_s,
+        ),
     ];
     let mut world = World::new(scene, h);
     for (i, r) in refs.iter().enumerate() {
@@ -307,7 +331,14 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
     let mut gusts = scene.simulation.wind.map(|w| Gusts::new(w, scene.simulation.seed));
     let collector = ContactCollector::default();
     let mut contacts = Vec::new();
-    let mut flight = Flight { step_s: h, substeps, time_s: Vec::with_capacity(total + 1), uirs: Vec::new(), ucj: Vec::new(), energy_j: 0.0 };
+    let mut flight = Flight {
+        step_s: h,
+        substeps,
+        time_s: Vec::with_capacity(total + 1),
+        uirs: Vec::new(),
+        ucj: Vec::new(),
+        energy_j: 0.0,
+    };
     let mut last_v = [world.state(0).1, world.state(1).1];
     for k in 0..=total {
         let t = k as f64 * h;

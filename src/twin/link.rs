@@ -45,7 +45,8 @@ pub fn flown_path(scene: &Scene, flight: &Flight, n: usize) -> Vec<PathPoint> {
     }
     times.push(t1);
     let weights = trapezoid(&times);
-    times.iter()
+    times
+        .iter()
         .zip(weights)
         .map(|(&t, weight)| {
             let (q_r, q_j) = at(t);

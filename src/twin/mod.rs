@@ -16,13 +16,13 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::los::Link;
 use crate::model::radiometer::{self, ChannelUses, EmpiricalDetection, Hypothesis, Sampling};
 use crate::plan::{self, Metrics, Plan, Scheme};
-use crate::settings::{CovertOver, Covertness};
 use crate::scene::Scene;
+use crate::settings::{CovertOver, Covertness};
 use collide::Violation;
 use flight::Flight;
-use crate::los::Link;
 
 /// A plan that does not belong to the scene.
 #[derive(Debug, thiserror::Error)]
@@ -262,18 +262,24 @@ impl Report {
                 t.push_str(&format!("  {v}\n"));
             }
         }
-        let invalid: Vec<usize> = r.slots.iter().filter(|x| x.flags.contains(&SlotFlag::Invalid)).map(|x| x.slot).collect();
+        let invalid: Vec<usize> =
+            r.slots.iter().filter(|x| x.flags.contains(&SlotFlag::Invalid)).map(|x| x.slot).collect();
         if let Some(first) = invalid.first() {
             t.push_str(&format!("WARNING: {} slots (the first: {first}) have powers or phases out of their range and were not evaluated: no rate, not covert\n", invalid.len()));
         }
-        let mut row = |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
+        let mut row =
+            |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
         row("", "planned".into(), "flown".into());
         row("mAEE (bits/J)", format!("{:.2}", s.maee_planned), format!("{:.2}", s.maee_flown));
         row("mACT (Mb/s)", format!("{:.4}", s.mact_planned_bps / 1e6), format!("{:.4}", s.mact_flown_bps / 1e6));
         row("APC (W)", format!("{:.2}", s.apc_planned_w), format!("{:.2}", s.apc_flown_w));
         t.push_str(&format!(
             "covert slots {:.1} % (ε = {}), ζ* matched in {:.1} % of (slot, Willie) pairs, {} trials, ℵ {:?}\n",
-            100.0 * s.covert_slot_fraction, r.epsilon, 100.0 * s.zeta_match_fraction, r.trials, r.channel_uses
+            100.0 * s.covert_slot_fraction,
+            r.epsilon,
+            100.0 * s.zeta_match_fraction,
+            r.trials,
+            r.channel_uses
         ));
         for u in &s.unjammed {
             t.push_str(&format!("WARNING: UE {} unjammed in slots {}–{}: UCJ→UE {} blocked by buildings[{}] while UIRS→UE {} is clear\n", u.ue, u.start_slot, u.end_slot, u.ue, u.building, u.ue));
@@ -326,14 +332,25 @@ pub fn simulate(scene: &Scene, plan: &Plan, options: Options) -> Result<(Report,
 
 /// [`simulate`], calling `progress(slots done, slots)` as the radiometer slots finish (from
 /// any thread; long runs of many trials show progress this way).
-pub fn simulate_with_progress(scene: &Scene, plan: &Plan, options: Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(Report, Flight), TwinError> {
+pub fn simulate_with_progress(
+    scene: &Scene,
+    plan: &Plan,
+    options: Options,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Report, Flight), TwinError> {
     check_plan_fits(scene, plan)?;
     simulate_verified(scene, plan, &crate::verify::verify(scene, plan), options, progress)
 }
 
 /// [`simulate_with_progress`] of a plan already verified (`verification` is
 /// `verify::verify(scene, plan)`; the pipeline verifies once).
-pub fn simulate_verified(scene: &Scene, plan: &Plan, verification: &crate::verify::Verification, options: Options, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(Report, Flight), TwinError> {
+pub fn simulate_verified(
+    scene: &Scene,
+    plan: &Plan,
+    verification: &crate::verify::Verification,
+    options: Options,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Report, Flight), TwinError> {
     check_plan_fits(scene, plan)?;
     // The twin flies only what the verifier passes, unless told otherwise: its verdicts on
     // an unverified plan would say "covert" about a plan that is not.
@@ -380,7 +397,8 @@ pub fn simulate_verified(scene: &Scene, plan: &Plan, verification: &crate::verif
             let bob = gains.bob(scene, s.ue, p_a, p_j);
             let end = (i + flight.substeps).min(flight.time_s.len() - 1);
             let steps = (end - i).max(1);
-            let power_flown_w = (i..i + steps).map(|x| flight.uirs[x].power_w + flight.ucj[x].power_w).sum::<f64>() / steps as f64;
+            let power_flown_w =
+                (i..i + steps).map(|x| flight.uirs[x].power_w + flight.ucj[x].power_w).sum::<f64>() / steps as f64;
             let willies: Vec<WillieRow> = (0..k)
                 .filter(|&m| valid && m != s.ue)
                 .map(|m| {
@@ -389,7 +407,9 @@ pub fn simulate_verified(scene: &Scene, plan: &Plan, verification: &crate::verif
                     let bound = average.willie(scene, m, p_a, p_j, Covertness::Bound);
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
                     rng.set_stream((n * k + m) as u64);
-                    let mut draw = |h| -> Vec<f64> { (0..trials).map(|_| radiometer::sample_statistic(&exact, h, uses, sampling, &mut rng)).collect() };
+                    let mut draw = |h| -> Vec<f64> {
+                        (0..trials).map(|_| radiometer::sample_statistic(&exact, h, uses, sampling, &mut rng)).collect()
+                    };
                     let (learn0, learn1) = (draw(Hypothesis::H0), draw(Hypothesis::H1));
                     let (test0, test1) = (draw(Hypothesis::H0), draw(Hypothesis::H1));
                     let learned: EmpiricalDetection = radiometer::best_threshold(&learn0, &learn1);
@@ -416,12 +436,15 @@ pub fn simulate_verified(scene: &Scene, plan: &Plan, verification: &crate::verif
             let rate = |r: f64| if valid { r } else { 0.0 };
             let rate_planned_bps = rate(plan::slot_rate_on(scene, &plan.slots, n));
             let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, p_a, p_j));
-            let mut flags: Vec<SlotFlag> = blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();
+            let mut flags: Vec<SlotFlag> =
+                blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();
             if !valid {
                 flags.push(SlotFlag::Invalid);
             }
             flags.extend(willies.iter().filter(|w| !w.covert).map(|w| SlotFlag::NotCovert { ue: w.ue }));
-            flags.extend(willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon).map(|w| SlotFlag::ZetaShort { ue: w.ue }));
+            flags.extend(
+                willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon).map(|w| SlotFlag::ZetaShort { ue: w.ue }),
+            );
             if rate_flown_bps < 0.99 * rate_planned_bps {
                 flags.push(SlotFlag::RateLoss);
             }
@@ -463,8 +486,12 @@ pub fn simulate_verified(scene: &Scene, plan: &Plan, verification: &crate::verif
     let zeta_at_least_fraction = fraction(&|w| w.error_ci[1] >= w.zeta_exact);
     // An invalid slot counts as not covert.
     let valid = |r: &SlotRow| !r.flags.contains(&SlotFlag::Invalid);
-    let covert_slot_fraction = rows.iter().filter(|(r, _)| valid(r) && r.willies.iter().all(|w| w.covert)).count() as f64 / n;
-    let share = |f: &dyn Fn(&WillieRow) -> f64| rows.iter().filter(|(r, _)| valid(r) && r.willies.iter().all(|w| f(w) >= 1.0 - scene.epsilon)).count() as f64 / n;
+    let covert_slot_fraction =
+        rows.iter().filter(|(r, _)| valid(r) && r.willies.iter().all(|w| w.covert)).count() as f64 / n;
+    let share = |f: &dyn Fn(&WillieRow) -> f64| {
+        rows.iter().filter(|(r, _)| valid(r) && r.willies.iter().all(|w| f(w) >= 1.0 - scene.epsilon)).count() as f64
+            / n
+    };
     let exact_covert_slot_fraction = share(&|w| w.zeta_exact);
     let exact_covert_instant_fraction = share(&|w| w.zeta_exact_instant);
     let min_zeta_exact = pairs.iter().map(|w| w.zeta_exact).fold(1.0, f64::min);
@@ -527,7 +554,11 @@ fn unjammed_runs(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> (Vec<
         // building's where the UCJ's path to it is blocked at some instant of the slot.
         for w in r.willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon) {
             match by(Link::UcjUe { ue: w.ue }) {
-                Some(building) => match out.iter_mut().rev().find(|u| u.ue == w.ue && u.building == building && u.end_slot + 1 == r.slot) {
+                Some(building) => match out
+                    .iter_mut()
+                    .rev()
+                    .find(|u| u.ue == w.ue && u.building == building && u.end_slot + 1 == r.slot)
+                {
                     Some(u) => u.end_slot = r.slot,
                     None => out.push(Unjammed { ue: w.ue, building, start_slot: r.slot, end_slot: r.slot }),
                 },
@@ -550,7 +581,14 @@ fn merge_blocked(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> Vec<B
                     b.end_slot = r.slot;
                     b.end_s = scene.slot_time(r.slot);
                 }
-                None => out.push(BlockedLink { link, building, start_slot: r.slot, end_slot: r.slot, start_s: r.time_s, end_s: r.time_s }),
+                None => out.push(BlockedLink {
+                    link,
+                    building,
+                    start_slot: r.slot,
+                    end_slot: r.slot,
+                    start_s: r.time_s,
+                    end_s: r.time_s,
+                }),
             }
         }
     }

@@ -14,7 +14,10 @@ pub fn root() -> &'static Path {
 /// 10 s lap can fly) at covertness ε.
 pub fn small_scene_text(epsilon: f64) -> String {
     let text = std::fs::read_to_string(root().join("tests/fixtures/small.toml")).unwrap();
-    assert!(text.contains("\nepsilon = 0.01\n"), "tests/fixtures/small.toml must give epsilon = 0.01 on a line of its own");
+    assert!(
+        text.contains("\nepsilon = 0.01\n"),
+        "tests/fixtures/small.toml must give epsilon = 0.01 on a line of its own"
+    );
     text.replace("\nepsilon = 0.01\n", &format!("\nepsilon = {epsilon}\n"))
 }
 
@@ -25,7 +28,11 @@ pub fn small_scene(epsilon: f64) -> (Scene, SolverSettings) {
 
 /// A plan of `scene` made as if in free space (its buildings removed) and stamped as the
 /// city scene's own, for flying a free-space plan in the city.
-pub fn free_space_plan(scene: &Scene, solver: &SolverSettings, scheme: covert_twin::plan::Scheme) -> covert_twin::plan::Plan {
+pub fn free_space_plan(
+    scene: &Scene,
+    solver: &SolverSettings,
+    scheme: covert_twin::plan::Scheme,
+) -> covert_twin::plan::Plan {
     let mut free = scene.clone();
     free.buildings.clear();
     let mut p = covert_twin::planner::plan(&free, solver, scheme, &mut []).unwrap();

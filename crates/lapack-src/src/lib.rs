@@ -52,7 +52,14 @@ fn at(k: usize, len: usize, inc: c_int) -> usize {
 }
 
 /// The arithmetic the routines need, for f32 and f64.
-trait Real: Copy + PartialOrd + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self> + std::ops::Div<Output = Self> {
+trait Real:
+    Copy
+    + PartialOrd
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+{
     const ZERO: Self;
     const ONE: Self;
     fn sqrt(self) -> Self;
@@ -87,7 +94,18 @@ real!(f64);
 // ---------------------------------------------------------------- BLAS
 
 /// C := α·op(A)·op(B) + β·C (C is m×n; C is not read where β = 0).
-unsafe fn gemm<T: Real>(ta: u8, tb: u8, m: usize, n: usize, k: usize, alpha: T, a: View<T>, b: View<T>, beta: T, c: View<T>) {
+unsafe fn gemm<T: Real>(
+    ta: u8,
+    tb: u8,
+    m: usize,
+    n: usize,
+    k: usize,
+    alpha: T,
+    a: View<T>,
+    b: View<T>,
+    beta: T,
+    c: View<T>,
+) {
     let opa = |i: usize, l: usize| if ta == b'N' { a.get(i, l) } else { a.get(l, i) };
     let opb = |l: usize, j: usize| if tb == b'N' { b.get(l, j) } else { b.get(j, l) };
     for j in 0..n {
@@ -103,7 +121,18 @@ unsafe fn gemm<T: Real>(ta: u8, tb: u8, m: usize, n: usize, k: usize, alpha: T, 
 }
 
 /// y := α·op(A)·x + β·y, A m×n.
-unsafe fn gemv<T: Real>(t: u8, m: usize, n: usize, alpha: T, a: View<T>, x: *const T, incx: c_int, beta: T, y: *mut T, incy: c_int) {
+unsafe fn gemv<T: Real>(
+    t: u8,
+    m: usize,
+    n: usize,
+    alpha: T,
+    a: View<T>,
+    x: *const T,
+    incx: c_int,
+    beta: T,
+    y: *mut T,
+    incy: c_int,
+) {
     let (rows, cols) = if t == b'N' { (m, n) } else { (n, m) };
     let mut out = vec![T::ZERO; rows];
     for (i, o) in out.iter_mut().enumerate() {
@@ -127,7 +156,17 @@ unsafe fn sym<T: Real>(a: &View<T>, upper: bool, i: usize, j: usize) -> T {
 }
 
 /// y := α·A·x + β·y, A n×n symmetric.
-unsafe fn symv<T: Real>(uplo: u8, n: usize, alpha: T, a: View<T>, x: *const T, incx: c_int, beta: T, y: *mut T, incy: c_int) {
+unsafe fn symv<T: Real>(
+    uplo: u8,
+    n: usize,
+    alpha: T,
+    a: View<T>,
+    x: *const T,
+    incx: c_int,
+    beta: T,
+    y: *mut T,
+    incy: c_int,
+) {
     let upper = uplo == b'U';
     let mut out = vec![T::ZERO; n];
     for (i, o) in out.iter_mut().enumerate() {
@@ -145,7 +184,17 @@ unsafe fn symv<T: Real>(uplo: u8, n: usize, alpha: T, a: View<T>, x: *const T, i
 
 /// C := α·(op(A)·op(B)ᵀ + [op(B)·op(A)ᵀ]) + β·C on C's `uplo` triangle, C n×n, op(A) n×k;
 /// `b` None for ?syrk (B = A, one product).
-unsafe fn syrk2<T: Real>(uplo: u8, t: u8, n: usize, k: usize, alpha: T, a: View<T>, b: Option<View<T>>, beta: T, c: View<T>) {
+unsafe fn syrk2<T: Real>(
+    uplo: u8,
+    t: u8,
+    n: usize,
+    k: usize,
+    alpha: T,
+    a: View<T>,
+    b: Option<View<T>>,
+    beta: T,
+    c: View<T>,
+) {
     let op = |m: &View<T>, i: usize, l: usize| if t == b'N' { m.get(i, l) } else { m.get(l, i) };
     for j in 0..n {
         let (from, to) = if uplo == b'U' { (0, j + 1) } else { (j, n) };
@@ -172,8 +221,20 @@ fn to_mat<T: Real>(m: usize, n: usize, f: impl Fn(usize, usize) -> T) -> Mat<f64
 
 /// A = V·diag(w)·Vᵀ for all eigenvalues, ascending (`range = 'A'`).
 unsafe fn syevr<T: Real>(
-    jobz: u8, range: u8, uplo: u8, n: usize, a: View<T>, m: *mut c_int, w: *mut T, z: View<T>, isuppz: *mut c_int,
-    work: *mut T, lwork: c_int, iwork: *mut c_int, liwork: c_int, info: *mut c_int,
+    jobz: u8,
+    range: u8,
+    uplo: u8,
+    n: usize,
+    a: View<T>,
+    m: *mut c_int,
+    w: *mut T,
+    z: View<T>,
+    isuppz: *mut c_int,
+    work: *mut T,
+    lwork: c_int,
+    iwork: *mut c_int,
+    liwork: c_int,
+    info: *mut c_int,
 ) {
     *info = 0;
     if jobz != b'N' && jobz != b'V' {
@@ -269,7 +330,15 @@ unsafe fn potrs<T: Real>(uplo: u8, n: usize, nrhs: usize, a: View<T>, b: View<T>
 
 /// A = U·diag(s)·Vᵀ, singular values descending; `u_cols`/`vt_rows`: how many singular vectors
 /// to write (0 for none, min(m, n) for the compact ones).
-unsafe fn svd<T: Real>(m: usize, n: usize, a: View<T>, s: *mut T, u: Option<View<T>>, vt: Option<View<T>>, info: *mut c_int) {
+unsafe fn svd<T: Real>(
+    m: usize,
+    n: usize,
+    a: View<T>,
+    s: *mut T,
+    u: Option<View<T>>,
+    vt: Option<View<T>>,
+    info: *mut c_int,
+) {
     *info = 0;
     let k = m.min(n);
     if k == 0 {
@@ -371,71 +440,194 @@ macro_rules! fortran {
     ($t:ty, $gemm:ident, $gemv:ident, $symv:ident, $syrk:ident, $syr2k:ident, $syevr:ident, $potrf:ident, $potrs:ident, $gesdd:ident, $gesvd:ident, $gesv:ident) => {
         #[no_mangle]
         pub unsafe extern "C" fn $gemm(
-            ta: *const c_char, tb: *const c_char, m: *const c_int, n: *const c_int, k: *const c_int, alpha: *const $t,
-            a: *const $t, lda: *const c_int, b: *const $t, ldb: *const c_int, beta: *const $t, c: *mut $t, ldc: *const c_int,
+            ta: *const c_char,
+            tb: *const c_char,
+            m: *const c_int,
+            n: *const c_int,
+            k: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            b: *const $t,
+            ldb: *const c_int,
+            beta: *const $t,
+            c: *mut $t,
+            ldc: *const c_int,
         ) {
-            gemm(ch(ta), ch(tb), dim(m), dim(n), dim(k), *alpha, View::new(a, *lda), View::new(b, *ldb), *beta, View::new(c, *ldc));
+            gemm(
+                ch(ta),
+                ch(tb),
+                dim(m),
+                dim(n),
+                dim(k),
+                *alpha,
+                View::new(a, *lda),
+                View::new(b, *ldb),
+                *beta,
+                View::new(c, *ldc),
+            );
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $gemv(
-            t: *const c_char, m: *const c_int, n: *const c_int, alpha: *const $t, a: *const $t, lda: *const c_int,
-            x: *const $t, incx: *const c_int, beta: *const $t, y: *mut $t, incy: *const c_int,
+            t: *const c_char,
+            m: *const c_int,
+            n: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            x: *const $t,
+            incx: *const c_int,
+            beta: *const $t,
+            y: *mut $t,
+            incy: *const c_int,
         ) {
             gemv(ch(t), dim(m), dim(n), *alpha, View::new(a, *lda), x, *incx, *beta, y, *incy);
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $symv(
-            uplo: *const c_char, n: *const c_int, alpha: *const $t, a: *const $t, lda: *const c_int,
-            x: *const $t, incx: *const c_int, beta: *const $t, y: *mut $t, incy: *const c_int,
+            uplo: *const c_char,
+            n: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            x: *const $t,
+            incx: *const c_int,
+            beta: *const $t,
+            y: *mut $t,
+            incy: *const c_int,
         ) {
             symv(ch(uplo), dim(n), *alpha, View::new(a, *lda), x, *incx, *beta, y, *incy);
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $syrk(
-            uplo: *const c_char, t: *const c_char, n: *const c_int, k: *const c_int, alpha: *const $t,
-            a: *const $t, lda: *const c_int, beta: *const $t, c: *mut $t, ldc: *const c_int,
+            uplo: *const c_char,
+            t: *const c_char,
+            n: *const c_int,
+            k: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            beta: *const $t,
+            c: *mut $t,
+            ldc: *const c_int,
         ) {
             syrk2(ch(uplo), ch(t), dim(n), dim(k), *alpha, View::new(a, *lda), None, *beta, View::new(c, *ldc));
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $syr2k(
-            uplo: *const c_char, t: *const c_char, n: *const c_int, k: *const c_int, alpha: *const $t,
-            a: *const $t, lda: *const c_int, b: *const $t, ldb: *const c_int, beta: *const $t, c: *mut $t, ldc: *const c_int,
+            uplo: *const c_char,
+            t: *const c_char,
+            n: *const c_int,
+            k: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            b: *const $t,
+            ldb: *const c_int,
+            beta: *const $t,
+            c: *mut $t,
+            ldc: *const c_int,
         ) {
-            syrk2(ch(uplo), ch(t), dim(n), dim(k), *alpha, View::new(a, *lda), Some(View::new(b, *ldb)), *beta, View::new(c, *ldc));
+            syrk2(
+                ch(uplo),
+                ch(t),
+                dim(n),
+                dim(k),
+                *alpha,
+                View::new(a, *lda),
+                Some(View::new(b, *ldb)),
+                *beta,
+                View::new(c, *ldc),
+            );
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $syevr(
-            jobz: *const c_char, range: *const c_char, uplo: *const c_char, n: *const c_int, a: *mut $t, lda: *const c_int,
-            _vl: *const $t, _vu: *const $t, _il: *const c_int, _iu: *const c_int, _abstol: *const $t, m: *mut c_int,
-            w: *mut $t, z: *mut $t, ldz: *const c_int, isuppz: *mut c_int, work: *mut $t, lwork: *const c_int,
-            iwork: *mut c_int, liwork: *const c_int, info: *mut c_int,
+            jobz: *const c_char,
+            range: *const c_char,
+            uplo: *const c_char,
+            n: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            _vl: *const $t,
+            _vu: *const $t,
+            _il: *const c_int,
+            _iu: *const c_int,
+            _abstol: *const $t,
+            m: *mut c_int,
+            w: *mut $t,
+            z: *mut $t,
+            ldz: *const c_int,
+            isuppz: *mut c_int,
+            work: *mut $t,
+            lwork: *const c_int,
+            iwork: *mut c_int,
+            liwork: *const c_int,
+            info: *mut c_int,
         ) {
-            syevr(ch(jobz), ch(range), ch(uplo), dim(n), View::new(a, *lda), m, w, View::new(z, *ldz), isuppz, work, *lwork, iwork, *liwork, info);
+            syevr(
+                ch(jobz),
+                ch(range),
+                ch(uplo),
+                dim(n),
+                View::new(a, *lda),
+                m,
+                w,
+                View::new(z, *ldz),
+                isuppz,
+                work,
+                *lwork,
+                iwork,
+                *liwork,
+                info,
+            );
         }
 
         #[no_mangle]
-        pub unsafe extern "C" fn $potrf(uplo: *const c_char, n: *const c_int, a: *mut $t, lda: *const c_int, info: *mut c_int) {
+        pub unsafe extern "C" fn $potrf(
+            uplo: *const c_char,
+            n: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            info: *mut c_int,
+        ) {
             potrf(ch(uplo), dim(n), View::new(a, *lda), info);
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $potrs(
-            uplo: *const c_char, n: *const c_int, nrhs: *const c_int, a: *const $t, lda: *const c_int, b: *mut $t, ldb: *const c_int, info: *mut c_int,
+            uplo: *const c_char,
+            n: *const c_int,
+            nrhs: *const c_int,
+            a: *const $t,
+            lda: *const c_int,
+            b: *mut $t,
+            ldb: *const c_int,
+            info: *mut c_int,
         ) {
             potrs(ch(uplo), dim(n), dim(nrhs), View::new(a, *lda), View::new(b, *ldb), info);
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $gesdd(
-            jobz: *const c_char, m: *const c_int, n: *const c_int, a: *mut $t, lda: *const c_int, s: *mut $t,
-            u: *mut $t, ldu: *const c_int, vt: *mut $t, ldvt: *const c_int, work: *mut $t, lwork: *const c_int,
-            _iwork: *mut c_int, info: *mut c_int,
+            jobz: *const c_char,
+            m: *const c_int,
+            n: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            s: *mut $t,
+            u: *mut $t,
+            ldu: *const c_int,
+            vt: *mut $t,
+            ldvt: *const c_int,
+            work: *mut $t,
+            lwork: *const c_int,
+            _iwork: *mut c_int,
+            info: *mut c_int,
         ) {
             let Some(vectors) = svd_job(ch(jobz)) else {
                 *info = -1;
@@ -452,8 +644,19 @@ macro_rules! fortran {
 
         #[no_mangle]
         pub unsafe extern "C" fn $gesvd(
-            jobu: *const c_char, jobvt: *const c_char, m: *const c_int, n: *const c_int, a: *mut $t, lda: *const c_int,
-            s: *mut $t, u: *mut $t, ldu: *const c_int, vt: *mut $t, ldvt: *const c_int, work: *mut $t, lwork: *const c_int,
+            jobu: *const c_char,
+            jobvt: *const c_char,
+            m: *const c_int,
+            n: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            s: *mut $t,
+            u: *mut $t,
+            ldu: *const c_int,
+            vt: *mut $t,
+            ldvt: *const c_int,
+            work: *mut $t,
+            lwork: *const c_int,
             info: *mut c_int,
         ) {
             let (Some(want_u), Some(want_vt)) = (svd_job(ch(jobu)), svd_job(ch(jobvt))) else {
@@ -472,7 +675,14 @@ macro_rules! fortran {
 
         #[no_mangle]
         pub unsafe extern "C" fn $gesv(
-            n: *const c_int, nrhs: *const c_int, a: *mut $t, lda: *const c_int, ipiv: *mut c_int, b: *mut $t, ldb: *const c_int, info: *mut c_int,
+            n: *const c_int,
+            nrhs: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            ipiv: *mut c_int,
+            b: *mut $t,
+            ldb: *const c_int,
+            info: *mut c_int,
         ) {
             gesv(dim(n), dim(nrhs), View::new(a, *lda), ipiv, View::new(b, *ldb), info);
         }

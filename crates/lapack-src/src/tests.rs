@@ -37,10 +37,31 @@ fn gemm_is_the_matrix_product_for_every_transpose() {
         let mut cc = c0.clone();
         let (alpha, beta) = (0.7, -0.3);
         let ldi = ld as c_int;
-        unsafe { dgemm_(&c(ta), &c(tb), &(m as c_int), &(n as c_int), &(k as c_int), &alpha, a.as_ptr(), &ldi, b.as_ptr(), &ldi, &beta, cc.as_mut_ptr(), &ldi) };
+        unsafe {
+            dgemm_(
+                &c(ta),
+                &c(tb),
+                &(m as c_int),
+                &(n as c_int),
+                &(k as c_int),
+                &alpha,
+                a.as_ptr(),
+                &ldi,
+                b.as_ptr(),
+                &ldi,
+                &beta,
+                cc.as_mut_ptr(),
+                &ldi,
+            )
+        };
         for i in 0..m {
             for j in 0..n {
-                let s: f64 = (0..k).map(|l| (if ta == b'N' { el(&a, ld, i, l) } else { el(&a, ld, l, i) }) * (if tb == b'N' { el(&b, ld, l, j) } else { el(&b, ld, j, l) })).sum();
+                let s: f64 = (0..k)
+                    .map(|l| {
+                        (if ta == b'N' { el(&a, ld, i, l) } else { el(&a, ld, l, i) })
+                            * (if tb == b'N' { el(&b, ld, l, j) } else { el(&b, ld, j, l) })
+                    })
+                    .sum();
                 assert!((el(&cc, ld, i, j) - (alpha * s + beta * el(&c0, ld, i, j))).abs() < 1e-14);
             }
             // Rows past m are the caller's and stay as they were.
@@ -63,9 +84,53 @@ fn syevr_gives_ascending_eigenpairs_of_the_upper_triangle() {
         let (mut work, mut iwork) = (vec![0.0; 1], vec![0; 1]);
         let ni = n as c_int;
         unsafe {
-            dsyevr_(&c(b'V'), &c(b'A'), &c(b'U'), &ni, a.as_mut_ptr(), &(ld as c_int), &0.0, &0.0, &0, &0, &-1.0, &mut m, w.as_mut_ptr(), z.as_mut_ptr(), &ni, isuppz.as_mut_ptr(), work.as_mut_ptr(), &-1, iwork.as_mut_ptr(), &-1, &mut info);
+            dsyevr_(
+                &c(b'V'),
+                &c(b'A'),
+                &c(b'U'),
+                &ni,
+                a.as_mut_ptr(),
+                &(ld as c_int),
+                &0.0,
+                &0.0,
+                &0,
+                &0,
+                &-1.0,
+                &mut m,
+                w.as_mut_ptr(),
+                z.as_mut_ptr(),
+                &ni,
+                isuppz.as_mut_ptr(),
+                work.as_mut_ptr(),
+                &-1,
+                iwork.as_mut_ptr(),
+                &-1,
+                &mut info,
+            );
             assert_eq!(info, 0);
-            dsyevr_(&c(b'V'), &c(b'A'), &c(b'U'), &ni, a.as_mut_ptr(), &(ld as c_int), &0.0, &0.0, &0, &0, &-1.0, &mut m, w.as_mut_ptr(), z.as_mut_ptr(), &ni, isuppz.as_mut_ptr(), work.as_mut_ptr(), &1, iwork.as_mut_ptr(), &1, &mut info);
+            dsyevr_(
+                &c(b'V'),
+                &c(b'A'),
+                &c(b'U'),
+                &ni,
+                a.as_mut_ptr(),
+                &(ld as c_int),
+                &0.0,
+                &0.0,
+                &0,
+                &0,
+                &-1.0,
+                &mut m,
+                w.as_mut_ptr(),
+                z.as_mut_ptr(),
+                &ni,
+                isuppz.as_mut_ptr(),
+                work.as_mut_ptr(),
+                &1,
+                iwork.as_mut_ptr(),
+                &1,
+                &mut info,
+            );
         }
         assert_eq!((info, m), (0, n as c_int));
         assert!(w.windows(2).all(|p| p[0] <= p[1]), "{w:?}");
@@ -85,7 +150,31 @@ fn syevr_gives_ascending_eigenpairs_of_the_upper_triangle() {
     // Only range 'A' is implemented: anything else is an illegal argument, not a wrong answer.
     let mut info = 0;
     let mut one = [1.0];
-    unsafe { dsyevr_(&c(b'V'), &c(b'I'), &c(b'U'), &1, one.as_mut_ptr(), &1, &0.0, &0.0, &1, &1, &-1.0, &mut 0, one.as_mut_ptr(), one.as_mut_ptr(), &1, [0; 2].as_mut_ptr(), one.as_mut_ptr(), &1, [0].as_mut_ptr(), &1, &mut info) };
+    unsafe {
+        dsyevr_(
+            &c(b'V'),
+            &c(b'I'),
+            &c(b'U'),
+            &1,
+            one.as_mut_ptr(),
+            &1,
+            &0.0,
+            &0.0,
+            &1,
+            &1,
+            &-1.0,
+            &mut 0,
+            one.as_mut_ptr(),
+            one.as_mut_ptr(),
+            &1,
+            [0; 2].as_mut_ptr(),
+            one.as_mut_ptr(),
+            &1,
+            [0].as_mut_ptr(),
+            &1,
+            &mut info,
+        )
+    };
     assert_eq!(info, -2);
 }
 
@@ -95,7 +184,12 @@ fn potrf_potrs_and_gesv_solve_a_system() {
     let n = 9;
     let g = d.mat(n, n);
     // A = GᵀG + I is positive definite.
-    let a: Vec<f64> = (0..n * n).map(|e| { let (i, j) = (e % n, e / n); (0..n).map(|l| g[l + i * n] * g[l + j * n]).sum::<f64>() + if i == j { 1.0 } else { 0.0 } }).collect();
+    let a: Vec<f64> = (0..n * n)
+        .map(|e| {
+            let (i, j) = (e % n, e / n);
+            (0..n).map(|l| g[l + i * n] * g[l + j * n]).sum::<f64>() + if i == j { 1.0 } else { 0.0 }
+        })
+        .collect();
     let b0 = d.mat(n, 2);
     let check = |x: &[f64]| {
         for r in 0..2 {
@@ -144,9 +238,39 @@ fn gesdd_and_gesvd_reconstruct_with_descending_singular_values() {
             let (mi, ni, ki) = (m as c_int, n as c_int, k as c_int);
             unsafe {
                 if dd {
-                    dgesdd_(&c(b'S'), &mi, &ni, a.as_mut_ptr(), &mi, s.as_mut_ptr(), u.as_mut_ptr(), &mi, vt.as_mut_ptr(), &ki, work.as_mut_ptr(), &1, [0; 64].as_mut_ptr(), &mut info);
+                    dgesdd_(
+                        &c(b'S'),
+                        &mi,
+                        &ni,
+                        a.as_mut_ptr(),
+                        &mi,
+                        s.as_mut_ptr(),
+                        u.as_mut_ptr(),
+                        &mi,
+                        vt.as_mut_ptr(),
+                        &ki,
+                        work.as_mut_ptr(),
+                        &1,
+                        [0; 64].as_mut_ptr(),
+                        &mut info,
+                    );
                 } else {
-                    dgesvd_(&c(b'S'), &c(b'S'), &mi, &ni, a.as_mut_ptr(), &mi, s.as_mut_ptr(), u.as_mut_ptr(), &mi, vt.as_mut_ptr(), &ki, work.as_mut_ptr(), &1, &mut info);
+                    dgesvd_(
+                        &c(b'S'),
+                        &c(b'S'),
+                        &mi,
+                        &ni,
+                        a.as_mut_ptr(),
+                        &mi,
+                        s.as_mut_ptr(),
+                        u.as_mut_ptr(),
+                        &mi,
+                        vt.as_mut_ptr(),
+                        &ki,
+                        work.as_mut_ptr(),
+                        &1,
+                        &mut info,
+                    );
                 }
             }
             assert_eq!(info, 0);
@@ -195,7 +319,8 @@ fn symv_syrk_syr2k_and_gemv_match_their_definitions() {
     for j in 0..n {
         for i in 0..n {
             let aa: f64 = (0..k).map(|l| el(&a, ld, i, l) * el(&a, ld, j, l)).sum();
-            let ab: f64 = (0..k).map(|l| el(&a, ld, i, l) * el(&b, ld, j, l) + el(&b, ld, i, l) * el(&a, ld, j, l)).sum();
+            let ab: f64 =
+                (0..k).map(|l| el(&a, ld, i, l) * el(&b, ld, j, l) + el(&b, ld, i, l) * el(&a, ld, j, l)).sum();
             if i >= j {
                 assert!((el(&c1, ld, i, j) - (alpha * aa + beta * el(&c0, ld, i, j))).abs() < 1e-13);
                 assert!((el(&c2, ld, i, j) - (alpha * ab + beta * el(&c0, ld, i, j))).abs() < 1e-13);

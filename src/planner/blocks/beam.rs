@@ -6,7 +6,13 @@
 use crate::plan::Slot;
 use crate::scene::Scene;
 #[cfg(not(feature = "sdr"))]
-use {super::Block, crate::plan::BlockKind, crate::planner::error::{BlockProblem, PlanError}, crate::planner::sca::Outcome, crate::settings::SolverSettings};
+use {
+    super::Block,
+    crate::plan::BlockKind,
+    crate::planner::error::{BlockProblem, PlanError},
+    crate::planner::sca::Outcome,
+    crate::settings::SolverSettings,
+};
 
 /// Aligns every slot's phases to its scheduled UE at its UIRS position.
 pub fn align(scene: &Scene, slots: &mut [Slot]) {
@@ -28,6 +34,10 @@ impl Block for NoSdr {
     }
 
     fn propose(&self, _: &Scene, _: &SolverSettings, _: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
-        Err(PlanError::Block { block: BlockKind::Beam, slot: None, problem: BlockProblem::Unavailable("this build has no SDR: rebuild with the default `sdr` feature") })
+        Err(PlanError::Block {
+            block: BlockKind::Beam,
+            slot: None,
+            problem: BlockProblem::Unavailable("this build has no SDR: rebuild with the default `sdr` feature"),
+        })
     }
 }

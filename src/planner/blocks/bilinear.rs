@@ -24,7 +24,14 @@ pub fn upper(x: f64, y: f64, x0: f64, y0: f64) -> f64 {
 
 /// Adds t ≤ f_lb(x, y; x⁰, y⁰): the restrictive (inner) form of t ≤ xy, one rotated
 /// second-order cone for (x − y)².
-pub fn at_most_lower(prog: &mut Program, t: impl Into<Affine>, x: impl Into<Affine>, y: impl Into<Affine>, x0: f64, y0: f64) {
+pub fn at_most_lower(
+    prog: &mut Program,
+    t: impl Into<Affine>,
+    x: impl Into<Affine>,
+    y: impl Into<Affine>,
+    x0: f64,
+    y0: f64,
+) {
     let (x, y) = (x.into(), y.into());
     let square = prog.var(); // ≥ (x − y)²
     prog.rotated_soc(square, 1.0, vec![x.clone() - y.clone()]);
@@ -35,7 +42,14 @@ pub fn at_most_lower(prog: &mut Program, t: impl Into<Affine>, x: impl Into<Affi
 
 /// Adds t ≥ f_ub(x, y; x⁰, y⁰): the restrictive form of t ≥ xy, one rotated second-order
 /// cone for (x + y)².
-pub fn at_least_upper(prog: &mut Program, t: impl Into<Affine>, x: impl Into<Affine>, y: impl Into<Affine>, x0: f64, y0: f64) {
+pub fn at_least_upper(
+    prog: &mut Program,
+    t: impl Into<Affine>,
+    x: impl Into<Affine>,
+    y: impl Into<Affine>,
+    x0: f64,
+    y0: f64,
+) {
     let (x, y) = (x.into(), y.into());
     let square = prog.var(); // ≥ (x + y)²
     prog.rotated_soc(square, 1.0, vec![x.clone() + y.clone()]);

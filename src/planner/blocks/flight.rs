@@ -11,13 +11,13 @@ use nalgebra::Vector3;
 use nalgebra::Vector2;
 
 use super::beam;
-use crate::settings::SolverSettings;
-use crate::los;
 use crate::conic::{Affine, Program, Solution, Var};
 use crate::links::{taken_leakage, Judging, SlotGains, Worst};
+use crate::los;
 use crate::plan::Slot;
 use crate::planner::covert_cap::capped_p_a;
 use crate::scene::{Craft, Scene};
+use crate::settings::SolverSettings;
 
 /// Program units: positions in 100 m, velocities in 10 m/s, powers in 100 W, rates in Mb/s.
 pub const LENGTH_M: f64 = 100.0;
@@ -60,7 +60,14 @@ impl Flight {
 
 /// The flight constraints of (P4.2)/(P5.2): C1/C2 with E1, the zone, the trust region, C3
 /// linearised at the local point (E14), and the propulsion epigraph with E4.
-pub fn flight(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Flight {
+pub fn flight(
+    prog: &mut Program,
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    trust_m: f64,
+) -> Flight {
     let q_lo: Vec<Vector3<f64>> = slots.iter().map(|s| s.position(craft)).collect();
     flight_with(prog, scene, solver, slots, craft, trust_m, true, Some(&q_lo))
 }
@@ -68,7 +75,16 @@ pub fn flight(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots:
 /// [`flight`], with or without C3 (the tour starts impose it only where it is needed), and
 /// with the buildings' half-planes chosen at `around` (the local point in the blocks; the
 /// tours choose them at a first, unconstrained track) or none.
-pub fn flight_with(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64, with_safety: bool, around: Option<&[Vector3<f64>]>) -> Flight {
+pub fn flight_with(
+    prog: &mut Program,
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    trust_m: f64,
+    with_safety: bool,
+    around: Option<&[Vector3<f64>]>,
+) -> Flight {
     let n = slots.len();
     let uav = scene.uav(craft);
     let q_lo: Vec<Vector3<f64>> = slots.iter().map(|s| s.position(craft)).collect();
@@ -89,11 +105,17 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s
         }
         // C1 with E1: ‖v[n+1] − v[n]‖ ≤ a_max δt, with room for the solver's residuals,
         // which the velocities from C1 amplify by 1/δt.
-        prog.soc(uav.a_max_mps2 * dt / SPEED_MPS * (1.0 - kinematic), vec![w[i + 1][0] - w[i][0], w[i + 1][1] - w[i][1]]);
+        prog.soc(
+            uav.a_max_mps2 * dt / SPEED_MPS * (1.0 - kinematic),
+            vec![w[i + 1][0] - w[i][0], w[i + 1][1] - w[i][1]],
+        );
     }
     for i in 1..n - 1 {
         // Zone: ‖q[n] − q_a‖ (horizontal) ≤ R_o.
-        prog.soc(scene.zone_radius_m / LENGTH_M, vec![p[i][0] - scene.ap.x / LENGTH_M, p[i][1] - scene.ap.y / LENGTH_M]);
+        prog.soc(
+            scene.zone_radius_m / LENGTH_M,
+            vec![p[i][0] - scene.ap.x / LENGTH_M, p[i][1] - scene.ap.y / LENGTH_M],
+        );
         for c in 0..2 {
             let centre = q_lo[i][c] / LENGTH_M;
             prog.le(p[i][c], centre + trust_m / LENGTH_M);
@@ -121,7 +143,15 @@ pub fn flight_with(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s
 /// instants, where two chords that are D_s apart at both ends come closer. D adds what the
 /// flown path can lose: the chord's dip between a knot and the midpoint, and the twin's
 /// velocity ramps, which leave the reference up to ‖Δv‖δt/8 from each knot.
-fn safety(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, (p, w): (&[[Var; 2]], &[[Var; 2]]), (q_lo, v_lo): (&[Vector3<f64>], &[Vector3<f64>])) {
+fn safety(
+    prog: &mut Program,
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    (p, w): (&[[Var; 2]], &[[Var; 2]]),
+    (q_lo, v_lo): (&[Vector3<f64>], &[Vector3<f64>]),
+) {
     let n = slots.len();
     let uav = scene.uav(craft);
     let alt = uav.start.z;
@@ -134,18 +164,28 @@ fn safety(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[S
         let dz = alt - other.z;
         let need = (d_s + ramp + dip).powi(2) * (1.0 + margin);
         let [hx, hy] = here;
-        let lhs = (hx * LENGTH_M - other.x) * (2.0 * d_lo.x) + (hy * LENGTH_M - other.y) * (2.0 * d_lo.y) + (dz * dz - d_lo.norm_squared());
+        let lhs = (hx * LENGTH_M - other.x) * (2.0 * d_lo.x)
+            + (hy * LENGTH_M - other.y) * (2.0 * d_lo.y)
+            + (dz * dz - d_lo.norm_squared());
         prog.le(need / LENGTH_M / LENGTH_M, lhs * (1.0 / LENGTH_M / LENGTH_M));
     };
     // Knots 0..n, where knot n = q[N−1] + v[N−1]δt is where the twin's last slot ends.
     let step = SPEED_MPS * dt / LENGTH_M;
     let here = |i: usize, k: usize| -> Affine {
-        if i < n { p[i][k].into() } else { Affine::from(p[n - 1][k]) + w[n - 1][k] * step }
+        if i < n {
+            p[i][k].into()
+        } else {
+            Affine::from(p[n - 1][k]) + w[n - 1][k] * step
+        }
     };
     let here_lo = |i: usize| if i < n { q_lo[i] } else { q_lo[n - 1] + v_lo[n - 1] * dt };
     let other = |i: usize| {
         let o = craft.other();
-        if i < n { slots[i].position(o) } else { slots[n - 1].position(o) + slots[n - 1].velocity(o) * dt }
+        if i < n {
+            slots[i].position(o)
+        } else {
+            slots[n - 1].position(o) + slots[n - 1].velocity(o) * dt
+        }
     };
     let rel = |i: usize| here_lo(i) - other(i);
     for i in 0..n {
@@ -187,7 +227,15 @@ pub struct Sight {
 /// Where a half-plane cannot be had (the local point at a shadow's edge) the UAV is held in
 /// that slot. A slot with p_a = 0 needs no covertness row. Without buildings: every row, as
 /// before.
-pub fn sight(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, flight: &Flight, i: usize, craft: Craft) -> Sight {
+pub fn sight(
+    prog: &mut Program,
+    scene: &Scene,
+    s: &Slot,
+    gains: &SlotGains,
+    flight: &Flight,
+    i: usize,
+    craft: Craft,
+) -> Sight {
     let others = (0..scene.ues.len()).filter(|&m| m != s.ue);
     if scene.buildings.is_empty() {
         return Sight { rate: true, willies: others.collect() };
@@ -199,7 +247,8 @@ pub fn sight(prog: &mut Program, scene: &Scene, s: &Slot, gains: &SlotGains, fli
     match craft {
         Craft::Uirs => {
             if rate {
-                hold |= !keep_clear(prog, scene, flight, i, &scene.ap, margin) || !keep_clear(prog, scene, flight, i, &scene.ues[s.ue], margin);
+                hold |= !keep_clear(prog, scene, flight, i, &scene.ap, margin)
+                    || !keep_clear(prog, scene, flight, i, &scene.ues[s.ue], margin);
             }
             for m in others.filter(|_| s.p_a > 0.0) {
                 if gains.willie_gains(m).1 > 0.0 {
@@ -288,7 +337,15 @@ fn outside_buildings(prog: &mut Program, scene: &Scene, craft: Craft, p: &[[Var;
 }
 
 /// The propulsion epigraph, per slot (in 100 W): g = [P_o(1 + c0‖v‖²) + c1‖v‖³ + P_i t + P_other]/100.
-fn propulsion(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, w: &[[Var; 2]], v_lo: &[Vector3<f64>]) -> Vec<Affine> {
+fn propulsion(
+    prog: &mut Program,
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    w: &[[Var; 2]],
+    v_lo: &[Vector3<f64>],
+) -> Vec<Affine> {
     let uav = scene.uav(craft);
     let prop = &uav.propulsion;
     let mut g: Vec<Affine> = Vec::with_capacity(slots.len());
@@ -309,7 +366,8 @@ fn propulsion(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots:
         let v = v_lo[i].xy();
         let t_lo = prop.induced_factor(v.norm());
         let y = t * (2.0 * t_lo) - t_lo * t_lo
-            + (w[i][0] * (2.0 * v.x * SPEED_MPS) + w[i][1] * (2.0 * v.y * SPEED_MPS) - v.norm_squared()) * (2.0 * prop.c2);
+            + (w[i][0] * (2.0 * v.x * SPEED_MPS) + w[i][1] * (2.0 * v.y * SPEED_MPS) - v.norm_squared())
+                * (2.0 * prop.c2);
         // y ≥ 1/t², likewise: 1 ≤ t·r and r² ≤ y.
         let r = prog.var();
         prog.rotated_soc(t, r, vec![Affine::constant(1.0)]);
@@ -331,7 +389,14 @@ fn propulsion(prog: &mut Program, scene: &Scene, solver: &SolverSettings, slots:
 /// concave lower bound on the rate (Mb/s) and its value at the local point. The objective is
 /// η over its value at the local point, near 1 there, so that clarabel's relative gap (which
 /// is absolute below 1) means the same on every scene.
-pub fn max_min_efficiency(prog: &mut Program, scene: &Scene, slots: &[Slot], craft: Craft, flight: &Flight, rate: Vec<(Affine, f64)>) {
+pub fn max_min_efficiency(
+    prog: &mut Program,
+    scene: &Scene,
+    slots: &[Slot],
+    craft: Craft,
+    flight: &Flight,
+    rate: Vec<(Affine, f64)>,
+) {
     let n = slots.len();
     let eta = prog.var();
     let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
@@ -431,7 +496,8 @@ pub const IDLE_ROW_SLACK: f64 = 1e-3;
 /// cap (restrictive; the true mAEE check that follows sees the cost).
 pub fn clip_to_covert_cap(scene: &Scene, solver: &SolverSettings, slots: &mut [Slot]) {
     for s in slots {
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver)).covert_cap(scene, s.ue);
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver))
+            .covert_cap(scene, s.ue);
         if s.p_a > cap * s.p_j_hat {
             s.p_a = capped_p_a(solver, cap, s.p_j_hat);
         }
@@ -441,7 +507,13 @@ pub fn clip_to_covert_cap(scene: &Scene, solver: &SolverSettings, slots: &mut [S
 /// A lower bound d ≤ ‖q − c‖ − shift (in 100 m; `shift_m` the judging's margin, so that d
 /// bounds the distance from anywhere within it) and ln d, through the first-order bound of
 /// the norm at the local point, ‖x‖ ≥ x_loᵀx/‖x_lo‖ (Cauchy–Schwarz, so restrictive).
-pub fn lower_distance(prog: &mut Program, q: &[Affine; 3], q_lo: &Vector3<f64>, c: &Vector3<f64>, shift_m: f64) -> (Var, Var) {
+pub fn lower_distance(
+    prog: &mut Program,
+    q: &[Affine; 3],
+    q_lo: &Vector3<f64>,
+    c: &Vector3<f64>,
+    shift_m: f64,
+) -> (Var, Var) {
     let lin = projected_distance(q, q_lo, c);
     let d = prog.var();
     let ln_d = prog.var();

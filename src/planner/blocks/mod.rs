@@ -15,11 +15,11 @@ pub mod trajectory;
 pub mod trajectory_joint;
 pub mod trajectory_paper;
 
-use crate::settings::SolverSettings;
 use crate::plan::{BlockKind, Slot};
 use crate::planner::error::PlanError;
 use crate::planner::sca::Outcome;
 use crate::scene::{Craft, Scene};
+use crate::settings::SolverSettings;
 
 /// One block of the BSCA: from the current slots, its sub-problem solved with the other
 /// blocks' variables fixed. The driver ([`crate::planner::bsca`]) judges the proposal.
@@ -27,7 +27,12 @@ pub trait Block: Send + Sync {
     /// What the plan's history calls it.
     fn kind(&self) -> BlockKind;
     /// The proposal, and what its solves cost and how they ended.
-    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError>;
+    fn propose(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        slots: &[Slot],
+    ) -> Result<(Vec<Slot>, Outcome), PlanError>;
 }
 
 /// The block a plan's history names.

@@ -18,14 +18,14 @@
 //! so the covertness is linear (E8) and 1/N counted once (E15). It reaches the exact form's
 //! point only slowly, because C·p̂ ≫ 1 makes each linearised step tiny.
 use super::Block;
-use crate::settings::SolverSettings;
-use crate::conic::{Affine, Program, SolveStats, Solution, Var};
+use crate::conic::{Affine, Program, Solution, SolveStats, Var};
+use crate::links::{Judging, SlotGains};
 use crate::plan::{slot_power, BlockKind, Slot};
 use crate::planner::covert_cap::capped_p_a;
 use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::sca::{self, Failed, Loop, Outcome};
-use crate::links::{Judging, SlotGains};
 use crate::scene::Scene;
+use crate::settings::SolverSettings;
 
 pub use crate::settings::PowerForm;
 
@@ -37,7 +37,12 @@ impl Block for Power {
         BlockKind::Power
     }
 
-    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    fn propose(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        slots: &[Slot],
+    ) -> Result<(Vec<Slot>, Outcome), PlanError> {
         optimise(scene, solver, slots)
     }
 }
@@ -77,8 +82,18 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         // A building may leave a slot no covert power (cap 0: a Willie hears the UIRS
         // unjammed) or no path to Bob (G = 0): it transmits nothing. One may shield Bob from
         // the jammer (g = 0). Anything else is degenerate.
-        if cap.is_nan() || !(signal_gain >= 0.0) || !(jam_gain >= 0.0) || (scene.buildings.is_empty() && !(cap > 0.0 && signal_gain > 0.0 && jam_gain > 0.0)) {
-            return Err(PlanError::Block { block: BlockKind::Power, slot: Some(i), problem: BlockProblem::Data(format!("degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})")) });
+        if cap.is_nan()
+            || !(signal_gain >= 0.0)
+            || !(jam_gain >= 0.0)
+            || (scene.buildings.is_empty() && !(cap > 0.0 && signal_gain > 0.0 && jam_gain > 0.0))
+        {
+            return Err(PlanError::Block {
+                block: BlockKind::Power,
+                slot: Some(i),
+                problem: BlockProblem::Data(format!(
+                    "degenerate gains (cap {cap:e}, G {signal_gain:e}, g {jam_gain:e})"
+                )),
+            });
         }
         // With no Willie (cap = ∞) only p_a's own limit binds.
         let cap = cap.min(1e12);
@@ -98,7 +113,13 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
 
 /// Maximises min_k of the per-UE sums (ties broken toward their mean, so that slots of UEs
 /// that do not bind still get sensible power) and solves.
-fn solve_max_min(mut prog: Program, scene: &Scene, solver: &SolverSettings, slots: &[Slot], per_ue: Vec<Affine>) -> Result<Solution, Failed> {
+fn solve_max_min(
+    mut prog: Program,
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    per_ue: Vec<Affine>,
+) -> Result<Solution, Failed> {
     let t = prog.var();
     let served: Vec<usize> = (0..scene.ues.len()).filter(|&b| slots.iter().any(|s| s.ue == b)).collect();
     let mut objective = Affine::from(t);
@@ -119,7 +140,12 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     }
 }
 
-fn exact(scene: &Scene, solver: &SolverSettings, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+fn exact(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    coefs: &[Coef],
+) -> Result<(Vec<Slot>, Outcome), PlanError> {
     let noise = scene.radio.noise_w;
     let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);
@@ -184,9 +210,15 @@ fn exact(scene: &Scene, solver: &SolverSettings, slots: &[Slot], coefs: &[Coef])
     Ok((with_powers(scene, slots, &powers), outcome))
 }
 
-fn paper(scene: &Scene, solver: &SolverSettings, slots: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+fn paper(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    coefs: &[Coef],
+) -> Result<(Vec<Slot>, Outcome), PlanError> {
     // The first step's failure is the block's; later ones end the SCA at the last kept point.
-    let first = paper_step(scene, solver, slots, coefs).map_err(|f| crate::planner::covert_cap::with_budget_hint(scene, f.error))?;
+    let first = paper_step(scene, solver, slots, coefs)
+        .map_err(|f| crate::planner::covert_cap::with_budget_hint(scene, f.error))?;
     let mut first = Some(first);
     let how = Loop { trust: None, tolerance: solver.paper_power_tolerance, max_steps: PAPER_FORM_MAX_STEPS };
     Ok(sca::run(scene, solver, slots, how, |current, _| match first.take() {
@@ -196,7 +228,12 @@ fn paper(scene: &Scene, solver: &SolverSettings, slots: &[Slot], coefs: &[Coef])
 }
 
 /// One step of (P2.2) at the local point `current`.
-fn paper_step(scene: &Scene, solver: &SolverSettings, current: &[Slot], coefs: &[Coef]) -> Result<(Vec<Slot>, SolveStats), Failed> {
+fn paper_step(
+    scene: &Scene,
+    solver: &SolverSettings,
+    current: &[Slot],
+    coefs: &[Coef],
+) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let noise = scene.radio.noise_w;
     let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);

@@ -7,7 +7,6 @@
 //! μ grows each step until the relaxed α is binary; the result is rounded per slot.
 
 use super::{beam, Block};
-use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, Var};
 use crate::plan::{slot_power, BlockKind, Slot, Termination};
 use crate::planner::covert_cap::toward_every_ue;
@@ -15,6 +14,7 @@ use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
 use crate::scene::Scene;
+use crate::settings::SolverSettings;
 
 /// The scheduling block.
 pub struct Schedule;
@@ -24,7 +24,12 @@ impl Block for Schedule {
         BlockKind::Schedule
     }
 
-    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    fn propose(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        slots: &[Slot],
+    ) -> Result<(Vec<Slot>, Outcome), PlanError> {
         optimise(scene, solver, slots)
     }
 }
@@ -58,64 +63,79 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         return Ok((slots.to_vec(), Outcome::default()));
     }
 
-    let mut alpha: Vec<Vec<f64>> = slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
+    let mut alpha: Vec<Vec<f64>> =
+        slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
     let mut outcome = Outcome::default();
-    outcome.termination = penalty::run(Penalty::from_zero(solver.penalty_start, solver.penalty_growth), solver.max_penalty_steps + 1, |step, mu| {
-        let mut prog = Program::new();
-        let psi = prog.var();
-        let eta = prog.var();
-        let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); k];
-        let mut penalty = Affine::constant(0.0);
-        let mut vars: Vec<Vec<Option<Var>>> = Vec::with_capacity(n);
-        for (i, row) in a.iter().enumerate() {
-            let mut one = Affine::constant(-1.0);
-            let mut vrow = Vec::with_capacity(k);
-            for (b, coef) in row.iter().enumerate() {
-                match coef {
-                    Some(c) => {
-                        let v = prog.var();
-                        prog.nonneg(v.into());
-                        prog.le(v, 1.0);
-                        one = one + v;
-                        per_ue[b] = per_ue[b].clone() + v * (c / a_max / n as f64);
-                        let lo = alpha[i][b];
-                        penalty = penalty + v * (1.0 - 2.0 * lo) + lo * lo;
-                        vrow.push(Some(v));
+    outcome.termination = penalty::run(
+        Penalty::from_zero(solver.penalty_start, solver.penalty_growth),
+        solver.max_penalty_steps + 1,
+        |step, mu| {
+            let mut prog = Program::new();
+            let psi = prog.var();
+            let eta = prog.var();
+            let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); k];
+            let mut penalty = Affine::constant(0.0);
+            let mut vars: Vec<Vec<Option<Var>>> = Vec::with_capacity(n);
+            for (i, row) in a.iter().enumerate() {
+                let mut one = Affine::constant(-1.0);
+                let mut vrow = Vec::with_capacity(k);
+                for (b, coef) in row.iter().enumerate() {
+                    match coef {
+                        Some(c) => {
+                            let v = prog.var();
+                            prog.nonneg(v.into());
+                            prog.le(v, 1.0);
+                            one = one + v;
+                            per_ue[b] = per_ue[b].clone() + v * (c / a_max / n as f64);
+                            let lo = alpha[i][b];
+                            penalty = penalty + v * (1.0 - 2.0 * lo) + lo * lo;
+                            vrow.push(Some(v));
+                        }
+                        None => vrow.push(None),
                     }
-                    None => vrow.push(None),
+                }
+                if vrow.iter().all(Option::is_none) {
+                    return Err(PlanError::Block {
+                        block: BlockKind::Schedule,
+                        slot: Some(i),
+                        problem: BlockProblem::Data("no UE is covert at this slot's powers".into()),
+                    });
+                }
+                prog.eq(one);
+                vars.push(vrow);
+            }
+            for b in 0..k {
+                prog.le(psi, per_ue[b].clone());
+            }
+            prog.le(penalty, eta);
+            prog.nonneg(eta.into());
+            prog.maximize(psi - eta * mu);
+            let sol = prog.solve(&solver.limits()).map_err(|e| PlanError::Block {
+                block: BlockKind::Schedule,
+                slot: None,
+                problem: e.into(),
+            })?;
+            outcome.count(&sol.stats());
+            let mut fractional = 0.0;
+            for (i, vrow) in vars.iter().enumerate() {
+                for (b, v) in vrow.iter().enumerate() {
+                    let x = v.map_or(0.0, |v| sol.get(v).clamp(0.0, 1.0));
+                    alpha[i][b] = x;
+                    fractional += x - x * x;
                 }
             }
-            if vrow.iter().all(Option::is_none) {
-                return Err(PlanError::Block { block: BlockKind::Schedule, slot: Some(i), problem: BlockProblem::Data("no UE is covert at this slot's powers".into()) });
-            }
-            prog.eq(one);
-            vars.push(vrow);
-        }
-        for b in 0..k {
-            prog.le(psi, per_ue[b].clone());
-        }
-        prog.le(penalty, eta);
-        prog.nonneg(eta.into());
-        prog.maximize(psi - eta * mu);
-        let sol = prog.solve(&solver.limits()).map_err(|e| PlanError::Block { block: BlockKind::Schedule, slot: None, problem: e.into() })?;
-        outcome.count(&sol.stats());
-        let mut fractional = 0.0;
-        for (i, vrow) in vars.iter().enumerate() {
-            for (b, v) in vrow.iter().enumerate() {
-                let x = v.map_or(0.0, |v| sol.get(v).clamp(0.0, 1.0));
-                alpha[i][b] = x;
-                fractional += x - x * x;
-            }
-        }
-        Ok(if fractional < solver.binary_tolerance && step > 0 { Flow::Stop(Termination::Converged) } else { Flow::Relaxed })
-    })?;
+            Ok(if fractional < solver.binary_tolerance && step > 0 {
+                Flow::Stop(Termination::Converged)
+            } else {
+                Flow::Relaxed
+            })
+        },
+    )?;
 
     let mut out = slots.to_vec();
     for (i, s) in out.iter_mut().enumerate() {
-        let ue = (0..k)
-            .filter(|&b| a[i][b].is_some())
-            .max_by(|&x, &y| alpha[i][x].total_cmp(&alpha[i][y]))
-            .unwrap_or(s.ue);
+        let ue =
+            (0..k).filter(|&b| a[i][b].is_some()).max_by(|&x, &y| alpha[i][x].total_cmp(&alpha[i][y])).unwrap_or(s.ue);
         // A slot whose Bob changes is aligned to the new one; the others keep their phases.
         if ue != s.ue {
             s.ue = ue;

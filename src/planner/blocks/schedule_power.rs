@@ -33,7 +33,6 @@
 //! acceptance rule, and the best one is the block's proposal.
 
 use super::{beam, bilinear, Block};
-use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, Var};
 use crate::links::{Judging, SlotGains};
 use crate::plan::{metrics, slot_power, BlockKind, InnerStep, Slot, Termination};
@@ -42,6 +41,7 @@ use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::{self, Outcome};
 use crate::scene::Scene;
+use crate::settings::SolverSettings;
 
 /// Appendix A's block: scheduling and power in one program.
 pub struct SchedulePower;
@@ -51,7 +51,12 @@ impl Block for SchedulePower {
         BlockKind::SchedulePower
     }
 
-    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    fn propose(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        slots: &[Slot],
+    ) -> Result<(Vec<Slot>, Outcome), PlanError> {
         optimise(scene, solver, slots)
     }
 }
@@ -87,8 +92,18 @@ struct Local {
 
 impl Local {
     fn at(pairs: &[Vec<Pair>], alpha: Vec<Vec<f64>>, p_a: Vec<f64>, p_j: Vec<f64>, floor: f64) -> Local {
-        let w = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| (q.b * p_a[n] / (q.c * p_j[n] + 1.0)).ln_1p()).collect()).collect();
-        let u = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| if p_a[n] == 0.0 { 0.0 } else { q.d * p_a[n] / p_j[n].max(floor) }).collect()).collect();
+        let w = pairs
+            .iter()
+            .enumerate()
+            .map(|(n, row)| row.iter().map(|q| (q.b * p_a[n] / (q.c * p_j[n] + 1.0)).ln_1p()).collect())
+            .collect();
+        let u = pairs
+            .iter()
+            .enumerate()
+            .map(|(n, row)| {
+                row.iter().map(|q| if p_a[n] == 0.0 { 0.0 } else { q.d * p_a[n] / p_j[n].max(floor) }).collect()
+            })
+            .collect();
         Local { alpha, p_a, p_j, w, u }
     }
 
@@ -120,13 +135,20 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
             .map(|t| Pair { b: t.cascaded * t.array / noise, c: t.jam / (2.0 * noise), d: scene.epsilon / t.cap })
             .collect();
         if row.iter().any(|q| !(q.b >= 0.0 && q.b.is_finite() && q.c >= 0.0 && q.c.is_finite() && q.d >= 0.0)) {
-            return Err(PlanError::Block { block: BlockKind::SchedulePower, slot: Some(i), problem: BlockProblem::Data("degenerate gains toward some UE".into()) });
+            return Err(PlanError::Block {
+                block: BlockKind::SchedulePower,
+                slot: Some(i),
+                problem: BlockProblem::Data("degenerate gains toward some UE".into()),
+            });
         }
         pairs.push(row);
     }
     // Rate weights A_n/N, in Mb/s per 100 W as in (P2).
     let n = slots.len() as f64;
-    let a: Vec<f64> = slots.iter().map(|s| scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n).collect();
+    let a: Vec<f64> = slots
+        .iter()
+        .map(|s| scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n)
+        .collect();
     let floor = 1e-9 * scene.power.p_total_w / n;
 
     // The start's schedule and powers, except that a slot scheduled to a dead pair starts
@@ -160,7 +182,11 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
             }
         }
         let start = per_ue.iter().sum::<f64>() / k as f64;
-        if start > 0.0 { start } else { (reference.iter().sum::<f64>() / k as f64).max(f64::MIN_POSITIVE) }
+        if start > 0.0 {
+            start
+        } else {
+            (reference.iter().sum::<f64>() / k as f64).max(f64::MIN_POSITIVE)
+        }
     };
 
     let mut outcome = Outcome::default();
@@ -172,7 +198,12 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         let (prog, vars) = step_program(scene, &pairs, &a, scale, &local, mu, floor);
         let sol = match prog.solve(&solver.limits()) {
             Ok(sol) => sol,
-            Err(e) if step == 0 => return Err(crate::planner::covert_cap::with_budget_hint(scene, PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.into() })),
+            Err(e) if step == 0 => {
+                return Err(crate::planner::covert_cap::with_budget_hint(
+                    scene,
+                    PlanError::Block { block: BlockKind::SchedulePower, slot: None, problem: e.into() },
+                ))
+            }
             Err(e) => {
                 outcome.count(&e.stats());
                 return Ok(Flow::Stop(Termination::SolverFailure));
@@ -180,8 +211,18 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         };
         outcome.count(&sol.stats());
         let alpha = vars.alpha.iter().map(|row| row.iter().map(|&v| sol.get(v).clamp(0.0, 1.0)).collect()).collect();
-        let p_a = vars.p_a.iter().zip(&vars.sigma_a).map(|(&v, sg)| (sol.get(v) * sg).clamp(0.0, scene.power.p_a_max_w)).collect();
-        let p_j = vars.p_j.iter().zip(&vars.sigma_j).map(|(&v, sg)| (sol.get(v) * sg).clamp(0.0, scene.power.p_j_max_w)).collect();
+        let p_a = vars
+            .p_a
+            .iter()
+            .zip(&vars.sigma_a)
+            .map(|(&v, sg)| (sol.get(v) * sg).clamp(0.0, scene.power.p_a_max_w))
+            .collect();
+        let p_j = vars
+            .p_j
+            .iter()
+            .zip(&vars.sigma_j)
+            .map(|(&v, sg)| (sol.get(v) * sg).clamp(0.0, scene.power.p_j_max_w))
+            .collect();
         local = Local::at(&pairs, alpha, p_a, p_j, floor);
         let psi = sol.get(vars.psi);
         let binary = local.fractional() < solver.binary_tolerance;
@@ -207,7 +248,15 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
 }
 
 /// (P̃3.1) at the local point.
-fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local: &Local, mu: f64, floor: f64) -> (Program, StepVars) {
+fn step_program(
+    scene: &Scene,
+    pairs: &[Vec<Pair>],
+    a: &[f64],
+    scale: f64,
+    local: &Local,
+    mu: f64,
+    floor: f64,
+) -> (Program, StepVars) {
     let k = scene.ues.len();
     let mut prog = Program::new();
     let psi = prog.var();
@@ -215,7 +264,8 @@ fn step_program(scene: &Scene, pairs: &[Vec<Pair>], a: &[f64], scale: f64, local
     let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); k];
     let mut penalty = Affine::constant(0.0);
     let mut spend = Affine::constant(0.0);
-    let mut vars = StepVars { alpha: Vec::new(), p_a: Vec::new(), p_j: Vec::new(), sigma_a: Vec::new(), sigma_j: Vec::new(), psi };
+    let mut vars =
+        StepVars { alpha: Vec::new(), p_a: Vec::new(), p_j: Vec::new(), sigma_a: Vec::new(), sigma_j: Vec::new(), psi };
     for (n, row) in pairs.iter().enumerate() {
         let (pa0, pj0) = (local.p_a[n], local.p_j[n]);
         let refs = Scales::at(scene, row, pa0, pj0, floor);
@@ -337,13 +387,21 @@ impl Scales {
 
     /// A pair's rate reference: its local rate w⁰, or where that is 0, its rate at p_a = σ_a.
     fn rate(&self, q: &Pair, w0: f64) -> f64 {
-        if w0 > 1e-6 { w0 } else { (q.b * self.p_a / (q.c * self.p_j + 1.0)).ln_1p().max(1e-6) }
+        if w0 > 1e-6 {
+            w0
+        } else {
+            (q.b * self.p_a / (q.c * self.p_j + 1.0)).ln_1p().max(1e-6)
+        }
     }
 
     /// A pair's detection reference: its local D p_a⁰/p̂_j⁰, or where that is 0, its value at
     /// p_a = σ_a.
     fn detection(&self, q: &Pair, u0: f64) -> f64 {
-        if u0 > 0.0 { u0.max(1e-12) } else { (q.d * self.p_a / self.p_j).max(1e-12) }
+        if u0 > 0.0 {
+            u0.max(1e-12)
+        } else {
+            (q.d * self.p_a / self.p_j).max(1e-12)
+        }
     }
 }
 
@@ -358,7 +416,8 @@ fn rounded(scene: &Scene, solver: &SolverSettings, slots: &[Slot], local: &Local
             s.ue = ue;
             beam::align(scene, std::slice::from_mut(s));
         }
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver)).covert_cap(scene, ue);
+        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver))
+            .covert_cap(scene, ue);
         let p_j = local.p_j[i];
         powers.push((local.p_a[i].min(capped_p_a(solver, cap, p_j)), p_j));
     }

@@ -36,15 +36,15 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use super::{beam, power, Block};
-use crate::settings::{Covertness, SolverSettings};
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
-use crate::sdp;
+use crate::links::{Judging, SlotGains};
 use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
 use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
-use crate::links::{Judging, SlotGains};
 use crate::scene::Scene;
+use crate::sdp;
+use crate::settings::{Covertness, SolverSettings};
 
 /// c_l = e^{j(β_l − θ_l)} = conj(e_k,l)·e_a,l (the IRS's departure and arrival vectors): the
 /// array gain toward `q` is |cᵀu|², u_l = e^{jφ_l}.
@@ -191,7 +191,8 @@ pub struct SlotObjective {
 impl SlotObjective {
     pub fn new(scene: &Scene, solver: &SolverSettings, s: &Slot) -> SlotObjective {
         let q_r = s.q_r();
-        let aligned_phases = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
+        let aligned_phases =
+            scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
         let aligned = &aligned_phases[..];
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
         let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned, Judging::planned(scene, solver));
@@ -220,14 +221,22 @@ impl SlotObjective {
             })
             .collect();
         // Scale the weights so that the aligned phases have max_m ŵ_m A_m(ℓ_m) = 1.
-        let worst = willies.iter().zip(&worst_terms).map(|((_, leak, w), (a, b))| w * (a * leak + b)).fold(0.0, f64::max);
+        let worst =
+            willies.iter().zip(&worst_terms).map(|((_, leak, w), (a, b))| w * (a * leak + b)).fold(0.0, f64::max);
         if worst > 0.0 {
             for x in &mut willies {
                 x.2 /= worst;
             }
         }
         let t_max = (scene.power.p_a_max_w / s.p_a.max(f64::MIN_POSITIVE)).max(1.0);
-        SlotObjective { aligned: aligned_phases, bob, willies, worst: worst_terms, exact: solver.covertness == Covertness::Exact, t_max }
+        SlotObjective {
+            aligned: aligned_phases,
+            bob,
+            willies,
+            worst: worst_terms,
+            exact: solver.covertness == Covertness::Exact,
+            t_max,
+        }
     }
 
     /// The slot's objective for phases: Bob's gain, or (exact) its ratio to the largest
@@ -258,7 +267,12 @@ impl SlotObjective {
     /// The objective of a relaxed (not necessarily rank-one) W with diag(W) = 1.
     fn relaxed(&self, w: &DMatrix<Complex<f64>>) -> f64 {
         let bob = trace_gain(&self.bob, w);
-        let worst = self.willies.iter().zip(&self.worst).map(|((c, _, weight), (a, b))| weight * (a * trace_gain(c, w) + b)).fold(0.0, f64::max);
+        let worst = self
+            .willies
+            .iter()
+            .zip(&self.worst)
+            .map(|((c, _, weight), (a, b))| weight * (a * trace_gain(c, w) + b))
+            .fold(0.0, f64::max);
         self.ratio(bob, worst)
     }
 
@@ -266,7 +280,11 @@ impl SlotObjective {
     /// eigenvector is given: the Hermitian W (W̃/t with the exact leakage) and the solve's
     /// cost, from the interior-point method of [`crate::sdp`] on the complex L×L form; where
     /// that does not converge, from clarabel ([`SlotObjective::relax_clarabel`]).
-    pub fn relax(&self, solver: &SolverSettings, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
+    pub fn relax(
+        &self,
+        solver: &SolverSettings,
+        penalty: Option<(f64, &DVector<Complex<f64>>)>,
+    ) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
         let start = std::time::Instant::now();
         let program = self.hermitian_program(penalty);
         match program.solve(&HERMITIAN_LIMITS) {
@@ -320,11 +338,23 @@ impl SlotObjective {
         for (m, ((c, leak, weight), (a, b))) in self.willies.iter().zip(&self.worst).enumerate() {
             let v = conj(c);
             if self.exact {
-                rows.push(sdp::Row { matrix: Some(sdp::Matrix::RankOne(1.0, v.clone())), scalars: vec![(t, -leak), (leak_slack + m, 1.0)], rhs: 0.0 });
+                rows.push(sdp::Row {
+                    matrix: Some(sdp::Matrix::RankOne(1.0, v.clone())),
+                    scalars: vec![(t, -leak), (leak_slack + m, 1.0)],
+                    rhs: 0.0,
+                });
                 // ŵ (a·tr(B W̃) + b·t) ≤ 1: the worst case's tangent, homogenised in t.
-                rows.push(sdp::Row { matrix: Some(sdp::Matrix::RankOne(weight * a, v)), scalars: vec![(t, weight * b), (worst_slack + m, 1.0)], rhs: 1.0 });
+                rows.push(sdp::Row {
+                    matrix: Some(sdp::Matrix::RankOne(weight * a, v)),
+                    scalars: vec![(t, weight * b), (worst_slack + m, 1.0)],
+                    rhs: 1.0,
+                });
             } else {
-                rows.push(sdp::Row { matrix: Some(sdp::Matrix::RankOne(1.0, v)), scalars: vec![(leak_slack + m, 1.0)], rhs: *leak });
+                rows.push(sdp::Row {
+                    matrix: Some(sdp::Matrix::RankOne(1.0, v)),
+                    scalars: vec![(leak_slack + m, 1.0)],
+                    rhs: *leak,
+                });
             }
         }
         let scalars = if self.exact {
@@ -343,7 +373,11 @@ impl SlotObjective {
     /// The same relaxation on clarabel's PSD cone, the reference for [`Self::relax`]: the rank
     /// penalty as μ·ψ, ψ ≥ tr W̃ − v_topᴴ W̃ v_top, and W as the real PSD matrix
     /// [[R, −S], [S, R]] (≈ 3 s at L = 30, against milliseconds).
-    pub fn relax_clarabel(&self, solver: &SolverSettings, penalty: Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
+    pub fn relax_clarabel(
+        &self,
+        solver: &SolverSettings,
+        penalty: Option<(f64, &DVector<Complex<f64>>)>,
+    ) -> Result<(DMatrix<Complex<f64>>, SolveStats), String> {
         let l = self.bob.len();
         let mut prog = Program::new();
         let w = HermitianVar::new(&mut prog, l);
@@ -407,15 +441,32 @@ fn phases_of(v: impl Iterator<Item = Complex<f64>>) -> Vec<f64> {
 }
 
 /// A slot's relaxation solver: [`SlotObjective::relax`], or clarabel's reference.
-pub type Relax = fn(&SlotObjective, &SolverSettings, Option<(f64, &DVector<Complex<f64>>)>) -> Result<(DMatrix<Complex<f64>>, SolveStats), String>;
+pub type Relax = fn(
+    &SlotObjective,
+    &SolverSettings,
+    Option<(f64, &DVector<Complex<f64>>)>,
+) -> Result<(DMatrix<Complex<f64>>, SolveStats), String>;
 
 /// Algorithm 1 for one slot: the SDR, the rank-penalty steps, the extraction.
-pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome: &mut Outcome) -> Result<(Vec<f64>, BeamSlot), String> {
+pub fn slot(
+    scene: &Scene,
+    solver: &SolverSettings,
+    n: usize,
+    s: &Slot,
+    outcome: &mut Outcome,
+) -> Result<(Vec<f64>, BeamSlot), String> {
     slot_with(scene, solver, n, s, outcome, SlotObjective::relax)
 }
 
 /// [`slot`] with the relaxations solved by `relax`.
-pub fn slot_with(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome: &mut Outcome, relax: Relax) -> Result<(Vec<f64>, BeamSlot), String> {
+pub fn slot_with(
+    scene: &Scene,
+    solver: &SolverSettings,
+    n: usize,
+    s: &Slot,
+    outcome: &mut Outcome,
+    relax: Relax,
+) -> Result<(Vec<f64>, BeamSlot), String> {
     let problem = SlotObjective::new(scene, solver, s);
     let aligned = problem.aligned.clone();
     let (mut w, stats) = match relax(&problem, solver, None) {
@@ -423,7 +474,17 @@ pub fn slot_with(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, out
         // The relaxation itself failed: the slot keeps the aligned phases, and says so.
         Err(_) => {
             let v = problem.value(&aligned).unwrap_or(0.0);
-            let report = BeamSlot { slot: n, gap: None, steps: 0, extraction: Extraction::Aligned, bob_gain: gain(&problem.bob, &aligned), sdr_bob_gain: None, sdr_objective: None, objective: v, aligned_objective: v };
+            let report = BeamSlot {
+                slot: n,
+                gap: None,
+                steps: 0,
+                extraction: Extraction::Aligned,
+                bob_gain: gain(&problem.bob, &aligned),
+                sdr_bob_gain: None,
+                sdr_objective: None,
+                objective: v,
+                aligned_objective: v,
+            };
             return Ok((aligned, report));
         }
     };
@@ -468,7 +529,9 @@ pub fn slot_with(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, out
         let l = values.len();
         let scaled = DMatrix::from_fn(l, l, |r, c| vectors[(r, c)] * values[c].max(0.0).sqrt());
         for _ in 0..solver.beam_randomisations {
-            let r = DVector::from_fn(l, |_, _| Complex::new(rng.sample::<f64, _>(StandardNormal), rng.sample::<f64, _>(StandardNormal)));
+            let r = DVector::from_fn(l, |_, _| {
+                Complex::new(rng.sample::<f64, _>(StandardNormal), rng.sample::<f64, _>(StandardNormal))
+            });
             let xi = &scaled * r;
             let candidate = phases_of(xi.iter().copied());
             if let Some(v) = problem.value(&candidate) {
@@ -507,7 +570,12 @@ impl Block for Beam {
         BlockKind::Beam
     }
 
-    fn propose(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
+    fn propose(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        slots: &[Slot],
+    ) -> Result<(Vec<Slot>, Outcome), PlanError> {
         optimise(scene, solver, slots)
     }
 }
@@ -523,7 +591,17 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         let l2 = scene.irs.max_array_gain();
         let mut outcome = Outcome::default();
         outcome.beam = (0..slots.len())
-            .map(|n| BeamSlot { slot: n, gap: Some(0.0), steps: 0, extraction: Extraction::Aligned, bob_gain: l2, sdr_bob_gain: Some(l2), sdr_objective: Some(l2), objective: l2, aligned_objective: l2 })
+            .map(|n| BeamSlot {
+                slot: n,
+                gap: Some(0.0),
+                steps: 0,
+                extraction: Extraction::Aligned,
+                bob_gain: l2,
+                sdr_bob_gain: Some(l2),
+                sdr_objective: Some(l2),
+                objective: l2,
+                aligned_objective: l2,
+            })
             .collect();
         let mut out = slots.to_vec();
         beam::align(scene, &mut out);
@@ -535,7 +613,11 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         .with_max_len(1)
         .map(|(n, s)| {
             let mut outcome = Outcome::default();
-            let (phases, report) = slot(scene, solver, n, s, &mut outcome).map_err(|problem| PlanError::Block { block: BlockKind::Beam, slot: Some(n), problem: BlockProblem::Data(problem) })?;
+            let (phases, report) = slot(scene, solver, n, s, &mut outcome).map_err(|problem| PlanError::Block {
+                block: BlockKind::Beam,
+                slot: Some(n),
+                problem: BlockProblem::Data(problem),
+            })?;
             Ok((phases, report, outcome))
         })
         .collect();

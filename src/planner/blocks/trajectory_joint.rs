@@ -28,12 +28,12 @@ use nalgebra::Vector3;
 
 use super::flight::{self, Flight, LENGTH_M};
 use super::power;
-use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
+use crate::links::{Judging, SlotGains};
 use crate::plan::{BlockKind, Slot};
 use crate::planner::sca::Failed;
-use crate::links::{Judging, SlotGains};
 use crate::scene::{Craft, Scene};
+use crate::settings::SolverSettings;
 
 /// φ(d) = ρ ln d + κd, the exponent of a path gain c·e^{−φ(d)}, and its derivative.
 #[derive(Debug, Clone, Copy)]
@@ -197,7 +197,16 @@ type LeftOut = Vec<Unchecked>;
 /// UIRS moving: s⁻ = ln(L²c_r) − φ̄(x) − φ̄(y); covertness through u ≤ d_a, z ≤ d_m.
 /// `leakage`: the step's [`flight::uirs_step_leakage`]; u, z shifted by the judging's margin
 /// and g_jm at its worst over it.
-fn uirs_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Slot, gains: &SlotGains, (q, q_lo): (&[Affine; 3], &Vector3<f64>), rows: &CovertRows<'_>, leakage: &[f64]) -> (SlotBounds, LeftOut) {
+fn uirs_bounds(
+    prog: &mut Program,
+    scene: &Scene,
+    solver: &SolverSettings,
+    s: &Slot,
+    gains: &SlotGains,
+    (q, q_lo): (&[Affine; 3], &Vector3<f64>),
+    rows: &CovertRows<'_>,
+    leakage: &[f64],
+) -> (SlotBounds, LeftOut) {
     let phi = PathExponent::of(scene);
     let c_r = scene.radio.propagation.cascaded_constant();
     let l2 = scene.irs.max_array_gain();
@@ -206,16 +215,25 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &S
     let y = prog.var();
     prog.soc(x, flight::offset_scaled(q, &q_a));
     prog.soc(y, flight::offset_scaled(q, &q_k));
-    let ln_signal = Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
+    let ln_signal =
+        Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
     let margin = gains.judging.margin_m;
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a, margin);
     let tighten = (1.0 - solver.covert_slack).ln();
-    let c: Vec<f64> = rows.willies.iter().map(|&m| (scene.epsilon * gains.willie_gains(m).1 / (leakage[m] * c_r)).ln() + tighten).collect();
+    let c: Vec<f64> = rows
+        .willies
+        .iter()
+        .map(|&m| (scene.epsilon * gains.willie_gains(m).1 / (leakage[m] * c_r)).ln() + tighten)
+        .collect();
     // φ(u) + φ(z) + c: u and z at the local point and at their smallest and largest.
     let phi_at = |d: f64| (d > 0.0).then(|| phi.value(d));
     let span = |g: &Vector3<f64>| {
         let d = (q_lo - g).norm() - margin;
-        (phi_at(d).unwrap_or(f64::NEG_INFINITY), phi_at(d - rows.reach_m), phi_at(d + rows.reach_m).unwrap_or(f64::NEG_INFINITY))
+        (
+            phi_at(d).unwrap_or(f64::NEG_INFINITY),
+            phi_at(d - rows.reach_m),
+            phi_at(d + rows.reach_m).unwrap_or(f64::NEG_INFINITY),
+        )
     };
     let (a_here, a_least, a_most) = span(&q_a);
     let bounds: Vec<RowBounds> = rows
@@ -224,7 +242,11 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &S
         .zip(&c)
         .map(|(&m, c)| {
             let (here, least, most) = span(&scene.ues[m]);
-            RowBounds { here: a_here + here + c, least: a_least.zip(least).map(|(x, y)| x + y + c), most: a_most + most + c }
+            RowBounds {
+                here: a_here + here + c,
+                least: a_least.zip(least).map(|(x, y)| x + y + c),
+                most: a_most + most + c,
+            }
         })
         .collect();
     let mut left_out = Vec::new();
@@ -241,12 +263,24 @@ fn uirs_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &S
         prog.le(rows.ratio.clone(), phis + c);
     }
     // Bob in a building's shadow from the UCJ is not jammed: no jamming term.
-    (SlotBounds { ln_signal, ln_jam: (gains.jam[s.ue] > 0.0).then(|| Affine::constant(gains.jam[s.ue].ln())) }, left_out)
+    (
+        SlotBounds { ln_signal, ln_jam: (gains.jam[s.ue] > 0.0).then(|| Affine::constant(gains.jam[s.ue].ln())) },
+        left_out,
+    )
 }
 
 /// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D + R),
 /// R the judging's margin (the worst jamming), |h̃_arm|² and the leakage at their worst.
-fn ucj_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Slot, gains: &SlotGains, q: &[Affine; 3], q_lo: &Vector3<f64>, rows: &CovertRows<'_>) -> (SlotBounds, LeftOut) {
+fn ucj_bounds(
+    prog: &mut Program,
+    scene: &Scene,
+    solver: &SolverSettings,
+    s: &Slot,
+    gains: &SlotGains,
+    q: &[Affine; 3],
+    q_lo: &Vector3<f64>,
+    rows: &CovertRows<'_>,
+) -> (SlotBounds, LeftOut) {
     let phi = PathExponent::of(scene);
     let c_j = scene.radio.propagation.direct_constant();
     let q_k = scene.ues[s.ue];
@@ -259,13 +293,22 @@ fn ucj_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Sl
     let rows_at: Vec<(f64, f64)> = rows
         .willies
         .iter()
-        .map(|&m| ((scene.epsilon * c_j / (gains.leakage(scene, m) * gains.willie_gains(m).0)).ln() + tighten, (q_lo - scene.ues[m]).norm() + margin))
+        .map(|&m| {
+            (
+                (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.willie_gains(m).0)).ln() + tighten,
+                (q_lo - scene.ues[m]).norm() + margin,
+            )
+        })
         .collect();
     let bounds: Vec<RowBounds> = rows_at
         .iter()
         .map(|&(c, d0)| {
             let here = c - phi.value(d0);
-            RowBounds { here, least: Some(here - phi.slope(d0) * rows.reach_m), most: here + phi.slope(d0) * rows.reach_m.min(d0 - margin) }
+            RowBounds {
+                here,
+                least: Some(here - phi.slope(d0) * rows.reach_m),
+                most: here + phi.slope(d0) * rows.reach_m.min(d0 - margin),
+            }
         })
         .collect();
     let mut left_out = Vec::new();
@@ -280,13 +323,26 @@ fn ucj_bounds(prog: &mut Program, scene: &Scene, solver: &SolverSettings, s: &Sl
         prog.soc(d, flight::offset_scaled(q, &scene.ues[m]));
         prog.le(rows.ratio.clone(), Affine::constant(c) - phi.tangent(d0, Affine::from(d) + margin / LENGTH_M));
     }
-    (SlotBounds { ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()), ln_jam: Some(ln_jam) }, left_out)
+    (
+        SlotBounds {
+            ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()),
+            ln_jam: Some(ln_jam),
+        },
+        left_out,
+    )
 }
 
 /// A row left out of the program at its solution: its bound less a − b (nats, negative where
 /// broken), a − b = `ratio`; u, z and D at the values the solution allows them (the program's
 /// own first-order distances for the UIRS).
-fn slack(scene: &Scene, craft: Craft, (flight, sol): (&Flight, &Solution), margin: f64, ratio: f64, row: &Unchecked) -> f64 {
+fn slack(
+    scene: &Scene,
+    craft: Craft,
+    (flight, sol): (&Flight, &Solution),
+    margin: f64,
+    ratio: f64,
+    row: &Unchecked,
+) -> f64 {
     let phi = PathExponent::of(scene);
     let q_m = scene.ues[row.willie];
     let q_lo = &flight.q_lo[row.slot];
@@ -315,23 +371,49 @@ const ROW_TOLERANCE: f64 = 1e-8;
 /// slots (trajectory, powers, phases), unchecked. Slots with more than
 /// [`flight::ACTIVE_ROWS_ABOVE`] Willies take their covertness rows as an active set, solved again
 /// with the rows a solution breaks until it breaks none; the stats add up every solve.
-pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
+pub fn step(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    trust_m: f64,
+) -> Result<(Vec<Slot>, SolveStats), Failed> {
     step_with(scene, solver, slots, craft, trust_m, flight::screens_rows(scene).then_some(ACTIVE_FIRST))
 }
 
 /// [`step`] with every row in one program whatever the scene's size: the optimum the active
 /// set reaches, for tests and benchmarks.
-pub fn step_every_row(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
+pub fn step_every_row(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    trust_m: f64,
+) -> Result<(Vec<Slot>, SolveStats), Failed> {
     step_with(scene, solver, slots, craft, trust_m, None)
 }
 
 /// [`step`] with an active set that starts from the `first` rows of each slot nearest
 /// binding, whatever the scene's size (for tests and benchmarks).
-pub fn step_active(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64, first: usize) -> Result<(Vec<Slot>, SolveStats), Failed> {
+pub fn step_active(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    trust_m: f64,
+    first: usize,
+) -> Result<(Vec<Slot>, SolveStats), Failed> {
     step_with(scene, solver, slots, craft, trust_m, Some(first.max(1)))
 }
 
-fn step_with(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64, first: Option<usize>) -> Result<(Vec<Slot>, SolveStats), Failed> {
+fn step_with(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    trust_m: f64,
+    first: Option<usize>,
+) -> Result<(Vec<Slot>, SolveStats), Failed> {
     // Per slot, the rows forced in; None: every row that can bind.
     let mut forced: Option<Vec<Vec<usize>>> = first.map(|_| vec![Vec::new(); slots.len()]);
     let mut total = SolveStats::default();
@@ -386,7 +468,9 @@ impl Built {
         let moved = flight::with_trajectory(scene, slots, craft, &self.flight, sol);
         let p: Vec<(f64, f64)> = (0..slots.len())
             .map(|i| match (self.powers.a[i], self.powers.b[i]) {
-                (Some(a), Some(b)) => (sol.get(a).min(scene.power.p_a_max_w.ln()).exp(), sol.get(b).min(scene.power.p_j_max_w.ln()).exp()),
+                (Some(a), Some(b)) => {
+                    (sol.get(a).min(scene.power.p_a_max_w.ln()).exp(), sol.get(b).min(scene.power.p_j_max_w.ln()).exp())
+                }
                 _ => (slots[i].p_a, slots[i].p_j_hat),
             })
             .collect();
@@ -395,7 +479,14 @@ impl Built {
 }
 
 /// The program of one step: every row, or (with `forced`) each slot's active set.
-fn build(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64, active: Option<(&[Vec<usize>], usize)>) -> Built {
+fn build(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    trust_m: f64,
+    active: Option<(&[Vec<usize>], usize)>,
+) -> Built {
     let mut prog = Program::new();
     let flight: Flight = flight::flight(&mut prog, scene, solver, slots, craft, trust_m);
     let trust_log = solver.trust_log_power * trust_m / solver.trust_initial_m;
@@ -412,7 +503,11 @@ fn build(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, t
         let interior = i > 0 && i < n - 1;
         // The pinned ends keep their rows as the paper's blocks never did (they are constants);
         // with buildings they get none.
-        let sight = if interior || scene.buildings.is_empty() { flight::sight(&mut prog, scene, s, &gains, &flight, i, craft) } else { flight::Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() } };
+        let sight = if interior || scene.buildings.is_empty() {
+            flight::sight(&mut prog, scene, s, &gains, &flight, i, craft)
+        } else {
+            flight::Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() }
+        };
         // A slot that transmits nothing, or whose Bob no path reaches, carries no rate.
         let (Some(a), Some(b), true) = (powers.a[i], powers.b[i], sight.rate) else {
             rate.push((Affine::constant(0.0), 0.0));
@@ -427,7 +522,16 @@ fn build(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, t
             active: active.map(|(f, first)| (f[i].as_slice(), first)),
         };
         let (bounds, out) = match craft {
-            Craft::Uirs => uirs_bounds(&mut prog, scene, solver, s, &gains, (&q, &flight.q_lo[i]), &rows, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
+            Craft::Uirs => uirs_bounds(
+                &mut prog,
+                scene,
+                solver,
+                s,
+                &gains,
+                (&q, &flight.q_lo[i]),
+                &rows,
+                &flight::uirs_step_leakage(scene, s, &gains, trust_m),
+            ),
             Craft::Ucj => ucj_bounds(&mut prog, scene, solver, s, &gains, &q, &flight.q_lo[i], &rows),
         };
         left_out.extend(out);

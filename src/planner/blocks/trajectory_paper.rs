@@ -14,17 +14,25 @@
 use nalgebra::Vector3;
 
 use super::flight::{self, Sight};
+use super::flight::{
+    distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M,
+};
 use super::trajectory_joint::PathExponent;
-use super::flight::{distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M};
-use crate::settings::SolverSettings;
 use crate::conic::{Affine, Program, SolveStats};
 use crate::links::{Judging, SlotGains};
 use crate::plan::{BlockKind, Slot};
 use crate::planner::sca::Failed;
 use crate::scene::{Craft, Scene};
+use crate::settings::SolverSettings;
 
 /// One step of the paper's (P4.2)/(P5.2) at the local point, powers fixed.
-pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, trust_m: f64) -> Result<(Vec<Slot>, SolveStats), Failed> {
+pub fn step(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    craft: Craft,
+    trust_m: f64,
+) -> Result<(Vec<Slot>, SolveStats), Failed> {
     let mut prog = Program::new();
     let flight = flight(&mut prog, scene, solver, slots, craft, trust_m);
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
@@ -33,15 +41,29 @@ pub fn step(scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft
     for (i, s) in slots.iter().enumerate() {
         let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver));
         let interior = i > 0 && i < n - 1;
-        let sight = if interior { flight::sight(&mut prog, scene, s, &gains, &flight, i, craft) } else { Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() } };
+        let sight = if interior {
+            flight::sight(&mut prog, scene, s, &gains, &flight, i, craft)
+        } else {
+            Sight { rate: gains.cascaded[s.ue] > 0.0, willies: Vec::new() }
+        };
         if !sight.rate {
             rate.push((Affine::constant(0.0), 0.0));
             continue;
         }
-        let at = SlotPoint { slot: s, gains: &gains, q_lo: flight.q_lo[i], q: flight.q(i), willies: sight.willies, nats_to_mbps, reach_m: flight::step_reach_m(trust_m) };
+        let at = SlotPoint {
+            slot: s,
+            gains: &gains,
+            q_lo: flight.q_lo[i],
+            q: flight.q(i),
+            willies: sight.willies,
+            nats_to_mbps,
+            reach_m: flight::step_reach_m(trust_m),
+        };
         rate.push(match craft {
             Craft::Ucj => ucj_link(scene, solver, &mut prog, &at),
-            Craft::Uirs => uirs_link(scene, solver, &mut prog, &at, &flight::uirs_step_leakage(scene, s, &gains, trust_m)),
+            Craft::Uirs => {
+                uirs_link(scene, solver, &mut prog, &at, &flight::uirs_step_leakage(scene, s, &gains, trust_m))
+            }
         });
     }
     max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
@@ -116,7 +138,13 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
 /// UIRS: x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ and Lemma 3's tangent of Υ; each Willie's
 /// covertness through lower bounds of the two distances (E5).
 /// `leakage`: the step's [`flight::uirs_step_leakage`].
-fn uirs_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &SlotPoint<'_>, leakage: &[f64]) -> (Affine, f64) {
+fn uirs_link(
+    scene: &Scene,
+    solver: &SolverSettings,
+    prog: &mut Program,
+    at: &SlotPoint<'_>,
+    leakage: &[f64],
+) -> (Affine, f64) {
     let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps, reach_m } = at;
     let (q_lo, nats_to_mbps, reach_m) = (*q_lo, *nats_to_mbps, *reach_m);
     // Rows that cannot bind anywhere in the reach stay out (with many Willies).
@@ -140,7 +168,8 @@ fn uirs_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Sl
     prog.soc(x, offset_scaled(&q, &q_a));
     prog.soc(y, offset_scaled(&q, &q_k));
     // Lemma 3: Υ ≥ Υ(lo) + ∂xΥ (x − x_lo) + ∂yΥ (y − y_lo).
-    let f_lb = ((Affine::from(x) * LENGTH_M - x_lo) * dx + (Affine::from(y) * LENGTH_M - y_lo) * dy + ups_lo) * nats_to_mbps;
+    let f_lb =
+        ((Affine::from(x) * LENGTH_M - x_lo) * dx + (Affine::from(y) * LENGTH_M - y_lo) * dy + ups_lo) * nats_to_mbps;
 
     if !willies.is_empty() {
         // u ≤ ‖q_r − q_a‖ − R and z_m ≤ ‖q_r − q_m‖ − R, first order (E5), R the judging's
@@ -149,13 +178,17 @@ fn uirs_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Sl
         let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a, margin);
         // φ at the least distances the step can reach (u and z at their smallest).
         let phi = PathExponent::of(scene);
-        let nearest = |c: &Vector3<f64>| Some((q_lo - c).norm() - reach_m - margin).filter(|d| *d > 0.0).map(|d| phi.value(d));
+        let nearest =
+            |c: &Vector3<f64>| Some((q_lo - c).norm() - reach_m - margin).filter(|d| *d > 0.0).map(|d| phi.value(d));
         let phi_a = nearest(&q_a);
         for &m in willies {
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)),
             // g_jm at its worst over the margin (the UCJ does not move).
-            let rhs = (s.p_a * leakage[m] * c_r / (scene.epsilon * s.p_j_hat * gains.willie_gains(m).1)).ln() + solver.linear_margin;
-            if screen && phi_a.zip(nearest(&scene.ues[m])).is_some_and(|(pa, pm)| rhs + flight::IDLE_ROW_SLACK <= pa + pm) {
+            let rhs = (s.p_a * leakage[m] * c_r / (scene.epsilon * s.p_j_hat * gains.willie_gains(m).1)).ln()
+                + solver.linear_margin;
+            if screen
+                && phi_a.zip(nearest(&scene.ues[m])).is_some_and(|(pa, pm)| rhs + flight::IDLE_ROW_SLACK <= pa + pm)
+            {
                 continue;
             }
             let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m], margin);
@@ -165,4 +198,3 @@ fn uirs_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Sl
     }
     (f_lb, ups_lo * nats_to_mbps)
 }
-

@@ -4,18 +4,18 @@
 //! every UE gets slots, lowering p_a where it must.
 
 use nalgebra::Vector3;
-use rayon::prelude::*;
 use rand::seq::IndexedRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
-use crate::settings::SolverSettings;
+use super::{make, Initial, Start};
 use crate::links::{Judging, SlotGains};
 use crate::plan::Slot;
-use super::{make, Initial, Start};
 use crate::planner::covert_cap::capped_p_a;
 use crate::planner::error::PlanError;
 use crate::scene::{Scene, Uav};
+use crate::settings::SolverSettings;
 
 /// Samples the lap through the UAV's start: N points with q[0] = q[N−1] = start,
 /// v[n] = (q[n+1] − q[n])/δt and v[N−1] = v[0] (the lap repeats).

@@ -17,8 +17,6 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use circles::initial_powers;
-use crate::settings::SolverSettings;
 use crate::links;
 use crate::los;
 use crate::plan::Slot;
@@ -26,7 +24,9 @@ use crate::planner::blocks::beam;
 use crate::planner::covert_cap::capped_p_a;
 use crate::planner::error::PlanError;
 use crate::scene::{Craft, Scene};
+use crate::settings::SolverSettings;
 use crate::verify;
+use circles::initial_powers;
 
 pub mod circles;
 pub mod routes;
@@ -62,10 +62,20 @@ pub fn make(scene: &Scene, solver: &SolverSettings, start: &dyn Start) -> Initia
 
 /// The tail every start shares: phases aligned to each slot's Bob, then every constraint
 /// checked as the verifier checks it; the first one broken is the error.
-pub fn finish(scene: &Scene, solver: &SolverSettings, label: &str, mut slots: Vec<Slot>) -> Result<Vec<Slot>, PlanError> {
+pub fn finish(
+    scene: &Scene,
+    solver: &SolverSettings,
+    label: &str,
+    mut slots: Vec<Slot>,
+) -> Result<Vec<Slot>, PlanError> {
     beam::align(scene, &mut slots);
     let check = verify::check_slots(scene, solver, &slots);
-    let broken = check.failures().next().map(|c| PlanError::StartBreaks { start: label.to_string(), constraint: c.name, slot: c.slot, relative: c.worst_relative });
+    let broken = check.failures().next().map(|c| PlanError::StartBreaks {
+        start: label.to_string(),
+        constraint: c.name,
+        slot: c.slot,
+        relative: c.worst_relative,
+    });
     match broken {
         None => Ok(slots),
         Some(e) => Err(e),
@@ -100,18 +110,26 @@ pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> R
         let windows: Vec<Box<dyn Start>> = if scene.buildings.is_empty() {
             Vec::new()
         } else {
-            windows::tours(scene, solver, 4 * WINDOW_STARTS).into_iter().map(|t| Box::new(t) as Box<dyn Start>).collect()
+            windows::tours(scene, solver, 4 * WINDOW_STARTS)
+                .into_iter()
+                .map(|t| Box::new(t) as Box<dyn Start>)
+                .collect()
         };
         let best = best_positions(scene);
         let central = central_jammer(scene, &best);
-        let tours: Vec<Box<dyn Start>> = (0..2 * (count - 1)).map(|variant| Box::new(tours::Tour::variant(scene, &best, central, variant)) as Box<dyn Start>).collect();
+        let tours: Vec<Box<dyn Start>> = (0..2 * (count - 1))
+            .map(|variant| Box::new(tours::Tour::variant(scene, &best, central, variant)) as Box<dyn Start>)
+            .collect();
         for (group, keep, by_worth) in [(windows, WINDOW_STARTS, true), (tours, count - 1, false)] {
             let made: Vec<Initial> = group.par_iter().map(|s| make(scene, solver, s.as_ref())).collect();
             let (mut good, bad): (Vec<Initial>, Vec<Initial>) = made.into_iter().partition(|s| s.slots.is_ok());
             if by_worth {
                 // The window tours worth most first (a stable sort: ties keep their order),
                 // each start's mAEE computed once.
-                let mut worth: Vec<(f64, Initial)> = good.into_iter().map(|s| (s.slots.as_ref().map_or(0.0, |x| crate::plan::metrics(scene, x).maee), s)).collect();
+                let mut worth: Vec<(f64, Initial)> = good
+                    .into_iter()
+                    .map(|s| (s.slots.as_ref().map_or(0.0, |x| crate::plan::metrics(scene, x).maee), s))
+                    .collect();
                 worth.sort_by(|a, b| b.0.total_cmp(&a.0));
                 good = worth.into_iter().map(|(_, s)| s).collect();
             }
@@ -136,14 +154,25 @@ fn link_budget(scene: &Scene) -> Result<(), PlanError> {
         let best = gains.iter().map(|g| g[k]).fold(0.0, f64::max);
         if best == 0.0 {
             // Blocked from every position: name the buildings that do it.
-            let mut by: Vec<usize> = spots.iter().filter_map(|q| los::blocker(&scene.buildings, &scene.ap, q).or_else(|| los::blocker(&scene.buildings, q, q_k))).collect();
+            let mut by: Vec<usize> = spots
+                .iter()
+                .filter_map(|q| {
+                    los::blocker(&scene.buildings, &scene.ap, q).or_else(|| los::blocker(&scene.buildings, q, q_k))
+                })
+                .collect();
             by.sort_unstable();
             by.dedup();
             return Err(PlanError::Unreachable { ue: k, altitude_m: z, buildings: by });
         }
         let snr = scene.power.p_a_max_w * l2 * best / scene.radio.noise_w;
         if !(snr >= 1e-12) {
-            return Err(PlanError::WeakLink { ue: k, snr_db: 10.0 * snr.log10(), p_a_max_w: scene.power.p_a_max_w, elements: scene.irs.elements(), noise_dbm: scene.radio.noise_dbm });
+            return Err(PlanError::WeakLink {
+                ue: k,
+                snr_db: 10.0 * snr.log10(),
+                p_a_max_w: scene.power.p_a_max_w,
+                elements: scene.irs.elements(),
+                noise_dbm: scene.radio.noise_dbm,
+            });
         }
     }
     Ok(())
@@ -154,7 +183,16 @@ pub fn hover_slots(scene: &Scene) -> Vec<Slot> {
     let (q_r, v_r) = circles::hover(scene, &scene.uirs);
     let (q_j, v_j) = circles::hover(scene, &scene.ucj);
     (0..scene.slots)
-        .map(|i| Slot { ue: 0, p_a: 0.0, p_j_hat: 0.0, q_r: q_r[i].into(), v_r: v_r[i].into(), q_j: q_j[i].into(), v_j: v_j[i].into(), irs_phases: Vec::new() })
+        .map(|i| Slot {
+            ue: 0,
+            p_a: 0.0,
+            p_j_hat: 0.0,
+            q_r: q_r[i].into(),
+            v_r: v_r[i].into(),
+            q_j: q_j[i].into(),
+            v_j: v_j[i].into(),
+            irs_phases: Vec::new(),
+        })
         .collect()
 }
 
@@ -221,7 +259,11 @@ pub fn best_positions(scene: &Scene) -> Vec<Best> {
     (0..k)
         .into_par_iter()
         .map(|b| {
-            let best = per_place.iter().map(|p| p[b]).fold((0usize, 0usize, f64::NEG_INFINITY), |a, x| if x.2 > a.2 { x } else { a });
+            let best =
+                per_place
+                    .iter()
+                    .map(|p| p[b])
+                    .fold((0usize, 0usize, f64::NEG_INFINITY), |a, x| if x.2 > a.2 { x } else { a });
             let (mut q_r, mut q_j, mut sinr) = (gr[best.0], gj[best.1], best.2);
             // Refine one UAV at a time on grids about the current best.
             for scale in [coarse / 4.0, coarse / 16.0] {
@@ -230,7 +272,9 @@ pub fn best_positions(scene: &Scene) -> Vec<Best> {
                     for di in -4..=4 {
                         for dj in -4..=4 {
                             let c = centre + Vector3::new(di as f64 * scale, dj as f64 * scale, 0.0);
-                            if scene.horizontal_distance_from_ap(&c) > scene.zone_radius_m * (1.0 - 1e-9) || !flyable(scene, craft, &c) {
+                            if scene.horizontal_distance_from_ap(&c) > scene.zone_radius_m * (1.0 - 1e-9)
+                                || !flyable(scene, craft, &c)
+                            {
                                 continue;
                             }
                             let (r, j) = if craft == Craft::Uirs { (c, q_j) } else { (q_r, c) };
@@ -265,7 +309,11 @@ pub fn central_jammer(scene: &Scene, best: &[Best]) -> Vector3<f64> {
         let jam = links::jam_gains(scene, &q);
         let mut worst = f64::INFINITY;
         for (k, b) in best.iter().enumerate() {
-            let s = if (b.q_r - q).norm() < apart { 0.0 } else { crate::windows::sinr_at_cap(scene, k, &cascaded[k], &jam, p_j) };
+            let s = if (b.q_r - q).norm() < apart {
+                0.0
+            } else {
+                crate::windows::sinr_at_cap(scene, k, &cascaded[k], &jam, p_j)
+            };
             worst = worst.min(s);
             if worst < winner.1 {
                 break;
@@ -277,4 +325,3 @@ pub fn central_jammer(scene: &Scene, best: &[Best]) -> Vector3<f64> {
     }
     winner.0
 }
-

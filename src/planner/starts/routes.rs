@@ -50,7 +50,12 @@ impl Obstacles {
         let push = 0.5;
         let mut nodes = vec![*a, *b];
         for x in &self.boxes {
-            for (cx, cy) in [(x[0] - push, x[2] - push), (x[1] + push, x[2] - push), (x[1] + push, x[3] + push), (x[0] - push, x[3] + push)] {
+            for (cx, cy) in [
+                (x[0] - push, x[2] - push),
+                (x[1] + push, x[2] - push),
+                (x[1] + push, x[3] + push),
+                (x[0] - push, x[3] + push),
+            ] {
                 let c = Vector2::new(cx, cy);
                 if self.inside_zone(&c) && self.boxes.iter().all(|y| !contains(y, &c)) {
                     nodes.push(c);
@@ -64,7 +69,11 @@ impl Obstacles {
         let mut done = vec![false; n];
         dist[0] = 0.0;
         loop {
-            let Some(u) = (0..n).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&i, &j| dist[i].total_cmp(&dist[j])) else { break };
+            let Some(u) =
+                (0..n).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&i, &j| dist[i].total_cmp(&dist[j]))
+            else {
+                break;
+            };
             if u == 1 {
                 break;
             }
@@ -275,7 +284,10 @@ pub fn pass_speeds(legs: &[&[Vector2<f64>]], rooms_m: &[f64], accel: f64, v_max:
 /// position, not its velocity): each leg's timing along its route.
 pub fn pass_profiles(legs: &[&[Vector2<f64>]], rooms_m: &[f64], law: Law) -> Vec<Profile> {
     let speeds = pass_speeds(legs, rooms_m, law.accel, law.v_max, law.v_max);
-    legs.iter().enumerate().map(|(i, r)| Profile::along(r, Law { v_in: speeds[i], v_out: speeds[i + 1], ..law })).collect()
+    legs.iter()
+        .enumerate()
+        .map(|(i, r)| Profile::along(r, Law { v_in: speeds[i], v_out: speeds[i + 1], ..law }))
+        .collect()
 }
 
 /// A leg's timing along its route: one law per segment, the route's own corners taken at
@@ -301,7 +313,9 @@ impl Profile {
         // leg's ends stay what the stops say).
         let lengths: Vec<f64> = steps.iter().map(|d| d.norm()).collect();
         within_accel(&mut speeds, &lengths, law.accel, true);
-        Profile { segments: (0..m).map(|j| (steps[j].norm(), Law { v_in: speeds[j], v_out: speeds[j + 1], ..law })).collect() }
+        Profile {
+            segments: (0..m).map(|j| (steps[j].norm(), Law { v_in: speeds[j], v_out: speeds[j + 1], ..law })).collect(),
+        }
     }
 
     /// The shortest time to fly the leg.

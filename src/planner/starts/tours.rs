@@ -11,9 +11,9 @@ use super::circles::initial_powers;
 use super::{powers_at_cap, Best, Start};
 use crate::conic::{Affine, Program};
 use crate::links::{Judging, SlotGains};
-use crate::planner::covert_cap::capped_p_a;
 use crate::plan::Slot;
 use crate::planner::blocks::flight;
+use crate::planner::covert_cap::capped_p_a;
 use crate::planner::error::PlanError;
 use crate::scene::{Craft, Scene};
 use crate::settings::SolverSettings;
@@ -92,10 +92,8 @@ impl Tour {
         // Some weight always: it bounds the propulsion epigraph's variables.
         let energy_weight = if (variant / 4) % 2 == 1 { 0.05 } else { 0.5 };
         let inverse_rate = (variant / 8) % 2 == 1;
-        let weights: Vec<f64> = order
-            .iter()
-            .map(|&b| if inverse_rate { 1.0 / best[b].sinr.max(1e-12).ln_1p() } else { 1.0 })
-            .collect();
+        let weights: Vec<f64> =
+            order.iter().map(|&b| if inverse_rate { 1.0 / best[b].sinr.max(1e-12).ln_1p() } else { 1.0 }).collect();
         let lengths = phase_lengths(&weights, scene.slots);
         let name = format!(
             "tour {} {}{}{}",
@@ -120,7 +118,13 @@ impl Tour {
         }
     }
 
-    fn fly_reaching(&self, scene: &Scene, solver: &SolverSettings, base: &[Slot], reach: Option<&[Vec<f64>; 2]>) -> Result<Vec<Slot>, PlanError> {
+    fn fly_reaching(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        base: &[Slot],
+        reach: Option<&[Vec<f64>; 2]>,
+    ) -> Result<Vec<Slot>, PlanError> {
         let mut slots = base.to_vec();
         for (s, &b) in slots.iter_mut().zip(&self.ues) {
             s.ue = b;
@@ -149,11 +153,21 @@ impl Tour {
 
     /// One tracking program for `craft`: minimise Σ‖q[n] − target[n]‖ (+ the energy weight
     /// times the propulsion power) under the exact flight constraints.
-    fn track(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, reach: Option<&[Vec<f64>; 2]>) -> Result<Vec<Slot>, PlanError> {
+    fn track(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        slots: &[Slot],
+        craft: Craft,
+        with_safety: bool,
+        reach: Option<&[Vec<f64>; 2]>,
+    ) -> Result<Vec<Slot>, PlanError> {
         if let Some(paths) = &self.around {
             // Where the given path's sides leave the program no room (it may not be flyable),
             // the sides of the free track, as for the other tours.
-            if let Ok(s) = self.track_around(scene, solver, slots, craft, with_safety, Some(&paths[craft as usize]), reach) {
+            if let Ok(s) =
+                self.track_around(scene, solver, slots, craft, with_safety, Some(&paths[craft as usize]), reach)
+            {
                 return Ok(s);
             }
         }
@@ -168,10 +182,20 @@ impl Tour {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn track_around(&self, scene: &Scene, solver: &SolverSettings, slots: &[Slot], craft: Craft, with_safety: bool, around: Option<&[Vector3<f64>]>, reach: Option<&[Vec<f64>; 2]>) -> Result<Vec<Slot>, PlanError> {
+    fn track_around(
+        &self,
+        scene: &Scene,
+        solver: &SolverSettings,
+        slots: &[Slot],
+        craft: Craft,
+        with_safety: bool,
+        around: Option<&[Vector3<f64>]>,
+        reach: Option<&[Vec<f64>; 2]>,
+    ) -> Result<Vec<Slot>, PlanError> {
         let mut prog = Program::new();
         // A trust region as large as the zone leaves the positions free.
-        let flight = flight::flight_with(&mut prog, scene, solver, slots, craft, 4.0 * scene.zone_radius_m, with_safety, around);
+        let flight =
+            flight::flight_with(&mut prog, scene, solver, slots, craft, 4.0 * scene.zone_radius_m, with_safety, around);
         let mut cost = Affine::constant(0.0);
         for (i, target) in self.targets[craft as usize].iter().enumerate() {
             let r = prog.var();
@@ -186,16 +210,21 @@ impl Tour {
             }
         }
         prog.maximize(-cost);
-        let sol = prog
-            .solve(&solver.limits())
-            .map_err(|e| PlanError::TourTracking { tour: self.name.clone(), craft, problem: e.to_string() })?;
+        let sol = prog.solve(&solver.limits()).map_err(|e| PlanError::TourTracking {
+            tour: self.name.clone(),
+            craft,
+            problem: e.to_string(),
+        })?;
         let out = flight::with_trajectory(scene, slots, craft, &flight, &sol);
         // A solve short of full accuracy (clarabel's "almost") can end far outside the
         // limits of a nearly infeasible program: such a track is no track.
         if sol.stats.almost {
             let uav = scene.uav(craft);
             let speed = out.iter().map(|s| s.velocity(craft).norm()).fold(0.0, f64::max);
-            let accel = out.windows(2).map(|w| (w[1].velocity(craft) - w[0].velocity(craft)).norm() / scene.slot_s).fold(0.0, f64::max);
+            let accel = out
+                .windows(2)
+                .map(|w| (w[1].velocity(craft) - w[0].velocity(craft)).norm() / scene.slot_s)
+                .fold(0.0, f64::max);
             if speed > uav.v_max_mps * (1.0 + 1e-6) || accel > uav.a_max_mps2 * (1.0 + 1e-6) {
                 return Err(PlanError::TourTracking {
                     tour: self.name.clone(),
@@ -244,7 +273,8 @@ pub fn phase_lengths(weights: &[f64], n: usize) -> Vec<usize> {
 /// C3 with room at every instant, slot midpoint and the last slot's end (the trajectory
 /// blocks keep the same).
 fn separated(scene: &Scene, slots: &[Slot]) -> bool {
-    let need = scene.safety_distance_m * 1.05 + (scene.uirs.a_max_mps2 + scene.ucj.a_max_mps2) * scene.slot_s * scene.slot_s;
+    let need =
+        scene.safety_distance_m * 1.05 + (scene.uirs.a_max_mps2 + scene.ucj.a_max_mps2) * scene.slot_s * scene.slot_s;
     let last = &slots[slots.len() - 1];
     let end = (last.q_r() + last.v_r() * scene.slot_s) - (last.q_j() + last.v_j() * scene.slot_s);
     let rel: Vec<Vector3<f64>> = slots.iter().map(|s| s.q_r() - s.q_j()).chain([end]).collect();
@@ -265,7 +295,11 @@ fn apart(scene: &Scene, slots: &[Slot], craft: Craft) -> Vec<Slot> {
         } else {
             // Coincident: step aside, perpendicular to the other's velocity (or along x).
             let v = s.velocity(craft.other()).xy();
-            if v.norm() > 1e-9 { Vector2::new(-v.y, v.x) / v.norm() } else { Vector2::new(1.0, 0.0) }
+            if v.norm() > 1e-9 {
+                Vector2::new(-v.y, v.x) / v.norm()
+            } else {
+                Vector2::new(1.0, 0.0)
+            }
         };
         let q = if d.norm() < want { Vector3::new(other.x + dir.x * want, other.y + dir.y * want, me.z) } else { me };
         s.set_state(craft, q, Vector3::zeros());
@@ -295,17 +329,26 @@ pub fn choose_open(scene: &Scene, solver: &SolverSettings, slots: &mut [Slot], o
     for (s, _) in slots.iter().zip(open).filter(|(_, &o)| !o) {
         have[s.ue] += served_rate(scene, solver, &s.q_r(), &s.q_j(), s.ue);
     }
-    let rates: Vec<Vec<f64>> = slots
-        .par_iter()
-        .zip(open)
-        .map(|(s, &o)| if o { (0..k).map(|b| served_rate(scene, solver, &s.q_r(), &s.q_j(), b)).collect() } else { Vec::new() })
-        .collect();
+    let rates: Vec<Vec<f64>> =
+        slots
+            .par_iter()
+            .zip(open)
+            .map(|(s, &o)| {
+                if o {
+                    (0..k).map(|b| served_rate(scene, solver, &s.q_r(), &s.q_j(), b)).collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
     let servable = |r: &Vec<f64>| r.iter().filter(|&&x| x > 0.0).count();
     let mut order: Vec<usize> = (0..slots.len()).filter(|&i| servable(&rates[i]) > 0).collect();
     order.sort_by_key(|&i| servable(&rates[i]));
     for i in order {
         let r = &rates[i];
-        let best = (0..k).filter(|&b| r[b] > 0.0).max_by(|&a, &b| (r[a] / (have[a] + 1.0)).total_cmp(&(r[b] / (have[b] + 1.0))));
+        let best = (0..k)
+            .filter(|&b| r[b] > 0.0)
+            .max_by(|&a, &b| (r[a] / (have[a] + 1.0)).total_cmp(&(r[b] / (have[b] + 1.0))));
         if let Some(b) = best {
             slots[i].ue = b;
             have[b] += r[b];

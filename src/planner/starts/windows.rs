@@ -86,14 +86,20 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
     let per_ue = (CANDIDATE_STOPS / k).clamp(1, CANDIDATES_PER_UE);
     // Hubs that keep tours short: both UAVs' starts, and the AP with the UCJ's start.
     let hubs = [[scene.uirs.start.xy(), scene.ucj.start.xy()], [scene.ap.xy(), scene.ucj.start.xy()]];
-    let candidates: Vec<Vec<Pair>> = (0..k).into_par_iter().map(|b| windows.pairs(scene, solver, b, per_ue, PAIR_SPREAD_M, &hubs)).collect();
+    let candidates: Vec<Vec<Pair>> =
+        (0..k).into_par_iter().map(|b| windows.pairs(scene, solver, b, per_ue, PAIR_SPREAD_M, &hubs)).collect();
     if candidates.iter().any(|p| p.is_empty()) {
         return Vec::new();
     }
     let pool: Vec<Pair> = candidates.iter().flatten().copied().collect();
     let p_j = initial_p_j(scene);
     // sinr[x][b]: UE b served at pool pair x, the IRS aligned to b.
-    let sinr: Vec<Vec<f64>> = pool.par_iter().map(|p| (0..k).map(|b| if b == p.ue { p.sinr } else { pair_sinr(scene, solver, b, &p.q_r, &p.q_j, p_j) }).collect()).collect();
+    let sinr: Vec<Vec<f64>> = pool
+        .par_iter()
+        .map(|p| {
+            (0..k).map(|b| if b == p.ue { p.sinr } else { pair_sinr(scene, solver, b, &p.q_r, &p.q_j, p_j) }).collect()
+        })
+        .collect();
     let obstacles = [Obstacles::of(scene, Craft::Uirs), Obstacles::of(scene, Craft::Ucj)];
     let legs = Legs::between(scene, &obstacles, &pool);
     let available = scene.slot_time(scene.slots - 1);
@@ -146,7 +152,8 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
         .enumerate()
         .map(|(n, assign)| {
             let stops = distinct(assign);
-            let served: Vec<Vec<(usize, f64)>> = stops.iter().map(|&x| (0..k).filter(|&b| assign[b] == x).map(|b| (b, sinr[x][b])).collect()).collect();
+            let served: Vec<Vec<(usize, f64)>> =
+                stops.iter().map(|&x| (0..k).filter(|&b| assign[b] == x).map(|b| (b, sinr[x][b])).collect()).collect();
             let chosen: Vec<Pair> = stops
                 .iter()
                 .zip(&served)
@@ -155,7 +162,11 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                     _ => pool[x],
                 })
                 .collect();
-            let served = chosen.iter().zip(served).map(|(p, ues)| if ues.len() == 1 { vec![(ues[0].0, p.sinr)] } else { ues }).collect();
+            let served = chosen
+                .iter()
+                .zip(served)
+                .map(|(p, ues)| if ues.len() == 1 { vec![(ues[0].0, p.sinr)] } else { ues })
+                .collect();
             (if n > 0 { ", other windows" } else { "" }, chosen, served)
         })
         .collect();
@@ -201,13 +212,19 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                         .map(|pair| {
                             let mut trial = chosen.clone();
                             trial[x] = pair;
-                            let trial_legs = Legs::between(scene, &obstacles, &trial).flat_out(scene).with_rooms(scene, &windows, &trial, &served);
+                            let trial_legs = Legs::between(scene, &obstacles, &trial)
+                                .flat_out(scene)
+                                .with_rooms(scene, &windows, &trial, &served);
                             let (trial_order, _) = trial_legs.order(&all);
                             let trial_flying = trial_legs.flying(&trial_order, Through::Pass);
                             (pair, trial, trial_legs, trial_order, trial_flying)
                         })
                         .collect::<Vec<_>>();
-                    let Some((pair, trial, trial_legs, trial_order, trial_flying)) = trials.into_iter().min_by(|a, b| a.4.total_cmp(&b.4)) else { continue };
+                    let Some((pair, trial, trial_legs, trial_order, trial_flying)) =
+                        trials.into_iter().min_by(|a, b| a.4.total_cmp(&b.4))
+                    else {
+                        continue;
+                    };
                     if trial_flying < flying - 1e-6 {
                         (chosen, legs, order, flying) = (trial, trial_legs, trial_order, trial_flying);
                         served[x] = vec![(b, pair.sinr)];
@@ -227,7 +244,10 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
                 if out.len() >= count {
                     break 'sets;
                 }
-                let ues: Vec<String> = o.iter().map(|&x| served[x].iter().map(|(b, _)| b.to_string()).collect::<Vec<_>>().join("+")).collect();
+                let ues: Vec<String> = o
+                    .iter()
+                    .map(|&x| served[x].iter().map(|(b, _)| b.to_string()).collect::<Vec<_>>().join("+"))
+                    .collect();
                 let name = format!("window tour {}{label}{how}{dir}", ues.join("-"));
                 if let Some(t) = legs.tour(scene, &chosen, &served, &o, &name, through) {
                     out.push(t);
@@ -250,7 +270,14 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
         reversed.reverse();
         for (dir, o) in [("", order), (", reversed", reversed)] {
             let ues: Vec<String> = o.iter().map(|&x| chosen[x].ue.to_string()).collect();
-            if let Some(t) = legs.tour(scene, &chosen, &served, &o, &format!("window tour {}, quickest pass{how}{dir}", ues.join("-")), Through::Pass) {
+            if let Some(t) = legs.tour(
+                scene,
+                &chosen,
+                &served,
+                &o,
+                &format!("window tour {}, quickest pass{how}{dir}", ues.join("-")),
+                Through::Pass,
+            ) {
                 out.push(t);
             }
         }
@@ -265,7 +292,10 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
 /// confirmed pair.
 fn inserted(scene: &Scene, solver: &SolverSettings, windows: &Windows) -> Option<Vec<Pair>> {
     let starts = [scene.uirs.start.xy(), scene.ucj.start.xy()];
-    let nearest: Vec<Option<Pair>> = (0..scene.ues.len()).into_par_iter().map(|b| windows.pair_between(scene, solver, b, starts, starts, false)).collect();
+    let nearest: Vec<Option<Pair>> = (0..scene.ues.len())
+        .into_par_iter()
+        .map(|b| windows.pair_between(scene, solver, b, starts, starts, false))
+        .collect();
     let nearest: Vec<Pair> = nearest.into_iter().collect::<Option<_>>()?;
     let away = |p: &Pair| (p.q_r.xy() - starts[0]).norm() + (p.q_j.xy() - starts[1]).norm();
     let mut by_distance: Vec<usize> = (0..nearest.len()).collect();
@@ -273,13 +303,16 @@ fn inserted(scene: &Scene, solver: &SolverSettings, windows: &Windows) -> Option
     let mut stops = vec![nearest[by_distance[0]]];
     let xy = |p: &Pair| [p.q_r.xy(), p.q_j.xy()];
     for &b in &by_distance[1..] {
-        let points: Vec<[Vector2<f64>; 2]> = std::iter::once(starts).chain(stops.iter().map(xy)).chain([starts]).collect();
+        let points: Vec<[Vector2<f64>; 2]> =
+            std::iter::once(starts).chain(stops.iter().map(xy)).chain([starts]).collect();
         let best = (0..points.len() - 1)
             .into_par_iter()
             .filter_map(|i| {
                 let (from, to) = (points[i], points[i + 1]);
                 let p = windows.pair_between(scene, solver, b, from, to, false)?;
-                let detour: f64 = (0..2).map(|c| (xy(&p)[c] - from[c]).norm() + (xy(&p)[c] - to[c]).norm() - (to[c] - from[c]).norm()).sum();
+                let detour: f64 = (0..2)
+                    .map(|c| (xy(&p)[c] - from[c]).norm() + (xy(&p)[c] - to[c]).norm() - (to[c] - from[c]).norm())
+                    .sum();
                 Some((detour, i, p))
             })
             .min_by(|a, b| a.0.total_cmp(&b.0))?;
@@ -305,7 +338,13 @@ const PASS_PLACES: usize = 160;
 /// nothing. With `hide`, each UE whose windows have a UCJ place hidden from him
 /// ([`Windows::hides`]) is passed only where one serves. None where some UE has no place or
 /// no confirmed pair, or with `hide` where no UE has a hidden place.
-fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obstacles: &[Obstacles; 2], hide: bool) -> Option<Vec<Pair>> {
+fn quickest_pass(
+    scene: &Scene,
+    solver: &SolverSettings,
+    windows: &Windows,
+    obstacles: &[Obstacles; 2],
+    hide: bool,
+) -> Option<Vec<Pair>> {
     let k = scene.ues.len();
     // Every n-th place where a UE has more than PASS_PLACES.
     let thin = |v: Vec<(usize, f64)>| -> Vec<(usize, f64)> {
@@ -314,16 +353,26 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
     };
     // Where `hide`, each UE whose windows have a UCJ place hidden from him is passed there
     // only; the others as without.
-    let hidden: Vec<Vec<(usize, f64)>> = (0..k).map(|b| if hide { thin(windows.passing_places(scene, b, true)) } else { Vec::new() }).collect();
+    let hidden: Vec<Vec<(usize, f64)>> =
+        (0..k).map(|b| if hide { thin(windows.passing_places(scene, b, true)) } else { Vec::new() }).collect();
     let hides: Vec<bool> = hidden.iter().map(|h| !h.is_empty()).collect();
     if hide && !hides.contains(&true) {
         return None;
     }
-    let places: Vec<Vec<(usize, f64)>> = hidden.into_iter().enumerate().map(|(b, h)| if h.is_empty() { thin(windows.passing_places(scene, b, false)) } else { h }).collect();
+    let places: Vec<Vec<(usize, f64)>> = hidden
+        .into_iter()
+        .enumerate()
+        .map(|(b, h)| if h.is_empty() { thin(windows.passing_places(scene, b, false)) } else { h })
+        .collect();
     if places.iter().any(Vec::is_empty) {
         return None;
     }
-    let law = routes::Law { v_in: 0.0, v_out: 0.0, v_max: scene.uirs.v_max_mps.min(scene.ucj.v_max_mps), accel: scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2) };
+    let law = routes::Law {
+        v_in: 0.0,
+        v_out: 0.0,
+        v_max: scene.uirs.v_max_mps.min(scene.ucj.v_max_mps),
+        accel: scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2),
+    };
     let orders: Vec<Vec<usize>> = if k <= PASS_ORDER_UES {
         permutations(k).into_iter().filter(|o| o[0] <= o[k - 1]).collect()
     } else {
@@ -335,7 +384,10 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
     let mut uirs: Vec<(f64, Vec<usize>, Vec<usize>, Vec<f64>)> = orders
         .into_par_iter()
         .filter_map(|order| {
-            let cands: Vec<Vec<(Vector2<f64>, f64)>> = order.iter().map(|&b| places[b].iter().map(|&(i, r)| (uirs_xy(i), r.max(PASS_DEVIATION_M))).collect()).collect();
+            let cands: Vec<Vec<(Vector2<f64>, f64)>> = order
+                .iter()
+                .map(|&b| places[b].iter().map(|&(i, r)| (uirs_xy(i), r.max(PASS_DEVIATION_M))).collect())
+                .collect();
             let (pick, legs) = descend(&obstacles[0], law, scene.uirs.start.xy(), &cands, |legs| legs.iter().sum())?;
             Some((legs.iter().sum(), order, pick, legs))
         })
@@ -347,14 +399,19 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
         .collect::<Vec<_>>()
         .into_par_iter()
         .filter_map(|(_, order, pick, uirs_legs)| {
-            let at: Vec<(usize, usize, f64)> = order.iter().zip(&pick).map(|(&b, &c)| (b, places[b][c].0, places[b][c].1)).collect();
-            let mut jam: Vec<Vec<(usize, f64)>> = at.iter().map(|&(b, i, r)| thin(windows.jamming_places(scene, b, i, r, hides[b]).collect())).collect();
+            let at: Vec<(usize, usize, f64)> =
+                order.iter().zip(&pick).map(|(&b, &c)| (b, places[b][c].0, places[b][c].1)).collect();
+            let mut jam: Vec<Vec<(usize, f64)>> =
+                at.iter().map(|&(b, i, r)| thin(windows.jamming_places(scene, b, i, r, hides[b]).collect())).collect();
             // Descend, confirm each pair, drop a UCJ place the ray casts refuse, again.
             for _ in 0..8 {
                 if jam.iter().any(Vec::is_empty) {
                     return None;
                 }
-                let cands: Vec<Vec<(Vector2<f64>, f64)>> = jam.iter().map(|c| c.iter().map(|&(j, r)| (windows.ucj.places[j], r.max(PASS_DEVIATION_M))).collect()).collect();
+                let cands: Vec<Vec<(Vector2<f64>, f64)>> = jam
+                    .iter()
+                    .map(|c| c.iter().map(|&(j, r)| (windows.ucj.places[j], r.max(PASS_DEVIATION_M))).collect())
+                    .collect();
                 let slower = |legs: &[f64]| legs.iter().zip(&uirs_legs).map(|(a, b)| a.max(*b)).sum();
                 let (jpick, legs) = descend(&obstacles[1], law, scene.ucj.start.xy(), &cands, slower)?;
                 let mut refused = false;
@@ -386,15 +443,30 @@ fn quickest_pass(scene: &Scene, solver: &SolverSettings, windows: &Windows, obst
 /// `law`'s limits: from the nearest place to the previous, each stop moved to its best place
 /// while the cost of the legs' least times falls. The picks and the legs' times; None where
 /// some leg has no route.
-fn descend(obstacles: &Obstacles, law: routes::Law, start: Vector2<f64>, cands: &[Vec<(Vector2<f64>, f64)>], cost: impl Fn(&[f64]) -> f64) -> Option<(Vec<usize>, Vec<f64>)> {
+fn descend(
+    obstacles: &Obstacles,
+    law: routes::Law,
+    start: Vector2<f64>,
+    cands: &[Vec<(Vector2<f64>, f64)>],
+    cost: impl Fn(&[f64]) -> f64,
+) -> Option<(Vec<usize>, Vec<f64>)> {
     // Each leg's route once per pair of places (among many tall buildings a route is a
     // shortest-path search, and the descent tries each place against the same neighbours).
     let known: RefCell<HashMap<(usize, usize, usize), Option<Rc<[Vector2<f64>]>>>> = RefCell::new(HashMap::new());
     let legs_of = |pick: &[usize]| -> Option<Vec<f64>> {
-        let points: Vec<(Vector2<f64>, f64)> = std::iter::once((start, 0.0)).chain(pick.iter().enumerate().map(|(s, &c)| cands[s][c])).chain([(start, 0.0)]).collect();
+        let points: Vec<(Vector2<f64>, f64)> = std::iter::once((start, 0.0))
+            .chain(pick.iter().enumerate().map(|(s, &c)| cands[s][c]))
+            .chain([(start, 0.0)])
+            .collect();
         let place = |p: usize| if p == 0 || p > pick.len() { usize::MAX } else { pick[p - 1] };
         let routes: Vec<Rc<[Vector2<f64>]>> = (0..points.len() - 1)
-            .map(|i| known.borrow_mut().entry((i, place(i), place(i + 1))).or_insert_with(|| obstacles.route(&points[i].0, &points[i + 1].0).map(Rc::from)).clone())
+            .map(|i| {
+                known
+                    .borrow_mut()
+                    .entry((i, place(i), place(i + 1)))
+                    .or_insert_with(|| obstacles.route(&points[i].0, &points[i + 1].0).map(Rc::from))
+                    .clone()
+            })
             .collect::<Option<_>>()?;
         let legs: Vec<&[Vector2<f64>]> = routes.iter().map(|r| &r[..]).collect();
         let rooms: Vec<f64> = points.iter().map(|p| p.1).collect();
@@ -403,7 +475,13 @@ fn descend(obstacles: &Obstacles, law: routes::Law, start: Vector2<f64>, cands: 
     let mut pick = Vec::with_capacity(cands.len());
     let mut at = start;
     for c in cands {
-        let (best, _) = c.iter().enumerate().map(|(x, p)| (x, (p.0 - at).norm())).fold((0, f64::INFINITY), |a, x| if x.1 < a.1 { x } else { a });
+        let (best, _) = c.iter().enumerate().map(|(x, p)| (x, (p.0 - at).norm())).fold((0, f64::INFINITY), |a, x| {
+            if x.1 < a.1 {
+                x
+            } else {
+                a
+            }
+        });
         pick.push(best);
         at = c[best].0;
     }
@@ -436,7 +514,10 @@ fn descend(obstacles: &Obstacles, law: routes::Law, start: Vector2<f64>, cands: 
 fn permutations(k: usize) -> Vec<Vec<usize>> {
     let mut out = vec![Vec::new()];
     for _ in 0..k {
-        out = out.iter().flat_map(|o: &Vec<usize>| (0..k).filter(|x| !o.contains(x)).map(|x| [o.as_slice(), &[x]].concat())).collect();
+        out = out
+            .iter()
+            .flat_map(|o: &Vec<usize>| (0..k).filter(|x| !o.contains(x)).map(|x| [o.as_slice(), &[x]].concat()))
+            .collect();
     }
     out
 }
@@ -498,10 +579,14 @@ impl Legs {
         let accel = CRUISE_ACCEL * scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2);
         let pass = PASS_SPEED * v_max / CRUISE_SPEED;
         let law = routes::Law { v_in: pass, v_out: pass, v_max, accel };
-        let stops = |c: Craft| -> Vec<Vector2<f64>> { std::iter::once(scene.uav(c).start.xy()).chain(pairs.iter().map(|p| p.position(c).xy())).collect() };
+        let stops = |c: Craft| -> Vec<Vector2<f64>> {
+            std::iter::once(scene.uav(c).start.xy()).chain(pairs.iter().map(|p| p.position(c).xy())).collect()
+        };
         let routes = [Craft::Uirs, Craft::Ucj].map(|c| {
             let s = stops(c);
-            s.par_iter().map(|a| s.iter().map(|b| obstacles[c as usize].route(a, b)).collect::<Vec<_>>()).collect::<Vec<_>>()
+            s.par_iter()
+                .map(|a| s.iter().map(|b| obstacles[c as usize].route(a, b)).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
         });
         let rooms = vec![[PASS_DEVIATION_M; 2]; pairs.len() + 1];
         Legs { routes, time: Vec::new(), law, rooms }.timed_at(law)
@@ -509,7 +594,13 @@ impl Legs {
 
     /// The same legs, each pair that serves one UE passed within its rooms.
     fn with_rooms(self, scene: &Scene, windows: &Windows, pairs: &[Pair], served: &[Vec<(usize, f64)>]) -> Legs {
-        let room = |(p, ues): (&Pair, &Vec<(usize, f64)>)| if ues.len() == 1 { windows.rooms(scene, p).map(|r| r.max(PASS_DEVIATION_M)) } else { [PASS_DEVIATION_M; 2] };
+        let room = |(p, ues): (&Pair, &Vec<(usize, f64)>)| {
+            if ues.len() == 1 {
+                windows.rooms(scene, p).map(|r| r.max(PASS_DEVIATION_M))
+            } else {
+                [PASS_DEVIATION_M; 2]
+            }
+        };
         let rooms = std::iter::once([PASS_DEVIATION_M; 2]).chain(pairs.iter().zip(served).map(room)).collect();
         Legs { rooms, ..self }
     }
@@ -517,7 +608,11 @@ impl Legs {
     /// The same routes flown at `law` (their least times recomputed).
     fn timed_at(self, law: routes::Law) -> Legs {
         let n = self.routes[0].len();
-        let leg = |c: usize, a: usize, b: usize| self.routes[c][a][b].as_ref().map_or(f64::INFINITY, |r| Legs::law_of(law, a, b).least_time(routes::length(r)));
+        let leg = |c: usize, a: usize, b: usize| {
+            self.routes[c][a][b]
+                .as_ref()
+                .map_or(f64::INFINITY, |r| Legs::law_of(law, a, b).least_time(routes::length(r)))
+        };
         let time = (0..n).map(|a| (0..n).map(|b| leg(0, a, b).max(leg(1, a, b))).collect()).collect();
         Legs { time, law, ..self }
     }
@@ -547,7 +642,8 @@ impl Legs {
     /// each with its least time (the slower UAV's) and each UAV's law, at rest at the starts
     /// and through the pairs as `through` says.
     fn timed(&self, stops: &[usize], through: Through) -> Vec<(f64, [routes::Profile; 2])> {
-        let route = |c: usize, i: usize| self.routes[c][stops[i]][stops[i + 1]].as_deref().expect("a tour's legs have routes");
+        let route =
+            |c: usize, i: usize| self.routes[c][stops[i]][stops[i + 1]].as_deref().expect("a tour's legs have routes");
         let [uirs, ucj]: [Vec<routes::Profile>; 2] = [0, 1].map(|c| match through {
             Through::Dwell => (0..stops.len() - 1)
                 .map(|i| {
@@ -570,9 +666,14 @@ impl Legs {
     fn order(&self, stops: &[usize]) -> (Vec<usize>, f64) {
         let nodes: Vec<usize> = std::iter::once(0).chain(stops.iter().map(|x| x + 1)).collect();
         let sub: Vec<Vec<f64>> = nodes.iter().map(|&a| nodes.iter().map(|&b| self.time[a][b]).collect()).collect();
-        let local = if stops.len() <= EXACT_ORDER_UES { held_karp(&sub) } else { two_opt(&sub, nearest_neighbour(&sub)) };
+        let local =
+            if stops.len() <= EXACT_ORDER_UES { held_karp(&sub) } else { two_opt(&sub, nearest_neighbour(&sub)) };
         let order: Vec<usize> = local.iter().map(|&i| nodes[i]).collect();
-        let flying = std::iter::once(0).chain(order.iter().copied()).zip(order.iter().copied().chain([0])).map(|(a, b)| self.time[a][b]).sum();
+        let flying = std::iter::once(0)
+            .chain(order.iter().copied())
+            .zip(order.iter().copied().chain([0]))
+            .map(|(a, b)| self.time[a][b])
+            .sum();
         (order.into_iter().map(|s| s - 1).collect(), flying)
     }
 
@@ -584,7 +685,15 @@ impl Legs {
     /// faster than their law, down to [`COMPRESSION_MIN`] of its time: the tracking program
     /// keeps the limits and falls behind), so that the track reaches the windows rather than
     /// cut the turns at them. None where it cannot fit.
-    fn tour(&self, scene: &Scene, pairs: &[Pair], served: &[Vec<(usize, f64)>], order: &[usize], name: &str, through: Through) -> Option<Tour> {
+    fn tour(
+        &self,
+        scene: &Scene,
+        pairs: &[Pair],
+        served: &[Vec<(usize, f64)>],
+        order: &[usize],
+        name: &str,
+        through: Through,
+    ) -> Option<Tour> {
         let stops: Vec<usize> = std::iter::once(0).chain(order.iter().map(|x| x + 1)).chain([0]).collect();
         let available = scene.slot_time(scene.slots - 1);
         let ues: usize = served.iter().map(Vec::len).sum();
@@ -603,7 +712,8 @@ impl Legs {
         if !(scale >= COMPRESSION_MIN) {
             return None;
         }
-        let legs: Vec<(f64, [routes::Profile; 2])> = legs.into_iter().map(|(d, profiles)| (d * scale, profiles)).collect();
+        let legs: Vec<(f64, [routes::Profile; 2])> =
+            legs.into_iter().map(|(d, profiles)| (d * scale, profiles)).collect();
         let inverse: f64 = served.iter().flatten().map(|&(_, s)| 1.0 / rate(s)).sum();
         // Segments of the timeline: a leg (stops a → b, each UAV on its own law) or a dwell
         // at a UE's pair.
@@ -698,7 +808,10 @@ impl Legs {
             targets[c as usize][n - 1] = scene.uav(c).start;
         }
         let around = targets.clone();
-        let tour = Tour::new(name.to_string(), ues, targets, ENERGY_WEIGHT).around(around).weighted(weights).open(vec![true; n]);
+        let tour = Tour::new(name.to_string(), ues, targets, ENERGY_WEIGHT)
+            .around(around)
+            .weighted(weights)
+            .open(vec![true; n]);
         Some(if reach[0].iter().any(|r| r.is_finite()) { tour.reaching(reach) } else { tour })
     }
 }
@@ -750,7 +863,10 @@ fn held_karp(time: &[Vec<f64>]) -> Vec<usize> {
             }
         }
     }
-    let (mut last, _) = (0..k).map(|j| (j, cost[full - 1][j] + time[j + 1][0])).fold((0, f64::INFINITY), |a, x| if x.1 < a.1 { x } else { a });
+    let (mut last, _) =
+        (0..k)
+            .map(|j| (j, cost[full - 1][j] + time[j + 1][0]))
+            .fold((0, f64::INFINITY), |a, x| if x.1 < a.1 { x } else { a });
     let mut set = full - 1;
     let mut order = Vec::with_capacity(k);
     while last != usize::MAX {
@@ -769,7 +885,13 @@ fn nearest_neighbour(time: &[Vec<f64>]) -> Vec<usize> {
     let mut at = 0;
     let mut order = Vec::with_capacity(k);
     while !left.is_empty() {
-        let (i, _) = left.iter().enumerate().map(|(i, &s)| (i, time[at][s])).fold((0, f64::INFINITY), |a, x| if x.1 < a.1 { x } else { a });
+        let (i, _) = left.iter().enumerate().map(|(i, &s)| (i, time[at][s])).fold((0, f64::INFINITY), |a, x| {
+            if x.1 < a.1 {
+                x
+            } else {
+                a
+            }
+        });
         at = left.swap_remove(i);
         order.push(at);
     }
@@ -778,7 +900,9 @@ fn nearest_neighbour(time: &[Vec<f64>]) -> Vec<usize> {
 
 /// 2-opt on a closed tour through 0: reverse any run of the order that shortens it.
 fn two_opt(time: &[Vec<f64>], mut order: Vec<usize>) -> Vec<usize> {
-    let cost = |o: &[usize]| -> f64 { std::iter::once(0).chain(o.iter().copied()).zip(o.iter().copied().chain([0])).map(|(a, b)| time[a][b]).sum() };
+    let cost = |o: &[usize]| -> f64 {
+        std::iter::once(0).chain(o.iter().copied()).zip(o.iter().copied().chain([0])).map(|(a, b)| time[a][b]).sum()
+    };
     let mut best = cost(&order);
     let mut improved = true;
     while improved {
