@@ -217,6 +217,12 @@ impl Solution {
     }
 }
 
+impl Default for Program {
+    fn default() -> Program {
+        Program::new()
+    }
+}
+
 impl Program {
     pub fn new() -> Program {
         Program {

@@ -397,6 +397,7 @@ fn sweep(args: SweepArgs) -> Result<bool, String> {
 }
 
 /// `run`'s work, its outputs written into the staging folder.
+#[allow(clippy::too_many_arguments)]
 fn run_into(
     scene: &Scene,
     solver: &SolverSettings,

@@ -85,6 +85,12 @@ impl Doing {
     }
 }
 
+impl Default for Progress {
+    fn default() -> Progress {
+        Progress::new()
+    }
+}
+
 impl Progress {
     pub fn new() -> Progress {
         let multi = std::io::stderr().is_terminal().then(MultiProgress::new);
@@ -318,7 +324,7 @@ mod tests {
             PlanError::Block {
                 block: BlockKind::Power,
                 slot: None,
-                problem: BlockProblem::Conic(ConicError::Status {
+                problem: BlockProblem::from(ConicError::Status {
                     status: "InsufficientProgress (primal residual 4.0e-7)".into(),
                     stats: Default::default(),
                 }),
@@ -326,7 +332,7 @@ mod tests {
             PlanError::Block {
                 block: BlockKind::Power,
                 slot: Some(7),
-                problem: BlockProblem::Conic(ConicError::Status {
+                problem: BlockProblem::from(ConicError::Status {
                     status: "InsufficientProgress (primal residual 4.0e-7)".into(),
                     stats: Default::default(),
                 }),

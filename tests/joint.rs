@@ -21,7 +21,7 @@ use covert_twin::verify;
 use covert_twin::Scene;
 
 fn assert_feasible(scene: &Scene, solver: &SolverSettings, slots: &[Slot], what: &str) {
-    for c in verify::check_slots(scene, solver, slots).failures() {
+    if let Some(c) = verify::check_slots(scene, solver, slots).failures().next() {
         panic!("{what}: {} violated by {:.3e} at slot {:?}", c.name, c.worst_relative, c.slot);
     }
 }

@@ -27,6 +27,7 @@ fn in_ball(rng: &mut impl Rng, r: f64) -> Vector3<f64> {
 
 /// Random UAV positions and phases: aligned to a random Bob (every other UE then sits in a
 /// sidelobe or a null, where the exact leakage is most sensitive) or random.
+#[allow(clippy::type_complexity)]
 fn cases(scene: &Scene, rng: &mut impl Rng, n: usize) -> Vec<(Vector3<f64>, Vector3<f64>, usize, Vec<f64>)> {
     let lambda = scene.radio.propagation.wavelength_m;
     (0..n)

@@ -19,7 +19,8 @@ use covert_twin::Scene;
 
 fn assert_feasible(scene: &Scene, solver: &SolverSettings, slots: &[Slot], what: &str) {
     let v = verify::check_slots(scene, solver, slots);
-    for c in v.failures() {
+    let failure = v.failures().next();
+    if let Some(c) = failure {
         panic!("{what}: {} violated by {:.3e} at slot {:?}", c.name, c.worst_relative, c.slot);
     }
 }
@@ -336,7 +337,7 @@ fn issue_35_every_bobs_cap_at_once_is_each_bobs_own() {
     for path in ["scenes/paper.toml", "scenes/urban.toml", "tests/fixtures/cities/halls.toml"] {
         let (scene, base) = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
         for (covertness, margin) in [("bound", 0.0), ("bound", 2.0), ("exact", 0.0), ("exact", 2.0)] {
-            let mut solver = base.clone();
+            let mut solver = base;
             solver.covertness = if covertness == "bound" {
                 covert_twin::settings::Covertness::Bound
             } else {
@@ -388,8 +389,7 @@ fn issue_35_every_ues_schedule_gains_are_each_ues_own() {
             (covert_twin::settings::Covertness::Bound, 2.0),
             (covert_twin::settings::Covertness::Exact, 1.0),
         ] {
-            let solver =
-                covert_twin::settings::SolverSettings { covertness, position_margin_m: margin, ..base.clone() };
+            let solver = covert_twin::settings::SolverSettings { covertness, position_margin_m: margin, ..base };
             for _ in 0..10 {
                 let s = &slots[rng.random_range(0..slots.len())];
                 for (b, t) in toward_every_ue(&scene, &solver, s).iter().enumerate() {

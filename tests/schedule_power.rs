@@ -79,13 +79,13 @@ fn check_conic_form(
 /// f_lb itself.
 #[test]
 fn lemma_xy_lower_bound_as_a_cone_is_the_bound() {
-    check_conic_form(12, |p, t, x, y, x0, y0| bilinear::at_most_lower(p, t, x, y, x0, y0), true, bilinear::lower);
+    check_conic_form(12, bilinear::at_most_lower, true, bilinear::lower);
 }
 
 /// And the upper bound: min t s.t. t ≥ f_ub(x, y; x⁰, y⁰) gives f_ub.
 #[test]
 fn lemma_xy_upper_bound_as_a_cone_is_the_bound() {
-    check_conic_form(13, |p, t, x, y, x0, y0| bilinear::at_least_upper(p, t, x, y, x0, y0), false, bilinear::upper);
+    check_conic_form(13, bilinear::at_least_upper, false, bilinear::upper);
 }
 
 /// The joint block from the initial point: a feasible, binary, covert proposal that does not

@@ -86,7 +86,7 @@ fn merge_refuses_missing_points_and_other_sweeps() {
     let mut s = Sweep::load(&file, false).unwrap();
     let a = dir.path().join("a");
     sweep::run(&s, &a, Some(Shard { index: 0, count: 2 }), 1, &quiet).unwrap();
-    let e = sweep::merge(&[a.clone()], &dir.path().join("m")).unwrap_err().to_string();
+    let e = sweep::merge(std::slice::from_ref(&a), &dir.path().join("m")).unwrap_err().to_string();
     assert!(e.contains("3 of 6 points") && e.contains("0001"), "{e}");
     // A shard of a sweep with other schemes is not merged in.
     s.schemes.pop();

@@ -249,9 +249,6 @@ fn a_plan_for_another_scene_is_refused() {
 #[test]
 fn wind_degrades_tracking_deterministically() {
     let text = small_scene_text(0.01) + "\n[simulation.wind]\nmean_mps = [4.0, 0.0, 0.0]\ngust_std_mps = 2.0\ngust_time_constant_s = 2.0\ndrag_per_s = 0.3\n";
-    let text = text
-        .replace("[simulation]\n", "[simulation]\n")
-        .replace("seed = 1\n\n[simulation.wind]", "seed = 1\n\n[simulation.wind]");
     let (scene, solver) = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
     assert!(scene.simulation.wind.is_some());
     let p = jtcd(&scene, &solver);

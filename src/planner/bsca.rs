@@ -311,7 +311,7 @@ impl Run {
     /// the solver's on one point, and the start's plan still competes.
     fn iterate(&mut self, scene: &Scene, solver: &SolverSettings, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
         let t0 = Instant::now();
-        let mut current = self.current.clone().expect("a running start has a plan");
+        let mut current = self.current.expect("a running start has a plan");
         let before = current.maee;
         let mut runs = Vec::with_capacity(self.blocks.len());
         for block in &self.blocks {
@@ -447,7 +447,7 @@ mod tests {
                 return Err(PlanError::Block {
                     block: BlockKind::Schedule,
                     slot: None,
-                    problem: BlockProblem::Conic(crate::conic::ConicError::Status {
+                    problem: BlockProblem::from(crate::conic::ConicError::Status {
                         status: "InsufficientProgress".into(),
                         stats: Default::default(),
                     }),
@@ -510,7 +510,7 @@ mod tests {
         let clone = |r: &Run| Run {
             blocks: Vec::new(),
             slots: r.slots.clone(),
-            current: r.current.clone(),
+            current: r.current,
             history: r.history.clone(),
             label: r.label.clone(),
             error: None,

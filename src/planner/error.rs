@@ -8,15 +8,22 @@ use crate::scene::Craft;
 /// What stopped a block.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum BlockProblem {
-    /// The conic solver could not solve the block's program.
+    /// The conic solver could not solve the block's program (boxed: it carries the solve's
+    /// statistics, and errors travel in every block's `Result`).
     #[error("{0}")]
-    Conic(#[from] ConicError),
+    Conic(Box<ConicError>),
     /// The block's data admit no program (degenerate gains, no covert UE).
     #[error("{0}")]
     Data(String),
     /// This build lacks what the block needs.
     #[error("{0}")]
     Unavailable(&'static str),
+}
+
+impl From<ConicError> for BlockProblem {
+    fn from(e: ConicError) -> BlockProblem {
+        BlockProblem::Conic(Box::new(e))
+    }
 }
 
 /// Why planning failed.

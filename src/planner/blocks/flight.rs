@@ -75,6 +75,7 @@ pub fn flight(
 /// [`flight`], with or without C3 (the tour starts impose it only where it is needed), and
 /// with the buildings' half-planes chosen at `around` (the local point in the blocks; the
 /// tours choose them at a first, unconstrained track) or none.
+#[allow(clippy::too_many_arguments)]
 pub fn flight_with(
     prog: &mut Program,
     scene: &Scene,

@@ -589,8 +589,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     // them without solving the 2L×2L programs.
     if solver.covertness == Covertness::Bound {
         let l2 = scene.irs.max_array_gain();
-        let mut outcome = Outcome::default();
-        outcome.beam = (0..slots.len())
+        let beam = (0..slots.len())
             .map(|n| BeamSlot {
                 slot: n,
                 gap: Some(0.0),
@@ -603,11 +602,13 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
                 aligned_objective: l2,
             })
             .collect();
+        let outcome = Outcome { beam, ..Outcome::default() };
         let mut out = slots.to_vec();
         beam::align(scene, &mut out);
         return Ok((out, outcome));
     }
-    let results: Vec<Result<(Vec<f64>, BeamSlot, Outcome), PlanError>> = slots
+    type SlotResult = Result<(Vec<f64>, BeamSlot, Outcome), PlanError>;
+    let results: Vec<SlotResult> = slots
         .par_iter()
         .enumerate()
         .with_max_len(1)

@@ -197,6 +197,7 @@ type LeftOut = Vec<Unchecked>;
 /// UIRS moving: s⁻ = ln(L²c_r) − φ̄(x) − φ̄(y); covertness through u ≤ d_a, z ≤ d_m.
 /// `leakage`: the step's [`flight::uirs_step_leakage`]; u, z shifted by the judging's margin
 /// and g_jm at its worst over it.
+#[allow(clippy::too_many_arguments)]
 fn uirs_bounds(
     prog: &mut Program,
     scene: &Scene,
@@ -271,6 +272,7 @@ fn uirs_bounds(
 
 /// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D + R),
 /// R the judging's margin (the worst jamming), |h̃_arm|² and the leakage at their worst.
+#[allow(clippy::too_many_arguments)]
 fn ucj_bounds(
     prog: &mut Program,
     scene: &Scene,

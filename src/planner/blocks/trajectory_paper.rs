@@ -129,7 +129,7 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
             if screen && ((q_lo - scene.ues[m]).norm() + reach_m) * (1.0 + flight::IDLE_ROW_SLACK) <= d_max {
                 continue;
             }
-            prog.soc(d_max / LENGTH_M, offset_scaled(&q, &scene.ues[m]));
+            prog.soc(d_max / LENGTH_M, offset_scaled(q, &scene.ues[m]));
         }
     }
     (f_lb, r_lo)
@@ -165,8 +165,8 @@ fn uirs_link(
     let x = prog.var();
     let y = prog.var();
     // (P51_cond4), (P51_cond5): x ≥ ‖q_r − q_a‖, y ≥ ‖q_r − q_k‖ (in 100 m).
-    prog.soc(x, offset_scaled(&q, &q_a));
-    prog.soc(y, offset_scaled(&q, &q_k));
+    prog.soc(x, offset_scaled(q, &q_a));
+    prog.soc(y, offset_scaled(q, &q_k));
     // Lemma 3: Υ ≥ Υ(lo) + ∂xΥ (x − x_lo) + ∂yΥ (y − y_lo).
     let f_lb =
         ((Affine::from(x) * LENGTH_M - x_lo) * dx + (Affine::from(y) * LENGTH_M - y_lo) * dy + ups_lo) * nats_to_mbps;

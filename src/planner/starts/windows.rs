@@ -147,6 +147,7 @@ pub fn tours(scene: &Scene, solver: &SolverSettings, count: usize) -> Vec<Tour> 
     }
     // The stops of each assignment, a stop that serves one UE refined on the fine grid for
     // it; first of all, the stops found by insertion.
+    #[allow(clippy::type_complexity)]
     let mut sets: Vec<(&str, Vec<Pair>, Vec<Vec<(usize, f64)>>)> = assignments
         .iter()
         .enumerate()
@@ -381,6 +382,7 @@ fn quickest_pass(
     let uirs_xy = |i: usize| windows.uirs.places[i];
     // The UIRS alone, per order: its time, the order, its places (indices into `places`) and
     // per-leg times.
+    #[allow(clippy::type_complexity)]
     let mut uirs: Vec<(f64, Vec<usize>, Vec<usize>, Vec<f64>)> = orders
         .into_par_iter()
         .filter_map(|order| {
@@ -452,6 +454,7 @@ fn descend(
 ) -> Option<(Vec<usize>, Vec<f64>)> {
     // Each leg's route once per pair of places (among many tall buildings a route is a
     // shortest-path search, and the descent tries each place against the same neighbours).
+    #[allow(clippy::type_complexity)]
     let known: RefCell<HashMap<(usize, usize, usize), Option<Rc<[Vector2<f64>]>>>> = RefCell::new(HashMap::new());
     let legs_of = |pick: &[usize]| -> Option<Vec<f64>> {
         let points: Vec<(Vector2<f64>, f64)> = std::iter::once((start, 0.0))
@@ -562,6 +565,7 @@ fn rate(sinr: f64) -> f64 {
 #[derive(Clone)]
 struct Legs {
     /// routes[c][a][b]: UAV c's route from stop a to stop b (None where there is none).
+    #[allow(clippy::type_complexity)]
     routes: [Vec<Vec<Option<Vec<Vector2<f64>>>>>; 2],
     /// The flying time of each leg: the slower UAV's at the cruise law (∞ without a route).
     time: Vec<Vec<f64>>,
