@@ -152,19 +152,16 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let floor = 1e-9 * scene.power.p_total_w / n;
 
     // The start's schedule and powers, except that a slot scheduled to a dead pair starts
-    // silent at its live pair of largest B (the module's note).
+    // silent, at its live pair of largest B where it has one (the module's note).
     let (mut ue0, mut pa0) = (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
     for (s, row) in slots.iter().zip(&pairs) {
-        let live = (0..k).filter(|&b| !row[b].dead()).max_by(|&x, &y| row[x].b.total_cmp(&row[y].b));
-        match live {
-            Some(best) if row[s.ue].dead() => {
-                ue0.push(best);
-                pa0.push(0.0);
-            }
-            _ => {
-                ue0.push(s.ue);
-                pa0.push(s.p_a);
-            }
+        if row[s.ue].dead() {
+            let live = (0..k).filter(|&b| !row[b].dead()).max_by(|&x, &y| row[x].b.total_cmp(&row[y].b));
+            ue0.push(live.unwrap_or(s.ue));
+            pa0.push(0.0);
+        } else {
+            ue0.push(s.ue);
+            pa0.push(s.p_a);
         }
     }
     let alpha0 = ue0.iter().map(|&u| (0..k).map(|b| if b == u { 1.0 } else { 0.0 }).collect()).collect();
