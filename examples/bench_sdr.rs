@@ -40,15 +40,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let step = (slots.len() / count.max(1)).max(1);
     let (mut time, mut worst) = ([0.0; 2], [0.0_f64; 3]);
     for n in (0..slots.len()).step_by(step).take(count) {
-        let run = |relax: sdr::Relax| -> Result<(f64, Outcome, Vec<f64>, BeamSlot), String> {
+        let run = |relax: sdr::Relax| -> (f64, Outcome, Vec<f64>, BeamSlot) {
             let mut outcome = Outcome::default();
             let t = Instant::now();
-            let (phases, report) = sdr::slot_with(&scene, &solver, n, &slots[n], &mut outcome, relax)
-                .map_err(|e| format!("slot {n}: {e}"))?;
-            Ok((t.elapsed().as_secs_f64(), outcome, phases, report))
+            let (phases, report) = sdr::slot_with(&scene, &solver, n, &slots[n], &mut outcome, relax);
+            (t.elapsed().as_secs_f64(), outcome, phases, report)
         };
-        let (th, oh, ph, rh) = run(SlotObjective::relax)?;
-        let (tc, oc, pc, rc) = run(SlotObjective::relax_clarabel)?;
+        let (th, oh, ph, rh) = run(SlotObjective::relax);
+        let (tc, oc, pc, rc) = run(SlotObjective::relax_clarabel);
         // Signed: above 0 where the Hermitian IPM's is the higher.
         let relative = |a: Option<f64>, b: Option<f64>| match (a, b) {
             (Some(a), Some(b)) => a / b - 1.0,

@@ -134,7 +134,7 @@ fn the_relaxation_bounds_every_feasible_rank_one_choice() {
         for n in [0, 13, 27] {
             let s = &slots[n];
             let mut outcome = Outcome::default();
-            let (phases, report) = sdr::slot(&scene, &solver, n, s, &mut outcome).unwrap();
+            let (phases, report) = sdr::slot(&scene, &solver, n, s, &mut outcome);
             assert_eq!(phases.len(), 4);
             assert!(outcome.solves >= 1);
             // No choice of unit-modulus phases that keeps every Willie's leakage within the
@@ -182,7 +182,7 @@ fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
     for n in (0..scene.slots).step_by(50) {
         let s = &slots[n];
         let mut outcome = Outcome::default();
-        let (phases, report) = sdr::slot(&problem_scene, &solver, n, s, &mut outcome).unwrap();
+        let (phases, report) = sdr::slot(&problem_scene, &solver, n, s, &mut outcome);
         let l2 = scene.irs.max_array_gain();
         // Under the L² bound the leakage does not limit covertness: Bob's gain is L².
         let relaxed = report.sdr_bob_gain.expect("the relaxation solved");
@@ -245,7 +245,7 @@ fn on_every_slot_of_a_plan_the_hermitian_sdr_matches_clarabels() {
     for (n, s) in p.slots.iter().enumerate() {
         let mut run = |relax: sdr::Relax, k: usize| {
             let mut outcome = Outcome::default();
-            let r = sdr::slot_with(&scene, &solver, n, s, &mut outcome, relax).unwrap();
+            let r = sdr::slot_with(&scene, &solver, n, s, &mut outcome, relax);
             cost[k] += outcome.ipm_iterations as f64;
             r
         };

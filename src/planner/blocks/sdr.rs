@@ -39,7 +39,7 @@ use super::{beam, power, Block};
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
 use crate::links::{Judging, SlotGains};
 use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
-use crate::planner::error::{BlockProblem, PlanError};
+use crate::planner::error::PlanError;
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
 use crate::scene::Scene;
@@ -448,13 +448,7 @@ pub type Relax = fn(
 ) -> Result<(DMatrix<Complex<f64>>, SolveStats), String>;
 
 /// Algorithm 1 for one slot: the SDR, the rank-penalty steps, the extraction.
-pub fn slot(
-    scene: &Scene,
-    solver: &SolverSettings,
-    n: usize,
-    s: &Slot,
-    outcome: &mut Outcome,
-) -> Result<(Vec<f64>, BeamSlot), String> {
+pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome: &mut Outcome) -> (Vec<f64>, BeamSlot) {
     slot_with(scene, solver, n, s, outcome, SlotObjective::relax)
 }
 
@@ -466,7 +460,7 @@ pub fn slot_with(
     s: &Slot,
     outcome: &mut Outcome,
     relax: Relax,
-) -> Result<(Vec<f64>, BeamSlot), String> {
+) -> (Vec<f64>, BeamSlot) {
     let problem = SlotObjective::new(scene, solver, s);
     let aligned = problem.aligned.clone();
     let (mut w, stats) = match relax(&problem, solver, None) {
@@ -485,7 +479,7 @@ pub fn slot_with(
                 objective: v,
                 aligned_objective: v,
             };
-            return Ok((aligned, report));
+            return (aligned, report);
         }
     };
     outcome.count(&stats);
@@ -553,7 +547,7 @@ pub fn slot_with(
         objective,
         aligned_objective,
     };
-    Ok((phases, report))
+    (phases, report)
 }
 
 /// tr(c̄cᵀ W) = cᵀ W c̄: the gain toward c of a relaxed W (|cᵀu|² for W = uuᴴ).
@@ -607,26 +601,20 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         beam::align(scene, &mut out);
         return Ok((out, outcome));
     }
-    type SlotResult = Result<(Vec<f64>, BeamSlot, Outcome), PlanError>;
-    let results: Vec<SlotResult> = slots
+    let results: Vec<(Vec<f64>, BeamSlot, Outcome)> = slots
         .par_iter()
         .enumerate()
         .with_max_len(1)
         .map(|(n, s)| {
             let mut outcome = Outcome::default();
-            let (phases, report) = slot(scene, solver, n, s, &mut outcome).map_err(|problem| PlanError::Block {
-                block: BlockKind::Beam,
-                slot: Some(n),
-                problem: BlockProblem::Data(problem),
-            })?;
-            Ok((phases, report, outcome))
+            let (phases, report) = slot(scene, solver, n, s, &mut outcome);
+            (phases, report, outcome)
         })
         .collect();
     let mut out = slots.to_vec();
     let mut outcome = Outcome::default();
     let mut reports = Vec::with_capacity(slots.len());
-    for (s, r) in out.iter_mut().zip(results) {
-        let (phases, report, o) = r?;
+    for (s, (phases, report, o)) in out.iter_mut().zip(results) {
         s.irs_phases = phases;
         outcome.absorb(&o);
         reports.push(report);
