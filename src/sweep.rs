@@ -376,7 +376,7 @@ impl Row {
 
 /// An output that could not be written, named by its path.
 fn output(e: std::io::Error, path: &Path) -> SweepError {
-    SweepError::Output(format!("{}: {e}", path.display()))
+    SweepError::Output(WriteError { path: path.to_path_buf(), source: e }.to_string())
 }
 
 /// Which points a run covers.

@@ -76,6 +76,20 @@ impl Pair {
     fn dead(&self) -> bool {
         self.b == 0.0 || self.d.is_infinite()
     }
+
+    /// ln(1 + SINR) at the powers p_a, p̂_j.
+    fn rate(&self, p_a: f64, p_j: f64) -> f64 {
+        (self.b * p_a / (self.c * p_j + 1.0)).ln_1p()
+    }
+
+    /// The detection term D p_a/p̂_j (0 at p_a = 0, a dead pair's too).
+    fn detection(&self, p_a: f64, p_j: f64) -> f64 {
+        if p_a == 0.0 {
+            0.0
+        } else {
+            self.d * p_a / p_j
+        }
+    }
 }
 
 /// A local point of the SCA: the relaxed schedule, the powers, and w, u = 1 − s at their true
@@ -92,17 +106,11 @@ struct Local {
 
 impl Local {
     fn at(pairs: &[Vec<Pair>], alpha: Vec<Vec<f64>>, p_a: Vec<f64>, p_j: Vec<f64>, floor: f64) -> Local {
-        let w = pairs
-            .iter()
-            .enumerate()
-            .map(|(n, row)| row.iter().map(|q| (q.b * p_a[n] / (q.c * p_j[n] + 1.0)).ln_1p()).collect())
-            .collect();
+        let w = pairs.iter().enumerate().map(|(n, row)| row.iter().map(|q| q.rate(p_a[n], p_j[n])).collect()).collect();
         let u = pairs
             .iter()
             .enumerate()
-            .map(|(n, row)| {
-                row.iter().map(|q| if p_a[n] == 0.0 { 0.0 } else { q.d * p_a[n] / p_j[n].max(floor) }).collect()
-            })
+            .map(|(n, row)| row.iter().map(|q| q.detection(p_a[n], p_j[n].max(floor))).collect())
             .collect();
         Local { alpha, p_a, p_j, w, u }
     }
@@ -277,7 +285,7 @@ fn step_program(
         let mut one = Affine::constant(-1.0);
         let mut covert = Affine::constant(0.0); // Σ_k α_k u_k ≤ ε
         let mut alpha_row = Vec::with_capacity(k);
-        let silent = row.iter().all(Pair::dead);
+        let silent = refs.silent;
         if silent {
             // p_a = 0 and r = 0: only live pairs' covertness rows hold r from below, and left
             // free it would be a ray that leaves the dual no interior.
@@ -364,6 +372,8 @@ fn step_program(
 struct Scales {
     p_a: f64,
     p_j: f64,
+    /// No live pair: the slot stays silent.
+    silent: bool,
 }
 
 impl Scales {
@@ -371,7 +381,8 @@ impl Scales {
     /// of the slot's live pairs at p̂_j⁰ (p_a's cap in a silent slot).
     fn at(scene: &Scene, row: &[Pair], pa0: f64, pj0: f64, floor: f64) -> Scales {
         let p_j = pj0.max(floor);
-        let p_a = if row.iter().all(Pair::dead) {
+        let silent = row.iter().all(Pair::dead);
+        let p_a = if silent {
             scene.power.p_a_max_w
         } else if pa0 >= floor {
             pa0
@@ -379,7 +390,7 @@ impl Scales {
             let covert = |q: &Pair| if q.d > 0.0 { scene.epsilon * p_j / q.d } else { f64::INFINITY };
             row.iter().filter(|q| !q.dead()).map(covert).fold(0.0, f64::max).min(scene.power.p_a_max_w).max(floor)
         };
-        Scales { p_a, p_j }
+        Scales { p_a, p_j, silent }
     }
 
     /// A pair's rate reference: its local rate w⁰, or where that is 0, its rate at p_a = σ_a.
@@ -387,7 +398,7 @@ impl Scales {
         if w0 > 1e-6 {
             w0
         } else {
-            (q.b * self.p_a / (q.c * self.p_j + 1.0)).ln_1p().max(1e-6)
+            q.rate(self.p_a, self.p_j).max(1e-6)
         }
     }
 
@@ -397,7 +408,7 @@ impl Scales {
         if u0 > 0.0 {
             u0.max(1e-12)
         } else {
-            (q.d * self.p_a / self.p_j).max(1e-12)
+            q.detection(self.p_a, self.p_j).max(1e-12)
         }
     }
 }
