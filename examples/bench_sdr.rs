@@ -43,7 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let run = |relax: sdr::Relax| -> (f64, Outcome, Vec<f64>, BeamSlot) {
             let mut outcome = Outcome::default();
             let t = Instant::now();
-            let (phases, report) = sdr::slot_with(&scene, &solver, n, &slots[n], &mut outcome, relax);
+            let (phases, report) = sdr::slot_with(&scene, &solver, &slots, n, &mut outcome, relax);
             (t.elapsed().as_secs_f64(), outcome, phases, report)
         };
         let (th, oh, ph, rh) = run(SlotObjective::relax);

@@ -70,7 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let v = verify::check_slots_with(
             &scene,
             &plan.slots,
-            Judging { covertness, margin_m: 0.0 },
+            Judging { covertness, margin_m: 0.0, spread: None },
             verify::OverSlot::Required { samples },
         );
         let c7s =

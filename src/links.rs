@@ -9,40 +9,101 @@ use serde::Serialize;
 
 use crate::los::{self, Link};
 use crate::model::{BobLink, WillieLink};
-use crate::scene::Scene;
+use crate::scene::{Scene, TRACKING_ALLOWANCE_M};
 use crate::settings::{CovertOver, Covertness, SolverSettings};
 
 /// How covertness is judged, which the caller says (the planner its settings, the verifier
-/// and the twin the plan's): the leakage a Willie is taken to hear, and the position margin
-/// the worst-case gains cover.
+/// and the twin the plan's): the leakage a Willie is taken to hear, the radius about the
+/// waypoint the worst-case gains cover, and, where covertness is over the slot's mean
+/// (`covert_over = "slot_mean"`), how the slot's positions spread within that radius.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Judging {
     pub covertness: Covertness,
     pub margin_m: f64,
+    /// With it, the path losses are taken as bounds on their slot means ([`SlotSpread`]);
+    /// line of sight and the array factor stay at their worst over `margin_m`.
+    pub spread: Option<SlotSpread>,
+}
+
+/// How a slot's positions spread about its waypoint, for bounds on the slot's mean gains:
+/// every position of the slot lies within the judging's `margin_m` of the waypoint, their
+/// mean within `offset_m` of it, and their root-mean-square distance from it is at most
+/// `rms_m`. A path gain's mean then differs from its value at the waypoint by its gradient
+/// times `offset_m` and half its curvature times `rms_m`²: second order in the slot's
+/// travel, where the worst over the ball is first order ([`Worst::over_slot`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SlotSpread {
+    pub offset_m: f64,
+    pub rms_m: f64,
+    /// How far a flown position is from the plan's path at the same instant at most (the
+    /// reference's ramp, the tracking allowance and the position margin): what bounds from
+    /// the path itself ([`Piece`]) must still cover.
+    pub off_path_m: f64,
+}
+
+/// One piece of a slot's planned path, for bounds on the slot's mean gains from the path
+/// itself ([`Worst::over_slot`]): its share of the slot, both UAVs' positions at its centre and
+/// each one's half-length (the piece runs straight and at constant speed through its centre).
+#[derive(Debug, Clone, Copy)]
+pub struct Piece {
+    pub weight: f64,
+    pub q_r: Vector3<f64>,
+    pub q_j: Vector3<f64>,
+    pub half_r: f64,
+    pub half_j: f64,
 }
 
 impl Judging {
     /// The L² bound, no margin: for what does not depend on how covertness is judged (Bob's
     /// rate).
-    pub const NOMINAL: Judging = Judging { covertness: Covertness::Bound, margin_m: 0.0 };
+    pub const NOMINAL: Judging = Judging { covertness: Covertness::Bound, margin_m: 0.0, spread: None };
 
     /// As a plan's settings say: its covertness form and its own position margin, at the
     /// waypoint.
     pub fn of(solver: &SolverSettings) -> Judging {
-        Judging { covertness: solver.covertness, margin_m: solver.position_margin_m }
+        Judging { covertness: solver.covertness, margin_m: solver.position_margin_m, spread: None }
     }
 
-    /// As the planner judges a slot: the scene's covertness form, at its worst over a ball
-    /// about the waypoint of the position margin plus, where covertness is over the slot,
-    /// the slot's reach ([`Scene::slot_reach_m`]). Every position either UAV takes in the
-    /// slot, planned or flown, lies in that ball, so every instant of the slot, and hence its
-    /// average, is covert.
+    /// As the planner judges a slot: the scene's covertness form, at the position margin
+    /// plus, where covertness is over the slot, the slot's reach ([`Scene::slot_reach_m`]).
+    /// Every position either UAV takes in the slot, planned or flown, lies in that ball, so
+    /// with `"slot"` every instant of the slot, and hence its average, is covert; with
+    /// `"slot_mean"` the slot's mean gains are bounded from how the positions spread in the
+    /// ball. On the plan's path (half-segments to the neighbouring midpoints, [`crate::plan::
+    /// slot_path`]) the mean displacement from the waypoint is (v[n] − v[n−1])δt/8, the
+    /// twin's ramp's (v[n] − v[n−1])δt/6, so within 2·a_max·δt²/8; each instant is within
+    /// a_max·δt²/8 of the path plus the tracking allowance; and the path's own rms distance
+    /// is at most (v_max·δt/2)/√3. The position margin adds to all three. Slot 0 is the
+    /// exception ([`Worst::over_slot`]).
     pub fn planned(scene: &Scene, s: &SolverSettings) -> Judging {
-        let reach = match s.covert_over {
-            CovertOver::Slot => scene.slot_reach_m(),
-            CovertOver::Waypoint => 0.0,
+        let pm = s.position_margin_m;
+        let off_path = scene.waypoint_deviation_m() + TRACKING_ALLOWANCE_M + pm;
+        let (margin_m, spread) = match s.covert_over {
+            CovertOver::Slot => (pm + scene.slot_reach_m(), None),
+            CovertOver::SlotMean => (
+                pm + scene.slot_reach_m(),
+                Some(SlotSpread {
+                    offset_m: scene.waypoint_deviation_m() + off_path,
+                    rms_m: scene.slot_travel_m() / 3f64.sqrt() + off_path,
+                    off_path_m: off_path,
+                }),
+            ),
+            CovertOver::Waypoint => (pm, None),
         };
-        Judging { covertness: s.covertness, margin_m: s.position_margin_m + reach }
+        Judging { covertness: s.covertness, margin_m, spread }
+    }
+
+    /// The distance shift a trajectory step's covertness rows take for this judging: the
+    /// margin where the worst case is over the ball (a shift that holds wherever the step
+    /// lands), 0 where it is over the slot's mean, whose factors ([`Worst::ln_excess`],
+    /// [`Worst::ln_shortfall`]) the rows take at the local point instead (second order, and
+    /// the cap clip after each step makes the landing point exact).
+    pub fn step_shift_m(&self) -> f64 {
+        if self.spread.is_some() {
+            0.0
+        } else {
+            self.margin_m
+        }
     }
 }
 
@@ -202,7 +263,8 @@ pub struct SlotGains {
 ///   not see a common phase) moves by Δ_l ≤ (2π/λ)|o_l − o_c|(asin(r/d_a) + asin(r/d_k)), and
 ///   |S'| ≤ |S| + Σ_l 2|sin(Δ_l/2)| (triangle inequality), capped at L;
 /// - the path losses d^{−ρ}e^{−κd} fall with distance: the cascaded gain at d_a − r, d_k − r,
-///   the jamming gain at d_jk + r;
+///   the jamming gain at d_jk + r; over a slot's mean ([`Worst::over_slot`]) the least of
+///   that and the mean's bound;
 /// - line of sight: a jamming path that some move within r could block has worst gain 0; a
 ///   cascaded path is taken as blocked only where every such move leaves it blocked.
 ///
@@ -212,28 +274,120 @@ pub struct Worst {
     pub cascaded: Vec<f64>,
     pub array: Vec<f64>,
     pub jam: Vec<f64>,
+    /// ln of the path-loss bounds against the gains at the waypoint, line of sight aside,
+    /// that hold for any path of the slot (not only the one of its `pieces`): the cascaded
+    /// gain's excess and the jamming gain's shortfall (both ≥ 0). A trajectory step, which
+    /// changes the moving UAV's path, takes them at the local point
+    /// ([`Judging::step_shift_m`]).
+    pub ln_excess: Vec<f64>,
+    pub ln_shortfall: Vec<f64>,
 }
 
 impl Worst {
     /// From the slot's positions and its nominal array factors |e_kᴴΦe_a|² toward every UE
-    /// (`SlotGains::array` for the same phases).
+    /// (`SlotGains::array` for the same phases): every gain at its worst over the ball of
+    /// radius r.
     pub fn new(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, array: &[f64], r: f64) -> Worst {
+        Worst::judged(scene, q_r, q_j, array, r, None, None)
+    }
+
+    /// As [`Worst::new`], but the path losses as bounds on their means over a slot whose
+    /// positions spread as `spread` says within the ball: for a gain f = c·e^{−Σφ(d_i)}
+    /// (one leg for jamming, two for the cascaded gain), Taylor's theorem about the
+    /// waypoint gives |mean f − f| ≤ |∇f|·offset + ½·sup‖∇²f‖·rms², with |∇f| ≤ f·Σφ'(d_i)
+    /// and, over the ball, ‖∇²f‖ ≤ sup f·((Σφ'(d_i − r))² + Σφ'(d_i − r)/(d_i − r)). Each gain
+    /// takes the better of this and the ball's bound; the array factor and line of sight stay
+    /// at their worst over the ball (the mean of c·A is at most max A times the mean of c).
+    ///
+    /// Slot 0's path is one-sided (the UAVs hover at their starts until the mission begins),
+    /// so its mean displacement is first order in its travel: a UAV within [`AT_START_M`] of
+    /// its start is judged over the ball (slot 0, and restrictively the last slot and a
+    /// start that hovers).
+    ///
+    /// Where the slot's planned path is known, in `pieces`, each piece's mean is also bounded
+    /// so, about its own centre (where its planned mean displacement is 0, and its spread its
+    /// half-length/√3 plus how far the flight leaves the path), and the slot's mean as their
+    /// weighted sum: finer than the slot's own bound by the square of the pieces' count, and
+    /// exact about slot 0. The waypoint's own gains bound it (C7 and C7~ hold there too).
+    pub fn over_slot(
+        scene: &Scene,
+        q_r: &Vector3<f64>,
+        q_j: &Vector3<f64>,
+        array: &[f64],
+        r: f64,
+        spread: SlotSpread,
+        pieces: Option<&[Piece]>,
+    ) -> Worst {
+        Worst::judged(scene, q_r, q_j, array, r, Some(spread), pieces)
+    }
+
+    fn judged(
+        scene: &Scene,
+        q_r: &Vector3<f64>,
+        q_j: &Vector3<f64>,
+        array: &[f64],
+        r: f64,
+        spread: Option<SlotSpread>,
+        pieces: Option<&[Piece]>,
+    ) -> Worst {
         let prop = &scene.radio.propagation;
-        let spread = Spread::of(scene);
+        let phi = PathLoss::of(scene);
+        let spread_of_array = Spread::of(scene);
         let d_a = (q_r - scene.ap).norm();
-        let (mut cascaded, mut worst_array, mut jam) = (Vec::new(), Vec::new(), Vec::new());
+        let k = scene.ues.len();
+        let mut w = Worst {
+            cascaded: Vec::with_capacity(k),
+            array: Vec::with_capacity(k),
+            jam: Vec::with_capacity(k),
+            ln_excess: Vec::with_capacity(k),
+            ln_shortfall: Vec::with_capacity(k),
+        };
         let b = &scene.buildings;
         let ap_hidden = los::blocker_robust(b, q_r, &scene.ap, r).is_some();
+        // The slot's own bound for any path, but not at a start (slot 0's path is
+        // one-sided); then the pieces' where the path is known.
+        let moving = |q: &Vector3<f64>, start: &Vector3<f64>| spread.filter(|_| (q - start).norm() > AT_START_M);
+        let (spread_r, spread_j) = (moving(q_r, &scene.uirs.start), moving(q_j, &scene.ucj.start));
         for (q_k, nominal) in scene.ues.iter().zip(array) {
             let d_k = (q_r - q_k).norm();
-            worst_array.push(spread.widen(*nominal, turn(r, d_a) + turn(r, d_k)));
+            w.array.push(spread_of_array.widen(*nominal, turn(r, d_a) + turn(r, d_k)));
+            let d_jk = (q_j - q_k).norm();
+            // The ball's bounds as they always were (so its plans stay bit for bit), then the
+            // mean's where it is better.
             let near = |d: f64| (d - r).max(1e-3);
+            let (mut cascaded, mut jam) = (prop.cascaded_gain(near(d_a), near(d_k)), prop.direct_gain(d_jk + r));
+            let (mut excess, mut shortfall) = (phi.ball_excess(&[d_a, d_k], r), phi.value(d_jk + r) - phi.value(d_jk));
+            if let Some(sp) = spread_r {
+                let t = phi.mean_term(&[d_a, d_k], r, sp);
+                if t.ln_1p() < excess {
+                    excess = t.ln_1p();
+                    cascaded = prop.cascaded_gain(d_a, d_k) * (1.0 + t);
+                }
+            }
+            if let Some(sp) = spread_j {
+                let t = phi.mean_term(&[d_jk], r, sp);
+                if t < 1.0 && -(-t).ln_1p() < shortfall {
+                    shortfall = -(-t).ln_1p();
+                    jam = prop.direct_gain(d_jk) * (1.0 - t);
+                }
+            }
+            // The factors a trajectory step takes hold for any path of the slot (the step
+            // changes the path); the gains themselves are this path's where it is known.
+            w.ln_excess.push(excess);
+            w.ln_shortfall.push(shortfall);
+            // A path's mean may fall below the waypoint's gain (a UAV leaving a Willie): the
+            // waypoint itself stays covert too (C7 and C7~ are the paper's).
+            if let (Some(sp), Some(pieces)) = (spread, pieces) {
+                let (c, g) = phi.mean_on_path(scene, q_k, pieces, sp.off_path_m);
+                cascaded = cascaded.min(c.max(prop.cascaded_gain(d_a, d_k)));
+                jam = jam.max(g.min(prop.direct_gain(d_jk)));
+            }
             let hidden = ap_hidden || los::blocker_robust(b, q_r, q_k, r).is_some();
-            cascaded.push(if hidden { 0.0 } else { prop.cascaded_gain(near(d_a), near(d_k)) });
+            w.cascaded.push(if hidden { 0.0 } else { cascaded });
             let shadowed = los::blocker_near(b, q_j, q_k, r).is_some();
-            jam.push(if shadowed { 0.0 } else { prop.direct_gain((q_j - q_k).norm() + r) });
+            w.jam.push(if shadowed { 0.0 } else { jam });
         }
-        Worst { cascaded, array: worst_array, jam }
+        w
     }
 
     /// The array factor toward every UE at its worst where the UIRS moves by up to r from
@@ -260,6 +414,72 @@ fn turn(r: f64, d: f64) -> f64 {
         (r / d).asin()
     } else {
         std::f64::consts::PI
+    }
+}
+
+/// How near its start a UAV is taken to be at the mission's first slot ([`Worst::over_slot`]).
+pub const AT_START_M: f64 = 0.01;
+
+/// φ(d) = ρ ln d + κd, the exponent of a path gain c·e^{−φ(d)}, for the worst-case bounds.
+struct PathLoss {
+    rho: f64,
+    kappa: f64,
+}
+
+impl PathLoss {
+    fn of(scene: &Scene) -> PathLoss {
+        let p = &scene.radio.propagation;
+        PathLoss { rho: p.path_loss_exponent, kappa: p.kappa_per_m }
+    }
+
+    /// φ(d), with d floored at 1 mm (a UAV on top of a UE).
+    fn value(&self, d: f64) -> f64 {
+        let d = d.max(1e-3);
+        self.rho * d.ln() + self.kappa * d
+    }
+
+    fn slope(&self, d: f64) -> f64 {
+        self.rho / d + self.kappa
+    }
+
+    /// ln of the largest gain over the ball of radius r against the gain at distances `d`:
+    /// every leg at d − r.
+    fn ball_excess(&self, d: &[f64], r: f64) -> f64 {
+        d.iter().map(|&d| self.value(d) - self.value(d - r)).sum()
+    }
+
+    /// The relative bound |mean f − f|/f over a slot that spreads as `spread` within the
+    /// ball of radius r ([`Worst::over_slot`]); ∞ where a leg's distance is not above r.
+    fn mean_term(&self, d: &[f64], r: f64, spread: SlotSpread) -> f64 {
+        if d.iter().any(|&d| !(d > r)) {
+            return f64::INFINITY;
+        }
+        let gradient: f64 = d.iter().map(|&d| self.slope(d)).sum();
+        let near_slope: f64 = d.iter().map(|&d| self.slope(d - r)).sum();
+        let near_curve: f64 = d.iter().map(|&d| self.slope(d - r) / (d - r)).sum();
+        let sup_ratio = self.ball_excess(d, r).exp();
+        gradient * spread.offset_m + 0.5 * sup_ratio * (near_slope * near_slope + near_curve) * spread.rms_m.powi(2)
+    }
+
+    /// Bounds on the slot means of the cascaded gain toward `q_k` (above) and the jamming
+    /// gain at it (below) from the slot's planned path: each piece's mean bounded about its
+    /// centre (offset `off_path_m`, spread half/√3 + `off_path_m`, within half +
+    /// `off_path_m`), weighted; ∞ above where a piece comes within its reach of the AP or
+    /// the UE, and a piece whose bound falls below 0 counts 0 below.
+    fn mean_on_path(&self, scene: &Scene, q_k: &Vector3<f64>, pieces: &[Piece], off_path_m: f64) -> (f64, f64) {
+        let prop = &scene.radio.propagation;
+        let spread =
+            |half: f64| SlotSpread { offset_m: off_path_m, rms_m: half / 3f64.sqrt() + off_path_m, off_path_m };
+        let (mut cascaded, mut jam) = (0.0, 0.0);
+        for p in pieces {
+            let (d_a, d_k) = ((p.q_r - scene.ap).norm(), (p.q_r - q_k).norm());
+            let t = self.mean_term(&[d_a, d_k], p.half_r + off_path_m, spread(p.half_r));
+            cascaded += p.weight * prop.cascaded_gain(d_a, d_k) * (1.0 + t);
+            let d_j = (p.q_j - q_k).norm();
+            let t = self.mean_term(&[d_j], p.half_j + off_path_m, spread(p.half_j));
+            jam += p.weight * prop.direct_gain(d_j) * (1.0 - t).max(0.0);
+        }
+        (cascaded, jam)
     }
 }
 
@@ -336,6 +556,19 @@ impl SlotGains {
         phases: &[f64],
         judging: Judging,
     ) -> SlotGains {
+        SlotGains::judged(scene, q_r, q_j, phases, judging, None)
+    }
+
+    /// [`SlotGains::with_phases`] for a slot whose planned path is known: over the slot's
+    /// mean, the worst cases from its `pieces` ([`Worst::over_slot`]).
+    pub fn judged(
+        scene: &Scene,
+        q_r: &Vector3<f64>,
+        q_j: &Vector3<f64>,
+        phases: &[f64],
+        judging: Judging,
+        pieces: Option<&[Piece]>,
+    ) -> SlotGains {
         let prop = &scene.radio.propagation;
         let lambda = prop.wavelength_m;
         let array: Vec<f64> =
@@ -343,7 +576,10 @@ impl SlotGains {
         let margin = judging.margin_m;
         let mut gains = SlotGains {
             cascaded: scene.ues.iter().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
-            worst: (margin > 0.0).then(|| Worst::new(scene, q_r, q_j, &array, margin)),
+            worst: (margin > 0.0).then(|| match judging.spread {
+                Some(spread) => Worst::over_slot(scene, q_r, q_j, &array, margin, spread, pieces),
+                None => Worst::new(scene, q_r, q_j, &array, margin),
+            }),
             array,
             jam: scene.ues.iter().map(|q_k| prop.direct_gain_between(q_j, q_k)).collect(),
             blocked: Vec::new(),
@@ -409,6 +645,17 @@ impl SlotGains {
     /// over `solver.position_margin_m`).
     pub fn leakage(&self, scene: &Scene, m: usize) -> f64 {
         taken_leakage(scene, self.judging.covertness, self.worst.as_ref().map_or(self.array[m], |w| w.array[m]))
+    }
+
+    /// What a trajectory step adds, at the local point, to Willie m's covertness row in nats
+    /// beyond its distances shifted by [`Judging::step_shift_m`]: the cascaded gain's excess
+    /// and the jamming gain's shortfall of the slot-mean bounds, 0 over the ball (whose
+    /// shift holds them).
+    pub fn step_excess(&self, m: usize) -> (f64, f64) {
+        match (&self.worst, self.judging.spread) {
+            (Some(w), Some(_)) => (w.ln_excess[m], w.ln_shortfall[m]),
+            _ => (0.0, 0.0),
+        }
     }
 
     /// |h̃_arm|² and g_jm as the covertness constraint takes them (their worst cases over

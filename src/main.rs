@@ -155,8 +155,9 @@ struct PlannerArgs {
     /// against beyond the flight's own deviation.
     #[arg(long)]
     position_margin: Option<f64>,
-    /// Override `solver.covert_over`: covert over each `slot`'s motion (the default) or at
-    /// the `waypoint`s only (the paper's; not safe in flight).
+    /// Override `solver.covert_over`: covert over each slot's motion through its mean gains
+    /// (`slot_mean`, the default) or at every instant's worst (`slot`), or at the `waypoint`s
+    /// only (the paper's; not safe in flight).
     #[arg(long, value_enum)]
     covert_over: Option<covert_twin::settings::CovertOver>,
     /// Run every start to its end: turn off `solver.race`, which stops, after each outer

@@ -99,7 +99,7 @@ impl Pipeline<'_> {
 pub fn margin_note(scene: &Scene, solver: &SolverSettings) -> Option<String> {
     (solver.covert_over == crate::settings::CovertOver::Waypoint).then(|| {
         format!(
-            "NOT SAFE IN FLIGHT: covert at the waypoints only (solver.covert_over = \"waypoint\"); within each slot the UAVs move up to {:.3} m (and the twin's reference up to {:.4} m off the path) while the slot's phases stay put, so a Willie's slot-averaged leakage can exceed the covert limit{}; plan with --covert-over slot (the default) for covertness as flown",
+            "NOT SAFE IN FLIGHT: covert at the waypoints only (solver.covert_over = \"waypoint\"); within each slot the UAVs move up to {:.3} m (and the twin's reference up to {:.4} m off the path) while the slot's phases stay put, so a Willie's slot-averaged leakage can exceed the covert limit{}; plan with --covert-over slot_mean (the default) for covertness as flown",
             scene.slot_travel_m(),
             scene.waypoint_deviation_m(),
             if solver.covertness == crate::settings::Covertness::Exact { " (with the exact array factor, by up to several times)" } else { "" }

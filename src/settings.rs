@@ -45,10 +45,17 @@ pub enum Covertness {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum CovertOver {
-    /// Over the whole slot, as the radiometer integrates it while both UAVs move: the
-    /// planner judges each slot at its worst over a ball about the waypoint that holds the
-    /// slot's travel and the flight's deviation ([`crate::links::Judging::planned`]).
+    /// Over the whole slot, as the radiometer integrates it while both UAVs move, through
+    /// the slot's mean gains: the path losses bounded from how the slot's positions spread
+    /// about the waypoint (second order in the slot's travel), line of sight and the array
+    /// factor at their worst over the slot's ball ([`crate::links::Judging::planned`]).
     #[default]
+    #[serde(rename = "slot_mean")]
+    #[value(name = "slot_mean")]
+    SlotMean,
+    /// Over the whole slot, every gain at its worst over a ball about the waypoint that
+    /// holds the slot's travel and the flight's deviation: every instant covert, at a price
+    /// first order in the travel (this tool's default before plan format 4).
     Slot,
     /// At the waypoints only (the paper's reading, and this tool's before format 3): a plan
     /// that is not safe in flight, kept to reproduce the paper.
@@ -109,8 +116,9 @@ pub struct SolverSettings {
     pub covertness: Covertness,
     /// Sub-problem III: `"aligned"` (closed form) or `"sdr"` (Algorithm 1).
     pub beam: Beam,
-    /// Where covertness must hold: over each slot's motion (`"slot"`) or at the waypoints
-    /// (`"waypoint"`, the paper's).
+    /// Where covertness must hold: over each slot's motion, through its mean gains
+    /// (`"slot_mean"`) or every instant's worst over the slot's ball (`"slot"`), or at the
+    /// waypoints (`"waypoint"`, the paper's).
     pub covert_over: CovertOver,
     /// UAV position error, m, that covertness is planned against beyond what the twin's own
     /// flight deviates (wind, navigation): every slot's C7 holds for any displacement of
@@ -334,7 +342,7 @@ impl Default for SolverSettings {
             race_margin: 0.25,
             covertness: Covertness::Bound,
             beam: Beam::Aligned,
-            covert_over: CovertOver::Slot,
+            covert_over: CovertOver::SlotMean,
             position_margin_m: 0.0,
             schedule_power: SchedulePower::Separate,
             schedule_power_max_steps: 60,

@@ -229,7 +229,7 @@ pub fn check_slots(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Ve
 /// (and C7~ is listed, not required). With a margin, covertness is also held at its worst
 /// over that displacement of both UAVs (C7r); `over_slot` adds the slot average (C7s).
 pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_slot: OverSlot) -> Verification {
-    let Judging { covertness, margin_m } = judging;
+    let Judging { covertness, margin_m, .. } = judging;
     let mut c = Collector { checks: Vec::new() };
     let k = scene.ues.len();
     let l = scene.irs.elements();
@@ -301,9 +301,16 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
     // with the planner's L² bound (C7~). Violations are relative to ε.
     // One set of gains per judgeable slot (a valid Bob and L phases) serves every check below.
     let judgeable = |s: &Slot| s.ue < k && s.irs_phases.len() == l;
+    // Over the slot's mean, the bounds from each slot's planned path (the planner's).
     let gains: Vec<Option<SlotGains>> = slots
         .iter()
-        .map(|s| judgeable(s).then(|| SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging)))
+        .enumerate()
+        .map(|(n, s)| {
+            judgeable(s).then(|| {
+                let pieces = judging.spread.map(|_| crate::plan::slot_pieces(slots, n, scene.slot_s));
+                SlotGains::judged(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging, pieces.as_deref())
+            })
+        })
         .collect();
     let shortfall = |s: &Slot, f: &dyn Fn(usize) -> f64| {
         (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)
@@ -350,7 +357,12 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
         ),
     }
     if margin_m > 0.0 {
-        c.add("C7r covertness (position margin)", "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the margin about the waypoint; relative to ε", robust);
+        let what = if judging.spread.is_some() {
+            "min_m ζ* ≥ 1 − ε of the planner's bounds on the slot's mean gains (the path losses from how the slot's positions spread, line of sight and the array factor at their worst within the slot's reach); relative to ε"
+        } else {
+            "min_m ζ* ≥ 1 − ε at the worst displacement of both UAVs within the margin about the waypoint; relative to ε"
+        };
+        c.add("C7r covertness (position margin)", what, robust);
     }
     if let OverSlot::Required { samples } | OverSlot::Listed { samples } = over_slot {
         let averaged = slots.iter().enumerate().map(|(n, s)| {
@@ -451,7 +463,7 @@ fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], gains: &[Option<SlotG
 pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
     let samples = scene.simulation.slot_samples;
     let over_slot = match plan.solver.covert_over {
-        CovertOver::Slot => OverSlot::Required { samples },
+        CovertOver::SlotMean | CovertOver::Slot => OverSlot::Required { samples },
         CovertOver::Waypoint => OverSlot::Listed { samples },
     };
     let mut v = check_slots_with(scene, &plan.slots, Judging::of(&plan.solver), over_slot);

@@ -143,7 +143,7 @@ fn issue_17_raw_trajectory_steps_are_slot_covert_and_keep_their_promise() {
                         let over_slot = verify::check_slots_with(
                             &scene,
                             &raw,
-                            Judging { covertness, margin_m: 0.0 },
+                            Judging { covertness, margin_m: 0.0, spread: None },
                             verify::OverSlot::Required { samples: 11 },
                         );
                         let c7s = over_slot.checks.iter().find(|c| c.name == "C7s covertness (slot average)").unwrap();
@@ -248,6 +248,9 @@ fn one_and_two_threads_give_the_same_plan() {
 #[test]
 fn issue_18_the_race_keeps_a_start_still_climbing_and_gives_the_same_plan() {
     let (scene, mut solver) = Scene::load(&root().join("scenes/paper_eps003.toml")).unwrap();
+    // The plans of the regression: covert over the slot's ball (the default before format 4),
+    // where the race stops a start.
+    solver.covert_over = covert_twin::settings::CovertOver::Slot;
     let run = |solver: &SolverSettings, threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| planner::plan(&scene, solver, Scheme::Cd, &mut []).unwrap())
@@ -310,9 +313,12 @@ fn many_ues_scene(k: usize) -> (Scene, SolverSettings) {
 /// its point keeps every true constraint.
 #[test]
 fn issue_35_active_covertness_rows_reach_the_full_programs_optimum() {
-    let (scene, solver) = many_ues_scene(24);
+    let (scene, mut solver) = many_ues_scene(24);
     assert!(covert_twin::planner::blocks::flight::screens_rows(&scene));
     let start = perturbed_start(&scene, &solver, 1);
+    // The steps solved to a gap well below the 10⁻⁵ compared (a plan's steps stop at 10⁻⁴,
+    // where two programs with the same optimum may end 10⁻⁴ apart).
+    solver.clarabel_step_gap_rel = 1e-8;
     for craft in [Craft::Uirs, Craft::Ucj] {
         for trust in [40.0, 10.0, 2.0] {
             let (_, full) = trajectory_joint::step_every_row(&scene, &solver, &start, craft, trust).unwrap();
@@ -327,11 +333,17 @@ fn issue_35_active_covertness_rows_reach_the_full_programs_optimum() {
                     full.rows
                 );
                 let gap = (active.objective - full.objective).abs() / full.objective.abs();
+                // A reference clarabel solved only to its reduced accuracy is good to ~10⁻⁴.
+                let tolerance = if full.almost || active.almost { 1e-4 } else { 1e-5 };
                 assert!(
-                    gap <= 1e-5,
-                    "{craft:?} at {trust} m from {first}: active-set optimum {} vs the full program's {} ({gap:.1e})",
+                    gap <= tolerance,
+                    "{craft:?} at {trust} m from {first}: active-set optimum {} vs the full program's {} ({gap:.1e}; almost {} {}, iterations {} {})",
                     active.objective,
-                    full.objective
+                    full.objective,
+                    active.almost,
+                    full.almost,
+                    active.iterations,
+                    full.iterations
                 );
                 assert_feasible(&scene, &solver, &next, "active-set step");
             }

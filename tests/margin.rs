@@ -7,7 +7,7 @@ mod common;
 
 use common::{root, small_scene};
 use covert_twin::links::{Judging, SlotGains, Worst};
-use covert_twin::plan::{Plan, Scheme};
+use covert_twin::plan::{Plan, Scheme, Slot};
 use covert_twin::planner;
 use covert_twin::settings::{CovertOver, Covertness, SolverSettings};
 use covert_twin::twin::{self, Options};
@@ -249,4 +249,148 @@ fn worst_over_slots(scene: &Scene, plan: &Plan, s: usize) -> f64 {
         }
     }
     worst
+}
+
+/// Issue 34: the slot-mean bounds ([`Worst::over_slot`]) hold for every path a slot may take.
+/// Random waypoints (some within metres of a UE, where the path losses curve most), velocities
+/// v[n−1], v[n] within v_max and a_max·δt of each other, both the plan's path (half-segments
+/// to the neighbouring midpoints) and the twin's ramp, each instant moved by a random
+/// tracking error up to the allowance: the gains averaged at 101 instants never pass the
+/// bounds, and the bounds are far tighter than the ball's.
+#[test]
+fn issue_34_slot_mean_bounds_hold_over_every_flyable_path() {
+    let (scene, _) = Scene::load(&root().join("scenes/paper.toml")).unwrap();
+    let solver = SolverSettings::default();
+    assert_eq!(solver.covert_over, CovertOver::SlotMean, "the default");
+    let judging = Judging::planned(&scene, &solver);
+    let spread = judging.spread.expect("a slot-mean judging");
+    let (h, a_max, v_max) = (scene.slot_s, scene.uirs.a_max_mps2, scene.uirs.v_max_mps);
+    let allowance = covert_twin::scene::TRACKING_ALLOWANCE_M;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(34);
+    let in_disc = |rng: &mut rand::rngs::StdRng, r: f64| {
+        let v = in_ball(rng, r);
+        Vector3::new(v.x, v.y, 0.0)
+    };
+    let (mut any_gain, mut path_gain, mut ball_gain) = (0.0, 0.0, 0.0);
+    for case in 0..200 {
+        let place = |rng: &mut rand::rngs::StdRng| {
+            if case % 4 == 0 {
+                // Within 2–12 m of a UE at the flight altitude.
+                let ue = scene.ues[rng.random_range(0..scene.ues.len())];
+                let d = in_disc(rng, 1.0).normalize() * rng.random_range(2.0..12.0);
+                Vector3::new(ue.x + d.x, ue.y + d.y, 50.0)
+            } else {
+                Vector3::new(rng.random_range(-180.0..180.0), rng.random_range(-180.0..180.0), 50.0)
+            }
+        };
+        let (q_r, q_j) = (place(&mut rng), place(&mut rng));
+        let bob = case % scene.ues.len();
+        let phases = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[bob], scene.radio.propagation.wavelength_m);
+        let nominal = SlotGains::with_phases(&scene, &q_r, &q_j, &phases, Judging::NOMINAL);
+        let ball = Worst::new(&scene, &q_r, &q_j, &nominal.array, judging.margin_m);
+        let any_path = Worst::over_slot(&scene, &q_r, &q_j, &nominal.array, judging.margin_m, spread, None);
+        // Velocities: v[n] within v_max, v[n−1] within a_max·δt of it and within v_max.
+        let velocities = |rng: &mut rand::rngs::StdRng| loop {
+            let v = in_disc(rng, v_max);
+            let before = v + in_disc(rng, a_max * h);
+            if before.norm() <= v_max {
+                return (before, v);
+            }
+        };
+        let ((r0, r1), (j0, j1)) = (velocities(&mut rng), velocities(&mut rng));
+        // The bounds from this path's own pieces ([`plan::slot_pieces`]), slot 1 of two.
+        let slot = |q_r: Vector3<f64>, v_r: Vector3<f64>, q_j: Vector3<f64>, v_j: Vector3<f64>| Slot {
+            ue: bob,
+            p_a: 0.0,
+            p_j_hat: 0.0,
+            q_r: q_r.into(),
+            v_r: v_r.into(),
+            q_j: q_j.into(),
+            v_j: v_j.into(),
+            irs_phases: phases.clone(),
+        };
+        let slots = [slot(q_r - r0 * h, r0, q_j - j0 * h, j0), slot(q_r, r1, q_j, j1)];
+        let pieces = covert_twin::plan::slot_pieces(&slots, 1, h);
+        let on_path = Worst::over_slot(&scene, &q_r, &q_j, &nominal.array, judging.margin_m, spread, Some(&pieces));
+        for ramp in [false, true] {
+            let at = |q: &Vector3<f64>, v0: &Vector3<f64>, v1: &Vector3<f64>, tau: f64| {
+                if ramp {
+                    // The twin's reference: from the previous midpoint, v ramping from v0 to v1.
+                    let s = tau + 0.5 * h;
+                    q - v0 * (0.5 * h) + v0 * s + (v1 - v0) / h * (0.5 * s * s)
+                } else if tau < 0.0 {
+                    q + v0 * tau
+                } else {
+                    q + v1 * tau
+                }
+            };
+            let err: Vec<(Vector3<f64>, Vector3<f64>)> =
+                (0..101).map(|_| (in_ball(&mut rng, allowance), in_ball(&mut rng, allowance))).collect();
+            let taus: Vec<f64> = (0..101).map(|i| h * (i as f64 / 100.0 - 0.5)).collect();
+            let weights = covert_twin::links::trapezoid(&taus);
+            let k = scene.ues.len();
+            let (mut cascaded, mut leak, mut jam) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+            for ((tau, w), (e_r, e_j)) in taus.iter().zip(&weights).zip(&err) {
+                let g = SlotGains::with_phases(
+                    &scene,
+                    &(at(&q_r, &r0, &r1, *tau) + e_r),
+                    &(at(&q_j, &j0, &j1, *tau) + e_j),
+                    &phases,
+                    Judging::NOMINAL,
+                );
+                for m in 0..k {
+                    cascaded[m] += w * g.cascaded[m];
+                    leak[m] += w * g.cascaded[m] * g.array[m];
+                    jam[m] += w * g.jam[m];
+                }
+            }
+            for (form, bound) in [("any path", &any_path), ("its path", &on_path)] {
+                for m in 0..k {
+                    let tol = 1.0 + 1e-9;
+                    assert!(cascaded[m] <= bound.cascaded[m] * tol, "case {case} UE {m}, {form}: cascaded mean above");
+                    assert!(
+                        leak[m] <= bound.cascaded[m] * bound.array[m] * tol,
+                        "case {case} UE {m}, {form}: exact leakage mean above its bound"
+                    );
+                    assert!(jam[m] * tol >= bound.jam[m], "case {case} UE {m}, {form}: jamming mean below its bound");
+                    assert!(bound.cascaded[m] <= ball.cascaded[m] && bound.jam[m] >= ball.jam[m]);
+                }
+            }
+        }
+        for m in 0..scene.ues.len() {
+            any_gain += (any_path.cascaded[m] / nominal.cascaded[m]).ln();
+            path_gain += (on_path.cascaded[m] / nominal.cascaded[m]).ln();
+            ball_gain += (ball.cascaded[m] / nominal.cascaded[m]).ln();
+        }
+    }
+    // Second order against first: on average the mean's bounds cost a small fraction of the
+    // ball's, and the path's own pieces less again.
+    assert!(any_gain < 0.25 * ball_gain, "any-path bound excess {any_gain} against the ball's {ball_gain}");
+    assert!(path_gain < any_gain, "the path's bound {path_gain} against any path's {any_gain}");
+}
+
+/// Issue 34: with the defaults (covert over the slot's mean) the small scene's plan (δt =
+/// 0.25 s, the coarsest committed slot) is worth at least 97 % of the same planner's plan
+/// covert at its waypoints only, and far more than the ball's; it verifies, is covert over
+/// every slot by an independent check at 101 positions a slot, and flies covert in the twin.
+#[test]
+fn issue_34_slot_mean_plans_cost_little_and_stay_covert() {
+    let (scene, solver) = small_scene(0.01);
+    assert_eq!(solver.covert_over, CovertOver::SlotMean);
+    let plan = |covert_over| planner::plan(&scene, &SolverSettings { covert_over, ..solver }, Scheme::Jtcd, &mut []);
+    let (mean, ball, waypoint) =
+        (plan(CovertOver::SlotMean).unwrap(), plan(CovertOver::Slot).unwrap(), plan(CovertOver::Waypoint).unwrap());
+    let ratio = mean.metrics.maee / waypoint.metrics.maee;
+    assert!(ratio >= 0.97, "slot mean {} against waypoint {}: {ratio}", mean.metrics.maee, waypoint.metrics.maee);
+    assert!(
+        mean.metrics.maee > ball.metrics.maee,
+        "slot mean {} against ball {}",
+        mean.metrics.maee,
+        ball.metrics.maee
+    );
+    let v = verify::verify(&scene, &mean);
+    assert!(v.passed, "{:?}", v.failures().collect::<Vec<_>>());
+    assert!(worst_over_slots(&scene, &mean, 101) <= 1e-6);
+    let (report, _) = twin::simulate(&scene, &mean, Options { trials: Some(300), ..Default::default() }).unwrap();
+    assert_eq!(report.summary.exact_covert_slot_fraction, 1.0, "least flown ζ* {}", report.summary.min_zeta_exact);
 }

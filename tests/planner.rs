@@ -53,15 +53,10 @@ fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     let after_power = metrics(&scene, &pow).maee;
     assert!(after_power >= metrics(&scene, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
     // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot, less the slack.
-    for s in &pow {
-        let cap = SlotGains::with_phases(
-            &scene,
-            &s.q_r(),
-            &s.q_j(),
-            &s.irs_phases,
-            covert_twin::links::Judging::planned(&scene, &solver),
-        )
-        .covert_cap(&scene, s.ue);
+    // (The cap of each slot's own path, as the planner judges it: covert over its mean.)
+    for (n, s) in pow.iter().enumerate() {
+        let cap = covert_twin::planner::covert_cap::judged_gains(&scene, &solver, &pow, n, &s.irs_phases)
+            .covert_cap(&scene, s.ue);
         assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * solver.covert_slack) - 1e-15, "p_a well below the cap");
     }
@@ -391,9 +386,10 @@ fn issue_35_every_ues_schedule_gains_are_each_ues_own() {
         ] {
             let solver = covert_twin::settings::SolverSettings { covertness, position_margin_m: margin, ..base };
             for _ in 0..10 {
-                let s = &slots[rng.random_range(0..slots.len())];
-                for (b, t) in toward_every_ue(&scene, &solver, s).iter().enumerate() {
-                    let g = gains_toward(&scene, &solver, s, b);
+                let n = rng.random_range(0..slots.len());
+                let s = &slots[n];
+                for (b, t) in toward_every_ue(&scene, &solver, &slots, n).iter().enumerate() {
+                    let g = gains_toward(&scene, &solver, &slots, n, b);
                     let own = (g.covert_cap(&scene, b), g.cascaded[b], g.array[b], g.jam[b]);
                     assert_eq!(
                         (t.cap, t.cascaded, t.array, t.jam),

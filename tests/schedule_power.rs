@@ -5,7 +5,6 @@ mod common;
 
 use common::small_scene;
 use covert_twin::conic::{Affine, Program, Var};
-use covert_twin::links::SlotGains;
 use covert_twin::plan::{self, metrics, BlockKind, Scheme};
 use covert_twin::planner;
 use covert_twin::planner::blocks::{bilinear, schedule_power};
@@ -103,15 +102,10 @@ fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
         let after = metrics(&scene, &joint).maee;
         assert!(after > 1.5 * base, "{covertness:?}: {base} → {after}");
         assert!(outcome.solves > 1 && outcome.steps.iter().any(|s| s.accepted));
-        for s in &joint {
-            let cap = SlotGains::with_phases(
-                &scene,
-                &s.q_r(),
-                &s.q_j(),
-                &s.irs_phases,
-                covert_twin::links::Judging::planned(&scene, &solver),
-            )
-            .covert_cap(&scene, s.ue);
+        // (Each slot's cap as the planner judges it: over its own path's mean.)
+        for (n, s) in joint.iter().enumerate() {
+            let cap = covert_twin::planner::covert_cap::judged_gains(&scene, &solver, &joint, n, &s.irs_phases)
+                .covert_cap(&scene, s.ue);
             assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
         }
         for k in 0..scene.ues.len() {
@@ -202,14 +196,8 @@ fn issue_32_joint_block_plans_among_buildings() {
         let after = metrics(&scene, &joint).maee;
         assert!(after >= base, "{label}: {base} → {after}");
         served += usize::from(after > 0.0);
-        for s in &joint {
-            let g = SlotGains::with_phases(
-                &scene,
-                &s.q_r(),
-                &s.q_j(),
-                &s.irs_phases,
-                covert_twin::links::Judging::planned(&scene, &solver),
-            );
+        for (n, s) in joint.iter().enumerate() {
+            let g = covert_twin::planner::covert_cap::judged_gains(&scene, &solver, &joint, n, &s.irs_phases);
             if g.cascaded[s.ue] == 0.0 || g.covert_cap(&scene, s.ue) == 0.0 {
                 assert_eq!(s.p_a, 0.0, "{label}: power in a slot whose UE cannot be served covertly");
             }

@@ -53,7 +53,7 @@ fn the_relaxed_w_is_hermitian_psd_with_unit_diagonal_and_matches_the_closed_form
     for covertness in [Covertness::Bound, Covertness::Exact] {
         let (scene, solver, slots) = small(covertness);
         for n in [0, 13, 27] {
-            let problem = sdr::SlotObjective::new(&scene, &solver, &slots[n]);
+            let problem = sdr::SlotObjective::new(&scene, &solver, &slots, n);
             let (w, _) = problem.relax(&solver, None).unwrap();
             assert!((&w - w.adjoint()).norm() <= 1e-9 * w.norm(), "{covertness:?} slot {n}: not Hermitian");
             let (values, _) = sdr::eigen(&w);
@@ -72,7 +72,7 @@ fn the_relaxed_w_is_hermitian_psd_with_unit_diagonal_and_matches_the_closed_form
     let (scene, solver) = Scene::from_toml_str(&text, std::path::Path::new("l2.toml")).unwrap();
     let (_, slots) = circles::initial_point(&scene, &solver).unwrap();
     let s = &slots[5];
-    let (w, _) = sdr::SlotObjective::new(&scene, &solver, s).relax(&solver, None).unwrap();
+    let (w, _) = sdr::SlotObjective::new(&scene, &solver, &slots, 5).relax(&solver, None).unwrap();
     let lambda = scene.radio.propagation.wavelength_m;
     let u: Vec<Complex<f64>> = scene
         .irs
@@ -134,13 +134,13 @@ fn the_relaxation_bounds_every_feasible_rank_one_choice() {
         for n in [0, 13, 27] {
             let s = &slots[n];
             let mut outcome = Outcome::default();
-            let (phases, report) = sdr::slot(&scene, &solver, n, s, &mut outcome);
+            let (phases, report) = sdr::slot(&scene, &solver, &slots, n, &mut outcome);
             assert_eq!(phases.len(), 4);
             assert!(outcome.solves >= 1);
             // No choice of unit-modulus phases that keeps every Willie's leakage within the
             // aligned phases' does better than the relaxation (to clarabel's tolerance, 1e-6 on
             // the gap, relative here).
-            let problem = sdr::SlotObjective::new(&scene, &solver, s);
+            let problem = sdr::SlotObjective::new(&scene, &solver, &slots, n);
             let (mut best, mut feasible) = (0.0_f64, 0);
             // Uniform phases, and the aligned ones perturbed (few uniform draws keep all four
             // leakages within the aligned phases').
@@ -182,7 +182,7 @@ fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
     for n in (0..scene.slots).step_by(50) {
         let s = &slots[n];
         let mut outcome = Outcome::default();
-        let (phases, report) = sdr::slot(&problem_scene, &solver, n, s, &mut outcome);
+        let (phases, report) = sdr::slot(&problem_scene, &solver, &slots, n, &mut outcome);
         let l2 = scene.irs.max_array_gain();
         // Under the L² bound the leakage does not limit covertness: Bob's gain is L².
         let relaxed = report.sdr_bob_gain.expect("the relaxation solved");
@@ -242,10 +242,10 @@ fn on_every_slot_of_a_plan_the_hermitian_sdr_matches_clarabels() {
     let (scene, solver) = small_l6();
     let p = covert_twin::planner::plan(&scene, &solver, covert_twin::plan::Scheme::Cd, &mut []).unwrap();
     let (mut cost, mut better) = ([0.0, 0.0], 0);
-    for (n, s) in p.slots.iter().enumerate() {
+    for n in 0..p.slots.len() {
         let mut run = |relax: sdr::Relax, k: usize| {
             let mut outcome = Outcome::default();
-            let r = sdr::slot_with(&scene, &solver, n, s, &mut outcome, relax);
+            let r = sdr::slot_with(&scene, &solver, &p.slots, n, &mut outcome, relax);
             cost[k] += outcome.ipm_iterations as f64;
             r
         };

@@ -7,7 +7,7 @@ pub mod history;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::links::{trapezoid, Judging, PathPoint, SlotAverage, SlotGains};
+use crate::links::{trapezoid, Judging, PathPoint, Piece, SlotAverage, SlotGains};
 use crate::los;
 use crate::scene::{Craft, Scene};
 use crate::settings::{Beam, BlockForm, SchedulePower, SolverSettings};
@@ -154,10 +154,10 @@ pub struct Metrics {
 }
 
 /// The format of plan.json this build writes. 1 has no `format` field; 2 adds it; 3 adds
-/// `solver.covert_over` (a plan of 1 or 2 was made covert at its waypoints, and is read so).
-/// This build reads all three, and a plan whose history it cannot read is judged by its slots
-/// alone.
-pub const PLAN_FORMAT: u32 = 3;
+/// `solver.covert_over` (a plan of 1 or 2 was made covert at its waypoints, and is read so);
+/// 4 adds its value `"slot_mean"`, the default. This build reads all four, and a plan whose
+/// history it cannot read is judged by its slots alone.
+pub const PLAN_FORMAT: u32 = 4;
 
 /// An optimised schedule: what the twin flies.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -290,6 +290,33 @@ pub fn slot_path(slots: &[Slot], n: usize, slot_s: f64, samples: usize) -> Vec<P
             PathPoint { weight, q_r: s.q_r() + v_r * tau, q_j: s.q_j() + v_j * tau }
         })
         .collect()
+}
+
+/// Pieces per half-segment of a slot's path in [`slot_pieces`]: the slot-mean bounds' second
+/// order falls with the square of their length (8 pieces: 1/64 of the whole slot's).
+pub const PIECES_PER_HALF: usize = 4;
+
+/// Slot `n`'s planned path ([`slot_path`]) in [`PIECES_PER_HALF`] equal pieces per
+/// half-segment, for the slot-mean bounds of covertness ([`crate::links::Worst::over_slot`]).
+pub fn slot_pieces(slots: &[Slot], n: usize, slot_s: f64) -> Vec<Piece> {
+    let s = &slots[n];
+    let before = |v: fn(&Slot) -> Vector3<f64>| if n > 0 { v(&slots[n - 1]) } else { Vector3::zeros() };
+    let j = PIECES_PER_HALF;
+    let piece_s = 0.5 * slot_s / j as f64;
+    let mut pieces = Vec::with_capacity(2 * j);
+    for (side, v_r, v_j) in [(-1.0, before(Slot::v_r), before(Slot::v_j)), (1.0, s.v_r(), s.v_j())] {
+        for i in 0..j {
+            let tau = side * (i as f64 + 0.5) * piece_s;
+            pieces.push(Piece {
+                weight: 1.0 / (2 * j) as f64,
+                q_r: s.q_r() + v_r * tau,
+                q_j: s.q_j() + v_j * tau,
+                half_r: 0.5 * v_r.norm() * piece_s,
+                half_j: 0.5 * v_j.norm() * piece_s,
+            });
+        }
+    }
+    pieces
 }
 
 /// Both UAVs' propulsion power in one slot.

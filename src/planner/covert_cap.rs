@@ -3,7 +3,7 @@
 
 use crate::links::{Judging, SlotGains};
 use crate::model::covert::BobLink;
-use crate::plan::Slot;
+use crate::plan::{slot_pieces, Slot};
 use crate::planner::error::PlanError;
 use crate::scene::Scene;
 use crate::settings::{Covertness, SolverSettings};
@@ -13,14 +13,25 @@ pub fn capped_p_a(solver: &SolverSettings, cap: f64, p_j_hat: f64) -> f64 {
     cap * p_j_hat * (1.0 - solver.covert_slack)
 }
 
-/// The gains a scheduling block judges UE `ue` by in slot `s`: the slot's own phases for
+/// Slot `n` of `slots` as the planner judges it ([`Judging::planned`]) with `phases`: over the
+/// slot's mean, the worst cases from its planned path ([`slot_pieces`]).
+pub fn judged_gains(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize, phases: &[f64]) -> SlotGains {
+    let s = &slots[n];
+    let judging = Judging::planned(scene, solver);
+    let pieces = judging.spread.map(|_| slot_pieces(slots, n, scene.slot_s));
+    SlotGains::judged(scene, &s.q_r(), &s.q_j(), phases, judging, pieces.as_deref())
+}
+
+/// The gains a scheduling block judges UE `ue` by in slot `n`: the slot's own phases for
 /// its Bob (those of the beam block, where it ran), the phases aligned to any other UE (as
 /// they will be if it is scheduled).
-pub fn gains_toward(scene: &Scene, solver: &SolverSettings, s: &Slot, ue: usize) -> SlotGains {
+pub fn gains_toward(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize, ue: usize) -> SlotGains {
+    let s = &slots[n];
     if ue == s.ue {
-        SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver))
+        judged_gains(scene, solver, slots, n, &s.irs_phases)
     } else {
-        SlotGains::aligned(scene, &s.q_r(), &s.q_j(), ue, Judging::planned(scene, solver))
+        let lambda = scene.radio.propagation.wavelength_m;
+        judged_gains(scene, solver, slots, n, &scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[ue], lambda))
     }
 }
 
@@ -50,22 +61,23 @@ impl Toward {
     }
 }
 
-/// [`Toward`] every UE in slot `s`, as [`gains_toward`] and [`SlotGains::covert_cap`] give
+/// [`Toward`] every UE in slot `n`, as [`gains_toward`] and [`SlotGains::covert_cap`] give
 /// them one UE at a time. Under the L² bound neither a Willie's gains nor the leakage depend
 /// on the phases, so the slot's one set of gains gives every UE's cap
 /// ([`SlotGains::bound_caps`]) and link, all but his own array gain: O(K·L) a slot, not
 /// O(K²·L). With the exact leakage, each UE's own gains.
-pub fn toward_every_ue(scene: &Scene, solver: &SolverSettings, s: &Slot) -> Vec<Toward> {
+pub fn toward_every_ue(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize) -> Vec<Toward> {
     let k = scene.ues.len();
+    let s = &slots[n];
     if solver.covertness == Covertness::Exact {
         return (0..k)
             .map(|b| {
-                let g = gains_toward(scene, solver, s, b);
+                let g = gains_toward(scene, solver, slots, n, b);
                 Toward::of(&g, b, g.covert_cap(scene, b))
             })
             .collect();
     }
-    let own = gains_toward(scene, solver, s, s.ue);
+    let own = gains_toward(scene, solver, slots, n, s.ue);
     let caps = own.bound_caps(scene);
     let lambda = scene.radio.propagation.wavelength_m;
     let q_r = s.q_r();

@@ -289,10 +289,10 @@ impl Report {
         if s.exact_covert_slot_fraction < 1.0 && s.zeta_short_other_slots > 0 {
             let cause = match s.covert_over {
                 CovertOver::Waypoint => format!(
-                    "the plan was made covert at its waypoints only (solver.covert_over = \"waypoint\"), while within each slot the UAVs move up to {:.3} m and the slot's phases stay put: plan with covert_over = \"slot\" (the default)",
+                    "the plan was made covert at its waypoints only (solver.covert_over = \"waypoint\"), while within each slot the UAVs move up to {:.3} m and the slot's phases stay put: plan with covert_over = \"slot_mean\" (the default) or \"slot\"",
                     s.slot_travel_m
                 ),
-                CovertOver::Slot => format!(
+                CovertOver::SlotMean | CovertOver::Slot => format!(
                     "the UAVs flew up to {:.4} m from the plan's path ({:.4} m by the reference's a_max·δt²/8, {:.4} m tracking) and the plan's position margin is {} m",
                     s.waypoint_deviation_m + s.max_tracking_error_m,
                     s.waypoint_deviation_m,

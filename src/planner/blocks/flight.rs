@@ -15,7 +15,7 @@ use crate::conic::{Affine, Program, Solution, Var};
 use crate::links::{taken_leakage, Judging, SlotGains, Worst};
 use crate::los;
 use crate::plan::Slot;
-use crate::planner::covert_cap::capped_p_a;
+use crate::planner::covert_cap::{capped_p_a, judged_gains};
 use crate::scene::{Craft, Scene};
 use crate::settings::SolverSettings;
 
@@ -496,11 +496,11 @@ pub const IDLE_ROW_SLACK: f64 = 1e-3;
 /// Where solver tolerance left a covertness constraint short (by ~1e-8), p_a drops to the
 /// cap (restrictive; the true mAEE check that follows sees the cost).
 pub fn clip_to_covert_cap(scene: &Scene, solver: &SolverSettings, slots: &mut [Slot]) {
-    for s in slots {
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver))
-            .covert_cap(scene, s.ue);
+    for i in 0..slots.len() {
+        let s = &slots[i];
+        let cap = judged_gains(scene, solver, slots, i, &s.irs_phases).covert_cap(scene, s.ue);
         if s.p_a > cap * s.p_j_hat {
-            s.p_a = capped_p_a(solver, cap, s.p_j_hat);
+            slots[i].p_a = capped_p_a(solver, cap, s.p_j_hat);
         }
     }
 }

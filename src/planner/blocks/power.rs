@@ -19,9 +19,8 @@
 //! point only slowly, because C·p̂ ≫ 1 makes each linearised step tiny.
 use super::Block;
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
-use crate::links::{Judging, SlotGains};
 use crate::plan::{slot_power, BlockKind, Slot};
-use crate::planner::covert_cap::capped_p_a;
+use crate::planner::covert_cap::{capped_p_a, judged_gains};
 use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::sca::{self, Failed, Loop, Outcome};
 use crate::scene::Scene;
@@ -75,7 +74,7 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let x_mean = scene.power.p_total_w / (2.0 * n as f64);
     let mut coefs = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver));
+        let gains = judged_gains(scene, solver, slots, i, &s.irs_phases);
         let cap = gains.covert_cap(scene, s.ue);
         let signal_gain = gains.cascaded[s.ue] * gains.array[s.ue];
         let jam_gain = gains.jam[s.ue];

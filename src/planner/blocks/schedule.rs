@@ -42,9 +42,9 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     // A_{k,n} = R^lb_k[n] / (P_r[n] + P_j[n]) with the IRS aligned to k; None where k is not covert.
     let mut a: Vec<Vec<Option<f64>>> = Vec::with_capacity(n);
     let mut a_max: f64 = 0.0;
-    for s in slots {
+    for (i, s) in slots.iter().enumerate() {
         let p = slot_power(scene, s);
-        let row: Vec<Option<f64>> = toward_every_ue(scene, solver, s)
+        let row: Vec<Option<f64>> = toward_every_ue(scene, solver, slots, i)
             .iter()
             .enumerate()
             .map(|(b, t)| {

@@ -34,9 +34,8 @@
 
 use super::{beam, bilinear, Block};
 use crate::conic::{Affine, Program, Var};
-use crate::links::{Judging, SlotGains};
 use crate::plan::{metrics, slot_power, BlockKind, InnerStep, Slot, Termination};
-use crate::planner::covert_cap::{capped_p_a, toward_every_ue};
+use crate::planner::covert_cap::{capped_p_a, judged_gains, toward_every_ue};
 use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::{self, Outcome};
@@ -137,8 +136,8 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let k = scene.ues.len();
     let noise = scene.radio.noise_w;
     let mut pairs = Vec::with_capacity(slots.len());
-    for (i, s) in slots.iter().enumerate() {
-        let row: Vec<Pair> = toward_every_ue(scene, solver, s)
+    for i in 0..slots.len() {
+        let row: Vec<Pair> = toward_every_ue(scene, solver, slots, i)
             .iter()
             .map(|t| Pair { b: t.cascaded * t.array / noise, c: t.jam / (2.0 * noise), d: scene.epsilon / t.cap })
             .collect();
@@ -418,14 +417,14 @@ impl Scales {
 fn rounded(scene: &Scene, solver: &SolverSettings, slots: &[Slot], local: &Local) -> Vec<Slot> {
     let mut out = slots.to_vec();
     let mut powers = Vec::with_capacity(slots.len());
-    for (i, s) in out.iter_mut().enumerate() {
+    for i in 0..out.len() {
+        let s = &mut out[i];
         let ue = (0..scene.ues.len()).max_by(|&x, &y| local.alpha[i][x].total_cmp(&local.alpha[i][y])).unwrap_or(s.ue);
         if ue != s.ue {
             s.ue = ue;
             beam::align(scene, std::slice::from_mut(s));
         }
-        let cap = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver))
-            .covert_cap(scene, ue);
+        let cap = judged_gains(scene, solver, &out, i, &out[i].irs_phases).covert_cap(scene, ue);
         let p_j = local.p_j[i];
         powers.push((local.p_a[i].min(capped_p_a(solver, cap, p_j)), p_j));
     }

@@ -37,8 +37,8 @@ use rand_distr::StandardNormal;
 
 use super::{beam, power, Block};
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
-use crate::links::{Judging, SlotGains};
 use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
+use crate::planner::covert_cap::judged_gains;
 use crate::planner::error::PlanError;
 use crate::planner::penalty::{self, Flow, Penalty};
 use crate::planner::sca::Outcome;
@@ -189,13 +189,15 @@ pub struct SlotObjective {
 }
 
 impl SlotObjective {
-    pub fn new(scene: &Scene, solver: &SolverSettings, s: &Slot) -> SlotObjective {
+    /// Slot `n` of `slots` (its neighbours give its path, over which covertness is judged).
+    pub fn new(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize) -> SlotObjective {
+        let s = &slots[n];
         let q_r = s.q_r();
         let aligned_phases =
             scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
         let aligned = &aligned_phases[..];
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
-        let gains = SlotGains::with_phases(scene, &q_r, &s.q_j(), aligned, Judging::planned(scene, solver));
+        let gains = judged_gains(scene, solver, slots, n, aligned);
         let others: Vec<usize> = (0..scene.ues.len()).filter(|&m| m != s.ue).collect();
         let tiny = 1e-12 * scene.irs.max_array_gain();
         let worst_terms: Vec<(f64, f64)> = others
@@ -448,20 +450,27 @@ pub type Relax = fn(
 ) -> Result<(DMatrix<Complex<f64>>, SolveStats), String>;
 
 /// Algorithm 1 for one slot: the SDR, the rank-penalty steps, the extraction.
-pub fn slot(scene: &Scene, solver: &SolverSettings, n: usize, s: &Slot, outcome: &mut Outcome) -> (Vec<f64>, BeamSlot) {
-    slot_with(scene, solver, n, s, outcome, SlotObjective::relax)
+/// Slot `n` of `slots`.
+pub fn slot(
+    scene: &Scene,
+    solver: &SolverSettings,
+    slots: &[Slot],
+    n: usize,
+    outcome: &mut Outcome,
+) -> (Vec<f64>, BeamSlot) {
+    slot_with(scene, solver, slots, n, outcome, SlotObjective::relax)
 }
 
 /// [`slot`] with the relaxations solved by `relax`.
 pub fn slot_with(
     scene: &Scene,
     solver: &SolverSettings,
+    slots: &[Slot],
     n: usize,
-    s: &Slot,
     outcome: &mut Outcome,
     relax: Relax,
 ) -> (Vec<f64>, BeamSlot) {
-    let problem = SlotObjective::new(scene, solver, s);
+    let problem = SlotObjective::new(scene, solver, slots, n);
     let aligned = problem.aligned.clone();
     let (mut w, stats) = match relax(&problem, solver, None) {
         Ok(x) => x,
@@ -605,9 +614,9 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         .par_iter()
         .enumerate()
         .with_max_len(1)
-        .map(|(n, s)| {
+        .map(|(n, _)| {
             let mut outcome = Outcome::default();
-            let (phases, report) = slot(scene, solver, n, s, &mut outcome);
+            let (phases, report) = slot(scene, solver, slots, n, &mut outcome);
             (phases, report, outcome)
         })
         .collect();

@@ -29,8 +29,9 @@ use nalgebra::Vector3;
 use super::flight::{self, Flight, LENGTH_M};
 use super::power;
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
-use crate::links::{Judging, SlotGains};
+use crate::links::SlotGains;
 use crate::plan::{BlockKind, Slot};
+use crate::planner::covert_cap::judged_gains;
 use crate::planner::sca::Failed;
 use crate::scene::{Craft, Scene};
 use crate::settings::SolverSettings;
@@ -195,8 +196,8 @@ struct RowBounds {
 type LeftOut = Vec<Unchecked>;
 
 /// UIRS moving: s⁻ = ln(L²c_r) − φ̄(x) − φ̄(y); covertness through u ≤ d_a, z ≤ d_m.
-/// `leakage`: the step's [`flight::uirs_step_leakage`]; u, z shifted by the judging's margin
-/// and g_jm at its worst over it.
+/// `leakage`: the step's [`flight::uirs_step_leakage`]; u, z shifted by the judging's step
+/// shift (over the slot's mean, 0 and the mean's excess in c) and g_jm at its worst.
 #[allow(clippy::too_many_arguments)]
 fn uirs_bounds(
     prog: &mut Program,
@@ -218,18 +219,20 @@ fn uirs_bounds(
     prog.soc(y, flight::offset_scaled(q, &q_k));
     let ln_signal =
         Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
-    let margin = gains.judging.margin_m;
-    let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a, margin);
+    let shift = gains.judging.step_shift_m();
+    let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a, shift);
     let tighten = (1.0 - solver.covert_slack).ln();
     let c: Vec<f64> = rows
         .willies
         .iter()
-        .map(|&m| (scene.epsilon * gains.willie_gains(m).1 / (leakage[m] * c_r)).ln() + tighten)
+        .map(|&m| {
+            (scene.epsilon * gains.willie_gains(m).1 / (leakage[m] * c_r)).ln() + tighten - gains.step_excess(m).0
+        })
         .collect();
     // φ(u) + φ(z) + c: u and z at the local point and at their smallest and largest.
     let phi_at = |d: f64| (d > 0.0).then(|| phi.value(d));
     let span = |g: &Vector3<f64>| {
-        let d = (q_lo - g).norm() - margin;
+        let d = (q_lo - g).norm() - shift;
         (
             phi_at(d).unwrap_or(f64::NEG_INFINITY),
             phi_at(d - rows.reach_m),
@@ -258,7 +261,7 @@ fn uirs_bounds(
             }
             continue;
         }
-        let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m], margin);
+        let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m], shift);
         // φ(u) + φ(z) with u, z in 100 m: ρ(ln u + ln z + 2 ln 100) + 100κ(u + z).
         let phis = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * phi.rho + (u + z) * (phi.kappa * LENGTH_M);
         prog.le(rows.ratio.clone(), phis + c);
@@ -271,7 +274,8 @@ fn uirs_bounds(
 }
 
 /// UCJ moving: j⁺ = ln c_j − ρℓ − κu, u ≤ d_jk; covertness through D ≥ d_jm and φ̄(D + R),
-/// R the judging's margin (the worst jamming), |h̃_arm|² and the leakage at their worst.
+/// R the judging's step shift (the worst jamming over the ball; over the slot's mean, 0 and
+/// the mean's shortfall in c), |h̃_arm|² and the leakage at their worst.
 #[allow(clippy::too_many_arguments)]
 fn ucj_bounds(
     prog: &mut Program,
@@ -289,7 +293,7 @@ fn ucj_bounds(
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k, 0.0);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);
     let tighten = (1.0 - solver.covert_slack).ln();
-    let margin = gains.judging.margin_m;
+    let shift = gains.judging.step_shift_m();
     // Each row's c and the tangent's point d0 + R; the bound c − φ̄(D + R) at the local point
     // and over the reach, D at its largest and smallest.
     let rows_at: Vec<(f64, f64)> = rows
@@ -297,8 +301,9 @@ fn ucj_bounds(
         .iter()
         .map(|&m| {
             (
-                (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.willie_gains(m).0)).ln() + tighten,
-                (q_lo - scene.ues[m]).norm() + margin,
+                (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.willie_gains(m).0)).ln() + tighten
+                    - gains.step_excess(m).1,
+                (q_lo - scene.ues[m]).norm() + shift,
             )
         })
         .collect();
@@ -309,7 +314,7 @@ fn ucj_bounds(
             RowBounds {
                 here,
                 least: Some(here - phi.slope(d0) * rows.reach_m),
-                most: here + phi.slope(d0) * rows.reach_m.min(d0 - margin),
+                most: here + phi.slope(d0) * rows.reach_m.min(d0 - shift),
             }
         })
         .collect();
@@ -323,7 +328,7 @@ fn ucj_bounds(
         }
         let d = prog.var();
         prog.soc(d, flight::offset_scaled(q, &scene.ues[m]));
-        prog.le(rows.ratio.clone(), Affine::constant(c) - phi.tangent(d0, Affine::from(d) + margin / LENGTH_M));
+        prog.le(rows.ratio.clone(), Affine::constant(c) - phi.tangent(d0, Affine::from(d) + shift / LENGTH_M));
     }
     (
         SlotBounds {
@@ -341,7 +346,7 @@ fn slack(
     scene: &Scene,
     craft: Craft,
     (flight, sol): (&Flight, &Solution),
-    margin: f64,
+    shift: f64,
     ratio: f64,
     row: &Unchecked,
 ) -> f64 {
@@ -350,7 +355,7 @@ fn slack(
     let q_lo = &flight.q_lo[row.slot];
     let bound = match craft {
         Craft::Uirs => {
-            let lower = |g: &Vector3<f64>| sol.eval(&flight::projected_distance(&flight.q(row.slot), q_lo, g)) - margin;
+            let lower = |g: &Vector3<f64>| sol.eval(&flight::projected_distance(&flight.q(row.slot), q_lo, g)) - shift;
             let (u, z) = (lower(&scene.ap), lower(&q_m));
             if !(u > 0.0 && z > 0.0) {
                 return f64::NEG_INFINITY;
@@ -359,7 +364,7 @@ fn slack(
         }
         Craft::Ucj => {
             let d = (flight.solved_position(sol, row.slot) - q_m).norm();
-            row.c - phi.tangent(row.d0, (d + margin) / LENGTH_M).value(&[])
+            row.c - phi.tangent(row.d0, (d + shift) / LENGTH_M).value(&[])
         }
     };
     bound - ratio
@@ -435,7 +440,7 @@ fn step_with(
         let slacks: Vec<(&Unchecked, f64)> = built
             .left_out
             .iter()
-            .map(|r| (r, slack(scene, craft, (&built.flight, &sol), built.margins[r.slot], ratio(r.slot), r)))
+            .map(|r| (r, slack(scene, craft, (&built.flight, &sol), built.shifts[r.slot], ratio(r.slot), r)))
             .collect();
         let broken = slacks.iter().any(|(_, slack)| *slack < -ROW_TOLERANCE);
         match forced.as_mut() {
@@ -459,9 +464,9 @@ struct Built {
     prog: Program,
     flight: Flight,
     powers: LogPowers,
-    /// The rows that could bind but were left out, and each slot's judging margin.
+    /// The rows that could bind but were left out, and each slot's step shift.
     left_out: Vec<Unchecked>,
-    margins: Vec<f64>,
+    shifts: Vec<f64>,
 }
 
 impl Built {
@@ -496,11 +501,11 @@ fn build(
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
     let ln_noise = scene.radio.noise_w.ln();
     let mut rate = Vec::with_capacity(slots.len());
-    let (mut left_out, mut margins) = (Vec::new(), Vec::with_capacity(slots.len()));
+    let (mut left_out, mut shifts) = (Vec::new(), Vec::with_capacity(slots.len()));
     let n = slots.len();
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver));
-        margins.push(gains.judging.margin_m);
+        let gains = judged_gains(scene, solver, slots, i, &s.irs_phases);
+        shifts.push(gains.judging.step_shift_m());
         let q = flight.q(i);
         let interior = i > 0 && i < n - 1;
         // The pinned ends keep their rows as the paper's blocks never did (they are constants);
@@ -563,5 +568,5 @@ fn build(
         rate.push((f_lb, f_lo));
     }
     flight::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
-    Built { prog, flight, powers, left_out, margins }
+    Built { prog, flight, powers, left_out, shifts }
 }

@@ -19,8 +19,9 @@ use super::flight::{
 };
 use super::trajectory_joint::PathExponent;
 use crate::conic::{Affine, Program, SolveStats};
-use crate::links::{Judging, SlotGains};
+use crate::links::SlotGains;
 use crate::plan::{BlockKind, Slot};
+use crate::planner::covert_cap::judged_gains;
 use crate::planner::sca::Failed;
 use crate::scene::{Craft, Scene};
 use crate::settings::SolverSettings;
@@ -39,7 +40,7 @@ pub fn step(
     let n = slots.len();
     let mut rate = Vec::with_capacity(n);
     for (i, s) in slots.iter().enumerate() {
-        let gains = SlotGains::with_phases(scene, &s.q_r(), &s.q_j(), &s.irs_phases, Judging::planned(scene, solver));
+        let gains = judged_gains(scene, solver, slots, i, &s.irs_phases);
         let interior = i > 0 && i < n - 1;
         let sight = if interior {
             flight::sight(&mut prog, scene, s, &gains, &flight, i, craft)
@@ -117,14 +118,16 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
     let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
 
     {
-        let margin = gains.judging.margin_m;
+        let shift = gains.judging.step_shift_m();
         for &m in willies {
             // (p4_cond2): g_jm ≥ τ = p_a A_m |h̃_arm|² / (ε p̂_j)  ⇔  ‖q_j − q_m‖ ≤ d_max(τ),
             // A_m = L² (C7~) or the exact leakage of the slot's phases (the UIRS does not
             // move), |h̃_arm|² and A_m at their worst over the margin, and the ball shrunk by
-            // it (the worst jamming is at d + margin).
-            let tau = s.p_a * gains.leakage(scene, m) * gains.willie_gains(m).0 / (scene.epsilon * s.p_j_hat);
-            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - solver.linear_margin) - margin;
+            // the step shift (the worst jamming over the ball is at d + margin).
+            // Over the slot's mean, g_jm's mean bound is g_jm(d) less its shortfall.
+            let tau = s.p_a * gains.leakage(scene, m) * gains.willie_gains(m).0 / (scene.epsilon * s.p_j_hat)
+                * gains.step_excess(m).1.exp();
+            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - solver.linear_margin) - shift;
             // Inside the ball wherever the step can go: the row cannot bind.
             if screen && ((q_lo - scene.ues[m]).norm() + reach_m) * (1.0 + flight::IDLE_ROW_SLACK) <= d_max {
                 continue;
@@ -173,25 +176,27 @@ fn uirs_link(
 
     if !willies.is_empty() {
         // u ≤ ‖q_r − q_a‖ − R and z_m ≤ ‖q_r − q_m‖ − R, first order (E5), R the judging's
-        // margin: the cascaded gain at its worst over it.
-        let margin = gains.judging.margin_m;
-        let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a, margin);
+        // step shift: the cascaded gain at its worst over the ball (over the slot's mean, no
+        // shift and the mean's excess on the right).
+        let shift = gains.judging.step_shift_m();
+        let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a, shift);
         // φ at the least distances the step can reach (u and z at their smallest).
         let phi = PathExponent::of(scene);
         let nearest =
-            |c: &Vector3<f64>| Some((q_lo - c).norm() - reach_m - margin).filter(|d| *d > 0.0).map(|d| phi.value(d));
+            |c: &Vector3<f64>| Some((q_lo - c).norm() - reach_m - shift).filter(|d| *d > 0.0).map(|d| phi.value(d));
         let phi_a = nearest(&q_a);
         for &m in willies {
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)),
             // g_jm at its worst over the margin (the UCJ does not move).
             let rhs = (s.p_a * leakage[m] * c_r / (scene.epsilon * s.p_j_hat * gains.willie_gains(m).1)).ln()
-                + solver.linear_margin;
+                + solver.linear_margin
+                + gains.step_excess(m).0;
             if screen
                 && phi_a.zip(nearest(&scene.ues[m])).is_some_and(|(pa, pm)| rhs + flight::IDLE_ROW_SLACK <= pa + pm)
             {
                 continue;
             }
-            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m], margin);
+            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m], shift);
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
             prog.le(rhs, lhs);
         }
