@@ -357,18 +357,20 @@ impl Worst {
             let near = |d: f64| (d - r).max(1e-3);
             let (mut cascaded, mut jam) = (prop.cascaded_gain(near(d_a), near(d_k)), prop.direct_gain(d_jk + r));
             let (mut excess, mut shortfall) = (phi.ball_excess(&[d_a, d_k], r), phi.value(d_jk + r) - phi.value(d_jk));
+            // The gains at the waypoint, which the mean's bounds scale and are floored by.
+            let (at_waypoint, jam_at_waypoint) = (prop.cascaded_gain(d_a, d_k), prop.direct_gain(d_jk));
             if let Some(sp) = spread_r {
                 let t = phi.mean_term(&[d_a, d_k], r, sp);
                 if t.ln_1p() < excess {
                     excess = t.ln_1p();
-                    cascaded = prop.cascaded_gain(d_a, d_k) * (1.0 + t);
+                    cascaded = at_waypoint * (1.0 + t);
                 }
             }
             if let Some(sp) = spread_j {
                 let t = phi.mean_term(&[d_jk], r, sp);
                 if t < 1.0 && -(-t).ln_1p() < shortfall {
                     shortfall = -(-t).ln_1p();
-                    jam = prop.direct_gain(d_jk) * (1.0 - t);
+                    jam = jam_at_waypoint * (1.0 - t);
                 }
             }
             // The factors a trajectory step takes hold for any path of the slot (the step
@@ -379,8 +381,8 @@ impl Worst {
             // waypoint itself stays covert too (C7 and C7~ are the paper's).
             if let (Some(sp), Some(pieces)) = (spread, pieces) {
                 let (c, g) = phi.mean_on_path(scene, q_k, pieces, sp.off_path_m);
-                cascaded = cascaded.min(c.max(prop.cascaded_gain(d_a, d_k)));
-                jam = jam.max(g.min(prop.direct_gain(d_jk)));
+                cascaded = cascaded.min(c.max(at_waypoint));
+                jam = jam.max(g.min(jam_at_waypoint));
             }
             let hidden = ap_hidden || los::blocker_robust(b, q_r, q_k, r).is_some();
             w.cascaded.push(if hidden { 0.0 } else { cascaded });
