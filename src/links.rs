@@ -158,7 +158,7 @@ impl SlotAverage {
     /// instant.
     pub fn over(scene: &Scene, phases: &[f64], bob: usize, path: &[PathPoint]) -> SlotAverage {
         let k = scene.ues.len();
-        let l2 = scene.irs.max_array_gain();
+        let l2 = scene.irs.leakage_bound();
         let mut a = SlotAverage {
             leak_exact: vec![0.0; k],
             cascaded: vec![0.0; k],
@@ -203,7 +203,7 @@ impl SlotAverage {
     pub fn willie(&self, scene: &Scene, m: usize, p_a: f64, p_j_hat: f64, covertness: Covertness) -> WillieLink {
         let leak = match covertness {
             Covertness::Exact => self.leak_exact[m],
-            Covertness::Bound => scene.irs.max_array_gain() * self.cascaded[m],
+            Covertness::Bound => scene.irs.leakage_bound() * self.cascaded[m],
         };
         WillieLink { signal_w: p_a * leak, jam_peak_w: p_j_hat * self.jam[m], noise_w: scene.radio.noise_w }
     }
@@ -685,7 +685,7 @@ impl SlotGains {
 /// factor: L² under the bound (C7~), the array factor itself when exact.
 pub fn taken_leakage(scene: &Scene, covertness: Covertness, array: f64) -> f64 {
     match covertness {
-        Covertness::Bound => scene.irs.max_array_gain(),
+        Covertness::Bound => scene.irs.leakage_bound(),
         Covertness::Exact => array,
     }
 }
@@ -693,7 +693,7 @@ pub fn taken_leakage(scene: &Scene, covertness: Covertness, array: f64) -> f64 {
 /// The covert cap under the L² bound from the cascaded gains |h̃_arm|² and jamming gains g_jm
 /// alone (no phases needed), for searches over many positions; never above the exact cap.
 pub fn covert_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64]) -> f64 {
-    let l2 = scene.irs.max_array_gain();
+    let l2 = scene.irs.leakage_bound();
     (0..cascaded.len())
         .filter(|&m| m != bob)
         .map(|m| cap_of(scene.epsilon * jam[m], l2 * cascaded[m]))
@@ -712,7 +712,7 @@ pub struct Caps {
 
 impl Caps {
     pub fn of(scene: &Scene, cascaded: &[f64], jam: &[f64]) -> Caps {
-        let l2 = scene.irs.max_array_gain();
+        let l2 = scene.irs.leakage_bound();
         let mut caps = Caps { least: f64::INFINITY, at: usize::MAX, second: f64::INFINITY };
         for (m, (c, g)) in cascaded.iter().zip(jam).enumerate() {
             let cap = cap_of(scene.epsilon * g, l2 * c);

@@ -667,7 +667,7 @@ pub fn sinr_at_cap(scene: &Scene, bob: usize, cascaded: &[f64], jam: &[f64], p_j
 /// [`sinr_at_cap`] with Bob's covert cap given ([`links::Caps`] gives every Bob's at once).
 pub fn sinr_under(scene: &Scene, bob: usize, cap: f64, cascaded: &[f64], jam: &[f64], p_j: f64) -> f64 {
     let p_a = (cap * p_j).min(scene.power.p_a_max_w);
-    p_a * scene.irs.max_array_gain() * cascaded[bob] / (0.5 * p_j * jam[bob] + scene.radio.noise_w)
+    p_a * scene.irs.aligned_gain() * cascaded[bob] / (0.5 * p_j * jam[bob] + scene.radio.noise_w)
 }
 
 /// Bob's SINR at the covert cap with the UAVs hovering at (q_r, q_j), the IRS aligned to him,

@@ -237,7 +237,7 @@ fn worst_over_slots(scene: &Scene, plan: &Plan, s: usize) -> f64 {
             for m in 0..scene.ues.len() {
                 let a = match plan.solver.covertness {
                     Covertness::Exact => g.array[m],
-                    Covertness::Bound => scene.irs.max_array_gain(),
+                    Covertness::Bound => scene.irs.leakage_bound(),
                 };
                 leak[m] += w * g.cascaded[m] * a;
                 jam[m] += w * g.jam[m];

@@ -2,7 +2,7 @@
 //! Monte Carlo.
 
 use covert_twin::model::covert::{BobLink, WillieLink};
-use covert_twin::model::irs::{array_gain_from_vectors, Irs};
+use covert_twin::model::irs::Irs;
 use covert_twin::model::radiometer::{self, ChannelUses, Hypothesis, Sampling};
 use covert_twin::model::thz::{self, Atmosphere, Propagation};
 use covert_twin::model::Propulsion;
@@ -106,10 +106,14 @@ fn array_gain_is_l_squared_at_bob_and_at_most_l_squared_elsewhere() {
             let ue = Vector3::new(rng.random_range(-200.0..200.0), rng.random_range(-200.0..200.0), 0.0);
             let g = irs.array_gain(&phases, &qa, &qr, &ue, lambda);
             assert!(g <= l2 * (1.0 + 1e-12), "gain {g} exceeds L²");
-            // The summed form equals e_kᴴ Φ e_a built from the steering vectors.
-            let e_a = irs.arrival_vector(&qa, &qr, lambda);
-            let e_k = irs.departure_vector(&qr, &ue, lambda);
-            let v = array_gain_from_vectors(&e_k, &phases, &e_a);
+            // The surface's form equals the paper's sum |Σ_l e^{j(φ_l + β_l^k − θ_l)}|² from
+            // the steering phases themselves.
+            let theta = irs.steering_phases(&(qr - qa), lambda);
+            let beta = irs.steering_phases(&(ue - qr), lambda);
+            let v = (0..irs.elements())
+                .map(|l| nalgebra::Complex::from_polar(1.0, phases[l] + beta[l] - theta[l]))
+                .sum::<nalgebra::Complex<f64>>()
+                .norm_sqr();
             assert!((g - v).abs() < 1e-9 * l2);
         }
     }

@@ -183,7 +183,7 @@ fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
         let s = &slots[n];
         let mut outcome = Outcome::default();
         let (phases, report) = sdr::slot(&problem_scene, &solver, &slots, n, &mut outcome);
-        let l2 = scene.irs.max_array_gain();
+        let l2 = scene.irs.aligned_gain();
         // Under the L² bound the leakage does not limit covertness: Bob's gain is L².
         let relaxed = report.sdr_bob_gain.expect("the relaxation solved");
         assert!((relaxed / l2 - 1.0).abs() < 1e-4, "slot {n}: relaxed Bob gain {relaxed}");
@@ -194,7 +194,10 @@ fn on_the_paper_scene_the_sdr_is_the_alignment_where_that_is_optimal() {
             scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[s.ue], scene.radio.propagation.wavelength_m);
         for m in (0..scene.ues.len()).filter(|&m| m != s.ue) {
             let c = sdr::gain_vector(&scene, &s.q_r(), &scene.ues[m]);
-            assert!(sdr::gain(&c, &phases) <= sdr::gain(&c, &aligned) * (1.0 + 1e-9) + 1e-12, "slot {n}, Willie {m}");
+            assert!(
+                scene.irs.array_factor(&c, &phases) <= scene.irs.array_factor(&c, &aligned) * (1.0 + 1e-9) + 1e-12,
+                "slot {n}, Willie {m}"
+            );
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The IRS as a uniform planar array parallel to the ground (Section II-D): element offsets,
 //! the AP→IRS and IRS→UE steering phases (θ_l, β_l^k), phase alignment toward Bob
-//! (eq. `IRSbeamforming_opt`) and the exact array gain |e_kᴴ Φ e_a|² toward any UE.
+//! (eq. `IRSbeamforming_opt`), the surface's reflection coefficient for a commanded phase, and
+//! the exact array gain |e_kᴴ Φ e_a|² toward any UE (the one array factor every stage uses).
 
 use nalgebra::{Complex, Vector3};
 use serde::{Deserialize, Serialize};
@@ -20,10 +21,45 @@ impl Irs {
         self.lx * self.ly
     }
 
-    /// L², the array factor's largest value |e_kᴴΦe_a|² (the phases co-phased toward k): the
-    /// planner's bound on every Willie's leakage (C7~).
-    pub fn max_array_gain(&self) -> f64 {
+    /// Bob's array gain |e_kᴴΦe_k|² with the phases co-phased toward him: L² on this surface
+    /// (unit amplitude, any phase). What a plan's rate and its surrogates take for Bob.
+    pub fn aligned_gain(&self) -> f64 {
         (self.elements() * self.elements()) as f64
+    }
+
+    /// An upper bound on |e_mᴴΦe_a|² toward any Willie for any commanded phases: L² on this
+    /// surface (|Σ_l r_l| ≤ Σ_l |r_l| = L). What covertness under the bound (C7~) takes, so
+    /// that its rows stay restrictive. Equal to [`Irs::aligned_gain`] here, named apart
+    /// because the two mean different things on a surface with phase-dependent amplitude.
+    pub fn leakage_bound(&self) -> f64 {
+        (self.elements() * self.elements()) as f64
+    }
+
+    /// The reflection coefficient r(φ) an element applies for a commanded phase φ: e^{jφ}
+    /// on this surface. Every array factor of the planner, verify and the twin goes through it.
+    pub fn reflection(&self, phase: f64) -> Complex<f64> {
+        Complex::from_polar(1.0, phase)
+    }
+
+    /// The channel's coefficients c_l = (e_k)_l^* (e_a)_l = e^{j(β_l^k − θ_l)} from an AP at
+    /// `q_a` via an IRS at `q_r` toward `q_k`: the array factor is |Σ_l c_l r(φ_l)|².
+    pub fn coefficients(
+        &self,
+        q_a: &Vector3<f64>,
+        q_r: &Vector3<f64>,
+        q_k: &Vector3<f64>,
+        wavelength_m: f64,
+    ) -> Vec<Complex<f64>> {
+        let e_a = self.arrival_vector(q_a, q_r, wavelength_m);
+        let e_k = self.departure_vector(q_r, q_k, wavelength_m);
+        e_k.iter().zip(&e_a).map(|(k, a)| k.conj() * a).collect()
+    }
+
+    /// The array factor |Σ_l c_l r(φ_l)|² for channel coefficients `c` ([`Irs::coefficients`])
+    /// and commanded phases; a wrong number of phases (a malformed plan) sums over the
+    /// shorter list, and the verifier reports the length itself.
+    pub fn array_factor(&self, c: &[Complex<f64>], phases: &[f64]) -> f64 {
+        c.iter().zip(phases).map(|(c, &p)| c * self.reflection(p)).sum::<Complex<f64>>().norm_sqr()
     }
 
     /// Offsets Δr_l of every element from the first one, in the paper's order
@@ -70,8 +106,8 @@ impl Irs {
         theta.iter().zip(&beta).map(|(t, b)| (t - b).rem_euclid(2.0 * std::f64::consts::PI)).collect()
     }
 
-    /// Exact array gain |e_kᴴ Φ e_a|² = |Σ_l ρ_l e^{j(φ_l + β_l^k − θ_l)}|² toward a UE at `q_k`
-    /// for unit-amplitude phases `phases` (eq. `cascadedchannelgain`).
+    /// Exact array gain |e_kᴴ Φ e_a|² toward a UE at `q_k` for commanded phases `phases`
+    /// (eq. `cascadedchannelgain`), through the surface's reflection coefficients.
     pub fn array_gain(
         &self,
         phases: &[f64],
@@ -80,27 +116,10 @@ impl Irs {
         q_k: &Vector3<f64>,
         wavelength_m: f64,
     ) -> f64 {
-        // A wrong number of phases (a malformed plan) sums over the shorter list; the
-        // verifier reports the length itself.
-        let theta = self.steering_phases(&(q_r - q_a), wavelength_m);
-        let beta = self.steering_phases(&(q_k - q_r), wavelength_m);
-        let sum: Complex<f64> =
-            phases.iter().zip(theta.iter().zip(&beta)).map(|(phi, (t, b))| Complex::from_polar(1.0, phi + b - t)).sum();
-        sum.norm_sqr()
+        self.array_factor(&self.coefficients(q_a, q_r, q_k, wavelength_m), phases)
     }
 }
 
 fn phasors(phases: &[f64]) -> Vec<Complex<f64>> {
     phases.iter().map(|p| Complex::from_polar(1.0, -p)).collect()
-}
-
-/// |e_kᴴ Φ e_a|² computed from the vectors themselves, Φ = diag(e^{jφ_l}); the independent
-/// form of [`Irs::array_gain`] used to check it.
-pub fn array_gain_from_vectors(e_k: &[Complex<f64>], phases: &[f64], e_a: &[Complex<f64>]) -> f64 {
-    let sum: Complex<f64> = e_k
-        .iter()
-        .zip(phases.iter().zip(e_a))
-        .map(|(ek, (phi, ea))| ek.conj() * Complex::from_polar(1.0, *phi) * ea)
-        .sum();
-    sum.norm_sqr()
 }

@@ -37,6 +37,7 @@ use rand_distr::StandardNormal;
 
 use super::{beam, power, Block};
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
+use crate::model::irs::Irs;
 use crate::plan::{BeamSlot, BlockKind, Extraction, Slot, Termination};
 use crate::planner::covert_cap::judged_gains;
 use crate::planner::error::PlanError;
@@ -46,18 +47,11 @@ use crate::scene::Scene;
 use crate::sdp;
 use crate::settings::{Covertness, SolverSettings};
 
-/// c_l = e^{j(β_l − θ_l)} = conj(e_k,l)·e_a,l (the IRS's departure and arrival vectors): the
-/// array gain toward `q` is |cᵀu|², u_l = e^{jφ_l}.
+/// c_l = e^{j(β_l − θ_l)} = conj(e_k,l)·e_a,l ([`crate::model::irs::Irs::coefficients`]) at
+/// the slot's UIRS place toward `q`: the array gain is |cᵀu|², u_l = r(φ_l), the surface's
+/// reflection ([`crate::model::irs::Irs::array_factor`]).
 pub fn gain_vector(scene: &Scene, q_r: &nalgebra::Vector3<f64>, q: &nalgebra::Vector3<f64>) -> Vec<Complex<f64>> {
-    let lambda = scene.radio.propagation.wavelength_m;
-    let e_a = scene.irs.arrival_vector(&scene.ap, q_r, lambda);
-    let e_k = scene.irs.departure_vector(q_r, q, lambda);
-    e_k.iter().zip(&e_a).map(|(k, a)| k.conj() * a).collect()
-}
-
-/// |cᵀu|² for phases φ.
-pub fn gain(c: &[Complex<f64>], phases: &[f64]) -> f64 {
-    c.iter().zip(phases).map(|(c, p)| c * Complex::from_polar(1.0, *p)).sum::<Complex<f64>>().norm_sqr()
+    scene.irs.coefficients(&scene.ap, q_r, q, scene.radio.propagation.wavelength_m)
 }
 
 /// Eigenvalues (ascending) and eigenvectors of a Hermitian matrix.
@@ -171,6 +165,8 @@ pub const HERMITIAN_LIMITS: sdp::Limits = sdp::Limits { tolerance: 1e-7, reduced
 
 /// One slot's problem: Bob's and the Willies' gain vectors and the slot's objective.
 pub struct SlotObjective {
+    /// The surface: its array factor for a candidate's phases.
+    irs: Irs,
     /// The phases aligned to Bob: the reference every candidate must not out-leak.
     aligned: Vec<f64>,
     bob: Vec<Complex<f64>>,
@@ -199,7 +195,7 @@ impl SlotObjective {
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
         let gains = judged_gains(scene, solver, slots, n, aligned);
         let others: Vec<usize> = (0..scene.ues.len()).filter(|&m| m != s.ue).collect();
-        let tiny = 1e-12 * scene.irs.max_array_gain();
+        let tiny = 1e-12 * scene.irs.aligned_gain();
         let worst_terms: Vec<(f64, f64)> = others
             .iter()
             .map(|&m| match &gains.worst {
@@ -215,7 +211,7 @@ impl SlotObjective {
             .iter()
             .map(|&m| {
                 let c = gain_vector(scene, &q_r, &scene.ues[m]);
-                let leak = gain(&c, aligned);
+                let leak = scene.irs.array_factor(&c, aligned);
                 // 1/cap's factor for Willie m: |h̃_arm|²/(ε g_jm), both at their worst over
                 // the margin as the cap takes them.
                 let (cascaded, jam) = gains.willie_gains(m);
@@ -232,6 +228,7 @@ impl SlotObjective {
         }
         let t_max = (scene.power.p_a_max_w / s.p_a.max(f64::MIN_POSITIVE)).max(1.0);
         SlotObjective {
+            irs: scene.irs,
             aligned: aligned_phases,
             bob,
             willies,
@@ -244,10 +241,10 @@ impl SlotObjective {
     /// The slot's objective for phases: Bob's gain, or (exact) its ratio to the largest
     /// weighted leakage; None where a leakage exceeds the aligned phases'.
     pub fn value(&self, phases: &[f64]) -> Option<f64> {
-        let bob = gain(&self.bob, phases);
+        let bob = self.irs.array_factor(&self.bob, phases);
         let mut worst: f64 = 0.0;
         for ((c, leak, w), (a, b)) in self.willies.iter().zip(&self.worst) {
-            let l = gain(c, phases);
+            let l = self.irs.array_factor(c, phases);
             if l > leak * (1.0 + LEAK_TOLERANCE) + 1e-12 {
                 return None;
             }
@@ -482,7 +479,7 @@ pub fn slot_with(
                 gap: None,
                 steps: 0,
                 extraction: Extraction::Aligned,
-                bob_gain: gain(&problem.bob, &aligned),
+                bob_gain: problem.irs.array_factor(&problem.bob, &aligned),
                 sdr_bob_gain: None,
                 sdr_objective: None,
                 objective: v,
@@ -550,7 +547,7 @@ pub fn slot_with(
         gap: gap.is_finite().then_some(gap),
         steps,
         extraction,
-        bob_gain: gain(&problem.bob, &phases),
+        bob_gain: problem.irs.array_factor(&problem.bob, &phases),
         sdr_bob_gain: Some(sdr_bob_gain),
         sdr_objective: Some(sdr_objective),
         objective,
@@ -591,7 +588,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     // the aligned phases reach (tests/sdr.rs checks that the SDP agrees), so the block keeps
     // them without solving the 2L×2L programs.
     if solver.covertness == Covertness::Bound {
-        let l2 = scene.irs.max_array_gain();
+        let l2 = scene.irs.aligned_gain();
         let beam = (0..slots.len())
             .map(|n| BeamSlot {
                 slot: n,

@@ -211,7 +211,7 @@ fn uirs_bounds(
 ) -> (SlotBounds, LeftOut) {
     let phi = PathExponent::of(scene);
     let c_r = scene.radio.propagation.cascaded_constant();
-    let l2 = scene.irs.max_array_gain();
+    let l2 = scene.irs.aligned_gain();
     let (q_a, q_k) = (scene.ap, scene.ues[s.ue]);
     let x = prog.var();
     let y = prog.var();

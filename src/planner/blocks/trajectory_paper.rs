@@ -155,7 +155,7 @@ fn uirs_link(
     let prop = &scene.radio.propagation;
     let (rho, kappa) = (prop.path_loss_exponent, prop.kappa_per_m);
     let c_r = prop.cascaded_constant();
-    let l2 = scene.irs.max_array_gain();
+    let l2 = scene.irs.aligned_gain();
     let q_a = scene.ap;
     let q_k = scene.ues[s.ue];
     let (x_lo, y_lo) = ((q_lo - q_a).norm(), (q_lo - q_k).norm());

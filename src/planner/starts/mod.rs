@@ -143,7 +143,7 @@ pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> R
 /// some UE, at p_a^max with the IRS aligned and no jamming, over the zone at the UIRS's
 /// altitude, below −120 dB (a rate under a bit per second per GHz and per 10⁶ s).
 fn link_budget(scene: &Scene) -> Result<(), PlanError> {
-    let l2 = scene.irs.max_array_gain();
+    let l2 = scene.irs.aligned_gain();
     let z = scene.uirs.start.z;
     let mut spots = grid(scene, z, (scene.zone_radius_m / 20.0).max(1.0));
     // Right above each UE is where the cascaded gain is largest for a far AP; the grid
