@@ -111,7 +111,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let s = SolverSettings { blocks: form, ..solver };
         for (name, craft) in [("UCJ", Craft::Ucj), ("UIRS", Craft::Uirs)] {
             let label = format!("{name} step, {form:?} block (one SCA solve)");
-            match time(repeats, || trajectory::sca_step(&scene, &s, &powered, craft, s.trust_initial_m)) {
+            match time(repeats, || trajectory::sca_step(&scene, &s, &powered, craft, s.trust.initial_m)) {
                 (t, Ok((_, st))) => println!(
                     "| {label} | {:.2} | {:.2} | {} | {} | {} | {} |",
                     t * 1e3,

@@ -318,7 +318,7 @@ fn issue_35_active_covertness_rows_reach_the_full_programs_optimum() {
     let start = perturbed_start(&scene, &solver, 1);
     // The steps solved to a gap well below the 10⁻⁵ compared (a plan's steps stop at 10⁻⁴,
     // where two programs with the same optimum may end 10⁻⁴ apart).
-    solver.clarabel_step_gap_rel = 1e-8;
+    solver.conic.step_gap_rel = 1e-8;
     for craft in [Craft::Uirs, Craft::Ucj] {
         for trust in [40.0, 10.0, 2.0] {
             let (_, full) = trajectory_joint::step_every_row(&scene, &solver, &start, craft, trust).unwrap();

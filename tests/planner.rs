@@ -58,7 +58,7 @@ fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
         let cap = covert_twin::planner::covert_cap::judged_gains(&scene, &solver, &pow, n, &s.irs_phases)
             .covert_cap(&scene, s.ue);
         assert!(s.p_a <= cap * s.p_j_hat, "p_a above the cap");
-        assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * solver.covert_slack) - 1e-15, "p_a well below the cap");
+        assert!(s.p_a >= cap * s.p_j_hat * (1.0 - 2.0 * solver.margins.covert_slack) - 1e-15, "p_a well below the cap");
     }
     for craft in [Craft::Ucj, Craft::Uirs] {
         let (moved, _) = trajectory::optimise(&scene, &solver, &start, craft).unwrap();

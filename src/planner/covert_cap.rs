@@ -10,7 +10,7 @@ use crate::settings::{Covertness, SolverSettings};
 
 /// p_a at the covert cap `cap`·p̂_j, less the scene's covert slack.
 pub fn capped_p_a(solver: &SolverSettings, cap: f64, p_j_hat: f64) -> f64 {
-    cap * p_j_hat * (1.0 - solver.covert_slack)
+    cap * p_j_hat * (1.0 - solver.margins.covert_slack)
 }
 
 /// Slot `n` of `slots` as the planner judges it ([`Judging::planned`]) with `phases`: over the

@@ -10,7 +10,7 @@ use super::error::PlanError;
 use crate::conic::{ConicError, SolveStats};
 use crate::plan::{metrics, BeamSlot, BlockKind, InnerStep, Metrics, Slot, Termination};
 use crate::scene::Scene;
-use crate::settings::SolverSettings;
+use crate::settings::{SolverSettings, TrustSettings};
 use crate::verify;
 
 /// A step that could not propose a point, and what its failed solve cost.
@@ -113,14 +113,8 @@ pub struct TrustRegion {
 }
 
 impl TrustRegion {
-    pub fn of(s: &SolverSettings) -> TrustRegion {
-        TrustRegion {
-            initial: s.trust_initial_m,
-            max: s.trust_max_m,
-            min: s.trust_min_m,
-            grow: s.trust_grow,
-            shrink: s.trust_shrink,
-        }
+    pub fn of(t: &TrustSettings) -> TrustRegion {
+        TrustRegion { initial: t.initial_m, max: t.max_m, min: t.min_m, grow: t.grow, shrink: t.shrink }
     }
 }
 

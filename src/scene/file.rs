@@ -151,6 +151,20 @@ impl<'de> Deserialize<'de> for ChannelUsesFile {
     }
 }
 
+/// serde's "unknown field `x`, expected one of `a`, `b`, …" (all 42 keys of `[solver]`) as
+/// "unknown field `x`; did you mean `a`?", the known key nearest to it.
+fn nearest_key(message: &str) -> String {
+    let Some((head, list)) = message.split_once(", expected one of ") else { return message.to_string() };
+    let Some(unknown) = head.strip_prefix("unknown field `").and_then(|h| h.strip_suffix('`')) else {
+        return message.to_string();
+    };
+    let known = list.split(", ").map(|k| k.trim_matches('`'));
+    match known.min_by_key(|k| strsim::damerau_levenshtein(unknown, k)) {
+        Some(k) => format!("{head}; did you mean `{k}`?"),
+        None => message.to_string(),
+    }
+}
+
 pub(super) fn parse(text: &str, origin: &Path) -> Result<SceneFile, SceneError> {
     let parse_error = |field: String, err: &toml::de::Error| {
         let location = err
@@ -164,7 +178,7 @@ pub(super) fn parse(text: &str, origin: &Path) -> Result<SceneFile, SceneError> 
             file: origin.to_path_buf(),
             location,
             field,
-            problem: super::limits::short_numbers(&err.message().trim().replace('\n', " ")),
+            problem: super::limits::short_numbers(&nearest_key(&err.message().trim().replace('\n', " "))),
         }
     };
     let de = toml::Deserializer::parse(text).map_err(|e| parse_error("(syntax)".into(), &e))?;

@@ -98,7 +98,7 @@ pub fn flight_with(
         prog.eq(p[i][1] - uav.start.y / LENGTH_M);
     }
     let step = SPEED_MPS * dt / LENGTH_M;
-    let kinematic = solver.kinematic_margin;
+    let kinematic = solver.margins.kinematic;
     for i in 0..n - 1 {
         for c in 0..2 {
             // C1: q[n+1] = q[n] + v[n] δt.
@@ -157,7 +157,7 @@ fn safety(
     let uav = scene.uav(craft);
     let alt = uav.start.z;
     let dt = scene.slot_s;
-    let margin = solver.linear_margin;
+    let margin = solver.margins.linear;
     let ramp = (uav.a_max_mps2 + scene.uav(craft.other()).a_max_mps2) * dt * dt / 8.0;
     let d_s = scene.safety_distance_m;
     let constrain = |prog: &mut Program, here: [Affine; 2], here_lo: Vector3<f64>, other: Vector3<f64>, dip: f64| {
@@ -356,7 +356,7 @@ fn propulsion(
         let h = prog.var(); // ≥ σ³
         let t = prog.var(); // ≥ induced factor t(v)
         prog.soc(sigma, vec![w[i][0].into(), w[i][1].into()]);
-        prog.le(sigma, uav.v_max_mps / SPEED_MPS * (1.0 - solver.kinematic_margin));
+        prog.le(sigma, uav.v_max_mps / SPEED_MPS * (1.0 - solver.margins.kinematic));
         prog.rotated_soc(e, 1.0, vec![sigma.into()]);
         // h ≥ σ³ as two second-order cones rather than a power cone (clarabel needs fewer
         // iterations on them): σ² ≤ c and c² ≤ hσ.

@@ -67,8 +67,8 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
     let mut outcome = Outcome::default();
     outcome.termination = penalty::run(
-        Penalty::from_zero(solver.penalty_start, solver.penalty_growth),
-        solver.max_penalty_steps + 1,
+        Penalty::from_zero(solver.penalty.start, solver.penalty.growth),
+        solver.penalty.max_steps + 1,
         |step, mu| {
             let mut prog = Program::new();
             let psi = prog.var();
@@ -124,7 +124,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
                     fractional += x - x * x;
                 }
             }
-            Ok(if fractional < solver.binary_tolerance && step > 0 {
+            Ok(if fractional < solver.penalty.binary_tolerance && step > 0 {
                 Flow::Stop(Termination::Converged)
             } else {
                 Flow::Relaxed

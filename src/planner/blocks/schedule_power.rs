@@ -197,8 +197,8 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let mut best: Option<(Vec<Slot>, f64)> = None;
     let baseline = metrics(scene, slots).maee;
     let mut last_psi: Option<f64> = None;
-    let penalty = Penalty::from_zero(solver.penalty_start, solver.penalty_growth);
-    outcome.termination = penalty::run(penalty, solver.schedule_power_max_steps, |step, mu| {
+    let penalty = Penalty::from_zero(solver.penalty.start, solver.penalty.growth);
+    outcome.termination = penalty::run(penalty, solver.joint.max_steps, |step, mu| {
         let (prog, vars) = step_program(scene, &pairs, &a, scale, &local, mu, floor);
         let sol = match prog.solve(&solver.limits()) {
             Ok(sol) => sol,
@@ -229,8 +229,8 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
             .collect();
         local = Local::at(&pairs, alpha, p_a, p_j, floor);
         let psi = sol.get(vars.psi);
-        let binary = local.fractional() < solver.binary_tolerance;
-        if binary || step + 1 == solver.schedule_power_max_steps {
+        let binary = local.fractional() < solver.penalty.binary_tolerance;
+        if binary || step + 1 == solver.joint.max_steps {
             let candidate = rounded(scene, solver, slots, &local);
             let value = best.as_ref().map_or(baseline, |b| b.1);
             let kept = sca::accept(scene, solver, value, &candidate);
@@ -242,7 +242,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         if !binary {
             return Ok(Flow::Relaxed);
         }
-        if last_psi.is_some_and(|p| sca::relative_gain(p, psi) < solver.schedule_power_tolerance) {
+        if last_psi.is_some_and(|p| sca::relative_gain(p, psi) < solver.joint.tolerance) {
             return Ok(Flow::Stop(Termination::Converged));
         }
         last_psi = Some(psi);

@@ -493,10 +493,10 @@ pub fn slot_with(
     let sdr_objective = problem.relaxed(&w);
     let mut steps = 0;
     let mut gap = rank_one_gap(&w);
-    let penalty = Penalty::from_start(solver.beam_penalty_start, solver.beam_penalty_growth, solver.beam_penalty_max);
+    let penalty = Penalty::from_start(solver.sdr.penalty_start, solver.sdr.penalty_growth, solver.sdr.penalty_max);
     // How the steps ended shows in the report's gap and step count.
-    let _ = penalty::run(penalty, solver.beam_max_steps, |_, mu| {
-        if gap <= solver.beam_rank_tolerance {
+    let _ = penalty::run(penalty, solver.sdr.max_steps, |_, mu| {
+        if gap <= solver.sdr.rank_tolerance {
             return Ok::<_, std::convert::Infallible>(Flow::Stop(Termination::Converged));
         }
         let (_, vectors) = eigen(&w);
@@ -523,12 +523,12 @@ pub fn slot_with(
             best = (eigen_phases, v, Extraction::Eigenvector);
         }
     }
-    if gap > solver.beam_rank_tolerance {
+    if gap > solver.sdr.rank_tolerance {
         // ξ = U Λ^{1/2} r, r ~ CN(0, I): a draw with covariance W.
         let mut rng = ChaCha8Rng::seed_from_u64(solver.seed ^ (n as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let l = values.len();
         let scaled = DMatrix::from_fn(l, l, |r, c| vectors[(r, c)] * values[c].max(0.0).sqrt());
-        for _ in 0..solver.beam_randomisations {
+        for _ in 0..solver.sdr.randomisations {
             let r = DVector::from_fn(l, |_, _| {
                 Complex::new(rng.sample::<f64, _>(StandardNormal), rng.sample::<f64, _>(StandardNormal))
             });

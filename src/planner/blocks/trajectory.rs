@@ -41,7 +41,7 @@ pub fn optimise(
         Craft::Uirs => solver.uirs_tolerance,
         Craft::Ucj => solver.ucj_tolerance,
     };
-    let how = Loop { trust: Some(TrustRegion::of(solver)), tolerance, max_steps: solver.max_inner_iterations };
+    let how = Loop { trust: Some(TrustRegion::of(&solver.trust)), tolerance, max_steps: solver.max_inner_iterations };
     Ok(sca::run(scene, solver, slots, how, |current, trust| sca_step(scene, solver, current, craft, trust)))
 }
 

@@ -221,7 +221,7 @@ fn uirs_bounds(
         Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
     let shift = gains.judging.step_shift_m();
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a, shift);
-    let tighten = (1.0 - solver.covert_slack).ln();
+    let tighten = (1.0 - solver.margins.covert_slack).ln();
     let c: Vec<f64> = rows
         .willies
         .iter()
@@ -292,7 +292,7 @@ fn ucj_bounds(
     let q_k = scene.ues[s.ue];
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k, 0.0);
     let ln_jam = Affine::constant(c_j.ln()) - (ln_u + LENGTH_M.ln()) * phi.rho - u * (phi.kappa * LENGTH_M);
-    let tighten = (1.0 - solver.covert_slack).ln();
+    let tighten = (1.0 - solver.margins.covert_slack).ln();
     let shift = gains.judging.step_shift_m();
     // Each row's c and the tangent's point d0 + R; the bound c − φ̄(D + R) at the local point
     // and over the reach, D at its largest and smallest.
@@ -496,7 +496,7 @@ fn build(
 ) -> Built {
     let mut prog = Program::new();
     let flight: Flight = flight::flight(&mut prog, scene, solver, slots, craft, trust_m);
-    let trust_log = solver.trust_log_power * trust_m / solver.trust_initial_m;
+    let trust_log = solver.trust.log_power * trust_m / solver.trust.initial_m;
     let powers = log_powers(&mut prog, scene, slots, trust_log);
     let nats_to_mbps = scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2;
     let ln_noise = scene.radio.noise_w.ln();

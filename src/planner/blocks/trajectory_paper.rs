@@ -127,7 +127,7 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
             // Over the slot's mean, g_jm's mean bound is g_jm(d) less its shortfall.
             let tau = s.p_a * gains.leakage(scene, m) * gains.willie_gains(m).0 / (scene.epsilon * s.p_j_hat)
                 * gains.step_excess(m).1.exp();
-            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - solver.linear_margin) - shift;
+            let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - solver.margins.linear) - shift;
             // Inside the ball wherever the step can go: the row cannot bind.
             if screen && ((q_lo - scene.ues[m]).norm() + reach_m) * (1.0 + flight::IDLE_ROW_SLACK) <= d_max {
                 continue;
@@ -189,7 +189,7 @@ fn uirs_link(
             // (P51_cond3) with E5/E8: ρ(ln u + ln z) + κ(u + z) ≥ ln(p_a A_m c_r / (ε p̂ g_jm)),
             // g_jm at its worst over the margin (the UCJ does not move).
             let rhs = (s.p_a * leakage[m] * c_r / (scene.epsilon * s.p_j_hat * gains.willie_gains(m).1)).ln()
-                + solver.linear_margin
+                + solver.margins.linear
                 + gains.step_excess(m).0;
             if screen
                 && phi_a.zip(nearest(&scene.ues[m])).is_some_and(|(pa, pm)| rhs + flight::IDLE_ROW_SLACK <= pa + pm)
