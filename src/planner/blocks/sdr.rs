@@ -585,7 +585,7 @@ impl Block for Beam {
 pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Result<(Vec<Slot>, Outcome), PlanError> {
     use rayon::prelude::*;
     // Under the L² bound the leakage does not enter P3: its optimum is Bob's gain L², which
-    // the aligned phases reach (tests/sdr.rs checks that the SDP agrees), so the block keeps
+    // the aligned phases reach (tests/integration/sdr.rs checks that the SDP agrees), so the block keeps
     // them without solving the 2L×2L programs.
     if solver.covertness == Covertness::Bound {
         let l2 = scene.irs.aligned_gain();

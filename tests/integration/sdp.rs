@@ -48,7 +48,7 @@ fn a_rank_one_row_with_a_slack_binds_at_its_bound() {
 #[test]
 #[cfg(feature = "sdr")]
 fn issue_18_a_stalled_hermitian_sdr_keeps_its_best_iterate() {
-    let program: Program = serde_json::from_str(include_str!("fixtures/sdp_stall_paper_cd_slot73.json")).unwrap();
+    let program: Program = serde_json::from_str(include_str!("../fixtures/sdp_stall_paper_cd_slot73.json")).unwrap();
     let limits = covert_twin::planner::blocks::sdr::HERMITIAN_LIMITS;
     let s = program.solve(&limits).unwrap_or_else(|e| panic!("{e}"));
     let residual: Vec<f64> = program

@@ -2,7 +2,7 @@
 //! building shadows and the planner's half-plane restriction, checked against ray casts and
 //! dense sampling; verify's line-of-sight rows; the twin's diagnosis; plans in the city.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

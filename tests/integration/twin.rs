@@ -1,7 +1,7 @@
 //! The twin: limits and tracking when flying a plan, radiometers against ζ*, blocked links,
 //! planted collisions, plans that do not fit, and determinism across thread counts.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

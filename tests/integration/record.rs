@@ -2,7 +2,7 @@
 //! logged row per slot.
 #![cfg(feature = "record")]
 
-mod common;
+use crate::common;
 
 use common::{root, small_scene};
 use covert_twin::plan::{self, Scheme};

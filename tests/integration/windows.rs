@@ -2,7 +2,7 @@
 //! tours (flyable and covert before any block runs), the routes around tall buildings, and
 //! the diagnosis of a plan worth nothing ("no window" against "missed").
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

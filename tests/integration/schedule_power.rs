@@ -1,7 +1,7 @@
 //! Appendix A: Lemma xy's bilinear bounds, and the joint scheduling–power block (P̃3.1) in the
 //! planner.
 
-mod common;
+use crate::common;
 
 use common::small_scene;
 use covert_twin::conic::{Affine, Program, Var};

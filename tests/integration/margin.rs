@@ -3,7 +3,7 @@
 //! (the planner's margin holds the slot's reach) stay covert over each slot's motion, which
 //! plans made at the waypoints do not (issue 17).
 
-mod common;
+use crate::common;
 
 use common::{root, small_scene};
 use covert_twin::links::{Judging, SlotGains, Worst};

@@ -2,7 +2,7 @@
 //! and tight at the local point, checked numerically; a scene whose paper circle cannot be
 //! flown still plans; the plan does not depend on the thread count.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

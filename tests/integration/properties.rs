@@ -4,7 +4,7 @@
 //! `PROPTEST_CASES` sets the number of cases (default below: CI-sized); a longer run:
 //!     PROPTEST_CASES=2000 cargo test --release --test properties
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -1,7 +1,7 @@
 //! The semidefinite relaxation of P3 and Algorithm 1 (built with the `sdr` feature).
 #![cfg(feature = "sdr")]
 
-mod common;
+use crate::common;
 
 use nalgebra::{Complex, DMatrix, DVector};
 use rand::{Rng, SeedableRng};

@@ -2,7 +2,7 @@
 //! true mAEE, the schemes are ordered, the verifier catches planted violations, and plans
 //! round-trip through JSON.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

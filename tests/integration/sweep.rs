@@ -1,6 +1,6 @@
 //! The sweep engine: results.csv independent of jobs and sharding, error rows, resume.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;

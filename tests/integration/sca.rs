@@ -3,7 +3,7 @@
 //! until it collapses; feasible better steps are kept, grow the trust region and stop at the
 //! tolerance; failed solves and the step cap end the loop with their own termination.
 
-mod common;
+use crate::common;
 
 use common::small_scene;
 use covert_twin::conic::SolveStats;
