@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::los::{self, Link};
+use crate::model::thz::PathExponent;
 use crate::model::{BobLink, WillieLink};
 use crate::scene::{Scene, TRACKING_ALLOWANCE_M};
 use crate::settings::{CovertOver, Covertness, SolverSettings};
@@ -422,26 +423,23 @@ fn turn(r: f64, d: f64) -> f64 {
 /// How near its start a UAV is taken to be at the mission's first slot ([`Worst::over_slot`]).
 pub const AT_START_M: f64 = 0.01;
 
-/// φ(d) = ρ ln d + κd, the exponent of a path gain c·e^{−φ(d)}, for the worst-case bounds.
+/// The worst-case bounds on path gains c·e^{−φ(d)} over a ball or a slot's path.
 struct PathLoss {
-    rho: f64,
-    kappa: f64,
+    phi: PathExponent,
 }
 
 impl PathLoss {
     fn of(scene: &Scene) -> PathLoss {
-        let p = &scene.radio.propagation;
-        PathLoss { rho: p.path_loss_exponent, kappa: p.kappa_per_m }
+        PathLoss { phi: scene.radio.propagation.path_exponent() }
     }
 
     /// φ(d), with d floored at 1 mm (a UAV on top of a UE).
     fn value(&self, d: f64) -> f64 {
-        let d = d.max(1e-3);
-        self.rho * d.ln() + self.kappa * d
+        self.phi.value(d.max(1e-3))
     }
 
     fn slope(&self, d: f64) -> f64 {
-        self.rho / d + self.kappa
+        self.phi.slope(d)
     }
 
     /// ln of the largest gain over the ball of radius r against the gain at distances `d`:

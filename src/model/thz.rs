@@ -106,7 +106,32 @@ pub struct Propagation {
     pub kappa_per_m: f64,
 }
 
+/// φ(d) = ρ ln d + κd, the exponent of a path gain c·e^{−φ(d)} (the direct gain's, and each
+/// leg's of the cascaded gain): concave in d, so its tangents bound it above (the trajectory
+/// programs) and its values and slopes bound a gain over a ball ([`crate::links`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathExponent {
+    pub rho: f64,
+    pub kappa: f64,
+}
+
+impl PathExponent {
+    pub fn value(&self, d_m: f64) -> f64 {
+        self.rho * d_m.ln() + self.kappa * d_m
+    }
+
+    /// dφ/dd.
+    pub fn slope(&self, d_m: f64) -> f64 {
+        self.rho / d_m + self.kappa
+    }
+}
+
 impl Propagation {
+    /// φ of every path gain ([`PathExponent`]).
+    pub fn path_exponent(&self) -> PathExponent {
+        PathExponent { rho: self.path_loss_exponent, kappa: self.kappa_per_m }
+    }
+
     /// Direct-link power gain g = (λ/4π)² d^-ρ e^{-κd} (UCJ→UE, the square of `h_jk`).
     pub fn direct_gain(&self, distance_m: f64) -> f64 {
         self.direct_constant() * distance_m.powf(-self.path_loss_exponent) * (-self.kappa_per_m * distance_m).exp()

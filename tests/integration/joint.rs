@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use common::{root, small_scene, small_scene_text};
 use covert_twin::links::Judging;
 use covert_twin::plan::{self, metrics, Scheme, Slot};
-use covert_twin::planner::blocks::trajectory_joint::{sigmoid, softplus, PathExponent};
+use covert_twin::planner::blocks::trajectory_joint::{sigmoid, softplus, tangent};
 use covert_twin::planner::blocks::{trajectory_joint, trajectory_paper};
 use covert_twin::planner::{self, starts, starts::circles};
 use covert_twin::scene::Craft;
@@ -29,14 +29,14 @@ fn assert_feasible(scene: &Scene, solver: &SolverSettings, slots: &[Slot], what:
 #[test]
 fn path_exponent_tangent_bounds_phi_from_above() {
     let (scene, _) = small_scene(0.01);
-    let phi = PathExponent::of(&scene);
+    let phi = scene.radio.propagation.path_exponent();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     for _ in 0..10_000 {
         let d0 = rng.random_range(1.0..600.0);
         let d = rng.random_range(0.5..1200.0);
-        let tangent = phi.tangent(d0, d / 100.0).value(&[]);
-        assert!(phi.value(d) <= tangent + 1e-12 * tangent.abs(), "φ({d}) above its tangent at {d0}");
-        let at = phi.tangent(d0, d0 / 100.0).value(&[]);
+        let above = tangent(&phi, d0, d / 100.0).value(&[]);
+        assert!(phi.value(d) <= above + 1e-12 * above.abs(), "φ({d}) above its tangent at {d0}");
+        let at = tangent(&phi, d0, d0 / 100.0).value(&[]);
         assert!((at - phi.value(d0)).abs() <= 1e-12 * at.abs().max(1.0), "tangent not tight at {d0}");
     }
 }

@@ -30,34 +30,16 @@ use super::flight::{self, Flight, LENGTH_M};
 use super::power;
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
 use crate::links::SlotGains;
+use crate::model::thz::PathExponent;
 use crate::plan::{BlockKind, Slot};
 use crate::planner::covert_cap::judged_gains;
 use crate::planner::sca::Failed;
 use crate::scene::{Craft, Scene};
 use crate::settings::SolverSettings;
 
-/// φ(d) = ρ ln d + κd, the exponent of a path gain c·e^{−φ(d)}, and its derivative.
-#[derive(Debug, Clone, Copy)]
-pub struct PathExponent {
-    pub rho: f64,
-    pub kappa: f64,
-}
-
-impl PathExponent {
-    pub fn of(scene: &Scene) -> PathExponent {
-        let p = &scene.radio.propagation;
-        PathExponent { rho: p.path_loss_exponent, kappa: p.kappa_per_m }
-    }
-    pub fn value(&self, d_m: f64) -> f64 {
-        self.rho * d_m.ln() + self.kappa * d_m
-    }
-    pub fn slope(&self, d_m: f64) -> f64 {
-        self.rho / d_m + self.kappa
-    }
-    /// The tangent of the concave φ at d0, as an affine function of d (in 100 m): φ ≤ it.
-    pub fn tangent(&self, d0_m: f64, d: impl Into<Affine>) -> Affine {
-        (d.into() * LENGTH_M - d0_m) * self.slope(d0_m) + self.value(d0_m)
-    }
+/// The tangent of the concave φ at d0, as an affine function of d (in 100 m): φ ≤ it.
+pub fn tangent(phi: &PathExponent, d0_m: f64, d: impl Into<Affine>) -> Affine {
+    (d.into() * LENGTH_M - d0_m) * phi.slope(d0_m) + phi.value(d0_m)
 }
 
 /// ln(1 + e^s), without overflow.
@@ -209,7 +191,7 @@ fn uirs_bounds(
     rows: &CovertRows<'_>,
     leakage: &[f64],
 ) -> (SlotBounds, LeftOut) {
-    let phi = PathExponent::of(scene);
+    let phi = scene.radio.propagation.path_exponent();
     let c_r = scene.radio.propagation.cascaded_constant();
     let l2 = scene.irs.aligned_gain();
     let (q_a, q_k) = (scene.ap, scene.ues[s.ue]);
@@ -217,8 +199,9 @@ fn uirs_bounds(
     let y = prog.var();
     prog.soc(x, flight::offset_scaled(q, &q_a));
     prog.soc(y, flight::offset_scaled(q, &q_k));
-    let ln_signal =
-        Affine::constant((l2 * c_r).ln()) - phi.tangent((q_lo - q_a).norm(), x) - phi.tangent((q_lo - q_k).norm(), y);
+    let ln_signal = Affine::constant((l2 * c_r).ln())
+        - tangent(&phi, (q_lo - q_a).norm(), x)
+        - tangent(&phi, (q_lo - q_k).norm(), y);
     let shift = gains.judging.step_shift_m();
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_a, shift);
     let tighten = (1.0 - solver.margins.covert_slack).ln();
@@ -287,7 +270,7 @@ fn ucj_bounds(
     q_lo: &Vector3<f64>,
     rows: &CovertRows<'_>,
 ) -> (SlotBounds, LeftOut) {
-    let phi = PathExponent::of(scene);
+    let phi = scene.radio.propagation.path_exponent();
     let c_j = scene.radio.propagation.direct_constant();
     let q_k = scene.ues[s.ue];
     let (u, ln_u) = flight::lower_distance(prog, q, q_lo, &q_k, 0.0);
@@ -328,7 +311,7 @@ fn ucj_bounds(
         }
         let d = prog.var();
         prog.soc(d, flight::offset_scaled(q, &scene.ues[m]));
-        prog.le(rows.ratio.clone(), Affine::constant(c) - phi.tangent(d0, Affine::from(d) + shift / LENGTH_M));
+        prog.le(rows.ratio.clone(), Affine::constant(c) - tangent(&phi, d0, Affine::from(d) + shift / LENGTH_M));
     }
     (
         SlotBounds {
@@ -350,7 +333,7 @@ fn slack(
     ratio: f64,
     row: &Unchecked,
 ) -> f64 {
-    let phi = PathExponent::of(scene);
+    let phi = scene.radio.propagation.path_exponent();
     let q_m = scene.ues[row.willie];
     let q_lo = &flight.q_lo[row.slot];
     let bound = match craft {
@@ -364,7 +347,7 @@ fn slack(
         }
         Craft::Ucj => {
             let d = (flight.solved_position(sol, row.slot) - q_m).norm();
-            row.c - phi.tangent(row.d0, (d + shift) / LENGTH_M).value(&[])
+            row.c - tangent(&phi, row.d0, (d + shift) / LENGTH_M).value(&[])
         }
     };
     bound - ratio

@@ -17,7 +17,6 @@ use super::flight::{self, Sight};
 use super::flight::{
     distance_for_gain, flight, lower_distance, max_min_efficiency, offset_scaled, with_trajectory, LENGTH_M,
 };
-use super::trajectory_joint::PathExponent;
 use crate::conic::{Affine, Program, SolveStats};
 use crate::links::SlotGains;
 use crate::plan::{BlockKind, Slot};
@@ -181,7 +180,7 @@ fn uirs_link(
         let shift = gains.judging.step_shift_m();
         let (u, ln_u) = lower_distance(prog, q, &q_lo, &q_a, shift);
         // φ at the least distances the step can reach (u and z at their smallest).
-        let phi = PathExponent::of(scene);
+        let phi = scene.radio.propagation.path_exponent();
         let nearest =
             |c: &Vector3<f64>| Some((q_lo - c).norm() - reach_m - shift).filter(|d| *d > 0.0).map(|d| phi.value(d));
         let phi_a = nearest(&q_a);
