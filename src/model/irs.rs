@@ -21,7 +21,7 @@ impl Irs {
         self.lx * self.ly
     }
 
-    /// Bob's array gain |e_kᴴΦe_k|² with the phases co-phased toward him: L² on this surface
+    /// Bob's array gain |e_kᴴΦe_a|² with the phases co-phased toward him: L² on this surface
     /// (unit amplitude, any phase). What a plan's rate and its surrogates take for Bob.
     pub fn aligned_gain(&self) -> f64 {
         (self.elements() * self.elements()) as f64
