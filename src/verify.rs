@@ -305,12 +305,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
     let gains: Vec<Option<SlotGains>> = slots
         .iter()
         .enumerate()
-        .map(|(n, s)| {
-            judgeable(s).then(|| {
-                let pieces = judging.spread.map(|_| crate::plan::slot_pieces(slots, n, scene.slot_s));
-                SlotGains::judged(scene, &s.q_r(), &s.q_j(), &s.irs_phases, judging, pieces.as_deref())
-            })
-        })
+        .map(|(n, s)| judgeable(s).then(|| crate::plan::slot_gains(scene, slots, n, &s.irs_phases, judging)))
         .collect();
     let shortfall = |s: &Slot, f: &dyn Fn(usize) -> f64| {
         (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)

@@ -319,6 +319,14 @@ pub fn slot_pieces(slots: &[Slot], n: usize, slot_s: f64) -> Vec<Piece> {
     pieces
 }
 
+/// Slot `n`'s gains with `phases` as `judging` takes them: over the slot's mean, the worst
+/// cases from its planned path ([`slot_pieces`]); the planner's and the verifier's one form.
+pub fn slot_gains(scene: &Scene, slots: &[Slot], n: usize, phases: &[f64], judging: Judging) -> SlotGains {
+    let s = &slots[n];
+    let pieces = judging.spread.map(|_| slot_pieces(slots, n, scene.slot_s));
+    SlotGains::judged(scene, &s.q_r(), &s.q_j(), phases, judging, pieces.as_deref())
+}
+
 /// Both UAVs' propulsion power in one slot.
 pub fn slot_power(scene: &Scene, slot: &Slot) -> f64 {
     scene.uirs.propulsion.power(slot.v_r().norm()) + scene.ucj.propulsion.power(slot.v_j().norm())

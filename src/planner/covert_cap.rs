@@ -3,7 +3,7 @@
 
 use crate::links::{Judging, SlotGains};
 use crate::model::covert::BobLink;
-use crate::plan::{slot_pieces, Slot};
+use crate::plan::{slot_gains, Slot};
 use crate::planner::error::PlanError;
 use crate::scene::Scene;
 use crate::settings::{Covertness, SolverSettings};
@@ -14,12 +14,9 @@ pub fn capped_p_a(solver: &SolverSettings, cap: f64, p_j_hat: f64) -> f64 {
 }
 
 /// Slot `n` of `slots` as the planner judges it ([`Judging::planned`]) with `phases`: over the
-/// slot's mean, the worst cases from its planned path ([`slot_pieces`]).
+/// slot's mean, the worst cases from its planned path ([`slot_gains`]).
 pub fn judged_gains(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize, phases: &[f64]) -> SlotGains {
-    let s = &slots[n];
-    let judging = Judging::planned(scene, solver);
-    let pieces = judging.spread.map(|_| slot_pieces(slots, n, scene.slot_s));
-    SlotGains::judged(scene, &s.q_r(), &s.q_j(), phases, judging, pieces.as_deref())
+    slot_gains(scene, slots, n, phases, Judging::planned(scene, solver))
 }
 
 /// The gains a scheduling block judges UE `ue` by in slot `n`: the slot's own phases for
