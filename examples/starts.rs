@@ -71,10 +71,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                 .count()
                         })
                         .collect();
+                    let m = metrics(&scene, &slots);
                     println!(
-                        "{label}: initial mAEE {:.1} bits/J, slots carrying rate per UE {live:?}",
-                        metrics(&scene, &slots).maee
+                        "{label}: initial mAEE {:.1} bits/J (worst UE {}), slots carrying rate per UE {live:?}",
+                        m.maee, m.worst_ue
                     );
+                    if std::env::var_os("STARTS_DEBUG").is_some() {
+                        let best: Vec<String> = (0..scene.ues.len())
+                            .map(|k| {
+                                let r = (0..slots.len())
+                                    .filter(|&n| slots[n].ue == k)
+                                    .map(|n| slot_rate_on(&scene, &slots, n))
+                                    .fold(0.0, f64::max);
+                                format!("{r:.2e}")
+                            })
+                            .collect();
+                        eprintln!("  {label}: best slot rate per UE (b/s) {best:?}");
+                    }
                 }
                 Err(e) => println!("{label}: {e}"),
             }

@@ -125,8 +125,9 @@ pub struct Pair {
     pub sinr: f64,
     /// The pair's indices into the UIRS's and the UCJ's grid places.
     pub places: (usize, usize),
-    /// Whether the UCJ's room keeps it hidden from Bob ([`Windows::hides`]), as a pass
-    /// through the windows where the UCJ hides chose it.
+    /// Whether the UCJ's place hides it from Bob ([`Windows::hides`]), so that its room keeps
+    /// it hidden: the pair's SINR is Bob's unjammed there, and a pass that swings into his
+    /// view would serve him jammed, 10³–10⁵ times worse.
     pub hidden: bool,
 }
 
@@ -356,7 +357,7 @@ impl Windows {
             tried += usize::from(!hub);
             let sinr = pair_sinr(scene, solver, bob, &q_r, &q_j, p_j);
             if sinr > 0.0 {
-                out.push(Pair { ue: bob, q_r, q_j, sinr, places: (i, j), hidden: false });
+                out.push(self.pair(bob, (i, j), sinr));
             }
         }
         out
@@ -446,10 +447,22 @@ impl Windows {
             let (q_r, q_j) = (self.uirs.position(i), self.ucj.position(j));
             let sinr = pair_sinr(scene, solver, bob, &q_r, &q_j, p_j);
             if sinr > 0.0 {
-                out.push(Pair { ue: bob, q_r, q_j, sinr, places: (i, j), hidden: false });
+                out.push(self.pair(bob, (i, j), sinr));
             }
         }
         out
+    }
+
+    /// Bob `bob`'s pair at grid places (i, j) with its confirmed SINR.
+    pub fn pair(&self, bob: usize, (i, j): (usize, usize), sinr: f64) -> Pair {
+        Pair {
+            ue: bob,
+            q_r: self.uirs.position(i),
+            q_j: self.ucj.position(j),
+            sinr,
+            places: (i, j),
+            hidden: self.hides(j, bob),
+        }
     }
 
     /// How far each UAV may swing from a pair's place and the pair still serve (at most
@@ -600,14 +613,7 @@ impl Windows {
                 }
             }
         }
-        (best > 0.0).then(|| Pair {
-            ue: bob,
-            q_r: self.uirs.position(i),
-            q_j: self.ucj.position(j),
-            sinr: best,
-            places: (i, j),
-            hidden: false,
-        })
+        (best > 0.0).then(|| self.pair(bob, (i, j), best))
     }
 
     /// |h̃_arm|² toward every UE from UIRS place `i`, at their worst over the margin (the

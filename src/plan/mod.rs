@@ -254,8 +254,23 @@ pub fn slot_rate(scene: &Scene, slot: &Slot) -> f64 {
 /// behind it.
 pub fn slot_rate_on(scene: &Scene, slots: &[Slot], n: usize) -> f64 {
     let s = &slots[n];
-    if scene.buildings.is_empty() || s.ue >= scene.ues.len() || s.p_a <= 0.0 {
+    if s.p_a <= 0.0 {
         return slot_rate(scene, s);
+    }
+    match crossing(scene, slots, n) {
+        Some(average) => average.mean_rate_lower_bound(scene, s.p_a, s.p_j_hat),
+        None => slot_rate(scene, s),
+    }
+}
+
+/// Slot `n`'s means over its planned path ([`slot_path`]) where a building blocks or frees
+/// one of its Bob's links (AP→UIRS, UIRS→Bob, UCJ→Bob) for part of the slot, so that his
+/// rate is the path's mean ([`slot_rate_on`]); None where each link is over the whole slot
+/// as at its waypoint (always so without buildings), and the waypoint's gains are the slot's.
+pub fn crossing(scene: &Scene, slots: &[Slot], n: usize) -> Option<SlotAverage> {
+    let s = &slots[n];
+    if scene.buildings.is_empty() || s.ue >= scene.ues.len() {
+        return None;
     }
     let b = &scene.buildings;
     let q_k = &scene.ues[s.ue];
@@ -268,9 +283,9 @@ pub fn slot_rate_on(scene: &Scene, slots: &[Slot], n: usize) -> f64 {
     let at_waypoint = state(&s.q_r(), &s.q_j());
     let path = slot_path(slots, n, scene.slot_s, scene.simulation.slot_samples);
     if path.iter().all(|p| state(&p.q_r, &p.q_j) == at_waypoint) {
-        return slot_rate(scene, s);
+        return None;
     }
-    SlotAverage::over(scene, &s.irs_phases, s.ue, &path).mean_rate_lower_bound(scene, s.p_a, s.p_j_hat)
+    Some(SlotAverage::over(scene, &s.irs_phases, s.ue, &path))
 }
 
 /// Both UAVs' planned positions over slot `n`, at `samples` equally spaced instants

@@ -511,3 +511,76 @@ fn issue_32_halls_unjammed_pass_serves_each_bob_unjammed() {
         }
     }
 }
+
+/// Campus's passing window tour served UE 1 jammed in every slot (its initial mAEE 2 635
+/// bits/J, the plan 0.38 of free space): its pair's UCJ place hid from UE 1, so the pair's
+/// SINR was his unjammed one, but the UCJ's room did not keep it hidden and the tracked pass
+/// swung into his view. Every pair whose UCJ place hides from its Bob is now marked so, and
+/// its UCJ room keeps it hidden (ray casts at random points of the room); the passing tour
+/// serves every UE unjammed in some slot and is worth more than 10⁵ bits/J before the blocks.
+#[test]
+fn issue_32_campus_pass_keeps_the_ucj_hidden_where_its_pair_assumed() {
+    let (scene, solver) = city("scenes/campus.toml");
+    let w = Windows::of(&scene, &solver);
+    let mut rng = ChaCha8Rng::seed_from_u64(3233);
+    let mut hidden = 0;
+    for bob in 0..scene.ues.len() {
+        let starts2 = [scene.uirs.start.xy(), scene.ucj.start.xy()];
+        let mut pairs = w.pairs(&scene, &solver, bob, 8, 20.0, &[starts2]);
+        pairs.extend(w.pairs_between(&scene, &solver, bob, starts2, starts2, true, 8));
+        for p in pairs {
+            assert_eq!(p.hidden, w.hides(p.places.1, bob), "UE {bob}: {p:?}");
+            if !p.hidden {
+                continue;
+            }
+            hidden += 1;
+            let room = w.rooms(&scene, &p)[1];
+            for _ in 0..50 {
+                let d = loop {
+                    let d = Vector3::new(rng.random_range(-room..=room), rng.random_range(-room..=room), 0.0);
+                    if d.norm() <= room {
+                        break d;
+                    }
+                };
+                let q = p.q_j + d;
+                assert!(
+                    los::blocker(&scene.buildings, &q, &scene.ues[bob]).is_some(),
+                    "UE {bob}: the UCJ at {q:?}, within the {room:.2} m room of a place hidden from him, sees him"
+                );
+            }
+        }
+    }
+    assert!(hidden > 0, "no campus pair hides its UCJ from Bob");
+    let tours = starts::windows::tours(&scene, &solver, 4);
+    let pass = tours.iter().find(|t| t.label().ends_with(", passing")).expect("campus has a passing window tour");
+    let slots = starts::make(&scene, &solver, pass).slots.expect("the passing tour flies");
+    let maee = covert_twin::plan::metrics(&scene, &slots).maee;
+    assert!(maee > 1e5, "{}: initial mAEE {maee} bits/J", pass.label());
+    for bob in 0..scene.ues.len() {
+        let unjammed = slots.iter().any(|s| {
+            s.ue == bob && s.p_a > 0.0 && covert_twin::links::jam_gains(&scene, &Vector3::from(s.q_j))[bob] == 0.0
+        });
+        assert!(unjammed, "{}: UE {bob} is never served unjammed", pass.label());
+    }
+}
+
+/// Downtown's passing window tour serves UEs in slots no Willie hears (the covert cap
+/// clamped at 10¹²) while Bob hears the jammer. The power block wrote those slots' rate
+/// rows in the jammed form, whose ceiling M = 2·cap·G/g is then ~10¹⁵ and whose row, divided
+/// by 1 + M, left the rate all but free: the program's optimum believed those UEs served
+/// and starved them, and its proposal lowered the true mAEE (2.91 → 2.45 M bits/J), so the
+/// block was rejected. Jamming that stays below the noise wherever p̂ may go is now counted
+/// as noise: the block's proposal does not lower the start's true mAEE, and passes every
+/// check.
+#[test]
+fn issue_32_power_block_counts_jamming_below_the_noise_as_noise() {
+    let (scene, solver) = city("tests/fixtures/cities/downtown.toml");
+    let tours = starts::windows::tours(&scene, &solver, 4 * starts::WINDOW_STARTS);
+    let pass = tours.iter().find(|t| t.label().ends_with(", passing")).expect("downtown has a passing window tour");
+    let slots = starts::make(&scene, &solver, pass).slots.expect("the passing tour flies");
+    let before = covert_twin::plan::metrics(&scene, &slots).maee;
+    let (proposal, _) = covert_twin::planner::blocks::power::optimise(&scene, &solver, &slots).unwrap();
+    let after = covert_twin::plan::metrics(&scene, &proposal).maee;
+    assert!(before > 0.0 && after >= before, "{}: the power block takes mAEE {before} to {after} bits/J", pass.label());
+    assert!(verify::check_slots(&scene, &solver, &proposal).passed);
+}

@@ -49,6 +49,10 @@ impl Block for Power {
 /// SCA steps of the paper's form, at most (it stops at `paper_power_tolerance`).
 pub const PAPER_FORM_MAX_STEPS: usize = 300;
 
+/// Jamming at its largest p̂ below this fraction of the noise (β·x_max) is counted as noise
+/// at that largest p̂ (a lower bound on the SINR within 10⁻⁴ of it).
+const NOISE_LIMITED: f64 = 1e-4;
+
 /// Bob's SINR ceiling M above which the exact form's rate rows are divided by 1 + M.
 const ROW_SCALE_ABOVE: f64 = 1e2;
 
@@ -59,6 +63,12 @@ struct Coef {
     /// Bob's cascaded gain with the slot's phases, and his jamming gain.
     signal_gain: f64,
     jam_gain: f64,
+    /// What Bob's rate is the mean of (weight, signal gain, jamming gain): the waypoint's
+    /// gains, or where a building blocks or frees one of his links for part of the slot the
+    /// instants of its path ([`crate::plan::crossing`]), as the plan's metrics count it (a
+    /// model at the waypoint there pours jamming power into a slot that is jammed for half
+    /// its time, and its optimum can lower the true worst UE).
+    terms: Vec<(f64, f64, f64)>,
     /// Upper bound on p̂_j: its own cap, and p_a^max/cap.
     x_max: f64,
     /// Whether the slot can carry rate at all (a covert cap and a path to Bob).
@@ -97,11 +107,19 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         // With no Willie (cap = ∞) only p_a's own limit binds.
         let cap = cap.min(1e12);
         let x_max = scene.power.p_j_max_w.min(scene.power.p_a_max_w / cap);
+        let terms = match crate::plan::crossing(scene, slots, i) {
+            Some(average) => average.rate_terms().iter().copied().filter(|t| t.0 > 0.0 && t.1 > 0.0).collect(),
+            None if signal_gain > 0.0 => vec![(1.0, signal_gain, jam_gain)],
+            None => Vec::new(),
+        };
         coefs.push(Coef {
-            live: cap > 0.0 && signal_gain > 0.0,
+            // A slot transmits only where Bob's links are clear at its waypoint (verify's LOS
+            // rule), whatever part of its path sees him.
+            live: cap > 0.0 && signal_gain > 0.0 && !terms.is_empty(),
             cap,
             signal_gain,
             jam_gain,
+            terms,
             x_max,
             x_ref: x_mean.min(x_max),
             a: scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n as f64,
@@ -159,39 +177,13 @@ fn exact(
             x_vars.push(x);
             continue;
         }
-        if c.jam_gain == 0.0 {
-            // Bob shielded from the jammer: SINR = cap·G·p̂/σ², r ≤ ln(1 + c·p̂) as
-            // r − ln c ≤ ln(p̂ + 1/c) (c·x_ref large: scaled as ℓ below).
-            let gain = c.cap * c.signal_gain * c.x_ref / noise;
-            let r = prog.var();
-            prog.nonneg(x.into());
-            prog.le(x, c.x_max / c.x_ref);
-            spend = spend + x * ((1.0 + c.cap) * c.x_ref);
-            prog.log_le(Affine::from(r) - gain.ln(), x + 1.0 / gain);
-            per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * c.a;
-            x_vars.push(x);
-            continue;
-        }
-        let beta = c.jam_gain / (2.0 * noise);
-        let m = 2.0 * c.cap * c.signal_gain / c.jam_gain;
-        let ell = prog.var(); // ≤ ln(β p̂ + 1) − ln(β x_ref)
-        let e_neg = prog.var(); // ≥ e^{−ℓ}
-        let e_pos = prog.var(); // ≥ e^{r}
-        let r = prog.var(); // ≤ ln(1 + s)
         prog.nonneg(x.into());
         prog.le(x, c.x_max / c.x_ref);
         spend = spend + x * ((1.0 + c.cap) * c.x_ref);
-        let delta = 1.0 / (beta * c.x_ref);
-        prog.log_le(ell, x + delta);
-        prog.exp_cone(-Affine::from(ell), 1.0, e_neg);
-        // e^{r} + Mδ e^{−ℓ} ≤ 1 + M. Where M is large (the exact leakage makes it reach 10⁸)
-        // the row is divided by 1 + M, or clarabel ends short of progress; below (the L²
-        // bound keeps M under 100 on the paper scenes) it is left as it is, which keeps
-        // those plans bit for bit as they were.
-        let ln_scale = if m > ROW_SCALE_ABOVE { m.ln_1p() } else { 0.0 };
-        prog.exp_cone(Affine::from(r) - ln_scale, 1.0, e_pos);
-        prog.le(e_pos + e_neg * (m * delta * (-ln_scale).exp()), (1.0 + m) * (-ln_scale).exp());
-        per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * c.a;
+        for &(weight, signal, jam) in &c.terms {
+            let r = rate_row(&mut prog, x, c.cap * signal, jam, c.x_max, c.x_ref, noise);
+            per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * (c.a * weight);
+        }
         x_vars.push(x);
     }
     crate::planner::covert_cap::budget_row(&mut prog, scene, spend);
@@ -207,6 +199,39 @@ fn exact(
     let mut outcome = Outcome::default();
     outcome.count(&sol.stats());
     Ok((with_powers(scene, slots, &powers), outcome))
+}
+
+/// A variable r ≤ ln(1 + s) for Bob's SINR s = G·p̂/(g·p̂/2 + σ²) at p̂ = x_ref·x ≤ x_max,
+/// with G = cap·|h̃|²A (p_a at its cap).
+fn rate_row(prog: &mut Program, x: Var, gain: f64, jam_gain: f64, x_max: f64, x_ref: f64, noise: f64) -> Var {
+    let beta = jam_gain / (2.0 * noise);
+    if beta * x_max <= NOISE_LIMITED {
+        // Bob shielded from the jammer, or its jamming below σ²·NOISE_LIMITED wherever p̂
+        // may go (a cap so large that p̂ = p_a/cap is all but 0): SINR ≥ G·p̂/σ'² with
+        // σ'² = σ² + g·x_max/2, r ≤ ln(1 + c·x) as r − ln c ≤ ln(x + 1/c) (c = G·x_ref/σ'²
+        // large: scaled as ℓ below). The jammed form would need M = 2G/g, astronomically
+        // large there, and its row divided by 1 + M leaves r all but free.
+        let c = gain * x_ref / (noise + jam_gain * x_max / 2.0);
+        let r = prog.var();
+        prog.log_le(Affine::from(r) - c.ln(), x + 1.0 / c);
+        return r;
+    }
+    let m = 2.0 * gain / jam_gain;
+    let ell = prog.var(); // ≤ ln(β p̂ + 1) − ln(β x_ref)
+    let e_neg = prog.var(); // ≥ e^{−ℓ}
+    let e_pos = prog.var(); // ≥ e^{r}
+    let r = prog.var(); // ≤ ln(1 + s)
+    let delta = 1.0 / (beta * x_ref);
+    prog.log_le(ell, x + delta);
+    prog.exp_cone(-Affine::from(ell), 1.0, e_neg);
+    // e^{r} + Mδ e^{−ℓ} ≤ 1 + M. Where M is large (the exact leakage makes it reach 10⁸)
+    // the row is divided by 1 + M, or clarabel ends short of progress; below (the L²
+    // bound keeps M under 100 on the paper scenes) it is left as it is, which keeps
+    // those plans bit for bit as they were.
+    let ln_scale = if m > ROW_SCALE_ABOVE { m.ln_1p() } else { 0.0 };
+    prog.exp_cone(Affine::from(r) - ln_scale, 1.0, e_pos);
+    prog.le(e_pos + e_neg * (m * delta * (-ln_scale).exp()), (1.0 + m) * (-ln_scale).exp());
+    r
 }
 
 fn paper(

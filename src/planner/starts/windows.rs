@@ -423,7 +423,7 @@ fn quickest_pass(
                     let (q_r, q_j) = (windows.uirs.position(i), windows.ucj.position(j));
                     let sinr = pair_sinr(scene, solver, b, &q_r, &q_j, p_j);
                     if sinr > 0.0 {
-                        pairs.push(Pair { ue: b, q_r, q_j, sinr, places: (i, j), hidden: hides[b] });
+                        pairs.push(windows.pair(b, (i, j), sinr));
                     } else {
                         jam[s].remove(jpick[s]);
                         refused = true;
