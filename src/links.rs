@@ -224,11 +224,6 @@ impl SlotAverage {
         }
     }
 
-    /// Per instant of the slot: its weight, Bob's signal gain |h̃|²A and his jamming gain.
-    pub fn rate_terms(&self) -> &[(f64, f64, f64)] {
-        &self.rate_terms
-    }
-
     /// Bob's R^lb averaged over the slot's instants.
     pub fn mean_rate_lower_bound(&self, scene: &Scene, p_a: f64, p_j_hat: f64) -> f64 {
         let w = scene.radio.bandwidth_hz;

@@ -254,23 +254,8 @@ pub fn slot_rate(scene: &Scene, slot: &Slot) -> f64 {
 /// behind it.
 pub fn slot_rate_on(scene: &Scene, slots: &[Slot], n: usize) -> f64 {
     let s = &slots[n];
-    if s.p_a <= 0.0 {
+    if scene.buildings.is_empty() || s.ue >= scene.ues.len() || s.p_a <= 0.0 {
         return slot_rate(scene, s);
-    }
-    match crossing(scene, slots, n) {
-        Some(average) => average.mean_rate_lower_bound(scene, s.p_a, s.p_j_hat),
-        None => slot_rate(scene, s),
-    }
-}
-
-/// Slot `n`'s means over its planned path ([`slot_path`]) where a building blocks or frees
-/// one of its Bob's links (AP→UIRS, UIRS→Bob, UCJ→Bob) for part of the slot, so that his
-/// rate is the path's mean ([`slot_rate_on`]); None where each link is over the whole slot
-/// as at its waypoint (always so without buildings), and the waypoint's gains are the slot's.
-pub fn crossing(scene: &Scene, slots: &[Slot], n: usize) -> Option<SlotAverage> {
-    let s = &slots[n];
-    if scene.buildings.is_empty() || s.ue >= scene.ues.len() {
-        return None;
     }
     let b = &scene.buildings;
     let q_k = &scene.ues[s.ue];
@@ -283,9 +268,9 @@ pub fn crossing(scene: &Scene, slots: &[Slot], n: usize) -> Option<SlotAverage> 
     let at_waypoint = state(&s.q_r(), &s.q_j());
     let path = slot_path(slots, n, scene.slot_s, scene.simulation.slot_samples);
     if path.iter().all(|p| state(&p.q_r, &p.q_j) == at_waypoint) {
-        return None;
+        return slot_rate(scene, s);
     }
-    Some(SlotAverage::over(scene, &s.irs_phases, s.ue, &path))
+    SlotAverage::over(scene, &s.irs_phases, s.ue, &path).mean_rate_lower_bound(scene, s.p_a, s.p_j_hat)
 }
 
 /// Both UAVs' planned positions over slot `n`, at `samples` equally spaced instants

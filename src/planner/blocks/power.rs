@@ -63,12 +63,6 @@ struct Coef {
     /// Bob's cascaded gain with the slot's phases, and his jamming gain.
     signal_gain: f64,
     jam_gain: f64,
-    /// What Bob's rate is the mean of (weight, signal gain, jamming gain): the waypoint's
-    /// gains, or where a building blocks or frees one of his links for part of the slot the
-    /// instants of its path ([`crate::plan::crossing`]), as the plan's metrics count it (a
-    /// model at the waypoint there pours jamming power into a slot that is jammed for half
-    /// its time, and its optimum can lower the true worst UE).
-    terms: Vec<(f64, f64, f64)>,
     /// Upper bound on p̂_j: its own cap, and p_a^max/cap.
     x_max: f64,
     /// Whether the slot can carry rate at all (a covert cap and a path to Bob).
@@ -107,19 +101,11 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         // With no Willie (cap = ∞) only p_a's own limit binds.
         let cap = cap.min(1e12);
         let x_max = scene.power.p_j_max_w.min(scene.power.p_a_max_w / cap);
-        let terms = match crate::plan::crossing(scene, slots, i) {
-            Some(average) => average.rate_terms().iter().copied().filter(|t| t.0 > 0.0 && t.1 > 0.0).collect(),
-            None if signal_gain > 0.0 => vec![(1.0, signal_gain, jam_gain)],
-            None => Vec::new(),
-        };
         coefs.push(Coef {
-            // A slot transmits only where Bob's links are clear at its waypoint (verify's LOS
-            // rule), whatever part of its path sees him.
-            live: cap > 0.0 && signal_gain > 0.0 && !terms.is_empty(),
+            live: cap > 0.0 && signal_gain > 0.0,
             cap,
             signal_gain,
             jam_gain,
-            terms,
             x_max,
             x_ref: x_mean.min(x_max),
             a: scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n as f64,
@@ -180,10 +166,8 @@ fn exact(
         prog.nonneg(x.into());
         prog.le(x, c.x_max / c.x_ref);
         spend = spend + x * ((1.0 + c.cap) * c.x_ref);
-        for &(weight, signal, jam) in &c.terms {
-            let r = rate_row(&mut prog, x, c.cap * signal, jam, c.x_max, c.x_ref, noise);
-            per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * (c.a * weight);
-        }
+        let r = rate_row(&mut prog, x, c.cap * c.signal_gain, c.jam_gain, c.x_max, c.x_ref, noise);
+        per_ue[slots[i].ue] = per_ue[slots[i].ue].clone() + r * c.a;
         x_vars.push(x);
     }
     crate::planner::covert_cap::budget_row(&mut prog, scene, spend);
