@@ -125,10 +125,6 @@ pub struct Pair {
     pub sinr: f64,
     /// The pair's indices into the UIRS's and the UCJ's grid places.
     pub places: (usize, usize),
-    /// Whether the UCJ's place hides it from Bob ([`Windows::hides`]), so that its room keeps
-    /// it hidden: the pair's SINR is Bob's unjammed there, and a pass that swings into his
-    /// view would serve him jammed, 10³–10⁵ times worse.
-    pub hidden: bool,
 }
 
 impl Pair {
@@ -455,24 +451,18 @@ impl Windows {
 
     /// Bob `bob`'s pair at grid places (i, j) with its confirmed SINR.
     pub fn pair(&self, bob: usize, (i, j): (usize, usize), sinr: f64) -> Pair {
-        Pair {
-            ue: bob,
-            q_r: self.uirs.position(i),
-            q_j: self.ucj.position(j),
-            sinr,
-            places: (i, j),
-            hidden: self.hides(j, bob),
-        }
+        Pair { ue: bob, q_r: self.uirs.position(i), q_j: self.ucj.position(j), sinr, places: (i, j) }
     }
 
     /// How far each UAV may swing from a pair's place and the pair still serve (at most
     /// [`ROOM_MAX_M`]): the UIRS within Bob's windows, the UCJ where it jams every Willie that
-    /// may hear the UIRS anywhere within the UIRS's room (and, for a pair chosen
-    /// [`Pair::hidden`], stays hidden from Bob).
+    /// may hear the UIRS anywhere within the UIRS's room and, where its place hides from Bob
+    /// ([`Windows::hides`]), stays hidden: the pair's SINR is then Bob's unjammed one, and a
+    /// pass that swings into his view would serve him jammed, 10³–10⁵ times worse.
     pub fn rooms(&self, scene: &Scene, pair: &Pair) -> [f64; 2] {
         let (i, j) = pair.places;
         let room = self.uirs_room(scene, pair.ue, i);
-        let hide = pair.hidden.then_some(pair.ue);
+        let hide = self.hides(j, pair.ue).then_some(pair.ue);
         [room, self.ucj_room(scene, j, &self.heard_within(scene, i, room, pair.ue), hide)]
     }
 

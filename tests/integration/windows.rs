@@ -485,6 +485,13 @@ fn issue_32_halls_have_a_start_that_serves_every_ue() {
     assert!(verify::check_slots(&scene, &solver, &slots).passed);
 }
 
+/// Whether some slot of `slots` serves UE `bob` (p_a > 0) with the UCJ hidden from him.
+fn served_unjammed(scene: &Scene, slots: &[covert_twin::plan::Slot], bob: usize) -> bool {
+    slots
+        .iter()
+        .any(|s| s.ue == bob && s.p_a > 0.0 && covert_twin::links::jam_gains(scene, &Vector3::from(s.q_j))[bob] == 0.0)
+}
+
 /// The halls' quickest pass planned only UCJ places that see Bob: every served slot was
 /// jammed (SINR below 1, the plan 0.018 of free space). Through the windows where the UCJ
 /// hides from each Bob, the start serves every UE unjammed in some slot, passes every check,
@@ -504,10 +511,7 @@ fn issue_32_halls_unjammed_pass_serves_each_bob_unjammed() {
         assert!(verify::check_slots(&scene, &solver, &slots).passed, "{}", t.label());
         assert!(maee > best_other, "{}: {maee} bits/J, not above the other window starts' {best_other}", t.label());
         for bob in 0..scene.ues.len() {
-            let unjammed = slots.iter().any(|s| {
-                s.ue == bob && s.p_a > 0.0 && covert_twin::links::jam_gains(&scene, &Vector3::from(s.q_j))[bob] == 0.0
-            });
-            assert!(unjammed, "{}: UE {bob} is never served unjammed", t.label());
+            assert!(served_unjammed(&scene, &slots, bob), "{}: UE {bob} is never served unjammed", t.label());
         }
     }
 }
@@ -515,8 +519,8 @@ fn issue_32_halls_unjammed_pass_serves_each_bob_unjammed() {
 /// Campus's passing window tour served UE 1 jammed in every slot (its initial mAEE 2 635
 /// bits/J, the plan 0.38 of free space): its pair's UCJ place hid from UE 1, so the pair's
 /// SINR was his unjammed one, but the UCJ's room did not keep it hidden and the tracked pass
-/// swung into his view. Every pair whose UCJ place hides from its Bob is now marked so, and
-/// its UCJ room keeps it hidden (ray casts at random points of the room); the passing tour
+/// swung into his view. Every pair whose UCJ place hides from its Bob now has a UCJ room that
+/// keeps it hidden (ray casts at random points of the room); the passing tour
 /// serves every UE unjammed in some slot and is worth more than 10⁵ bits/J before the blocks.
 #[test]
 fn issue_32_campus_pass_keeps_the_ucj_hidden_where_its_pair_assumed() {
@@ -529,8 +533,7 @@ fn issue_32_campus_pass_keeps_the_ucj_hidden_where_its_pair_assumed() {
         let mut pairs = w.pairs(&scene, &solver, bob, 8, 20.0, &[starts2]);
         pairs.extend(w.pairs_between(&scene, &solver, bob, starts2, starts2, true, 8));
         for p in pairs {
-            assert_eq!(p.hidden, w.hides(p.places.1, bob), "UE {bob}: {p:?}");
-            if !p.hidden {
+            if !w.hides(p.places.1, bob) {
                 continue;
             }
             hidden += 1;
@@ -557,10 +560,7 @@ fn issue_32_campus_pass_keeps_the_ucj_hidden_where_its_pair_assumed() {
     let maee = covert_twin::plan::metrics(&scene, &slots).maee;
     assert!(maee > 1e5, "{}: initial mAEE {maee} bits/J", pass.label());
     for bob in 0..scene.ues.len() {
-        let unjammed = slots.iter().any(|s| {
-            s.ue == bob && s.p_a > 0.0 && covert_twin::links::jam_gains(&scene, &Vector3::from(s.q_j))[bob] == 0.0
-        });
-        assert!(unjammed, "{}: UE {bob} is never served unjammed", pass.label());
+        assert!(served_unjammed(&scene, &slots, bob), "{}: UE {bob} is never served unjammed", pass.label());
     }
 }
 
