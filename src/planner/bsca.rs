@@ -132,7 +132,11 @@ pub fn plan(
     // each start at the same iteration whatever the threads did: the plan is the same on any
     // number of threads.
     for it in 1..=solver.max_outer_iterations {
-        iterate_all(&mut runs, scene, solver, it, &notify);
+        if it == 1 && solver.race {
+            first_iteration(&mut runs, scene, solver, &notify);
+        } else {
+            iterate_all(&mut runs, scene, solver, it, &notify);
+        }
         if runs.iter().all(|r| r.done) {
             break;
         }
@@ -183,14 +187,14 @@ fn near_reach_m(scene: &Scene, solver: &SolverSettings) -> f64 {
 /// one takes the next: the threads end the iteration together as far as the starts' lengths
 /// allow, where rayon's halving of the list would fix the pairs beforehand. The order changes
 /// nothing but the wall time: each start's iteration is its own.
-fn iterate_all(
-    runs: &mut [Run],
+fn iterate_all<'r>(
+    runs: impl IntoIterator<Item = &'r mut Run>,
     scene: &Scene,
     solver: &SolverSettings,
     it: usize,
     notify: &(impl Fn(Event<'_>) + Sync),
 ) {
-    let mut order: Vec<&mut Run> = runs.iter_mut().filter(|r| !r.done).collect();
+    let mut order: Vec<&mut Run> = runs.into_iter().filter(|r| !r.done).collect();
     order.sort_by(|a, b| b.last_s.total_cmp(&a.last_s).then(a.index.cmp(&b.index)));
     let threads = rayon::current_num_threads().min(order.len());
     let queue = Mutex::new(order.into_iter());
@@ -207,6 +211,30 @@ fn iterate_all(
             });
         }
     });
+}
+
+/// The first outer iteration in two waves: the starts within [`HOPELESS`] of the best initial
+/// point first, then, of the others, those the leader after that wave leaves within it. In a
+/// city the window starts begin at 10⁶ bits/J where the circles and the classic tours stand
+/// at 10³ or 0, and an iteration of those costs as much as the leaders' (campus: 5–19 s each,
+/// to be stopped by the race at its end). The leader is the first wave's after its iteration,
+/// so a leader that fails there stops nobody. In open field every start is in the first wave.
+fn first_iteration(runs: &mut [Run], scene: &Scene, solver: &SolverSettings, notify: &(impl Fn(Event<'_>) + Sync)) {
+    let leader = |runs: &[&mut Run]| {
+        runs.iter().filter_map(|r| r.current.as_ref()).map(|m| m.maee).fold(f64::NEG_INFINITY, f64::max)
+    };
+    let hopeless = |r: &Run, leader: f64| r.current.as_ref().is_some_and(|m| m.maee * HOPELESS < leader);
+    let all: Vec<&mut Run> = runs.iter_mut().collect();
+    let best = leader(&all);
+    let (mut first, mut later): (Vec<&mut Run>, Vec<&mut Run>) = all.into_iter().partition(|r| !hopeless(r, best));
+    iterate_all(first.iter_mut().map(|r| &mut **r), scene, solver, 1, notify);
+    let best = leader(&first).max(leader(&later));
+    for r in later.iter_mut().filter(|r| !r.done && hopeless(r, best)) {
+        r.done = true;
+        r.raced_out = Some(0);
+        notify(Event::StartDone { start: r.index, result: &r.record(), error: r.error.as_ref() });
+    }
+    iterate_all(later, scene, solver, 1, notify);
 }
 
 /// The start with the best plan, ties to the lower index (None if no start has one).
@@ -521,6 +549,30 @@ mod tests {
         race(&mut runs, &solver, 1, &|_| ());
         let raced: Vec<Option<usize>> = runs.iter().map(|r| r.raced_out).collect();
         assert_eq!(raced, vec![None, Some(1), None]);
+    }
+
+    /// The first iteration's second wave: a start 1000× below the best initial point (a city's
+    /// circles against its window tours) is stopped before its first iteration once the
+    /// leader has had its own; where the leader fails in that iteration, the start runs.
+    #[test]
+    fn the_first_iteration_stops_a_hopeless_start_after_the_leader_iterated() {
+        for leader_fails in [false, true] {
+            let (scene, solver, leader) = flaky_start(if leader_fails { 1 } else { usize::MAX });
+            let (_, _, mut low) = flaky_start(usize::MAX);
+            low.index = 1;
+            let maee = leader.current.as_ref().expect("a plan").maee / 1000.0;
+            low.current.as_mut().expect("a plan").maee = maee;
+            low.history[0].maee = maee;
+            let mut runs = vec![leader, low];
+            first_iteration(&mut runs, &scene, &solver, &|_| ());
+            assert_eq!(runs[0].current.is_none(), leader_fails);
+            let low = &runs[1];
+            if leader_fails {
+                assert_eq!((low.raced_out, low.history.len()), (None, 2), "the start runs its first iteration");
+            } else {
+                assert_eq!((low.raced_out, low.history.len()), (Some(0), 1), "the start is stopped before it");
+            }
+        }
     }
 
     /// A failure in the first iteration still fails the start: the blocks cannot run here.

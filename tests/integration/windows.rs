@@ -584,3 +584,39 @@ fn issue_32_power_block_counts_jamming_below_the_noise_as_noise() {
     assert!(before > 0.0 && after >= before, "{}: the power block takes mAEE {before} to {after} bits/J", pass.label());
     assert!(verify::check_slots(&scene, &solver, &proposal).passed);
 }
+
+/// Campus's window starts keep the UCJ in a building's shadow from Bob in most slots. The
+/// UCJ block's rate rows took his jamming at its free-space value there, so at the local
+/// point the program's rate lay far below the tangent's zero, the rate's hypograph (f ≥ 0)
+/// left no point, and every step of the block was PrimalInfeasible (10 failed solves a run,
+/// in both schemes' forms). Bob hidden from the jammer now has no jamming term and the UCJ
+/// stays in the shadow that hides him: the step solves, in the joint and the paper's form,
+/// and every slot whose Bob was hidden from the UCJ still is.
+#[test]
+fn issue_32_ucj_block_solves_where_a_building_hides_bob_from_the_jammer() {
+    use covert_twin::planner::blocks::trajectory;
+    use covert_twin::planner::covert_cap::judged_gains;
+    use covert_twin::scene::Craft;
+    use covert_twin::settings::BlockForm;
+    let (scene, solver) = city("scenes/campus.toml");
+    let tours = starts::windows::tours(&scene, &solver, 4);
+    let pass = tours.iter().find(|t| t.label().ends_with(", passing")).expect("campus has a passing window tour");
+    let slots = starts::make(&scene, &solver, pass).slots.expect("the passing tour flies");
+    // The slots whose Bob hears no jamming over the slot, as the planner judges them (a
+    // step may drop p_a to a moved UCJ's covert cap: those count too).
+    let hidden = |slots: &[covert_twin::plan::Slot]| -> Vec<usize> {
+        (1..slots.len() - 1)
+            .filter(|&i| judged_gains(&scene, &solver, slots, i, &slots[i].irs_phases).jam[slots[i].ue] == 0.0)
+            .collect()
+    };
+    let before: Vec<usize> = hidden(&slots).into_iter().filter(|&i| slots[i].p_a > 0.0).collect();
+    assert!(before.len() > slots.len() / 4, "campus's pass hides Bob from the UCJ in {} slots", before.len());
+    for form in [BlockForm::Joint, BlockForm::Paper] {
+        let solver = covert_twin::settings::SolverSettings { blocks: form, ..solver };
+        let (step, _) = trajectory::sca_step(&scene, &solver, &slots, Craft::Ucj, solver.trust.initial_m)
+            .unwrap_or_else(|e| panic!("{form:?}: the UCJ step at the passing tour fails: {e}"));
+        let after = hidden(&step);
+        let lost: Vec<&usize> = before.iter().filter(|i| !after.contains(i)).collect();
+        assert!(lost.is_empty(), "{form:?}: the step shows Bob the UCJ in slots {lost:?}");
+    }
+}

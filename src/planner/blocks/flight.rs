@@ -223,10 +223,10 @@ pub struct Sight {
 ///   hides it;
 /// - the UCJ keeps every Willie that hears the UIRS in line of sight (the half-planes of each
 ///   building's shadow from that Willie); a Willie that hears nothing needs no row; where a
-///   building shields Bob from it, it is held there.
+///   building shields Bob from it, it stays inside that building's shadow from Bob.
 ///
-/// Where a half-plane cannot be had (the local point at a shadow's edge) the UAV is held in
-/// that slot. A slot with p_a = 0 needs no covertness row. Without buildings: every row, as
+/// Where a half-plane or a shadow cannot be had (the local point at a shadow's edge) the UAV
+/// is held in that slot. A slot with p_a = 0 needs no covertness row. Without buildings: every row, as
 /// before.
 pub fn sight(
     prog: &mut Program,
@@ -260,9 +260,12 @@ pub fn sight(
             }
         }
         Craft::Ucj => {
-            // A Bob a building shields from the jammer is worth keeping so: the rate rows
-            // assume his jamming, which would let the UCJ wander into his sight.
-            hold |= rate && s.p_a > 0.0 && gains.jam[s.ue] == 0.0;
+            // A Bob a building shields from the jammer is worth keeping so: his rate row
+            // takes no jamming, which would let the UCJ wander into his sight. It stays in
+            // the shadow that hides it, or where none holds it with room, in place.
+            if rate && s.p_a > 0.0 && gains.jam[s.ue] == 0.0 {
+                hold |= !keep_hidden(prog, scene, flight, i, &scene.ues[s.ue], margin);
+            }
             for m in others.filter(|&m| s.p_a > 0.0 && gains.willie_gains(m).0 > 0.0) {
                 hold |= !keep_clear(prog, scene, flight, i, &scene.ues[m], margin);
                 willies.push(m);
@@ -292,6 +295,30 @@ fn keep_clear(prog: &mut Program, scene: &Scene, flight: &Flight, i: usize, g: &
             }
             _ => return false,
         }
+    }
+    true
+}
+
+/// The moving UAV in slot `i` stays hidden from ground point `g`: inside the exact shadow
+/// (from g) that its local point lies deepest in, every side moved in by [`SIGHT_MARGIN_M`]
+/// plus the judging's `margin_m` (a convex polygon, so the whole of it is hidden). False where
+/// no shadow holds the local point with that room.
+fn keep_hidden(prog: &mut Program, scene: &Scene, flight: &Flight, i: usize, g: &Vector3<f64>, margin_m: f64) -> bool {
+    let here = flight.q_lo[i].xy();
+    let room = SIGHT_MARGIN_M + margin_m;
+    let deepest = scene
+        .buildings
+        .iter()
+        .filter_map(|b| los::shadow(b, g, flight.altitude_m).filter(|s| s.exact))
+        .map(|s| {
+            let depth =
+                s.region.planes.iter().map(|(n, c)| (c - n.dot(&here)) / n.norm()).fold(f64::INFINITY, f64::min);
+            (s.region, depth)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    let Some((region, _)) = deepest.filter(|(_, depth)| *depth > room) else { return false };
+    for (n, c) in region.planes {
+        prog.le(flight.p[i][0] * n.x + flight.p[i][1] * n.y, (c - room * n.norm()) / LENGTH_M);
     }
     true
 }

@@ -313,10 +313,14 @@ fn ucj_bounds(
         prog.soc(d, flight::offset_scaled(q, &scene.ues[m]));
         prog.le(rows.ratio.clone(), Affine::constant(c) - tangent(&phi, d0, Affine::from(d) + shift / LENGTH_M));
     }
+    // Bob in a building's shadow from the UCJ is not jammed (and [`flight::sight`] keeps him
+    // so): no jamming term, as the true rate at the local point has none. With one, the
+    // program's rate at the local point would lie below the tangent's zero and the rate's
+    // hypograph (f_lb ≥ 0) would leave no point at all.
     (
         SlotBounds {
             ln_signal: Affine::constant((gains.cascaded[s.ue] * gains.array[s.ue]).ln()),
-            ln_jam: Some(ln_jam),
+            ln_jam: (gains.jam[s.ue] > 0.0).then_some(ln_jam),
         },
         left_out,
     )

@@ -107,14 +107,21 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
     let c = s.p_j_hat * c_j / (2.0 * noise);
     let r_lo = a * (b / (c * w_lo + 1.0)).ln_1p();
     let slope = -a * b * c / ((c * w_lo + 1.0) * (c * w_lo + 1.0 + b));
-    let omega = prog.var(); // w / w_lo
-    let ln_omega = prog.var();
-    prog.log_le(ln_omega, omega);
-    // (p41_cst2_cvx), first order at the local point (E14).
-    let (dist, ln_dist) = lower_distance(prog, q, &q_lo, &q_k, 0.0);
-    // (p41_cond1): ln w + ρ ln d + κ d ≥ 0.
-    prog.nonneg(ln_omega + w_lo.ln() + (ln_dist + LENGTH_M.ln()) * rho + Affine::from(dist) * (kappa * LENGTH_M));
-    let f_lb = (Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo;
+    // Bob in a building's shadow from the UCJ is not jammed, and [`flight::sight`] keeps him
+    // so: his rate is the unjammed one, a constant.
+    let (f_lb, r_lo) = if gains.jam[s.ue] > 0.0 {
+        let omega = prog.var(); // w / w_lo
+        let ln_omega = prog.var();
+        prog.log_le(ln_omega, omega);
+        // (p41_cst2_cvx), first order at the local point (E14).
+        let (dist, ln_dist) = lower_distance(prog, q, &q_lo, &q_k, 0.0);
+        // (p41_cond1): ln w + ρ ln d + κ d ≥ 0.
+        prog.nonneg(ln_omega + w_lo.ln() + (ln_dist + LENGTH_M.ln()) * rho + Affine::from(dist) * (kappa * LENGTH_M));
+        ((Affine::from(omega) - 1.0) * (slope * w_lo) + r_lo, r_lo)
+    } else {
+        let unjammed = a * b.ln_1p();
+        (Affine::constant(unjammed), unjammed)
+    };
 
     {
         let shift = gains.judging.step_shift_m();
