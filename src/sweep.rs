@@ -104,12 +104,30 @@ impl Point {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     pub scheme: Scheme,
-    pub error: Option<String>,
+    pub error: Option<RowError>,
     pub maee: Option<f64>,
     pub mact_bps: Option<f64>,
     pub apc_w: Option<f64>,
     pub covert_slot_fraction: Option<f64>,
     pub verified: Option<bool>,
+}
+
+/// Why a row has no result, or one that cannot be trusted, by the stage that said so; the
+/// messages are in the user's terms (a failed plan's solver status is in the point's
+/// `SCHEME.error.txt`). `results.csv` has its text.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[serde(rename_all = "snake_case", tag = "stage", content = "message")]
+pub enum RowError {
+    /// The point's scene could not be written or is invalid (the file and field named).
+    #[error("{0}")]
+    Scene(String),
+    #[error("plan: {0}")]
+    Plan(String),
+    /// The plan was made but fails the verifier: its numbers stand in the row, untrusted.
+    #[error("the plan fails verify")]
+    Unverified,
+    #[error("simulate: {0}")]
+    Simulate(String),
 }
 
 /// Wall times of one (point, scheme), for `timings.csv`.
@@ -140,7 +158,9 @@ impl PointResult {
             .iter()
             .map(|row| match (&row.error, row.maee) {
                 (None, Some(m)) => format!("{} {m:.2} bits/J", row.scheme.name()),
-                (e, _) => format!("{} error: {}", row.scheme.name(), e.clone().unwrap_or_default()),
+                (e, _) => {
+                    format!("{} error: {}", row.scheme.name(), e.as_ref().map(ToString::to_string).unwrap_or_default())
+                }
             })
             .collect();
         format!("point {:04} ({}): {}", self.index, self.values.join(", "), cells.join("; "))
@@ -272,11 +292,14 @@ impl Sweep {
         // Errors name the point's scene relative to the sweep folder, so that the rows do
         // not depend on where the folder is.
         let origin = PathBuf::from(format!("points/{}/scene.toml", point.id()));
-        let scene = self.scene_text(point).and_then(|text| {
-            let path = folder.join("scene.toml");
-            crate::io::write_atomic(&path, text.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
-            Scene::from_toml_str(&text, &origin).map_err(|e| e.to_string())
-        });
+        let scene = self
+            .scene_text(point)
+            .and_then(|text| {
+                let path = folder.join("scene.toml");
+                crate::io::write_atomic(&path, text.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+                Scene::from_toml_str(&text, &origin).map_err(|e| e.to_string())
+            })
+            .map_err(RowError::Scene);
         let mut rows = Vec::new();
         let mut timings = Vec::new();
         for &scheme in &self.schemes {
@@ -317,13 +340,13 @@ impl Sweep {
                 // beside the point's other outputs.
                 let path = folder.join(format!("{}.error.txt", scheme.name()));
                 crate::io::write_atomic(&path, format!("{e}\n").as_bytes()).map_err(|x| output(x, &path))?;
-                return Ok((Row::error(scheme, format!("plan: {}", e.plain())), timing));
+                return Ok((Row::error(scheme, RowError::Plan(e.plain())), timing));
             }
         };
         let verified = run.verification.passed;
         let mut row = Row {
             scheme,
-            error: (!verified).then(|| "the plan fails verify".to_string()),
+            error: (!verified).then_some(RowError::Unverified),
             maee: Some(run.plan.metrics.maee),
             mact_bps: Some(run.plan.metrics.mact_bps),
             apc_w: Some(run.plan.metrics.apc_w),
@@ -334,7 +357,7 @@ impl Sweep {
             timing.simulate_s = Some(done - plan_s);
             match flown {
                 Ok((report, _)) => row.covert_slot_fraction = Some(report.summary.covert_slot_fraction),
-                Err(e) => row.error = Some(format!("simulate: {e}")),
+                Err(e) => row.error = Some(RowError::Simulate(e.to_string())),
             }
         }
         Ok((row, timing))
@@ -361,10 +384,10 @@ impl Outputs for PointFiles<'_> {
 }
 
 impl Row {
-    fn error(scheme: Scheme, message: String) -> Row {
+    fn error(scheme: Scheme, error: RowError) -> Row {
         Row {
             scheme,
-            error: Some(message),
+            error: Some(error),
             maee: None,
             mact_bps: None,
             apc_w: None,
@@ -623,7 +646,7 @@ fn results_csv(axes: &[String], results: &[&PointResult]) -> String {
             let mut cells = vec![format!("{:04}", r.index), row.scheme.name().to_string()];
             cells.extend(r.values.iter().cloned());
             cells.push(if row.error.is_some() { "error" } else { "ok" }.into());
-            cells.push(row.error.clone().unwrap_or_default());
+            cells.push(row.error.as_ref().map(ToString::to_string).unwrap_or_default());
             cells.extend([num(row.maee), num(row.mact_bps), num(row.apc_w), num(row.covert_slot_fraction)]);
             cells.push(row.verified.map_or(String::new(), |v| v.to_string()));
             text.push_str(&csv_line(&cells));

@@ -45,7 +45,7 @@ fn results_csv_is_the_same_with_one_or_two_jobs_and_as_merged_shards() {
     assert_eq!(s.points().len(), 6);
     let one = dir.path().join("one");
     let two = dir.path().join("two");
-    sweep::run(&s, &one, None, 1, &quiet).unwrap();
+    let results = sweep::run(&s, &one, None, 1, &quiet).unwrap();
     sweep::run(&s, &two, None, 2, &quiet).unwrap();
     assert_eq!(csv(&one), csv(&two));
     let shards: Vec<PathBuf> = (0..2).map(|i| dir.path().join(format!("shard{i}"))).collect();
@@ -69,6 +69,16 @@ fn results_csv_is_the_same_with_one_or_two_jobs_and_as_merged_shards() {
     let errors: Vec<&str> = text.lines().skip(1).filter(|l| l.contains(",error,")).collect();
     assert_eq!(errors.len(), 4, "{text}");
     assert!(errors.iter().all(|l| l.contains("1.5") && l.contains("covertness.epsilon")), "{errors:?}");
+    // The rows say which stage refused them (issue 37: the error was a bare string).
+    let stages: Vec<&sweep::RowError> = results.iter().flat_map(|p| &p.rows).filter_map(|r| r.error.as_ref()).collect();
+    assert_eq!(stages.len(), 4);
+    assert!(
+        stages.iter().all(|e| matches!(e, sweep::RowError::Scene(m) if m.contains("covertness.epsilon"))),
+        "{stages:?}"
+    );
+    let refused = results.iter().find(|p| p.rows.iter().any(|r| r.error.is_some())).expect("an error point");
+    let json = std::fs::read_to_string(one.join(format!("points/{:04}/result.json", refused.index))).unwrap();
+    assert!(json.contains("\"stage\"") && json.contains("\"scene\""), "{json}");
     // Every other row is a verified plan; JTCD is never worse than CD at a point.
     for point in ["0000", "0001", "0004", "0005"] {
         let maee = |scheme: &str| -> f64 {
@@ -249,4 +259,5 @@ fn issue_35_a_failed_plan_row_carries_no_solver_words() {
     }
     let detail = std::fs::read_to_string(out.join("points/0000/jtcd.error.txt")).unwrap();
     assert!(detail.contains("clarabel ended with status MaxIterations"), "{detail}");
+    assert!(matches!(&results[0].rows[0].error, Some(sweep::RowError::Plan(_))), "{:?}", results[0].rows[0]);
 }
