@@ -101,6 +101,14 @@ impl Region {
         self.planes.iter().all(|(n, c)| n.dot(p) <= *c)
     }
 
+    /// The signed depth of `p` outside the region: the largest excess over its sides where it
+    /// is outside (a lower bound on its distance), minus the distance to the nearest side
+    /// where inside (exact). A region whose sides do not close it is unbounded: the same
+    /// holds.
+    pub fn signed_depth(&self, p: &Vector2<f64>) -> f64 {
+        self.planes.iter().map(|(n, c)| (n.dot(p) - c) / n.norm()).fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// The half-plane n·p ≥ c (the outside of one of the region's sides) that `p` lies
     /// deepest in, with its depth; every point of it is outside the region. None where `p`
     /// is inside.

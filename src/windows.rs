@@ -65,7 +65,7 @@ impl Layer {
     /// sight (at least that far from each shadow), negative where one hides it (that deep
     /// inside), +∞ where no building shadows that ground point here.
     pub fn depth_at(&self, p: &Vector2<f64>, g: usize) -> f64 {
-        self.shadows[g].iter().map(|r| signed_depth(r, p)).fold(f64::INFINITY, f64::min)
+        self.shadows[g].iter().map(|r| r.signed_depth(p)).fold(f64::INFINITY, f64::min)
     }
 
     /// Place `i`'s [`Layer::depth_at`].
@@ -85,18 +85,6 @@ pub const ROOM_MAX_M: f64 = 12.0;
 /// the routes between places keep (`planner::starts::routes`), so that every place can be
 /// flown to.
 pub const CLEARANCE_M: f64 = 2.5;
-
-/// The signed depth of `p` outside a convex region: the largest excess over its sides where
-/// it is outside (a lower bound on its distance), minus the distance to the nearest side where
-/// inside (exact). A region whose sides do not close it is unbounded: the same holds.
-fn signed_depth(r: &los::Region, p: &Vector2<f64>) -> f64 {
-    let excess = r.planes.iter().map(|(n, c)| (n.dot(p) - c) / n.norm()).fold(f64::NEG_INFINITY, f64::max);
-    if r.planes.is_empty() {
-        f64::NEG_INFINITY
-    } else {
-        excess
-    }
-}
 
 /// Points of the zone on a square grid of `step_m` about the AP (every grid search over the
 /// zone uses these, in this order).

@@ -220,21 +220,20 @@ fn iterate_all<'r>(
 /// to be stopped by the race at its end). The leader is the first wave's after its iteration,
 /// so a leader that fails there stops nobody. In open field every start is in the first wave.
 fn first_iteration(runs: &mut [Run], scene: &Scene, solver: &SolverSettings, notify: &(impl Fn(Event<'_>) + Sync)) {
-    let leader = |runs: &[&mut Run]| {
-        runs.iter().filter_map(|r| r.current.as_ref()).map(|m| m.maee).fold(f64::NEG_INFINITY, f64::max)
-    };
     let hopeless = |r: &Run, leader: f64| r.current.as_ref().is_some_and(|m| m.maee * HOPELESS < leader);
-    let all: Vec<&mut Run> = runs.iter_mut().collect();
-    let best = leader(&all);
-    let (mut first, mut later): (Vec<&mut Run>, Vec<&mut Run>) = all.into_iter().partition(|r| !hopeless(r, best));
+    let best = leader(runs.iter());
+    let (mut first, mut later): (Vec<&mut Run>, Vec<&mut Run>) = runs.iter_mut().partition(|r| !hopeless(r, best));
     iterate_all(first.iter_mut().map(|r| &mut **r), scene, solver, 1, notify);
-    let best = leader(&first).max(leader(&later));
+    let best = leader(first.iter().chain(&later).map(|r| &**r));
     for r in later.iter_mut().filter(|r| !r.done && hopeless(r, best)) {
-        r.done = true;
-        r.raced_out = Some(0);
-        notify(Event::StartDone { start: r.index, result: &r.record(), error: r.error.as_ref() });
+        r.race_out(0, notify);
     }
     iterate_all(later, scene, solver, 1, notify);
+}
+
+/// The best mAEE among `runs`' plans (−∞ where none has one).
+fn leader<'r>(runs: impl Iterator<Item = &'r Run>) -> f64 {
+    runs.filter_map(|r| r.current.as_ref()).map(|m| m.maee).fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// The start with the best plan, ties to the lower index (None if no start has one).
@@ -266,14 +265,12 @@ fn race(runs: &mut [Run], solver: &SolverSettings, it: usize, notify: &(impl Fn(
         return;
     }
     let margin = solver.race_margin;
-    let leader = runs.iter().filter_map(|r| r.current.as_ref()).map(|m| m.maee).fold(f64::NEG_INFINITY, f64::max);
+    let leader = leader(runs.iter());
     for r in runs.iter_mut().filter(|r| !r.done) {
         let [.., before, now] = &r.history[..] else { continue };
         let slowed = sca::relative_gain(before.maee, now.maee) < margin;
         if (slowed && now.maee * (1.0 + margin) < leader) || now.maee * HOPELESS < leader {
-            r.done = true;
-            r.raced_out = Some(it);
-            notify(Event::StartDone { start: r.index, result: &r.record(), error: r.error.as_ref() });
+            r.race_out(it, notify);
         }
     }
 }
@@ -387,6 +384,13 @@ impl Run {
         notify(Event::IterationDone { start: self.index, iteration: &record });
         self.history.push(record);
         self.current = Some(current);
+    }
+
+    /// Stopped by the race after outer iteration `it` (0: before the first); it keeps its plan.
+    fn race_out(&mut self, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
+        self.done = true;
+        self.raced_out = Some(it);
+        notify(Event::StartDone { start: self.index, result: &self.record(), error: self.error.as_ref() });
     }
 
     fn record(&self) -> StartRun {

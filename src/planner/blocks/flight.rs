@@ -226,8 +226,8 @@ pub struct Sight {
 ///   building shields Bob from it, it stays inside that building's shadow from Bob.
 ///
 /// Where a half-plane or a shadow cannot be had (the local point at a shadow's edge) the UAV
-/// is held in that slot. A slot with p_a = 0 needs no covertness row. Without buildings: every row, as
-/// before.
+/// is held in that slot. A slot with p_a = 0 needs no covertness row. Without buildings:
+/// every row, as before.
 pub fn sight(
     prog: &mut Program,
     scene: &Scene,
@@ -311,8 +311,7 @@ fn keep_hidden(prog: &mut Program, scene: &Scene, flight: &Flight, i: usize, g: 
         .iter()
         .filter_map(|b| los::shadow(b, g, flight.altitude_m).filter(|s| s.exact))
         .map(|s| {
-            let depth =
-                s.region.planes.iter().map(|(n, c)| (c - n.dot(&here)) / n.norm()).fold(f64::INFINITY, f64::min);
+            let depth = -s.region.signed_depth(&here);
             (s.region, depth)
         })
         .max_by(|a, b| a.1.total_cmp(&b.1));
