@@ -1,6 +1,6 @@
 """Two planner binaries, compared over random draws of the UEs rather than on one plan (issue 18).
 
-    python3 docs/draws_guard.py BASE_BIN NEW_BIN [--seeds 10] [--work DIR] [--out CSV] [--floor 0.99] [--scenes A,B]
+    python3 docs/draws_guard.py BASE_BIN NEW_BIN [--seeds 10] [--work DIR] [--out CSV] [--floor 0.99] [--scenes A,B] [--flown]
 
 A single plan of a scene is one interior-point path among equally good ones: a rewrite of
 the trajectory programs that changes no feasible set moved campus TD by −83 % (docs/RESULTS.md,
@@ -12,7 +12,10 @@ once). A draw that a scene refuses (a UE inside a building) is an error row of b
 left out. Prints, per scene and scheme, the paired ratios NEW/BASE of the mAEE: their
 geometric mean with its standard error, median, extremes, and how many moved by more than 1 %
 either way; writes every pair to CSV. Fails (exit 1) if a geometric mean is below FLOOR.
-The scenes, sweep files and sweep outputs go to WORK (the cargo target's draws_guard/);
+With --flown the pairs are of the twin's flown mAEE instead, every plan of both sweeps flown
+by NEW_BIN (`simulate --trials 100`; the rates and powers do not depend on the trials): for a
+change of what a plan's mAEE counts (plan format 5's slot means), where the two planned
+figures are not the same measure. The scenes, sweep files and sweep outputs go to WORK (the cargo target's draws_guard/);
 re-running resumes the sweeps, so a new NEW_BIN needs a fresh WORK or `--fresh`.
 Needs the release build and matplotlib==3.11.2 (docs/figures.py, whose write_csv it uses).
 """
@@ -64,7 +67,29 @@ def sweep(bin_path, work, name, tag, seeds):
     if done.returncode != 0:
         sys.exit(f"draws_guard: {bin_path} sweep of {name} failed (exit {done.returncode}), see {out}.log")
     with open(os.path.join(out, "results.csv")) as f:
-        return {(r["scheme"], int(r["ues.seed"])): float(r["maee"]) for r in csv.DictReader(f) if r["status"] == "ok"}
+        return {(r["scheme"], int(r["ues.seed"])): float(r["maee"]) for r in csv.DictReader(f) if r["status"] == "ok"}, out
+
+
+def flown(bin_path, out):
+    """{(scheme, seed): the twin's flown mAEE} of every plan of the sweep in OUT, flown by
+    BIN_PATH; each report is kept beside its plan, named by the binary's size and time."""
+    stamp = os.stat(bin_path)
+    tag = f"{stamp.st_size}-{int(stamp.st_mtime)}"
+    with open(os.path.join(out, "results.csv")) as f:
+        rows = [r for r in csv.DictReader(f) if r["status"] == "ok"]
+    values = {}
+    for r in rows:
+        point = os.path.join(out, "points", r["point"])
+        report = os.path.join(point, f"{r['scheme']}.flown.{tag}.json")
+        if not os.path.exists(report):
+            plan = os.path.join(point, r["scheme"] + ".plan.json")
+            done = subprocess.run([bin_path, "simulate", os.path.join(point, "scene.toml"), plan, "--trials", "100", "--out", report],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            if done.returncode != 0:
+                sys.exit(f"draws_guard: {bin_path} could not fly {plan}: {done.stderr.strip()}")
+        with open(report) as f:
+            values[(r["scheme"], int(r["ues.seed"]))] = json.load(f)["summary"]["maee_flown"]
+    return values
 
 
 def main():
@@ -78,6 +103,7 @@ def main():
     ap.add_argument("--out", default=None, help="the pairs' CSV (default: WORK/pairs.csv)")
     ap.add_argument("--floor", type=float, default=0.99, help="the lowest geometric mean ratio that passes")
     ap.add_argument("--scenes", default=",".join(SCENES), help="comma-separated subset of " + ", ".join(SCENES) + " (default: all)")
+    ap.add_argument("--flown", action="store_true", help="compare the twin's flown mAEE of both binaries' plans, flown by NEW")
     a = ap.parse_args()
     if a.fresh and os.path.isdir(a.work):
         shutil.rmtree(a.work)
@@ -89,7 +115,10 @@ def main():
     if unknown:
         sys.exit(f"draws_guard: unknown scene(s) {', '.join(unknown)}; the scenes are {', '.join(SCENES)}")
     for name in chosen:
-        base, new = (sweep(b, a.work, name, tag, a.seeds) for b, tag in ((a.base, "base"), (a.new, "new")))
+        (base, base_out), (new, new_out) = (sweep(b, a.work, name, tag, a.seeds) for b, tag in ((a.base, "base"), (a.new, "new")))
+        if a.flown:
+            print(f"draws_guard: flying both sweeps' plans of {name} …", file=sys.stderr, flush=True)
+            base, new = flown(a.new, base_out), flown(a.new, new_out)
         for scheme in SCHEMES:
             keys = sorted(k for k in base if k[0] == scheme and k in new and base[k] > 0)
             ratios = [new[k] / base[k] for k in keys]
