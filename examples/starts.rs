@@ -67,11 +67,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let live: Vec<usize> = (0..scene.ues.len())
                         .map(|k| {
                             (0..slots.len())
-                                .filter(|&n| slots[n].ue == k && slot_rate_on(&scene, &slots, n) > 0.0)
+                                .filter(|&n| {
+                                    slots[n].ue == k && slot_rate_on(&scene, solver.objective_over, &slots, n) > 0.0
+                                })
                                 .count()
                         })
                         .collect();
-                    let m = metrics(&scene, &slots);
+                    let m = metrics(&scene, solver.objective_over, &slots);
                     println!(
                         "{label}: initial mAEE {:.1} bits/J (worst UE {}), slots carrying rate per UE {live:?}",
                         m.maee, m.worst_ue
@@ -81,7 +83,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             .map(|k| {
                                 let r = (0..slots.len())
                                     .filter(|&n| slots[n].ue == k)
-                                    .map(|n| slot_rate_on(&scene, &slots, n))
+                                    .map(|n| slot_rate_on(&scene, solver.objective_over, &slots, n))
                                     .fold(0.0, f64::max);
                                 format!("{r:.2e}")
                             })
@@ -122,13 +124,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 let live: Vec<usize> = (0..scene.ues.len())
                     .map(|k| {
-                        (0..slots.len()).filter(|&n| slots[n].ue == k && slot_rate_on(&scene, &slots, n) > 0.0).count()
+                        (0..slots.len())
+                            .filter(|&n| {
+                                slots[n].ue == k && slot_rate_on(&scene, solver.objective_over, &slots, n) > 0.0
+                            })
+                            .count()
                     })
                     .collect();
                 println!(
                     "{}: initial mAEE {:.1} bits/J, slots carrying rate per UE {live:?}",
                     s.label,
-                    metrics(&scene, &slots).maee
+                    metrics(&scene, solver.objective_over, &slots).maee
                 )
             }
             Err(e) => println!("{}: {e}", s.label),

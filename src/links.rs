@@ -238,6 +238,30 @@ impl SlotAverage {
     }
 }
 
+/// Bob `bob`'s R^lb averaged over `path` with the slot's `phases` held, from his gains alone:
+/// the plan's objective under `objective_over = "slot_mean"`, which every SCA step evaluates
+/// (the twin's [`SlotAverage::mean_rate_lower_bound`] over the flown path is the same mean).
+pub fn mean_bob_rate(scene: &Scene, phases: &[f64], bob: usize, path: &[PathPoint], p_a: f64, p_j_hat: f64) -> f64 {
+    let prop = &scene.radio.propagation;
+    let b = &scene.buildings;
+    let q_k = &scene.ues[bob];
+    let r = scene.irs.reflections(phases);
+    path.iter()
+        .map(|p| {
+            let clear = los::blocker(b, &scene.ap, &p.q_r).is_none() && los::blocker(b, &p.q_r, q_k).is_none();
+            let signal = if clear {
+                prop.cascaded_gain_via(&scene.ap, &p.q_r, q_k)
+                    * scene.irs.reflected_gain(&r, &scene.ap, &p.q_r, q_k, prop.wavelength_m)
+            } else {
+                0.0
+            };
+            let jam = if los::blocker(b, &p.q_j, q_k).is_none() { prop.direct_gain_between(&p.q_j, q_k) } else { 0.0 };
+            let link = BobLink { signal_w: p_a * signal, jam_peak_w: p_j_hat * jam, noise_w: scene.radio.noise_w };
+            p.weight * link.rate_lower_bound(scene.radio.bandwidth_hz)
+        })
+        .sum()
+}
+
 /// Power gains toward every UE in one slot.
 #[derive(Debug, Clone, Serialize)]
 pub struct SlotGains {

@@ -160,6 +160,11 @@ struct PlannerArgs {
     /// only (the paper's; not safe in flight).
     #[arg(long, value_enum)]
     covert_over: Option<covert_twin::settings::CovertOver>,
+    /// Override `solver.objective_over`: each slot's rate and power counted at the `waypoint`
+    /// and the slot's velocity (the paper's, the default), or as their means over the slot's
+    /// window with the phases held (`slot_mean`, as the twin flies them).
+    #[arg(long, value_enum)]
+    objective_over: Option<covert_twin::settings::ObjectiveOver>,
     /// Run every start to its end: turn off `solver.race`, which stops, after each outer
     /// iteration, the starts far below the leader.
     #[arg(long)]
@@ -188,6 +193,9 @@ impl PlannerArgs {
         }
         if let Some(c) = self.covert_over {
             solver.covert_over = c;
+        }
+        if let Some(r) = self.objective_over {
+            solver.objective_over = r;
         }
         if let Some(n) = self.starts {
             solver.starts = n;

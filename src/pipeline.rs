@@ -117,7 +117,7 @@ pub fn zero_note(scene: &Scene, plan: &Plan) -> Option<String> {
     (plan.metrics.maee <= 0.0).then(|| {
         let k = plan.metrics.worst_ue;
         let slots = plan.slots.iter().filter(|s| s.ue == k).count();
-        let live = (0..plan.slots.len()).filter(|&n| plan.slots[n].ue == k && crate::plan::slot_rate_on(scene, &plan.slots, n) > 0.0).count();
+        let live = (0..plan.slots.len()).filter(|&n| plan.slots[n].ue == k && crate::plan::slot_rate_on(scene, plan.solver.objective_over, &plan.slots, n) > 0.0).count();
         let why = if scene.buildings.is_empty() { String::new() } else { format!(" ({})", diagnosis(scene, &plan.solver, k)) };
         format!("mAEE is 0: UE {k} is scheduled in {slots} slots, of which {live} carry rate{why}; the plan is covert and worth nothing")
     })

@@ -65,6 +65,28 @@ pub enum CovertOver {
     Waypoint,
 }
 
+/// Over which window the objective counts each slot: Bob's rate R^lb and both UAVs'
+/// propulsion power, hence mAEE, mACT and APC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ObjectiveOver {
+    /// Their means over the slot's window [t_n − δt/2, t_n + δt/2], the one a radiometer
+    /// integrates and covertness is judged over: the rate over the slot's planned path (the
+    /// scene's `slot_samples` instants) with the slot's phases held while the UIRS moves,
+    /// the power half at v[n−1] (hovering before the mission) and half at v[n]; what the
+    /// twin flies (format 5 on). Not the default: over draws of campus's UEs its TD plans fell
+    /// (docs/RESULTS.md, "Bob's rate and the power over the slot's window").
+    #[serde(rename = "slot_mean")]
+    #[value(name = "slot_mean")]
+    SlotMean,
+    /// The paper's model, and the default: the rate at the waypoint with the beam aligned
+    /// there (its mean only in a slot where a building blocks or frees one of Bob's links for
+    /// part of it), the power at the slot's velocity v[n] (the window [t_n, t_{n+1}]). The
+    /// twin's flown rate pays for the beam's drift within the slot, which this does not count.
+    #[default]
+    Waypoint,
+}
+
 /// How sub-problem III chooses the IRS phases.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -128,6 +150,9 @@ pub struct SolverSettings {
     /// (`"slot_mean"`) or every instant's worst over the slot's ball (`"slot"`), or at the
     /// waypoints (`"waypoint"`, the paper's).
     pub covert_over: CovertOver,
+    /// Over which window the objective counts each slot's rate and power: the slot's own
+    /// (`"slot_mean"`) or the paper's (`"waypoint"`).
+    pub objective_over: ObjectiveOver,
     /// UAV position error, m, that covertness is planned against beyond what the twin's own
     /// flight deviates (wind, navigation): every slot's C7 holds for any displacement of
     /// both UAVs up to this from the planned positions (worst-case array factor and path
@@ -491,6 +516,7 @@ impl Default for SolverSettings {
             covertness: Covertness::Bound,
             beam: Beam::Aligned,
             covert_over: CovertOver::SlotMean,
+            objective_over: ObjectiveOver::Waypoint,
             position_margin_m: 0.0,
             schedule_power: SchedulePower::Separate,
             trust: TrustSettings::default(),
@@ -523,6 +549,7 @@ pub struct SolverFile {
     covertness: Covertness,
     beam: Beam,
     covert_over: CovertOver,
+    objective_over: ObjectiveOver,
     position_margin_m: f64,
     schedule_power: SchedulePower,
     schedule_power_max_steps: usize,
@@ -577,6 +604,7 @@ impl From<SolverFile> for SolverSettings {
             covertness: f.covertness,
             beam: f.beam,
             covert_over: f.covert_over,
+            objective_over: f.objective_over,
             position_margin_m: f.position_margin_m,
             schedule_power: f.schedule_power,
             trust: TrustSettings {
@@ -635,6 +663,7 @@ impl From<SolverSettings> for SolverFile {
             covertness: s.covertness,
             beam: s.beam,
             covert_over: s.covert_over,
+            objective_over: s.objective_over,
             position_margin_m: s.position_margin_m,
             schedule_power: s.schedule_power,
             schedule_power_max_steps: joint.max_steps,

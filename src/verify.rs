@@ -7,7 +7,7 @@ use serde::Serialize;
 use crate::links::{taken_leakage, Judging, SlotAverage, SlotGains};
 use crate::los::Link;
 use crate::model::WillieLink;
-use crate::plan::{metrics, slot_path, Plan, Slot};
+use crate::plan::{slot_path, Plan, Slot};
 use crate::scene::{Craft, Scene, Uav};
 use crate::settings::{CovertOver, Covertness, SolverSettings};
 
@@ -462,7 +462,7 @@ pub fn verify(scene: &Scene, plan: &Plan) -> Verification {
         CovertOver::Waypoint => OverSlot::Listed { samples },
     };
     let mut v = check_slots_with(scene, &plan.slots, Judging::of(&plan.solver), over_slot);
-    let truth = metrics(scene, &plan.slots);
+    let truth = plan.evaluate(scene);
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
     let mut c = Collector { checks: std::mem::take(&mut v.checks) };
     c.add(

@@ -55,11 +55,55 @@ impl Irs {
         e_k.iter().zip(&e_a).map(|(k, a)| k.conj() * a).collect()
     }
 
+    /// The coefficients' two factors on this planar array, c_l = row[l_x]·col[l_y] (up to
+    /// rounding): the phase β_l^k − θ_l = (2π/λ)(u_k − u_a)ᵀΔr_l is linear in the element's
+    /// indices, so L coefficients cost L_x + L_y phasors ([`Irs::reflected_gain`], for the
+    /// many positions of a slot's mean).
+    fn separable(
+        &self,
+        q_a: &Vector3<f64>,
+        q_r: &Vector3<f64>,
+        q_k: &Vector3<f64>,
+        wavelength_m: f64,
+    ) -> (Vec<Complex<f64>>, Vec<Complex<f64>>) {
+        let u_a = q_r - q_a;
+        let u_k = q_k - q_r;
+        let d = (u_k / u_k.norm() - u_a / u_a.norm()) * (2.0 * std::f64::consts::PI / wavelength_m);
+        let phasors = |n: usize, step: f64| (0..n).map(|i| Complex::from_polar(1.0, step * i as f64)).collect();
+        (phasors(self.lx, d.x * self.spacing_x_m), phasors(self.ly, d.y * self.spacing_y_m))
+    }
+
     /// The array factor |Σ_l c_l r(φ_l)|² for channel coefficients `c` ([`Irs::coefficients`])
     /// and commanded phases; a wrong number of phases (a malformed plan) sums over the
     /// shorter list, and the verifier reports the length itself.
     pub fn array_factor(&self, c: &[Complex<f64>], phases: &[f64]) -> f64 {
         c.iter().zip(phases).map(|(c, &p)| c * self.reflection(p)).sum::<Complex<f64>>().norm_sqr()
+    }
+
+    /// Every element's reflection coefficient r(φ_l) for commanded phases (for
+    /// [`Irs::reflected_gain`], where one slot's phases serve many positions or UEs).
+    pub fn reflections(&self, phases: &[f64]) -> Vec<Complex<f64>> {
+        phases.iter().map(|&p| self.reflection(p)).collect()
+    }
+
+    /// [`Irs::array_gain`] for reflection coefficients `r` ([`Irs::reflections`]), summed row
+    /// by row on the separable coefficients: the same gain to rounding at a fraction of the
+    /// cost, for the slot-mean rate's many instants (`links::mean_bob_rate`); a wrong number
+    /// sums over the elements both have, as [`Irs::array_factor`] does.
+    pub fn reflected_gain(
+        &self,
+        r: &[Complex<f64>],
+        q_a: &Vector3<f64>,
+        q_r: &Vector3<f64>,
+        q_k: &Vector3<f64>,
+        wavelength_m: f64,
+    ) -> f64 {
+        let (row, col) = self.separable(q_a, q_r, q_k, wavelength_m);
+        row.iter()
+            .zip(r.chunks(self.ly))
+            .map(|(a, r_row)| a * col.iter().zip(r_row).map(|(c, r)| c * r).sum::<Complex<f64>>())
+            .sum::<Complex<f64>>()
+            .norm_sqr()
     }
 
     /// Offsets Δr_l of every element from the first one, in the paper's order

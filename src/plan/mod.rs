@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::links::{trapezoid, Judging, PathPoint, Piece, SlotAverage, SlotGains};
 use crate::los;
 use crate::scene::{Craft, Scene};
-use crate::settings::{Beam, BlockForm, SchedulePower, SolverSettings};
+use crate::settings::{Beam, BlockForm, ObjectiveOver, SchedulePower, SolverSettings};
 
 pub use history::{BeamSlot, BlockKind, BlockRun, Extraction, InnerStep, Iteration, StartRun, Termination};
 
@@ -155,9 +155,10 @@ pub struct Metrics {
 
 /// The format of plan.json this build writes. 1 has no `format` field; 2 adds it; 3 adds
 /// `solver.covert_over` (a plan of 1 or 2 was made covert at its waypoints, and is read so);
-/// 4 adds its value `"slot_mean"`, the default. This build reads all four, and a plan whose
-/// history it cannot read is judged by its slots alone.
-pub const PLAN_FORMAT: u32 = 4;
+/// 4 adds its value `"slot_mean"`, the default; 5 adds `solver.objective_over` (a plan of 1–4
+/// counted Bob's rate at its waypoints, and is read so). This build reads all five, and a
+/// plan whose history it cannot read is judged by its slots alone.
+pub const PLAN_FORMAT: u32 = 5;
 
 /// An optimised schedule: what the twin flies.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -220,10 +221,14 @@ impl Plan {
             return Err(PlanFileError::Newer { found });
         }
         let mut value = value;
-        // Before format 3 every plan was made covert at its waypoints only.
-        if found < 3 {
-            if let Some(solver) = value.get_mut("solver").and_then(serde_json::Value::as_object_mut) {
+        if let Some(solver) = value.get_mut("solver").and_then(serde_json::Value::as_object_mut) {
+            // Before format 3 every plan was made covert at its waypoints only.
+            if found < 3 {
                 solver.entry("covert_over").or_insert_with(|| "waypoint".into());
+            }
+            // Before format 5 every plan counted Bob's rate at its waypoints.
+            if found < 5 {
+                solver.entry("objective_over").or_insert_with(|| "waypoint".into());
             }
         }
         serde_json::from_value(value).map_err(|error| PlanFileError::Shape { found, error })
@@ -231,7 +236,7 @@ impl Plan {
 
     /// The true metrics of the plan's slots.
     pub fn evaluate(&self, scene: &Scene) -> Metrics {
-        metrics(scene, &self.slots)
+        metrics(scene, self.solver.objective_over, &self.slots)
     }
 }
 
@@ -245,16 +250,25 @@ pub fn slot_rate(scene: &Scene, slot: &Slot) -> f64 {
     gains.bob(scene, slot.ue, slot.p_a, slot.p_j_hat).rate_lower_bound(scene.radio.bandwidth_hz)
 }
 
-/// Bob's rate in slot `n` of `slots` as the plan counts it: [`slot_rate`] at the waypoint
-/// (the paper's model) where each of Bob's links (AP→UIRS, UIRS→Bob, UCJ→Bob) is clear or
-/// blocked over the whole slot as at its waypoint, which is always so without buildings;
-/// where a building blocks or frees one for part of the slot, his mean R^lb over the slot's
-/// planned path ([`slot_path`], the scene's `slot_samples` instants), as the twin takes it
-/// over the flown one: a slot that crosses a shadow's edge carries nothing for the part
-/// behind it.
-pub fn slot_rate_on(scene: &Scene, slots: &[Slot], n: usize) -> f64 {
+/// Bob's rate in slot `n` of `slots` as the plan counts it (`solver.objective_over`):
+/// - `SlotMean`: his mean R^lb over the slot's planned path ([`slot_path`], the scene's
+///   `slot_samples` instants) with the slot's phases held, as the twin takes it over the flown
+///   one: the beam's drift off him within the slot, and any part of it behind a shadow, cost
+///   what they cost;
+/// - `Waypoint`: [`slot_rate`] at the waypoint (the paper's model) where each of Bob's links
+///   (AP→UIRS, UIRS→Bob, UCJ→Bob) is clear or blocked over the whole slot as at its waypoint,
+///   which is always so without buildings; the slot's mean where a building blocks or frees
+///   one for part of the slot.
+pub fn slot_rate_on(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot], n: usize) -> f64 {
     let s = &slots[n];
-    if scene.buildings.is_empty() || s.ue >= scene.ues.len() || s.p_a <= 0.0 {
+    if s.ue >= scene.ues.len() || s.p_a <= 0.0 {
+        return slot_rate(scene, s);
+    }
+    let path = || slot_path(slots, n, scene.slot_s, scene.simulation.slot_samples);
+    if objective_over == ObjectiveOver::SlotMean {
+        return crate::links::mean_bob_rate(scene, &s.irs_phases, s.ue, &path(), s.p_a, s.p_j_hat);
+    }
+    if scene.buildings.is_empty() {
         return slot_rate(scene, s);
     }
     let b = &scene.buildings;
@@ -266,7 +280,7 @@ pub fn slot_rate_on(scene: &Scene, slots: &[Slot], n: usize) -> f64 {
         )
     };
     let at_waypoint = state(&s.q_r(), &s.q_j());
-    let path = slot_path(slots, n, scene.slot_s, scene.simulation.slot_samples);
+    let path = path();
     if path.iter().all(|p| state(&p.q_r, &p.q_j) == at_waypoint) {
         return slot_rate(scene, s);
     }
@@ -327,16 +341,37 @@ pub fn slot_gains(scene: &Scene, slots: &[Slot], n: usize, phases: &[f64], judgi
     SlotGains::judged(scene, &s.q_r(), &s.q_j(), phases, judging, pieces.as_deref())
 }
 
-/// Both UAVs' propulsion power in one slot.
+/// Both UAVs' propulsion power at one slot's velocities v[n] (the paper's P_r[n] + P_j[n]).
 pub fn slot_power(scene: &Scene, slot: &Slot) -> f64 {
     scene.uirs.propulsion.power(slot.v_r().norm()) + scene.ucj.propulsion.power(slot.v_j().norm())
 }
 
-/// mAEE, mACT and APC of a list of slots, from the true formulas.
-pub fn metrics(scene: &Scene, slots: &[Slot]) -> Metrics {
+/// Both UAVs' hovering power: what they spend before the mission.
+pub fn hover_power(scene: &Scene) -> f64 {
+    scene.uirs.propulsion.power(0.0) + scene.ucj.propulsion.power(0.0)
+}
+
+/// Both UAVs' propulsion power in slot `n` of `slots` as the plan counts it: over the slot's
+/// window [t_n − δt/2, t_n + δt/2] (`SlotMean`: half of it at v[n−1], hovering before the
+/// mission, half at v[n]), or at v[n] (`Waypoint`, the paper's).
+pub fn slot_power_on(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot], n: usize) -> f64 {
+    let here = slot_power(scene, &slots[n]);
+    match objective_over {
+        ObjectiveOver::Waypoint => here,
+        ObjectiveOver::SlotMean => {
+            0.5 * (here + if n > 0 { slot_power(scene, &slots[n - 1]) } else { hover_power(scene) })
+        }
+    }
+}
+
+/// mAEE, mACT and APC of a list of slots, from the true formulas, each slot counted over the
+/// window `objective_over` says.
+pub fn metrics(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot]) -> Metrics {
     Metrics::of_slots(
         scene.ues.len(),
-        slots.iter().enumerate().map(|(n, s)| (s.ue, slot_rate_on(scene, slots, n), slot_power(scene, s))),
+        slots.iter().enumerate().map(|(n, s)| {
+            (s.ue, slot_rate_on(scene, objective_over, slots, n), slot_power_on(scene, objective_over, slots, n))
+        }),
     )
 }
 

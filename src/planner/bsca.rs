@@ -300,7 +300,7 @@ impl Run {
         let t0 = Instant::now();
         let (slots, current, error) = match start.slots {
             Ok(slots) => {
-                let m = metrics(scene, &slots);
+                let m = metrics(scene, solver.objective_over, &slots);
                 (slots, Some(m), None)
             }
             Err(e) => (Vec::new(), None, Some(e)),
@@ -516,7 +516,11 @@ mod tests {
         assert!(run.done && run.error.is_some(), "the failure ends the start and is recorded");
         let kept = run.current.as_ref().expect("the start keeps its plan");
         assert!(kept.maee >= after_one);
-        assert_eq!(kept.maee, metrics(&scene, &run.slots).maee, "the plan's metrics are its slots'");
+        assert_eq!(
+            kept.maee,
+            metrics(&scene, solver.objective_over, &run.slots).maee,
+            "the plan's metrics are its slots'"
+        );
         assert_eq!(run.history.len(), 3, "the initial point and both iterations, the second up to the failure");
         assert_eq!(run.history[2].blocks.len(), 1, "the power block ran before the failure");
         let record = run.record();

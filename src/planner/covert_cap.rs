@@ -4,6 +4,7 @@
 use crate::links::{Judging, SlotGains};
 use crate::model::covert::BobLink;
 use crate::plan::{slot_gains, Slot};
+use crate::planner::drift;
 use crate::planner::error::PlanError;
 use crate::scene::Scene;
 use crate::settings::{Covertness, SolverSettings};
@@ -23,12 +24,15 @@ pub fn judged_gains(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: u
 /// its Bob (those of the beam block, where it ran), the phases aligned to any other UE (as
 /// they will be if it is scheduled).
 pub fn gains_toward(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize, ue: usize) -> SlotGains {
-    let s = &slots[n];
+    judged_gains(scene, solver, slots, n, &phases_toward(scene, &slots[n], ue))
+}
+
+/// The phases slot `s` would have with `ue` its Bob: its own for its Bob, aligned to any other.
+fn phases_toward(scene: &Scene, s: &Slot, ue: usize) -> Vec<f64> {
     if ue == s.ue {
-        judged_gains(scene, solver, slots, n, &s.irs_phases)
+        s.irs_phases.clone()
     } else {
-        let lambda = scene.radio.propagation.wavelength_m;
-        judged_gains(scene, solver, slots, n, &scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[ue], lambda))
+        scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[ue], scene.radio.propagation.wavelength_m)
     }
 }
 
@@ -37,7 +41,8 @@ pub fn gains_toward(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: u
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Toward {
     pub cap: f64,
-    /// |h̃_ark|², |e_kᴴΦe_a|² and g_jk.
+    /// |h̃_ark|², |e_kᴴΦe_a|² (times his drift factor where the objective counts the slot's
+    /// mean, [`drift::factor`]) and g_jk.
     pub cascaded: f64,
     pub array: f64,
     pub jam: f64,
@@ -66,25 +71,36 @@ impl Toward {
 pub fn toward_every_ue(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize) -> Vec<Toward> {
     let k = scene.ues.len();
     let s = &slots[n];
-    if solver.covertness == Covertness::Exact {
-        return (0..k)
+    let towards: Vec<(Toward, Vec<f64>)> = if solver.covertness == Covertness::Exact {
+        (0..k)
             .map(|b| {
-                let g = gains_toward(scene, solver, slots, n, b);
-                Toward::of(&g, b, g.covert_cap(scene, b))
+                let phases = phases_toward(scene, s, b);
+                let g = judged_gains(scene, solver, slots, n, &phases);
+                (Toward::of(&g, b, g.covert_cap(scene, b)), phases)
             })
-            .collect();
-    }
-    let own = gains_toward(scene, solver, slots, n, s.ue);
-    let caps = own.bound_caps(scene);
-    let lambda = scene.radio.propagation.wavelength_m;
-    let q_r = s.q_r();
-    (0..k)
-        .map(|b| {
-            let mut t = Toward::of(&own, b, caps.of_bob(b));
-            if b != s.ue {
-                let phases = scene.irs.aligned_phases(&scene.ap, &q_r, &scene.ues[b], lambda);
-                t.array = scene.irs.array_gain(&phases, &scene.ap, &q_r, &scene.ues[b], lambda);
-            }
+            .collect()
+    } else {
+        let own = gains_toward(scene, solver, slots, n, s.ue);
+        let caps = own.bound_caps(scene);
+        let lambda = scene.radio.propagation.wavelength_m;
+        let q_r = s.q_r();
+        (0..k)
+            .map(|b| {
+                let mut t = Toward::of(&own, b, caps.of_bob(b));
+                let phases = phases_toward(scene, s, b);
+                if b != s.ue {
+                    t.array = scene.irs.array_gain(&phases, &scene.ap, &q_r, &scene.ues[b], lambda);
+                }
+                (t, phases)
+            })
+            .collect()
+    };
+    // Each UE's gain as the objective counts his rate over the slot ([`drift`]).
+    towards
+        .into_iter()
+        .enumerate()
+        .map(|(b, (mut t, phases))| {
+            t.array *= drift::factor(scene, solver, slots, n, b, &phases);
             t
         })
         .collect()

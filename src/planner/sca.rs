@@ -92,7 +92,7 @@ pub fn accept(scene: &Scene, solver: &SolverSettings, value: f64, proposal: &[Sl
     if verify::check_slots(scene, solver, proposal).worst_relative() > STEP_TOLERANCE {
         return None;
     }
-    let m = metrics(scene, proposal);
+    let m = metrics(scene, solver.objective_over, proposal);
     (m.maee >= value).then_some(m)
 }
 
@@ -138,7 +138,7 @@ pub fn run(
     mut step: impl FnMut(&[Slot], f64) -> Result<(Vec<Slot>, SolveStats), Failed>,
 ) -> (Vec<Slot>, Outcome) {
     let mut current = start.to_vec();
-    let mut value = metrics(scene, &current).maee;
+    let mut value = metrics(scene, solver.objective_over, &current).maee;
     let mut trust = how.trust.map_or(0.0, |t| t.initial);
     let mut outcome = Outcome { termination: Termination::IterationCap, ..Outcome::default() };
     for _ in 0..how.max_steps {

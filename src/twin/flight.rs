@@ -119,6 +119,23 @@ impl Flight {
         }
     }
 
+    /// Both UAVs' mean propulsion power over [t0, t1], each physics step's power held over
+    /// its step as `energy_j` counts it, `hover_w` before the mission and the last step's
+    /// after it.
+    pub fn mean_power(&self, hover_w: f64, t0: f64, t1: f64) -> f64 {
+        let h = self.step_s;
+        let last = self.time_s.len() - 1;
+        let mut energy = hover_w * (t1.min(0.0) - t0).max(0.0);
+        let from = t0.max(0.0);
+        let mut k = ((from / h).floor().max(0.0) as usize).min(last);
+        while k <= last && (k as f64) * h < t1 {
+            let end = if k == last { t1 } else { ((k + 1) as f64 * h).min(t1) };
+            energy += (self.uirs[k].power_w + self.ucj[k].power_w) * (end - (k as f64 * h).max(from)).max(0.0);
+            k += 1;
+        }
+        energy / (t1 - t0)
+    }
+
     /// Index of the physics step at slot instant n·δt.
     pub fn slot_index(&self, slot: usize) -> usize {
         (slot * self.substeps).min(self.time_s.len() - 1)

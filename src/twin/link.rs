@@ -17,9 +17,9 @@ pub fn flown_gains(scene: &Scene, slot: &Slot, q_r: &Vector3<f64>, q_j: &Vector3
 }
 
 /// Both UAVs as flown over slot `n`'s window [t_n − δt/2, t_n + δt/2] (the plan's path runs
-/// through the neighbouring midpoints at its ends): every physics step inside it, and its
-/// ends interpolated where they fall between steps, with trapezoid weights. Before the
-/// mission the UAVs hover at their starts.
+/// through the neighbouring midpoints at its ends): every physics step inside it and the
+/// plan's own instants of the slot, interpolated between steps, with trapezoid weights.
+/// Before the mission the UAVs hover at their starts.
 pub fn flown_path(scene: &Scene, flight: &Flight, n: usize) -> Vec<PathPoint> {
     let h = flight.step_s;
     let t_n = scene.slot_time(n);
@@ -33,9 +33,12 @@ pub fn flown_path(scene: &Scene, flight: &Flight, n: usize) -> Vec<PathPoint> {
         let lerp = |a: [f64; 3], b: [f64; 3]| Vector3::from(a) * (1.0 - f) + Vector3::from(b) * f;
         (lerp(flight.uirs[i].q, flight.uirs[j].q), lerp(flight.ucj[i].q, flight.ucj[j].q))
     };
-    let mut times = vec![t0];
-    let first = (t0 / h).floor() as i64 + 1;
-    let mut k = first;
+    // The instants the plan counts the slot at (the scene's `slot_samples`, which verify's C7s
+    // takes too), so that a shadow's edge inside the window falls between the same instants
+    // as planned, and every physics step between them.
+    let samples = scene.simulation.slot_samples.max(2);
+    let mut times: Vec<f64> = (0..samples).map(|i| t0 + (t1 - t0) * i as f64 / (samples - 1) as f64).collect();
+    let mut k = (t0 / h).floor() as i64 + 1;
     while (k as f64) * h < t1 - 1e-9 * h {
         let t = k as f64 * h;
         if t > t0 + 1e-9 * h {
@@ -43,7 +46,8 @@ pub fn flown_path(scene: &Scene, flight: &Flight, n: usize) -> Vec<PathPoint> {
         }
         k += 1;
     }
-    times.push(t1);
+    times.sort_by(f64::total_cmp);
+    times.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * h);
     let weights = trapezoid(&times);
     times
         .iter()

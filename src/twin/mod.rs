@@ -21,7 +21,7 @@ use crate::model::covert::WillieLink;
 use crate::model::radiometer::{self, ChannelUses, EmpiricalDetection, Hypothesis, Sampling};
 use crate::plan::{self, Plan};
 use crate::scene::Scene;
-use crate::settings::Covertness;
+use crate::settings::{Covertness, ObjectiveOver};
 use flight::Flight;
 pub use report::{
     BlockedIn, BlockedLink, Radiometers, Report, SlotFlag, SlotRow, Summary, Unjammed, WillieRow, REPORT_FORMAT,
@@ -146,10 +146,13 @@ fn slot_row(
     let pw = &scene.power;
     let (p_a, p_j) = (s.p_a.clamp(0.0, pw.p_a_max_w), s.p_j_hat.clamp(0.0, pw.p_j_max_w));
     let bob = gains.bob(scene, s.ue, p_a, p_j);
-    let end = (i + flight.substeps).min(flight.time_s.len() - 1);
-    let steps = (end - i).max(1);
-    let power_flown_w =
-        (i..i + steps).map(|x| flight.uirs[x].power_w + flight.ucj[x].power_w).sum::<f64>() / steps as f64;
+    // Propulsion over the window the plan counts the slot's power over (its objective's).
+    let t_n = scene.slot_time(n);
+    let (t0, t1) = match plan.solver.objective_over {
+        ObjectiveOver::SlotMean => (t_n - 0.5 * scene.slot_s, t_n + 0.5 * scene.slot_s),
+        ObjectiveOver::Waypoint => (t_n, t_n + scene.slot_s),
+    };
+    let power_flown_w = flight.mean_power(plan::hover_power(scene), t0, t1);
     let willies: Vec<WillieRow> = (0..k)
         .filter(|&m| valid && m != s.ue)
         .map(|m| {
@@ -162,7 +165,7 @@ fn slot_row(
         })
         .collect();
     let rate = |r: f64| if valid { r } else { 0.0 };
-    let rate_planned_bps = rate(plan::slot_rate_on(scene, &plan.slots, n));
+    let rate_planned_bps = rate(plan::slot_rate_on(scene, plan.solver.objective_over, &plan.slots, n));
     let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, p_a, p_j));
     let mut flags: Vec<SlotFlag> =
         blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();

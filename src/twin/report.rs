@@ -72,7 +72,8 @@ pub struct SlotRow {
     pub rate_flown_instant_bps: f64,
     /// E[W log2(1 + SINR)] over p_j ~ U[0, p̂_j], at the slot instant as flown.
     pub mean_rate_flown_bps: f64,
-    /// Both UAVs' mean propulsion power over the slot, flown.
+    /// Both UAVs' mean propulsion power as flown, over the window the plan counts the slot's
+    /// power over (`solver.objective_over`).
     pub power_flown_w: f64,
     /// Peak jamming received by every UE, p̂_j·g_jk at the flown positions (0 where a building
     /// blocks the UCJ's link), W.
@@ -216,8 +217,9 @@ pub struct Report {
 }
 
 /// The format of report.json this build writes (1: without the field; 2: ζ* and rates at the
-/// slot instants; 3: averaged over each slot's flown window, with the instants beside them).
-pub const REPORT_FORMAT: u32 = 3;
+/// slot instants; 3: averaged over each slot's flown window, with the instants beside them;
+/// 4: each slot's power over the window its plan counts it over, and APC their mean).
+pub const REPORT_FORMAT: u32 = 4;
 
 impl Report {
     /// The report of `plan` flown as `flight`: the slots' rows (each with the links blocked
@@ -266,8 +268,8 @@ impl Report {
             mact_planned_bps: planned.mact_bps,
             mact_flown_bps: flown.mact_bps,
             apc_planned_w: planned.apc_w,
-            // From the energy of every physics step, not the slot means.
-            apc_flown_w: flight.energy_j / scene.duration_s,
+            // Over the slots' windows, as the plan counts its APC (`solver.objective_over`).
+            apc_flown_w: flown.apc_w,
             covert_slot_fraction,
             exact_covert_slot_fraction,
             exact_covert_instant_fraction,

@@ -310,7 +310,10 @@ fn issue_32_a_slot_crossing_a_shadow_edge_counts_what_it_flies() {
             s.p_a = 0.1;
             s.irs_phases = scene.irs.aligned_phases(&scene.ap, &s.q_r(), &bob, scene.radio.propagation.wavelength_m);
         }
-        (covert_twin::plan::slot_rate(scene, &slots[n]), covert_twin::plan::slot_rate_on(scene, &slots, n))
+        (
+            covert_twin::plan::slot_rate(scene, &slots[n]),
+            covert_twin::plan::slot_rate_on(scene, covert_twin::settings::ObjectiveOver::Waypoint, &slots, n),
+        )
     };
     let (at_waypoint, on_path) = slot_rates(&city);
     assert!(at_waypoint > 0.0, "the waypoint is clear");

@@ -82,13 +82,13 @@ fn joint_steps_are_restrictive_and_tight() {
     let (scene, solver) = small_scene(0.01);
     for seed in 0..3 {
         let start = perturbed_start(&scene, &solver, seed);
-        let here = metrics(&scene, &start).maee;
+        let here = metrics(&scene, solver.objective_over, &start).maee;
         for craft in [Craft::Uirs, Craft::Ucj] {
             for trust in [40.0, 5.0] {
                 let (next, stats) = trajectory_joint::step(&scene, &solver, &start, craft, trust).unwrap();
                 assert_feasible(&scene, &solver, &next, "joint step");
                 let promised = stats.objective * 1e4; // Mb/s per 100 W → bits/J
-                let truth = metrics(&scene, &next).maee;
+                let truth = metrics(&scene, solver.objective_over, &next).maee;
                 assert!(
                     truth >= promised * (1.0 - 1e-6),
                     "{craft:?} seed {seed}: true {truth} below promised {promised}"
@@ -118,10 +118,14 @@ fn issue_17_raw_trajectory_steps_are_slot_covert_and_keep_their_promise() {
             let (scene, mut solver) = small_scene(0.01);
             solver.covertness = covertness;
             solver.blocks = blocks;
+            // Lemmas 2 and 3 bound the waypoint objective from below. Over the slot's mean the
+            // blocks take Bob's drift at the local point (`planner::drift`), a first-order
+            // model rather than a bound, and the acceptance rule judges each step instead.
+            solver.objective_over = covert_twin::settings::ObjectiveOver::Waypoint;
             let mut solved = 0;
             for seed in 0..2 {
                 let start = perturbed_start(&scene, &solver, seed);
-                let here = metrics(&scene, &start).maee;
+                let here = metrics(&scene, solver.objective_over, &start).maee;
                 for craft in [Craft::Uirs, Craft::Ucj] {
                     for trust in [40.0, 5.0, 0.5] {
                         let step = match blocks {
@@ -154,7 +158,7 @@ fn issue_17_raw_trajectory_steps_are_slot_covert_and_keep_their_promise() {
                             c7s.slot
                         );
                         let promised = stats.objective * 1e4; // Mb/s per 100 W → bits/J
-                        let truth = metrics(&scene, &raw).maee;
+                        let truth = metrics(&scene, solver.objective_over, &raw).maee;
                         assert!(truth >= promised * (1.0 - 1e-6), "{what}: true {truth} below promised {promised}");
                         if covertness == Covertness::Bound {
                             assert!(

@@ -115,6 +115,9 @@ fn array_gain_is_l_squared_at_bob_and_at_most_l_squared_elsewhere() {
                 .sum::<nalgebra::Complex<f64>>()
                 .norm_sqr();
             assert!((g - v).abs() < 1e-9 * l2);
+            // And on the separable coefficients the slot-mean rate takes.
+            let r = irs.reflected_gain(&irs.reflections(&phases), &qa, &qr, &ue, lambda);
+            assert!((r - v).abs() < 1e-9 * l2, "{r} against {v}");
         }
     }
 }

@@ -23,6 +23,9 @@ fn plan_of_the_previous_release_verifies_and_flies() {
     let plan = fixture("plan_format1_small.json");
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&plan).unwrap()).unwrap();
     assert!(v.get("format").is_none(), "the fixture is a format-1 plan");
+    // Before format 5 a plan counted Bob's rate at its waypoints, and is judged so.
+    let parsed = covert_twin::plan::Plan::from_json(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    assert_eq!(parsed.solver.objective_over, covert_twin::settings::ObjectiveOver::Waypoint);
     let scene = fixture("small.toml");
     let verified = bin().arg("verify").arg(&scene).arg(&plan).output().unwrap();
     assert!(verified.status.success(), "{}", text(&verified));

@@ -33,7 +33,7 @@ fn initial_point_is_feasible_and_serves_every_ue() {
     for k in 0..scene.ues.len() {
         assert!(slots.iter().any(|s| s.ue == k), "UE {k} has no slot");
     }
-    assert!(metrics(&scene, &slots).maee > 0.0);
+    assert!(metrics(&scene, solver.objective_over, &slots).maee > 0.0);
     // E2: per-slot initial powers sum within the budget.
     let total: f64 = slots.iter().map(|s| s.p_a + s.p_j_hat).sum();
     assert!(total <= scene.power.p_total_w * (1.0 + 1e-12));
@@ -43,15 +43,15 @@ fn initial_point_is_feasible_and_serves_every_ue() {
 fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     let (scene, solver) = small_scene(0.01);
     let start = circles::initial_slots(&scene, &solver).unwrap();
-    let base = metrics(&scene, &start).maee;
+    let base = metrics(&scene, solver.objective_over, &start).maee;
     let (sched, _) = schedule::optimise(&scene, &solver, &start).unwrap();
     assert_feasible(&scene, &solver, &sched, "P1");
     assert!(sched.iter().all(|s| s.ue < scene.ues.len()));
-    assert!(metrics(&scene, &sched).maee >= base * (1.0 - 1e-9), "P1 lowered mAEE");
+    assert!(metrics(&scene, solver.objective_over, &sched).maee >= base * (1.0 - 1e-9), "P1 lowered mAEE");
     let (pow, _) = power::optimise(&scene, &solver, &sched).unwrap();
     assert_feasible(&scene, &solver, &pow, "P2");
-    let after_power = metrics(&scene, &pow).maee;
-    assert!(after_power >= metrics(&scene, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
+    let after_power = metrics(&scene, solver.objective_over, &pow).maee;
+    assert!(after_power >= metrics(&scene, solver.objective_over, &sched).maee * (1.0 - 1e-9), "P2 lowered mAEE");
     // P2 exact form: p_a sits at the covert cap p_a = cap·p̂_j in every slot, less the slack.
     // (The cap of each slot's own path, as the planner judges it: covert over its mean.)
     for (n, s) in pow.iter().enumerate() {
@@ -63,7 +63,7 @@ fn every_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
     for craft in [Craft::Ucj, Craft::Uirs] {
         let (moved, _) = trajectory::optimise(&scene, &solver, &start, craft).unwrap();
         assert_feasible(&scene, &solver, &moved, "trajectory");
-        assert!(metrics(&scene, &moved).maee >= base, "{craft:?} lowered mAEE");
+        assert!(metrics(&scene, solver.objective_over, &moved).maee >= base, "{craft:?} lowered mAEE");
     }
 }
 
@@ -204,8 +204,9 @@ fn paper_power_form_reaches_the_exact_forms_point() {
     solver.power_form = power::PowerForm::Paper;
     let (paper, many) = power::optimise(&scene, &solver, &start).unwrap();
     assert_feasible(&scene, &solver, &paper, "P2.2");
-    let (e, p) = (metrics(&scene, &exact).maee, metrics(&scene, &paper).maee);
-    assert!(p >= metrics(&scene, &start).maee);
+    let (e, p) =
+        (metrics(&scene, solver.objective_over, &exact).maee, metrics(&scene, solver.objective_over, &paper).maee);
+    assert!(p >= metrics(&scene, solver.objective_over, &start).maee);
     assert!((p - e).abs() <= 1e-3 * e, "paper form {p} vs exact {e}");
     assert_eq!(one.solves, 1);
     assert!(many.solves > 1, "the SCA should need several steps");
@@ -389,7 +390,15 @@ fn issue_35_every_ues_schedule_gains_are_each_ues_own() {
                 let n = rng.random_range(0..slots.len());
                 let s = &slots[n];
                 for (b, t) in toward_every_ue(&scene, &solver, &slots, n).iter().enumerate() {
-                    let g = gains_toward(&scene, &solver, &slots, n, b);
+                    let mut g = gains_toward(&scene, &solver, &slots, n, b);
+                    // His gain as the objective counts his rate over the slot.
+                    let phases = if b == s.ue {
+                        s.irs_phases.clone()
+                    } else {
+                        let lambda = scene.radio.propagation.wavelength_m;
+                        scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[b], lambda)
+                    };
+                    g.array[b] *= covert_twin::planner::drift::factor(&scene, &solver, &slots, n, b, &phases);
                     let own = (g.covert_cap(&scene, b), g.cascaded[b], g.array[b], g.jam[b]);
                     assert_eq!(
                         (t.cap, t.cascaded, t.array, t.jam),

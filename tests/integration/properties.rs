@@ -91,7 +91,7 @@ proptest! {
                 prop_assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
                 prop_assert!(all_finite(&serde_json::to_value(&summary).unwrap()));
                 if let Ok(slots) = circles::initial_slots(&scene, &solver) {
-                    let m = metrics(&scene, &slots);
+                    let m = metrics(&scene, solver.objective_over, &slots);
                     prop_assert!(m.maee.is_finite() && m.apc_w.is_finite());
                     let _ = verify::check_slots(&scene, &solver, &slots);
                 }

@@ -32,10 +32,10 @@ fn trust() -> TrustRegion {
 fn a_better_but_infeasible_step_is_rejected_until_the_trust_region_collapses() {
     let (scene, solver) = small_scene(0.01);
     let start = at_cap(&scene, &solver);
-    let before = metrics(&scene, &start).maee;
+    let before = metrics(&scene, solver.objective_over, &start).maee;
     // 10 % above the cap everywhere: a higher mAEE, and covertness broken.
     let louder = scaled(&start, 1.1);
-    assert!(metrics(&scene, &louder).maee > before);
+    assert!(metrics(&scene, solver.objective_over, &louder).maee > before);
     assert!(sca::accept(&scene, &solver, before, &louder).is_none());
     let how = Loop { trust: Some(trust()), tolerance: 1e-6, max_steps: 30 };
     let mut asked = Vec::new();
@@ -72,7 +72,7 @@ fn feasible_better_steps_are_kept_grow_the_trust_region_and_stop_at_the_toleranc
     let kept: Vec<f64> = outcome.steps.iter().map(|s| s.maee.unwrap()).collect();
     assert!(outcome.steps.iter().all(|s| s.accepted));
     assert!(kept.windows(2).all(|w| w[1] >= w[0]), "{kept:?}");
-    assert_eq!(*kept.last().unwrap(), metrics(&scene, &cap).maee);
+    assert_eq!(*kept.last().unwrap(), metrics(&scene, solver.objective_over, &cap).maee);
 }
 
 #[test]

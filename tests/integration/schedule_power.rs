@@ -95,11 +95,11 @@ fn joint_block_proposes_a_feasible_point_that_does_not_lower_the_objective() {
         let (scene, mut solver) = small_scene(0.01);
         solver.covertness = covertness;
         let start = circles::initial_slots(&scene, &solver).unwrap();
-        let base = metrics(&scene, &start).maee;
+        let base = metrics(&scene, solver.objective_over, &start).maee;
         let (joint, outcome) = schedule_power::optimise(&scene, &solver, &start).unwrap();
         let v = verify::check_slots(&scene, &solver, &joint);
         assert!(v.worst_relative() <= 1e-7, "{covertness:?}: {:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
-        let after = metrics(&scene, &joint).maee;
+        let after = metrics(&scene, solver.objective_over, &joint).maee;
         assert!(after > 1.5 * base, "{covertness:?}: {base} → {after}");
         assert!(outcome.solves > 1 && outcome.steps.iter().any(|s| s.accepted));
         // (Each slot's cap as the planner judges it: over its own path's mean.)
@@ -162,12 +162,12 @@ fn issue_10_joint_block_solves_after_the_sdr_phases() {
     solver.covert_over = covert_twin::settings::CovertOver::Waypoint;
     let text = std::fs::read_to_string(common::root().join("tests/fixtures/small_exact_after_sdr.slots.json")).unwrap();
     let slots: Vec<plan::Slot> = serde_json::from_str(&text).unwrap();
-    let base = metrics(&scene, &slots).maee;
+    let base = metrics(&scene, solver.objective_over, &slots).maee;
     let (joint, outcome) = schedule_power::optimise(&scene, &solver, &slots).unwrap();
     assert!(verify::check_slots(&scene, &solver, &joint).worst_relative() <= 1e-7);
     // Not merely no error: the block solved its programs, kept steps and gained.
     assert!(outcome.solves >= 2 && outcome.steps.iter().any(|s| s.accepted), "{:?}", outcome.steps);
-    let after = metrics(&scene, &joint).maee;
+    let after = metrics(&scene, solver.objective_over, &joint).maee;
     assert!(after > base * 1.001, "{base} → {after}");
 }
 
@@ -189,11 +189,11 @@ fn issue_32_joint_block_plans_among_buildings() {
     assert!(inputs.len() >= 3, "{} starts", inputs.len());
     let mut served = 0;
     for (label, start) in inputs {
-        let base = metrics(&scene, &start).maee;
+        let base = metrics(&scene, solver.objective_over, &start).maee;
         let (joint, _) = schedule_power::optimise(&scene, &solver, &start).unwrap_or_else(|e| panic!("{label}: {e}"));
         let v = verify::check_slots(&scene, &solver, &joint);
         assert!(v.passed, "{label}: {:?}", v.failures().map(|c| c.name).collect::<Vec<_>>());
-        let after = metrics(&scene, &joint).maee;
+        let after = metrics(&scene, solver.objective_over, &joint).maee;
         assert!(after >= base, "{label}: {base} → {after}");
         served += usize::from(after > 0.0);
         for (n, s) in joint.iter().enumerate() {

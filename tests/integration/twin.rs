@@ -40,23 +40,54 @@ fn flying_a_plan_respects_the_limits_and_tracks_it() {
     assert!(s.max_tracking_error_m < 1e-6, "tracking error {}", s.max_tracking_error_m);
     assert!(s.violations.is_empty(), "{:?}", s.violations);
     assert!(s.min_uav_separation_m >= scene.safety_distance_m);
-    // The reference is within ‖Δv‖δt/8 of the plan at slot instants, so the rates there are
-    // the planned ones; over the slot Bob's beam drifts as the UIRS moves (the phases held),
-    // which the flown mAEE, averaged over each slot, pays for.
+    // The plan counts each slot's rate over its planned path, where Bob's beam drifts as the
+    // UIRS moves with the phases held; at the slot instants alone the rates are within that
+    // drift of it.
     assert!(
         (instant_maee(&scene, &report) / s.maee_planned - 1.0).abs() < 0.02,
         "{} vs {}",
         instant_maee(&scene, &report),
         s.maee_planned
     );
-    assert!(
-        s.maee_flown < s.maee_planned && s.maee_flown > 0.9 * s.maee_planned,
-        "{} vs {}",
-        s.maee_flown,
-        s.maee_planned
-    );
     assert_eq!(flight.time_s.len(), scene.slots * scene.simulation.physics_substeps + 1);
     assert_eq!(report.slots.len(), scene.slots);
+}
+
+/// Issue 34: the plan counted Bob's rate at the waypoint while the twin averages it over the
+/// slot with the phases held, so flown fell 1–3 % below planned. Planned as the slot's mean
+/// over the plan's path (and the power over the same window), each slot's rate and power
+/// equal the twin's over the flown path up to the reference's ramp (within a_max·δt²/8 of the
+/// path) and the quadrature, and so do mAEE and APC.
+#[test]
+fn issue_34_planned_slot_means_equal_the_twins_rate_and_power() {
+    let (scene, mut solver) = small_scene(0.01);
+    solver.objective_over = covert_twin::settings::ObjectiveOver::SlotMean;
+    let p = jtcd(&scene, &solver);
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let mut served = 0;
+    for (n, row) in report.slots.iter().enumerate() {
+        let power = covert_twin::plan::slot_power_on(&scene, solver.objective_over, &p.slots, n);
+        // The reference's velocity ramps from v[n−1] to v[n] over the window, the plan takes
+        // the mean of the ends' powers: 0.34 % at most on this scene's δt = 0.25 s.
+        assert!(
+            (row.power_flown_w / power - 1.0).abs() < 5e-3,
+            "slot {n}: power {} flown, {power} planned",
+            row.power_flown_w
+        );
+        if row.rate_planned_bps > 0.0 {
+            served += 1;
+            let ratio = row.rate_flown_bps / row.rate_planned_bps;
+            assert!((ratio - 1.0).abs() < 2e-3, "slot {n}: rate flown ÷ planned {ratio}");
+        }
+    }
+    assert!(served > scene.slots / 2, "{served} slots carry rate");
+    let s = &report.summary;
+    assert!((s.maee_flown / s.maee_planned - 1.0).abs() < 5e-3, "{} vs {}", s.maee_flown, s.maee_planned);
+    assert!((s.apc_flown_w / s.apc_planned_w - 1.0).abs() < 1e-3, "{} vs {}", s.apc_flown_w, s.apc_planned_w);
+    // The same plan counted at its waypoints (a plan of format 4) is above what it flies.
+    let mut old = p.clone();
+    old.solver.objective_over = covert_twin::settings::ObjectiveOver::Waypoint;
+    assert!(old.evaluate(&scene).maee > s.maee_flown * 1.005);
 }
 
 #[test]

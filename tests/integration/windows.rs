@@ -478,7 +478,7 @@ fn issue_32_halls_have_a_start_that_serves_every_ue() {
     let serving = tours
         .iter()
         .filter_map(|t| starts::make(&scene, &solver, t).slots.ok())
-        .find(|slots| covert_twin::plan::metrics(&scene, slots).maee > 0.0);
+        .find(|slots| covert_twin::plan::metrics(&scene, solver.objective_over, slots).maee > 0.0);
     let slots = serving.unwrap_or_else(|| {
         panic!("no window tour of {:?} serves every UE", tours.iter().map(|t| t.label()).collect::<Vec<_>>())
     });
@@ -501,7 +501,10 @@ fn issue_32_halls_unjammed_pass_serves_each_bob_unjammed() {
     let (scene, solver) = city("tests/fixtures/cities/halls.toml");
     let tours = starts::windows::tours(&scene, &solver, 2);
     let worth = |t: &starts::tours::Tour| {
-        starts::make(&scene, &solver, t).slots.ok().map(|s| (covert_twin::plan::metrics(&scene, &s).maee, s))
+        starts::make(&scene, &solver, t)
+            .slots
+            .ok()
+            .map(|s| (covert_twin::plan::metrics(&scene, solver.objective_over, &s).maee, s))
     };
     let (hiding, others): (Vec<_>, Vec<_>) = tours.iter().partition(|t| t.label().contains("unjammed"));
     assert!(!hiding.is_empty(), "no unjammed pass among {:?}", tours.iter().map(|t| t.label()).collect::<Vec<_>>());
@@ -557,7 +560,7 @@ fn issue_32_campus_pass_keeps_the_ucj_hidden_where_its_pair_assumed() {
     let tours = starts::windows::tours(&scene, &solver, 4);
     let pass = tours.iter().find(|t| t.label().ends_with(", passing")).expect("campus has a passing window tour");
     let slots = starts::make(&scene, &solver, pass).slots.expect("the passing tour flies");
-    let maee = covert_twin::plan::metrics(&scene, &slots).maee;
+    let maee = covert_twin::plan::metrics(&scene, solver.objective_over, &slots).maee;
     assert!(maee > 1e5, "{}: initial mAEE {maee} bits/J", pass.label());
     for bob in 0..scene.ues.len() {
         assert!(served_unjammed(&scene, &slots, bob), "{}: UE {bob} is never served unjammed", pass.label());
@@ -578,9 +581,9 @@ fn issue_32_power_block_counts_jamming_below_the_noise_as_noise() {
     let tours = starts::windows::tours(&scene, &solver, 4 * starts::WINDOW_STARTS);
     let pass = tours.iter().find(|t| t.label().ends_with(", passing")).expect("downtown has a passing window tour");
     let slots = starts::make(&scene, &solver, pass).slots.expect("the passing tour flies");
-    let before = covert_twin::plan::metrics(&scene, &slots).maee;
+    let before = covert_twin::plan::metrics(&scene, solver.objective_over, &slots).maee;
     let (proposal, _) = covert_twin::planner::blocks::power::optimise(&scene, &solver, &slots).unwrap();
-    let after = covert_twin::plan::metrics(&scene, &proposal).maee;
+    let after = covert_twin::plan::metrics(&scene, solver.objective_over, &proposal).maee;
     assert!(before > 0.0 && after >= before, "{}: the power block takes mAEE {before} to {after} bits/J", pass.label());
     assert!(verify::check_slots(&scene, &solver, &proposal).passed);
 }
@@ -618,5 +621,32 @@ fn issue_32_ucj_block_solves_where_a_building_hides_bob_from_the_jammer() {
         let after = hidden(&step);
         let lost: Vec<&usize> = before.iter().filter(|i| !after.contains(i)).collect();
         assert!(lost.is_empty(), "{form:?}: the step shows Bob the UCJ in slots {lost:?}");
+    }
+}
+
+/// Issue 34: on campus with its UEs drawn by `ues.seed` = 9 (as `docs/draws_guard.py` draws
+/// them), Bob's drift factor reached 1 570 in slots where the UCJ is hidden from him for part
+/// of the slot, and the power block of both window tours ended with clarabel's
+/// InsufficientProgress in their first iteration: the draw lost its hidden place (1.59 M →
+/// 47 k bits/J). With the factor kept within its range both iterate and keep it.
+#[test]
+fn issue_34_a_link_that_changes_state_within_a_slot_does_not_stall_the_power_block() {
+    let text = std::fs::read_to_string(root().join("scenes/campus.toml")).unwrap();
+    let start = text.find("[ues]\npositions_m = [").expect("campus lists its UEs");
+    let end = start + text[start..].find("\n]\n").expect("the list ends") + 3;
+    let drawn = format!(
+        "{}[ues]\ncount = 5\ninner_radius_m = 100.0\nouter_radius_m = 200.0\nseed = 9\n{}",
+        &text[..start],
+        &text[end..]
+    );
+    let (scene, mut solver) = Scene::from_toml_str(&drawn, Path::new("campus_draw9.toml")).unwrap();
+    solver.max_outer_iterations = 1;
+    solver.objective_over = covert_twin::settings::ObjectiveOver::SlotMean;
+    let plan = covert_twin::planner::plan(&scene, &solver, covert_twin::plan::Scheme::Jtcd, &mut []).unwrap();
+    let windows: Vec<_> = plan.starts.iter().filter(|s| s.label.starts_with("window")).collect();
+    assert!(windows.len() >= 2, "{} window tours", windows.len());
+    for s in windows {
+        assert!(s.error.is_none(), "{}: {:?}", s.label, s.error);
+        assert!(s.maee.is_some_and(|m| m > 1e6), "{}: {:?} bits/J", s.label, s.maee);
     }
 }

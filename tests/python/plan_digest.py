@@ -20,8 +20,11 @@ def strip(v):
 
 
 plan = json.load(open(sys.argv[1]))
-# Fields a plan format revision adds are not part of the plan's content.
+# Fields a plan format revision adds are not part of the plan's content, nor is a setting
+# format 5 added at the value every earlier plan was made with.
 for key in ("format",):
     plan.pop(key, None)
+if plan.get("solver", {}).get("objective_over") == "waypoint":
+    del plan["solver"]["objective_over"]
 canonical = json.dumps(strip(plan), sort_keys=True, separators=(",", ":"))
 print(hashlib.sha256(canonical.encode()).hexdigest(), repr(plan["metrics"]["maee"]))

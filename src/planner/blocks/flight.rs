@@ -17,7 +17,7 @@ use crate::los;
 use crate::plan::Slot;
 use crate::planner::covert_cap::{capped_p_a, judged_gains};
 use crate::scene::{Craft, Scene};
-use crate::settings::SolverSettings;
+use crate::settings::{ObjectiveOver, SolverSettings};
 
 /// Program units: positions in 100 m, velocities in 10 m/s, powers in 100 W, rates in Mb/s.
 pub const LENGTH_M: f64 = 100.0;
@@ -423,18 +423,35 @@ pub fn max_min_efficiency(
     craft: Craft,
     flight: &Flight,
     rate: Vec<(Affine, f64)>,
+    objective_over: ObjectiveOver,
 ) {
     let n = slots.len();
+    // Slot i's power as the objective counts it, in the program and at the local point.
+    let hover = crate::plan::hover_power(scene) / 100.0;
+    let power = |i: usize| -> (Affine, f64) {
+        let here = (flight.g[i].clone(), flight.g_lo(scene, slots, craft, i));
+        match objective_over {
+            ObjectiveOver::Waypoint => here,
+            ObjectiveOver::SlotMean => {
+                let before = if i > 0 {
+                    (flight.g[i - 1].clone(), flight.g_lo(scene, slots, craft, i - 1))
+                } else {
+                    (Affine::constant(hover), hover)
+                };
+                ((here.0 + before.0) * 0.5, 0.5 * (here.1 + before.1))
+            }
+        }
+    };
     let eta = prog.var();
     let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
     // Each UE's bound at the local point, where it is tight: (1/N) Σ f/g.
     let mut per_ue_lo = vec![0.0; scene.ues.len()];
     for (i, (f_lb, f_lo)) in rate.into_iter().enumerate() {
-        let g_lo = flight.g_lo(scene, slots, craft, i);
+        let (g, g_lo) = power(i);
         let gamma = f_lo.max(0.0).sqrt() / g_lo;
         let root = prog.var();
         prog.rotated_soc(f_lb, 1.0, vec![root.into()]);
-        let term = root * (2.0 * gamma) - flight.g[i].clone() * (gamma * gamma);
+        let term = root * (2.0 * gamma) - g * (gamma * gamma);
         let ue = slots[i].ue;
         per_ue[ue] = per_ue[ue].clone() + term * (1.0 / n as f64);
         per_ue_lo[ue] += f_lo.max(0.0) / g_lo / n as f64;

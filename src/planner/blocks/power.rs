@@ -19,8 +19,9 @@
 //! point only slowly, because C·p̂ ≫ 1 makes each linearised step tiny.
 use super::Block;
 use crate::conic::{Affine, Program, Solution, SolveStats, Var};
-use crate::plan::{slot_power, BlockKind, Slot};
+use crate::plan::{slot_power_on, BlockKind, Slot};
 use crate::planner::covert_cap::{capped_p_a, judged_gains};
+use crate::planner::drift;
 use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::sca::{self, Failed, Loop, Outcome};
 use crate::scene::Scene;
@@ -80,7 +81,7 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     for (i, s) in slots.iter().enumerate() {
         let gains = judged_gains(scene, solver, slots, i, &s.irs_phases);
         let cap = gains.covert_cap(scene, s.ue);
-        let signal_gain = gains.cascaded[s.ue] * gains.array[s.ue];
+        let signal_gain = gains.cascaded[s.ue] * gains.array[s.ue] * drift::of_slot(scene, solver, slots, i);
         let jam_gain = gains.jam[s.ue];
         // A building may leave a slot no covert power (cap 0: a Willie hears the UIRS
         // unjammed) or no path to Bob (G = 0): it transmits nothing. One may shield Bob from
@@ -108,7 +109,11 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
             jam_gain,
             x_max,
             x_ref: x_mean.min(x_max),
-            a: scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n as f64,
+            a: scene.radio.bandwidth_hz
+                / 1e6
+                / std::f64::consts::LN_2
+                / (slot_power_on(scene, solver.objective_over, slots, i) / 100.0)
+                / n as f64,
         });
     }
     Ok(coefs)

@@ -8,7 +8,7 @@
 
 use super::{beam, Block};
 use crate::conic::{Affine, Program, Var};
-use crate::plan::{slot_power, BlockKind, Slot, Termination};
+use crate::plan::{slot_power_on, BlockKind, Slot, Termination};
 use crate::planner::covert_cap::toward_every_ue;
 use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
@@ -43,7 +43,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let mut a: Vec<Vec<Option<f64>>> = Vec::with_capacity(n);
     let mut a_max: f64 = 0.0;
     for (i, s) in slots.iter().enumerate() {
-        let p = slot_power(scene, s);
+        let p = slot_power_on(scene, solver.objective_over, slots, i);
         let row: Vec<Option<f64>> = toward_every_ue(scene, solver, slots, i)
             .iter()
             .enumerate()

@@ -34,7 +34,7 @@
 
 use super::{beam, bilinear, Block};
 use crate::conic::{Affine, Program, Var};
-use crate::plan::{metrics, slot_power, BlockKind, InnerStep, Slot, Termination};
+use crate::plan::{metrics, slot_power_on, BlockKind, InnerStep, Slot, Termination};
 use crate::planner::covert_cap::{capped_p_a, judged_gains, toward_every_ue};
 use crate::planner::error::{BlockProblem, PlanError};
 use crate::planner::penalty::{self, Flow, Penalty};
@@ -152,9 +152,11 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     }
     // Rate weights A_n/N, in Mb/s per 100 W as in (P2).
     let n = slots.len() as f64;
-    let a: Vec<f64> = slots
-        .iter()
-        .map(|s| scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (slot_power(scene, s) / 100.0) / n)
+    let a: Vec<f64> = (0..slots.len())
+        .map(|i| {
+            let p = slot_power_on(scene, solver.objective_over, slots, i);
+            scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (p / 100.0) / n
+        })
         .collect();
     let floor = 1e-9 * scene.power.p_total_w / n;
 
@@ -195,7 +197,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
 
     let mut outcome = Outcome::default();
     let mut best: Option<(Vec<Slot>, f64)> = None;
-    let baseline = metrics(scene, slots).maee;
+    let baseline = metrics(scene, solver.objective_over, slots).maee;
     let mut last_psi: Option<f64> = None;
     let penalty = Penalty::from_zero(solver.penalty.start, solver.penalty.growth);
     outcome.termination = penalty::run(penalty, solver.joint.max_steps, |step, mu| {

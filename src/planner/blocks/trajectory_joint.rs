@@ -33,6 +33,7 @@ use crate::links::SlotGains;
 use crate::model::thz::PathExponent;
 use crate::plan::{BlockKind, Slot};
 use crate::planner::covert_cap::judged_gains;
+use crate::planner::drift;
 use crate::planner::sca::Failed;
 use crate::scene::{Craft, Scene};
 use crate::settings::SolverSettings;
@@ -528,6 +529,9 @@ fn build(
             ),
             Craft::Ucj => ucj_bounds(&mut prog, scene, solver, s, &gains, &q, &flight.q_lo[i], &rows),
         };
+        // Bob's gain as the objective counts his rate over the slot, taken at the local point.
+        let eta = drift::of_slot(scene, solver, slots, i);
+        let bounds = SlotBounds { ln_signal: bounds.ln_signal + eta.ln(), ..bounds };
         left_out.extend(out);
         // S ≤ a + s⁻ − LSE(b + j⁺ − ln 2, ln σ²): e^{S−a−s⁻+b+j⁺−ln 2} + e^{S−a−s⁻+ln σ²} ≤ 1.
         let big_s = prog.var();
@@ -549,11 +553,11 @@ fn build(
         }
         // The rate's tangent in S at the local point's true SINR (a global lower bound).
         let s0 = gains.bob(scene, s.ue, s.p_a, s.p_j_hat);
-        let s0 = (s0.signal_w / (0.5 * s0.jam_peak_w + s0.noise_w)).ln();
+        let s0 = (eta * s0.signal_w / (0.5 * s0.jam_peak_w + s0.noise_w)).ln();
         let f_lo = nats_to_mbps * softplus(s0);
         let f_lb = (Affine::from(big_s) - s0) * (nats_to_mbps * sigmoid(s0)) + f_lo;
         rate.push((f_lb, f_lo));
     }
-    flight::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
+    flight::max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate, solver.objective_over);
     Built { prog, flight, powers, left_out, shifts }
 }

@@ -21,6 +21,7 @@ use crate::conic::{Affine, Program, SolveStats};
 use crate::links::SlotGains;
 use crate::plan::{BlockKind, Slot};
 use crate::planner::covert_cap::judged_gains;
+use crate::planner::drift;
 use crate::planner::sca::Failed;
 use crate::scene::{Craft, Scene};
 use crate::settings::SolverSettings;
@@ -58,6 +59,7 @@ pub fn step(
             willies: sight.willies,
             nats_to_mbps,
             reach_m: flight::step_reach_m(trust_m),
+            eta: drift::of_slot(scene, solver, slots, i),
         };
         rate.push(match craft {
             Craft::Ucj => ucj_link(scene, solver, &mut prog, &at),
@@ -66,7 +68,7 @@ pub fn step(
             }
         });
     }
-    max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate);
+    max_min_efficiency(&mut prog, scene, slots, craft, &flight, rate, solver.objective_over);
     let sol = prog.solve(&solver.step_limits()).map_err(|e| Failed::solve(BlockKind::trajectory(craft), e))?;
     let out = with_trajectory(scene, slots, craft, &flight, &sol);
     Ok((out, sol.stats()))
@@ -85,12 +87,14 @@ struct SlotPoint<'a> {
     nats_to_mbps: f64,
     /// How far the step may carry the moving UAV ([`flight::step_reach_m`]).
     reach_m: f64,
+    /// Bob's drift factor at the local point ([`drift::factor`]).
+    eta: f64,
 }
 
 /// UCJ: w ≥ d^-ρ e^{-κd}, d ≤ linearised ‖q_j − q_k‖, the rate's tangent in w; and each Willie
 /// inside the ball where its jamming keeps ζ* ≥ 1 − ε. Returns (f_lb, f at the local point).
 fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &SlotPoint<'_>) -> (Affine, f64) {
-    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps, reach_m } = at;
+    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps, reach_m, eta } = at;
     let (q_lo, nats_to_mbps, reach_m) = (*q_lo, *nats_to_mbps, *reach_m);
     // Rows that cannot bind anywhere in the reach stay out (with many Willies).
     let screen = flight::screens_rows(scene);
@@ -103,7 +107,7 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
     let w_lo = d_lo.powf(-rho) * (-kappa * d_lo).exp();
     // R(w) = A ln(1 + B/(Cw + 1)), convex decreasing in w.
     let a = nats_to_mbps;
-    let b = s.p_a * gains.cascaded[s.ue] * gains.array[s.ue] / noise;
+    let b = s.p_a * gains.cascaded[s.ue] * gains.array[s.ue] * eta / noise;
     let c = s.p_j_hat * c_j / (2.0 * noise);
     let r_lo = a * (b / (c * w_lo + 1.0)).ln_1p();
     let slope = -a * b * c / ((c * w_lo + 1.0) * (c * w_lo + 1.0 + b));
@@ -154,7 +158,7 @@ fn uirs_link(
     at: &SlotPoint<'_>,
     leakage: &[f64],
 ) -> (Affine, f64) {
-    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps, reach_m } = at;
+    let SlotPoint { slot: s, gains, q_lo, q, willies, nats_to_mbps, reach_m, eta } = at;
     let (q_lo, nats_to_mbps, reach_m) = (*q_lo, *nats_to_mbps, *reach_m);
     // Rows that cannot bind anywhere in the reach stay out (with many Willies).
     let screen = flight::screens_rows(scene);
@@ -166,7 +170,7 @@ fn uirs_link(
     let q_k = scene.ues[s.ue];
     let (x_lo, y_lo) = ((q_lo - q_a).norm(), (q_lo - q_k).norm());
     // Υ(x, y) = ln(1 + a e^{-κ(x+y)} / (xy)^ρ), a = p_a L² c_r / (p̂ g_jk/2 + σ²).
-    let a = s.p_a * l2 * c_r / (0.5 * s.p_j_hat * gains.jam[s.ue] + scene.radio.noise_w);
+    let a = eta * s.p_a * l2 * c_r / (0.5 * s.p_j_hat * gains.jam[s.ue] + scene.radio.noise_w);
     let big_g = a * (-kappa * (x_lo + y_lo)).exp() / (x_lo * y_lo).powf(rho);
     let ups_lo = big_g.ln_1p();
     let dx = -big_g * (kappa + rho / x_lo) / (1.0 + big_g);

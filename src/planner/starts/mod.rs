@@ -128,7 +128,14 @@ pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> R
                 // each start's mAEE computed once.
                 let mut worth: Vec<(f64, Initial)> = good
                     .into_iter()
-                    .map(|s| (s.slots.as_ref().map_or(0.0, |x| crate::plan::metrics(scene, x).maee), s))
+                    .map(|s| {
+                        (
+                            s.slots
+                                .as_ref()
+                                .map_or(0.0, |x| crate::plan::metrics(scene, solver.objective_over, x).maee),
+                            s,
+                        )
+                    })
                     .collect();
                 worth.sort_by(|a, b| b.0.total_cmp(&a.0));
                 good = worth.into_iter().map(|(_, s)| s).collect();
