@@ -1,6 +1,8 @@
 //! The covert cap as every block takes it: p_a at the cap less the covert slack, and the gains a
 //! scheduling block judges a UE by.
 
+use std::borrow::Cow;
+
 use crate::links::{Judging, SlotGains};
 use crate::model::covert::BobLink;
 use crate::plan::{slot_gains, Slot};
@@ -28,11 +30,11 @@ pub fn gains_toward(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: u
 }
 
 /// The phases slot `s` would have with `ue` its Bob: its own for its Bob, aligned to any other.
-fn phases_toward(scene: &Scene, s: &Slot, ue: usize) -> Vec<f64> {
+fn phases_toward<'s>(scene: &Scene, s: &'s Slot, ue: usize) -> Cow<'s, [f64]> {
     if ue == s.ue {
-        s.irs_phases.clone()
+        Cow::Borrowed(&s.irs_phases)
     } else {
-        scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[ue], scene.radio.propagation.wavelength_m)
+        Cow::Owned(scene.irs.aligned_phases(&scene.ap, &s.q_r(), &scene.ues[ue], scene.radio.propagation.wavelength_m))
     }
 }
 
@@ -71,36 +73,31 @@ impl Toward {
 pub fn toward_every_ue(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize) -> Vec<Toward> {
     let k = scene.ues.len();
     let s = &slots[n];
-    let towards: Vec<(Toward, Vec<f64>)> = if solver.covertness == Covertness::Exact {
-        (0..k)
+    // Each UE's gain as the objective counts his rate over the slot ([`drift`]).
+    let eta = |b: usize, phases: &[f64]| drift::factor(scene, solver, slots, n, b, phases);
+    if solver.covertness == Covertness::Exact {
+        return (0..k)
             .map(|b| {
                 let phases = phases_toward(scene, s, b);
                 let g = judged_gains(scene, solver, slots, n, &phases);
-                (Toward::of(&g, b, g.covert_cap(scene, b)), phases)
+                let mut t = Toward::of(&g, b, g.covert_cap(scene, b));
+                t.array *= eta(b, &phases);
+                t
             })
-            .collect()
-    } else {
-        let own = gains_toward(scene, solver, slots, n, s.ue);
-        let caps = own.bound_caps(scene);
-        let lambda = scene.radio.propagation.wavelength_m;
-        let q_r = s.q_r();
-        (0..k)
-            .map(|b| {
-                let mut t = Toward::of(&own, b, caps.of_bob(b));
-                let phases = phases_toward(scene, s, b);
-                if b != s.ue {
-                    t.array = scene.irs.array_gain(&phases, &scene.ap, &q_r, &scene.ues[b], lambda);
-                }
-                (t, phases)
-            })
-            .collect()
-    };
-    // Each UE's gain as the objective counts his rate over the slot ([`drift`]).
-    towards
-        .into_iter()
-        .enumerate()
-        .map(|(b, (mut t, phases))| {
-            t.array *= drift::factor(scene, solver, slots, n, b, &phases);
+            .collect();
+    }
+    let own = gains_toward(scene, solver, slots, n, s.ue);
+    let caps = own.bound_caps(scene);
+    let lambda = scene.radio.propagation.wavelength_m;
+    let q_r = s.q_r();
+    (0..k)
+        .map(|b| {
+            let mut t = Toward::of(&own, b, caps.of_bob(b));
+            let phases = phases_toward(scene, s, b);
+            if b != s.ue {
+                t.array = scene.irs.array_gain(&phases, &scene.ap, &q_r, &scene.ues[b], lambda);
+            }
+            t.array *= eta(b, &phases);
             t
         })
         .collect()
