@@ -19,6 +19,9 @@ pub enum BlockKind {
     SchedulePower,
     /// The IRS phases by Algorithm 1 (`beam = "sdr"`), then the powers for them.
     Beam,
+    /// Among buildings, JTCD's move that is not local: both UAVs to a window of the worst UE
+    /// and back ([`crate::planner::moves`]).
+    Detour,
 }
 
 impl BlockKind {
@@ -40,6 +43,7 @@ impl std::fmt::Display for BlockKind {
             BlockKind::Uirs => "UIRS trajectory (P5)",
             BlockKind::SchedulePower => "scheduling and power (P̃3.1, Appendix A)",
             BlockKind::Beam => "IRS beamforming (P3, SDR)",
+            BlockKind::Detour => "detour to a window",
         })
     }
 }

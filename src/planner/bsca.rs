@@ -11,10 +11,11 @@ use std::time::Instant;
 
 use super::blocks;
 use super::error::PlanError;
+use super::moves;
 use super::sca;
 use super::starts;
 use crate::plan::{metrics, BlockKind, BlockRun, Iteration, Metrics, Plan, Scheme, Slot, StartRun};
-use crate::scene::Scene;
+use crate::scene::{Craft, Scene};
 use crate::settings::{BlockForm, SolverSettings};
 
 /// What the loop reports; `start` is the index of the initial point.
@@ -309,8 +310,12 @@ impl Run {
         // the random schedule does: from mAEE 0 a trajectory block's max–min objective is flat
         // and its acceptance ("never lower") takes any move, out of the windows too.
         let worthless = current.as_ref().is_some_and(|m| m.maee <= 0.0);
-        let blocks: Vec<Box<dyn blocks::Block>> =
-            scheme.blocks(solver, start.random_schedule || worthless).into_iter().map(blocks::of_kind).collect();
+        let mut kinds = scheme.blocks(solver, start.random_schedule || worthless);
+        // Among buildings JTCD ends each iteration with its move that is not local.
+        if scheme == Scheme::Jtcd && moves::applies(scene) {
+            kinds.push(BlockKind::Detour);
+        }
+        let blocks: Vec<Box<dyn blocks::Block>> = kinds.into_iter().map(block_of).collect();
         let history = current.iter().map(|m| iteration_record(0, m, Vec::new(), &slots)).collect();
         let done = error.is_some() || blocks.is_empty();
         Run {
@@ -411,6 +416,23 @@ impl Run {
     }
 }
 
+/// The block a plan's history names.
+fn block_of(kind: BlockKind) -> Box<dyn blocks::Block> {
+    use blocks::*;
+    match kind {
+        BlockKind::Schedule => Box::new(schedule::Schedule),
+        BlockKind::Power => Box::new(power::Power),
+        BlockKind::SchedulePower => Box::new(schedule_power::SchedulePower),
+        #[cfg(feature = "sdr")]
+        BlockKind::Beam => Box::new(sdr::Beam),
+        #[cfg(not(feature = "sdr"))]
+        BlockKind::Beam => Box::new(beam::NoSdr),
+        BlockKind::Ucj => Box::new(trajectory::Trajectory(Craft::Ucj)),
+        BlockKind::Uirs => Box::new(trajectory::Trajectory(Craft::Uirs)),
+        BlockKind::Detour => Box::<moves::Detour>::default(),
+    }
+}
+
 /// The BSCA from one initial point to its end (no race): the final slots, the history and
 /// the true metrics.
 pub fn run_from(
@@ -495,7 +517,7 @@ mod tests {
             Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/small.toml")).expect("the small scene");
         let start = starts::initial_points(&scene, &solver, 1).expect("a start").remove(0);
         let mut run = Run::new(&scene, &solver, Scheme::Cd, start, 0);
-        run.blocks = vec![blocks::of_kind(BlockKind::Power), Box::new(Flaky { calls: AtomicUsize::new(0), fails_at })];
+        run.blocks = vec![block_of(BlockKind::Power), Box::new(Flaky { calls: AtomicUsize::new(0), fails_at })];
         (scene, solver, run)
     }
 

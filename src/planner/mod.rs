@@ -8,6 +8,8 @@
 //! - [`blocks`]: one file per sub-problem behind the [`blocks::Block`] trait, with the flight
 //!   constraints the trajectory programs share;
 //! - [`starts`]: the initial points (circles, hover, tours);
+//! - [`moves`]: moves that are not local (the detour to a window), blocks made of a start's
+//!   parts;
 //! - [`bsca`]: the outer loop, which owns acceptance, stopping and history and reports to
 //!   [`Observer`]s.
 
@@ -16,6 +18,7 @@ pub mod bsca;
 pub mod covert_cap;
 pub mod drift;
 pub mod error;
+pub mod moves;
 pub mod penalty;
 pub mod sca;
 pub mod starts;

@@ -650,3 +650,50 @@ fn issue_34_a_link_that_changes_state_within_a_slot_does_not_stall_the_power_blo
         assert!(s.maee.is_some_and(|m| m > 1e6), "{}: {:?} bits/J", s.label, s.maee);
     }
 }
+
+/// Issue 32, item 3: the detour is a move that is not local. From the circles of the hard
+/// street canyon (the UAVs on the paper's circles, far from the worst UE's windows), it flies
+/// both UAVs out to a window of the worst UE and back: the proposal passes every check,
+/// keeps the trajectories exactly outside its stretch, serves the worst UE from a window the
+/// circles never reach, and is worth more than the plan it left. Open field has no detour.
+#[test]
+fn issue_32_the_detour_flies_the_worst_ue_to_a_window_behind_the_buildings() {
+    use covert_twin::planner::blocks::Block;
+    let (scene, solver) = city("tests/fixtures/street_canyon_hard.toml");
+    let slots = starts::initial_points(&scene, &solver, 1).unwrap().remove(0).slots.unwrap();
+    let before = covert_twin::plan::metrics(&scene, solver.objective_over, &slots);
+    let detour = covert_twin::planner::moves::Detour::default();
+    let (proposal, outcome) = detour.propose(&scene, &solver, &slots).unwrap();
+    let after = covert_twin::plan::metrics(&scene, solver.objective_over, &proposal);
+    assert_eq!(before.maee, 0.0, "the circles serve UE {} nowhere", before.worst_ue);
+    assert!(after.maee > before.maee, "{} -> {} bits/J", before.maee, after.maee);
+    assert!(verify::check_slots(&scene, &solver, &proposal).passed);
+    assert!(outcome.solves > 0);
+    // One stretch flown anew; the trajectories exactly as they were on both sides of it (the
+    // schedule and the powers are rebalanced everywhere).
+    let track = |s: &covert_twin::plan::Slot| (s.q_r, s.v_r, s.q_j, s.v_j);
+    let changed: Vec<usize> = (0..slots.len()).filter(|&n| track(&proposal[n]) != track(&slots[n])).collect();
+    let (&first, &last) = (changed.first().unwrap(), changed.last().unwrap());
+    let end = slots.len() - 1;
+    for n in [0, end] {
+        assert_eq!((proposal[n].q_r, proposal[n].q_j), (slots[n].q_r, slots[n].q_j), "the mission's ends stay");
+    }
+    assert!(last - first < end, "one stretch, not the mission");
+    assert!((0..first).chain(last + 1..slots.len()).all(|n| track(&proposal[n]) == track(&slots[n])));
+    // The worst UE is served there, from one of his windows.
+    let windows = Windows::of(&scene, &solver);
+    let worst = before.worst_ue;
+    let in_window = |q: &[f64; 3]| {
+        windows.of_ue[worst]
+            .iter()
+            .any(|&i| (windows.uirs.places[i] - Vector2::new(q[0], q[1])).norm() <= windows.step_m)
+    };
+    let served = (first..=last).filter(|&n| {
+        let s = &proposal[n];
+        s.ue == worst && covert_twin::plan::slot_rate(&scene, s) > 0.0 && in_window(&s.q_r)
+    });
+    assert!(served.count() > 0, "no slot serves UE {worst} from his windows");
+    assert!(!slots.iter().any(|s| in_window(&s.q_r)), "the circles pass through his windows");
+    assert!(covert_twin::planner::moves::applies(&scene));
+    assert!(!covert_twin::planner::moves::applies(&Scene::load(&root().join("scenes/paper.toml")).unwrap().0));
+}

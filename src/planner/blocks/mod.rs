@@ -18,7 +18,7 @@ pub mod trajectory_paper;
 use crate::plan::{BlockKind, Slot};
 use crate::planner::error::PlanError;
 use crate::planner::sca::Outcome;
-use crate::scene::{Craft, Scene};
+use crate::scene::Scene;
 use crate::settings::SolverSettings;
 
 /// One block of the BSCA: from the current slots, its sub-problem solved with the other
@@ -33,19 +33,4 @@ pub trait Block: Send + Sync {
         solver: &SolverSettings,
         slots: &[Slot],
     ) -> Result<(Vec<Slot>, Outcome), PlanError>;
-}
-
-/// The block a plan's history names.
-pub fn of_kind(kind: BlockKind) -> Box<dyn Block> {
-    match kind {
-        BlockKind::Schedule => Box::new(schedule::Schedule),
-        BlockKind::Power => Box::new(power::Power),
-        BlockKind::SchedulePower => Box::new(schedule_power::SchedulePower),
-        #[cfg(feature = "sdr")]
-        BlockKind::Beam => Box::new(sdr::Beam),
-        #[cfg(not(feature = "sdr"))]
-        BlockKind::Beam => Box::new(beam::NoSdr),
-        BlockKind::Ucj => Box::new(trajectory::Trajectory(Craft::Ucj)),
-        BlockKind::Uirs => Box::new(trajectory::Trajectory(Craft::Uirs)),
-    }
 }

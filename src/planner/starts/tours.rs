@@ -4,6 +4,8 @@
 //! UE's best static positions and serve that UE in its phase; the window tours
 //! ([`super::windows`]) fly timed routes between serving pairs.
 
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
 use nalgebra::{Vector2, Vector3};
 use rayon::prelude::*;
 
@@ -39,13 +41,31 @@ pub struct Tour {
     /// Per slot, how far at most each UAV may be from its target (∞: no bound), where the
     /// track must reach a window; a tour whose bounds cannot be kept is flown without them.
     reach: Option<[Vec<f64>; 2]>,
+    /// Slots whose positions are their targets exactly (a detour from a plan keeps the plan
+    /// outside its stretch); empty: none.
+    pinned: Vec<bool>,
+    /// Tracking programs solved so far, and clarabel's time on them in µs.
+    solves: AtomicUsize,
+    solver_us: AtomicU64,
 }
 
 impl Tour {
     /// A tour with the given per-slot UEs and targets.
     pub fn new(name: String, ues: Vec<usize>, targets: [Vec<Vector3<f64>>; 2], energy_weight: f64) -> Tour {
         let open = vec![false; ues.len()];
-        Tour { name, ues, targets, energy_weight, around: None, open, weights: None, reach: None }
+        Tour {
+            name,
+            ues,
+            targets,
+            energy_weight,
+            around: None,
+            open,
+            weights: None,
+            reach: None,
+            pinned: Vec::new(),
+            solves: AtomicUsize::new(0),
+            solver_us: AtomicU64::new(0),
+        }
     }
 
     /// Keeps each UAV's track on the sides of the buildings where `paths` pass.
@@ -64,6 +84,17 @@ impl Tour {
     pub fn reaching(mut self, radii: [Vec<f64>; 2]) -> Tour {
         self.reach = Some(radii);
         self
+    }
+
+    /// Holds each slot marked in `pinned` at its targets (the mission's ends stay the start).
+    pub fn pinned(mut self, pinned: Vec<bool>) -> Tour {
+        self.pinned = pinned;
+        self
+    }
+
+    /// How many tracking programs its flights have solved, and clarabel's time on them, s.
+    pub fn solves(&self) -> (usize, f64) {
+        (self.solves.load(Ordering::Relaxed), self.solver_us.load(Ordering::Relaxed) as f64 * 1e-6)
     }
 
     /// Chooses the Bob of the slots marked in `open` after the flight.
@@ -197,7 +228,18 @@ impl Tour {
         let flight =
             flight::flight_with(&mut prog, scene, solver, slots, craft, 4.0 * scene.zone_radius_m, with_safety, around);
         let mut cost = Affine::constant(0.0);
+        let last = slots.len() - 1;
         for (i, target) in self.targets[craft as usize].iter().enumerate() {
+            if self.pinned.get(i).is_some_and(|&p| p) {
+                // The ends are the start already: a second equality would only repeat it.
+                if i != 0 && i != last {
+                    prog.eq(flight.p[i][0] - target.x / flight::LENGTH_M);
+                    prog.eq(flight.p[i][1] - target.y / flight::LENGTH_M);
+                }
+                // Its propulsion stays weighed: the weight bounds the epigraph's variable.
+                cost = cost + flight.g[i].clone() * self.energy_weight;
+                continue;
+            }
             let r = prog.var();
             prog.soc(r, flight::offset_scaled(&flight.q(i), target));
             let distance = match &self.weights {
@@ -210,11 +252,15 @@ impl Tour {
             }
         }
         prog.maximize(-cost);
-        let sol = prog.solve(&solver.limits()).map_err(|e| PlanError::TourTracking {
-            tour: self.name.clone(),
-            craft,
-            problem: e.to_string(),
-        })?;
+        let solved = prog.solve(&solver.limits());
+        self.solves.fetch_add(1, Ordering::Relaxed);
+        let spent = match &solved {
+            Ok(sol) => sol.stats.solver_s,
+            Err(e) => e.stats().solver_s,
+        };
+        self.solver_us.fetch_add((spent * 1e6) as u64, Ordering::Relaxed);
+        let sol =
+            solved.map_err(|e| PlanError::TourTracking { tour: self.name.clone(), craft, problem: e.to_string() })?;
         let out = flight::with_trajectory(scene, slots, craft, &flight, &sol);
         // A solve short of full accuracy (clarabel's "almost") can end far outside the
         // limits of a nearly infeasible program: such a track is no track.
@@ -309,7 +355,7 @@ fn apart(scene: &Scene, slots: &[Slot], craft: Craft) -> Vec<Slot> {
 
 /// Bob `bob`'s rate with the UAVs at (q_r, q_j), the IRS aligned to him, IFTR's p̂_j and p_a at
 /// the covert cap as a tour gives it.
-fn served_rate(scene: &Scene, solver: &SolverSettings, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> f64 {
+pub fn served_rate(scene: &Scene, solver: &SolverSettings, q_r: &Vector3<f64>, q_j: &Vector3<f64>, bob: usize) -> f64 {
     let (p_a0, p_j0) = initial_powers(scene);
     let g = SlotGains::aligned(scene, q_r, q_j, bob, Judging::planned(scene, solver));
     if g.cascaded[bob] <= 0.0 {
