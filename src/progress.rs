@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
-use crate::plan::StartRun;
+use crate::plan::{StartRun, Termination};
 use crate::planner::{Event, Observer, PlanError};
 
 /// A bar of `len` steps on a terminal (`template` after the spinner and the elapsed time),
@@ -205,7 +205,11 @@ impl Observer for Progress {
                 format!(
                     "iteration {iteration}: {} {} in {:.2} s{}, mAEE {:.2} bits/J",
                     run.block,
-                    if run.accepted { "kept" } else { "rejected" },
+                    match (run.accepted, run.termination) {
+                        (false, _) => "rejected",
+                        (true, Termination::NoProgress) => "made no move",
+                        (true, _) => "kept",
+                    },
                     run.wall_s,
                     if run.sca_steps == 0 { String::new() } else { format!(" ({} SCA steps)", run.sca_steps) },
                     run.maee

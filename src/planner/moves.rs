@@ -26,7 +26,7 @@ use super::sca::{self, Outcome};
 use super::starts::routes::{self, Obstacles, Profile};
 use super::starts::tours::{served_rate, Tour};
 use super::starts::windows::MAX_WINDOW_UES;
-use crate::plan::{hover_power, metrics, slot_power_on, slot_rate_on, BlockKind, Slot};
+use crate::plan::{hover_power, metrics, slot_power_on, slot_rate_on, BlockKind, Slot, Termination};
 use crate::scene::{Craft, Scene};
 use crate::settings::{SchedulePower, SolverSettings};
 use crate::windows::{Pair, Windows};
@@ -81,8 +81,10 @@ impl Block for Detour {
     ) -> Result<(Vec<Slot>, Outcome), PlanError> {
         let windows = self.windows.get_or_init(|| Windows::of(scene, solver));
         let (proposal, (solves, solver_s)) = detour(scene, solver, windows, slots);
+        // No stretch that pays: the plan as it was, and the history says so.
+        let termination = if proposal.is_some() { Termination::Converged } else { Termination::NoProgress };
         let proposal = proposal.unwrap_or_else(|| slots.to_vec());
-        Ok((proposal, Outcome { solver_s, solves, ..Outcome::default() }))
+        Ok((proposal, Outcome { solver_s, solves, termination, ..Outcome::default() }))
     }
 }
 
@@ -231,12 +233,13 @@ fn cruise(scene: &Scene, craft: Craft, speed: f64) -> (routes::Law, f64) {
     (routes::Law { v_in: 0.0, v_out: 0.0, v_max: CRUISE_SPEED * uav.v_max_mps, accel }, speed / accel)
 }
 
-/// Flies stretch `s`: targets along the routes out and back, the pair in between (serving
-/// `worst`), the plan's positions elsewhere, pinned `guard` slots beyond the stretch. The
-/// changed slots get phases aligned to their Bob and p_a at their covert cap (the leg slots
-/// serve whom they reach best), within the power the plan spent; the whole plan is checked
-/// as the verifier checks it. The slots (None where the flight or the check fails), and what
-/// the flight cost.
+/// Flies stretch `s`: targets along the routes out and back, the pair in between, the plan's
+/// positions elsewhere, pinned from `guard` slots beyond the stretch. Each slot of the
+/// stretch serves the UE it reaches best (`worst` where it serves none); the changed slots
+/// keep the plan's jamming power and get phases aligned to their Bob and p_a at their covert
+/// cap, within the power the plan spent there; the schedule and power blocks then rebalance,
+/// each step under the acceptance rule. The slots (None where the flight or the check
+/// fails), and what the flight cost.
 fn fly(
     scene: &Scene,
     solver: &SolverSettings,
@@ -319,6 +322,7 @@ fn fly(
         .collect();
     for (i, cap) in changed.clone().zip(caps) {
         let x = &mut out[i];
+        x.p_j_hat = slots[i].p_j_hat;
         x.p_a = scene.power.p_a_max_w.min(capped_p_a(solver, cap, x.p_j_hat));
     }
     // Within what the stretch spent: its AP power scaled down where it spends more.
