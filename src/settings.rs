@@ -75,7 +75,7 @@ pub enum ObjectiveOver {
     /// scene's `slot_samples` instants) with the slot's phases held while the UIRS moves,
     /// the power half at v[n−1] (hovering before the mission) and half at v[n]; what the
     /// twin flies (format 5 on). Not the default: over draws of campus's UEs its TD plans fell
-    /// (docs/RESULTS.md, "Bob's rate and the power over the slot's window").
+    /// (docs/notes/2026-12-25-results-notebook.md, "Bob's rate and the power over the slot's window").
     #[serde(rename = "slot_mean")]
     #[value(name = "slot_mean")]
     SlotMean,

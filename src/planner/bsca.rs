@@ -66,7 +66,7 @@ pub trait Observer: Send {
 }
 
 /// Most (slot, UE) pairs a plan may have; beyond, it is refused at once rather than run for
-/// an hour (docs/RESULTS.md, "Large scenes", measures the sizes on either side).
+/// an hour (docs/notes/2026-12-25-results-notebook.md, "Large scenes", measures the sizes on either side).
 pub const MAX_PAIRS: usize = 250_000;
 
 /// Plans `scene` with `scheme` as `solver` says: the BSCA from each of the starts (IFTR: the

@@ -1,16 +1,18 @@
 //! Moves that are not local: where a better window lies behind a shadow, the trajectory
 //! blocks (half-planes chosen at the local point) never carry a UAV there. The detour takes
-//! the plan's worst UE to one of its serving pairs ([`crate::windows`]) and back: both UAVs
+//! the plan's worst UE to one of his serving pairs ([`crate::windows`]) and back: both UAVs
 //! leave the plan at one slot, fly a timed route around the buildings to the pair, dwell
-//! there serving him, and fly back to rejoin the plan; outside that stretch, and the slots
-//! it needs to brake and speed up, the plan is kept exactly. It is judged by the true mAEE
-//! and proposed only where that rises; the blocks then refine it.
+//! there, and fly back to rejoin the plan; outside that stretch and the half second on
+//! either side that the track needs to blend in, the trajectories are kept exactly. It is
+//! proposed only where the true mAEE rises; the blocks then refine it.
 //!
-//! Which pair, where and for how long are chosen on a prediction (each slot's share of its
-//! Bob's efficiency: the stretch's shares lost, the dwell's gained at the pair's rate while
-//! hovering), and the best few predictions are flown by the tours' tracking program
-//! ([`Tour`], pinned outside the stretch), their powers set at each changed slot's covert
-//! cap within the budget the stretch had, every constraint checked as the verifier checks it.
+//! Which pair, where and for how long are chosen on a prediction from each slot's share of
+//! its Bob's efficiency: what every UE loses in the stretch, and the dwell slots shared out
+//! among the UEs the pair serves (hovering) by water-filling ([`level`]). The best two
+//! predictions are flown by the tours' tracking program ([`Tour`], pinned outside the
+//! stretch); each changed slot gets p_a at its covert cap within the power the plan spent
+//! there, and the schedule and power blocks rebalance the whole plan, each step under the
+//! one acceptance rule (every constraint checked as the verifier checks it).
 
 use std::sync::OnceLock;
 
