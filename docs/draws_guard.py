@@ -3,7 +3,7 @@
     python3 docs/draws_guard.py BASE_BIN NEW_BIN [--seeds 10] [--work DIR] [--out CSV] [--floor 0.99] [--scenes A,B] [--flown]
 
 A single plan of a scene is one interior-point path among equally good ones: a rewrite of
-the trajectory programs that changes no feasible set moved campus TD by −83 % (docs/RESULTS.md,
+the trajectory programs that changes no feasible set moved campus TD by −83 % (docs/notes/2026-12-25-results-notebook.md,
 "Smaller trajectory programs"). This guard asks instead how a change does on average. For
 each of scenes/paper_drawn_ues.toml and the UEs of scenes/small.toml and scenes/campus.toml
 drawn the same way (K = 5 uniform in the 100–200 m annulus, `ues.seed` = 1 … SEEDS), both

@@ -247,7 +247,7 @@ fn exact_covertness_plans_verify_beat_the_bound_and_fly_covert() {
     // scene's plans since issue 18's step tolerance), the exact plan need not exceed the bound.
     assert!(!c7("C7~ covertness (L² bound)").required);
     // Covert over the slot, the exact leakage gains little here: the small scene's UAVs move
-    // up to v_max·δt/2 in a slot, which blurs every null (docs/RESULTS.md).
+    // up to v_max·δt/2 in a slot, which blurs every null (docs/notes/2026-12-25-results-notebook.md).
     assert!(exact.metrics.maee > bound.metrics.maee, "exact {} vs bound {}", exact.metrics.maee, bound.metrics.maee);
     let (report, _) = covert_twin::twin::simulate(
         &bound_scene,
