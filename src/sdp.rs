@@ -8,8 +8,8 @@
 //! with ⟨A, X⟩ = Re tr(AX) and each A_i a diagonal entry E_jj or a rank-one w·aaᴴ.
 //!
 //! Why by hand: clarabel (the only conic solver in Rust) takes a complex n×n matrix as its real
-//! 2n×2n embedding, and its KKT system carries the cone's dense block of side n(2n + 1): at
-//! n = 30, 1 830, i.e. ≈ 0.25 s per iteration. Here the Newton system is the m×m Schur
+//! 2n×2n embedding, and its KKT system carries the cone's dense block of side n(2n + 1)
+//! (1 830 at n = 30). Here the Newton system is the m×m Schur
 //! complement (m rows), which the diagonal and rank-one structure forms in O((m + n)·n²)
 //! (Helmberg, Rendl, Vanderbei and Wolkowicz's observation for max-cut). The direction is
 //! HKM (Helmberg–Rendl–Vanderbei–Wolkowicz, Kojima–Shindoh–Hara, Monteiro), with Mehrotra's

@@ -34,9 +34,9 @@ impl Scheme {
     /// first: from a start whose schedule follows the geometry and whose powers leave
     /// covertness slack they move the UAVs and the powers together, where a power block run
     /// first would put p_a at the covert cap of the initial geometry and leave them a narrower
-    /// climb (paper scene: 41 158 bits/J against 56 309 from the same tours). From the circles,
-    /// whose schedule is IFTR's random draw (E13), scheduling comes first, so the UAVs follow a
-    /// schedule worth following (30 338 against 21 586).
+    /// climb. From the circles, whose schedule is IFTR's random draw (E13), scheduling comes
+    /// first, so the UAVs follow a schedule worth following (the notebook's "What the joint
+    /// blocks and the tour starts are worth" measures both orders).
     ///
     /// With `beam = "sdr"`, JTCD and CD end each iteration with the beam block: the blocks
     /// before it re-align the phases to their own proposals, so P3 goes last for its phases

@@ -216,10 +216,11 @@ fn iterate_all<'r>(
 
 /// The first outer iteration in two waves: the starts within [`HOPELESS`] of the best initial
 /// point first, then, of the others, those the leader after that wave leaves within it. In a
-/// city the window starts begin at 10⁶ bits/J where the circles and the classic tours stand
-/// at 10³ or 0, and an iteration of those costs as much as the leaders' (campus: 5–19 s each,
-/// to be stopped by the race at its end). The leader is the first wave's after its iteration,
-/// so a leader that fails there stops nobody. In open field every start is in the first wave.
+/// city the window starts begin orders of magnitude above the circles and the classic tours,
+/// whose iteration costs as much as the leaders' only to be stopped by the race at its end.
+/// The leader is the first wave's after its iteration, so a leader that fails there stops
+/// nobody. In open field every start is in the first wave (the notebook in docs/notes/, "The
+/// race of the starts").
 fn first_iteration(runs: &mut [Run], scene: &Scene, solver: &SolverSettings, notify: &(impl Fn(Event<'_>) + Sync)) {
     let hopeless = |r: &Run, leader: f64| r.current.as_ref().is_some_and(|m| m.maee * HOPELESS < leader);
     let best = leader(runs.iter());
@@ -255,12 +256,11 @@ const HOPELESS: f64 = 100.0;
 /// Stops, after outer iteration `it`, each running start that has slowed down and trails:
 /// its last iteration gained less than `race_margin` (a fraction) and it would have to grow by
 /// more than `race_margin` to reach the leader. A start still climbing fast is never stopped:
-/// on paper_eps003, CD's start 1 stood at 21 % of the leader after one iteration (up 2.8×
-/// from its initial point) and won after the next (up 5.8×). A start below 1/[`HOPELESS`] of
-/// the leader is stopped however fast it climbs: in a city the window tours start at 10⁶
-/// bits/J where the circles and the classic tours stand at 10³ after an iteration, and their
-/// further iterations cost as much as the leader's. A stopped start keeps its plan, which is
-/// valid, and loses.
+/// one far behind after its first iteration can still win after its second (paper_eps003's
+/// CD does). A start below 1/[`HOPELESS`] of the leader is stopped however fast it climbs: in
+/// a city the circles and the classic tours cannot climb to the window tours, and their
+/// iterations cost as much as the leader's. A stopped start keeps its plan, which is valid,
+/// and loses.
 fn race(runs: &mut [Run], solver: &SolverSettings, it: usize, notify: &(impl Fn(Event<'_>) + Sync)) {
     if !solver.race {
         return;

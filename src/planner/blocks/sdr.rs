@@ -371,7 +371,7 @@ impl SlotObjective {
 
     /// The same relaxation on clarabel's PSD cone, the reference for [`Self::relax`]: the rank
     /// penalty as μ·ψ, ψ ≥ tr W̃ − v_topᴴ W̃ v_top, and W as the real PSD matrix
-    /// [[R, −S], [S, R]] (≈ 3 s at L = 30, against milliseconds).
+    /// [[R, −S], [S, R]] (its dense cone block makes it far slower than [`Self::relax`]).
     pub fn relax_clarabel(
         &self,
         solver: &SolverSettings,
