@@ -114,7 +114,8 @@ fn detour(scene: &Scene, solver: &SolverSettings, windows: &Windows, slots: &[Sl
     if n < 8 || k < 2 {
         return (None, (0, 0.0));
     }
-    // Each slot's share of its Bob's efficiency, and every UE's sums up to each slot.
+    // Each slot's share of its Bob's efficiency, and every UE's sums up to each slot: the terms
+    // and the order of `metrics`, so the least of the totals is the plan's mAEE.
     let share: Vec<f64> = (0..n)
         .into_par_iter()
         .map(|i| slot_rate_on(scene, over, slots, i) / slot_power_on(scene, over, slots, i) / n as f64)
@@ -184,7 +185,6 @@ fn detour(scene: &Scene, solver: &SolverSettings, windows: &Windows, slots: &[Sl
     let flown: Vec<(Option<Vec<Slot>>, Cost)> =
         predicted.par_iter().map(|s| fly(scene, solver, &obstacles, slots, worst, s, guard)).collect();
     let cost = flown.iter().fold((0, 0.0), |(n, t), f| (n + f.1 .0, t + f.1 .1));
-    let current = metrics(scene, over, slots).maee;
     let best = flown
         .into_iter()
         .filter_map(|f| f.0)
@@ -264,19 +264,19 @@ fn fly(
         let Some((out, back)) = routes else { return (None, (0, 0.0)) };
         let t = &mut targets[craft as usize];
         let z = place.z;
-        let along = |route: &[Vector2<f64>], from: usize, to: usize, i: usize| {
-            let profile = Profile::along(route, cruise(scene, craft, 0.0).0);
-            let p = routes::point_at(route, profile.arc_at((to - from) as f64 * dt, (i - from) as f64 * dt));
-            Vector3::new(p.x, p.y, z)
+        // Each leg timed once by its profile, then sampled at its slots.
+        let law = cruise(scene, craft, 0.0).0;
+        let mut along = |route: &[Vector2<f64>], from: usize, to: usize| {
+            let profile = Profile::along(route, law);
+            for (i, x) in t.iter_mut().enumerate().take(to).skip(from) {
+                let p = routes::point_at(route, profile.arc_at((to - from) as f64 * dt, (i - from) as f64 * dt));
+                *x = Vector3::new(p.x, p.y, z);
+            }
         };
-        for i in s.leave..s.arrive {
-            t[i] = along(&out, s.leave, s.arrive, i);
-        }
+        along(&out, s.leave, s.arrive);
+        along(&back, s.depart, s.rejoin);
         for x in &mut t[s.arrive..s.depart] {
             *x = place;
-        }
-        for i in s.depart..s.rejoin {
-            t[i] = along(&back, s.depart, s.rejoin, i);
         }
     }
     let (free_from, free_to) = (s.leave.saturating_sub(guard).max(1), (s.rejoin + guard).min(n - 2));
