@@ -1,57 +1,78 @@
-//! How a plan flies in wind: tracking error, violations, flown mAEE, the empirical covert
-//! fraction and the exact ζ* at the flown positions against gust strength (no mean wind) and
-//! against a mean wind along x (no gusts),
-//! with the scene's drag coefficient (or 0.1/s where the scene has no wind).
+//! How a mission flies in wind: open loop (the plan made for still air) against the plan made
+//! for the wind it meets (`[mission.design_wind]`: the reserve for the autopilot, the
+//! propulsion at the airspeed), each flown in the twin over several gust draws: tracking
+//! error, violations, flown mAEE and covert slots, against gust strength (no mean wind) and
+//! against a mean wind along x, with the scene's drag coefficient (or 0.1/s where it has no
+//! wind) and a gust time constant of 2 s.
 //!
-//!     cargo run --release --example wind -- scenes/paper.toml PLAN.json [trials]
+//!     cargo run --release --example wind -- scenes/paper.toml [trials] [draws]
 
 use std::path::PathBuf;
 
-use covert_twin::plan::Plan;
-use covert_twin::scene::Wind;
+use covert_twin::plan::Scheme;
+use covert_twin::planner;
+use covert_twin::scene::{DesignWind, Wind};
 use covert_twin::twin::{self, Options};
 use covert_twin::Scene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let (scene, _) = Scene::load(&PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into())))?;
-    let plan = Plan::from_json(&std::fs::read_to_string(args.next().ok_or("give a plan.json")?)?)?;
-    let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(2000);
+    let path = PathBuf::from(args.next().unwrap_or_else(|| "scenes/paper.toml".into()));
+    let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(200);
+    let draws: u64 = args.next().map(|t| t.parse()).transpose()?.unwrap_or(5);
+    let (scene, solver) = Scene::load(&path)?;
     let drag = scene.simulation.wind.map_or(0.1, |w| w.drag_per_s);
-    println!("scene {}, plan mAEE {:.1} bits/J, position margin {} m, drag {drag}/s, {trials} trials, gust time constant 2 s, thrust authority by default\n", scene.name, plan.metrics.maee, plan.solver.position_margin_m);
-    // ζ* with the exact array factor of the plan's phases at the flown positions: what the
-    // position error does to covertness, free of the Monte-Carlo noise of the covert verdict.
-    println!("| mean wind m/s | gust σ m/s | max tracking error m | violations | flown mAEE bits/J | flown / planned | covert slots | min exact ζ* flown | slots with exact ζ* < 1 − ε |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    let cases = [
-        (0.0, 0.0),
-        (0.0, 0.25),
-        (0.0, 0.5),
-        (0.0, 1.0),
-        (0.0, 2.0),
-        (0.0, 3.0),
-        (0.0, 5.0),
-        (2.0, 0.0),
-        (5.0, 0.0),
-        (10.0, 0.0),
-    ];
+    let plan = |s: &Scene| planner::plan(s, &solver, Scheme::Jtcd, &mut []);
+    let calm = DesignWind { mean_mps: [0.0; 3], gust_std_mps: 0.0, drag_per_s: drag };
+    let still = Scene::from_toml_str(&with_design_wind(&path, &calm)?, &path)?.0;
+    let open = plan(&still)?;
+    println!("scene {}, JTCD, drag {drag}/s, gust time constant 2 s, {trials} trials, {draws} gust draws per row (seeds 1–{draws}); still-air plan {:.1} bits/J\n", scene.name, open.metrics.maee);
+    println!("| mean wind m/s | gust σ m/s | plan | planned bits/J | ÷ still-air plan | max tracking error m | violations (all draws) | flown ÷ planned: mean, least | APC flown ÷ planned | covert slots, least |");
+    println!("|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+    let cases = [(0.0, 0.25), (0.0, 1.0), (0.0, 2.0), (0.0, 3.0), (2.0, 0.0), (5.0, 0.0), (10.0, 0.0), (5.0, 2.0)];
     for (mean, gust) in cases {
-        let mut s = scene.clone();
-        s.simulation.wind =
-            Some(Wind { mean_mps: [mean, 0.0, 0.0], gust_std_mps: gust, gust_time_constant_s: 2.0, drag_per_s: drag });
-        let (report, _) = twin::simulate(&s, &plan, Options { trials: Some(trials), ..Options::default() })?;
-        let r = &report.summary;
-        let n = report.slots.len();
-        let below = ((1.0 - r.exact_covert_slot_fraction) * n as f64).round() as usize;
-        println!(
-            "| {mean} | {gust} | {:.3} | {} | {:.1} | {:.4} | {:.1} % | {:.5} | {below} of {n} |",
-            r.max_tracking_error_m,
-            r.violations.len(),
-            r.maee_flown,
-            r.maee_flown / r.maee_planned,
-            100.0 * r.covert_slot_fraction,
-            r.min_zeta_exact
-        );
+        let wind = Wind { mean_mps: [mean, 0.0, 0.0], gust_std_mps: gust, gust_time_constant_s: 2.0, drag_per_s: drag };
+        let design = DesignWind { mean_mps: wind.mean_mps, gust_std_mps: gust, drag_per_s: drag };
+        let windy = Scene::from_toml_str(&with_design_wind(&path, &design)?, &path)?.0;
+        let designed = plan(&windy)?;
+        for (label, s, p) in [("open loop", &still, &open), ("for this wind", &windy, &designed)] {
+            let (mut err, mut violations, mut ratios, mut apc, mut covert) =
+                (0.0f64, 0, Vec::new(), Vec::new(), 1.0f64);
+            for seed in 1..=draws {
+                let mut fly = s.clone();
+                fly.simulation.wind = Some(wind);
+                fly.simulation.seed = seed;
+                let r = twin::simulate(&fly, p, Options { trials: Some(trials), ..Options::default() })?.0.summary;
+                err = err.max(r.max_tracking_error_m);
+                violations += r.violations.len();
+                ratios.push(r.maee_flown / r.maee_planned);
+                apc.push(r.apc_flown_w / r.apc_planned_w);
+                covert = covert.min(r.exact_covert_slot_fraction);
+            }
+            let mean_of = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+            println!(
+                "| {mean} | {gust} | {label} | {:.1} | {:.4} | {err:.3} | {violations} | {:.4}, {:.4} | {:.4} | {:.1} % |",
+                p.metrics.maee,
+                p.metrics.maee / open.metrics.maee,
+                mean_of(&ratios),
+                ratios.iter().cloned().fold(f64::INFINITY, f64::min),
+                mean_of(&apc),
+                100.0 * covert
+            );
+        }
     }
     Ok(())
+}
+
+/// The scene file with its design wind set (the text's own `[mission]` table gains the key).
+fn with_design_wind(path: &PathBuf, w: &DesignWind) -> Result<String, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path)?;
+    let key = format!(
+        "[mission]\ndesign_wind = {{ mean_mps = [{:?}, {:?}, {:?}], gust_std_mps = {:?}, drag_per_s = {:?} }}\n",
+        w.mean_mps[0], w.mean_mps[1], w.mean_mps[2], w.gust_std_mps, w.drag_per_s
+    );
+    if !text.contains("[mission]\n") {
+        return Err(format!("{}: no [mission] table", path.display()).into());
+    }
+    Ok(text.replacen("[mission]\n", &key, 1))
 }

@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::los::{self, Link};
 use crate::model::thz::PathExponent;
 use crate::model::{BobLink, WillieLink};
-use crate::scene::{Scene, TRACKING_ALLOWANCE_M};
+use crate::scene::Scene;
 use crate::settings::{CovertOver, Covertness, SolverSettings};
 
 /// How covertness is judged, which the caller says (the planner its settings, the verifier
@@ -78,7 +78,7 @@ impl Judging {
     /// exception ([`Worst::over_slot`]).
     pub fn planned(scene: &Scene, s: &SolverSettings) -> Judging {
         let pm = s.position_margin_m;
-        let off_path = scene.waypoint_deviation_m() + TRACKING_ALLOWANCE_M + pm;
+        let off_path = scene.waypoint_deviation_m() + scene.tracking_allowance_m() + pm;
         let (margin_m, spread) = match s.covert_over {
             CovertOver::Slot => (pm + scene.slot_reach_m(), None),
             CovertOver::SlotMean => (

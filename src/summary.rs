@@ -26,6 +26,9 @@ pub struct SceneSummary {
     pub noise_figure_db: Option<f64>,
     /// P(0) of the UIRS, W.
     pub hover_power_w: f64,
+    /// The wind plans are made for (None: still air).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design_wind: Option<crate::scene::DesignWind>,
     pub uavs: Vec<UavSummary>,
     /// Per-slot powers of the initial point (E2): p_a = p_tot/(4N), p̂_j = p_tot/(2N), capped.
     pub initial_p_a_w: f64,
@@ -42,6 +45,10 @@ pub struct UavSummary {
     pub min_power_speed_mps: f64,
     pub min_power_w: f64,
     pub power_at_v_max_w: f64,
+    /// The speed and acceleration plans may use: v_max and a_max less the design wind's
+    /// reserve.
+    pub plan_v_max_mps: f64,
+    pub plan_a_max_mps2: f64,
 }
 
 /// One UE served from the start positions.
@@ -97,6 +104,8 @@ fn uav_summary(name: &str, uav: &Uav) -> UavSummary {
         min_power_speed_mps: v,
         min_power_w: p,
         power_at_v_max_w: uav.propulsion.power(uav.v_max_mps),
+        plan_v_max_mps: uav.plan_v_max_mps(),
+        plan_a_max_mps2: uav.plan_a_max_mps2(),
     }
 }
 
@@ -153,6 +162,7 @@ impl SceneSummary {
             noise_dbm_per_hz: scene.radio.noise_density.map(|d| d.0),
             noise_figure_db: scene.radio.noise_density.map(|d| d.1),
             hover_power_w: scene.uirs.propulsion.hover_power(),
+            design_wind: scene.design_wind,
             uavs: vec![uav_summary("uirs", &scene.uirs), uav_summary("ucj", &scene.ucj)],
             initial_p_a_w: p_a,
             initial_p_j_hat_w: p_j,
@@ -180,6 +190,20 @@ impl SceneSummary {
                 "{}: altitude {} m, hover {:.3} W, least power {:.3} W at {:.2} m/s, {:.3} W at v_max",
                 u.name, u.altitude_m, u.hover_power_w, u.min_power_w, u.min_power_speed_mps, u.power_at_v_max_w
             );
+        }
+        if let Some(w) = &self.design_wind {
+            let _ = writeln!(
+                s,
+                "design wind: mean {:?} m/s, gusts σ {} m/s, drag {}/s (propulsion at the airspeed, the gusts' mean counted)",
+                w.mean_mps, w.gust_std_mps, w.drag_per_s
+            );
+            for u in &self.uavs {
+                let _ = writeln!(
+                    s,
+                    "{}: plans keep a reserve for the autopilot: v ≤ {:.3} m/s, ‖a‖ ≤ {:.3} m/s²",
+                    u.name, u.plan_v_max_mps, u.plan_a_max_mps2
+                );
+            }
         }
         let _ = writeln!(
             s,

@@ -167,11 +167,17 @@ fn flight(
         "q[n+1] = q[n] + v[n]δt; metres / (v_max·δt)",
         (0..n).map(|i| if i + 1 < n { (q[i + 1] - q[i] - v[i] * scene.slot_s).norm() / scale_pos } else { 0.0 }),
     );
-    c.add(names[3], "‖v[n]‖ ≤ v_max; relative to v_max", v.iter().map(|x| (x.norm() - uav.v_max_mps) / uav.v_max_mps));
-    let dv = uav.a_max_mps2 * scene.slot_s;
+    // The plan's limits: v_max and a_max less the reserve the design wind asks (none in still air).
+    let v_max = uav.plan_v_max_mps();
+    c.add(
+        names[3],
+        "‖v[n]‖ ≤ v_max (less the wind's reserve); relative to it",
+        v.iter().map(|x| (x.norm() - v_max) / v_max),
+    );
+    let dv = uav.plan_a_max_mps2() * scene.slot_s;
     c.add(
         names[4],
-        "‖v[n+1] − v[n]‖ ≤ a_max·δt (E1); relative to a_max·δt",
+        "‖v[n+1] − v[n]‖ ≤ a_max·δt (E1; a_max less the wind's reserve); relative to a_max·δt",
         (0..n).map(|i| if i + 1 < n { ((v[i + 1] - v[i]).norm() - dv) / dv } else { 0.0 }),
     );
     c.add(

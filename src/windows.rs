@@ -207,7 +207,12 @@ impl Windows {
         let slack = self.step_m * std::f64::consts::FRAC_1_SQRT_2;
         let trip = |craft: Craft, p: &Vector2<f64>| {
             let uav = scene.uav(craft);
-            least_round_trip_s((p - uav.start.xy()).norm() - slack, uav.v_max_mps, uav.a_max_mps2, scene.slot_s)
+            least_round_trip_s(
+                (p - uav.start.xy()).norm() - slack,
+                uav.plan_v_max_mps(),
+                uav.plan_a_max_mps2(),
+                scene.slot_s,
+            )
         };
         // The UCJ's places, nearest in time first: each window's first covering one is its
         // quickest.

@@ -7,8 +7,10 @@ pub mod p676;
 pub mod propulsion;
 pub mod radiometer;
 pub mod thz;
+pub mod wind;
 
 pub use covert::{BobLink, WillieLink};
 pub use irs::Irs;
 pub use propulsion::Propulsion;
 pub use thz::{Atmosphere, Propagation};
+pub use wind::Reserve;

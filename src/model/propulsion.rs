@@ -2,6 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
+/// tr Σ / σ² of the gusts (σ on each horizontal axis, σ/3 vertically), and the cubic term's
+/// second-order coefficient (3/2)(tr Σ + σ²)/σ² ([`Propulsion::mean_power_in_gusts`]).
+pub const GUST_TRACE: f64 = 2.0 + 1.0 / 9.0;
+pub const GUST_CUBIC: f64 = 1.5 * (GUST_TRACE + 1.0);
+
 /// Constants of the propulsion model of one UAV.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -25,6 +30,20 @@ impl Propulsion {
         self.blade_profile_w * (1.0 + self.c0 * v2)
             + self.c1 * v2 * speed_mps
             + self.induced_w * self.induced_factor(speed_mps)
+    }
+
+    /// The mean of P over gusts about airspeed u (m/s), to second order in the gust: gusts of
+    /// σ per horizontal axis and σ/3 vertically (covariance Σ, tr Σ = 19σ²/9) add c0·tr Σ to
+    /// the profile term exactly and (3/2)(tr Σ + ûᵀΣû)‖u‖ ≤ (14/3)σ²‖u‖ to the cubic one (its
+    /// Hessian 3‖u‖(I + ûûᵀ)); the induced term is taken at ‖u‖. σ = 0 gives P(u).
+    pub fn mean_power_in_gusts(&self, airspeed_mps: f64, gust_std_mps: f64) -> f64 {
+        if gust_std_mps == 0.0 {
+            return self.power(airspeed_mps);
+        }
+        let var = gust_std_mps * gust_std_mps;
+        self.power(airspeed_mps)
+            + self.blade_profile_w * self.c0 * GUST_TRACE * var
+            + self.c1 * GUST_CUBIC * var * airspeed_mps
     }
 
     /// t(v) = (√(1 + c2² v⁴) − c2 v²)^{1/2}, the induced-power factor; it satisfies

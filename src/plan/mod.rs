@@ -341,14 +341,16 @@ pub fn slot_gains(scene: &Scene, slots: &[Slot], n: usize, phases: &[f64], judgi
     SlotGains::judged(scene, &s.q_r(), &s.q_j(), phases, judging, pieces.as_deref())
 }
 
-/// Both UAVs' propulsion power at one slot's velocities v[n] (the paper's P_r[n] + P_j[n]).
+/// Both UAVs' propulsion power at one slot's velocities v[n] (the paper's P_r[n] + P_j[n],
+/// at the airspeeds in the design wind).
 pub fn slot_power(scene: &Scene, slot: &Slot) -> f64 {
-    scene.uirs.propulsion.power(slot.v_r().norm()) + scene.ucj.propulsion.power(slot.v_j().norm())
+    scene.propulsion_power(Craft::Uirs, &slot.v_r()) + scene.propulsion_power(Craft::Ucj, &slot.v_j())
 }
 
-/// Both UAVs' hovering power: what they spend before the mission.
+/// Both UAVs' hovering power: what they spend before the mission (holding still in the
+/// design wind).
 pub fn hover_power(scene: &Scene) -> f64 {
-    scene.uirs.propulsion.power(0.0) + scene.ucj.propulsion.power(0.0)
+    Craft::BOTH.into_iter().map(|c| scene.propulsion_power(c, &Vector3::zeros())).sum()
 }
 
 /// Both UAVs' propulsion power in slot `n` of `slots` as the plan counts it: over the slot's

@@ -231,8 +231,8 @@ fn leg_slots(scene: &Scene, obstacles: &[Obstacles; 2], slot: &Slot, pair: &Pair
 /// A UAV's cruise law between rests, and the time to brake from `speed` at its acceleration.
 fn cruise(scene: &Scene, craft: Craft, speed: f64) -> (routes::Law, f64) {
     let uav = scene.uav(craft);
-    let accel = CRUISE_ACCEL * uav.a_max_mps2;
-    (routes::Law { v_in: 0.0, v_out: 0.0, v_max: CRUISE_SPEED * uav.v_max_mps, accel }, speed / accel)
+    let accel = CRUISE_ACCEL * uav.plan_a_max_mps2();
+    (routes::Law { v_in: 0.0, v_out: 0.0, v_max: CRUISE_SPEED * uav.plan_v_max_mps(), accel }, speed / accel)
 }
 
 /// Flies stretch `s`: targets along the routes out and back, the pair in between, the plan's

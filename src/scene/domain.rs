@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::coords;
 use crate::model::radiometer::ChannelUses;
 use crate::model::thz::{Atmosphere, Propagation};
-use crate::model::Propulsion;
+use crate::model::{Propulsion, Reserve};
 
 /// One rotorcraft at fixed altitude (the altitude is the start's z).
 #[derive(Debug, Clone, Serialize)]
@@ -21,14 +21,28 @@ pub struct Uav {
     /// The twin's thrust authority: the largest horizontal acceleration the vehicle's thrust
     /// can give, drag compensation included (a_max is the plan's kinematic limit). None: the
     /// twin's default, a_max plus the drag at v_max in the scene's wind (see
-    /// `twin::flight::thrust_authority`).
+    /// `Scene::thrust_authority_mps2`).
     pub max_thrust_accel_mps2: Option<f64>,
     pub propulsion: Propulsion,
+    /// What plans leave of v_max and a_max for the autopilot in the scene's design wind
+    /// (none in still air, and then not among a plan's inputs).
+    #[serde(skip_serializing_if = "Reserve::is_none")]
+    pub reserve: Reserve,
 }
 
 impl Uav {
     pub fn altitude_m(&self) -> f64 {
         self.start.z
+    }
+
+    /// The speed a plan may fly: v_max less the reserve.
+    pub fn plan_v_max_mps(&self) -> f64 {
+        self.v_max_mps - self.reserve.speed_mps
+    }
+
+    /// The acceleration a plan may ask: a_max less the reserve.
+    pub fn plan_a_max_mps2(&self) -> f64 {
+        self.a_max_mps2 - self.reserve.accel_mps2
     }
 }
 
@@ -96,6 +110,19 @@ pub struct Wind {
     /// Correlation time of the gusts.
     pub gust_time_constant_s: f64,
     /// k, per second: how strongly the air drags a UAV toward the wind's velocity.
+    pub drag_per_s: f64,
+}
+
+/// The wind a plan is made for (`[mission.design_wind]`, by default the mean, gusts and drag
+/// of `[simulation.wind]`): its mean is planned with (propulsion at the airspeed, the thrust
+/// it takes), its gusts are left to the autopilot within the UAVs' [`Reserve`].
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DesignWind {
+    #[serde(deserialize_with = "coords::exact")]
+    pub mean_mps: [f64; 3],
+    /// Per horizontal axis, as `Wind::gust_std_mps`.
+    pub gust_std_mps: f64,
     pub drag_per_s: f64,
 }
 

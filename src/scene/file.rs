@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::coords;
-use super::domain::{Building, PowerBudget, Wind};
+use super::domain::{Building, DesignWind, PowerBudget, Wind};
 use super::SceneError;
 use crate::model::{Atmosphere, Propulsion};
 use crate::settings::SolverSettings;
@@ -38,6 +38,7 @@ pub(super) struct MissionFile {
     pub(super) duration_s: f64,
     pub(super) slot_s: f64,
     pub(super) safety_distance_m: f64,
+    pub(super) design_wind: Option<DesignWind>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -24,7 +24,9 @@ pub const MAX_TRIALS: usize = 10_000_000;
 pub const MAX_PHYSICS_STEP_S: f64 = 0.1;
 /// The tracking error, m, that a plan covert over its slots allows for beyond the reference's
 /// own deviation: the twin's controller inverts its integrator, so in still air it tracks to
-/// 10⁻⁹ m; wind is the scene's to cover with `solver.position_margin_m`.
+/// 10⁻⁹ m; in the design wind the allowance is what the autopilot's reserve holds it to
+/// (`Scene::tracking_allowance_m`), and any other wind is the scene's to cover with
+/// `solver.position_margin_m`.
 pub const TRACKING_ALLOWANCE_M: f64 = 0.01;
 /// Positions per slot at which `verify` averages covertness over the slot's motion
 /// (`simulation.slot_samples`): odd, so that the waypoint is one; the default and the most.
@@ -109,6 +111,11 @@ pub fn physical_ranges(s: &Scene) -> Vec<(String, f64, (f64, f64))> {
             (format!("{n}.propulsion.c1"), p.c1, (0.0, 100.0)),
             (format!("{n}.propulsion.c2"), p.c2, (0.0, 100.0)),
         ]);
+    }
+    if let Some(w) = &s.design_wind {
+        r.push(("mission.design_wind.mean_mps".into(), Vector3::from(w.mean_mps).norm(), (0.0, 60.0)));
+        r.push(("mission.design_wind.gust_std_mps".into(), w.gust_std_mps, (0.0, 30.0)));
+        r.push(("mission.design_wind.drag_per_s".into(), w.drag_per_s, (0.0, 10.0)));
     }
     if let Some(w) = &s.simulation.wind {
         r.push(("simulation.wind.mean_mps".into(), Vector3::from(w.mean_mps).norm(), (0.0, 60.0)));

@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use crate::model::Irs;
 use crate::settings::SolverSettings;
-pub use domain::{Building, Craft, PowerBudget, Radio, SimulationSettings, Uav, Wind};
+pub use domain::{Building, Craft, DesignWind, PowerBudget, Radio, SimulationSettings, Uav, Wind};
 pub use limits::*;
 
 /// A scene that could not be loaded.
@@ -67,6 +67,9 @@ pub struct Scene {
     pub power: PowerBudget,
     /// Covertness requirement ε: every Willie's ζ* ≥ 1 − ε.
     pub epsilon: f64,
+    /// The wind plans are made for; None in still air (and then not among a plan's inputs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design_wind: Option<DesignWind>,
     pub simulation: SimulationSettings,
     pub buildings: Vec<Building>,
 }
@@ -74,7 +77,8 @@ pub struct Scene {
 impl Scene {
     /// What a plan depends on, as dotted paths to values (`uirs.v_max_mps`, `ues[3]`, …):
     /// every validated field but the name, the source file and `[simulation]` (so that one
-    /// plan can be flown under other wind, trials or seeds). `[solver]` is not the scene's: it
+    /// plan can be flown under other wind, trials or seeds), the design wind included (which
+    /// `[simulation.wind]` gives where `[mission.design_wind]` does not). `[solver]` is not the scene's: it
     /// says how a plan is found, and the plan records it.
     pub fn plan_inputs(&self) -> std::collections::BTreeMap<String, serde_json::Value> {
         let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
@@ -162,22 +166,63 @@ impl Scene {
 
     /// How far the twin's flown reference passes from a planned waypoint at most: at t = nδt
     /// it is off q[n] by (v[n] − v[n−1])·δt/8 (the velocity ramps between slot midpoints), and
-    /// ‖v[n] − v[n−1]‖ ≤ a_max·δt (C1/C2), so a_max·δt²/8 for the faster-accelerating UAV.
+    /// ‖v[n] − v[n−1]‖ ≤ a_max·δt (C1/C2, a_max the plan's), so a_max·δt²/8 for the
+    /// faster-accelerating UAV.
     pub fn waypoint_deviation_m(&self) -> f64 {
-        self.uirs.a_max_mps2.max(self.ucj.a_max_mps2) * self.slot_s * self.slot_s / 8.0
+        self.uirs.plan_a_max_mps2().max(self.ucj.plan_a_max_mps2()) * self.slot_s * self.slot_s / 8.0
     }
 
     /// How far a UAV moves from its waypoint within its slot at most, on the plan's path
-    /// (the half-segments to the neighbouring slots' midpoints): v_max·δt/2.
+    /// (the half-segments to the neighbouring slots' midpoints): v_max·δt/2 (the plan's).
     pub fn slot_travel_m(&self) -> f64 {
-        self.uirs.v_max_mps.max(self.ucj.v_max_mps) * self.slot_s / 2.0
+        self.uirs.plan_v_max_mps().max(self.ucj.plan_v_max_mps()) * self.slot_s / 2.0
     }
 
     /// How far the twin's flown position can be from its waypoint within the slot: the
     /// travel, the reference's ramp ([`Scene::waypoint_deviation_m`]; the reference moves at
-    /// most v_max from its point at t_n) and [`TRACKING_ALLOWANCE_M`].
+    /// most v_max from its point at t_n) and [`Scene::tracking_allowance_m`].
     pub fn slot_reach_m(&self) -> f64 {
-        self.slot_travel_m() + self.waypoint_deviation_m() + TRACKING_ALLOWANCE_M
+        self.slot_travel_m() + self.waypoint_deviation_m() + self.tracking_allowance_m()
+    }
+
+    /// How far a flown UAV may be off its reference: [`TRACKING_ALLOWANCE_M`], or in the
+    /// design wind the error the autopilot holds it to against the gusts its reserve covers.
+    pub fn tracking_allowance_m(&self) -> f64 {
+        Craft::BOTH.into_iter().map(|c| self.uav(c).reserve.tracking_m()).fold(TRACKING_ALLOWANCE_M, f64::max)
+    }
+
+    /// The scene with its propulsion counted in still air: no design wind, the UAVs' reserve
+    /// kept (so what is flyable in one is flyable in the other).
+    pub fn in_still_air(&self) -> Scene {
+        Scene { design_wind: None, ..self.clone() }
+    }
+
+    /// The design wind's mean, m/s (zero in still air).
+    pub fn design_mean_wind(&self) -> Vector3<f64> {
+        self.design_wind.map_or_else(Vector3::zeros, |w| Vector3::from(w.mean_mps))
+    }
+
+    /// A UAV's propulsion power at ground velocity `v` as plans count it: the paper's P at
+    /// the airspeed in the design wind's mean, averaged over its gusts
+    /// ([`crate::model::Propulsion::mean_power_in_gusts`]).
+    pub fn propulsion_power(&self, craft: Craft, v: &Vector3<f64>) -> f64 {
+        let u = self.uav(craft);
+        match &self.design_wind {
+            None => u.propulsion.power(v.norm()),
+            Some(w) => u.propulsion.mean_power_in_gusts((v - Vector3::from(w.mean_mps)).norm(), w.gust_std_mps),
+        }
+    }
+
+    /// The largest acceleration a UAV's thrust can give beyond gravity: its
+    /// `max_thrust_accel_mps2`, or by default a_max plus the drag at v_max against the twin's
+    /// mean wind and three gust deviations (so that compensating drag never eats into a_max).
+    pub fn thrust_authority_mps2(&self, craft: Craft) -> f64 {
+        let uav = self.uav(craft);
+        uav.max_thrust_accel_mps2.unwrap_or_else(|| {
+            let w = self.simulation.wind;
+            let airspeed = uav.v_max_mps + w.map_or(0.0, |w| Vector3::from(w.mean_mps).norm() + 3.0 * w.gust_std_mps);
+            uav.a_max_mps2 + w.map_or(0.0, |w| w.drag_per_s) * airspeed
+        })
     }
 
     /// Slot instants t_n = n·δt, n = 0..N−1 (the paper's n = 1..N).

@@ -14,7 +14,7 @@ use super::limits::*;
 use super::{Scene, SceneError};
 use crate::model::radiometer::ChannelUses;
 use crate::model::thz::{self, Propagation};
-use crate::model::{Irs, Propulsion};
+use crate::model::{Irs, Propulsion, Reserve};
 use crate::settings::SolverSettings;
 
 pub(super) struct Validator<'a> {
@@ -183,6 +183,7 @@ impl Validator<'_> {
         }
         let solver = self.solver(f.solver)?;
         let simulation = self.simulation(&f.simulation)?;
+        let design_wind = self.design_wind(f.mission.design_wind, simulation.wind)?;
         // The twin's controller (PD at ω rad/s on a semi-implicit Euler step) tracks only with
         // ω·h small; a coarser step once flew 160 m off the plan with "0 violations".
         let step_s = slot_s / simulation.physics_substeps as f64;
@@ -213,27 +214,31 @@ impl Validator<'_> {
             radio,
             power,
             epsilon,
+            design_wind,
             simulation,
             buildings,
         };
         for (field, value, range) in physical_ranges(&scene) {
             self.within(&field, value, range)?;
         }
+        let mut scene = scene;
+        scene.uirs.reserve = self.reserve(&scene, Craft::Uirs)?;
+        scene.ucj.reserve = self.reserve(&scene, Craft::Ucj)?;
         // What the twin flies must meet what the plan meets (one pass mark): the flown
         // reference leaves each waypoint by up to a_max·δt²/8 and tracks to within the
         // allowance, so the pinned starts need that room from D_s and from the ground.
-        let allowance = scene.waypoint_deviation_m() + TRACKING_ALLOWANCE_M;
+        let allowance = scene.waypoint_deviation_m() + scene.tracking_allowance_m();
         let separation = (scene.uirs.start - scene.ucj.start).norm();
         let need = scene.safety_distance_m + 2.0 * allowance;
         if scene.safety_distance_m > 0.0 && separation < need {
             return Err(self.err(
                 "ucj.start_m",
-                format!("starts {separation:.3} m from the UIRS; with mission.safety_distance_m = {} m the flown UAVs need {need:.3} m there (each may leave its waypoint by a_max·δt²/8 + {TRACKING_ALLOWANCE_M} m = {allowance:.4} m)", scene.safety_distance_m),
+                format!("starts {separation:.3} m from the UIRS; with mission.safety_distance_m = {} m the flown UAVs need {need:.3} m there (each may leave its waypoint by a_max·δt²/8 + {:.4} m = {allowance:.4} m)", scene.safety_distance_m, scene.tracking_allowance_m()),
             ));
         }
         for craft in Craft::BOTH {
             let u = scene.uav(craft);
-            let floor = 0.5 * u.body_height_m + TRACKING_ALLOWANCE_M;
+            let floor = 0.5 * u.body_height_m + scene.tracking_allowance_m();
             if u.start.z < floor {
                 return Err(self.err(
                     &format!("{}.start_m", craft.name()),
@@ -399,6 +404,7 @@ impl Validator<'_> {
                 }
             },
             propulsion,
+            reserve: Reserve::default(),
         })
     }
 
@@ -541,6 +547,71 @@ impl Validator<'_> {
             seed: s.seed,
             wind,
         })
+    }
+
+    /// The wind plans are made for: `[mission.design_wind]`, or the twin's `[simulation.wind]`;
+    /// None where it changes nothing a plan counts (no mean, and no gust that drag pushes with).
+    fn design_wind(&self, given: Option<DesignWind>, twin: Option<Wind>) -> Result<Option<DesignWind>, SceneError> {
+        let w = match given {
+            Some(w) => {
+                self.point("mission.design_wind.mean_mps", w.mean_mps)?;
+                self.non_negative("mission.design_wind.gust_std_mps", w.gust_std_mps)?;
+                self.non_negative("mission.design_wind.drag_per_s", w.drag_per_s)?;
+                w
+            }
+            None => match twin {
+                Some(w) => DesignWind { mean_mps: w.mean_mps, gust_std_mps: w.gust_std_mps, drag_per_s: w.drag_per_s },
+                None => return Ok(None),
+            },
+        };
+        let still = w.mean_mps == [0.0; 3] && (w.gust_std_mps == 0.0 || w.drag_per_s == 0.0);
+        Ok((!still).then_some(w))
+    }
+
+    /// What plans leave of a UAV's v_max and a_max in the design wind: the autopilot's
+    /// reserve against its gusts ([`Reserve::for_gusts`]), and what the thrust needs beyond
+    /// the acceleration, ‖a‖ + k·(‖v‖ + ‖w̄‖) within the authority less the gusts' share.
+    fn reserve(&self, scene: &Scene, craft: Craft) -> Result<Reserve, SceneError> {
+        let Some(w) = scene.design_wind else { return Ok(Reserve::default()) };
+        let u = scene.uav(craft);
+        let gusts = Reserve::for_gusts(w.gust_std_mps, w.drag_per_s);
+        let v = u.v_max_mps - gusts.speed_mps;
+        let thrust = scene.thrust_authority_mps2(craft)
+            - gusts.accel_mps2
+            - w.drag_per_s * (v + Vector3::from(w.mean_mps).norm());
+        let a = (u.a_max_mps2 - gusts.accel_mps2).min(thrust);
+        // A plan needs room to turn and to stop; a tenth of the vehicle's limits at least.
+        let (name, need) = (craft.name(), 0.1);
+        if v < need * u.v_max_mps {
+            return Err(self.err("mission.design_wind.gust_std_mps", format!("gusts of σ {} m/s through drag {}/s need a speed reserve of {} m/s, which leaves {name}'s plans less than {need} of v_max_mps = {} m/s", readable(w.gust_std_mps), readable(w.drag_per_s), readable(gusts.speed_mps), readable(u.v_max_mps))));
+        }
+        if a < need * u.a_max_mps2 {
+            let (field, why) = if u.a_max_mps2 - gusts.accel_mps2 < need * u.a_max_mps2 {
+                (
+                    "mission.design_wind.gust_std_mps".to_string(),
+                    format!(
+                        "a gust reserve of {} m/s² (gusts of σ {} m/s through drag {}/s)",
+                        readable(gusts.accel_mps2),
+                        readable(w.gust_std_mps),
+                        readable(w.drag_per_s)
+                    ),
+                )
+            } else {
+                (format!("{name}.max_thrust_accel_mps2"), format!("the thrust authority of {} m/s² less the gust reserve ({} m/s²) and the drag at v_max in the design mean wind", readable(scene.thrust_authority_mps2(craft)), readable(gusts.accel_mps2)))
+            };
+            return Err(self.err(
+                &field,
+                format!(
+                    "{why} leaves {name}'s plans {} m/s², less than {need} of a_max_mps2 = {} m/s²",
+                    readable(a.max(0.0)),
+                    readable(u.a_max_mps2)
+                ),
+            ));
+        }
+        // The gusts' own reserve where the thrust does not bind (exactly, not a_max − a).
+        let accel_mps2 =
+            if thrust < u.a_max_mps2 - gusts.accel_mps2 { u.a_max_mps2 - thrust } else { gusts.accel_mps2 };
+        Ok(Reserve { speed_mps: gusts.speed_mps, accel_mps2 })
     }
 
     fn buildings(&self, list: &[Building]) -> Result<Vec<Building>, SceneError> {

@@ -15,9 +15,7 @@ use serde::Serialize;
 use crate::plan::Plan;
 use crate::scene::{Craft, Scene, Uav, Wind};
 
-/// Natural frequency and damping of the position loop (critically damped).
-pub const TRACKING_OMEGA_RAD_S: f64 = 3.0;
-pub const TRACKING_DAMPING: f64 = 1.0;
+pub use crate::model::wind::{TRACKING_DAMPING, TRACKING_OMEGA_RAD_S};
 // The scene refuses physics steps coarser than MAX_PHYSICS_STEP_S; the controller tracks
 // with ω·h ≤ 0.3.
 const _: () = assert!(TRACKING_OMEGA_RAD_S * crate::scene::MAX_PHYSICS_STEP_S <= 0.3 + 1e-12);
@@ -167,17 +165,6 @@ pub fn command(
         a *= a_lim / a.norm();
     }
     a
-}
-
-/// The largest acceleration the vehicle's thrust can give beyond gravity: the scene's
-/// `max_thrust_accel_mps2`, or by default a_max plus the drag at v_max against the mean wind
-/// and three gust deviations (so that compensating still-air drag never eats into a_max).
-pub fn thrust_authority(scene: &Scene, uav: &Uav) -> f64 {
-    uav.max_thrust_accel_mps2.unwrap_or_else(|| {
-        let w = scene.simulation.wind;
-        let airspeed = uav.v_max_mps + w.map_or(0.0, |w| Vector3::from(w.mean_mps).norm() + 3.0 * w.gust_std_mps);
-        uav.a_max_mps2 + w.map_or(0.0, |w| w.drag_per_s) * airspeed
-    })
 }
 
 /// Seeded gusts: per axis, x ← x·e^{−h/τ} + σ√(1 − e^{−2h/τ})·N(0, 1).
@@ -357,6 +344,7 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
         energy_j: 0.0,
     };
     let mut last_v = [world.state(0).1, world.state(1).1];
+    let design_mean = scene.design_mean_wind();
     for k in 0..=total {
         let t = k as f64 * h;
         let wind = gusts.as_mut().map(|g| g.advance(h));
@@ -368,7 +356,8 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
             a_cmd[i] = command(uav, &q, &v, reference, h);
             let achieved = if k == 0 { Vector3::zeros() } else { (v - last_v[i]) / h };
             last_v[i] = v;
-            let power = uav.propulsion.power(v.norm());
+            // The paper's P at the airspeed, in the wind as it blows at this step.
+            let power = uav.propulsion.power((v - wind.unwrap_or_else(Vector3::zeros)).norm());
             let state = State {
                 q: q.into(),
                 v: v.into(),
@@ -394,11 +383,12 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
             let body = &mut world.physics.bodies[world.bodies[i]];
             let v = n(body.linvel());
             // Thrust balances gravity, delivers the commanded (kinematic, ≤ a_max) acceleration
-            // and cancels the known still-air drag −k·v, within the vehicle's own authority;
-            // drag acts on the airspeed, so only the wind remains as a disturbance.
+            // and cancels the drag −k·(v − w̄) at the plan's design mean wind w̄ (zero in still
+            // air; the autopilot's wind estimate), within the vehicle's own authority; drag
+            // acts on the airspeed, so only the wind's departure from w̄ is a disturbance.
             let drag = scene.simulation.wind.map_or(0.0, |w| w.drag_per_s);
-            let mut thrust = a_cmd[i] + v * drag;
-            let authority = thrust_authority(scene, uav);
+            let mut thrust = a_cmd[i] + (v - design_mean) * drag;
+            let authority = scene.thrust_authority_mps2(craft);
             if thrust.norm() > authority {
                 thrust *= authority / thrust.norm();
             }

@@ -290,3 +290,35 @@ fn issue_11_best_threshold_is_finite_when_everything_is_declared_h1() {
     let again = covert_twin::model::radiometer::evaluate_threshold(&h0, &h1, d.threshold);
     assert_eq!((again.false_alarm, again.missed_detection), (d.false_alarm, d.missed_detection));
 }
+
+/// The propulsion's mean over gusts (issue 36) against a Monte Carlo of P at the gusted
+/// airspeed: within 1 % at cruising airspeeds, and above the mean (so plans overcount the
+/// energy) near hover, where the induced term's fall with any gust is not in the form.
+#[test]
+fn issue_36_mean_power_in_gusts_matches_monte_carlo() {
+    let p = paper_propulsion();
+    let mut rng = ChaCha8Rng::seed_from_u64(36);
+    let normal = rand_distr::StandardNormal;
+    for sigma in [1.0, 2.0, 3.0] {
+        for u in [0.0, 5.0, 10.0, 20.0, 30.0] {
+            let n = 50_000;
+            let mean = (0..n)
+                .map(|_| {
+                    let g: [f64; 3] = [0, 1, 2].map(|i| {
+                        let z: f64 = rand_distr::Distribution::sample(&normal, &mut rng);
+                        z * if i == 2 { sigma / 3.0 } else { sigma }
+                    });
+                    p.power(Vector3::new(u - g[0], -g[1], -g[2]).norm())
+                })
+                .sum::<f64>()
+                / n as f64;
+            let form = p.mean_power_in_gusts(u, sigma);
+            if u >= 10.0 {
+                assert!((form / mean - 1.0).abs() < 0.01, "u {u}, σ {sigma}: {form} against {mean}");
+            } else {
+                assert!(form >= mean, "u {u}, σ {sigma}: {form} below {mean}");
+            }
+        }
+    }
+    assert_eq!(p.mean_power_in_gusts(12.0, 0.0), p.power(12.0));
+}

@@ -400,19 +400,25 @@ fn issue_11_simulate_refuses_a_plan_made_for_another_epsilon() {
     assert!(err.contains("another scene") && err.contains("epsilon (plan: 0.03, scene: 0.01)"), "{err}");
 }
 
-/// A plan knows its scene: its fingerprint leaves out `[simulation]`, so the same plan flies
-/// under other wind, trials or seeds, and `[solver]`, which only says how it was found.
+/// A plan knows its scene: its fingerprint leaves out `[simulation]` but the design wind, so
+/// the same plan flies under other wind, trials or seeds where the scene says what wind it
+/// was made for (`[mission.design_wind]`), and `[solver]`, which only says how it was found.
 #[test]
 fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
     let (scene, solver) = small_scene(0.01);
     let p = planner::plan(&scene, &solver, Scheme::Iftr, &mut []).unwrap();
-    let text = small_scene_text(0.01).replace("trials = 4000", "trials = 300")
-        + "\n[simulation.wind]\nmean_mps = [1.0, 0.0, 0.0]\ngust_std_mps = 0.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
+    let wind = "\n[simulation.wind]\nmean_mps = [1.0, 0.0, 0.0]\ngust_std_mps = 0.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
+    let still = "[mission]\ndesign_wind = { mean_mps = [0.0, 0.0, 0.0], gust_std_mps = 0.0, drag_per_s = 0.1 }\n";
+    let text = small_scene_text(0.01).replace("trials = 4000", "trials = 300").replace("[mission]\n", still) + wind;
     let (windy, windy_solver) =
         Scene::from_toml_str(&text.replace("[solver]\n", "[solver]\nstarts = 2\n"), Path::new("windy.toml")).unwrap();
     assert_eq!(windy_solver.starts, 2);
     assert_eq!(scene.fingerprint(), windy.fingerprint());
     assert!(twin::simulate(&windy, &p, Options::default()).is_ok());
+    // Without it the twin's wind is the design wind: another scene for a plan.
+    let (designed, _) = Scene::from_toml_str(&(small_scene_text(0.01) + wind), Path::new("windy.toml")).unwrap();
+    let err = twin::simulate(&designed, &p, Options::default()).unwrap_err().to_string();
+    assert!(err.contains("design_wind"), "{err}");
     let (moved, _) = Scene::from_toml_str(
         &small_scene_text(0.01).replace("[-150.7, 56.8]", "[-150.0, 56.8]"),
         Path::new("moved.toml"),
@@ -420,6 +426,41 @@ fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
     .unwrap();
     let err = twin::simulate(&moved, &p, Options::default()).unwrap_err().to_string();
     assert!(err.contains("ues[0] (plan: [-150.7,56.8,0.0], scene: [-150.0,56.8,0.0])"), "{err}");
+}
+
+/// Issue 36: a plan made for the scene's wind keeps a reserve of acceleration and speed, and
+/// the autopilot holds both UAVs on it through the design gusts; the same mission planned for
+/// still air and flown in that wind has no authority left and leaves its path.
+#[test]
+fn issue_36_a_plan_for_the_wind_keeps_the_authority_to_fly_it() {
+    let wind = "\n[simulation.wind]\nmean_mps = [3.0, 0.0, 0.0]\ngust_std_mps = 1.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
+    let (scene, solver) = Scene::from_toml_str(&(small_scene_text(0.01) + wind), Path::new("windy.toml")).unwrap();
+    let reserve = covert_twin::model::Reserve::for_gusts(1.5, 0.1);
+    assert_eq!(scene.uirs.reserve, reserve);
+    assert!(reserve.accel_mps2 > 0.0 && reserve.speed_mps > 0.0);
+    let p = jtcd(&scene, &solver);
+    for s in &p.slots {
+        assert!(s.v_r().norm() <= scene.uirs.plan_v_max_mps() * (1.0 + 1e-6));
+    }
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let r = &report.summary;
+    assert!(r.violations.is_empty(), "{:?}", r.violations);
+    assert!(r.max_tracking_error_m < 0.5, "{}", r.max_tracking_error_m);
+    // The plan counts the propulsion at the airspeed, the gusts' mean in: the flown energy
+    // agrees with it to within a gust draw's spread.
+    assert!((r.apc_flown_w / r.apc_planned_w - 1.0).abs() < 0.05, "{} against {}", r.apc_flown_w, r.apc_planned_w);
+    let still = "[mission]\ndesign_wind = { mean_mps = [0.0, 0.0, 0.0], gust_std_mps = 0.0, drag_per_s = 0.1 }\n";
+    let (open, open_solver) =
+        Scene::from_toml_str(&(small_scene_text(0.01).replace("[mission]\n", still) + wind), Path::new("open.toml"))
+            .unwrap();
+    assert!(open.design_wind.is_none() && open.uirs.reserve.is_none());
+    let q = jtcd(&open, &open_solver);
+    let (report, _) = twin::simulate(&open, &q, Options { trials: Some(100), ..Options::default() }).unwrap();
+    assert!(
+        report.summary.violations.iter().any(|v| v.kind == ViolationKind::Tracking),
+        "{:?}",
+        report.summary.violations
+    );
 }
 
 /// Regression (issue 11): powers ×1000 passed.

@@ -14,6 +14,7 @@ use super::beam;
 use crate::conic::{Affine, Program, Solution, Var};
 use crate::links::{taken_leakage, Judging, SlotGains, Worst};
 use crate::los;
+use crate::model::propulsion::{GUST_CUBIC, GUST_TRACE};
 use crate::plan::Slot;
 use crate::planner::covert_cap::{capped_p_a, judged_gains};
 use crate::scene::{Craft, Scene};
@@ -26,7 +27,7 @@ pub const SPEED_MPS: f64 = 10.0;
 /// The other UAV's propulsion power in a slot (fixed in this block).
 pub fn other_power(scene: &Scene, s: &Slot, craft: Craft) -> f64 {
     let other = craft.other();
-    scene.uav(other).propulsion.power(s.velocity(other).norm())
+    scene.propulsion_power(other, &s.velocity(other))
 }
 
 /// The moving UAV's variables in one trajectory program: positions p (100 m) and velocities
@@ -54,7 +55,7 @@ impl Flight {
 
     /// Both UAVs' propulsion power at the local point, 100 W.
     pub fn g_lo(&self, scene: &Scene, slots: &[Slot], craft: Craft, i: usize) -> f64 {
-        (scene.uav(craft).propulsion.power(self.v_lo[i].norm()) + other_power(scene, &slots[i], craft)) / 100.0
+        (scene.propulsion_power(craft, &self.v_lo[i]) + other_power(scene, &slots[i], craft)) / 100.0
     }
 }
 
@@ -107,7 +108,7 @@ pub fn flight_with(
         // C1 with E1: ‖v[n+1] − v[n]‖ ≤ a_max δt, with room for the solver's residuals,
         // which the velocities from C1 amplify by 1/δt.
         prog.soc(
-            uav.a_max_mps2 * dt / SPEED_MPS * (1.0 - kinematic),
+            uav.plan_a_max_mps2() * dt / SPEED_MPS * (1.0 - kinematic),
             vec![w[i + 1][0] - w[i][0], w[i + 1][1] - w[i][1]],
         );
     }
@@ -125,7 +126,7 @@ pub fn flight_with(
     }
     // The zone where the last slot ends (q[N−1] + v[N−1]δt, which the twin flies to), where
     // it could bind: a start within v_max·δt of the zone's edge.
-    if scene.horizontal_distance_from_ap(&uav.start) + uav.v_max_mps * dt > scene.zone_radius_m {
+    if scene.horizontal_distance_from_ap(&uav.start) + uav.plan_v_max_mps() * dt > scene.zone_radius_m {
         let end = |c: usize| Affine::from(p[n - 1][c]) + w[n - 1][c] * step;
         prog.soc(scene.zone_radius_m / LENGTH_M, vec![end(0) - scene.ap.x / LENGTH_M, end(1) - scene.ap.y / LENGTH_M]);
     }
@@ -158,7 +159,12 @@ fn safety(
     let alt = uav.start.z;
     let dt = scene.slot_s;
     let margin = solver.margins.linear;
-    let ramp = (uav.a_max_mps2 + scene.uav(craft.other()).a_max_mps2) * dt * dt / 8.0;
+    // Each flown UAV may leave its waypoint by its reference's ramp and, in the design wind,
+    // by the error its autopilot holds it to.
+    let peer = scene.uav(craft.other());
+    let ramp = (uav.plan_a_max_mps2() + peer.plan_a_max_mps2()) * dt * dt / 8.0
+        + uav.reserve.tracking_m()
+        + peer.reserve.tracking_m();
     let d_s = scene.safety_distance_m;
     let constrain = |prog: &mut Program, here: [Affine; 2], here_lo: Vector3<f64>, other: Vector3<f64>, dip: f64| {
         let d_lo = here_lo.xy() - other.xy();
@@ -363,7 +369,8 @@ fn outside_buildings(prog: &mut Program, scene: &Scene, craft: Craft, p: &[[Var;
     }
 }
 
-/// The propulsion epigraph, per slot (in 100 W): g = [P_o(1 + c0‖v‖²) + c1‖v‖³ + P_i t + P_other]/100.
+/// The propulsion epigraph, per slot (in 100 W): g = [P_o(1 + c0‖u‖²) + c1‖u‖³ + P_i t + P_other]/100,
+/// u = v − w̄ the airspeed in the design wind's mean (u = v in still air), with ‖v‖ ≤ v_max.
 fn propulsion(
     prog: &mut Program,
     scene: &Scene,
@@ -375,38 +382,54 @@ fn propulsion(
 ) -> Vec<Affine> {
     let uav = scene.uav(craft);
     let prop = &uav.propulsion;
+    let speed_max = uav.plan_v_max_mps() / SPEED_MPS * (1.0 - solver.margins.kinematic);
+    let wind = scene.design_mean_wind();
+    let gust_var = scene.design_wind.map_or(0.0, |w| w.gust_std_mps * w.gust_std_mps);
     let mut g: Vec<Affine> = Vec::with_capacity(slots.len());
     for (i, s) in slots.iter().enumerate() {
-        let sigma = prog.var(); // ≥ ‖v‖ / 10
+        let sigma = prog.var(); // ≥ ‖u‖ / 10
         let e = prog.var(); // ≥ σ²
         let h = prog.var(); // ≥ σ³
-        let t = prog.var(); // ≥ induced factor t(v)
-        prog.soc(sigma, vec![w[i][0].into(), w[i][1].into()]);
-        prog.le(sigma, uav.v_max_mps / SPEED_MPS * (1.0 - solver.margins.kinematic));
+        let t = prog.var(); // ≥ induced factor t(u)
+        let air = [w[i][0] - wind.x / SPEED_MPS, w[i][1] - wind.y / SPEED_MPS];
+        if scene.design_wind.is_none() {
+            prog.soc(sigma, vec![w[i][0].into(), w[i][1].into()]);
+            prog.le(sigma, speed_max);
+        } else {
+            // The vertical wind blows through the rotor at any ground velocity.
+            prog.soc(sigma, vec![air[0].clone(), air[1].clone(), Affine::constant(wind.z / SPEED_MPS)]);
+            prog.soc(speed_max, vec![w[i][0].into(), w[i][1].into()]);
+        }
         prog.rotated_soc(e, 1.0, vec![sigma.into()]);
         // h ≥ σ³ as two second-order cones rather than a power cone (clarabel needs fewer
         // iterations on them): σ² ≤ c and c² ≤ hσ.
         let c = prog.var();
         prog.rotated_soc(c, 1.0, vec![sigma.into()]);
         prog.rotated_soc(h, sigma, vec![c.into()]);
-        // (p41_cst3_cvx)/(P52_cond2) with E4: 2t t_lo − t_lo² + 2c2(2v_loᵀv − ‖v_lo‖²) ≥ 1/t².
-        let v = v_lo[i].xy();
-        let t_lo = prop.induced_factor(v.norm());
+        // (p41_cst3_cvx)/(P52_cond2) with E4: 2t t_lo − t_lo² + 2c2(2u_loᵀu − ‖u_lo‖²) ≥ 1/t²
+        // (the vertical wind a constant of both).
+        let u = v_lo[i] - wind;
+        let t_lo = prop.induced_factor(u.norm());
         let y = t * (2.0 * t_lo) - t_lo * t_lo
-            + (w[i][0] * (2.0 * v.x * SPEED_MPS) + w[i][1] * (2.0 * v.y * SPEED_MPS) - v.norm_squared())
+            + (air[0].clone() * (2.0 * u.x * SPEED_MPS) + air[1].clone() * (2.0 * u.y * SPEED_MPS) + 2.0 * u.z * u.z
+                - u.norm_squared())
                 * (2.0 * prop.c2);
         // y ≥ 1/t², likewise: 1 ≤ t·r and r² ≤ y.
         let r = prog.var();
         prog.rotated_soc(t, r, vec![Affine::constant(1.0)]);
         prog.rotated_soc(y, 1.0, vec![r.into()]);
         let other = other_power(scene, s, craft);
-        g.push(
-            (e * (prop.blade_profile_w * prop.c0 * SPEED_MPS * SPEED_MPS)
-                + h * (prop.c1 * SPEED_MPS.powi(3))
-                + t * prop.induced_w
-                + (prop.blade_profile_w + other))
-                * 0.01,
-        );
+        let mut power = e * (prop.blade_profile_w * prop.c0 * SPEED_MPS * SPEED_MPS)
+            + h * (prop.c1 * SPEED_MPS.powi(3))
+            + t * prop.induced_w
+            + (prop.blade_profile_w + other);
+        if gust_var > 0.0 {
+            // The gusts' mean excess (Propulsion::mean_power_in_gusts), convex in σ.
+            power = power
+                + sigma * (prop.c1 * GUST_CUBIC * gust_var * SPEED_MPS)
+                + prop.blade_profile_w * prop.c0 * GUST_TRACE * gust_var;
+        }
+        g.push(power * 0.01);
     }
     g
 }

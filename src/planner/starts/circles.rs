@@ -57,7 +57,7 @@ fn flyable_radius(scene: &Scene, uav: &Uav) -> f64 {
     // A chord of a circle of radius r is 2r·sin(π/chords) long and the velocity turns by
     // 2π/chords per slot, so ‖Δv‖ = 2‖v‖sin(π/chords).
     let half_turn = (std::f64::consts::PI / chords).sin();
-    let max_speed = uav.v_max_mps.min(uav.a_max_mps2 * scene.slot_s / (2.0 * half_turn));
+    let max_speed = uav.plan_v_max_mps().min(uav.plan_a_max_mps2() * scene.slot_s / (2.0 * half_turn));
     0.99 * max_speed * scene.slot_s / (2.0 * half_turn)
 }
 

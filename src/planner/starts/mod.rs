@@ -101,6 +101,11 @@ pub const WINDOW_STARTS: usize = 2;
 /// tours; among buildings, with up to [`WINDOW_STARTS`] window tours after the circles.
 pub fn initial_points(scene: &Scene, solver: &SolverSettings, count: usize) -> Result<Vec<Initial>, PlanError> {
     link_budget(scene)?;
+    // The starts are made in still air (within the wind's reserve): tours whose tracking
+    // program counts the propulsion in a mean wind bend toward the cheap airspeeds, and the
+    // blocks, which plan the wind, do not climb out of them (docs/TWIN.md, "Wind").
+    let calm = scene.design_wind.map(|_| scene.in_still_air());
+    let scene = calm.as_ref().unwrap_or(scene);
     let mut out = Vec::with_capacity(count + WINDOW_STARTS);
     out.push(circles::first(scene, solver));
     if count > 1 && scene.ues.len() > 1 {

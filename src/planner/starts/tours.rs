@@ -271,11 +271,11 @@ impl Tour {
                 .windows(2)
                 .map(|w| (w[1].velocity(craft) - w[0].velocity(craft)).norm() / scene.slot_s)
                 .fold(0.0, f64::max);
-            if speed > uav.v_max_mps * (1.0 + 1e-6) || accel > uav.a_max_mps2 * (1.0 + 1e-6) {
+            if speed > uav.plan_v_max_mps() * (1.0 + 1e-6) || accel > uav.plan_a_max_mps2() * (1.0 + 1e-6) {
                 return Err(PlanError::TourTracking {
                     tour: self.name.clone(),
                     craft,
-                    problem: format!("the inexact solve flies {speed:.2} m/s and {accel:.2} m/s² against limits of {} m/s and {} m/s²", uav.v_max_mps, uav.a_max_mps2),
+                    problem: format!("the inexact solve flies {speed:.2} m/s and {accel:.2} m/s² against limits of {} m/s and {} m/s²", uav.plan_v_max_mps(), uav.plan_a_max_mps2()),
                 });
             }
         }
@@ -319,8 +319,8 @@ pub fn phase_lengths(weights: &[f64], n: usize) -> Vec<usize> {
 /// C3 with room at every instant, slot midpoint and the last slot's end (the trajectory
 /// blocks keep the same).
 fn separated(scene: &Scene, slots: &[Slot]) -> bool {
-    let need =
-        scene.safety_distance_m * 1.05 + (scene.uirs.a_max_mps2 + scene.ucj.a_max_mps2) * scene.slot_s * scene.slot_s;
+    let need = scene.safety_distance_m * 1.05
+        + (scene.uirs.plan_a_max_mps2() + scene.ucj.plan_a_max_mps2()) * scene.slot_s * scene.slot_s;
     let last = &slots[slots.len() - 1];
     let end = (last.q_r() + last.v_r() * scene.slot_s) - (last.q_j() + last.v_j() * scene.slot_s);
     let rel: Vec<Vector3<f64>> = slots.iter().map(|s| s.q_r() - s.q_j()).chain([end]).collect();

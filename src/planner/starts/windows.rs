@@ -371,8 +371,8 @@ fn quickest_pass(
     let law = routes::Law {
         v_in: 0.0,
         v_out: 0.0,
-        v_max: scene.uirs.v_max_mps.min(scene.ucj.v_max_mps),
-        accel: scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2),
+        v_max: scene.uirs.plan_v_max_mps().min(scene.ucj.plan_v_max_mps()),
+        accel: scene.uirs.plan_a_max_mps2().min(scene.ucj.plan_a_max_mps2()),
     };
     let orders: Vec<Vec<usize>> = if k <= PASS_ORDER_UES {
         permutations(k).into_iter().filter(|o| o[0] <= o[k - 1]).collect()
@@ -579,8 +579,8 @@ struct Legs {
 
 impl Legs {
     fn between(scene: &Scene, obstacles: &[Obstacles; 2], pairs: &[Pair]) -> Legs {
-        let v_max = CRUISE_SPEED * scene.uirs.v_max_mps.min(scene.ucj.v_max_mps);
-        let accel = CRUISE_ACCEL * scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2);
+        let v_max = CRUISE_SPEED * scene.uirs.plan_v_max_mps().min(scene.ucj.plan_v_max_mps());
+        let accel = CRUISE_ACCEL * scene.uirs.plan_a_max_mps2().min(scene.ucj.plan_a_max_mps2());
         let pass = PASS_SPEED * v_max / CRUISE_SPEED;
         let law = routes::Law { v_in: pass, v_out: pass, v_max, accel };
         let stops = |c: Craft| -> Vec<Vector2<f64>> {
@@ -625,8 +625,8 @@ impl Legs {
     /// fit the mission (the tracking program then has no room to cut corners, only the stops
     /// it must reach).
     fn flat_out(self, scene: &Scene) -> Legs {
-        let v_max = scene.uirs.v_max_mps.min(scene.ucj.v_max_mps);
-        let accel = scene.uirs.a_max_mps2.min(scene.ucj.a_max_mps2);
+        let v_max = scene.uirs.plan_v_max_mps().min(scene.ucj.plan_v_max_mps());
+        let accel = scene.uirs.plan_a_max_mps2().min(scene.ucj.plan_a_max_mps2());
         let pass = PASS_SPEED * v_max;
         self.timed_at(routes::Law { v_in: pass, v_out: pass, v_max, accel })
     }
