@@ -214,14 +214,18 @@ impl Scene {
     }
 
     /// The largest acceleration a UAV's thrust can give beyond gravity: its
-    /// `max_thrust_accel_mps2`, or by default a_max plus the drag at v_max against the twin's
-    /// mean wind and three gust deviations (so that compensating drag never eats into a_max).
+    /// `max_thrust_accel_mps2`, or by default a_max plus the drag at v_max against the mean
+    /// wind and three gust deviations, of the twin's wind or the design wind, whichever asks
+    /// more (so that compensating drag never eats into a_max).
     pub fn thrust_authority_mps2(&self, craft: Craft) -> f64 {
         let uav = self.uav(craft);
         uav.max_thrust_accel_mps2.unwrap_or_else(|| {
-            let w = self.simulation.wind;
-            let airspeed = uav.v_max_mps + w.map_or(0.0, |w| Vector3::from(w.mean_mps).norm() + 3.0 * w.gust_std_mps);
-            uav.a_max_mps2 + w.map_or(0.0, |w| w.drag_per_s) * airspeed
+            let drag_at = |mean: [f64; 3], gust: f64, drag: f64| {
+                drag * (uav.v_max_mps + (Vector3::from(mean).norm() + 3.0 * gust))
+            };
+            let twin = self.simulation.wind.map_or(0.0, |w| drag_at(w.mean_mps, w.gust_std_mps, w.drag_per_s));
+            let design = self.design_wind.map_or(0.0, |w| drag_at(w.mean_mps, w.gust_std_mps, w.drag_per_s));
+            uav.a_max_mps2 + twin.max(design)
         })
     }
 
