@@ -428,6 +428,20 @@ fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
     assert!(err.contains("ues[0] (plan: [-150.7,56.8,0.0], scene: [-150.0,56.8,0.0])"), "{err}");
 }
 
+/// Regression (issue 36): a design wind given without `[simulation.wind]` took the still-air
+/// thrust authority (a_max), so the drag at v_max ate the plans' acceleration (paper scene:
+/// 6 → 3.45 m/s² for gusts of 0.25 m/s). The default authority covers either wind's drag.
+#[test]
+fn issue_36_a_design_wind_without_the_twins_wind_keeps_only_the_gust_reserve() {
+    let design = "[mission]\ndesign_wind = { mean_mps = [0.0, 0.0, 0.0], gust_std_mps = 0.25, drag_per_s = 0.1 }\n";
+    let (scene, _) =
+        Scene::from_toml_str(&small_scene_text(0.01).replace("[mission]\n", design), Path::new("design.toml")).unwrap();
+    assert!(scene.simulation.wind.is_none());
+    let gusts = covert_twin::model::Reserve::for_gusts(0.25, 0.1);
+    assert_eq!(scene.uirs.reserve, gusts);
+    assert_eq!(scene.ucj.plan_a_max_mps2(), scene.ucj.a_max_mps2 - gusts.accel_mps2);
+}
+
 /// Issue 36: a plan made for the scene's wind keeps a reserve of acceleration and speed, and
 /// the autopilot holds both UAVs on it through the design gusts; the same mission planned for
 /// still air and flown in that wind has no authority left and leaves its path.
