@@ -8,7 +8,7 @@ use super::flight::{self, Flight};
 use crate::los::Link;
 use crate::model::radiometer::{ChannelUses, Sampling};
 use crate::plan::{Metrics, Plan, Scheme};
-use crate::scene::Scene;
+use crate::scene::{DesignWind, Scene, Wind};
 use crate::settings::CovertOver;
 
 /// The radiometers' settings: Monte-Carlo trials per hypothesis, the seed of their streams,
@@ -209,6 +209,11 @@ pub struct Report {
     pub channel_uses: ChannelUses,
     pub seed: u64,
     pub physics_step_s: f64,
+    /// The wind the twin flew in, and the one the plan was made for (absent: still air).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wind: Option<Wind>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design_wind: Option<DesignWind>,
     /// What `verify` found wrong with the plan (one line each); empty for a verified plan.
     /// A report with any is a report on a plan that breaks its own constraints.
     pub plan_violations: Vec<String>,
@@ -218,8 +223,9 @@ pub struct Report {
 
 /// The format of report.json this build writes (1: without the field; 2: ζ* and rates at the
 /// slot instants; 3: averaged over each slot's flown window, with the instants beside them;
-/// 4: each slot's power over the window its plan counts it over, and APC their mean).
-pub const REPORT_FORMAT: u32 = 4;
+/// 4: each slot's power over the window its plan counts it over, and APC their mean; 5: the
+/// twin's wind and the plan's design wind).
+pub const REPORT_FORMAT: u32 = 5;
 
 impl Report {
     /// The report of `plan` flown as `flight`: the slots' rows (each with the links blocked
@@ -301,6 +307,8 @@ impl Report {
             channel_uses: radiometers.uses,
             seed: radiometers.seed,
             physics_step_s: flight.step_s,
+            wind: scene.simulation.wind,
+            design_wind: scene.design_wind,
             summary,
             slots: rows.into_iter().map(|(r, _)| r).collect(),
         }
@@ -322,6 +330,9 @@ impl Report {
             r.slots.iter().filter(|x| x.flags.contains(&SlotFlag::Invalid)).map(|x| x.slot).collect();
         if let Some(first) = invalid.first() {
             t.push_str(&format!("WARNING: {} slots (the first: {first}) have powers or phases out of their range and were not evaluated: no rate, not covert\n", invalid.len()));
+        }
+        if let Some(w) = unforeseen_wind(r.wind, r.design_wind) {
+            t.push_str(&format!("WARNING: flown in a wind the plan was not made for ({w}): the plan's reserve and propulsion are its own wind's, and the difference is flown open loop\n"));
         }
         let mut row =
             |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
@@ -374,6 +385,21 @@ impl Report {
         }
         t
     }
+}
+
+/// How the twin's wind exceeds the plan's design wind, if it does: another mean, stronger
+/// gusts or more drag.
+fn unforeseen_wind(wind: Option<Wind>, design: Option<DesignWind>) -> Option<String> {
+    let w = wind?;
+    let (mean, gust, drag) = design.map_or(([0.0; 3], 0.0, 0.0), |d| (d.mean_mps, d.gust_std_mps, d.drag_per_s));
+    let still = w.mean_mps == [0.0; 3] && (w.gust_std_mps == 0.0 || w.drag_per_s == 0.0);
+    let designed = w.mean_mps == mean && w.gust_std_mps <= gust && w.drag_per_s <= drag;
+    (!still && !designed).then(|| {
+        format!(
+            "the twin's mean {:?} m/s, gusts σ {} m/s, drag {}/s; the plan's {:?} m/s, σ {} m/s, {}/s",
+            w.mean_mps, w.gust_std_mps, w.drag_per_s, mean, gust, drag
+        )
+    })
 }
 
 /// The runs of [`Unjammed`] slots, and the count of slots with a shortfall they do not explain.

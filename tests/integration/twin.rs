@@ -475,6 +475,9 @@ fn issue_36_a_plan_for_the_wind_keeps_the_authority_to_fly_it() {
         "{:?}",
         report.summary.violations
     );
+    // The report says which wind it flew in and that the plan was not made for it.
+    assert!(report.design_wind.is_none() && report.wind.is_some());
+    assert!(report.to_text().starts_with("WARNING: flown in a wind the plan was not made for"), "{}", report.to_text());
 }
 
 /// Regression (issue 11): powers ×1000 passed.
