@@ -16,7 +16,7 @@ pub const TRACKING_DAMPING: f64 = 1.0;
 /// The gust a reserve covers, in gust standard deviations σ: twice σ, which the horizontal
 /// gust's magnitude passes 13.5 % of the time (Rayleigh: e⁻²). The loop rides out the rest,
 /// since a plan asks for a_max only in turns shorter than a gust lasts; each σ of reserve
-/// costs the plan a few per cent of mAEE (docs/TWIN.md, "Wind", measures both).
+/// costs the plan a few per cent of mAEE (docs/RESULTS.md, "Wind", measures both).
 pub const GUST_QUANTILE: f64 = 2.0;
 
 /// What a plan leaves of a UAV's limits for its autopilot: it flies at most v_max − speed and

@@ -198,7 +198,7 @@ impl Validator<'_> {
         let name = f
             .name
             .unwrap_or_else(|| self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
-        let scene = Scene {
+        let mut scene = Scene {
             name,
             source: self.file.to_path_buf(),
             duration_s,
@@ -221,9 +221,10 @@ impl Validator<'_> {
         for (field, value, range) in physical_ranges(&scene) {
             self.within(&field, value, range)?;
         }
-        let mut scene = scene;
-        scene.uirs.reserve = self.reserve(&scene, Craft::Uirs)?;
-        scene.ucj.reserve = self.reserve(&scene, Craft::Ucj)?;
+        // Errors of the reserve name the table the design wind came from.
+        let wind_table = if f.mission.design_wind.is_some() { "mission.design_wind" } else { "simulation.wind" };
+        scene.uirs.reserve = self.reserve(&scene, Craft::Uirs, wind_table)?;
+        scene.ucj.reserve = self.reserve(&scene, Craft::Ucj, wind_table)?;
         // What the twin flies must meet what the plan meets (one pass mark): the flown
         // reference leaves each waypoint by up to a_max·δt²/8 and tracks to within the
         // allowance, so the pinned starts need that room from D_s and from the ground.
@@ -571,7 +572,7 @@ impl Validator<'_> {
     /// What plans leave of a UAV's v_max and a_max in the design wind: the autopilot's
     /// reserve against its gusts ([`Reserve::for_gusts`]), and what the thrust needs beyond
     /// the acceleration, ‖a‖ + k·(‖v‖ + ‖w̄‖) within the authority less the gusts' share.
-    fn reserve(&self, scene: &Scene, craft: Craft) -> Result<Reserve, SceneError> {
+    fn reserve(&self, scene: &Scene, craft: Craft, wind_table: &str) -> Result<Reserve, SceneError> {
         let Some(w) = scene.design_wind else { return Ok(Reserve::default()) };
         let u = scene.uav(craft);
         let gusts = Reserve::for_gusts(w.gust_std_mps, w.drag_per_s);
@@ -583,12 +584,12 @@ impl Validator<'_> {
         // A plan needs room to turn and to stop; a tenth of the vehicle's limits at least.
         let (name, need) = (craft.name(), 0.1);
         if v < need * u.v_max_mps {
-            return Err(self.err("mission.design_wind.gust_std_mps", format!("gusts of σ {} m/s through drag {}/s need a speed reserve of {} m/s, which leaves {name}'s plans less than {need} of v_max_mps = {} m/s", readable(w.gust_std_mps), readable(w.drag_per_s), readable(gusts.speed_mps), readable(u.v_max_mps))));
+            return Err(self.err(&format!("{wind_table}.gust_std_mps"), format!("gusts of σ {} m/s through drag {}/s need a speed reserve of {} m/s, which leaves {name}'s plans less than {need} of v_max_mps = {} m/s", readable(w.gust_std_mps), readable(w.drag_per_s), readable(gusts.speed_mps), readable(u.v_max_mps))));
         }
         if a < need * u.a_max_mps2 {
             let (field, why) = if u.a_max_mps2 - gusts.accel_mps2 < need * u.a_max_mps2 {
                 (
-                    "mission.design_wind.gust_std_mps".to_string(),
+                    format!("{wind_table}.gust_std_mps"),
                     format!(
                         "a gust reserve of {} m/s² (gusts of σ {} m/s through drag {}/s)",
                         readable(gusts.accel_mps2),

@@ -72,32 +72,46 @@ fn all_finite(v: &serde_json::Value) -> bool {
 
 const BOUND: Duration = Duration::from_secs(60);
 
+const WINDS: &str = "\n[simulation.wind]\nmean_mps = [3.0, 1.0, 0.0]\ngust_std_mps = 1.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n\n[mission.design_wind]\nmean_mps = [3.0, 1.0, 0.0]\ngust_std_mps = 2.0\ndrag_per_s = 0.12\n";
+
+/// A scene text is refused with a message that names the file, or validates, and then its
+/// summary, the circles' metrics and verify's checks are finite and within the bound.
+fn validates_or_explains(text: &str) -> Result<(), TestCaseError> {
+    let t0 = Instant::now();
+    match Scene::from_toml_str(text, Path::new("mutated.toml")) {
+        Err(e) => {
+            let msg = e.to_string();
+            prop_assert!(msg.starts_with("mutated.toml"), "{msg}");
+            prop_assert!(msg.len() < 600, "an unreadable message: {msg}");
+        }
+        Ok((scene, solver)) => {
+            let summary = SceneSummary::of(&scene, &solver);
+            let text = summary.to_text();
+            prop_assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+            prop_assert!(all_finite(&serde_json::to_value(&summary).unwrap()));
+            if let Ok(slots) = circles::initial_slots(&scene, &solver) {
+                let m = metrics(&scene, solver.objective_over, &slots);
+                prop_assert!(m.maee.is_finite() && m.apc_w.is_finite());
+                let _ = verify::check_slots(&scene, &solver, &slots);
+            }
+        }
+    }
+    prop_assert!(t0.elapsed() < BOUND);
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_scenes_validate_or_explain_and_never_print_non_finite(edits in prop::collection::vec((0usize..1000, hostile()), 1..4)) {
-        let text = mutate(&common::small_scene_text(0.01), &edits);
-        let t0 = Instant::now();
-        match Scene::from_toml_str(&text, Path::new("mutated.toml")) {
-            Err(e) => {
-                let msg = e.to_string();
-                prop_assert!(msg.starts_with("mutated.toml"), "{msg}");
-                prop_assert!(msg.len() < 600, "an unreadable message: {msg}");
-            }
-            Ok((scene, solver)) => {
-                let summary = SceneSummary::of(&scene, &solver);
-                let text = summary.to_text();
-                prop_assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
-                prop_assert!(all_finite(&serde_json::to_value(&summary).unwrap()));
-                if let Ok(slots) = circles::initial_slots(&scene, &solver) {
-                    let m = metrics(&scene, solver.objective_over, &slots);
-                    prop_assert!(m.maee.is_finite() && m.apc_w.is_finite());
-                    let _ = verify::check_slots(&scene, &solver, &slots);
-                }
-            }
-        }
-        prop_assert!(t0.elapsed() < BOUND);
+        validates_or_explains(&mutate(&common::small_scene_text(0.01), &edits))?;
+    }
+
+    /// The same with a twin's wind and a design wind, whose numbers the reserve is made of.
+    #[test]
+    fn mutated_windy_scenes_validate_or_explain_and_never_print_non_finite(edits in prop::collection::vec((0usize..1000, hostile()), 1..4)) {
+        validates_or_explains(&mutate(&(common::small_scene_text(0.01) + WINDS), &edits))?;
     }
 
     #[test]
