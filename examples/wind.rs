@@ -7,7 +7,7 @@
 //!
 //!     cargo run --release --example wind -- scenes/paper.toml [trials] [draws]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use covert_twin::plan::Scheme;
 use covert_twin::planner;
@@ -21,10 +21,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let trials: usize = args.next().map(|t| t.parse()).transpose()?.unwrap_or(200);
     let draws: u64 = args.next().map(|t| t.parse()).transpose()?.unwrap_or(5);
     let (scene, solver) = Scene::load(&path)?;
+    let text = std::fs::read_to_string(&path)?;
     let drag = scene.simulation.wind.map_or(0.1, |w| w.drag_per_s);
     let plan = |s: &Scene| planner::plan(s, &solver, Scheme::Jtcd, &mut []);
     let calm = DesignWind { mean_mps: [0.0; 3], gust_std_mps: 0.0, drag_per_s: drag };
-    let still = Scene::from_toml_str(&with_design_wind(&path, &calm)?, &path)?.0;
+    let still = Scene::from_toml_str(&with_design_wind(&text, &path, &calm)?, &path)?.0;
     let open = plan(&still)?;
     println!("scene {}, JTCD, drag {drag}/s, gust time constant 2 s, {trials} trials, {draws} gust draws per row (seeds 1–{draws}); still-air plan {:.1} bits/J\n", scene.name, open.metrics.maee);
     println!("| mean wind m/s | gust σ m/s | plan | planned bits/J | ÷ still-air plan | max tracking error m | violations (all draws) | flown ÷ planned: mean, least | APC flown ÷ planned | covert slots, least |");
@@ -32,8 +33,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cases = [(0.0, 0.25), (0.0, 1.0), (0.0, 2.0), (0.0, 3.0), (2.0, 0.0), (5.0, 0.0), (10.0, 0.0), (5.0, 2.0)];
     for (mean, gust) in cases {
         let wind = Wind { mean_mps: [mean, 0.0, 0.0], gust_std_mps: gust, gust_time_constant_s: 2.0, drag_per_s: drag };
-        let design = DesignWind { mean_mps: wind.mean_mps, gust_std_mps: gust, drag_per_s: drag };
-        let windy = Scene::from_toml_str(&with_design_wind(&path, &design)?, &path)?.0;
+        let design = DesignWind::from(wind);
+        let windy = Scene::from_toml_str(&with_design_wind(&text, &path, &design)?, &path)?.0;
         let designed = plan(&windy)?;
         for (label, s, p) in [("open loop", &still, &open), ("for this wind", &windy, &designed)] {
             let (mut err, mut violations, mut ratios, mut apc, mut covert) =
@@ -65,8 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 /// The scene file with its design wind set (the text's own `[mission]` table gains the key).
-fn with_design_wind(path: &PathBuf, w: &DesignWind) -> Result<String, Box<dyn std::error::Error>> {
-    let text = std::fs::read_to_string(path)?;
+fn with_design_wind(text: &str, path: &Path, w: &DesignWind) -> Result<String, Box<dyn std::error::Error>> {
     let key = format!(
         "[mission]\ndesign_wind = {{ mean_mps = [{:?}, {:?}, {:?}], gust_std_mps = {:?}, drag_per_s = {:?} }}\n",
         w.mean_mps[0], w.mean_mps[1], w.mean_mps[2], w.gust_std_mps, w.drag_per_s

@@ -4,8 +4,8 @@ use serde::{Deserialize, Serialize};
 
 /// tr Σ / σ² of the gusts (σ on each horizontal axis, σ/3 vertically), and the cubic term's
 /// second-order coefficient (3/2)(tr Σ + σ²)/σ² ([`Propulsion::mean_power_in_gusts`]).
-pub const GUST_TRACE: f64 = 2.0 + 1.0 / 9.0;
-pub const GUST_CUBIC: f64 = 1.5 * (GUST_TRACE + 1.0);
+const GUST_TRACE: f64 = 2.0 + 1.0 / 9.0;
+const GUST_CUBIC: f64 = 1.5 * (GUST_TRACE + 1.0);
 
 /// Constants of the propulsion model of one UAV.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -40,10 +40,15 @@ impl Propulsion {
         if gust_std_mps == 0.0 {
             return self.power(airspeed_mps);
         }
+        let (constant_w, per_mps) = self.gust_excess(gust_std_mps);
+        self.power(airspeed_mps) + constant_w + per_mps * airspeed_mps
+    }
+
+    /// The gusts' mean excess over P(u) in [`Propulsion::mean_power_in_gusts`], affine in ‖u‖:
+    /// (W, W per m/s of airspeed).
+    pub fn gust_excess(&self, gust_std_mps: f64) -> (f64, f64) {
         let var = gust_std_mps * gust_std_mps;
-        self.power(airspeed_mps)
-            + self.blade_profile_w * self.c0 * GUST_TRACE * var
-            + self.c1 * GUST_CUBIC * var * airspeed_mps
+        (self.blade_profile_w * self.c0 * GUST_TRACE * var, self.c1 * GUST_CUBIC * var)
     }
 
     /// t(v) = (√(1 + c2² v⁴) − c2 v²)^{1/2}, the induced-power factor; it satisfies

@@ -126,6 +126,20 @@ pub struct DesignWind {
     pub drag_per_s: f64,
 }
 
+impl DesignWind {
+    /// Still air as far as a plan counts it: no mean, and no gust that drag pushes with.
+    pub fn is_still(&self) -> bool {
+        self.mean_mps == [0.0; 3] && (self.gust_std_mps == 0.0 || self.drag_per_s == 0.0)
+    }
+}
+
+impl From<Wind> for DesignWind {
+    /// The twin's wind as a design wind (what a scene without `[mission.design_wind]` plans for).
+    fn from(w: Wind) -> DesignWind {
+        DesignWind { mean_mps: w.mean_mps, gust_std_mps: w.gust_std_mps, drag_per_s: w.drag_per_s }
+    }
+}
+
 /// Settings of the time-stepped twin.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct SimulationSettings {

@@ -561,12 +561,11 @@ impl Validator<'_> {
                 w
             }
             None => match twin {
-                Some(w) => DesignWind { mean_mps: w.mean_mps, gust_std_mps: w.gust_std_mps, drag_per_s: w.drag_per_s },
+                Some(w) => DesignWind::from(w),
                 None => return Ok(None),
             },
         };
-        let still = w.mean_mps == [0.0; 3] && (w.gust_std_mps == 0.0 || w.drag_per_s == 0.0);
-        Ok((!still).then_some(w))
+        Ok((!w.is_still()).then_some(w))
     }
 
     /// What plans leave of a UAV's v_max and a_max in the design wind: the autopilot's
@@ -577,9 +576,8 @@ impl Validator<'_> {
         let u = scene.uav(craft);
         let gusts = Reserve::for_gusts(w.gust_std_mps, w.drag_per_s);
         let v = u.v_max_mps - gusts.speed_mps;
-        let thrust = scene.thrust_authority_mps2(craft)
-            - gusts.accel_mps2
-            - w.drag_per_s * (v + Vector3::from(w.mean_mps).norm());
+        let authority = scene.thrust_authority_mps2(craft);
+        let thrust = authority - gusts.accel_mps2 - w.drag_per_s * (v + Vector3::from(w.mean_mps).norm());
         let a = (u.a_max_mps2 - gusts.accel_mps2).min(thrust);
         // A plan needs room to turn and to stop; a tenth of the vehicle's limits at least.
         let (name, need) = (craft.name(), 0.1);
@@ -598,7 +596,7 @@ impl Validator<'_> {
                     ),
                 )
             } else {
-                (format!("{name}.max_thrust_accel_mps2"), format!("the thrust authority of {} m/s² less the gust reserve ({} m/s²) and the drag at v_max in the design mean wind", readable(scene.thrust_authority_mps2(craft)), readable(gusts.accel_mps2)))
+                (format!("{name}.max_thrust_accel_mps2"), format!("the thrust authority of {} m/s² less the gust reserve ({} m/s²) and the drag at v_max in the design mean wind", readable(authority), readable(gusts.accel_mps2)))
             };
             return Err(self.err(
                 &field,

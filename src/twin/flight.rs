@@ -15,7 +15,7 @@ use serde::Serialize;
 use crate::plan::Plan;
 use crate::scene::{Craft, Scene, Uav, Wind};
 
-pub use crate::model::wind::{TRACKING_DAMPING, TRACKING_OMEGA_RAD_S};
+use crate::model::wind::{TRACKING_DAMPING, TRACKING_OMEGA_RAD_S};
 // The scene refuses physics steps coarser than MAX_PHYSICS_STEP_S; the controller tracks
 // with ω·h ≤ 0.3.
 const _: () = assert!(TRACKING_OMEGA_RAD_S * crate::scene::MAX_PHYSICS_STEP_S <= 0.3 + 1e-12);

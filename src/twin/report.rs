@@ -390,11 +390,10 @@ impl Report {
 /// How the twin's wind exceeds the plan's design wind, if it does: another mean, stronger
 /// gusts or more drag.
 fn unforeseen_wind(wind: Option<Wind>, design: Option<DesignWind>) -> Option<String> {
-    let w = wind?;
+    let w = DesignWind::from(wind?);
     let (mean, gust, drag) = design.map_or(([0.0; 3], 0.0, 0.0), |d| (d.mean_mps, d.gust_std_mps, d.drag_per_s));
-    let still = w.mean_mps == [0.0; 3] && (w.gust_std_mps == 0.0 || w.drag_per_s == 0.0);
     let designed = w.mean_mps == mean && w.gust_std_mps <= gust && w.drag_per_s <= drag;
-    (!still && !designed).then(|| {
+    (!w.is_still() && !designed).then(|| {
         format!(
             "the twin's mean {:?} m/s, gusts σ {} m/s, drag {}/s; the plan's {:?} m/s, σ {} m/s, {}/s",
             w.mean_mps, w.gust_std_mps, w.drag_per_s, mean, gust, drag

@@ -14,7 +14,6 @@ use super::beam;
 use crate::conic::{Affine, Program, Solution, Var};
 use crate::links::{taken_leakage, Judging, SlotGains, Worst};
 use crate::los;
-use crate::model::propulsion::{GUST_CUBIC, GUST_TRACE};
 use crate::plan::Slot;
 use crate::planner::covert_cap::{capped_p_a, judged_gains};
 use crate::scene::{Craft, Scene};
@@ -384,7 +383,7 @@ fn propulsion(
     let prop = &uav.propulsion;
     let speed_max = uav.plan_v_max_mps() / SPEED_MPS * (1.0 - solver.margins.kinematic);
     let wind = scene.design_mean_wind();
-    let gust_var = scene.design_wind.map_or(0.0, |w| w.gust_std_mps * w.gust_std_mps);
+    let gusts = scene.design_wind.filter(|w| w.gust_std_mps > 0.0).map(|w| prop.gust_excess(w.gust_std_mps));
     let mut g: Vec<Affine> = Vec::with_capacity(slots.len());
     for (i, s) in slots.iter().enumerate() {
         let sigma = prog.var(); // ≥ ‖u‖ / 10
@@ -393,6 +392,7 @@ fn propulsion(
         let t = prog.var(); // ≥ induced factor t(u)
         let air = [w[i][0] - wind.x / SPEED_MPS, w[i][1] - wind.y / SPEED_MPS];
         if scene.design_wind.is_none() {
+            // In still air one cone bounds both the speed and the propulsion's.
             prog.soc(sigma, vec![w[i][0].into(), w[i][1].into()]);
             prog.le(sigma, speed_max);
         } else {
@@ -423,11 +423,9 @@ fn propulsion(
             + h * (prop.c1 * SPEED_MPS.powi(3))
             + t * prop.induced_w
             + (prop.blade_profile_w + other);
-        if gust_var > 0.0 {
-            // The gusts' mean excess (Propulsion::mean_power_in_gusts), convex in σ.
-            power = power
-                + sigma * (prop.c1 * GUST_CUBIC * gust_var * SPEED_MPS)
-                + prop.blade_profile_w * prop.c0 * GUST_TRACE * gust_var;
+        if let Some((constant_w, per_mps)) = gusts {
+            // The gusts' mean excess (Propulsion::mean_power_in_gusts), affine in σ.
+            power = power + sigma * (per_mps * SPEED_MPS) + constant_w;
         }
         g.push(power * 0.01);
     }
