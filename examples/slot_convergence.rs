@@ -57,7 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     &scene,
                     &plan.slots[n].irs_phases,
                     plan.slots[n].ue,
-                    &slot_path(&plan.slots, n, scene.slot_s, samples),
+                    &slot_path(scene.velocities_before(), &plan.slots, n, scene.slot_s, samples),
                 )
             })
             .collect()

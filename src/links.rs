@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::los::{self, Link};
 use crate::model::thz::PathExponent;
 use crate::model::{BobLink, WillieLink};
-use crate::scene::Scene;
+use crate::scene::{Craft, Scene};
 use crate::settings::{CovertOver, Covertness, SolverSettings};
 
 /// How covertness is judged, which the caller says (the planner its settings, the verifier
@@ -371,8 +371,11 @@ impl Worst {
         let ap_hidden = los::blocker_robust(b, q_r, &scene.ap, r).is_some();
         // The slot's own bound for any path, but not at a start (slot 0's path is
         // one-sided); then the pieces' where the path is known.
-        let moving = |q: &Vector3<f64>, start: &Vector3<f64>| spread.filter(|_| (q - start).norm() > AT_START_M);
-        let (spread_r, spread_j) = (moving(q_r, &scene.uirs.start), moving(q_j, &scene.ucj.start));
+        let moving = |q: &Vector3<f64>, craft: Craft| {
+            let ends = [scene.uav(craft).start, scene.end_point(craft)];
+            spread.filter(|_| ends.iter().all(|e| (q - e).norm() > AT_START_M))
+        };
+        let (spread_r, spread_j) = (moving(q_r, Craft::Uirs), moving(q_j, Craft::Ucj));
         for (q_k, nominal) in scene.ues.iter().zip(array) {
             let d_k = (q_r - q_k).norm();
             w.array.push(spread_of_array.widen(*nominal, turn(r, d_a) + turn(r, d_k)));

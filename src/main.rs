@@ -228,6 +228,48 @@ struct TwinArgs {
     /// violations and the summary says so first.
     #[arg(long)]
     allow_violations: bool,
+    /// Fly in closed loop: re-plan the rest of the mission from the UAVs' state every
+    /// EVERY_S seconds of simulated time, and whenever a UAV strays --replan-tracking from
+    /// its reference (default: the scene's `simulation.replan_every_s`; open loop without).
+    #[arg(long, value_name = "EVERY_S")]
+    replan: Option<f64>,
+    /// The tracking error that triggers a re-plan, m (default: the scene's
+    /// `simulation.replan_tracking_m`).
+    #[arg(long, value_name = "M")]
+    replan_tracking: Option<f64>,
+}
+
+impl TwinArgs {
+    /// The twin's options, the closed loop's checked against the scene's.
+    fn options(&self, scene: &Scene) -> Result<twin::Options, String> {
+        let positive = |flag: &str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(x)
+            } else {
+                Err(format!(
+                    "{flag}: must be a positive number of {}, got {x}",
+                    if flag == "--replan" { "seconds" } else { "metres" }
+                ))
+            }
+        };
+        let sim = &scene.simulation;
+        let every_s = self.replan.map(|x| positive("--replan", x)).transpose()?.or(sim.replan_every_s);
+        let tracking_m = self.replan_tracking.map(|x| positive("--replan-tracking", x)).transpose()?;
+        if tracking_m.is_some() && every_s.is_none() {
+            return Err("--replan-tracking: needs --replan (or the scene's simulation.replan_every_s)".into());
+        }
+        let replan = every_s.map(|every_s| covert_twin::scene::Replanning {
+            every_s,
+            tracking_m: tracking_m.unwrap_or(sim.replan_tracking_m),
+        });
+        Ok(twin::Options {
+            trials: self.trials,
+            seed: self.seed,
+            allow_violations: self.allow_violations,
+            replan,
+            ..twin::Options::default()
+        })
+    }
 }
 
 fn main() -> ExitCode {
@@ -301,34 +343,36 @@ fn run(cli: Cli) -> Result<bool, String> {
             }
             Ok(v.passed)
         }
-        Command::Simulate { scene, plan, out, rrd, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
+        Command::Simulate { scene, plan, out, rrd, twin } => {
             let (scene, _) = load_scene(&scene)?;
+            let options = twin.options(&scene)?;
             let plan_value = load_plan(&plan)?;
             // Every output is checked before the twin flies.
             for path in std::iter::once(&out).chain(&rrd) {
                 covert_twin::io::check_writable(path).map_err(|e| format!("{}: {e}", path.display()))?;
             }
-            let (report, flight) = simulate(&scene, &plan_value, trials, seed, allow_violations, &plan)?;
+            let (report, flight) = simulate(&scene, &plan_value, options, &plan)?;
             covert_twin::io::write_json(&out, &report).map_err(|e| format!("{}: {e}", out.display()))?;
             covert_twin::io::write_std(covert_twin::io::Std::Out, format_args!("{}", report.to_text()));
             say!("wrote {}", out.display());
             if let Some(path) = rrd {
                 record(Some((&path, &path)), &scene, &plan_value, &flight, &report)?;
             }
-            if spawn {
+            if twin.spawn {
                 record(None, &scene, &plan_value, &flight, &report)?;
             }
             Ok(true)
         }
         Command::Inspect { rrd, json } => inspect(&rrd, json),
-        Command::Run { scene, scheme, out, planner, twin: TwinArgs { trials, seed, spawn, allow_violations } } => {
+        Command::Run { scene, scheme, out, planner, twin } => {
             let (scene, mut solver) = load_scene(&scene)?;
             planner.apply(&mut solver)?;
+            let options = twin.options(&scene)?;
             // The three outputs are built in a staging folder beside `out` and swapped in
             // together; a folder that cannot be written fails here, before any planning.
             let staged = covert_twin::io::Staged::begin(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
             // Whatever fails, the old set stays as it was and no staging folder is left.
-            let published = match run_into(&scene, &solver, scheme, &staged, trials, seed, allow_violations, spawn) {
+            let published = match run_into(&scene, &solver, scheme, &staged, options, twin.spawn) {
                 Ok(passed) => staged
                     .publish()
                     .map(|_| passed)
@@ -412,13 +456,10 @@ fn run_into(
     solver: &SolverSettings,
     scheme: Scheme,
     staged: &covert_twin::io::Staged,
-    trials: Option<usize>,
-    seed: Option<u64>,
-    allow_violations: bool,
+    options: twin::Options,
     spawn: bool,
 ) -> Result<bool, String> {
     let mut progress = Progress::new();
-    let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
     let bar = progress::bar(scene.slots as u64, "twin: slot {pos}/{len} {bar:30}");
     let t0 = std::time::Instant::now();
     let run = Pipeline { scene, solver, scheme, fly: Fly::Always(options) }.run(
@@ -469,16 +510,8 @@ fn pipeline_error(scene: &Scene, e: PipelineError) -> String {
     }
 }
 
-fn simulate(
-    scene: &Scene,
-    plan: &Plan,
-    trials: Option<usize>,
-    seed: Option<u64>,
-    allow_violations: bool,
-    path: &Path,
-) -> Result<(Report, Flight), String> {
+fn simulate(scene: &Scene, plan: &Plan, options: twin::Options, path: &Path) -> Result<(Report, Flight), String> {
     let start = std::time::Instant::now();
-    let options = twin::Options { trials, seed, allow_violations, ..twin::Options::default() };
     // A bar on a terminal: with many trials the radiometers take long.
     let bar = progress::bar(scene.slots as u64, "twin: slot {pos}/{len} {bar:30}");
     let out = twin::simulate_with_progress(scene, plan, options, &progress::ticker(&bar))

@@ -8,7 +8,7 @@ use crate::links::{taken_leakage, Judging, SlotAverage, SlotGains};
 use crate::los::Link;
 use crate::model::WillieLink;
 use crate::plan::{slot_path, Plan, Slot};
-use crate::scene::{Craft, Scene, Uav};
+use crate::scene::{Craft, Scene};
 use crate::settings::{CovertOver, Covertness, SolverSettings};
 
 /// Relative violation above which `verify` fails.
@@ -132,19 +132,24 @@ fn flight(
     c: &mut Collector,
     scene: &Scene,
     slots: &[Slot],
-    uav: &Uav,
+    craft: Craft,
     pos: fn(&Slot) -> [f64; 3],
     vel: fn(&Slot) -> [f64; 3],
     names: [&'static str; 6],
 ) {
+    let uav = scene.uav(craft);
     let n = slots.len();
     let q: Vec<nalgebra::Vector3<f64>> = slots.iter().map(|s| pos(s).into()).collect();
     let v: Vec<nalgebra::Vector3<f64>> = slots.iter().map(|s| vel(s).into()).collect();
     let scale_pos = uav.v_max_mps * scene.slot_s;
     c.add(
         names[0],
-        "q[1] = q[N] = start; metres / (v_max·δt)",
-        (0..n).map(|i| if i == 0 || i == n - 1 { (q[i] - uav.start).norm() / scale_pos } else { 0.0 }),
+        "q[1] = q[N] = start (a leg's: q[1] where it starts, q[N] where the mission ends); metres / (v_max·δt)",
+        (0..n).map(|i| match i {
+            0 => (q[i] - uav.start).norm() / scale_pos,
+            _ if i == n - 1 => (q[i] - scene.end_point(craft)).norm() / scale_pos,
+            _ => 0.0,
+        }),
     );
     // The zone at every waypoint and where the last slot ends (q[N] = q[N−1] + v[N−1]δt,
     // which the twin flies to).
@@ -177,8 +182,14 @@ fn flight(
     let dv = uav.plan_a_max_mps2() * scene.slot_s;
     c.add(
         names[4],
-        "‖v[n+1] − v[n]‖ ≤ a_max·δt (E1; a_max less the wind's reserve); relative to a_max·δt",
-        (0..n).map(|i| if i + 1 < n { ((v[i + 1] - v[i]).norm() - dv) / dv } else { 0.0 }),
+        "‖v[n+1] − v[n]‖ ≤ a_max·δt (E1; a_max less the wind's reserve; a leg's first from the velocity it flies in at); relative to a_max·δt",
+        (0..n).map(|i| {
+            let into = match (i, &scene.leg) {
+                (0, Some(_)) => ((v[0] - scene.velocity_before(craft)).norm() - dv) / dv,
+                _ => 0.0,
+            };
+            into.max(if i + 1 < n { ((v[i + 1] - v[i]).norm() - dv) / dv } else { 0.0 })
+        }),
     );
     c.add(
         names[5],
@@ -248,7 +259,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
         &mut c,
         scene,
         slots,
-        &scene.uirs,
+        Craft::Uirs,
         |s| s.q_r,
         |s| s.v_r,
         [
@@ -264,7 +275,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
         &mut c,
         scene,
         slots,
-        &scene.ucj,
+        Craft::Ucj,
         |s| s.q_j,
         |s| s.v_j,
         [
@@ -370,7 +381,12 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
             if !judgeable(s) {
                 return f64::INFINITY;
             }
-            let avg = SlotAverage::over(scene, &s.irs_phases, s.ue, &slot_path(slots, n, scene.slot_s, samples));
+            let avg = SlotAverage::over(
+                scene,
+                &s.irs_phases,
+                s.ue,
+                &slot_path(scene.velocities_before(), slots, n, scene.slot_s, samples),
+            );
             shortfall(s, &|m| avg.willie(scene, m, s.p_a, s.p_j_hat, covertness).zeta_star())
         });
         let name = "C7s covertness (slot average)";

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::links::{trapezoid, Judging, PathPoint, Piece, SlotAverage, SlotGains};
 use crate::los;
-use crate::scene::{Craft, Scene};
+use crate::scene::{Craft, Leg, Scene};
 use crate::settings::{Beam, BlockForm, ObjectiveOver, SchedulePower, SolverSettings};
 
 pub use history::{BeamSlot, BlockKind, BlockRun, Extraction, InnerStep, Iteration, StartRun, Termination};
@@ -264,7 +264,7 @@ pub fn slot_rate_on(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot]
     if s.ue >= scene.ues.len() || s.p_a <= 0.0 {
         return slot_rate(scene, s);
     }
-    let path = || slot_path(slots, n, scene.slot_s, scene.simulation.slot_samples);
+    let path = || slot_path(scene.velocities_before(), slots, n, scene.slot_s, scene.simulation.slot_samples);
     if objective_over == ObjectiveOver::SlotMean {
         return crate::links::mean_bob_rate(scene, &s.irs_phases, s.ue, &path(), s.p_a, s.p_j_hat);
     }
@@ -290,11 +290,11 @@ pub fn slot_rate_on(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot]
 /// Both UAVs' planned positions over slot `n`, at `samples` equally spaced instants
 /// τ ∈ [−δt/2, δt/2] about t_n with trapezoid weights: on the half-segments to the
 /// neighbouring slots' midpoints, q[n] + v[n−1]τ before t_n and q[n] + v[n]τ after (where
-/// the twin's reference runs; before the mission the UAVs hover at their starts).
-pub fn slot_path(slots: &[Slot], n: usize, slot_s: f64, samples: usize) -> Vec<PathPoint> {
+/// the twin's reference runs; before slot 0 the UAVs fly at `before`, UIRS then UCJ:
+/// [`Scene::velocities_before`], hovering before a mission).
+pub fn slot_path(before: [Vector3<f64>; 2], slots: &[Slot], n: usize, slot_s: f64, samples: usize) -> Vec<PathPoint> {
     let s = &slots[n];
-    let before = |v: fn(&Slot) -> Vector3<f64>| if n > 0 { v(&slots[n - 1]) } else { Vector3::zeros() };
-    let (v_r0, v_j0) = (before(Slot::v_r), before(Slot::v_j));
+    let (v_r0, v_j0) = if n > 0 { (slots[n - 1].v_r(), slots[n - 1].v_j()) } else { (before[0], before[1]) };
     let taus: Vec<f64> = (0..samples).map(|i| slot_s * (i as f64 / (samples.max(2) - 1) as f64 - 0.5)).collect();
     let weights = trapezoid(&taus);
     taus.iter()
@@ -312,13 +312,13 @@ pub const PIECES_PER_HALF: usize = 4;
 
 /// Slot `n`'s planned path ([`slot_path`]) in [`PIECES_PER_HALF`] equal pieces per
 /// half-segment, for the slot-mean bounds of covertness ([`crate::links::Worst::over_slot`]).
-pub fn slot_pieces(slots: &[Slot], n: usize, slot_s: f64) -> Vec<Piece> {
+pub fn slot_pieces(before: [Vector3<f64>; 2], slots: &[Slot], n: usize, slot_s: f64) -> Vec<Piece> {
     let s = &slots[n];
-    let before = |v: fn(&Slot) -> Vector3<f64>| if n > 0 { v(&slots[n - 1]) } else { Vector3::zeros() };
+    let (v_r0, v_j0) = if n > 0 { (slots[n - 1].v_r(), slots[n - 1].v_j()) } else { (before[0], before[1]) };
     let j = PIECES_PER_HALF;
     let piece_s = 0.5 * slot_s / j as f64;
     let mut pieces = Vec::with_capacity(2 * j);
-    for (side, v_r, v_j) in [(-1.0, before(Slot::v_r), before(Slot::v_j)), (1.0, s.v_r(), s.v_j())] {
+    for (side, v_r, v_j) in [(-1.0, v_r0, v_j0), (1.0, s.v_r(), s.v_j())] {
         for i in 0..j {
             let tau = side * (i as f64 + 0.5) * piece_s;
             pieces.push(Piece {
@@ -337,7 +337,7 @@ pub fn slot_pieces(slots: &[Slot], n: usize, slot_s: f64) -> Vec<Piece> {
 /// cases from its planned path ([`slot_pieces`]); the planner's and the verifier's one form.
 pub fn slot_gains(scene: &Scene, slots: &[Slot], n: usize, phases: &[f64], judging: Judging) -> SlotGains {
     let s = &slots[n];
-    let pieces = judging.spread.map(|_| slot_pieces(slots, n, scene.slot_s));
+    let pieces = judging.spread.map(|_| slot_pieces(scene.velocities_before(), slots, n, scene.slot_s));
     SlotGains::judged(scene, &s.q_r(), &s.q_j(), phases, judging, pieces.as_deref())
 }
 
@@ -353,28 +353,37 @@ pub fn hover_power(scene: &Scene) -> f64 {
     Craft::BOTH.into_iter().map(|c| scene.propulsion_power(c, &Vector3::zeros())).sum()
 }
 
+/// Both UAVs' power before slot 0: hovering, or in a leg at the velocities flown into it.
+pub fn power_before(scene: &Scene) -> f64 {
+    Craft::BOTH.into_iter().map(|c| scene.propulsion_power(c, &scene.velocity_before(c))).sum()
+}
+
 /// Both UAVs' propulsion power in slot `n` of `slots` as the plan counts it: over the slot's
-/// window [t_n − δt/2, t_n + δt/2] (`SlotMean`: half of it at v[n−1], hovering before the
-/// mission, half at v[n]), or at v[n] (`Waypoint`, the paper's).
+/// window [t_n − δt/2, t_n + δt/2] (`SlotMean`: half of it at v[n−1], [`power_before`] slot
+/// 0, half at v[n]), or at v[n] (`Waypoint`, the paper's).
 pub fn slot_power_on(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot], n: usize) -> f64 {
     let here = slot_power(scene, &slots[n]);
     match objective_over {
         ObjectiveOver::Waypoint => here,
         ObjectiveOver::SlotMean => {
-            0.5 * (here + if n > 0 { slot_power(scene, &slots[n - 1]) } else { hover_power(scene) })
+            0.5 * (here + if n > 0 { slot_power(scene, &slots[n - 1]) } else { power_before(scene) })
         }
     }
 }
 
 /// mAEE, mACT and APC of a list of slots, from the true formulas, each slot counted over the
 /// window `objective_over` says.
+///
+/// A leg's metrics are its whole mission's: the slots before it as the leg holds them, then
+/// its own.
 pub fn metrics(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot]) -> Metrics {
-    Metrics::of_slots(
-        scene.ues.len(),
-        slots.iter().enumerate().map(|(n, s)| {
-            (s.ue, slot_rate_on(scene, objective_over, slots, n), slot_power_on(scene, objective_over, slots, n))
-        }),
-    )
+    let each = slots.iter().enumerate().map(|(n, s)| {
+        (s.ue, slot_rate_on(scene, objective_over, slots, n), slot_power_on(scene, objective_over, slots, n))
+    });
+    match &scene.leg {
+        None => Metrics::of_slots(scene.ues.len(), each),
+        Some(leg) => Metrics::after(leg, scene.ues.len(), each),
+    }
 }
 
 impl Metrics {
@@ -392,6 +401,26 @@ impl Metrics {
             }
             power += p / n;
         }
+        Metrics::of_sums(aee, act, power)
+    }
+
+    /// The whole mission's metrics of a leg's slots: `leg`'s sums before it, then these.
+    pub fn after(leg: &Leg, ues: usize, slots: impl Iterator<Item = (usize, f64, f64)>) -> Metrics {
+        let n = leg.mission_slots.max(1) as f64;
+        let mut aee: Vec<f64> = (0..ues).map(|k| leg.efficiency_before.get(k).copied().unwrap_or(0.0) / n).collect();
+        let mut act: Vec<f64> = (0..ues).map(|k| leg.rate_before.get(k).copied().unwrap_or(0.0) / n).collect();
+        let mut power = leg.power_before / n;
+        for (ue, rate, p) in slots {
+            if ue < ues {
+                aee[ue] += rate / p / n;
+                act[ue] += rate / n;
+            }
+            power += p / n;
+        }
+        Metrics::of_sums(aee, act, power)
+    }
+
+    fn of_sums(aee: Vec<f64>, act: Vec<f64>, power: f64) -> Metrics {
         let (worst_ue, maee) = aee.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 0.0));
         let mact_bps = act.iter().copied().fold(f64::INFINITY, f64::min);
         Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }

@@ -77,6 +77,29 @@ pub fn plan(
     scheme: Scheme,
     observers: &mut [&mut dyn Observer],
 ) -> Result<Plan, PlanError> {
+    plan_from(scene, solver, scheme, None, observers)
+}
+
+/// Re-plans a leg of a mission in flight (`scene.leg`) from one start: `in_force`, the plan
+/// in force for the leg's slots, tracked from where the UAVs are ([`starts::warm`]), then the
+/// scheme's blocks as [`plan`] runs them.
+pub fn replan(
+    scene: &Scene,
+    solver: &SolverSettings,
+    scheme: Scheme,
+    in_force: &[Slot],
+    observers: &mut [&mut dyn Observer],
+) -> Result<Plan, PlanError> {
+    plan_from(scene, solver, scheme, Some(in_force), observers)
+}
+
+fn plan_from(
+    scene: &Scene,
+    solver: &SolverSettings,
+    scheme: Scheme,
+    warm: Option<&[Slot]>,
+    observers: &mut [&mut dyn Observer],
+) -> Result<Plan, PlanError> {
     let clock = Instant::now();
     // TD keeps the initial schedule and powers by definition: its trajectory blocks are the
     // paper's, whose powers are fixed, whatever the settings say.
@@ -106,15 +129,18 @@ pub fn plan(
     };
     // Every UE needs a slot of its own, or mAEE (a minimum over the UEs) is 0 whatever the
     // plan: say so before any work.
-    if scene.slots < scene.ues.len() {
+    if scene.slots < scene.ues.len() && scene.leg.is_none() {
         return Err(PlanError::TooFewSlots { slots: scene.slots, ues: scene.ues.len() });
     }
     if scheme != Scheme::Iftr && scene.slots * scene.ues.len() > MAX_PAIRS {
         return Err(PlanError::TooLarge { slots: scene.slots, ues: scene.ues.len(), limit: MAX_PAIRS });
     }
-    let count = if scheme == Scheme::Iftr { 1 } else { solver.starts };
+    let count = if scheme == Scheme::Iftr || warm.is_some() { 1 } else { solver.starts };
     notify(Event::Preparing { starts: count, ues: scene.ues.len(), slots: scene.slots });
-    let initial = starts::initial_points(scene, solver, count).map_err(|e| e.renumbered(&near))?;
+    let initial = match warm {
+        None => starts::initial_points(scene, solver, count).map_err(|e| e.renumbered(&near))?,
+        Some(slots) => vec![starts::make(scene, solver, &starts::warm::Warm::new(slots.to_vec()))],
+    };
     let total = initial.len();
     let mut runs: Vec<Run> = initial
         .into_iter()

@@ -26,7 +26,7 @@ pub fn factor(scene: &Scene, solver: &SolverSettings, slots: &[Slot], n: usize, 
     let rate = |path: &[PathPoint]| mean_bob_rate(scene, phases, bob, path, s.p_a, s.p_j_hat);
     let at = |q_r: Vector3<f64>, q_j: Vector3<f64>| [PathPoint { weight: 1.0, q_r, q_j }];
     let waypoint = rate(&at(s.q_r(), s.q_j()));
-    let mean = rate(&slot_path(slots, n, scene.slot_s, scene.simulation.slot_samples));
+    let mean = rate(&slot_path(scene.velocities_before(), slots, n, scene.slot_s, scene.simulation.slot_samples));
     let to_snr = |r: f64| (r * std::f64::consts::LN_2 / scene.radio.bandwidth_hz).exp_m1();
     if waypoint > 0.0 && mean > 0.0 {
         (to_snr(mean) / to_snr(waypoint)).clamp(LEAST, MOST)

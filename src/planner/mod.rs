@@ -23,5 +23,5 @@ pub mod penalty;
 pub mod sca;
 pub mod starts;
 
-pub use bsca::{plan, Event, Observer};
+pub use bsca::{plan, replan, Event, Observer};
 pub use error::PlanError;

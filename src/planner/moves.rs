@@ -59,9 +59,10 @@ const GUARD_S: f64 = 0.5;
 const PREDICTED_GAIN: f64 = 1e-3;
 
 /// Whether a scene gets the detour: among buildings, with no more UEs than window tours are
-/// made for.
+/// made for, and a whole mission (a re-plan's leg polishes the plan in flight: its windows
+/// and round trips would be judged from where the leg starts, not where the mission ends).
 pub fn applies(scene: &Scene) -> bool {
-    !scene.buildings.is_empty() && scene.ues.len() <= MAX_WINDOW_UES
+    !scene.buildings.is_empty() && scene.ues.len() <= MAX_WINDOW_UES && scene.leg.is_none()
 }
 
 /// The detour block; the scene's windows are made on its first call.

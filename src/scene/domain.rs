@@ -153,6 +153,48 @@ pub struct SimulationSettings {
     pub trials: usize,
     pub seed: u64,
     pub wind: Option<Wind>,
+    /// The closed loop: re-plan every this many seconds of simulated time (None: open loop),
+    /// and whenever a UAV strays this far from its reference.
+    pub replan_every_s: Option<f64>,
+    pub replan_tracking_m: f64,
+}
+
+/// The rest of a mission in flight, as a re-plan plans it (the twin's closed loop): the leg's
+/// slots are the mission's from `first_slot` on, its UAVs' `start` is where they will be at
+/// the leg's first slot instant, they fly into it at `v_before` and end where the mission
+/// ends; the slots already flown carry each UE's share of the objective.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Leg {
+    /// The mission slot the leg's slot 0 is.
+    pub first_slot: usize,
+    /// N of the whole mission (the objective's 1/N).
+    pub mission_slots: usize,
+    /// The mission's end points, UIRS then UCJ (where it started).
+    pub end: [Vector3<f64>; 2],
+    /// Each UAV's velocity over the half slot before the leg's first instant.
+    pub v_before: [Vector3<f64>; 2],
+    /// Per UE, Σ α_k R^lb_k / (P_r + P_j) over the slots before the leg, bits/J.
+    pub efficiency_before: Vec<f64>,
+    /// Per UE, Σ α_k R^lb_k over the slots before the leg, bit/s.
+    pub rate_before: Vec<f64>,
+    /// Σ (P_r + P_j) over the slots before the leg, W.
+    pub power_before: f64,
+}
+
+/// When a closed-loop flight re-plans.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Replanning {
+    /// Every this many seconds of simulated time.
+    pub every_s: f64,
+    /// And whenever a UAV is this far from its reference.
+    pub tracking_m: f64,
+}
+
+impl SimulationSettings {
+    /// The scene's closed loop (None: open loop).
+    pub fn replanning(&self) -> Option<Replanning> {
+        self.replan_every_s.map(|every_s| Replanning { every_s, tracking_m: self.replan_tracking_m })
+    }
 }
 
 /// An axis-aligned box obstacle.

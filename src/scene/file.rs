@@ -120,6 +120,8 @@ pub(super) struct SimulationFile {
     pub(super) seed: u64,
     pub(super) wind: Option<Wind>,
     pub(super) slot_samples: Option<usize>,
+    pub(super) replan_every_s: Option<f64>,
+    pub(super) replan_tracking_m: Option<f64>,
 }
 
 /// ℵ as written: a whole number or a word (validated after; serde's untagged enums would

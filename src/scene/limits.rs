@@ -22,6 +22,10 @@ pub const MAX_TRIALS: usize = 10_000_000;
 /// The coarsest physics step (slot_s / physics_substeps) the twin's controller tracks with
 /// (it checks its own gains against it).
 pub const MAX_PHYSICS_STEP_S: f64 = 0.1;
+
+/// The tracking error that makes a closed-loop flight re-plan by default
+/// (`simulation.replan_tracking_m`), m.
+pub const DEFAULT_REPLAN_TRACKING_M: f64 = 1.0;
 /// The tracking error, m, that a plan covert over its slots allows for beyond the reference's
 /// own deviation: the twin's controller inverts its integrator, so in still air it tracks to
 /// 10⁻⁹ m; in the design wind the allowance is what the autopilot's reserve holds it to

@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use crate::model::Irs;
 use crate::settings::SolverSettings;
-pub use domain::{Building, Craft, DesignWind, PowerBudget, Radio, SimulationSettings, Uav, Wind};
+pub use domain::{Building, Craft, DesignWind, Leg, PowerBudget, Radio, Replanning, SimulationSettings, Uav, Wind};
 pub use limits::*;
 
 /// A scene that could not be loaded.
@@ -72,6 +72,10 @@ pub struct Scene {
     pub design_wind: Option<DesignWind>,
     pub simulation: SimulationSettings,
     pub buildings: Vec<Building>,
+    /// A re-plan's scene: the rest of a mission in flight (None for a whole mission, and then
+    /// not among a plan's inputs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg: Option<Leg>,
 }
 
 impl Scene {
@@ -227,6 +231,35 @@ impl Scene {
             let design = self.design_wind.map_or(0.0, |w| drag_at(w.mean_mps, w.gust_std_mps, w.drag_per_s));
             uav.a_max_mps2 + twin.max(design)
         })
+    }
+
+    /// Where a UAV's last slot ends the plan: its start, or a leg's mission end.
+    pub fn end_point(&self, craft: Craft) -> Vector3<f64> {
+        self.leg.as_ref().map_or(self.uav(craft).start, |l| l.end[craft as usize])
+    }
+
+    /// A UAV's velocity before the first slot: hovering, or a leg's flown velocity.
+    pub fn velocity_before(&self, craft: Craft) -> Vector3<f64> {
+        self.leg.as_ref().map_or_else(Vector3::zeros, |l| l.v_before[craft as usize])
+    }
+
+    /// Both UAVs' velocities before the first slot, UIRS then UCJ.
+    pub fn velocities_before(&self) -> [Vector3<f64>; 2] {
+        Craft::BOTH.map(|c| self.velocity_before(c))
+    }
+
+    /// The N of the objective's 1/N: the scene's slots, or a leg's whole mission's.
+    pub fn objective_slots(&self) -> usize {
+        self.leg.as_ref().map_or(self.slots, |l| l.mission_slots)
+    }
+
+    /// Each UE's share of mAEE from the slots before the first, (1/N) Σ α R^lb/(P_r + P_j) in
+    /// bits/J: all 0 but in a leg, where the max–min programs add them as constants.
+    pub fn maee_before(&self) -> Vec<f64> {
+        let n = self.objective_slots().max(1) as f64;
+        (0..self.ues.len())
+            .map(|k| self.leg.as_ref().and_then(|l| l.efficiency_before.get(k).copied()).unwrap_or(0.0) / n)
+            .collect()
     }
 
     /// Slot instants t_n = n·δt, n = 0..N−1 (the paper's n = 1..N).

@@ -217,6 +217,7 @@ impl Validator<'_> {
             design_wind,
             simulation,
             buildings,
+            leg: None,
         };
         for (field, value, range) in physical_ranges(&scene) {
             self.within(&field, value, range)?;
@@ -547,6 +548,11 @@ impl Validator<'_> {
             trials: s.trials,
             seed: s.seed,
             wind,
+            replan_every_s: s.replan_every_s.map(|x| self.positive("simulation.replan_every_s", x)).transpose()?,
+            replan_tracking_m: self.positive(
+                "simulation.replan_tracking_m",
+                s.replan_tracking_m.unwrap_or(super::DEFAULT_REPLAN_TRACKING_M),
+            )?,
         })
     }
 

@@ -40,6 +40,20 @@ pub struct Reference {
     q: Vec<Vector3<f64>>,
     v: Vec<Vector3<f64>>,
     slot_s: f64,
+    /// A re-plan's junction: up to its time the reference is the UAV's own motion then.
+    anchor: Option<Anchor>,
+}
+
+/// Where and how a UAV moved when its plan changed in flight at `t_s`: up to then its
+/// reference is the parabola through `q` with velocity `v` and acceleration `a` (the last
+/// step's), which the semi-implicit integrator has flown: the step into the new plan starts
+/// from the UAV's own state, with no error to correct.
+#[derive(Debug, Clone, Copy)]
+pub struct Anchor {
+    pub t_s: f64,
+    pub q: Vector3<f64>,
+    pub v: Vector3<f64>,
+    pub a: Vector3<f64>,
 }
 
 /// How far the flown reference passes from a planned waypoint at most
@@ -50,11 +64,23 @@ pub fn waypoint_deviation_m(scene: &Scene) -> f64 {
 
 impl Reference {
     pub fn new(q: Vec<Vector3<f64>>, v: Vec<Vector3<f64>>, slot_s: f64) -> Reference {
-        Reference { q, v, slot_s }
+        Reference { q, v, slot_s, anchor: None }
+    }
+
+    /// The reference of a plan changed in flight at `anchor`: `q` and `v` are the mission's
+    /// slots in force, the slot whose velocity ramp begins then set to pass there.
+    pub fn anchored(q: Vec<Vector3<f64>>, v: Vec<Vector3<f64>>, slot_s: f64, anchor: Anchor) -> Reference {
+        Reference { q, v, slot_s, anchor: Some(anchor) }
     }
 
     /// Position and velocity at time t.
     pub fn at(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        if let Some(Anchor { t_s, q, v, a }) = self.anchor {
+            if t <= t_s {
+                let tau = t - t_s;
+                return (q + v * tau + a * (0.5 * tau * tau), v + a * tau);
+            }
+        }
         let h = self.slot_s;
         let last = self.q.len() - 1;
         if t <= 0.5 * h {
@@ -310,23 +336,37 @@ impl World {
     }
 }
 
+/// Both UAVs' references along `slots` (UIRS, UCJ).
+pub fn references(scene: &Scene, slots: &[crate::plan::Slot]) -> [Reference; 2] {
+    Craft::BOTH.map(|c| {
+        Reference::new(
+            slots.iter().map(|s| s.position(c)).collect(),
+            slots.iter().map(|s| s.velocity(c)).collect(),
+            scene.slot_s,
+        )
+    })
+}
+
 /// Flies `plan` in `scene`. Returns the flight and the contacts rapier reported.
 pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
+    fly_steered(scene, references(scene, &plan.slots), &mut |_, _| None)
+}
+
+/// Each UAV's state at one physics step, as the autopilot sees it before its command: its
+/// position, its velocity (the mean over the step that ended there) and the acceleration
+/// of that step.
+pub type Measured = [(Vector3<f64>, Vector3<f64>, Vector3<f64>); 2];
+
+/// Flies `refs`, asking `steer(step, state)` at every physics step before the commands
+/// whether the references change there (a closed loop's re-plans).
+pub fn fly_steered(
+    scene: &Scene,
+    mut refs: [Reference; 2],
+    steer: &mut dyn FnMut(usize, &Measured) -> Option<[Reference; 2]>,
+) -> (Flight, Vec<Contact>) {
     let substeps = scene.simulation.physics_substeps;
     let h = scene.slot_s / substeps as f64;
     let total = scene.slots * substeps;
-    let refs = [
-        Reference::new(
-            plan.slots.iter().map(|s| s.q_r()).collect(),
-            plan.slots.iter().map(|s| s.v_r()).collect(),
-            scene.slot_s,
-        ),
-        Reference::new(
-            plan.slots.iter().map(|s| s.q_j()).collect(),
-            plan.slots.iter().map(|s| s.v_j()).collect(),
-            scene.slot_s,
-        ),
-    ];
     let mut world = World::new(scene, h);
     for (i, r) in refs.iter().enumerate() {
         let v0 = r.discrete(0, h).1;
@@ -348,6 +388,13 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
     for k in 0..=total {
         let t = k as f64 * h;
         let wind = gusts.as_mut().map(|g| g.advance(h));
+        let measured = [0, 1].map(|i| {
+            let (q, v) = world.state(i);
+            (q, v, if k == 0 { Vector3::zeros() } else { (v - last_v[i]) / h })
+        });
+        if let Some(new) = steer(k, &measured) {
+            refs = new;
+        }
         let mut a_cmd = [Vector3::zeros(); 2];
         for (i, craft) in Craft::BOTH.into_iter().enumerate() {
             let uav = scene.uav(craft);

@@ -6,6 +6,7 @@
 //! radiometers → [`Report`]. Every random draw comes from a ChaCha stream fixed by the seed,
 //! the slot and the Willie, so the report does not depend on the number of threads.
 
+pub mod closed_loop;
 pub mod collide;
 pub mod flight;
 pub mod link;
@@ -52,6 +53,9 @@ pub struct Options {
     /// Fly a plan that fails `verify` (its violations go into the report) instead of
     /// refusing it.
     pub allow_violations: bool,
+    /// Fly in closed loop, re-planning in flight (None: the scene's `[simulation]` says;
+    /// open loop where it does not).
+    pub replan: Option<closed_loop::Replanning>,
 }
 
 /// Refuses a plan made for another scene (or of another shape).
@@ -103,30 +107,52 @@ pub fn simulate_verified(
         uses: options.channel_uses.unwrap_or(scene.simulation.channel_uses),
         sampling: options.sampling.unwrap_or(Sampling::Gamma),
     };
-    // Fly, check the flight, evaluate every slot (in parallel), report.
-    let (flight, contacts) = flight::fly(scene, plan);
+    // Fly (in open or closed loop), check the flight, evaluate every slot (in parallel) with
+    // the plan in force when it was flown, report.
+    let (flight, contacts, closed) = match options.replan.or_else(|| scene.simulation.replanning()) {
+        None => {
+            let (flight, contacts) = flight::fly(scene, plan);
+            (flight, contacts, None)
+        }
+        Some(r) => {
+            let (flight, contacts, closed) = closed_loop::fly(scene, plan, r);
+            (flight, contacts, Some(closed))
+        }
+    };
     let (violations, checks) = collide::check_flight(scene, &flight, &contacts);
+    let flown_plan = closed.as_ref().map(|c| Plan { slots: c.slots.clone(), ..plan.clone() });
+    let in_force = flown_plan.as_ref().unwrap_or(plan);
+    let rate_planned: Vec<f64> = match &closed {
+        Some(c) => c.rate_planned.clone(),
+        None => {
+            (0..scene.slots).map(|n| plan::slot_rate_on(scene, plan.solver.objective_over, &plan.slots, n)).collect()
+        }
+    };
     let done = std::sync::atomic::AtomicUsize::new(0);
     let rows: Vec<(SlotRow, Vec<(Link, usize)>)> = (0..scene.slots)
         .into_par_iter()
         .map(|n| {
-            let row = slot_row(scene, plan, &flight, n, radiometers);
+            let row = slot_row(scene, in_force, &flight, n, rate_planned[n], radiometers);
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, scene.slots);
             row
         })
         .collect();
-    let report = Report::assemble(scene, plan, &flight, (violations.list, checks), rows, plan_violations, radiometers);
+    let mut report =
+        Report::assemble(scene, plan, &flight, (violations.list, checks), rows, plan_violations, radiometers);
+    report.closed_loop = closed.map(report::ClosedLoopReport::of);
     Ok((report, flight))
 }
 
-/// Slot `n` as flown: its gains and Bob's link at the flown positions and averaged over the
-/// slot's window, each Willie's radiometer, its flags, and the links blocked at some instant
-/// of its window (which a shortfall of its average may come from).
+/// Slot `n` of the plan in force as flown: its gains and Bob's link at the flown positions
+/// and averaged over the slot's window, each Willie's radiometer, its flags, and the links
+/// blocked at some instant of its window (which a shortfall of its average may come from).
+/// `rate_planned_bps` is Bob's rate as the plan that flew the slot counts it.
 fn slot_row(
     scene: &Scene,
     plan: &Plan,
     flight: &Flight,
     n: usize,
+    rate_planned_bps: f64,
     radiometers: Radiometers,
 ) -> (SlotRow, Vec<(Link, usize)>) {
     let k = scene.ues.len();
@@ -165,7 +191,7 @@ fn slot_row(
         })
         .collect();
     let rate = |r: f64| if valid { r } else { 0.0 };
-    let rate_planned_bps = rate(plan::slot_rate_on(scene, plan.solver.objective_over, &plan.slots, n));
+    let rate_planned_bps = rate(rate_planned_bps);
     let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, p_a, p_j));
     let mut flags: Vec<SlotFlag> =
         blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();

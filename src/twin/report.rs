@@ -218,7 +218,44 @@ pub struct Report {
     /// A report with any is a report on a plan that breaks its own constraints.
     pub plan_violations: Vec<String>,
     pub summary: Summary,
+    /// A closed-loop flight's re-plans (absent: flown open loop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<ClosedLoopReport>,
     pub slots: Vec<SlotRow>,
+}
+
+/// What the closed loop did: when it re-planned, why, what each re-plan cost and expected.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosedLoopReport {
+    pub every_s: f64,
+    pub tracking_m: f64,
+    /// Re-plans flown, and refused (the plan in force flown on).
+    pub flown: usize,
+    pub refused: usize,
+    /// The mission's mAEE the last re-plan flown expects (the plan's where none was).
+    pub maee_expected: Option<f64>,
+    /// The longest and the mean compute time of a re-plan, s, against the slot's δt.
+    pub max_compute_s: f64,
+    pub mean_compute_s: f64,
+    pub replans: Vec<super::closed_loop::Replan>,
+}
+
+impl ClosedLoopReport {
+    pub fn of(c: super::closed_loop::ClosedLoop) -> ClosedLoopReport {
+        let r = &c.replans;
+        let flown = r.iter().filter(|x| x.refused.is_none()).count();
+        let compute: Vec<f64> = r.iter().map(|x| x.compute_s).collect();
+        ClosedLoopReport {
+            every_s: c.replanning.every_s,
+            tracking_m: c.replanning.tracking_m,
+            flown,
+            refused: r.len() - flown,
+            maee_expected: r.iter().rev().find_map(|x| x.maee_expected),
+            max_compute_s: compute.iter().copied().fold(0.0, f64::max),
+            mean_compute_s: if compute.is_empty() { 0.0 } else { compute.iter().sum::<f64>() / compute.len() as f64 },
+            replans: c.replans,
+        }
+    }
 }
 
 /// The format of report.json this build writes (1: without the field; 2: ζ* and rates at the
@@ -310,6 +347,7 @@ impl Report {
             wind: scene.simulation.wind,
             design_wind: scene.design_wind,
             summary,
+            closed_loop: None,
             slots: rows.into_iter().map(|(r, _)| r).collect(),
         }
     }

@@ -310,7 +310,7 @@ fn issue_34_slot_mean_bounds_hold_over_every_flyable_path() {
             irs_phases: phases.clone(),
         };
         let slots = [slot(q_r - r0 * h, r0, q_j - j0 * h, j0), slot(q_r, r1, q_j, j1)];
-        let pieces = covert_twin::plan::slot_pieces(&slots, 1, h);
+        let pieces = covert_twin::plan::slot_pieces([Vector3::zeros(); 2], &slots, 1, h);
         let on_path = Worst::over_slot(&scene, &q_r, &q_j, &nominal.array, judging.margin_m, spread, Some(&pieces));
         for ramp in [false, true] {
             let at = |q: &Vector3<f64>, v0: &Vector3<f64>, v1: &Vector3<f64>, tau: f64| {

@@ -93,12 +93,19 @@ pub fn flight_with(
     let dt = scene.slot_s;
     let p: Vec<[Var; 2]> = (0..n).map(|_| [prog.var(), prog.var()]).collect();
     let w: Vec<[Var; 2]> = (0..n).map(|_| [prog.var(), prog.var()]).collect();
-    for &i in &[0, n - 1] {
-        prog.eq(p[i][0] - uav.start.x / LENGTH_M);
-        prog.eq(p[i][1] - uav.start.y / LENGTH_M);
+    // The ends: the start and where the mission ends (the start, but in a leg).
+    for (i, at) in [(0, uav.start), (n - 1, scene.end_point(craft))] {
+        prog.eq(p[i][0] - at.x / LENGTH_M);
+        prog.eq(p[i][1] - at.y / LENGTH_M);
     }
     let step = SPEED_MPS * dt / LENGTH_M;
     let kinematic = solver.margins.kinematic;
+    let dv_max = uav.plan_a_max_mps2() * dt / SPEED_MPS * (1.0 - kinematic);
+    if scene.leg.is_some() {
+        // A leg's UAVs fly into its first slot: E1 from the velocity they have.
+        let before = scene.velocity_before(craft) / SPEED_MPS;
+        prog.soc(dv_max, vec![w[0][0] - before.x, w[0][1] - before.y]);
+    }
     for i in 0..n - 1 {
         for c in 0..2 {
             // C1: q[n+1] = q[n] + v[n] δt.
@@ -106,10 +113,7 @@ pub fn flight_with(
         }
         // C1 with E1: ‖v[n+1] − v[n]‖ ≤ a_max δt, with room for the solver's residuals,
         // which the velocities from C1 amplify by 1/δt.
-        prog.soc(
-            uav.plan_a_max_mps2() * dt / SPEED_MPS * (1.0 - kinematic),
-            vec![w[i + 1][0] - w[i][0], w[i + 1][1] - w[i][1]],
-        );
+        prog.soc(dv_max, vec![w[i + 1][0] - w[i][0], w[i + 1][1] - w[i][1]]);
     }
     for i in 1..n - 1 {
         // Zone: ‖q[n] − q_a‖ (horizontal) ≤ R_o.
@@ -125,7 +129,7 @@ pub fn flight_with(
     }
     // The zone where the last slot ends (q[N−1] + v[N−1]δt, which the twin flies to), where
     // it could bind: a start within v_max·δt of the zone's edge.
-    if scene.horizontal_distance_from_ap(&uav.start) + uav.plan_v_max_mps() * dt > scene.zone_radius_m {
+    if scene.horizontal_distance_from_ap(&scene.end_point(craft)) + uav.plan_v_max_mps() * dt > scene.zone_radius_m {
         let end = |c: usize| Affine::from(p[n - 1][c]) + w[n - 1][c] * step;
         prog.soc(scene.zone_radius_m / LENGTH_M, vec![end(0) - scene.ap.x / LENGTH_M, end(1) - scene.ap.y / LENGTH_M]);
     }
@@ -446,9 +450,8 @@ pub fn max_min_efficiency(
     rate: Vec<(Affine, f64)>,
     objective_over: ObjectiveOver,
 ) {
-    let n = slots.len();
     // Slot i's power as the objective counts it, in the program and at the local point.
-    let hover = crate::plan::hover_power(scene) / 100.0;
+    let p_before = crate::plan::power_before(scene) / 100.0;
     let power = |i: usize| -> (Affine, f64) {
         let here = (flight.g[i].clone(), flight.g_lo(scene, slots, craft, i));
         match objective_over {
@@ -457,16 +460,20 @@ pub fn max_min_efficiency(
                 let before = if i > 0 {
                     (flight.g[i - 1].clone(), flight.g_lo(scene, slots, craft, i - 1))
                 } else {
-                    (Affine::constant(hover), hover)
+                    (Affine::constant(p_before), p_before)
                 };
                 ((here.0 + before.0) * 0.5, 0.5 * (here.1 + before.1))
             }
         }
     };
     let eta = prog.var();
-    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
+    // A leg's slots flown before it count as constants (bits/J in the program's 10⁴ bits/J),
+    // and 1/N is the whole mission's.
+    let n = scene.objective_slots();
+    let before: Vec<f64> = scene.maee_before().iter().map(|c| c / 1e4).collect();
+    let mut per_ue: Vec<Affine> = before.iter().map(|&c| Affine::constant(c)).collect();
     // Each UE's bound at the local point, where it is tight: (1/N) Σ f/g.
-    let mut per_ue_lo = vec![0.0; scene.ues.len()];
+    let mut per_ue_lo = before.clone();
     for (i, (f_lb, f_lo)) in rate.into_iter().enumerate() {
         let (g, g_lo) = power(i);
         let gamma = f_lo.max(0.0).sqrt() / g_lo;
@@ -477,7 +484,7 @@ pub fn max_min_efficiency(
         per_ue[ue] = per_ue[ue].clone() + term * (1.0 / n as f64);
         per_ue_lo[ue] += f_lo.max(0.0) / g_lo / n as f64;
     }
-    let served = |b: usize| slots.iter().any(|s| s.ue == b);
+    let served = |b: usize| before[b] > 0.0 || slots.iter().any(|s| s.ue == b);
     for (b, e) in per_ue.into_iter().enumerate() {
         if served(b) {
             prog.le(eta, e);
@@ -495,8 +502,10 @@ pub fn with_trajectory(scene: &Scene, slots: &[Slot], craft: Craft, flight: &Fli
     let uav = scene.uav(craft);
     let q: Vec<Vector3<f64>> = (0..n)
         .map(|i| {
-            if i == 0 || i == n - 1 {
+            if i == 0 {
                 uav.start
+            } else if i == n - 1 {
+                scene.end_point(craft)
             } else {
                 Vector3::new(sol.get(flight.p[i][0]) * LENGTH_M, sol.get(flight.p[i][1]) * LENGTH_M, flight.altitude_m)
             }

@@ -113,10 +113,16 @@ fn coefficients(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
                 / 1e6
                 / std::f64::consts::LN_2
                 / (slot_power_on(scene, solver.objective_over, slots, i) / 100.0)
-                / n as f64,
+                / scene.objective_slots() as f64,
         });
     }
     Ok(coefs)
+}
+
+/// Each UE's share of a leg's slots before it, in the programs' Mb/s per 100 W (0 but in a
+/// leg): where the per-UE sums start.
+fn per_ue_before(scene: &Scene) -> Vec<Affine> {
+    scene.maee_before().iter().map(|c| Affine::constant(c / 1e4)).collect()
 }
 
 /// Maximises min_k of the per-UE sums (ties broken toward their mean, so that slots of UEs
@@ -129,7 +135,9 @@ fn solve_max_min(
     per_ue: Vec<Affine>,
 ) -> Result<Solution, Failed> {
     let t = prog.var();
-    let served: Vec<usize> = (0..scene.ues.len()).filter(|&b| slots.iter().any(|s| s.ue == b)).collect();
+    let before = scene.maee_before();
+    let served: Vec<usize> =
+        (0..scene.ues.len()).filter(|&b| before[b] > 0.0 || slots.iter().any(|s| s.ue == b)).collect();
     let mut objective = Affine::from(t);
     for &b in &served {
         prog.le(t, per_ue[b].clone());
@@ -157,7 +165,7 @@ fn exact(
     let noise = scene.radio.noise_w;
     let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);
-    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
+    let mut per_ue = per_ue_before(scene);
     let mut x_vars = Vec::with_capacity(coefs.len());
     for (i, c) in coefs.iter().enumerate() {
         let x = prog.var(); // p̂ / x_ref
@@ -250,7 +258,7 @@ fn paper_step(
     let noise = scene.radio.noise_w;
     let mut prog = Program::new();
     let mut spend = Affine::constant(0.0);
-    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); scene.ues.len()];
+    let mut per_ue = per_ue_before(scene);
     let mut vars: Vec<(Var, Var)> = Vec::with_capacity(coefs.len());
     for (i, c) in coefs.iter().enumerate() {
         let b = c.signal_gain / noise;

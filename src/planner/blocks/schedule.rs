@@ -63,6 +63,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
         return Ok((slots.to_vec(), Outcome::default()));
     }
 
+    let (before, n_obj) = (scene.maee_before(), scene.objective_slots() as f64);
     let mut alpha: Vec<Vec<f64>> =
         slots.iter().map(|s| (0..k).map(|b| if b == s.ue { 1.0 } else { 0.0 }).collect()).collect();
     let mut outcome = Outcome::default();
@@ -73,7 +74,8 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
             let mut prog = Program::new();
             let psi = prog.var();
             let eta = prog.var();
-            let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); k];
+            // A leg's slots before it, as constants.
+            let mut per_ue: Vec<Affine> = before.iter().map(|c| Affine::constant(c / a_max)).collect();
             let mut penalty = Affine::constant(0.0);
             let mut vars: Vec<Vec<Option<Var>>> = Vec::with_capacity(n);
             for (i, row) in a.iter().enumerate() {
@@ -86,7 +88,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
                             prog.nonneg(v.into());
                             prog.le(v, 1.0);
                             one = one + v;
-                            per_ue[b] = per_ue[b].clone() + v * (c / a_max / n as f64);
+                            per_ue[b] = per_ue[b].clone() + v * (c / a_max / n_obj);
                             let lo = alpha[i][b];
                             penalty = penalty + v * (1.0 - 2.0 * lo) + lo * lo;
                             vrow.push(Some(v));

@@ -155,7 +155,7 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let a: Vec<f64> = (0..slots.len())
         .map(|i| {
             let p = slot_power_on(scene, solver.objective_over, slots, i);
-            scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (p / 100.0) / n
+            scene.radio.bandwidth_hz / 1e6 / std::f64::consts::LN_2 / (p / 100.0) / scene.objective_slots() as f64
         })
         .collect();
     let floor = 1e-9 * scene.power.p_total_w / n;
@@ -267,7 +267,8 @@ fn step_program(
     let mut prog = Program::new();
     let psi = prog.var();
     let eta = prog.var();
-    let mut per_ue: Vec<Affine> = vec![Affine::constant(0.0); k];
+    // A leg's slots before it, as constants in ψ's units.
+    let mut per_ue: Vec<Affine> = scene.maee_before().iter().map(|c| Affine::constant(c / 1e4 / scale)).collect();
     let mut penalty = Affine::constant(0.0);
     let mut spend = Affine::constant(0.0);
     let mut vars =

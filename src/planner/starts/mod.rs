@@ -31,6 +31,7 @@ use circles::initial_powers;
 pub mod circles;
 pub mod routes;
 pub mod tours;
+pub mod warm;
 pub mod windows;
 
 /// A way to make an initial point.

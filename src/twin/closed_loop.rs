@@ -1,0 +1,264 @@
+//! The closed loop: the twin re-plans the rest of the mission in flight, from the UAVs' actual
+//! state, every `every_s` of simulated time and whenever a UAV strays `tracking_m` from its
+//! reference; the flight goes on along the new plan.
+//!
+//! A re-plan happens where a slot's velocity ramp begins (its midpoint, t_m + δt/2): the
+//! autopilot's state there (q₀, v₀) gives the leg's first slot, s = m + 1, at q₀ + v₀δt/2, and
+//! the velocity the UAV flies into it at. The leg is a scene of its own ([`Leg`]): slots s..N,
+//! its ends pinned, E1 from v₀, the power budget less what the slots before spent, and the
+//! objective the whole mission's, each UE's share from the slots before counted as planned.
+//! The planner runs the scheme's blocks on it from the plan in force (tracked from the actual
+//! state, [`crate::planner::starts::warm`]); what it returns is verified on the leg before it
+//! is flown. A re-plan that fails or does not verify is reported and the plan in force flown
+//! on. Everything is decided in simulated time, so a seed gives one flight however long the
+//! re-plans take to compute.
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use super::flight::{self, Anchor, Contact, Flight, Measured, Reference};
+use crate::plan::{slot_power_on, slot_rate_on, Plan, Slot};
+pub use crate::scene::Replanning;
+use crate::scene::{Craft, Leg, Scene};
+
+/// The least simulated time between two re-plans the tracking error triggers (a UAV that a
+/// re-plan cannot bring back would otherwise re-plan at every slot).
+pub const TRACKING_GAP_S: f64 = 1.0;
+
+/// The fewest slots a leg plans (its start, one free slot, its end).
+pub const MIN_LEG_SLOTS: usize = 3;
+
+/// Why a re-plan happened.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Why {
+    /// `every_s` passed.
+    Period,
+    /// A UAV was `error_m` from its reference.
+    Tracking { error_m: f64 },
+}
+
+/// One re-plan in the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Replan {
+    /// Simulated time it was made at (the state it starts from), s.
+    pub at_s: f64,
+    /// The first slot it plans.
+    pub first_slot: usize,
+    pub why: Why,
+    /// Wall time of the planner and the verifier, s.
+    pub compute_s: f64,
+    /// The mission's mAEE it expects: the slots before it as planned, then its own.
+    pub maee_expected: Option<f64>,
+    /// Why it was not flown (the planner's or the verifier's words); the plan in force was.
+    pub refused: Option<String>,
+    /// Its path from its first slot, UIRS then UCJ (empty where refused).
+    pub path: [Vec<[f64; 3]>; 2],
+}
+
+/// What a closed-loop flight adds to the flight.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    pub replanning: Replanning,
+    pub replans: Vec<Replan>,
+    /// The mission's slots as in force when each was flown.
+    pub slots: Vec<Slot>,
+    /// Each slot's Bob's rate as the plan that flew it counts it, bit/s.
+    pub rate_planned: Vec<f64>,
+}
+
+/// Each slot's (Bob, rate, power) as a plan of `scene` counts them.
+fn counted(scene: &Scene, plan: &Plan) -> Vec<(usize, f64, f64)> {
+    let over = plan.solver.objective_over;
+    (0..plan.slots.len())
+        .map(|n| {
+            (plan.slots[n].ue, slot_rate_on(scene, over, &plan.slots, n), slot_power_on(scene, over, &plan.slots, n))
+        })
+        .collect()
+}
+
+/// The leg of `scene` from slot `first` with the UAVs at `starts` flying in at `v_before`:
+/// `counted` holds the slots before as the plans in force counted them, `spent` the power
+/// budget (Σ p_a + p̂_j) they used.
+pub fn leg_scene(
+    scene: &Scene,
+    first: usize,
+    counted: &[(usize, f64, f64)],
+    spent_w: f64,
+    starts: [Vector3<f64>; 2],
+    v_before: [Vector3<f64>; 2],
+) -> Scene {
+    let k = scene.ues.len();
+    let (mut efficiency_before, mut rate_before, mut power_before) = (vec![0.0; k], vec![0.0; k], 0.0);
+    for &(ue, rate, power) in &counted[..first] {
+        if ue < k {
+            efficiency_before[ue] += rate / power;
+            rate_before[ue] += rate;
+        }
+        power_before += power;
+    }
+    let mut leg = scene.clone();
+    leg.slots = scene.slots - first;
+    leg.duration_s = leg.slots as f64 * scene.slot_s;
+    leg.uirs.start = starts[0];
+    leg.ucj.start = starts[1];
+    leg.power.p_total_w = (scene.power.p_total_w - spent_w).max(0.0);
+    leg.leg = Some(Leg {
+        first_slot: first,
+        mission_slots: scene.slots,
+        end: [scene.uirs.start, scene.ucj.start],
+        v_before,
+        efficiency_before,
+        rate_before,
+        power_before,
+    });
+    leg
+}
+
+/// Flies `plan` in closed loop. Returns the flight, its contacts and what the loop did.
+pub fn fly(scene: &Scene, plan: &Plan, replanning: Replanning) -> (Flight, Vec<Contact>, ClosedLoop) {
+    let substeps = scene.simulation.physics_substeps;
+    let h = scene.slot_s / substeps as f64;
+    let mut loop_ = Loop {
+        scene,
+        plan,
+        replanning,
+        slots: plan.slots.clone(),
+        counted: counted(scene, plan),
+        refs: flight::references(scene, &plan.slots),
+        replans: Vec::new(),
+        next_due_s: replanning.every_s,
+        straying_m: None,
+        last_tracking_s: f64::NEG_INFINITY,
+    };
+    let (flight, contacts) =
+        flight::fly_steered(scene, loop_.refs.clone(), &mut |k, measured| loop_.steer(k, k as f64 * h, measured));
+    let closed = ClosedLoop {
+        replanning,
+        replans: loop_.replans,
+        rate_planned: loop_.counted.iter().map(|c| c.1).collect(),
+        slots: loop_.slots,
+    };
+    (flight, contacts, closed)
+}
+
+struct Loop<'a> {
+    scene: &'a Scene,
+    plan: &'a Plan,
+    replanning: Replanning,
+    /// The mission's slots in force, and each one's (Bob, rate, power) as its plan counts it.
+    slots: Vec<Slot>,
+    counted: Vec<(usize, f64, f64)>,
+    refs: [Reference; 2],
+    replans: Vec<Replan>,
+    next_due_s: f64,
+    /// The largest tracking error past the threshold since the last re-plan.
+    straying_m: Option<f64>,
+    last_tracking_s: f64,
+}
+
+impl Loop<'_> {
+    /// At physics step `k` (time `t`): re-plans where it is due, and returns the new
+    /// references where one is flown.
+    fn steer(&mut self, k: usize, t: f64, measured: &Measured) -> Option<[Reference; 2]> {
+        let scene = self.scene;
+        let error = (0..2).map(|i| (measured[i].0 - self.refs[i].at(t).0).norm()).fold(0.0, f64::max);
+        if error > self.replanning.tracking_m {
+            self.straying_m = Some(self.straying_m.map_or(error, |e: f64| e.max(error)));
+        }
+        // Only where a slot's velocity ramp begins (its midpoint), and with a leg to plan.
+        let substeps = scene.simulation.physics_substeps;
+        let m = k / substeps;
+        if k != m * substeps + substeps / 2 || m + 1 + MIN_LEG_SLOTS > scene.slots {
+            return None;
+        }
+        let why = match self.straying_m {
+            Some(error_m) if t - self.last_tracking_s >= TRACKING_GAP_S - 1e-9 => Why::Tracking { error_m },
+            _ if t >= self.next_due_s - 1e-9 => Why::Period,
+            _ => return None,
+        };
+        while self.next_due_s <= t + 1e-9 {
+            self.next_due_s += self.replanning.every_s;
+        }
+        if matches!(why, Why::Tracking { .. }) {
+            self.last_tracking_s = t;
+        }
+        self.straying_m = None;
+        self.replan(m, t, measured, why)
+    }
+
+    /// Re-plans slots m + 1.. from the state at time `t0`, where slot m's ramp begins.
+    fn replan(&mut self, m: usize, t0: f64, measured: &Measured, why: Why) -> Option<[Reference; 2]> {
+        let scene = self.scene;
+        let clock = std::time::Instant::now();
+        let first = m + 1;
+        let dt = scene.slot_s;
+        // Where the UAV is, on the plan's altitude, and its velocity at that instant (the
+        // body's velocity is the mean over the step that ended there: half that step's
+        // acceleration behind), level (the plan is flat).
+        let h = scene.slot_s / scene.simulation.physics_substeps as f64;
+        let anchors = [0, 1].map(|i| {
+            let (q, v, a) = measured[i];
+            let z = scene.uav(Craft::BOTH[i]).start.z;
+            let flat = |x: Vector3<f64>| Vector3::new(x.x, x.y, 0.0);
+            Anchor { t_s: t0, q: Vector3::new(q.x, q.y, z), v: flat(v + a * (0.5 * h)), a: flat(a) }
+        });
+        let states = anchors.map(|a| (a.q, a.v));
+        // Where slot m's ramp begins (t_m + δt/2; t0 up to half a physics step before it with
+        // an odd substep count), and the leg's first waypoint half a slot on.
+        let t_mid = (m as f64 + 0.5) * dt;
+        let mids = states.map(|(q, v)| q + v * (t_mid - t0));
+        let starts = [mids[0] + states[0].1 * (0.5 * dt), mids[1] + states[1].1 * (0.5 * dt)];
+        let spent: f64 = self.slots[..first].iter().map(|s| s.p_a + s.p_j_hat).sum();
+        let leg = leg_scene(scene, first, &self.counted, spent, starts, [states[0].1, states[1].1]);
+        let planned = crate::planner::replan(&leg, &self.plan.solver, self.plan.scheme, &self.slots[first..], &mut [])
+            .map_err(|e| e.to_string())
+            .and_then(|p| {
+                let failure = crate::verify::verify(&leg, &p).failures().next().map(ToString::to_string);
+                match failure {
+                    None => Ok(p),
+                    Some(c) => Err(format!("the re-plan fails verify: {c}")),
+                }
+            });
+        let mut record = Replan {
+            at_s: t0,
+            first_slot: first,
+            why,
+            compute_s: 0.0,
+            maee_expected: None,
+            refused: None,
+            path: [Vec::new(), Vec::new()],
+        };
+        let refs = match planned {
+            Err(e) => {
+                record.refused = Some(e);
+                None
+            }
+            Ok(p) => {
+                record.maee_expected = Some(p.metrics.maee);
+                record.path = Craft::BOTH.map(|c| p.slots.iter().map(|s| s.position(c).into()).collect());
+                self.counted.splice(first.., counted(&leg, &p));
+                self.slots.splice(first.., p.slots);
+                // Slot m's midpoint where the line through the state is then, at its velocity.
+                let mut held = self.slots.clone();
+                for (i, c) in Craft::BOTH.into_iter().enumerate() {
+                    held[m].set_state(c, mids[i] - states[i].1 * (0.5 * dt), states[i].1);
+                }
+                let refs = Craft::BOTH.map(|c| {
+                    let i = c as usize;
+                    Reference::anchored(
+                        held.iter().map(|s| s.position(c)).collect(),
+                        held.iter().map(|s| s.velocity(c)).collect(),
+                        dt,
+                        anchors[i],
+                    )
+                });
+                self.refs = refs.clone();
+                Some(refs)
+            }
+        };
+        record.compute_s = clock.elapsed().as_secs_f64();
+        self.replans.push(record);
+        refs
+    }
+}
