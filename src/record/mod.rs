@@ -5,7 +5,8 @@
 //! - `world/…` the 3D scene: ground, zone, buildings, AP, UEs (coloured per slot: Bob in
 //!   green, Willies from green to red by their empirical detection error against 1 − ε), both
 //!   UAVs as models with their poses, planned trajectories per BSCA iteration, flown trails,
-//!   the AP→UIRS→Bob link and the jamming links (width and colour by received power);
+//!   the AP→UIRS→Bob link and the jamming links (width and colour by received power), and a
+//!   closed loop's re-planned paths (`world/replan/…` on `sim_time`);
 //! - `plots/…` time series: p_a, p̂_j, each UE's ζ* and empirical detection error, speeds,
 //!   propulsion power, Bob's rate, mAEE per BSCA iteration;
 //! - `summary` a Markdown document with the scene, the scheme and the report's summary.
@@ -164,6 +165,7 @@ fn log_all(
     log_iterations(rec, plan)?;
     log_flight(rec, flight)?;
     log_slots(rec, scene, plan, report)?;
+    log_replans(rec, report)?;
     rec.log_static("summary", &TextDocument::from_markdown(summary_markdown(scene, plan, report))).map_err(rr)?;
     Ok(())
 }
@@ -399,6 +401,27 @@ fn log_iterations(rec: &RecordingStream, plan: &Plan) -> Result<(), RecordError>
     Ok(())
 }
 
+/// A closed loop's re-plans on `sim_time`: from each, its path from its first slot, fainter
+/// than the plan's (`world/plan`, which stays the original), until the next replaces it.
+fn log_replans(rec: &RecordingStream, report: &Report) -> Result<(), RecordError> {
+    let Some(c) = &report.closed_loop else { return Ok(()) };
+    for r in c.replans.iter().filter(|r| r.refused.is_none()) {
+        rec.set_duration_secs("sim_time", r.at_s);
+        for (name, path, [red, green, blue]) in [("uirs", &r.path[0], UIRS_COLOUR), ("ucj", &r.path[1], UCJ_COLOUR)] {
+            rec.log(
+                format!("world/replan/{name}"),
+                &LineStrips3D::new([path.iter().map(a3).collect::<Vec<_>>()])
+                    .with_colors([Color::from_unmultiplied_rgba(red, green, blue, 150)])
+                    .with_radii([Radius::new_ui_points(2.0)])
+                    .with_labels([format!("re-plan at {:.2} s from slot {}", r.at_s, r.first_slot)]),
+            )
+            .map_err(rr)?;
+        }
+    }
+    rec.reset_time();
+    Ok(())
+}
+
 /// Poses, speeds and propulsion power at every physics step; trails once per slot.
 fn log_flight(rec: &RecordingStream, flight: &Flight) -> Result<(), RecordError> {
     let mut trails: [Vec<[f32; 3]>; 2] = [Vec::new(), Vec::new()];
@@ -555,6 +578,9 @@ fn summary_markdown(scene: &Scene, plan: &Plan, report: &Report) -> String {
     );
     for v in &s.violations {
         md += &format!("- {:?} ({}) {:.2}–{:.2} s: {}\n", v.kind, v.uav, v.start_s, v.end_s, v.detail);
+    }
+    if let Some(c) = &report.closed_loop {
+        md += &format!("\n{}", c.to_text().replace('\n', "\n\n"));
     }
     md
 }

@@ -195,7 +195,8 @@ impl Loop<'_> {
         let dt = scene.slot_s;
         // Where the UAV is, on the plan's altitude, and its velocity at that instant (the
         // body's velocity is the mean over the step that ended there: half that step's
-        // acceleration behind), level (the plan is flat).
+        // commanded acceleration behind; the wind's push on it is the autopilot's to
+        // reject), level (the plan is flat).
         let h = scene.slot_s / scene.simulation.physics_substeps as f64;
         let anchors = [0, 1].map(|i| {
             let (q, v, a) = measured[i];

@@ -46,8 +46,8 @@ pub struct Reference {
 
 /// Where and how a UAV moved when its plan changed in flight at `t_s`: up to then its
 /// reference is the parabola through `q` with velocity `v` and acceleration `a` (the last
-/// step's), which the semi-implicit integrator has flown: the step into the new plan starts
-/// from the UAV's own state, with no error to correct.
+/// step's command), whose last step is the one the semi-implicit integrator flew: the step
+/// into the new plan starts from the UAV's own state, with no error to correct.
 #[derive(Debug, Clone, Copy)]
 pub struct Anchor {
     pub t_s: f64,
@@ -354,7 +354,7 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
 
 /// Each UAV's state at one physics step, as the autopilot sees it before its command: its
 /// position, its velocity (the mean over the step that ended there) and the acceleration
-/// of that step.
+/// it commanded for that step.
 pub type Measured = [(Vector3<f64>, Vector3<f64>, Vector3<f64>); 2];
 
 /// Flies `refs`, asking `steer(step, state)` at every physics step before the commands
@@ -384,13 +384,14 @@ pub fn fly_steered(
         energy_j: 0.0,
     };
     let mut last_v = [world.state(0).1, world.state(1).1];
+    let mut last_cmd = [Vector3::zeros(); 2];
     let design_mean = scene.design_mean_wind();
     for k in 0..=total {
         let t = k as f64 * h;
         let wind = gusts.as_mut().map(|g| g.advance(h));
         let measured = [0, 1].map(|i| {
             let (q, v) = world.state(i);
-            (q, v, if k == 0 { Vector3::zeros() } else { (v - last_v[i]) / h })
+            (q, v, last_cmd[i])
         });
         if let Some(new) = steer(k, &measured) {
             refs = new;
@@ -422,6 +423,7 @@ pub fn fly_steered(
             }
         }
         flight.time_s.push(t);
+        last_cmd = a_cmd;
         if k == total {
             break;
         }

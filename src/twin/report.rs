@@ -241,6 +241,36 @@ pub struct ClosedLoopReport {
 }
 
 impl ClosedLoopReport {
+    /// Its lines in the printed summary: the re-plans, their compute against the time
+    /// between them, what the last expects, and each refused one.
+    pub fn to_text(&self) -> String {
+        let mut t = format!(
+            "closed loop: {} re-plans flown, {} refused (every {} s, or past {} m off the path); compute {:.2} s mean, {:.2} s at most against {} s between re-plans ({})\n",
+            self.flown,
+            self.refused,
+            self.every_s,
+            self.tracking_m,
+            self.mean_compute_s,
+            self.max_compute_s,
+            self.every_s,
+            if self.max_compute_s <= self.every_s { "keeps up with real time" } else { "slower than real time" },
+        );
+        if let Some(m) = self.maee_expected {
+            t.push_str(&format!(
+                "the last re-plan flown expects mAEE {m:.2} bits/J (the slots before it as planned)\n"
+            ));
+        }
+        for r in self.replans.iter().filter(|r| r.refused.is_some()) {
+            t.push_str(&format!(
+                "  refused at {:.2} s (slot {}): {}\n",
+                r.at_s,
+                r.first_slot,
+                r.refused.as_deref().unwrap_or_default()
+            ));
+        }
+        t
+    }
+
     pub fn of(c: super::closed_loop::ClosedLoop) -> ClosedLoopReport {
         let r = &c.replans;
         let flown = r.iter().filter(|x| x.refused.is_none()).count();
@@ -261,8 +291,9 @@ impl ClosedLoopReport {
 /// The format of report.json this build writes (1: without the field; 2: ζ* and rates at the
 /// slot instants; 3: averaged over each slot's flown window, with the instants beside them;
 /// 4: each slot's power over the window its plan counts it over, and APC their mean; 5: the
-/// twin's wind and the plan's design wind).
-pub const REPORT_FORMAT: u32 = 5;
+/// twin's wind and the plan's design wind; 6: a closed-loop flight's `closed_loop`, each
+/// slot's planned figures from the plan in force when it was flown).
+pub const REPORT_FORMAT: u32 = 6;
 
 impl Report {
     /// The report of `plan` flown as `flight`: the slots' rows (each with the links blocked
@@ -370,7 +401,12 @@ impl Report {
             t.push_str(&format!("WARNING: {} slots (the first: {first}) have powers or phases out of their range and were not evaluated: no rate, not covert\n", invalid.len()));
         }
         if let Some(w) = unforeseen_wind(r.wind, r.design_wind) {
-            t.push_str(&format!("WARNING: flown in a wind the plan was not made for ({w}): the plan's reserve and propulsion are its own wind's, and the difference is flown open loop\n"));
+            let how = if r.closed_loop.is_some() {
+                "the re-plans take back the path it costs, within the plan's reserve"
+            } else {
+                "the difference is flown open loop"
+            };
+            t.push_str(&format!("WARNING: flown in a wind the plan was not made for ({w}): the plan's reserve and propulsion are its own wind's, and {how}\n"));
         }
         let mut row =
             |name: &str, planned: String, flown: String| t.push_str(&format!("{name:<28} {planned:>14} {flown:>14}\n"));
@@ -378,6 +414,9 @@ impl Report {
         row("mAEE (bits/J)", format!("{:.2}", s.maee_planned), format!("{:.2}", s.maee_flown));
         row("mACT (Mb/s)", format!("{:.4}", s.mact_planned_bps / 1e6), format!("{:.4}", s.mact_flown_bps / 1e6));
         row("APC (W)", format!("{:.2}", s.apc_planned_w), format!("{:.2}", s.apc_flown_w));
+        if let Some(c) = &r.closed_loop {
+            t.push_str(&c.to_text());
+        }
         t.push_str(&format!(
             "covert slots {:.1} % (ε = {}), ζ* matched in {:.1} % of (slot, Willie) pairs, {} trials, ℵ {:?}\n",
             100.0 * s.covert_slot_fraction,

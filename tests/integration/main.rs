@@ -5,6 +5,7 @@ mod common;
 
 mod city;
 mod cli;
+mod closed_loop;
 mod joint;
 mod margin;
 mod model;

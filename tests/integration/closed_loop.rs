@@ -1,0 +1,145 @@
+//! The closed loop (issue 36): a re-plan of the rest of a mission from the UAVs' state, and
+//! the twin that re-plans in flight.
+
+use crate::common;
+
+use std::path::Path;
+
+use common::{small_scene, small_scene_text};
+use covert_twin::plan::{metrics, slot_power_on, slot_rate_on, Plan, Scheme};
+use covert_twin::planner;
+use covert_twin::scene::Replanning;
+use covert_twin::twin::closed_loop::{leg_scene, Why};
+use covert_twin::twin::{self, Options};
+use covert_twin::verify;
+use covert_twin::Scene;
+use nalgebra::Vector3;
+
+fn jtcd(scene: &Scene) -> Plan {
+    let (_, solver) = small_scene(0.01);
+    planner::plan(scene, &solver, Scheme::Jtcd, &mut []).unwrap()
+}
+
+/// The leg of `p` from slot `first` with the UAVs at `starts` flying in at `v_before`.
+fn leg_of(scene: &Scene, p: &Plan, first: usize, starts: [Vector3<f64>; 2], v_before: [Vector3<f64>; 2]) -> Scene {
+    let over = p.solver.objective_over;
+    let counted: Vec<(usize, f64, f64)> = (0..p.slots.len())
+        .map(|n| (p.slots[n].ue, slot_rate_on(scene, over, &p.slots, n), slot_power_on(scene, over, &p.slots, n)))
+        .collect();
+    let spent: f64 = p.slots[..first].iter().map(|s| s.p_a + s.p_j_hat).sum();
+    leg_scene(scene, first, &counted, spent, starts, v_before)
+}
+
+/// Where the plan has the UAVs at slot `first`, and the velocities they fly into it at.
+fn planned_state(p: &Plan, first: usize) -> ([Vector3<f64>; 2], [Vector3<f64>; 2]) {
+    let (s, before) = (&p.slots[first], &p.slots[first - 1]);
+    ([s.q_r(), s.q_j()], [before.v_r(), before.v_j()])
+}
+
+/// A leg counts the whole mission: the plan's own slots for the leg give the plan's metrics,
+/// and a re-plan from the state the plan expected starts from the plan itself and ends where
+/// it was, to the outer loop's tolerance.
+#[test]
+fn issue_36_a_replan_from_the_planned_state_reproduces_the_rest_of_the_plan() {
+    let (scene, solver) = small_scene(0.01);
+    let p = jtcd(&scene);
+    let first = 16;
+    let (starts, v_before) = planned_state(&p, first);
+    let leg = leg_of(&scene, &p, first, starts, v_before);
+    let rest = &p.slots[first..];
+    let m = metrics(&leg, p.solver.objective_over, rest);
+    assert!((m.maee / p.metrics.maee - 1.0).abs() < 1e-9, "{} against {}", m.maee, p.metrics.maee);
+    assert!((m.apc_w / p.metrics.apc_w - 1.0).abs() < 1e-9, "{} against {}", m.apc_w, p.metrics.apc_w);
+    assert!(verify::check_slots(&leg, &solver, rest).passed);
+    let re = planner::replan(&leg, &p.solver, p.scheme, rest, &mut []).unwrap();
+    assert_eq!(re.history[0].maee, m.maee, "the re-plan's start is the plan in force");
+    assert!(verify::verify(&leg, &re).passed);
+    let gain = re.metrics.maee / p.metrics.maee - 1.0;
+    assert!((0.0..0.01).contains(&gain), "{} against {}", re.metrics.maee, p.metrics.maee);
+}
+
+/// A re-plan from a state the plan did not expect (off its path, at another velocity) starts
+/// exactly there, accelerates from that velocity within the plan's a_max, and ends where the
+/// mission ends.
+#[test]
+fn issue_36_a_replan_respects_the_state_it_starts_from() {
+    let (scene, _) = small_scene(0.01);
+    let p = jtcd(&scene);
+    let first = 12;
+    let (starts, v_before) = planned_state(&p, first);
+    // Off the path by half a metre, the UAVs further apart (C3 holds at the pinned start).
+    let apart = (starts[1] - starts[0]).normalize() * 0.5;
+    let starts = [starts[0] - apart, starts[1] + apart];
+    let v_before = [v_before[0] + Vector3::new(0.2, 0.1, 0.0), v_before[1] + Vector3::new(-0.1, 0.2, 0.0)];
+    let leg = leg_of(&scene, &p, first, starts, v_before);
+    let re = planner::replan(&leg, &p.solver, p.scheme, &p.slots[first..], &mut []).unwrap();
+    assert!(verify::verify(&leg, &re).passed, "{}", verify::verify(&leg, &re).to_text());
+    assert_eq!(re.slots.len(), scene.slots - first);
+    let dv = scene.uirs.plan_a_max_mps2() * scene.slot_s * (1.0 + 1e-6);
+    let (s0, last) = (&re.slots[0], re.slots.last().unwrap());
+    for (i, (q0, v0, end, q_end)) in
+        [(s0.q_r(), s0.v_r(), scene.uirs.start, last.q_r()), (s0.q_j(), s0.v_j(), scene.ucj.start, last.q_j())]
+            .into_iter()
+            .enumerate()
+    {
+        assert!((q0 - starts[i]).norm() < 1e-6, "{q0} against {}", starts[i]);
+        assert!((v0 - v_before[i]).norm() <= dv, "{} m/s of change in one slot", (v0 - v_before[i]).norm());
+        assert!((q_end - end).norm() < 1e-6);
+    }
+}
+
+/// In still air the closed loop's junctions cost nothing: each re-plan's reference starts at
+/// the UAV's own position and velocity, so the flight tracks to rounding through them.
+#[test]
+fn issue_36_closed_loop_in_still_air_tracks_through_every_replan() {
+    let (scene, _) = small_scene(0.01);
+    let p = jtcd(&scene);
+    let replan = Some(Replanning { every_s: 2.0, tracking_m: 1.0 });
+    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), replan, ..Options::default() }).unwrap();
+    let c = report.closed_loop.as_ref().unwrap();
+    assert_eq!(c.replans.len(), 4, "{:?}", c.replans);
+    assert!(c.replans.iter().all(|r| r.why == Why::Period && r.refused.is_none()), "{:?}", c.replans);
+    let s = &report.summary;
+    assert!(s.max_tracking_error_m < 1e-6, "{}", s.max_tracking_error_m);
+    assert!(s.violations.is_empty(), "{:?}", s.violations);
+    assert_eq!(s.exact_covert_slot_fraction, 1.0);
+    // Each re-plan expects at least what the plan did (its start is the plan in force).
+    assert!(c.replans.iter().all(|r| r.maee_expected.unwrap() >= p.metrics.maee * (1.0 - 1e-9)));
+    assert!(report.to_text().contains("closed loop: 4 re-plans flown, 0 refused"), "{}", report.to_text());
+}
+
+/// The small scene planned for still air, flown in gusts: open loop leaves its path; the
+/// closed loop re-plans when a UAV strays and stays nearer, and is the same flight for the
+/// same seed.
+#[test]
+fn issue_36_the_closed_loop_takes_back_the_path_and_is_deterministic() {
+    let wind = "\n[simulation.wind]\nmean_mps = [0.0, 0.0, 0.0]\ngust_std_mps = 1.5\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
+    let still = "[mission]\ndesign_wind = { mean_mps = [0.0, 0.0, 0.0], gust_std_mps = 0.0, drag_per_s = 0.1 }\n";
+    let text = small_scene_text(0.01).replace("[mission]\n", still) + wind;
+    let (scene, solver) = Scene::from_toml_str(&text, Path::new("gusts.toml")).unwrap();
+    let p = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
+    let options = Options { trials: Some(100), ..Options::default() };
+    let (open, _) = twin::simulate(&scene, &p, options).unwrap();
+    let replan = Some(Replanning { every_s: 5.0, tracking_m: 0.5 });
+    let closed = Options { replan, ..options };
+    let (report, _) = twin::simulate(&scene, &p, closed).unwrap();
+    let c = report.closed_loop.as_ref().unwrap();
+    assert!(c.replans.iter().any(|r| matches!(r.why, Why::Tracking { error_m } if error_m > 0.5)), "{:?}", c.replans);
+    assert!(
+        report.summary.max_tracking_error_m < open.summary.max_tracking_error_m,
+        "closed {} against open {}",
+        report.summary.max_tracking_error_m,
+        open.summary.max_tracking_error_m
+    );
+    let (again, _) = twin::simulate(&scene, &p, closed).unwrap();
+    let strip = |r: &twin::Report| {
+        let mut v = serde_json::to_value(r).unwrap();
+        for x in v["closed_loop"]["replans"].as_array_mut().unwrap() {
+            x["compute_s"] = 0.0.into();
+        }
+        v["closed_loop"]["max_compute_s"] = 0.0.into();
+        v["closed_loop"]["mean_compute_s"] = 0.0.into();
+        v
+    };
+    assert_eq!(strip(&report), strip(&again));
+}
