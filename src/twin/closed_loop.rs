@@ -6,7 +6,9 @@
 //! autopilot's state there (q₀, v₀) gives the leg's first slot, s = m + 1, at q₀ + v₀δt/2, and
 //! the velocity the UAV flies into it at. The leg is a scene of its own ([`Leg`]): slots s..N,
 //! its ends pinned, E1 from v₀, the power budget less what the slots before spent, and the
-//! objective the whole mission's, each UE's share from the slots before counted as planned.
+//! objective the whole mission's, each UE's share from the slots before as flown (Bob's rate
+//! over the flown window, the propulsion the flight spent; the slot still in its window as
+//! planned).
 //! The planner runs the scheme's blocks on it from the plan in force (tracked from the actual
 //! state, [`crate::planner::starts::warm`]); what it returns is verified on the leg before it
 //! is flown. A re-plan that fails or does not verify is reported and the plan in force flown
@@ -48,7 +50,7 @@ pub struct Replan {
     pub why: Why,
     /// Wall time of the planner and the verifier, s.
     pub compute_s: f64,
-    /// The mission's mAEE it expects: the slots before it as planned, then its own.
+    /// The mission's mAEE it expects: the slots before it as flown, then its own.
     pub maee_expected: Option<f64>,
     /// Why it was not flown (the planner's or the verifier's words); the plan in force was.
     pub refused: Option<String>,
@@ -78,8 +80,8 @@ fn counted(scene: &Scene, plan: &Plan) -> Vec<(usize, f64, f64)> {
 }
 
 /// The leg of `scene` from slot `first` with the UAVs at `starts` flying in at `v_before`:
-/// `counted` holds the slots before as the plans in force counted them, `spent` the power
-/// budget (Σ p_a + p̂_j) they used.
+/// `counted` holds each slot before as (Bob, rate, power), `spent` the power budget
+/// (Σ p_a + p̂_j) they used.
 pub fn leg_scene(
     scene: &Scene,
     first: usize,
@@ -126,13 +128,15 @@ pub fn fly(scene: &Scene, plan: &Plan, replanning: Replanning) -> (Flight, Vec<C
         slots: plan.slots.clone(),
         counted: counted(scene, plan),
         refs: flight::references(scene, &plan.slots),
+        flown: Vec::new(),
         replans: Vec::new(),
         next_due_s: replanning.every_s,
         straying_m: None,
         last_tracking_s: f64::NEG_INFINITY,
     };
-    let (flight, contacts) =
-        flight::fly_steered(scene, loop_.refs.clone(), &mut |k, measured| loop_.steer(k, k as f64 * h, measured));
+    let (flight, contacts) = flight::fly_steered(scene, loop_.refs.clone(), &mut |k, measured, flight| {
+        loop_.steer(k, k as f64 * h, measured, flight)
+    });
     let closed = ClosedLoop {
         replanning,
         replans: loop_.replans,
@@ -149,6 +153,8 @@ struct Loop<'a> {
     /// The mission's slots in force, and each one's (Bob, rate, power) as its plan counts it.
     slots: Vec<Slot>,
     counted: Vec<(usize, f64, f64)>,
+    /// The same of each slot flown to its window's end, as flown.
+    flown: Vec<(usize, f64, f64)>,
     refs: [Reference; 2],
     replans: Vec<Replan>,
     next_due_s: f64,
@@ -160,7 +166,7 @@ struct Loop<'a> {
 impl Loop<'_> {
     /// At physics step `k` (time `t`): re-plans where it is due, and returns the new
     /// references where one is flown.
-    fn steer(&mut self, k: usize, t: f64, measured: &Measured) -> Option<[Reference; 2]> {
+    fn steer(&mut self, k: usize, t: f64, measured: &Measured, flight: &Flight) -> Option<[Reference; 2]> {
         let scene = self.scene;
         let error = (0..2).map(|i| (measured[i].0 - self.refs[i].at(t).0).norm()).fold(0.0, f64::max);
         if error > self.replanning.tracking_m {
@@ -184,7 +190,21 @@ impl Loop<'_> {
             self.last_tracking_s = t;
         }
         self.straying_m = None;
+        self.count_flown(m, flight);
         self.replan(m, t, measured, why)
+    }
+
+    /// Counts slots up to m − 1 (whose windows the flight has passed) as flown: Bob's mean
+    /// rate over the flown window and both UAVs' propulsion there, as the report counts them,
+    /// so that a re-plan shares out what the mission has really delivered and spent.
+    fn count_flown(&mut self, m: usize, flight: &Flight) {
+        let scene = self.scene;
+        let over = self.plan.solver.objective_over;
+        for n in self.flown.len()..m {
+            let s = &self.slots[n];
+            let rate = super::link::flown_average(scene, s, flight, n).mean_rate_lower_bound(scene, s.p_a, s.p_j_hat);
+            self.flown.push((s.ue, rate, super::flown_power(scene, over, flight, n)));
+        }
     }
 
     /// Re-plans slots m + 1.. from the state at time `t0`, where slot m's ramp begins.
@@ -211,7 +231,10 @@ impl Loop<'_> {
         let mids = states.map(|(q, v)| q + v * (t_mid - t0));
         let starts = [mids[0] + states[0].1 * (0.5 * dt), mids[1] + states[1].1 * (0.5 * dt)];
         let spent: f64 = self.slots[..first].iter().map(|s| s.p_a + s.p_j_hat).sum();
-        let leg = leg_scene(scene, first, &self.counted, spent, starts, [states[0].1, states[1].1]);
+        // The slots before: as flown to their windows' ends, then slot m as planned.
+        let before: Vec<(usize, f64, f64)> =
+            self.flown.iter().chain(&self.counted[self.flown.len()..first]).copied().collect();
+        let leg = leg_scene(scene, first, &before, spent, starts, [states[0].1, states[1].1]);
         let planned = crate::planner::replan(&leg, &self.plan.solver, self.plan.scheme, &self.slots[first..], &mut [])
             .map_err(|e| e.to_string())
             .and_then(|p| {

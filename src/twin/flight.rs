@@ -349,7 +349,7 @@ pub fn references(scene: &Scene, slots: &[crate::plan::Slot]) -> [Reference; 2] 
 
 /// Flies `plan` in `scene`. Returns the flight and the contacts rapier reported.
 pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
-    fly_steered(scene, references(scene, &plan.slots), &mut |_, _| None)
+    fly_steered(scene, references(scene, &plan.slots), &mut |_, _, _| None)
 }
 
 /// Each UAV's state at one physics step, as the autopilot sees it before its command: its
@@ -357,13 +357,13 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
 /// it commanded for that step.
 pub type Measured = [(Vector3<f64>, Vector3<f64>, Vector3<f64>); 2];
 
-/// Flies `refs`, asking `steer(step, state)` at every physics step before the commands
-/// whether the references change there (a closed loop's re-plans).
-pub fn fly_steered(
-    scene: &Scene,
-    mut refs: [Reference; 2],
-    steer: &mut dyn FnMut(usize, &Measured) -> Option<[Reference; 2]>,
-) -> (Flight, Vec<Contact>) {
+/// What a closed loop is asked at every physics step: given the step, the UAVs' state and
+/// the flight so far (up to the step before), the new references if they change there.
+pub type Steer<'a> = dyn FnMut(usize, &Measured, &Flight) -> Option<[Reference; 2]> + 'a;
+
+/// Flies `refs`, asking `steer` at every physics step before the commands whether the
+/// references change there (a closed loop's re-plans).
+pub fn fly_steered(scene: &Scene, mut refs: [Reference; 2], steer: &mut Steer<'_>) -> (Flight, Vec<Contact>) {
     let substeps = scene.simulation.physics_substeps;
     let h = scene.slot_s / substeps as f64;
     let total = scene.slots * substeps;
@@ -393,7 +393,7 @@ pub fn fly_steered(
             let (q, v) = world.state(i);
             (q, v, last_cmd[i])
         });
-        if let Some(new) = steer(k, &measured) {
+        if let Some(new) = steer(k, &measured, &flight) {
             refs = new;
         }
         let mut a_cmd = [Vector3::zeros(); 2];

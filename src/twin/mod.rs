@@ -172,13 +172,7 @@ fn slot_row(
     let pw = &scene.power;
     let (p_a, p_j) = (s.p_a.clamp(0.0, pw.p_a_max_w), s.p_j_hat.clamp(0.0, pw.p_j_max_w));
     let bob = gains.bob(scene, s.ue, p_a, p_j);
-    // Propulsion over the window the plan counts the slot's power over (its objective's).
-    let t_n = scene.slot_time(n);
-    let (t0, t1) = match plan.solver.objective_over {
-        ObjectiveOver::SlotMean => (t_n - 0.5 * scene.slot_s, t_n + 0.5 * scene.slot_s),
-        ObjectiveOver::Waypoint => (t_n, t_n + scene.slot_s),
-    };
-    let power_flown_w = flight.mean_power(plan::hover_power(scene), t0, t1);
+    let power_flown_w = flown_power(scene, plan.solver.objective_over, flight, n);
     let willies: Vec<WillieRow> = (0..k)
         .filter(|&m| valid && m != s.ue)
         .map(|m| {
@@ -224,6 +218,17 @@ fn slot_row(
         flags,
     };
     (row, blocked)
+}
+
+/// Both UAVs' propulsion in slot `n` as flown, over the window the plan counts the slot's
+/// power over (its objective's).
+pub fn flown_power(scene: &Scene, objective_over: ObjectiveOver, flight: &Flight, n: usize) -> f64 {
+    let t_n = scene.slot_time(n);
+    let (t0, t1) = match objective_over {
+        ObjectiveOver::SlotMean => (t_n - 0.5 * scene.slot_s, t_n + 0.5 * scene.slot_s),
+        ObjectiveOver::Waypoint => (t_n, t_n + scene.slot_s),
+    };
+    flight.mean_power(plan::hover_power(scene), t0, t1)
 }
 
 /// Willie `m`'s row of one slot: ζ* of the slot's mean powers as flown (`exact`, `bound`),

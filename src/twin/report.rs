@@ -256,9 +256,7 @@ impl ClosedLoopReport {
             if self.max_compute_s <= self.every_s { "keeps up with real time" } else { "slower than real time" },
         );
         if let Some(m) = self.maee_expected {
-            t.push_str(&format!(
-                "the last re-plan flown expects mAEE {m:.2} bits/J (the slots before it as planned)\n"
-            ));
+            t.push_str(&format!("the last re-plan flown expects mAEE {m:.2} bits/J (the slots before it as flown)\n"));
         }
         for r in self.replans.iter().filter(|r| r.refused.is_some()) {
             t.push_str(&format!(

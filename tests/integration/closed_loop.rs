@@ -103,8 +103,10 @@ fn issue_36_closed_loop_in_still_air_tracks_through_every_replan() {
     assert!(s.max_tracking_error_m < 1e-6, "{}", s.max_tracking_error_m);
     assert!(s.violations.is_empty(), "{:?}", s.violations);
     assert_eq!(s.exact_covert_slot_fraction, 1.0);
-    // Each re-plan expects at least what the plan did (its start is the plan in force).
-    assert!(c.replans.iter().all(|r| r.maee_expected.unwrap() >= p.metrics.maee * (1.0 - 1e-9)));
+    // Each re-plan counts the slots before it as flown: in still air the last one expects
+    // what the twin then measures.
+    let expected = c.maee_expected.unwrap();
+    assert!((expected / s.maee_flown - 1.0).abs() < 0.01, "{expected} against {}", s.maee_flown);
     assert!(report.to_text().contains("closed loop: 4 re-plans flown, 0 refused"), "{}", report.to_text());
 }
 
