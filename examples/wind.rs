@@ -81,7 +81,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mean_of = |x: &[f64]| x.iter().sum::<f64>() / x.len().max(1) as f64;
             let least = |x: &[f64]| x.iter().cloned().fold(f64::INFINITY, f64::min);
             let loop_cols = if replan.is_some() {
-                format!("{replans} ({refused}) | {:.2}, {:.2}", mean_of(&compute), compute.iter().cloned().fold(0.0, f64::max))
+                format!(
+                    "{replans} ({refused}) | {:.2}, {:.2}",
+                    mean_of(&compute),
+                    compute.iter().cloned().fold(0.0, f64::max)
+                )
             } else {
                 "– | –".into()
             };

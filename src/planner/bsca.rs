@@ -407,7 +407,9 @@ impl Run {
         self.done = failed
             || sca::relative_gain(before, current.maee) < solver.outer_tolerance
             || it >= solver.max_outer_iterations;
-        if failed && it == 1 {
+        // A leg's one start is the plan in force, flyable as it is: a block that fails on it
+        // leaves the re-plan that plan (brought onto the state), not nothing.
+        if failed && it == 1 && scene.leg.is_none() {
             self.current = None;
             return;
         }

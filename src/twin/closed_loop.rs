@@ -2,9 +2,10 @@
 //! state, every `every_s` of simulated time and whenever a UAV strays `tracking_m` from its
 //! reference; the flight goes on along the new plan.
 //!
-//! A re-plan happens where a slot's velocity ramp begins (its midpoint, t_m + δt/2): the
-//! autopilot's state there (q₀, v₀) gives the leg's first slot, s = m + 1, at q₀ + v₀δt/2, and
-//! the velocity the UAV flies into it at. The leg is a scene of its own ([`Leg`]): slots s..N,
+//! A re-plan happens where a slot's velocity ramp begins (its midpoint, t_m + δt/2): the state
+//! there (q₀, v₀) gives the leg's first slot, s = m + 1, at q₀ + v₀δt/2, and the velocity the
+//! UAV flies into it at. The state is the UAVs' own where one is off its reference by more
+//! than the plan's tracking allowance, else the reference's ([`Origin`]). The leg is a scene of its own ([`Leg`]): slots s..N,
 //! its ends pinned, E1 from v₀, the power budget less what the slots before spent, and the
 //! objective the whole mission's, each UE's share from the slots before as flown (Bob's rate
 //! over the flown window, the propulsion the flight spent; the slot still in its window as
@@ -40,6 +41,16 @@ pub enum Why {
     Tracking { error_m: f64 },
 }
 
+/// Which state a re-plan starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Origin {
+    /// The UAVs' own (one was off its reference by more than the plan's tracking allowance).
+    Measured,
+    /// Their references' (the autopilot held them within the allowance).
+    Reference,
+}
+
 /// One re-plan in the report.
 #[derive(Debug, Clone, Serialize)]
 pub struct Replan {
@@ -48,6 +59,7 @@ pub struct Replan {
     /// The first slot it plans.
     pub first_slot: usize,
     pub why: Why,
+    pub origin: Origin,
     /// Wall time of the planner and the verifier, s.
     pub compute_s: f64,
     /// The mission's mAEE it expects: the slots before it as flown, then its own.
@@ -191,7 +203,7 @@ impl Loop<'_> {
         }
         self.straying_m = None;
         self.count_flown(m, flight);
-        self.replan(m, t, measured, why)
+        self.replan(k, m, t, measured, why)
     }
 
     /// Counts slots up to m − 1 (whose windows the flight has passed) as flown: Bob's mean
@@ -207,22 +219,33 @@ impl Loop<'_> {
         }
     }
 
-    /// Re-plans slots m + 1.. from the state at time `t0`, where slot m's ramp begins.
-    fn replan(&mut self, m: usize, t0: f64, measured: &Measured, why: Why) -> Option<[Reference; 2]> {
+    /// Re-plans slots m + 1.. from the state at physics step `k` (time `t0`), where slot m's
+    /// ramp begins.
+    fn replan(&mut self, k: usize, m: usize, t0: f64, measured: &Measured, why: Why) -> Option<[Reference; 2]> {
         let scene = self.scene;
         let clock = std::time::Instant::now();
         let first = m + 1;
         let dt = scene.slot_s;
-        // Where the UAV is, on the plan's altitude, and its velocity at that instant (the
-        // body's velocity is the mean over the step that ended there: half that step's
-        // commanded acceleration behind; the wind's push on it is the autopilot's to
-        // reject), level (the plan is flat).
+        // From where the UAVs are where either is off its reference by more than the plan
+        // allows for (its tracking allowance); else from the reference's state, which the
+        // autopilot holds them to: moving the reference onto a UAV would take away the
+        // feedback that holds it against the wind's push, and a gust stronger than the
+        // reserve would then carry it past a_max.
+        let error = (0..2).map(|i| (measured[i].0 - self.refs[i].at(t0).0).norm()).fold(0.0, f64::max);
+        let origin = if error > scene.tracking_allowance_m() { Origin::Measured } else { Origin::Reference };
+        // The state on the plan's altitude, level (the plan is flat), with the velocity at
+        // that instant: the body's is the mean over the step that ended there, half that
+        // step's acceleration (the old reference's, which the command followed) behind.
         let h = scene.slot_s / scene.simulation.physics_substeps as f64;
         let anchors = [0, 1].map(|i| {
-            let (q, v, a) = measured[i];
+            let a = self.refs[i].discrete(k.saturating_sub(1), h).2;
+            let (q, v) = match origin {
+                Origin::Measured => (measured[i].0, measured[i].1 + a * (0.5 * h)),
+                Origin::Reference => self.refs[i].at(t0),
+            };
             let z = scene.uav(Craft::BOTH[i]).start.z;
             let flat = |x: Vector3<f64>| Vector3::new(x.x, x.y, 0.0);
-            Anchor { t_s: t0, q: Vector3::new(q.x, q.y, z), v: flat(v + a * (0.5 * h)), a: flat(a) }
+            Anchor { t_s: t0, q: Vector3::new(q.x, q.y, z), v: flat(v), a: flat(a) }
         });
         let states = anchors.map(|a| (a.q, a.v));
         // Where slot m's ramp begins (t_m + δt/2; t0 up to half a physics step before it with
@@ -235,19 +258,24 @@ impl Loop<'_> {
         let before: Vec<(usize, f64, f64)> =
             self.flown.iter().chain(&self.counted[self.flown.len()..first]).copied().collect();
         let leg = leg_scene(scene, first, &before, spent, starts, [states[0].1, states[1].1]);
-        let planned = crate::planner::replan(&leg, &self.plan.solver, self.plan.scheme, &self.slots[first..], &mut [])
-            .map_err(|e| e.to_string())
-            .and_then(|p| {
-                let failure = crate::verify::verify(&leg, &p).failures().next().map(ToString::to_string);
-                match failure {
-                    None => Ok(p),
-                    Some(c) => Err(format!("the re-plan fails verify: {c}")),
-                }
-            });
+        let planned = if leg.power.p_total_w <= 1e-9 * scene.power.p_total_w {
+            Err("the slots before spent the whole power budget: nothing is left to plan".to_string())
+        } else {
+            crate::planner::replan(&leg, &self.plan.solver, self.plan.scheme, &self.slots[first..], &mut [])
+                .map_err(|e| e.to_string())
+        }
+        .and_then(|p| {
+            let failure = crate::verify::verify(&leg, &p).failures().next().map(ToString::to_string);
+            match failure {
+                None => Ok(p),
+                Some(c) => Err(format!("the re-plan fails verify: {c}")),
+            }
+        });
         let mut record = Replan {
             at_s: t0,
             first_slot: first,
             why,
+            origin,
             compute_s: 0.0,
             maee_expected: None,
             refused: None,

@@ -45,9 +45,10 @@ pub struct Reference {
 }
 
 /// Where and how a UAV moved when its plan changed in flight at `t_s`: up to then its
-/// reference is the parabola through `q` with velocity `v` and acceleration `a` (the last
-/// step's command), whose last step is the one the semi-implicit integrator flew: the step
-/// into the new plan starts from the UAV's own state, with no error to correct.
+/// reference is the parabola through `q` with velocity `v` and acceleration `a` (the old
+/// reference's over the last step), whose last step is the one the semi-implicit integrator
+/// flew: the step into the new plan starts from the UAV's own state, with no error to
+/// correct, and its feed-forward is the mean of the two references' accelerations.
 #[derive(Debug, Clone, Copy)]
 pub struct Anchor {
     pub t_s: f64,
@@ -353,9 +354,8 @@ pub fn fly(scene: &Scene, plan: &Plan) -> (Flight, Vec<Contact>) {
 }
 
 /// Each UAV's state at one physics step, as the autopilot sees it before its command: its
-/// position, its velocity (the mean over the step that ended there) and the acceleration
-/// it commanded for that step.
-pub type Measured = [(Vector3<f64>, Vector3<f64>, Vector3<f64>); 2];
+/// position and its velocity (the mean over the step that ended there).
+pub type Measured = [(Vector3<f64>, Vector3<f64>); 2];
 
 /// What a closed loop is asked at every physics step: given the step, the UAVs' state and
 /// the flight so far (up to the step before), the new references if they change there.
@@ -384,16 +384,11 @@ pub fn fly_steered(scene: &Scene, mut refs: [Reference; 2], steer: &mut Steer<'_
         energy_j: 0.0,
     };
     let mut last_v = [world.state(0).1, world.state(1).1];
-    let mut last_cmd = [Vector3::zeros(); 2];
     let design_mean = scene.design_mean_wind();
     for k in 0..=total {
         let t = k as f64 * h;
         let wind = gusts.as_mut().map(|g| g.advance(h));
-        let measured = [0, 1].map(|i| {
-            let (q, v) = world.state(i);
-            (q, v, last_cmd[i])
-        });
-        if let Some(new) = steer(k, &measured, &flight) {
+        if let Some(new) = steer(k, &[world.state(0), world.state(1)], &flight) {
             refs = new;
         }
         let mut a_cmd = [Vector3::zeros(); 2];
@@ -423,7 +418,6 @@ pub fn fly_steered(scene: &Scene, mut refs: [Reference; 2], steer: &mut Steer<'_
             }
         }
         flight.time_s.push(t);
-        last_cmd = a_cmd;
         if k == total {
             break;
         }

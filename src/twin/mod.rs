@@ -90,6 +90,16 @@ pub fn simulate_verified(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Report, Flight), TwinError> {
     check_plan_fits(scene, plan)?;
+    // `--seed` seeds every draw, the gusts' too.
+    let seeded;
+    let scene = match options.seed {
+        Some(seed) if seed != scene.simulation.seed => {
+            seeded =
+                Scene { simulation: crate::scene::SimulationSettings { seed, ..scene.simulation }, ..scene.clone() };
+            &seeded
+        }
+        _ => scene,
+    };
     // The twin flies only what the verifier passes, unless told otherwise: its verdicts on
     // an unverified plan would say "covert" about a plan that is not.
     let failures: Vec<crate::verify::Check> = verification.failures().cloned().collect();

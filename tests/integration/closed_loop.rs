@@ -9,7 +9,7 @@ use common::{small_scene, small_scene_text};
 use covert_twin::plan::{metrics, slot_power_on, slot_rate_on, Plan, Scheme};
 use covert_twin::planner;
 use covert_twin::scene::Replanning;
-use covert_twin::twin::closed_loop::{leg_scene, Why};
+use covert_twin::twin::closed_loop::{leg_scene, Origin, Why};
 use covert_twin::twin::{self, Options};
 use covert_twin::verify;
 use covert_twin::Scene;
@@ -127,6 +127,8 @@ fn issue_36_the_closed_loop_takes_back_the_path_and_is_deterministic() {
     let (report, _) = twin::simulate(&scene, &p, closed).unwrap();
     let c = report.closed_loop.as_ref().unwrap();
     assert!(c.replans.iter().any(|r| matches!(r.why, Why::Tracking { error_m } if error_m > 0.5)), "{:?}", c.replans);
+    // Off by more than the plan's allowance, a re-plan starts where the UAVs are.
+    assert!(c.replans.iter().filter(|r| matches!(r.why, Why::Tracking { .. })).all(|r| r.origin == Origin::Measured));
     assert!(
         report.summary.max_tracking_error_m < open.summary.max_tracking_error_m,
         "closed {} against open {}",

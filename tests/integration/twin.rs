@@ -584,3 +584,18 @@ fn c3_boundary_agrees_between_verifier_and_twin() {
     }
     assert_eq!(verdicts, [true, false], "one case inside the pass mark, one outside");
 }
+
+/// Regression (issue 36): `--seed` (Options::seed) seeded the radiometers but not the gusts,
+/// which kept the scene's seed: three "draws" of a closed-loop flight were one gust history.
+#[test]
+fn issue_36_the_seed_option_seeds_the_gusts() {
+    let wind = "\n[simulation.wind]\nmean_mps = [0.0, 0.0, 0.0]\ngust_std_mps = 1.0\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
+    let (scene, solver) = Scene::from_toml_str(&(small_scene_text(0.01) + wind), Path::new("gusts.toml")).unwrap();
+    let p = jtcd(&scene, &solver);
+    let fly = |seed: Option<u64>| {
+        twin::simulate(&scene, &p, Options { trials: Some(10), seed, ..Options::default() }).unwrap().1
+    };
+    let (own, same, other) = (fly(None), fly(Some(scene.simulation.seed)), fly(Some(scene.simulation.seed + 1)));
+    assert_eq!(own.uirs[200].q, same.uirs[200].q);
+    assert_ne!(own.uirs[200].q, other.uirs[200].q);
+}
