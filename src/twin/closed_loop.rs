@@ -5,14 +5,13 @@
 //! A re-plan happens where a slot's velocity ramp begins (its midpoint, t_m + δt/2): the state
 //! there (q₀, v₀) gives the leg's first slot, s = m + 1, at q₀ + v₀δt/2, and the velocity the
 //! UAV flies into it at. The state is the UAVs' own where one is off its reference by more
-//! than the plan's tracking allowance, else the reference's ([`Origin`]). The leg is a scene of its own ([`Leg`]): slots s..N,
-//! its ends pinned, E1 from v₀, the power budget less what the slots before spent, and the
-//! objective the whole mission's, each UE's share from the slots before as flown (Bob's rate
-//! over the flown window, the propulsion the flight spent; the slot still in its window as
-//! planned).
-//! The planner runs the scheme's blocks on it from the plan in force (tracked from the actual
-//! state, [`crate::planner::starts::warm`]); what it returns is verified on the leg before it
-//! is flown. A re-plan that fails or does not verify is reported and the plan in force flown
+//! than the plan's tracking allowance, else the reference's ([`Origin`]). The leg is a scene
+//! of its own ([`Leg`]): slots s..N, its ends pinned, E1 from v₀, the power budget less what
+//! the slots before spent, and the objective the whole mission's, each UE's share from the
+//! slots before as flown (Bob's rate over the flown window, the propulsion the flight spent;
+//! the slot still in its window as planned). The planner runs the scheme's blocks on it from
+//! the plan in force (brought onto the state, [`crate::planner::starts::warm`]); what it
+//! returns is verified on the leg before it is flown. A re-plan that fails or does not verify is reported and the plan in force flown
 //! on. Everything is decided in simulated time, so a seed gives one flight however long the
 //! re-plans take to compute.
 
