@@ -377,13 +377,21 @@ pub fn slot_power_on(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot
 /// A leg's metrics are its whole mission's: the slots before it as the leg holds them, then
 /// its own.
 pub fn metrics(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot]) -> Metrics {
-    let each = slots.iter().enumerate().map(|(n, s)| {
-        (s.ue, slot_rate_on(scene, objective_over, slots, n), slot_power_on(scene, objective_over, slots, n))
-    });
+    let each = slot_figures(scene, objective_over, slots).into_iter();
     match &scene.leg {
         None => Metrics::of_slots(scene.ues.len(), each),
         Some(leg) => Metrics::after(leg, scene.ues.len(), each),
     }
+}
+
+/// Each slot's (Bob, rate in bit/s, both UAVs' power in W) as the plan counts them
+/// (`objective_over`): what [`metrics`] sums.
+pub fn slot_figures(scene: &Scene, objective_over: ObjectiveOver, slots: &[Slot]) -> Vec<(usize, f64, f64)> {
+    (0..slots.len())
+        .map(|n| {
+            (slots[n].ue, slot_rate_on(scene, objective_over, slots, n), slot_power_on(scene, objective_over, slots, n))
+        })
+        .collect()
 }
 
 impl Metrics {
@@ -391,25 +399,24 @@ impl Metrics {
     /// propulsion power in W); the planner's and the twin's figures both come from here.
     pub fn of_slots(ues: usize, slots: impl ExactSizeIterator<Item = (usize, f64, f64)>) -> Metrics {
         let n = slots.len().max(1) as f64;
-        let mut aee = vec![0.0; ues];
-        let mut act = vec![0.0; ues];
-        let mut power = 0.0;
-        for (ue, rate, p) in slots {
-            if ue < ues {
-                aee[ue] += rate / p / n;
-                act[ue] += rate / n;
-            }
-            power += p / n;
-        }
-        Metrics::of_sums(aee, act, power)
+        Metrics::summed(n, (vec![0.0; ues], vec![0.0; ues], 0.0), slots)
     }
 
     /// The whole mission's metrics of a leg's slots: `leg`'s sums before it, then these.
     pub fn after(leg: &Leg, ues: usize, slots: impl Iterator<Item = (usize, f64, f64)>) -> Metrics {
         let n = leg.mission_slots.max(1) as f64;
-        let mut aee: Vec<f64> = (0..ues).map(|k| leg.efficiency_before.get(k).copied().unwrap_or(0.0) / n).collect();
-        let mut act: Vec<f64> = (0..ues).map(|k| leg.rate_before.get(k).copied().unwrap_or(0.0) / n).collect();
-        let mut power = leg.power_before / n;
+        let share = |sums: &[f64]| (0..ues).map(|k| sums.get(k).copied().unwrap_or(0.0) / n).collect();
+        Metrics::summed(n, (share(&leg.efficiency_before), share(&leg.rate_before), leg.power_before / n), slots)
+    }
+
+    /// The metrics of `slots` added, each over `n`, to the per-UE efficiencies and rates and
+    /// the power already summed.
+    fn summed(
+        n: f64,
+        (mut aee, mut act, mut power): (Vec<f64>, Vec<f64>, f64),
+        slots: impl Iterator<Item = (usize, f64, f64)>,
+    ) -> Metrics {
+        let ues = aee.len();
         for (ue, rate, p) in slots {
             if ue < ues {
                 aee[ue] += rate / p / n;
@@ -417,10 +424,6 @@ impl Metrics {
             }
             power += p / n;
         }
-        Metrics::of_sums(aee, act, power)
-    }
-
-    fn of_sums(aee: Vec<f64>, act: Vec<f64>, power: f64) -> Metrics {
         let (worst_ue, maee) = aee.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 0.0));
         let mact_bps = act.iter().copied().fold(f64::INFINITY, f64::min);
         Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }

@@ -19,7 +19,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use super::flight::{self, Anchor, Contact, Flight, Measured, Reference};
-use crate::plan::{slot_power_on, slot_rate_on, Plan, Slot};
+use crate::plan::{slot_figures, Plan, Slot};
 pub use crate::scene::Replanning;
 use crate::scene::{Craft, Leg, Scene};
 
@@ -80,16 +80,6 @@ pub struct ClosedLoop {
     pub rate_planned: Vec<f64>,
 }
 
-/// Each slot's (Bob, rate, power) as a plan of `scene` counts them.
-fn counted(scene: &Scene, plan: &Plan) -> Vec<(usize, f64, f64)> {
-    let over = plan.solver.objective_over;
-    (0..plan.slots.len())
-        .map(|n| {
-            (plan.slots[n].ue, slot_rate_on(scene, over, &plan.slots, n), slot_power_on(scene, over, &plan.slots, n))
-        })
-        .collect()
-}
-
 /// The leg of `scene` from slot `first` with the UAVs at `starts` flying in at `v_before`:
 /// `counted` holds each slot before as (Bob, rate, power), `spent` the power budget
 /// (Σ p_a + p̂_j) they used.
@@ -137,7 +127,7 @@ pub fn fly(scene: &Scene, plan: &Plan, replanning: Replanning) -> (Flight, Vec<C
         plan,
         replanning,
         slots: plan.slots.clone(),
-        counted: counted(scene, plan),
+        counted: slot_figures(scene, plan.solver.objective_over, &plan.slots),
         refs: flight::references(scene, &plan.slots),
         flown: Vec::new(),
         replans: Vec::new(),
@@ -202,7 +192,7 @@ impl Loop<'_> {
         }
         self.straying_m = None;
         self.count_flown(m, flight);
-        self.replan(k, m, t, measured, why)
+        self.replan(k, m, error, measured, why)
     }
 
     /// Counts slots up to m − 1 (whose windows the flight has passed) as flown: Bob's mean
@@ -218,24 +208,24 @@ impl Loop<'_> {
         }
     }
 
-    /// Re-plans slots m + 1.. from the state at physics step `k` (time `t0`), where slot m's
-    /// ramp begins.
-    fn replan(&mut self, k: usize, m: usize, t0: f64, measured: &Measured, why: Why) -> Option<[Reference; 2]> {
+    /// Re-plans slots m + 1.. from the state at physics step `k`, where slot m's ramp begins
+    /// and the UAVs are at most `error` off their references.
+    fn replan(&mut self, k: usize, m: usize, error: f64, measured: &Measured, why: Why) -> Option<[Reference; 2]> {
         let scene = self.scene;
         let clock = std::time::Instant::now();
         let first = m + 1;
         let dt = scene.slot_s;
+        let h = dt / scene.simulation.physics_substeps as f64;
+        let t0 = k as f64 * h;
         // From where the UAVs are where either is off its reference by more than the plan
         // allows for (its tracking allowance); else from the reference's state, which the
         // autopilot holds them to: moving the reference onto a UAV would take away the
         // feedback that holds it against the wind's push, and a gust stronger than the
         // reserve would then carry it past a_max.
-        let error = (0..2).map(|i| (measured[i].0 - self.refs[i].at(t0).0).norm()).fold(0.0, f64::max);
         let origin = if error > scene.tracking_allowance_m() { Origin::Measured } else { Origin::Reference };
         // The state on the plan's altitude, level (the plan is flat), with the velocity at
         // that instant: the body's is the mean over the step that ended there, half that
         // step's acceleration (the old reference's, which the command followed) behind.
-        let h = scene.slot_s / scene.simulation.physics_substeps as f64;
         let anchors = [0, 1].map(|i| {
             let a = self.refs[i].discrete(k.saturating_sub(1), h).2;
             let (q, v) = match origin {
@@ -288,22 +278,15 @@ impl Loop<'_> {
             Ok(p) => {
                 record.maee_expected = Some(p.metrics.maee);
                 record.path = Craft::BOTH.map(|c| p.slots.iter().map(|s| s.position(c).into()).collect());
-                self.counted.splice(first.., counted(&leg, &p));
+                self.counted.splice(first.., slot_figures(&leg, p.solver.objective_over, &p.slots));
                 self.slots.splice(first.., p.slots);
                 // Slot m's midpoint where the line through the state is then, at its velocity.
                 let mut held = self.slots.clone();
                 for (i, c) in Craft::BOTH.into_iter().enumerate() {
                     held[m].set_state(c, mids[i] - states[i].1 * (0.5 * dt), states[i].1);
                 }
-                let refs = Craft::BOTH.map(|c| {
-                    let i = c as usize;
-                    Reference::anchored(
-                        held.iter().map(|s| s.position(c)).collect(),
-                        held.iter().map(|s| s.velocity(c)).collect(),
-                        dt,
-                        anchors[i],
-                    )
-                });
+                let [r, j] = flight::references(scene, &held);
+                let refs = [r.anchored(anchors[0]), j.anchored(anchors[1])];
                 self.refs = refs.clone();
                 Some(refs)
             }

@@ -68,10 +68,10 @@ impl Reference {
         Reference { q, v, slot_s, anchor: None }
     }
 
-    /// The reference of a plan changed in flight at `anchor`: `q` and `v` are the mission's
-    /// slots in force, the slot whose velocity ramp begins then set to pass there.
-    pub fn anchored(q: Vec<Vector3<f64>>, v: Vec<Vector3<f64>>, slot_s: f64, anchor: Anchor) -> Reference {
-        Reference { q, v, slot_s, anchor: Some(anchor) }
+    /// The reference of a plan changed in flight at `anchor`: this one's slots are the
+    /// mission's in force, the slot whose velocity ramp begins then set to pass there.
+    pub fn anchored(self, anchor: Anchor) -> Reference {
+        Reference { anchor: Some(anchor), ..self }
     }
 
     /// Position and velocity at time t.

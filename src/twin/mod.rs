@@ -113,7 +113,7 @@ pub fn simulate_verified(
     }
     let radiometers = Radiometers {
         trials,
-        seed: options.seed.unwrap_or(scene.simulation.seed),
+        seed: scene.simulation.seed,
         uses: options.channel_uses.unwrap_or(scene.simulation.channel_uses),
         sampling: options.sampling.unwrap_or(Sampling::Gamma),
     };

@@ -6,7 +6,7 @@ use crate::common;
 use std::path::Path;
 
 use common::{small_scene, small_scene_text};
-use covert_twin::plan::{metrics, slot_power_on, slot_rate_on, Plan, Scheme};
+use covert_twin::plan::{metrics, slot_figures, Plan, Scheme};
 use covert_twin::planner;
 use covert_twin::scene::Replanning;
 use covert_twin::twin::closed_loop::{leg_scene, Origin, Why};
@@ -22,10 +22,7 @@ fn jtcd(scene: &Scene) -> Plan {
 
 /// The leg of `p` from slot `first` with the UAVs at `starts` flying in at `v_before`.
 fn leg_of(scene: &Scene, p: &Plan, first: usize, starts: [Vector3<f64>; 2], v_before: [Vector3<f64>; 2]) -> Scene {
-    let over = p.solver.objective_over;
-    let counted: Vec<(usize, f64, f64)> = (0..p.slots.len())
-        .map(|n| (p.slots[n].ue, slot_rate_on(scene, over, &p.slots, n), slot_power_on(scene, over, &p.slots, n)))
-        .collect();
+    let counted = slot_figures(scene, p.solver.objective_over, &p.slots);
     let spent: f64 = p.slots[..first].iter().map(|s| s.p_a + s.p_j_hat).sum();
     leg_scene(scene, first, &counted, spent, starts, v_before)
 }
