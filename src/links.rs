@@ -158,7 +158,7 @@ impl SlotAverage {
     /// The slot's means over `path` with the slot's `phases`, and Bob `bob`'s gains at each
     /// instant.
     pub fn over(scene: &Scene, phases: &[f64], bob: usize, path: &[PathPoint]) -> SlotAverage {
-        let k = scene.ues.len();
+        let k = scene.listener_count();
         let l2 = scene.irs.leakage_bound();
         let mut a = SlotAverage {
             leak_exact: vec![0.0; k],
@@ -193,7 +193,7 @@ impl SlotAverage {
                 a.peak_exact[m] = a.peak_exact[m].max(ratio(exact, g.jam[m]));
                 a.peak_bound[m] = a.peak_bound[m].max(ratio(l2 * g.cascaded[m], g.jam[m]));
             }
-            if bob < k {
+            if bob < scene.ues.len() {
                 a.rate_terms.push((p.weight, g.cascaded[bob] * g.array[bob], g.jam[bob]));
             }
         }
@@ -262,7 +262,7 @@ pub fn mean_bob_rate(scene: &Scene, phases: &[f64], bob: usize, path: &[PathPoin
         .sum()
 }
 
-/// Power gains toward every UE in one slot.
+/// Power gains toward every listener (UEs, then wardens) in one slot.
 #[derive(Debug, Clone, Serialize)]
 pub struct SlotGains {
     /// |h̃_ark|²: the cascaded gain before the array factor.
@@ -280,7 +280,7 @@ pub struct SlotGains {
     pub worst: Option<Worst>,
 }
 
-/// Gains toward every UE at their worst over displacements of the UIRS and the UCJ by up to
+/// Gains toward every listener at their worst over displacements of the UIRS and the UCJ by up to
 /// r from the slot's positions: the largest cascaded gain and array factor, the smallest
 /// jamming gain. Rigorous bounds, not samples:
 /// - the array factor: a displacement δ turns the unit directions AP→IRS and IRS→UE by at
@@ -309,7 +309,7 @@ pub struct Worst {
 }
 
 impl Worst {
-    /// From the slot's positions and its nominal array factors |e_kᴴΦe_a|² toward every UE
+    /// From the slot's positions and its nominal array factors |e_kᴴΦe_a|² toward every listener
     /// (`SlotGains::array` for the same phases): every gain at its worst over the ball of
     /// radius r.
     pub fn new(scene: &Scene, q_r: &Vector3<f64>, q_j: &Vector3<f64>, array: &[f64], r: f64) -> Worst {
@@ -359,7 +359,7 @@ impl Worst {
         let phi = PathLoss::of(scene);
         let spread_of_array = Spread::of(scene);
         let d_a = (q_r - scene.ap).norm();
-        let k = scene.ues.len();
+        let k = scene.listener_count();
         let mut w = Worst {
             cascaded: Vec::with_capacity(k),
             array: Vec::with_capacity(k),
@@ -376,7 +376,7 @@ impl Worst {
             spread.filter(|_| ends.iter().all(|e| (q - e).norm() > AT_START_M))
         };
         let (spread_r, spread_j) = (moving(q_r, Craft::Uirs), moving(q_j, Craft::Ucj));
-        for (q_k, nominal) in scene.ues.iter().zip(array) {
+        for (q_k, nominal) in scene.listeners().zip(array) {
             let d_k = (q_r - q_k).norm();
             w.array.push(spread_of_array.widen(*nominal, turn(r, d_a) + turn(r, d_k)));
             let d_jk = (q_j - q_k).norm();
@@ -420,7 +420,7 @@ impl Worst {
         w
     }
 
-    /// The array factor toward every UE at its worst where the UIRS moves by up to r from
+    /// The array factor toward every listener at its worst where the UIRS moves by up to r from
     /// `q_r` and the phases are re-aligned toward Bob `bob` where it lands (as a trajectory
     /// step leaves them): the aligned phases turn with the arrival and Bob's departure
     /// directions, so the turn adds asin(r/d_a) + asin(r/d_bob) to the array's own. `array`:
@@ -430,8 +430,7 @@ impl Worst {
         let d_a = (q_r - scene.ap).norm();
         let realign = turn(r, d_a) + turn(r, (q_r - scene.ues[bob]).norm());
         scene
-            .ues
-            .iter()
+            .listeners()
             .zip(array)
             .map(|(q_k, nominal)| spread.widen(*nominal, realign + turn(r, d_a) + turn(r, (q_r - q_k).norm())))
             .collect()
@@ -599,16 +598,16 @@ impl SlotGains {
         let prop = &scene.radio.propagation;
         let lambda = prop.wavelength_m;
         let array: Vec<f64> =
-            scene.ues.iter().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect();
+            scene.listeners().map(|q_k| scene.irs.array_gain(phases, &scene.ap, q_r, q_k, lambda)).collect();
         let margin = judging.margin_m;
         let mut gains = SlotGains {
-            cascaded: scene.ues.iter().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
+            cascaded: scene.listeners().map(|q_k| prop.cascaded_gain_via(&scene.ap, q_r, q_k)).collect(),
             worst: (margin > 0.0).then(|| match judging.spread {
                 Some(spread) => Worst::over_slot(scene, q_r, q_j, &array, margin, spread, pieces),
                 None => Worst::new(scene, q_r, q_j, &array, margin),
             }),
             array,
-            jam: scene.ues.iter().map(|q_k| prop.direct_gain_between(q_j, q_k)).collect(),
+            jam: scene.listeners().map(|q_k| prop.direct_gain_between(q_j, q_k)).collect(),
             blocked: Vec::new(),
             judging,
         };
@@ -626,7 +625,7 @@ impl SlotGains {
             self.blocked.push((Link::ApUirs, i));
             self.cascaded.iter_mut().for_each(|g| *g = 0.0);
         }
-        for (k, q_k) in scene.ues.iter().enumerate() {
+        for (k, q_k) in scene.listeners().enumerate() {
             if let Some(i) = los::blocker(b, q_r, q_k) {
                 self.blocked.push((Link::UirsUe { ue: k }, i));
                 self.cascaded[k] = 0.0;
@@ -760,15 +759,14 @@ impl Caps {
     }
 }
 
-/// |h̃_ark|² toward every UE from a UIRS at `q_r`, 0 where a building blocks the path (for
+/// |h̃_ark|² toward every listener from a UIRS at `q_r`, 0 where a building blocks the path (for
 /// searches over many positions, which need no phases).
 pub fn cascaded_gains(scene: &Scene, q_r: &Vector3<f64>) -> Vec<f64> {
     let prop = &scene.radio.propagation;
     let b = &scene.buildings;
     let ap_clear = los::blocker(b, &scene.ap, q_r).is_none();
     scene
-        .ues
-        .iter()
+        .listeners()
         .map(|q_k| {
             if ap_clear && los::blocker(b, q_r, q_k).is_none() {
                 prop.cascaded_gain_via(&scene.ap, q_r, q_k)
@@ -779,12 +777,11 @@ pub fn cascaded_gains(scene: &Scene, q_r: &Vector3<f64>) -> Vec<f64> {
         .collect()
 }
 
-/// g_jk toward every UE from a UCJ at `q_j`, 0 where a building blocks the path.
+/// g_jk toward every listener from a UCJ at `q_j`, 0 where a building blocks the path.
 pub fn jam_gains(scene: &Scene, q_j: &Vector3<f64>) -> Vec<f64> {
     let prop = &scene.radio.propagation;
     scene
-        .ues
-        .iter()
+        .listeners()
         .map(
             |q_k| {
                 if los::blocker(&scene.buildings, q_j, q_k).is_none() {

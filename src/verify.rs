@@ -325,7 +325,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
         .map(|(n, s)| judgeable(s).then(|| crate::plan::slot_gains(scene, slots, n, &s.irs_phases, judging)))
         .collect();
     let shortfall = |s: &Slot, f: &dyn Fn(usize) -> f64| {
-        (0..k).filter(|&m| m != s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)
+        scene.willies(s.ue).map(|m| (1.0 - scene.epsilon - f(m)) / scene.epsilon).fold(0.0, f64::max)
     };
     let (mut exact, mut bound, mut robust) =
         (Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()), Vec::with_capacity(slots.len()));
@@ -406,7 +406,6 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
 /// AP→UIRS and UIRS→Bob links; every Willie that hears the UIRS in such a slot is jammed.
 /// Each names the slot, the link and the building.
 fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], gains: &[Option<SlotGains>]) {
-    let k = scene.ues.len();
     let b = &scene.buildings;
     // The body as the twin flies it: a cylinder of the UAV's radius and height.
     let inside = |q: &nalgebra::Vector3<f64>, craft: Craft| -> Option<(f64, usize)> {
@@ -460,14 +459,15 @@ fn sight(c: &mut Collector, scene: &Scene, slots: &[Slot], gains: &[Option<SlotG
         slots.iter().zip(gains).map(|(s, g)| {
             let Some(g) = g.as_ref().filter(|_| s.p_a > 0.0) else { return (0.0, None) };
             let unjammed: Vec<usize> =
-                (0..k).filter(|&m| m != s.ue && g.cascaded[m] > 0.0 && g.jam[m] == 0.0).collect();
+                scene.willies(s.ue).filter(|&m| g.cascaded[m] > 0.0 && g.jam[m] == 0.0).collect();
             match unjammed.first() {
                 None => (0.0, None),
                 Some(&m) => {
                     let i = blocker_of(g, Link::UcjUe { ue: m }).unwrap_or(usize::MAX);
+                    let who = scene.listener_name(m);
                     (
                         unjammed.len() as f64,
-                        Some(format!("UCJ→UE {m} blocked by buildings[{i}] while UIRS→UE {m} is clear")),
+                        Some(format!("UCJ→{who} blocked by buildings[{i}] while UIRS→{who} is clear")),
                     )
                 }
             }

@@ -30,7 +30,7 @@ const PLACES_PER_RADIUS: f64 = 50.0;
 pub struct Layer {
     pub altitude_m: f64,
     pub places: Vec<Vector2<f64>>,
-    /// Per ground point (0: the AP, 1 + k: UE k), the buildings' shadows at this altitude.
+    /// Per ground point (0: the AP, 1 + m: listener m), the buildings' shadows at this altitude.
     #[serde(skip)]
     shadows: Vec<Vec<los::Region>>,
     /// Per place, per ground point: [`Layer::depth_at`] of the place.
@@ -43,7 +43,7 @@ impl Layer {
         let uav = scene.uav(craft);
         let z = uav.start.z;
         let shadows: Vec<Vec<los::Region>> = std::iter::once(&scene.ap)
-            .chain(&scene.ues)
+            .chain(scene.listeners())
             .map(|g| scene.buildings.iter().filter_map(|b| los::shadow(b, g, z)).map(|s| s.region).collect())
             .collect();
         let grow = uav.body_radius_m + scene.waypoint_deviation_m() + CLEARANCE_M;
@@ -195,7 +195,7 @@ impl Windows {
     /// Whether the UCJ at place `j` covers every Willie the UIRS at window `i` of Bob `bob`
     /// is heard by.
     pub fn covers(&self, scene: &Scene, i: usize, j: usize, bob: usize) -> bool {
-        (0..scene.ues.len()).all(|m| m == bob || !self.heard(i, m) || self.jams(j, m))
+        scene.willies(bob).all(|m| !self.heard(i, m) || self.jams(j, m))
     }
 
     /// What the windows say of each UE: no window, windows without a UCJ place, or how many
@@ -521,14 +521,12 @@ impl Windows {
         (depth - self.margin_m).min(edge).clamp(0.0, ROOM_MAX_M)
     }
 
-    /// The Willies (UEs other than `bob`) that may hear the UIRS somewhere within `radius_m`
+    /// The Willies (listeners other than `bob`) that may hear the UIRS somewhere within `radius_m`
     /// of place `i`: those whose path and the AP's are not both hidden from it by more than
     /// the margin and the radius.
     fn heard_within(&self, scene: &Scene, i: usize, radius_m: f64, bob: usize) -> Vec<usize> {
         let hidden = -self.margin_m - radius_m;
-        (0..scene.ues.len())
-            .filter(|&m| m != bob && self.uirs.depth(i, 0) > hidden && self.uirs.depth(i, 1 + m) > hidden)
-            .collect()
+        scene.willies(bob).filter(|&m| self.uirs.depth(i, 0) > hidden && self.uirs.depth(i, 1 + m) > hidden).collect()
     }
 
     /// How far the UCJ may move from place `j` and still jam every one of `willies` by the
@@ -599,7 +597,7 @@ impl Windows {
         (best > 0.0).then(|| self.pair(bob, (i, j), best))
     }
 
-    /// |h̃_arm|² toward every UE from UIRS place `i`, at their worst over the margin (the
+    /// |h̃_arm|² toward every listener from UIRS place `i`, at their worst over the margin (the
     /// distances shortened by it), 0 where the depths hide the path by more than the margin.
     fn cascaded_gains(&self, scene: &Scene, i: usize) -> Vec<f64> {
         let prop = &scene.radio.propagation;
@@ -607,8 +605,7 @@ impl Windows {
         let r = self.margin_m;
         let d_a = ((q - scene.ap).norm() - r).max(1e-3);
         scene
-            .ues
-            .iter()
+            .listeners()
             .enumerate()
             .map(
                 |(m, q_m)| {
@@ -622,14 +619,13 @@ impl Windows {
             .collect()
     }
 
-    /// g_jm toward every UE from UCJ place `j` at its worst over the margin (0 where a move
+    /// g_jm toward every listener from UCJ place `j` at its worst over the margin (0 where a move
     /// within it could block the path).
     fn jam_gains(&self, scene: &Scene, j: usize) -> Vec<f64> {
         let prop = &scene.radio.propagation;
         let q = self.ucj.position(j);
         scene
-            .ues
-            .iter()
+            .listeners()
             .enumerate()
             .map(|(m, q_m)| if self.jams(j, m) { prop.direct_gain((q - q_m).norm() + self.margin_m) } else { 0.0 })
             .collect()

@@ -271,7 +271,7 @@ fn slot_jammer_shadows(scene: &Scene, slot: &crate::plan::Slot) -> Vec<Vec<[f32;
     let z = scene.ucj.start.z;
     let heard = crate::links::cascaded_gains(scene, &slot.q_r());
     let mut strips = Vec::new();
-    for (_, q_m) in scene.ues.iter().enumerate().filter(|&(m, _)| m != slot.ue && heard[m] > 0.0) {
+    for (_, q_m) in scene.listeners().enumerate().filter(|&(m, _)| m != slot.ue && heard[m] > 0.0) {
         for sh in scene.buildings.iter().filter_map(|b| crate::los::shadow(b, q_m, z)) {
             let mut strip: Vec<[f32; 3]> =
                 sh.region.outline(&centre, extent).iter().map(|p| [p.x as f32, p.y as f32, z as f32]).collect();
@@ -344,6 +344,14 @@ fn log_static_scene(rec: &RecordingStream, scene: &Scene, plan: &Plan) -> Result
         &Points3D::new(scene.ues.iter().map(p3)).with_labels(labels).with_radii([Radius::new_ui_points(7.0)]),
     )
     .map_err(rr)?;
+    if !scene.wardens.is_empty() {
+        let labels: Vec<String> = (0..scene.wardens.len()).map(|w| format!("warden {w}")).collect();
+        rec.log_static(
+            "world/wardens",
+            &Points3D::new(scene.wardens.iter().map(p3)).with_labels(labels).with_radii([Radius::new_ui_points(7.0)]),
+        )
+        .map_err(rr)?;
+    }
     for (name, obj, colour) in [("uirs", UIRS_OBJ, UIRS_COLOUR), ("ucj", UCJ_OBJ, UCJ_COLOUR)] {
         rec.log_static(
             format!("world/{name}/model"),
@@ -460,12 +468,15 @@ fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report)
     ] {
         rec.log_static(path, &SeriesLines::new().with_names([name])).map_err(rr)?;
     }
-    for m in 0..k {
-        rec.log_static(format!("plots/zeta_star/ue{m}"), &SeriesLines::new().with_names([format!("ζ* UE {m}")]))
+    // Per listener: UE m's plots under `ue{m}`, warden w's under `warden{w}`.
+    let plot = |m: usize| if m < k { format!("ue{m}") } else { format!("warden{}", m - k) };
+    for m in 0..scene.listener_count() {
+        let who = scene.listener_name(m);
+        rec.log_static(format!("plots/zeta_star/{}", plot(m)), &SeriesLines::new().with_names([format!("ζ* {who}")]))
             .map_err(rr)?;
         rec.log_static(
-            format!("plots/detection_error/ue{m}"),
-            &SeriesLines::new().with_names([format!("empirical FA+MD UE {m}")]),
+            format!("plots/detection_error/{}", plot(m)),
+            &SeriesLines::new().with_names([format!("empirical FA+MD {who}")]),
         )
         .map_err(rr)?;
     }
@@ -477,18 +488,34 @@ fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report)
         rec.log("plots/p_j_hat_w", &Scalars::new([slot.p_j_hat])).map_err(rr)?;
         rec.log("plots/rate_bps/planned", &Scalars::new([row.rate_planned_bps])).map_err(rr)?;
         rec.log("plots/rate_bps/flown", &Scalars::new([row.rate_flown_bps])).map_err(rr)?;
-        // UEs: Bob green and large; Willies by how far their detection error stays above 1 − ε.
-        let mut colours = vec![Color::from_rgb(40, 220, 80); k];
-        let mut radii = vec![Radius::new_ui_points(6.0); k];
+        // Listeners: Bob green and large; Willies by how far their detection error stays above
+        // 1 − ε; a listener that is not there (a UE gone, a Willie yet to appear) grey.
+        let all = scene.listener_count();
+        let mut colours = vec![Color::from_rgb(110, 110, 110); all];
+        colours[..k].fill(Color::from_rgb(40, 220, 80));
+        let mut radii = vec![Radius::new_ui_points(6.0); all];
         radii[row.ue] = Radius::new_ui_points(11.0);
         for w in &row.willies {
             colours[w.ue] = traffic_light(w.error_ci[1], floor - scene.epsilon, floor + 0.5 * scene.epsilon);
-            rec.log(format!("plots/zeta_star/ue{}", w.ue), &Scalars::new([w.zeta_exact])).map_err(rr)?;
-            rec.log(format!("plots/detection_error/ue{}", w.ue), &Scalars::new([w.detection_error])).map_err(rr)?;
+            rec.log(format!("plots/zeta_star/{}", plot(w.ue)), &Scalars::new([w.zeta_exact])).map_err(rr)?;
+            rec.log(format!("plots/detection_error/{}", plot(w.ue)), &Scalars::new([w.detection_error])).map_err(rr)?;
         }
-        colours[row.ue] = Color::from_rgb(40, 255, 255);
+        for &m in &row.absent {
+            colours[m] = Color::from_rgb(110, 110, 110);
+        }
+        if !row.absent.contains(&row.ue) {
+            colours[row.ue] = Color::from_rgb(40, 255, 255);
+        }
+        let (colours_w, radii_w) = (colours.split_off(k), radii.split_off(k));
         rec.log("world/ues", &Points3D::new(scene.ues.iter().map(p3)).with_colors(colours).with_radii(radii))
             .map_err(rr)?;
+        if !scene.wardens.is_empty() {
+            rec.log(
+                "world/wardens",
+                &Points3D::new(scene.wardens.iter().map(p3)).with_colors(colours_w).with_radii(radii_w),
+            )
+            .map_err(rr)?;
+        }
         // The link AP → UIRS → Bob, and the jamming toward every UE (width by received power).
         let q_r = a3(&row.q_r_flown);
         let q_j = a3(&row.q_j_flown);
@@ -502,7 +529,7 @@ fn log_slots(rec: &RecordingStream, scene: &Scene, plan: &Plan, report: &Report)
         // The twin's own flown jamming: a link a building blocks carries nothing.
         let jam = &row.jam_received_w;
         let top = jam.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
-        let strips: Vec<Vec<[f32; 3]>> = scene.ues.iter().map(|q| vec![q_j, p3(q)]).collect();
+        let strips: Vec<Vec<[f32; 3]>> = scene.listeners().map(|q| vec![q_j, p3(q)]).collect();
         let widths: Vec<Radius> = jam.iter().map(|j| Radius::new_ui_points((0.5 + 3.5 * j / top) as f32)).collect();
         let shades: Vec<Color> =
             jam.iter().map(|j| Color::from_unmultiplied_rgba(255, 120, 20, (60.0 + 195.0 * j / top) as u8)).collect();

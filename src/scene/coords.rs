@@ -21,3 +21,7 @@ pub fn exact_list<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Opt
         .collect::<Result<Vec<_>, _>>()
         .map(Some)
 }
+
+pub fn exact_option<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<Option<[f64; N]>, D::Error> {
+    exact(d).map(Some)
+}

@@ -197,6 +197,24 @@ impl SimulationSettings {
     }
 }
 
+/// Something that happens in flight that the plan was not made for (`[[events]]`). It takes
+/// effect from the first slot whose window begins at or after `at_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Event {
+    pub at_s: f64,
+    pub what: Happening,
+}
+
+/// What an [`Event`] changes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Happening {
+    /// A Willie that is no UE begins to listen here (on the ground).
+    WillieAppears { position_m: Vector3<f64> },
+    /// UE `ue` leaves: it is served no more and listens no more.
+    UeLeaves { ue: usize },
+}
+
 /// An axis-aligned box obstacle.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]

@@ -19,6 +19,8 @@ pub(super) struct SceneFile {
     pub(super) zone: ZoneFile,
     pub(super) ap: ApFile,
     pub(super) ues: UesFile,
+    #[serde(default)]
+    pub(super) wardens: Option<WardensFile>,
     pub(super) uirs: UavFile,
     pub(super) ucj: UavFile,
     pub(super) irs: IrsFile,
@@ -30,6 +32,27 @@ pub(super) struct SceneFile {
     pub(super) simulation: SimulationFile,
     #[serde(default)]
     pub(super) buildings: Vec<Building>,
+    #[serde(default)]
+    pub(super) events: Vec<EventFile>,
+}
+
+/// Willies that are no UE, on the ground.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WardensFile {
+    #[serde(deserialize_with = "coords::exact_list")]
+    pub(super) positions_m: Option<Vec<[f64; 2]>>,
+}
+
+/// One `[[events]]` entry: `kind` says which of the other fields it needs.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct EventFile {
+    pub(super) at_s: f64,
+    pub(super) kind: String,
+    #[serde(default, deserialize_with = "coords::exact_option")]
+    pub(super) position_m: Option<[f64; 2]>,
+    pub(super) ue: Option<i64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -18,7 +18,9 @@ use serde::Serialize;
 
 use crate::model::Irs;
 use crate::settings::SolverSettings;
-pub use domain::{Building, Craft, DesignWind, Leg, PowerBudget, Radio, Replanning, SimulationSettings, Uav, Wind};
+pub use domain::{
+    Building, Craft, DesignWind, Event, Happening, Leg, PowerBudget, Radio, Replanning, SimulationSettings, Uav, Wind,
+};
 pub use limits::*;
 
 /// A scene that could not be loaded.
@@ -60,6 +62,10 @@ pub struct Scene {
     pub zone_radius_m: f64,
     pub ap: Vector3<f64>,
     pub ues: Vec<Vector3<f64>>,
+    /// Willies that are no UE, listening in every slot (`[wardens]`; a re-plan's, those that
+    /// have appeared). Listener m is UE m for m < K and warden m − K after.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wardens: Vec<Vector3<f64>>,
     pub uirs: Uav,
     pub ucj: Uav,
     pub irs: Irs,
@@ -76,6 +82,10 @@ pub struct Scene {
     /// not among a plan's inputs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub leg: Option<Leg>,
+    /// What happens in flight that the plan was not made for, in time order (not among a
+    /// plan's inputs: the twin flies them).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<Event>,
 }
 
 impl Scene {
@@ -87,7 +97,7 @@ impl Scene {
     pub fn plan_inputs(&self) -> std::collections::BTreeMap<String, serde_json::Value> {
         let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
         if let Some(map) = v.as_object_mut() {
-            for key in ["name", "source", "simulation"] {
+            for key in ["name", "source", "simulation", "events"] {
                 map.remove(key);
             }
         }
@@ -123,6 +133,36 @@ fn flatten(prefix: String, v: &serde_json::Value, out: &mut std::collections::BT
 }
 
 impl Scene {
+    /// Everyone who may listen, in listener order: the UEs (each a Willie while another is
+    /// served), then the wardens (always Willies).
+    pub fn listeners(&self) -> impl Iterator<Item = &Vector3<f64>> + Clone {
+        self.ues.iter().chain(&self.wardens)
+    }
+
+    /// Listener m's position ([`Scene::listeners`]).
+    pub fn listener(&self, m: usize) -> &Vector3<f64> {
+        self.ues.get(m).unwrap_or_else(|| &self.wardens[m - self.ues.len()])
+    }
+
+    pub fn listener_count(&self) -> usize {
+        self.ues.len() + self.wardens.len()
+    }
+
+    /// The Willies of a slot that serves `bob`: every listener but him.
+    pub fn willies(&self, bob: usize) -> impl Iterator<Item = usize> + Clone {
+        (0..self.listener_count()).filter(move |&m| m != bob)
+    }
+
+    /// A listener's name: "UE 3", or "warden 0".
+    pub fn listener_name(&self, m: usize) -> String {
+        let k = self.ues.len();
+        if m < k {
+            format!("UE {m}")
+        } else {
+            format!("warden {}", m - k)
+        }
+    }
+
     pub fn uav(&self, craft: Craft) -> &Uav {
         match craft {
             Craft::Uirs => &self.uirs,

@@ -112,6 +112,10 @@ impl Validator<'_> {
 
         let buildings = self.buildings(&f.buildings)?;
         let ues = self.ues(&f.ues, &ap, zone_radius_m)?;
+        let wardens = match &f.wardens {
+            None => Vec::new(),
+            Some(w) => self.wardens(w.positions_m.as_deref().unwrap_or_default(), &ap, zone_radius_m, ues.len())?,
+        };
         let uirs = self.uav("uirs", &f.uirs, &ap, zone_radius_m)?;
         let ucj = self.uav("ucj", &f.ucj, &ap, zone_radius_m)?;
         let separation = (uirs.start - ucj.start).norm();
@@ -142,6 +146,9 @@ impl Validator<'_> {
             }
             if let Some(k) = ues.iter().position(|q| b.contains(q, 0.0)) {
                 return Err(self.err(&field, format!("contains UE {k}")));
+            }
+            if let Some(w) = wardens.iter().position(|q| b.contains(q, 0.0)) {
+                return Err(self.err(&field, format!("contains warden {w}")));
             }
         }
 
@@ -208,6 +215,7 @@ impl Validator<'_> {
             zone_radius_m,
             ap,
             ues,
+            wardens,
             uirs,
             ucj,
             irs,
@@ -218,7 +226,9 @@ impl Validator<'_> {
             simulation,
             buildings,
             leg: None,
+            events: Vec::new(),
         };
+        scene.events = self.events(&f.events, &scene)?;
         for (field, value, range) in physical_ranges(&scene) {
             self.within(&field, value, range)?;
         }
@@ -355,6 +365,113 @@ impl Validator<'_> {
             }
         }
         Ok(ues)
+    }
+
+    /// Ground positions in the zone, named `field[i]`.
+    fn ground(
+        &self,
+        field: &str,
+        what: &str,
+        p: [f64; 2],
+        ap: &Vector3<f64>,
+        zone: f64,
+    ) -> Result<Vector3<f64>, SceneError> {
+        let q = self.point(field, [p[0], p[1], 0.0])?;
+        let r = (q.xy() - ap.xy()).norm();
+        if r > zone {
+            return Err(self.err(field, format!("{what} lies {r:.3} m from the AP, outside zone.radius_m = {zone} m")));
+        }
+        Ok(q)
+    }
+
+    fn wardens(
+        &self,
+        list: &[[f64; 2]],
+        ap: &Vector3<f64>,
+        zone: f64,
+        ues: usize,
+    ) -> Result<Vec<Vector3<f64>>, SceneError> {
+        if ues + list.len() > MAX_UES {
+            return Err(self.err(
+                "wardens.positions_m",
+                format!(
+                    "{ues} UEs and {} wardens are more than the {MAX_UES} listeners this tool plans for",
+                    list.len()
+                ),
+            ));
+        }
+        list.iter()
+            .enumerate()
+            .map(|(w, &p)| self.ground(&format!("wardens.positions_m[{w}]"), &format!("warden {w}"), p, ap, zone))
+            .collect()
+    }
+
+    /// The events in time order, each inside the mission, a UE leaving at most once and one
+    /// UE staying to the end.
+    fn events(&self, list: &[EventFile], scene: &Scene) -> Result<Vec<Event>, SceneError> {
+        let k = scene.ues.len();
+        let mut events = Vec::with_capacity(list.len());
+        let mut leaving = vec![false; k];
+        let mut appearing = 0;
+        for (i, e) in list.iter().enumerate() {
+            let field = |name: &str| format!("events[{i}].{name}");
+            let at_s = self.non_negative(&field("at_s"), e.at_s)?;
+            if at_s >= scene.duration_s {
+                return Err(self.err(
+                    &field("at_s"),
+                    format!("{at_s} s is not within the mission (mission.duration_s = {} s)", scene.duration_s),
+                ));
+            }
+            let unused = |name: &str| self.err(&field(name), format!("is not a field of a \"{}\" event", e.kind));
+            let what = match e.kind.as_str() {
+                "willie_appears" => {
+                    if e.ue.is_some() {
+                        return Err(unused("ue"));
+                    }
+                    let p = e.position_m.ok_or_else(|| {
+                        self.err(&field("position_m"), "missing (a \"willie_appears\" event needs it)")
+                    })?;
+                    let q = self.ground(&field("position_m"), "the Willie", p, &scene.ap, scene.zone_radius_m)?;
+                    if let Some(b) = scene.buildings.iter().position(|b| b.contains(&q, 0.0)) {
+                        return Err(self.err(&field("position_m"), format!("lies inside buildings[{b}]")));
+                    }
+                    appearing += 1;
+                    Happening::WillieAppears { position_m: q }
+                }
+                "ue_leaves" => {
+                    if e.position_m.is_some() {
+                        return Err(unused("position_m"));
+                    }
+                    let ue = e.ue.ok_or_else(|| self.err(&field("ue"), "missing (a \"ue_leaves\" event needs it)"))?;
+                    if !(0..k as i64).contains(&ue) {
+                        return Err(
+                            self.err(&field("ue"), format!("there is no UE {ue} (the scene has UEs 0..{})", k - 1))
+                        );
+                    }
+                    let ue = ue as usize;
+                    if std::mem::replace(&mut leaving[ue], true) {
+                        return Err(self.err(&field("ue"), format!("UE {ue} leaves twice")));
+                    }
+                    Happening::UeLeaves { ue }
+                }
+                other => {
+                    return Err(self
+                        .err(&field("kind"), format!("must be \"willie_appears\" or \"ue_leaves\", got \"{other}\"")))
+                }
+            };
+            events.push(Event { at_s, what });
+        }
+        if k > 0 && leaving.iter().all(|&l| l) {
+            return Err(self.err("events", "every UE leaves: the mission would serve no one"));
+        }
+        if scene.listener_count() + appearing > MAX_UES {
+            return Err(self.err(
+                "events",
+                format!("{appearing} Willies appearing make more than the {MAX_UES} listeners this tool plans for"),
+            ));
+        }
+        events.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+        Ok(events)
     }
 
     fn uav(&self, who: &str, u: &UavFile, ap: &Vector3<f64>, zone: f64) -> Result<Uav, SceneError> {

@@ -8,6 +8,7 @@
 
 pub mod closed_loop;
 pub mod collide;
+pub mod events;
 pub mod flight;
 pub mod link;
 pub mod report;
@@ -25,7 +26,8 @@ use crate::scene::Scene;
 use crate::settings::{Covertness, ObjectiveOver};
 use flight::Flight;
 pub use report::{
-    BlockedIn, BlockedLink, Radiometers, Report, SlotFlag, SlotRow, Summary, Unjammed, WillieRow, REPORT_FORMAT,
+    BlockedIn, BlockedLink, Listener, Radiometers, Report, SlotFlag, SlotRow, Summary, Unjammed, WillieRow,
+    REPORT_FORMAT,
 };
 
 /// A plan that does not belong to the scene.
@@ -139,10 +141,13 @@ pub fn simulate_verified(
         }
     };
     let done = std::sync::atomic::AtomicUsize::new(0);
+    // Every slot is judged with every listener there when it begins ([`events`]).
+    let flown_scene = events::flown_scene(scene);
     let rows: Vec<(SlotRow, Vec<(Link, usize)>)> = (0..scene.slots)
         .into_par_iter()
         .map(|n| {
-            let row = slot_row(scene, in_force, &flight, n, rate_planned[n], radiometers);
+            let absent = events::absent(scene, n);
+            let row = slot_row(&flown_scene, in_force, &flight, n, (rate_planned[n], absent), radiometers);
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, scene.slots);
             row
         })
@@ -156,16 +161,17 @@ pub fn simulate_verified(
 /// Slot `n` of the plan in force as flown: its gains and Bob's link at the flown positions
 /// and averaged over the slot's window, each Willie's radiometer, its flags, and the links
 /// blocked at some instant of its window (which a shortfall of its average may come from).
-/// `rate_planned_bps` is Bob's rate as the plan that flew the slot counts it.
+/// `rate_planned_bps` is Bob's rate as the plan that flew the slot counts it; the listeners
+/// `absent` are not there (an event's: a Bob among them receives nothing).
 fn slot_row(
     scene: &Scene,
     plan: &Plan,
     flight: &Flight,
     n: usize,
-    rate_planned_bps: f64,
+    (rate_planned_bps, absent): (f64, Vec<usize>),
     radiometers: Radiometers,
 ) -> (SlotRow, Vec<(Link, usize)>) {
-    let k = scene.ues.len();
+    let listeners = scene.listener_count();
     let bandwidth = scene.radio.bandwidth_hz;
     let s = &plan.slots[n];
     let i = flight.slot_index(n);
@@ -183,28 +189,38 @@ fn slot_row(
     let (p_a, p_j) = (s.p_a.clamp(0.0, pw.p_a_max_w), s.p_j_hat.clamp(0.0, pw.p_j_max_w));
     let bob = gains.bob(scene, s.ue, p_a, p_j);
     let power_flown_w = flown_power(scene, plan.solver.objective_over, flight, n);
-    let willies: Vec<WillieRow> = (0..k)
-        .filter(|&m| valid && m != s.ue)
+    let willies: Vec<WillieRow> = scene
+        .willies(s.ue)
+        .filter(|m| valid && !absent.contains(m))
         .map(|m| {
             // What the radiometer integrates: the slot's mean powers as flown.
             let exact = average.willie(scene, m, p_a, p_j, Covertness::Exact);
             let bound = average.willie(scene, m, p_a, p_j, Covertness::Bound);
             let instant = gains.willie_exact(scene, m, p_a, p_j).zeta_star();
             let worst_instant = average.worst_instant_zeta(m, p_a, p_j, Covertness::Exact);
-            willie_row(scene, (n * k + m) as u64, m, (&exact, &bound), (instant, worst_instant), radiometers)
+            willie_row(scene, (n * listeners + m) as u64, m, (&exact, &bound), (instant, worst_instant), radiometers)
         })
         .collect();
-    let rate = |r: f64| if valid { r } else { 0.0 };
-    let rate_planned_bps = rate(rate_planned_bps);
+    let bob_gone = absent.contains(&s.ue);
+    let rate_planned_bps = if valid { rate_planned_bps } else { 0.0 };
+    let rate = |r: f64| if valid && !bob_gone { r } else { 0.0 };
     let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, p_a, p_j));
     let mut flags: Vec<SlotFlag> =
         blocked.iter().map(|&(link, building)| SlotFlag::Blocked { link, building }).collect();
     if !valid {
         flags.push(SlotFlag::Invalid);
     }
-    flags.extend(willies.iter().filter(|w| !w.covert).map(|w| SlotFlag::NotCovert { ue: w.ue }));
+    if bob_gone && p_a > 0.0 {
+        flags.push(SlotFlag::BobGone);
+    }
     flags.extend(
-        willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon).map(|w| SlotFlag::ZetaShort { ue: w.ue }),
+        willies.iter().filter(|w| !w.covert).map(|w| SlotFlag::NotCovert { willie: Listener::of(scene, w.ue) }),
+    );
+    flags.extend(
+        willies
+            .iter()
+            .filter(|w| w.zeta_exact < 1.0 - scene.epsilon)
+            .map(|w| SlotFlag::ZetaShort { willie: Listener::of(scene, w.ue) }),
     );
     if rate_flown_bps < 0.99 * rate_planned_bps {
         flags.push(SlotFlag::RateLoss);
@@ -225,6 +241,7 @@ fn slot_row(
         jam_received_w: gains.jam.iter().map(|g| if valid { g * p_j } else { 0.0 }).collect(),
         blocked: blocked.iter().map(|&(link, building)| BlockedIn { link, building }).collect(),
         willies,
+        absent,
         flags,
     };
     (row, blocked)

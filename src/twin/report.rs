@@ -24,6 +24,7 @@ pub struct Radiometers {
 /// Willie's detection in one slot, analytical and empirical.
 #[derive(Debug, Clone, Serialize)]
 pub struct WillieRow {
+    /// The listener: UE m for m < K, warden m − K after ([`Listener::of`]).
     pub ue: usize,
     /// ζ* with the planner's L² bound, of the slot's mean received powers as flown (the
     /// radiometer integrates over the slot while the UAVs move, the phases held).
@@ -82,6 +83,9 @@ pub struct SlotRow {
     /// building.
     pub blocked: Vec<BlockedIn>,
     pub willies: Vec<WillieRow>,
+    /// The listeners not there in this slot (events: UEs gone, Willies yet to appear).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub absent: Vec<usize>,
     /// What went wrong in the slot, if anything.
     pub flags: Vec<SlotFlag>,
 }
@@ -96,12 +100,20 @@ pub enum SlotFlag {
         link: Link,
         building: usize,
     },
-    /// Willie `ue` detects more often than 1 − ε allows (the Monte Carlo's interval).
-    NotCovert { ue: usize },
-    /// Willie `ue`'s exact ζ* of the slot's mean powers as flown is below 1 − ε.
-    ZetaShort { ue: usize },
+    /// This Willie detects more often than 1 − ε allows (the Monte Carlo's interval).
+    NotCovert {
+        #[serde(flatten)]
+        willie: Listener,
+    },
+    /// This Willie's exact ζ* of the slot's mean powers as flown is below 1 − ε.
+    ZetaShort {
+        #[serde(flatten)]
+        willie: Listener,
+    },
     /// The flown rate fell below 99 % of the planned one.
     RateLoss,
+    /// The slot transmits to a UE that has left (an event): no one receives it.
+    BobGone,
     /// The slot's powers or phases break their boxes (a plan flown with --allow-violations):
     /// not evaluated, no rate, and not covert.
     Invalid,
@@ -111,10 +123,40 @@ impl std::fmt::Display for SlotFlag {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             SlotFlag::Blocked { link, building } => write!(f, "{link} blocked by buildings[{building}]"),
-            SlotFlag::NotCovert { ue } => write!(f, "UE {ue} detects"),
-            SlotFlag::ZetaShort { ue } => write!(f, "UE {ue}'s exact ζ* below 1 − ε"),
+            SlotFlag::NotCovert { willie } => write!(f, "{willie} detects"),
+            SlotFlag::ZetaShort { willie } => write!(f, "{willie}'s exact ζ* below 1 − ε"),
             SlotFlag::RateLoss => write!(f, "flown rate below 99 % of planned"),
+            SlotFlag::BobGone => write!(f, "transmits to a UE that has left"),
             SlotFlag::Invalid => write!(f, "powers or phases out of their range: not evaluated"),
+        }
+    }
+}
+
+/// A Willie by name: a UE, or a warden (a Willie that is no UE).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(untagged)]
+pub enum Listener {
+    Ue { ue: usize },
+    Warden { warden: usize },
+}
+
+impl Listener {
+    /// Listener `m` of `scene` (UE m for m < K, warden m − K after).
+    pub fn of(scene: &Scene, m: usize) -> Listener {
+        let k = scene.ues.len();
+        if m < k {
+            Listener::Ue { ue: m }
+        } else {
+            Listener::Warden { warden: m - k }
+        }
+    }
+}
+
+impl std::fmt::Display for Listener {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Listener::Ue { ue } => write!(f, "UE {ue}"),
+            Listener::Warden { warden } => write!(f, "warden {warden}"),
         }
     }
 }

@@ -246,7 +246,7 @@ pub fn sight(
     i: usize,
     craft: Craft,
 ) -> Sight {
-    let others = (0..scene.ues.len()).filter(|&m| m != s.ue);
+    let others = scene.willies(s.ue);
     if scene.buildings.is_empty() {
         return Sight { rate: true, willies: others.collect() };
     }
@@ -276,7 +276,7 @@ pub fn sight(
                 hold |= !keep_hidden(prog, scene, flight, i, &scene.ues[s.ue], margin);
             }
             for m in others.filter(|&m| s.p_a > 0.0 && gains.willie_gains(m).0 > 0.0) {
-                hold |= !keep_clear(prog, scene, flight, i, &scene.ues[m], margin);
+                hold |= !keep_clear(prog, scene, flight, i, scene.listener(m), margin);
                 willies.push(m);
             }
         }
@@ -556,7 +556,7 @@ pub const ACTIVE_ROWS_ABOVE: usize = 16;
 
 /// Whether a slot of `scene` has more Willies than [`ACTIVE_ROWS_ABOVE`].
 pub fn screens_rows(scene: &Scene) -> bool {
-    scene.ues.len() > ACTIVE_ROWS_ABOVE + 1
+    scene.listener_count() > ACTIVE_ROWS_ABOVE + 1
 }
 
 /// The slack (in nats, or relative for a distance) a covertness row must keep at its worst

@@ -194,7 +194,7 @@ impl SlotObjective {
         let aligned = &aligned_phases[..];
         let bob = gain_vector(scene, &q_r, &scene.ues[s.ue]);
         let gains = judged_gains(scene, solver, slots, n, aligned);
-        let others: Vec<usize> = (0..scene.ues.len()).filter(|&m| m != s.ue).collect();
+        let others: Vec<usize> = scene.willies(s.ue).collect();
         let tiny = 1e-12 * scene.irs.aligned_gain();
         let worst_terms: Vec<(f64, f64)> = others
             .iter()
@@ -210,7 +210,7 @@ impl SlotObjective {
         let mut willies: Vec<(Vec<Complex<f64>>, f64, f64)> = others
             .iter()
             .map(|&m| {
-                let c = gain_vector(scene, &q_r, &scene.ues[m]);
+                let c = gain_vector(scene, &q_r, scene.listener(m));
                 let leak = scene.irs.array_factor(&c, aligned);
                 // 1/cap's factor for Willie m: |h̃_arm|²/(ε g_jm), both at their worst over
                 // the margin as the cap takes them.

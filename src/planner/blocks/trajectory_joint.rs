@@ -229,7 +229,7 @@ fn uirs_bounds(
         .iter()
         .zip(&c)
         .map(|(&m, c)| {
-            let (here, least, most) = span(&scene.ues[m]);
+            let (here, least, most) = span(scene.listener(m));
             RowBounds {
                 here: a_here + here + c,
                 least: a_least.zip(least).map(|(x, y)| x + y + c),
@@ -245,7 +245,7 @@ fn uirs_bounds(
             }
             continue;
         }
-        let (z, ln_z) = flight::lower_distance(prog, q, q_lo, &scene.ues[m], shift);
+        let (z, ln_z) = flight::lower_distance(prog, q, q_lo, scene.listener(m), shift);
         // φ(u) + φ(z) with u, z in 100 m: ρ(ln u + ln z + 2 ln 100) + 100κ(u + z).
         let phis = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * phi.rho + (u + z) * (phi.kappa * LENGTH_M);
         prog.le(rows.ratio.clone(), phis + c);
@@ -287,7 +287,7 @@ fn ucj_bounds(
             (
                 (scene.epsilon * c_j / (gains.leakage(scene, m) * gains.willie_gains(m).0)).ln() + tighten
                     - gains.step_excess(m).1,
-                (q_lo - scene.ues[m]).norm() + shift,
+                (q_lo - *scene.listener(m)).norm() + shift,
             )
         })
         .collect();
@@ -311,7 +311,7 @@ fn ucj_bounds(
             continue;
         }
         let d = prog.var();
-        prog.soc(d, flight::offset_scaled(q, &scene.ues[m]));
+        prog.soc(d, flight::offset_scaled(q, scene.listener(m)));
         prog.le(rows.ratio.clone(), Affine::constant(c) - tangent(&phi, d0, Affine::from(d) + shift / LENGTH_M));
     }
     // Bob in a building's shadow from the UCJ is not jammed (and [`flight::sight`] keeps him
@@ -339,7 +339,7 @@ fn slack(
     row: &Unchecked,
 ) -> f64 {
     let phi = scene.radio.propagation.path_exponent();
-    let q_m = scene.ues[row.willie];
+    let q_m = *scene.listener(row.willie);
     let q_lo = &flight.q_lo[row.slot];
     let bound = match craft {
         Craft::Uirs => {

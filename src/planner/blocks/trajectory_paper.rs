@@ -139,10 +139,10 @@ fn ucj_link(scene: &Scene, solver: &SolverSettings, prog: &mut Program, at: &Slo
                 * gains.step_excess(m).1.exp();
             let d_max = distance_for_gain(c_j, rho, kappa, tau) * (1.0 - solver.margins.linear) - shift;
             // Inside the ball wherever the step can go: the row cannot bind.
-            if screen && ((q_lo - scene.ues[m]).norm() + reach_m) * (1.0 + flight::IDLE_ROW_SLACK) <= d_max {
+            if screen && ((q_lo - *scene.listener(m)).norm() + reach_m) * (1.0 + flight::IDLE_ROW_SLACK) <= d_max {
                 continue;
             }
-            prog.soc(d_max / LENGTH_M, offset_scaled(q, &scene.ues[m]));
+            prog.soc(d_max / LENGTH_M, offset_scaled(q, scene.listener(m)));
         }
     }
     (f_lb, r_lo)
@@ -202,11 +202,11 @@ fn uirs_link(
                 + solver.margins.linear
                 + gains.step_excess(m).0;
             if screen
-                && phi_a.zip(nearest(&scene.ues[m])).is_some_and(|(pa, pm)| rhs + flight::IDLE_ROW_SLACK <= pa + pm)
+                && phi_a.zip(nearest(scene.listener(m))).is_some_and(|(pa, pm)| rhs + flight::IDLE_ROW_SLACK <= pa + pm)
             {
                 continue;
             }
-            let (z, ln_z) = lower_distance(prog, q, &q_lo, &scene.ues[m], shift);
+            let (z, ln_z) = lower_distance(prog, q, &q_lo, scene.listener(m), shift);
             let lhs = (ln_u + ln_z + 2.0 * LENGTH_M.ln()) * rho + (u + z) * (kappa * LENGTH_M);
             prog.le(rhs, lhs);
         }
