@@ -398,23 +398,31 @@ impl Metrics {
     /// mAEE, mACT and APC of `ues` UEs from each slot's (Bob, rate in bit/s, both UAVs'
     /// propulsion power in W); the planner's and the twin's figures both come from here.
     pub fn of_slots(ues: usize, slots: impl ExactSizeIterator<Item = (usize, f64, f64)>) -> Metrics {
-        let n = slots.len().max(1) as f64;
-        Metrics::summed(n, (vec![0.0; ues], vec![0.0; ues], 0.0), slots)
+        Metrics::of_slots_among(&vec![true; ues], slots)
+    }
+
+    /// [`Metrics::of_slots`] with the minima over the UEs `among` holds true (a UE that
+    /// leaves the mission is out of them).
+    pub fn of_slots_among(among: &[bool], slots: impl ExactSizeIterator<Item = (usize, f64, f64)>) -> Metrics {
+        let (n, ues) = (slots.len().max(1) as f64, among.len());
+        Metrics::summed(n, (vec![0.0; ues], vec![0.0; ues], 0.0), slots, among)
     }
 
     /// The whole mission's metrics of a leg's slots: `leg`'s sums before it, then these.
     pub fn after(leg: &Leg, ues: usize, slots: impl Iterator<Item = (usize, f64, f64)>) -> Metrics {
         let n = leg.mission_slots.max(1) as f64;
         let share = |sums: &[f64]| (0..ues).map(|k| sums.get(k).copied().unwrap_or(0.0) / n).collect();
-        Metrics::summed(n, (share(&leg.efficiency_before), share(&leg.rate_before), leg.power_before / n), slots)
+        let before = (share(&leg.efficiency_before), share(&leg.rate_before), leg.power_before / n);
+        Metrics::summed(n, before, slots, &vec![true; ues])
     }
 
     /// The metrics of `slots` added, each over `n`, to the per-UE efficiencies and rates and
-    /// the power already summed.
+    /// the power already summed; the minima over the UEs `among` holds true.
     fn summed(
         n: f64,
         (mut aee, mut act, mut power): (Vec<f64>, Vec<f64>, f64),
         slots: impl Iterator<Item = (usize, f64, f64)>,
+        among: &[bool],
     ) -> Metrics {
         let ues = aee.len();
         for (ue, rate, p) in slots {
@@ -424,8 +432,9 @@ impl Metrics {
             }
             power += p / n;
         }
-        let (worst_ue, maee) = aee.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 0.0));
-        let mact_bps = act.iter().copied().fold(f64::INFINITY, f64::min);
+        let kept = |x: &[f64]| x.iter().copied().enumerate().filter(|&(k, _)| among[k]).collect::<Vec<_>>();
+        let (worst_ue, maee) = kept(&aee).into_iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 0.0));
+        let mact_bps = kept(&act).into_iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
         Metrics { maee, mact_bps: if mact_bps.is_finite() { mact_bps } else { 0.0 }, apc_w: power, worst_ue }
     }
 }

@@ -18,6 +18,7 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use super::events;
 use super::flight::{self, Anchor, Contact, Flight, Measured, Reference};
 use crate::plan::{slot_figures, Plan, Slot};
 pub use crate::scene::Replanning;
@@ -38,6 +39,9 @@ pub enum Why {
     Period,
     /// A UAV was `error_m` from its reference.
     Tracking { error_m: f64 },
+    /// The scene's event `index` takes effect at the re-plan's first slot (or has since the
+    /// last re-plan).
+    Event { index: usize },
 }
 
 /// Which state a re-plan starts from.
@@ -82,7 +86,8 @@ pub struct ClosedLoop {
 
 /// The leg of `scene` from slot `first` with the UAVs at `starts` flying in at `v_before`:
 /// `counted` holds each slot before as (Bob, rate, power), `spent` the power budget
-/// (Σ p_a + p̂_j) they used.
+/// (Σ p_a + p̂_j) they used. Its listeners are those there at slot `first`
+/// ([`events::cast_at`]); it returns each of its UEs' index in the mission beside it.
 pub fn leg_scene(
     scene: &Scene,
     first: usize,
@@ -90,17 +95,17 @@ pub fn leg_scene(
     spent_w: f64,
     starts: [Vector3<f64>; 2],
     v_before: [Vector3<f64>; 2],
-) -> Scene {
-    let k = scene.ues.len();
+) -> (Scene, Vec<usize>) {
+    let (mut leg, ues) = events::cast_at(scene, first);
+    let k = ues.len();
     let (mut efficiency_before, mut rate_before, mut power_before) = (vec![0.0; k], vec![0.0; k], 0.0);
     for &(ue, rate, power) in &counted[..first] {
-        if ue < k {
-            efficiency_before[ue] += rate / power;
-            rate_before[ue] += rate;
+        if let Some(j) = ues.iter().position(|&m| m == ue) {
+            efficiency_before[j] += rate / power;
+            rate_before[j] += rate;
         }
         power_before += power;
     }
-    let mut leg = scene.clone();
     leg.slots = scene.slots - first;
     leg.duration_s = leg.slots as f64 * scene.slot_s;
     leg.uirs.start = starts[0];
@@ -115,7 +120,7 @@ pub fn leg_scene(
         rate_before,
         power_before,
     });
-    leg
+    (leg, ues)
 }
 
 /// Flies `plan` in closed loop. Returns the flight, its contacts and what the loop did.
@@ -134,6 +139,7 @@ pub fn fly(scene: &Scene, plan: &Plan, replanning: Replanning) -> (Flight, Vec<C
         next_due_s: replanning.every_s,
         straying_m: None,
         last_tracking_s: f64::NEG_INFINITY,
+        events_met: 0,
     };
     let (flight, contacts) = flight::fly_steered(scene, loop_.refs.clone(), &mut |k, measured, flight| {
         loop_.steer(k, k as f64 * h, measured, flight)
@@ -162,6 +168,8 @@ struct Loop<'a> {
     /// The largest tracking error past the threshold since the last re-plan.
     straying_m: Option<f64>,
     last_tracking_s: f64,
+    /// The scene's events (in time order) the re-plans so far have met.
+    events_met: usize,
 }
 
 impl Loop<'_> {
@@ -179,11 +187,17 @@ impl Loop<'_> {
         if k != m * substeps + substeps / 2 || m + 1 + MIN_LEG_SLOTS > scene.slots {
             return None;
         }
+        // An event that takes effect by the leg's first slot comes first: the slots from
+        // then on must be planned for who is there.
+        let due = scene.events[self.events_met..].iter().take_while(|e| events::from_slot(scene, e.at_s) <= m + 1);
+        let events_due = due.count();
         let why = match self.straying_m {
+            _ if events_due > 0 => Why::Event { index: self.events_met + events_due - 1 },
             Some(error_m) if t - self.last_tracking_s >= TRACKING_GAP_S - 1e-9 => Why::Tracking { error_m },
             _ if t >= self.next_due_s - 1e-9 => Why::Period,
             _ => return None,
         };
+        self.events_met += events_due;
         while self.next_due_s <= t + 1e-9 {
             self.next_due_s += self.replanning.every_s;
         }
@@ -203,7 +217,11 @@ impl Loop<'_> {
         let over = self.plan.solver.objective_over;
         for n in self.flown.len()..m {
             let s = &self.slots[n];
-            let rate = super::link::flown_average(scene, s, flight, n).mean_rate_lower_bound(scene, s.p_a, s.p_j_hat);
+            let rate = if events::absent(scene, n).contains(&s.ue) {
+                0.0
+            } else {
+                super::link::flown_average(scene, s, flight, n).mean_rate_lower_bound(scene, s.p_a, s.p_j_hat)
+            };
             self.flown.push((s.ue, rate, super::flown_power(scene, over, flight, n)));
         }
     }
@@ -246,11 +264,19 @@ impl Loop<'_> {
         // The slots before: as flown to their windows' ends, then slot m as planned.
         let before: Vec<(usize, f64, f64)> =
             self.flown.iter().chain(&self.counted[self.flown.len()..first]).copied().collect();
-        let leg = leg_scene(scene, first, &before, spent, starts, [states[0].1, states[1].1]);
+        let (leg, ues) = leg_scene(scene, first, &before, spent, starts, [states[0].1, states[1].1]);
+        // The plan in force in the leg's UEs; a slot of a UE gone sends nothing.
+        let in_force: Vec<Slot> = self.slots[first..]
+            .iter()
+            .map(|s| match ues.iter().position(|&m| m == s.ue) {
+                Some(j) => Slot { ue: j, ..s.clone() },
+                None => Slot { ue: 0, p_a: 0.0, ..s.clone() },
+            })
+            .collect();
         let planned = if leg.power.p_total_w <= 1e-9 * scene.power.p_total_w {
             Err("the slots before spent the whole power budget: nothing is left to plan".to_string())
         } else {
-            crate::planner::replan(&leg, &self.plan.solver, self.plan.scheme, &self.slots[first..], &mut [])
+            crate::planner::replan(&leg, &self.plan.solver, self.plan.scheme, &in_force, &mut [])
                 .map_err(|e| e.to_string())
         }
         .and_then(|p| {
@@ -278,8 +304,10 @@ impl Loop<'_> {
             Ok(p) => {
                 record.maee_expected = Some(p.metrics.maee);
                 record.path = Craft::BOTH.map(|c| p.slots.iter().map(|s| s.position(c).into()).collect());
-                self.counted.splice(first.., slot_figures(&leg, p.solver.objective_over, &p.slots));
-                self.slots.splice(first.., p.slots);
+                // Back in the mission's UEs.
+                let counted = slot_figures(&leg, p.solver.objective_over, &p.slots);
+                self.counted.splice(first.., counted.into_iter().map(|(j, rate, power)| (ues[j], rate, power)));
+                self.slots.splice(first.., p.slots.into_iter().map(|s| Slot { ue: ues[s.ue], ..s }));
                 // Slot m's midpoint where the line through the state is then, at its velocity.
                 let mut held = self.slots.clone();
                 for (i, c) in Craft::BOTH.into_iter().enumerate() {

@@ -8,7 +8,7 @@ use super::flight::{self, Flight};
 use crate::los::Link;
 use crate::model::radiometer::{ChannelUses, Sampling};
 use crate::plan::{Metrics, Plan, Scheme};
-use crate::scene::{DesignWind, Scene, Wind};
+use crate::scene::{DesignWind, Happening, Scene, Wind};
 use crate::settings::CovertOver;
 
 /// The radiometers' settings: Monte-Carlo trials per hypothesis, the seed of their streams,
@@ -263,7 +263,91 @@ pub struct Report {
     /// A closed-loop flight's re-plans (absent: flown open loop).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub closed_loop: Option<ClosedLoopReport>,
+    /// The scene's events and what they did to the flight (absent: none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<EventReport>,
     pub slots: Vec<SlotRow>,
+}
+
+/// One event of the scene as flown.
+#[derive(Debug, Clone, Serialize)]
+pub struct EventReport {
+    pub at_s: f64,
+    pub what: Happening,
+    /// The first slot it takes effect in (N: none).
+    pub from_slot: usize,
+    /// The listener it concerns: the UE that leaves, or the warden the Willie is.
+    pub listener: Listener,
+    /// The slots from then on that it breaks: for a Willie that appears, those it detects in
+    /// or whose exact ζ* falls below 1 − ε for it; for a UE that leaves, those that transmit
+    /// to it.
+    pub broken_slots: Vec<usize>,
+}
+
+impl EventReport {
+    fn of(scene: &Scene, index: usize, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> EventReport {
+        let e = scene.events[index];
+        let m = super::events::listener(scene, index);
+        let from_slot = super::events::from_slot(scene, e.at_s);
+        let broken = |r: &SlotRow| match e.what {
+            Happening::WillieAppears { .. } => {
+                r.willies.iter().any(|w| w.ue == m && (!w.covert || w.zeta_exact < 1.0 - scene.epsilon))
+            }
+            Happening::UeLeaves { .. } => r.flags.contains(&SlotFlag::BobGone),
+        };
+        EventReport {
+            at_s: e.at_s,
+            what: e.what,
+            from_slot,
+            listener: Listener::of(&super::events::flown_scene(scene), m),
+            broken_slots: rows
+                .iter()
+                .map(|(r, _)| r)
+                .filter(|r| r.slot >= from_slot && broken(r))
+                .map(|r| r.slot)
+                .collect(),
+        }
+    }
+
+    fn to_text(&self) -> String {
+        let what = match self.what {
+            Happening::WillieAppears { position_m: q } => {
+                format!("a Willie appears at ({:.1}, {:.1}) m as {}", q.x, q.y, self.listener)
+            }
+            Happening::UeLeaves { .. } => format!("{} leaves", self.listener),
+        };
+        let verdict = match (self.what, self.broken_slots.is_empty()) {
+            (Happening::WillieAppears { .. }, true) => "covert toward it in every slot after".to_string(),
+            (Happening::WillieAppears { .. }, false) => {
+                format!(
+                    "NOT covert toward it in {} slots: {}",
+                    self.broken_slots.len(),
+                    slot_ranges(&self.broken_slots)
+                )
+            }
+            (Happening::UeLeaves { .. }, true) => "no slot after transmits to it".to_string(),
+            (Happening::UeLeaves { .. }, false) => format!(
+                "{} slots after transmit to no one: {}",
+                self.broken_slots.len(),
+                slot_ranges(&self.broken_slots)
+            ),
+        };
+        format!("event at {} s (from slot {}): {what}; {verdict}\n", self.at_s, self.from_slot)
+    }
+}
+
+/// Ascending slots as runs: "3–7, 9, 12–13".
+fn slot_ranges(slots: &[usize]) -> String {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for &n in slots {
+        match runs.last_mut() {
+            Some(r) if r.1 + 1 == n => r.1 = n,
+            _ => runs.push((n, n)),
+        }
+    }
+    let text: Vec<String> =
+        runs.iter().map(|&(a, b)| if a == b { a.to_string() } else { format!("{a}–{b}") }).collect();
+    text.join(", ")
 }
 
 /// What the closed loop did: when it re-planned, why, what each re-plan cost and expected.
@@ -332,8 +416,9 @@ impl ClosedLoopReport {
 /// slot instants; 3: averaged over each slot's flown window, with the instants beside them;
 /// 4: each slot's power over the window its plan counts it over, and APC their mean; 5: the
 /// twin's wind and the plan's design wind; 6: a closed-loop flight's `closed_loop`, each
-/// slot's planned figures from the plan in force when it was flown).
-pub const REPORT_FORMAT: u32 = 6;
+/// slot's planned figures from the plan in force when it was flown; 7: `events`, each slot's
+/// `absent` listeners, wardens among the Willies).
+pub const REPORT_FORMAT: u32 = 7;
 
 impl Report {
     /// The report of `plan` flown as `flight`: the slots' rows (each with the links blocked
@@ -347,9 +432,11 @@ impl Report {
         plan_violations: Vec<String>,
         radiometers: Radiometers,
     ) -> Report {
-        let k = scene.ues.len();
         let planned = plan.evaluate(scene);
-        let flown = Metrics::of_slots(k, rows.iter().map(|(r, _)| (r.ue, r.rate_flown_bps, r.power_flown_w)));
+        // A UE that leaves is out of the flown minima (what it had is in its slots' rows).
+        let staying: Vec<bool> = (0..scene.ues.len()).map(|k| super::events::stays(scene, k)).collect();
+        let flown =
+            Metrics::of_slots_among(&staying, rows.iter().map(|(r, _)| (r.ue, r.rate_flown_bps, r.power_flown_w)));
         let n = scene.slots as f64;
         let pairs: Vec<&WillieRow> = rows.iter().flat_map(|(r, _)| &r.willies).collect();
         let fraction = |f: &dyn Fn(&WillieRow) -> bool| {
@@ -419,6 +506,7 @@ impl Report {
             design_wind: scene.design_wind,
             summary,
             closed_loop: None,
+            events: (0..scene.events.len()).map(|i| EventReport::of(scene, i, &rows)).collect(),
             slots: rows.into_iter().map(|(r, _)| r).collect(),
         }
     }
@@ -456,6 +544,12 @@ impl Report {
         row("APC (W)", format!("{:.2}", s.apc_planned_w), format!("{:.2}", s.apc_flown_w));
         if let Some(c) = &r.closed_loop {
             t.push_str(&c.to_text());
+        }
+        for e in &r.events {
+            t.push_str(&e.to_text());
+        }
+        if r.events.iter().any(|e| matches!(e.what, Happening::UeLeaves { .. })) {
+            t.push_str("flown mAEE and mACT are over the UEs that stay to the end\n");
         }
         t.push_str(&format!(
             "covert slots {:.1} % (ε = {}), ζ* matched in {:.1} % of (slot, Willie) pairs, {} trials, ℵ {:?}\n",
@@ -526,8 +620,10 @@ fn unjammed_runs(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> (Vec<
         let by = |link: Link| blocked.iter().find(|(l, _)| *l == link).map(|(_, b)| *b);
         let mut unexplained = false;
         // A Willie short of 1 − ε hears the UIRS (its leakage is not 0); the shortfall is the
-        // building's where the UCJ's path to it is blocked at some instant of the slot.
-        for w in r.willies.iter().filter(|w| w.zeta_exact < 1.0 - scene.epsilon) {
+        // building's where the UCJ's path to it is blocked at some instant of the slot. A
+        // Willie that appeared in flight (after the scene's listeners) is its event's.
+        let known = scene.listener_count();
+        for w in r.willies.iter().filter(|w| w.ue < known && w.zeta_exact < 1.0 - scene.epsilon) {
             match by(Link::UcjUe { ue: w.ue }) {
                 Some(building) => match out
                     .iter_mut()

@@ -24,7 +24,7 @@ fn jtcd(scene: &Scene) -> Plan {
 fn leg_of(scene: &Scene, p: &Plan, first: usize, starts: [Vector3<f64>; 2], v_before: [Vector3<f64>; 2]) -> Scene {
     let counted = slot_figures(scene, p.solver.objective_over, &p.slots);
     let spent: f64 = p.slots[..first].iter().map(|s| s.p_a + s.p_j_hat).sum();
-    leg_scene(scene, first, &counted, spent, starts, v_before)
+    leg_scene(scene, first, &counted, spent, starts, v_before).0
 }
 
 /// Where the plan has the UAVs at slot `first`, and the velocities they fly into it at.

@@ -6,6 +6,7 @@ mod common;
 mod city;
 mod cli;
 mod closed_loop;
+mod events;
 mod joint;
 mod margin;
 mod model;
