@@ -29,6 +29,11 @@ pub struct SceneSummary {
     /// The wind plans are made for (None: still air).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub design_wind: Option<crate::scene::DesignWind>,
+    /// Willies that are no UE (`[wardens]`), and what happens in flight (`[[events]]`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wardens: Vec<[f64; 3]>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<crate::scene::Event>,
     pub uavs: Vec<UavSummary>,
     /// Per-slot powers of the initial point (E2): p_a = p_tot/(4N), p̂_j = p_tot/(2N), capped.
     pub initial_p_a_w: f64,
@@ -163,6 +168,8 @@ impl SceneSummary {
             noise_figure_db: scene.radio.noise_density.map(|d| d.1),
             hover_power_w: scene.uirs.propulsion.hover_power(),
             design_wind: scene.design_wind,
+            wardens: scene.wardens.iter().map(|&q| q.into()).collect(),
+            events: scene.events.clone(),
             uavs: vec![uav_summary("uirs", &scene.uirs), uav_summary("ucj", &scene.ucj)],
             initial_p_a_w: p_a,
             initial_p_j_hat_w: p_j,
@@ -190,6 +197,18 @@ impl SceneSummary {
                 "{}: altitude {} m, hover {:.3} W, least power {:.3} W at {:.2} m/s, {:.3} W at v_max",
                 u.name, u.altitude_m, u.hover_power_w, u.min_power_w, u.min_power_speed_mps, u.power_at_v_max_w
             );
+        }
+        for (w, q) in self.wardens.iter().enumerate() {
+            let _ = writeln!(s, "warden {w}: a Willie in every slot at ({:.1}, {:.1}) m", q[0], q[1]);
+        }
+        for e in &self.events {
+            let what = match e.what {
+                crate::scene::Happening::WillieAppears { position_m: q } => {
+                    format!("a Willie appears at ({:.1}, {:.1}) m", q.x, q.y)
+                }
+                crate::scene::Happening::UeLeaves { ue } => format!("UE {ue} leaves"),
+            };
+            let _ = writeln!(s, "event at {} s: {what} (flown by the twin; plans do not see it)", e.at_s);
         }
         if let Some(w) = &self.design_wind {
             let _ = writeln!(
