@@ -214,6 +214,16 @@ pub enum OverSlot {
 
 /// C5 of one slot: 0 where its phases are L finite numbers in [0, 2π], ∞ where not.
 fn phase_violation(scene: &Scene, s: &Slot) -> f64 {
+    if scene.irs.is_on_grid(&s.irs_phases) {
+        phase_box_violation(scene, s)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// C5 but the grid: L finite phases in [0, 2π] (a surface sets a phase off its grid to the
+/// nearest on it, so the twin can fly them).
+fn phase_box_violation(scene: &Scene, s: &Slot) -> f64 {
     let ok = s.irs_phases.len() == scene.irs.elements()
         && s.irs_phases.iter().all(|p| p.is_finite() && (0.0..=std::f64::consts::TAU).contains(p));
     if ok {
@@ -229,10 +239,11 @@ fn power_violations(scene: &Scene, s: &Slot) -> [f64; 2] {
     [(s.p_a - pw.p_a_max_w).max(-s.p_a) / pw.p_a_max_w, (s.p_j_hat - pw.p_j_max_w).max(-s.p_j_hat) / pw.p_j_max_w]
 }
 
-/// Whether one slot's phases and powers pass C5 and C6 as `verify` judges them (one pass
-/// mark: the twin flies a slot as valid exactly when this holds). NaN fails.
+/// Whether one slot's phases and powers pass C5 (but its grid, which the flown surface
+/// applies) and C6 as `verify` judges them (one pass mark: the twin flies a slot as valid
+/// exactly when this holds). NaN fails.
 pub fn slot_boxes_hold(scene: &Scene, s: &Slot) -> bool {
-    phase_violation(scene, s) <= TOLERANCE && power_violations(scene, s).iter().all(|v| *v <= TOLERANCE)
+    phase_box_violation(scene, s) <= TOLERANCE && power_violations(scene, s).iter().all(|v| *v <= TOLERANCE)
 }
 
 /// Checks every constraint of the slots (not the objective) as the planner judges them
@@ -299,7 +310,7 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
         "a valid UE index in every slot",
         slots.iter().map(|s| if s.ue < k { 0.0 } else { f64::INFINITY }),
     );
-    c.add("C5 IRS phases", "L finite phases in [0, 2π]", slots.iter().map(|s| phase_violation(scene, s)));
+    c.add("C5 IRS phases", "L finite phases in [0, 2π], on the surface's grid where it has one", slots.iter().map(|s| phase_violation(scene, s)));
     let pw = &scene.power;
     c.add(
         "C6 p_a range",

@@ -157,6 +157,10 @@ pub struct SimulationSettings {
     /// and whenever a UAV strays this far from its reference.
     pub replan_every_s: Option<f64>,
     pub replan_tracking_m: f64,
+    /// The surface the twin flies, where it is not the plan's (`[simulation.surface]`: a
+    /// deliberate mismatch, such as an ideal-surface plan on a 1-bit surface).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surface: Option<crate::model::irs::Surface>,
 }
 
 /// The rest of a mission in flight, as a re-plan plans it (the twin's closed loop): the leg's

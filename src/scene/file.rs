@@ -112,6 +112,27 @@ pub(super) struct IrsFile {
     pub(super) ly: usize,
     pub(super) spacing_x_m: f64,
     pub(super) spacing_y_m: f64,
+    pub(super) phase_bits: Option<i64>,
+    pub(super) amplitude: Option<AmplitudeFile>,
+    pub(super) phase_error_std_rad: Option<f64>,
+}
+
+/// `[simulation.surface]`: a surface the twin flies in place of `[irs]`'s (its keys).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SurfaceFile {
+    pub(super) phase_bits: Option<i64>,
+    pub(super) amplitude: Option<AmplitudeFile>,
+    pub(super) phase_error_std_rad: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct AmplitudeFile {
+    pub(super) model: String,
+    pub(super) beta_min: Option<f64>,
+    pub(super) phase_offset_rad: Option<f64>,
+    pub(super) steepness: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -145,6 +166,7 @@ pub(super) struct SimulationFile {
     pub(super) slot_samples: Option<usize>,
     pub(super) replan_every_s: Option<f64>,
     pub(super) replan_tracking_m: Option<f64>,
+    pub(super) surface: Option<SurfaceFile>,
 }
 
 /// ℵ as written: a whole number or a word (validated after; serde's untagged enums would

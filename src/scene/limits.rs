@@ -9,6 +9,9 @@ use super::{Craft, Scene};
 /// phases in one plan), UAV body size, and the size of a scene file.
 pub const MAX_SLOTS: usize = 100_000;
 pub const MAX_UES: usize = 1000;
+
+/// The finest phase grid a surface may have (2^8 levels).
+pub const MAX_PHASE_BITS: u32 = 8;
 pub const MAX_IRS_SIDE: usize = 1024;
 pub const MAX_IRS_ELEMENTS: usize = 10_000;
 pub const MAX_PLAN_PHASES: usize = 20_000_000;

@@ -14,6 +14,7 @@ use super::limits::*;
 use super::{Scene, SceneError};
 use crate::model::radiometer::ChannelUses;
 use crate::model::thz::{self, Propagation};
+use crate::model::irs::{Amplitude, Surface};
 use crate::model::{Irs, Propulsion, Reserve};
 use crate::settings::SolverSettings;
 
@@ -177,6 +178,14 @@ impl Validator<'_> {
             ly: self.count("irs.ly", f.irs.ly)?,
             spacing_x_m: self.positive("irs.spacing_x_m", f.irs.spacing_x_m)?,
             spacing_y_m: self.positive("irs.spacing_y_m", f.irs.spacing_y_m)?,
+            surface: self.surface(
+                "irs",
+                &SurfaceFile {
+                    phase_bits: f.irs.phase_bits,
+                    amplitude: f.irs.amplitude,
+                    phase_error_std_rad: f.irs.phase_error_std_rad,
+                },
+            )?,
         };
         let radio = self.radio(&f.radio)?;
         let power = PowerBudget {
@@ -365,6 +374,58 @@ impl Validator<'_> {
             }
         }
         Ok(ues)
+    }
+
+    /// A surface's keys under `table` (`irs`, `simulation.surface`).
+    pub(super) fn surface(&self, table: &str, f: &SurfaceFile) -> Result<Surface, SceneError> {
+        let field = |name: &str| format!("{table}.{name}");
+        let phase_bits = match f.phase_bits {
+            None => None,
+            Some(b) if (1..=MAX_PHASE_BITS as i64).contains(&b) => Some(b as u32),
+            Some(b) => {
+                return Err(self.err(&field("phase_bits"), format!("must be a whole number of bits in 1..={MAX_PHASE_BITS}, got {b}")))
+            }
+        };
+        let amplitude = match &f.amplitude {
+            None => Amplitude::Ideal,
+            Some(a) => {
+                let key = |name: &str| format!("{table}.amplitude.{name}");
+                match a.model.as_str() {
+                    "ideal" => {
+                        for (name, x) in [("beta_min", a.beta_min), ("phase_offset_rad", a.phase_offset_rad), ("steepness", a.steepness)] {
+                            if x.is_some() {
+                                return Err(self.err(&key(name), "is not a field of the \"ideal\" model"));
+                            }
+                        }
+                        Amplitude::Ideal
+                    }
+                    "practical" => {
+                        let need = |name: &str, x: Option<f64>| {
+                            x.ok_or_else(|| self.err(&key(name), "missing (the \"practical\" model needs it)"))
+                        };
+                        let beta_min = self.finite(&key("beta_min"), need("beta_min", a.beta_min)?)?;
+                        self.within(&key("beta_min"), beta_min, (0.0, 1.0))?;
+                        let phase_offset_rad = self.finite(&key("phase_offset_rad"), need("phase_offset_rad", a.phase_offset_rad)?)?;
+                        self.within(&key("phase_offset_rad"), phase_offset_rad, (-2.0 * std::f64::consts::PI, 2.0 * std::f64::consts::PI))?;
+                        let steepness = self.finite(&key("steepness"), need("steepness", a.steepness)?)?;
+                        self.within(&key("steepness"), steepness, (0.0, 100.0))?;
+                        Amplitude::Practical { beta_min, phase_offset_rad, steepness }
+                    }
+                    other => {
+                        return Err(self.err(&key("model"), format!("must be \"ideal\" or \"practical\", got \"{other}\"")))
+                    }
+                }
+            }
+        };
+        let phase_error_std_rad = match f.phase_error_std_rad {
+            None => 0.0,
+            Some(x) => {
+                let x = self.non_negative(&field("phase_error_std_rad"), x)?;
+                self.within(&field("phase_error_std_rad"), x, (0.0, std::f64::consts::PI))?;
+                x
+            }
+        };
+        Ok(Surface { phase_bits, amplitude, phase_error_std_rad, phase_error_seed: None })
     }
 
     /// Ground positions in the zone, named `field[i]`.
@@ -666,6 +727,7 @@ impl Validator<'_> {
             seed: s.seed,
             wind,
             replan_every_s: s.replan_every_s.map(|x| self.positive("simulation.replan_every_s", x)).transpose()?,
+            surface: s.surface.as_ref().map(|f| self.surface("simulation.surface", f)).transpose()?,
             replan_tracking_m: self.positive(
                 "simulation.replan_tracking_m",
                 s.replan_tracking_m.unwrap_or(super::DEFAULT_REPLAN_TRACKING_M),

@@ -140,6 +140,7 @@ pub fn fly(scene: &Scene, plan: &Plan, replanning: Replanning) -> (Flight, Vec<C
         straying_m: None,
         last_tracking_s: f64::NEG_INFINITY,
         events_met: 0,
+        judged: super::flown_scene(scene),
     };
     let (flight, contacts) = flight::fly_steered(scene, loop_.refs.clone(), &mut |k, measured, flight| {
         loop_.steer(k, k as f64 * h, measured, flight)
@@ -170,6 +171,8 @@ struct Loop<'a> {
     last_tracking_s: f64,
     /// The scene's events (in time order) the re-plans so far have met.
     events_met: usize,
+    /// The scene the twin judges slots in ([`super::flown_scene`]): the flown rates' surface.
+    judged: Scene,
 }
 
 impl Loop<'_> {
@@ -220,7 +223,8 @@ impl Loop<'_> {
             let rate = if events::absent(scene, n).contains(&s.ue) {
                 0.0
             } else {
-                super::link::flown_average(scene, s, flight, n).mean_rate_lower_bound(scene, s.p_a, s.p_j_hat)
+                let judged = &self.judged;
+                super::link::flown_average(judged, s, flight, n).mean_rate_lower_bound(judged, s.p_a, s.p_j_hat)
             };
             self.flown.push((s.ue, rate, super::flown_power(scene, over, flight, n)));
         }

@@ -60,6 +60,17 @@ pub struct Options {
     pub replan: Option<closed_loop::Replanning>,
 }
 
+/// The scene the twin judges every slot in: the mission's with every Willie that appears
+/// among its wardens ([`events::flown_scene`]), and the surface it flies (`[simulation.surface]`,
+/// or the plan's `[irs]`) with the hardware's phase errors drawn from the seed.
+pub fn flown_scene(scene: &Scene) -> Scene {
+    let mut flown = events::flown_scene(scene).into_owned();
+    let mut surface = scene.simulation.surface.unwrap_or(scene.irs.surface);
+    surface.phase_error_seed = Some(scene.simulation.seed);
+    flown.irs.surface = surface;
+    flown
+}
+
 /// Refuses a plan made for another scene (or of another shape).
 pub fn check_plan_fits(scene: &Scene, plan: &Plan) -> Result<(), TwinError> {
     crate::verify::fits(scene, plan).map_err(TwinError::Mismatch)
@@ -141,8 +152,9 @@ pub fn simulate_verified(
         }
     };
     let done = std::sync::atomic::AtomicUsize::new(0);
-    // Every slot is judged with every listener there when it begins ([`events`]).
-    let flown_scene = events::flown_scene(scene);
+    // Every slot is judged with every listener there when it begins ([`events`]), on the
+    // surface the twin flies.
+    let flown_scene = flown_scene(scene);
     let rows: Vec<(SlotRow, Vec<(Link, usize)>)> = (0..scene.slots)
         .into_par_iter()
         .map(|n| {
@@ -202,6 +214,12 @@ fn slot_row(
         })
         .collect();
     let bob_gone = absent.contains(&s.ue);
+    // Bob's array gain at the slot instant against the ideal surface's co-phased L², on a
+    // surface that is not the ideal one.
+    let bob_gain_loss_db = (!scene.irs.surface.is_ideal() && valid && s.p_a > 0.0).then(|| {
+        let l = scene.irs.elements() as f64;
+        10.0 * (l * l / gains.array[s.ue].max(f64::MIN_POSITIVE)).log10()
+    });
     let rate_planned_bps = if valid { rate_planned_bps } else { 0.0 };
     let rate = |r: f64| if valid && !bob_gone { r } else { 0.0 };
     let rate_flown_bps = rate(average.mean_rate_lower_bound(scene, p_a, p_j));
@@ -242,6 +260,7 @@ fn slot_row(
         blocked: blocked.iter().map(|&(link, building)| BlockedIn { link, building }).collect(),
         willies,
         absent,
+        bob_gain_loss_db,
         flags,
     };
     (row, blocked)

@@ -8,6 +8,7 @@ use super::flight::{self, Flight};
 use crate::los::Link;
 use crate::model::radiometer::{ChannelUses, Sampling};
 use crate::plan::{Metrics, Plan, Scheme};
+use crate::model::irs::{Amplitude, Surface};
 use crate::scene::{DesignWind, Happening, Scene, Wind};
 use crate::settings::CovertOver;
 
@@ -86,6 +87,10 @@ pub struct SlotRow {
     /// The listeners not there in this slot (events: UEs gone, Willies yet to appear).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub absent: Vec<usize>,
+    /// On a surface other than the ideal one, in a slot that transmits: Bob's array gain at
+    /// the slot instant below L² (the ideal surface co-phased to him there), dB.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bob_gain_loss_db: Option<f64>,
     /// What went wrong in the slot, if anything.
     pub flags: Vec<SlotFlag>,
 }
@@ -266,7 +271,89 @@ pub struct Report {
     /// The scene's events and what they did to the flight (absent: none).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<EventReport>,
+    /// The surface flown, where it is not the paper's ideal one (absent: ideal).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surface: Option<SurfaceReport>,
     pub slots: Vec<SlotRow>,
+}
+
+/// The reflecting surface as flown: what it is, against what the plan was made for, and what
+/// it did to Bob's gain and to covertness.
+#[derive(Debug, Clone, Serialize)]
+pub struct SurfaceReport {
+    pub flown: Surface,
+    pub planned: Surface,
+    /// Whether the twin flew another surface than the plan's (`[simulation.surface]`).
+    pub mismatch: bool,
+    /// Over the slots that transmit, Bob's array gain at the slot instant below the ideal
+    /// surface's L², dB: mean and most.
+    pub mean_bob_gain_loss_db: f64,
+    pub max_bob_gain_loss_db: f64,
+    /// Slots where some Willie's exact ζ* as flown falls below 1 − ε.
+    pub zeta_short_slots: Vec<usize>,
+}
+
+impl SurfaceReport {
+    fn of(scene: &Scene, flown: Surface, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> Option<SurfaceReport> {
+        let planned = scene.irs.surface;
+        if flown.is_ideal() && planned.is_ideal() {
+            return None;
+        }
+        let losses: Vec<f64> = rows.iter().filter_map(|(r, _)| r.bob_gain_loss_db).collect();
+        let mean = if losses.is_empty() { 0.0 } else { losses.iter().sum::<f64>() / losses.len() as f64 };
+        let planned_cmp = Surface { phase_error_seed: None, ..planned };
+        Some(SurfaceReport {
+            flown: Surface { phase_error_seed: None, ..flown },
+            planned,
+            mismatch: Surface { phase_error_seed: None, ..flown } != planned_cmp,
+            mean_bob_gain_loss_db: mean,
+            max_bob_gain_loss_db: losses.iter().copied().fold(0.0, f64::max),
+            zeta_short_slots: rows
+                .iter()
+                .map(|(r, _)| r)
+                .filter(|r| r.willies.iter().any(|w| w.zeta_exact < 1.0 - scene.epsilon))
+                .map(|r| r.slot)
+                .collect(),
+        })
+    }
+
+    fn to_text(&self) -> String {
+        let mut t = format!(
+            "surface flown: {}{}; Bob's gain {:.2} dB below the ideal surface's on average ({:.2} dB at most)",
+            describe(&self.flown),
+            if self.mismatch { format!(", not the plan's ({})", describe(&self.planned)) } else { String::new() },
+            self.mean_bob_gain_loss_db,
+            self.max_bob_gain_loss_db
+        );
+        if self.zeta_short_slots.is_empty() {
+            t.push_str("; covert as flown in every slot\n");
+        } else {
+            t.push_str(&format!(
+                "; covertness breaks as flown (exact ζ* below 1 − ε) in {} slots: {}\n",
+                self.zeta_short_slots.len(),
+                slot_ranges(&self.zeta_short_slots)
+            ));
+        }
+        t
+    }
+}
+
+/// A surface in words: "2-bit phases, practical amplitude (β_min 0.2), phase errors σ 0.1 rad".
+fn describe(s: &Surface) -> String {
+    let mut parts = vec![match s.phase_bits {
+        Some(b) => format!("{b}-bit phases"),
+        None => "continuous phases".to_string(),
+    }];
+    parts.push(match s.amplitude {
+        Amplitude::Ideal => "unit amplitude".to_string(),
+        Amplitude::Practical { beta_min, phase_offset_rad, steepness } => {
+            format!("practical amplitude (β_min {beta_min}, φ {phase_offset_rad} rad, α {steepness})")
+        }
+    });
+    if s.phase_error_std_rad > 0.0 {
+        parts.push(format!("phase errors σ {} rad", s.phase_error_std_rad));
+    }
+    parts.join(", ")
 }
 
 /// One event of the scene as flown.
@@ -299,7 +386,7 @@ impl EventReport {
             at_s: e.at_s,
             what: e.what,
             from_slot,
-            listener: Listener::of(&super::events::flown_scene(scene), m),
+            listener: Listener::of(scene, m),
             broken_slots: rows
                 .iter()
                 .map(|(r, _)| r)
@@ -417,7 +504,8 @@ impl ClosedLoopReport {
 /// 4: each slot's power over the window its plan counts it over, and APC their mean; 5: the
 /// twin's wind and the plan's design wind; 6: a closed-loop flight's `closed_loop`, each
 /// slot's planned figures from the plan in force when it was flown; 7: `events`, each slot's
-/// `absent` listeners, wardens among the Willies).
+/// `absent` listeners, wardens among the Willies; a surface other than the ideal one's
+/// `surface` and each slot's `bob_gain_loss_db`).
 pub const REPORT_FORMAT: u32 = 7;
 
 impl Report {
@@ -507,6 +595,7 @@ impl Report {
             summary,
             closed_loop: None,
             events: (0..scene.events.len()).map(|i| EventReport::of(scene, i, &rows)).collect(),
+            surface: SurfaceReport::of(scene, scene.simulation.surface.unwrap_or(scene.irs.surface), &rows),
             slots: rows.into_iter().map(|(r, _)| r).collect(),
         }
     }
@@ -548,6 +637,9 @@ impl Report {
         for e in &r.events {
             t.push_str(&e.to_text());
         }
+        if let Some(sf) = &r.surface {
+            t.push_str(&sf.to_text());
+        }
         if r.events.iter().any(|e| matches!(e.what, Happening::UeLeaves { .. })) {
             t.push_str("flown mAEE and mACT are over the UEs that stay to the end\n");
         }
@@ -563,8 +655,9 @@ impl Report {
             t.push_str(&format!("WARNING: UE {} unjammed in slots {}–{}: UCJ→UE {} blocked by buildings[{}] while UIRS→UE {} is clear\n", u.ue, u.start_slot, u.end_slot, u.ue, u.building, u.ue));
         }
         // The slot's motion or the margin is blamed only where line of sight does not explain
-        // the shortfall.
-        if s.exact_covert_slot_fraction < 1.0 && s.zeta_short_other_slots > 0 {
+        // the shortfall, nor a surface the plan was not made for.
+        let surface_mismatch = r.surface.as_ref().is_some_and(|x| x.mismatch);
+        if s.exact_covert_slot_fraction < 1.0 && s.zeta_short_other_slots > 0 && !surface_mismatch {
             let cause = match s.covert_over {
                 CovertOver::Waypoint => format!(
                     "the plan was made covert at its waypoints only (solver.covert_over = \"waypoint\"), while within each slot the UAVs move up to {:.3} m and the slot's phases stay put: plan with covert_over = \"slot_mean\" (the default) or \"slot\"",

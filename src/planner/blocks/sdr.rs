@@ -621,7 +621,9 @@ pub fn optimise(scene: &Scene, solver: &SolverSettings, slots: &[Slot]) -> Resul
     let mut outcome = Outcome::default();
     let mut reports = Vec::with_capacity(slots.len());
     for (s, (phases, report, o)) in out.iter_mut().zip(results) {
-        s.irs_phases = phases;
+        // On the surface's grid: what its elements apply anyway, which every array factor
+        // above already counted.
+        s.irs_phases = scene.irs.on_grid(&phases);
         outcome.absorb(&o);
         reports.push(report);
     }
