@@ -332,9 +332,10 @@ impl Irs {
 /// The surface's phases toward a Bob whose ideal co-phasing is `ideal` (φ_l): of φ_l + ψ for
 /// every common offset ψ, each element set as the surface sets it, the one whose gain
 /// |Σ_l β(q_l)e^{j(q_l − φ_l)}|² is largest. On a grid of step Δ the set changes at one ψ per
-/// element in [0, Δ) (where that element's nearest level moves up a step), so the L + 1 sets
-/// are all of them and the search is exact, O(L log L); a continuous surface tries
-/// [`CONTINUOUS_OFFSETS`] offsets.
+/// element in each step of ψ (where that element's nearest level moves up), so the sets are
+/// all of them and the search is exact: over ψ ∈ [0, Δ) with unit amplitude (a step more
+/// turns every element alike), over the whole circle where the amplitude depends on the
+/// level; O(2^b·L + L log L). A continuous surface tries [`CONTINUOUS_OFFSETS`] offsets.
 pub fn co_phased(surface: &Surface, ideal: &[f64]) -> Vec<f64> {
     let term = |q: f64, phi: f64| Complex::from_polar(surface.amplitude.at(q), q - phi);
     let Some(step) = surface.step_rad() else {
@@ -344,30 +345,34 @@ pub fn co_phased(surface: &Surface, ideal: &[f64]) -> Vec<f64> {
             .fold((0.0, f64::NEG_INFINITY), |a, x| if x.1 > a.1 { x } else { a });
         return ideal.iter().map(|&phi| (phi + best.0).rem_euclid(2.0 * PI)).collect();
     };
-    // At ψ = 0 each element's nearest level; element l moves up a step at ψ_l.
-    let mut levels: Vec<f64> = ideal.iter().map(|&phi| (phi / step).round() * step).collect();
-    let mut order: Vec<(f64, usize)> = ideal
-        .iter()
-        .enumerate()
-        .map(|(l, &phi)| ((levels[l] + 0.5 * step - phi).rem_euclid(step), l))
-        .collect();
+    let periods = if surface.amplitude.is_ideal() { 1 } else { surface.phase_bits.map_or(1, |b| 1usize << b) };
+    // At ψ = 0 each element's nearest level; element l moves up a step at ψ_l, and again a
+    // step of ψ later.
+    let start: Vec<f64> = ideal.iter().map(|&phi| (phi / step).round() * step).collect();
+    let mut order: Vec<(f64, usize)> =
+        ideal.iter().enumerate().map(|(l, &phi)| ((start[l] + 0.5 * step - phi).rem_euclid(step), l)).collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut levels = start.clone();
     let mut sum: Complex<f64> = levels.iter().zip(ideal).map(|(&q, &phi)| term(q, phi)).sum();
-    let (mut best, mut best_at) = (sum.norm_sqr(), 0);
-    for (i, &(_, l)) in order.iter().enumerate() {
-        sum -= term(levels[l], ideal[l]);
-        levels[l] += step;
-        sum += term(levels[l], ideal[l]);
-        if sum.norm_sqr() > best {
-            (best, best_at) = (sum.norm_sqr(), i + 1);
+    let (mut best, mut best_at) = (sum.norm_sqr(), (0, 0));
+    for period in 0..periods {
+        for (i, &(_, l)) in order.iter().enumerate() {
+            sum -= term(levels[l], ideal[l]);
+            levels[l] += step;
+            sum += term(levels[l], ideal[l]);
+            if sum.norm_sqr() > best {
+                (best, best_at) = (sum.norm_sqr(), (period, i + 1));
+            }
         }
     }
-    // Rebuild the best set: the first `best_at` moves of the order.
-    let mut out: Vec<f64> = ideal.iter().map(|&phi| (phi / step).round() * step).collect();
-    for &(_, l) in &order[..best_at] {
+    // Rebuild the best set: every element up `period` steps, the first `moves` of the order
+    // one more.
+    let (period, moves) = best_at;
+    let mut out: Vec<f64> = start.iter().map(|q| q + period as f64 * step).collect();
+    for &(_, l) in &order[..moves] {
         out[l] += step;
     }
-    out.iter().map(|q| q.rem_euclid(2.0 * PI)).map(|q| surface.quantised(q)).collect()
+    out.iter().map(|&q| surface.quantised(q)).collect()
 }
 
 fn phasors(phases: &[f64]) -> Vec<Complex<f64>> {

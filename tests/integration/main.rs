@@ -19,6 +19,7 @@ mod scene_validation;
 mod schedule_power;
 mod sdp;
 mod sdr;
+mod surface;
 mod sweep;
 mod twin;
 mod windows;

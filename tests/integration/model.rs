@@ -26,7 +26,7 @@ fn paper_propulsion() -> Propulsion {
 }
 
 fn paper_irs() -> Irs {
-    Irs { lx: 5, ly: 6, spacing_x_m: 1e-3, spacing_y_m: 1e-3 }
+    Irs { lx: 5, ly: 6, spacing_x_m: 1e-3, spacing_y_m: 1e-3, surface: Default::default() }
 }
 
 #[test]
