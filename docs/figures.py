@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SWEEPS = ["section5", "tolerance", "irs_elements", "carrier", "epsilon", "ue_draws", "regime", "regime_carrier"]
+SWEEPS = ["section5", "tolerance", "irs_elements", "carrier", "epsilon", "ue_draws", "regime", "regime_carrier", "surface"]
 SCHEMES = ["jtcd", "cd", "td", "iftr"]
 LABEL = {"jtcd": "JTCD", "cd": "CD", "td": "TD", "iftr": "IFTR"}
 COLOUR = {"jtcd": "tab:blue", "cd": "tab:orange", "td": "tab:green", "iftr": "tab:red"}
@@ -751,6 +751,52 @@ class Figures:
         fig.tight_layout()
         save(fig, self.out, "fig12_robustness", ["planner", "draws", "min", "q1", "median", "q3", "max", "paper_scene", "paper_scene_rank", "of"], table)
 
+    # 13: a real surface (issue 38): mAEE against the phase bits and against β_min, both
+    # covertness forms, with the covert slots the twin found.
+    def surface(self):
+        d = self.sweep("surface")
+        if d is None:
+            return
+        data = []  # (axis, value, covertness, scheme, mAEE, covert slots)
+        for r in d.rows:
+            irs, form = r["irs"], r["solver"].split("= ")[1].strip("}")
+            covert = r["covert_slot_fraction"]
+            if "phase_bits" in irs:
+                axis, value = "phase_bits", int(irs.split("phase_bits = ")[1].strip("}"))
+            elif "beta_min" in irs:
+                axis, value = "beta_min", float(irs.split("beta_min = ")[1].split(",")[0])
+            else:
+                # The ideal surface: continuous phases, and β_min = 1.
+                data.append(("phase_bits", 0, form, r["scheme"], float(r["maee"]), covert))
+                axis, value = "beta_min", 1.0
+            data.append((axis, value, form, r["scheme"], float(r["maee"]), covert))
+        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.6))
+        styles = {"bound": ("-", "o"), "exact": ("--", "s")}
+        for form, (ls, marker) in styles.items():
+            for s in ("jtcd", "cd"):
+                bits = sorted((x[1], x[4]) for x in data if x[0] == "phase_bits" and x[2] == form and x[3] == s)
+                if bits:
+                    # Continuous (0 in the data) drawn right of the largest bit count.
+                    top = max(v for v, _ in bits) + 1
+                    pts = sorted((v if v > 0 else top, m) for v, m in bits)
+                    a.plot([p[0] for p in pts], [p[1] for p in pts], ls=ls, marker=marker, color=COLOUR[s], label=f"{LABEL[s]}, {form}")
+                    a.set_xticks([p[0] for p in pts], [str(p[0]) if p[0] != top else "cont." for p in pts])
+                betas = sorted((x[1], x[4]) for x in data if x[0] == "beta_min" and x[2] == form and x[3] == s)
+                if betas:
+                    b.plot([p[0] for p in betas], [p[1] for p in betas], ls=ls, marker=marker, color=COLOUR[s], label=f"{LABEL[s]}, {form}")
+        for ax in (a, b):
+            ax.set_yscale("log")
+            ax.set_ylabel("mAEE (bits/J)")
+            ax.grid(alpha=0.3, which="both")
+        a.set_xlabel("phase bits b")
+        a.set_title("mAEE against the surface's phase resolution (unit amplitude)", fontsize=9)
+        b.set_xlabel("β_min (practical amplitude, φ = 0.43π, α = 1.6; 1: ideal)")
+        b.set_title("mAEE against the amplitude's floor β_min (continuous phases)", fontsize=9)
+        b.invert_xaxis()
+        legends(fig, ("scheme, covertness", [line(f"{LABEL[s]}, {f}", ls=styles[f][0], marker=styles[f][1], color=COLOUR[s]) for f in styles for s in ("jtcd", "cd")]))
+        fig.tight_layout()
+        save(fig, self.out, "fig13_maee_vs_surface", ["axis", "value", "covertness", "scheme", "maee_bits_per_j", "covert_slot_fraction"], data)
+
     # 11: the noise regime: σ² from the paper's −180 dBm to the thermal floor.
     def regime(self):
         by_l, by_f = self.sweep("regime"), self.sweep("regime_carrier")
@@ -839,7 +885,7 @@ def main():
     ap.add_argument("--atmosphere", help="with --collect: the atmosphere example's CSV")
     ap.add_argument("--data", default=os.path.join(HERE, "sweeps"), help="the sweeps' data (default: docs/sweeps)")
     ap.add_argument("--out", default=os.path.join(HERE, "figures"), help="where the figures go (default: docs/figures)")
-    ap.add_argument("--only", help="draw only these figures (comma-separated: history, per_slot, zeta, irs, carrier, absorption, beyond, robustness, regime), and leave claims.csv alone")
+    ap.add_argument("--only", help="draw only these figures (comma-separated: history, per_slot, zeta, irs, carrier, absorption, beyond, robustness, regime, surface), and leave claims.csv alone")
     a = ap.parse_args()
     if a.atmosphere and not a.collect:
         sys.exit("--atmosphere goes with --collect")
@@ -849,7 +895,7 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     f = Figures(a.data, a.out)
     drawers = {"history": f.history, "per_slot": f.per_slot, "zeta": f.zeta, "irs": f.irs, "carrier": f.carrier, "absorption": f.absorption,
-               "beyond": f.beyond, "robustness": f.robustness, "regime": f.regime}
+               "beyond": f.beyond, "robustness": f.robustness, "regime": f.regime, "surface": f.surface}
     only = a.only.split(",") if a.only else list(drawers)
     unknown = [n for n in only if n not in drawers]
     if unknown:

@@ -37,7 +37,7 @@ out="${1:?$usage}"
 figures="${2:-$out/figures}"
 data="${3:-$out/data}"
 target="${CARGO_TARGET_DIR:-target}"
-sweeps=(section5 tolerance irs_elements carrier epsilon ue_draws regime regime_carrier)
+sweeps=(section5 tolerance irs_elements carrier epsilon ue_draws regime regime_carrier surface)
 count() {
   [[ "$1" =~ ^[1-9][0-9]*$ ]] || { echo "docs/reproduce.sh: N must be a positive integer, not '$1'" >&2; exit 2; }
 }

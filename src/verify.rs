@@ -310,7 +310,11 @@ pub fn check_slots_with(scene: &Scene, slots: &[Slot], judging: Judging, over_sl
         "a valid UE index in every slot",
         slots.iter().map(|s| if s.ue < k { 0.0 } else { f64::INFINITY }),
     );
-    c.add("C5 IRS phases", "L finite phases in [0, 2π], on the surface's grid where it has one", slots.iter().map(|s| phase_violation(scene, s)));
+    c.add(
+        "C5 IRS phases",
+        "L finite phases in [0, 2π], on the surface's grid where it has one",
+        slots.iter().map(|s| phase_violation(scene, s)),
+    );
     let pw = &scene.power;
     c.add(
         "C6 p_a range",

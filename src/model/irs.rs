@@ -220,7 +220,12 @@ impl Irs {
     /// shorter list, and the verifier reports the length itself.
     pub fn array_factor(&self, c: &[Complex<f64>], phases: &[f64]) -> f64 {
         if self.surface.is_ideal() {
-            return c.iter().zip(phases).map(|(c, &p)| c * Complex::from_polar(1.0, p)).sum::<Complex<f64>>().norm_sqr();
+            return c
+                .iter()
+                .zip(phases)
+                .map(|(c, &p)| c * Complex::from_polar(1.0, p))
+                .sum::<Complex<f64>>()
+                .norm_sqr();
         }
         c.iter().zip(self.reflections(phases)).map(|(c, r)| c * r).sum::<Complex<f64>>().norm_sqr()
     }

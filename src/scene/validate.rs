@@ -12,9 +12,9 @@ use super::domain::*;
 use super::file::*;
 use super::limits::*;
 use super::{Scene, SceneError};
+use crate::model::irs::{Amplitude, Surface};
 use crate::model::radiometer::ChannelUses;
 use crate::model::thz::{self, Propagation};
-use crate::model::irs::{Amplitude, Surface};
 use crate::model::{Irs, Propulsion, Reserve};
 use crate::settings::SolverSettings;
 
@@ -383,7 +383,10 @@ impl Validator<'_> {
             None => None,
             Some(b) if (1..=MAX_PHASE_BITS as i64).contains(&b) => Some(b as u32),
             Some(b) => {
-                return Err(self.err(&field("phase_bits"), format!("must be a whole number of bits in 1..={MAX_PHASE_BITS}, got {b}")))
+                return Err(self.err(
+                    &field("phase_bits"),
+                    format!("must be a whole number of bits in 1..={MAX_PHASE_BITS}, got {b}"),
+                ))
             }
         };
         let amplitude = match &f.amplitude {
@@ -392,7 +395,11 @@ impl Validator<'_> {
                 let key = |name: &str| format!("{table}.amplitude.{name}");
                 match a.model.as_str() {
                     "ideal" => {
-                        for (name, x) in [("beta_min", a.beta_min), ("phase_offset_rad", a.phase_offset_rad), ("steepness", a.steepness)] {
+                        for (name, x) in [
+                            ("beta_min", a.beta_min),
+                            ("phase_offset_rad", a.phase_offset_rad),
+                            ("steepness", a.steepness),
+                        ] {
                             if x.is_some() {
                                 return Err(self.err(&key(name), "is not a field of the \"ideal\" model"));
                             }
@@ -405,14 +412,21 @@ impl Validator<'_> {
                         };
                         let beta_min = self.finite(&key("beta_min"), need("beta_min", a.beta_min)?)?;
                         self.within(&key("beta_min"), beta_min, (0.0, 1.0))?;
-                        let phase_offset_rad = self.finite(&key("phase_offset_rad"), need("phase_offset_rad", a.phase_offset_rad)?)?;
-                        self.within(&key("phase_offset_rad"), phase_offset_rad, (-2.0 * std::f64::consts::PI, 2.0 * std::f64::consts::PI))?;
+                        let phase_offset_rad =
+                            self.finite(&key("phase_offset_rad"), need("phase_offset_rad", a.phase_offset_rad)?)?;
+                        self.within(
+                            &key("phase_offset_rad"),
+                            phase_offset_rad,
+                            (-2.0 * std::f64::consts::PI, 2.0 * std::f64::consts::PI),
+                        )?;
                         let steepness = self.finite(&key("steepness"), need("steepness", a.steepness)?)?;
                         self.within(&key("steepness"), steepness, (0.0, 100.0))?;
                         Amplitude::Practical { beta_min, phase_offset_rad, steepness }
                     }
                     other => {
-                        return Err(self.err(&key("model"), format!("must be \"ideal\" or \"practical\", got \"{other}\"")))
+                        return Err(
+                            self.err(&key("model"), format!("must be \"ideal\" or \"practical\", got \"{other}\""))
+                        )
                     }
                 }
             }

@@ -6,9 +6,9 @@ use serde::Serialize;
 use super::collide::{FlightChecks, Violation};
 use super::flight::{self, Flight};
 use crate::los::Link;
+use crate::model::irs::{Amplitude, Surface};
 use crate::model::radiometer::{ChannelUses, Sampling};
 use crate::plan::{Metrics, Plan, Scheme};
-use crate::model::irs::{Amplitude, Surface};
 use crate::scene::{DesignWind, Happening, Scene, Wind};
 use crate::settings::CovertOver;
 

@@ -116,7 +116,10 @@ fn issue_38_aligned_gain_loss_is_within_0_3_db_of_the_closed_form() {
             losses.sort_by(f64::total_cmp);
             assert!(losses[100] <= closed_db + 1e-9, "L = {l}, {b} bits: {} dB > {closed_db}", losses[100]);
             let median = losses[50];
-            assert!((median - closed_db).abs() <= 0.3, "L = {l}, {b} bits: median {median:.3} dB against {closed_db:.3}");
+            assert!(
+                (median - closed_db).abs() <= 0.3,
+                "L = {l}, {b} bits: median {median:.3} dB against {closed_db:.3}"
+            );
             let practical = irs(side, Surface { amplitude: PRACTICAL, ..bits(b) });
             for _ in 0..50 {
                 let (q_a, q_r, q_k) = geometry(&mut rng);
