@@ -188,3 +188,32 @@ fn issue_38_an_ideal_plan_flown_on_a_1_bit_surface_reports_the_gain_lost() {
     let (same, _) = twin::simulate(&ideal, &p, options).unwrap();
     assert!(same.surface.is_none() && report.summary.maee_flown < same.summary.maee_flown);
 }
+
+/// The hardware's phase errors are the twin's alone: a plan is the same with them or without,
+/// the twin flies them (Bob loses gain), and the same seed draws the same errors.
+#[test]
+fn issue_38_phase_errors_are_flown_by_the_twin_from_its_seed() {
+    let (clean, solver) = small_with("phase_bits = 2\n", "");
+    let (noisy, _) = small_with("phase_bits = 2\nphase_error_std_rad = 0.5\n", "");
+    assert_ne!(clean.fingerprint(), noisy.fingerprint(), "the hardware's error is among a plan's inputs");
+    let p = planner::plan(&clean, &solver, Scheme::Cd, &mut []).unwrap();
+    let q = planner::plan(&noisy, &solver, Scheme::Cd, &mut []).unwrap();
+    assert_eq!(p.slots, q.slots, "the planner cannot know the errors");
+    let options = Options { trials: Some(50), ..Options::default() };
+    let loss = |scene: &Scene, seed: u64| {
+        let (r, _) = twin::simulate(scene, &q_for(scene, &q), Options { seed: Some(seed), ..options }).unwrap();
+        r.surface.unwrap().mean_bob_gain_loss_db
+    };
+    let (without, with) = (loss(&clean, 1), loss(&noisy, 1));
+    assert!(with > without + 0.1, "{with} dB with errors against {without} dB without");
+    assert_eq!(loss(&noisy, 1), with, "one seed, one draw of the errors");
+    assert_ne!(loss(&noisy, 2), with, "another seed, other errors");
+}
+
+/// `plan` stamped as `scene`'s (the same slots, planned for another fingerprint).
+fn q_for(scene: &Scene, plan: &covert_twin::plan::Plan) -> covert_twin::plan::Plan {
+    let mut p = plan.clone();
+    p.scene_fingerprint = scene.fingerprint();
+    p.scene_inputs = scene.plan_inputs();
+    p
+}
