@@ -29,6 +29,10 @@ pub struct SceneSummary {
     /// The wind plans are made for (None: still air).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub design_wind: Option<crate::scene::DesignWind>,
+    /// The surface where it is not the paper's ideal one: what it is, and the aligned gain and
+    /// leakage bound the planner takes, in dB below L².
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surface: Option<SurfaceSummary>,
     /// Willies that are no UE (`[wardens]`), and what happens in flight (`[[events]]`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub wardens: Vec<[f64; 3]>,
@@ -118,6 +122,13 @@ fn db(x: f64) -> f64 {
     10.0 * x.log10()
 }
 
+#[derive(Debug, Clone, Serialize)]
+pub struct SurfaceSummary {
+    pub surface: crate::model::irs::Surface,
+    pub aligned_gain_db: f64,
+    pub leakage_bound_db: f64,
+}
+
 impl SceneSummary {
     pub fn of(scene: &Scene, solver: &SolverSettings) -> SceneSummary {
         let (p_a, p_j) = initial_powers(scene);
@@ -168,6 +179,14 @@ impl SceneSummary {
             noise_figure_db: scene.radio.noise_density.map(|d| d.1),
             hover_power_w: scene.uirs.propulsion.hover_power(),
             design_wind: scene.design_wind,
+            surface: (!scene.irs.surface.is_ideal()).then(|| {
+                let l2 = (scene.irs.elements() * scene.irs.elements()) as f64;
+                SurfaceSummary {
+                    surface: scene.irs.surface,
+                    aligned_gain_db: 10.0 * (scene.irs.aligned_gain() / l2).log10(),
+                    leakage_bound_db: 10.0 * (scene.irs.leakage_bound() / l2).log10(),
+                }
+            }),
             wardens: scene.wardens.iter().map(|&q| q.into()).collect(),
             events: scene.events.clone(),
             uavs: vec![uav_summary("uirs", &scene.uirs), uav_summary("ucj", &scene.ucj)],
@@ -196,6 +215,16 @@ impl SceneSummary {
                 s,
                 "{}: altitude {} m, hover {:.3} W, least power {:.3} W at {:.2} m/s, {:.3} W at v_max",
                 u.name, u.altitude_m, u.hover_power_w, u.min_power_w, u.min_power_speed_mps, u.power_at_v_max_w
+            );
+        }
+        if let Some(x) = &self.surface {
+            let _ = writeln!(
+                s,
+                "surface: {}{}; the planner takes Bob's aligned gain {:.2} dB and the leakage bound {:.2} dB against L²",
+                x.surface,
+                if x.surface.phase_error_std_rad > 0.0 { " (the errors the twin's alone)" } else { "" },
+                x.aligned_gain_db,
+                x.leakage_bound_db
             );
         }
         for (w, q) in self.wardens.iter().enumerate() {

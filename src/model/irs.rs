@@ -76,6 +76,27 @@ impl Amplitude {
     }
 }
 
+/// In words: "2-bit phases, practical amplitude (β_min 0.2, φ 1.35 rad, α 1.6), phase
+/// errors σ 0.1 rad".
+impl std::fmt::Display for Surface {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.phase_bits {
+            Some(b) => write!(f, "{b}-bit phases")?,
+            None => write!(f, "continuous phases")?,
+        }
+        match self.amplitude {
+            Amplitude::Ideal => write!(f, ", unit amplitude")?,
+            Amplitude::Practical { beta_min, phase_offset_rad, steepness } => {
+                write!(f, ", practical amplitude (β_min {beta_min}, φ {phase_offset_rad} rad, α {steepness})")?
+            }
+        }
+        if self.phase_error_std_rad > 0.0 {
+            write!(f, ", phase errors σ {} rad", self.phase_error_std_rad)?;
+        }
+        Ok(())
+    }
+}
+
 /// Offsets of a common phase tried when co-phasing a continuous surface whose amplitude
 /// depends on the phase ([`Irs::aligned_phases`]).
 pub const CONTINUOUS_OFFSETS: usize = 64;

@@ -6,7 +6,7 @@ use serde::Serialize;
 use super::collide::{FlightChecks, Violation};
 use super::flight::{self, Flight};
 use crate::los::Link;
-use crate::model::irs::{Amplitude, Surface};
+use crate::model::irs::Surface;
 use crate::model::radiometer::{ChannelUses, Sampling};
 use crate::plan::{Metrics, Plan, Scheme};
 use crate::scene::{DesignWind, Happening, Scene, Wind};
@@ -320,8 +320,8 @@ impl SurfaceReport {
     fn to_text(&self) -> String {
         let mut t = format!(
             "surface flown: {}{}; Bob's gain {:.2} dB below the ideal surface's on average ({:.2} dB at most)",
-            describe(&self.flown),
-            if self.mismatch { format!(", not the plan's ({})", describe(&self.planned)) } else { String::new() },
+            self.flown,
+            if self.mismatch { format!(", not the plan's ({})", self.planned) } else { String::new() },
             self.mean_bob_gain_loss_db,
             self.max_bob_gain_loss_db
         );
@@ -336,24 +336,6 @@ impl SurfaceReport {
         }
         t
     }
-}
-
-/// A surface in words: "2-bit phases, practical amplitude (β_min 0.2), phase errors σ 0.1 rad".
-fn describe(s: &Surface) -> String {
-    let mut parts = vec![match s.phase_bits {
-        Some(b) => format!("{b}-bit phases"),
-        None => "continuous phases".to_string(),
-    }];
-    parts.push(match s.amplitude {
-        Amplitude::Ideal => "unit amplitude".to_string(),
-        Amplitude::Practical { beta_min, phase_offset_rad, steepness } => {
-            format!("practical amplitude (β_min {beta_min}, φ {phase_offset_rad} rad, α {steepness})")
-        }
-    });
-    if s.phase_error_std_rad > 0.0 {
-        parts.push(format!("phase errors σ {} rad", s.phase_error_std_rad));
-    }
-    parts.join(", ")
 }
 
 /// One event of the scene as flown.
