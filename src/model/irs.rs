@@ -126,11 +126,13 @@ impl Surface {
         (0..n).map(|i| 2.0 * PI * i as f64 / n as f64).collect()
     }
 
-    /// The mean amplitude over the surface's phases, and the largest.
+    /// The mean amplitude over the surface's phases, and the largest: over its grid, or on a
+    /// continuous surface the model's own supremum, 1 (at θ = φ + π/2).
     fn amplitude_mean_max(&self) -> (f64, f64) {
         let betas: Vec<f64> = self.levels().iter().map(|&t| self.amplitude.at(t)).collect();
         let mean = betas.iter().sum::<f64>() / betas.len() as f64;
-        (mean, betas.iter().copied().fold(0.0, f64::max))
+        let max = if self.phase_bits.is_some() { betas.iter().copied().fold(0.0, f64::max) } else { 1.0 };
+        (mean, max)
     }
 
     /// sin(π/2^b)/(π/2^b): the mean of cos δ over the quantisation error δ (1 continuous).
