@@ -66,6 +66,10 @@ pub enum Sink<'a> {
 
 /// Records the mission to `sink`.
 pub fn record(sink: Sink<'_>, scene: &Scene, plan: &Plan, flight: &Flight, report: &Report) -> Result<(), RecordError> {
+    // The listeners and the surface as the twin judged them (a Willie that appears in flight
+    // among the wardens): the report's indices are that scene's.
+    let flown = crate::twin::flown_scene(scene);
+    let scene = &flown;
     // A recording id from what was recorded and no wall-clock timeline, so that the same scene,
     // plan and seed give the same recorded data (`rerun rrd compare` agrees); the chunk and
     // row ids inside the file are rerun's own and differ between runs.

@@ -261,3 +261,22 @@ fn issue_21_inspect_survives_damaged_recordings() {
         assert!(err.contains("not a regular file"), "{err}");
     }
 }
+
+/// Regression (issue 36): a Willie that appears in flight is a warden of the twin's scene
+/// only; the recording indexed its colours by the mission's listeners and panicked. It draws
+/// the wardens (the scene's and the one that appears) and each one's ζ* plot.
+#[test]
+fn issue_36_a_recording_with_an_appearing_willie_draws_every_warden() {
+    let events = "\n[wardens]\npositions_m = [[0.0, -60.0]]\n\n[[events]]\nat_s = 3.0\nkind = \"willie_appears\"\nposition_m = [50.0, 50.0]\n\n[[events]]\nat_s = 5.0\nkind = \"ue_leaves\"\nue = 2\n";
+    let text = common::small_scene_text(0.01) + events;
+    let (scene, solver) = covert_twin::Scene::from_toml_str(&text, std::path::Path::new("events.toml")).unwrap();
+    let p = planner::plan(&scene, &solver, Scheme::Cd, &mut []).unwrap();
+    let (report, flight) = twin::simulate(&scene, &p, Options { trials: Some(50), ..Options::default() }).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("events.rrd");
+    record::record(Sink::File(&path), &scene, &p, &flight, &report).unwrap();
+    let c = record::inspect(&path).unwrap();
+    for entity in ["/world/wardens", "/plots/zeta_star/warden0", "/plots/zeta_star/warden1"] {
+        assert!(c.entities.contains_key(entity), "{entity}: {:?}", c.entities.keys().collect::<Vec<_>>());
+    }
+}
