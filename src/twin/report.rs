@@ -137,8 +137,8 @@ impl std::fmt::Display for SlotFlag {
     }
 }
 
-/// A Willie by name: a UE, or a warden (a Willie that is no UE).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// A Willie by name: a UE, or a warden (a Willie that is no UE); ordered as listeners are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 #[serde(untagged)]
 pub enum Listener {
     Ue { ue: usize },
@@ -238,7 +238,8 @@ pub struct Summary {
 /// A Willie heard unjammed over a run of slots, and the building that shadows it.
 #[derive(Debug, Clone, Serialize)]
 pub struct Unjammed {
-    pub ue: usize,
+    #[serde(flatten)]
+    pub willie: Listener,
     pub building: usize,
     pub start_slot: usize,
     pub end_slot: usize,
@@ -634,7 +635,11 @@ impl Report {
             r.channel_uses
         ));
         for u in &s.unjammed {
-            t.push_str(&format!("WARNING: UE {} unjammed in slots {}–{}: UCJ→UE {} blocked by buildings[{}] while UIRS→UE {} is clear\n", u.ue, u.start_slot, u.end_slot, u.ue, u.building, u.ue));
+            let w = u.willie;
+            t.push_str(&format!(
+                "WARNING: {w} unjammed in slots {}–{}: UCJ→{w} blocked by buildings[{}] while UIRS→{w} is clear\n",
+                u.start_slot, u.end_slot, u.building
+            ));
         }
         // The slot's motion or the margin is blamed only where line of sight does not explain
         // the shortfall, nor a surface the plan was not made for.
@@ -700,20 +705,23 @@ fn unjammed_runs(scene: &Scene, rows: &[(SlotRow, Vec<(Link, usize)>)]) -> (Vec<
         let known = scene.listener_count();
         for w in r.willies.iter().filter(|w| w.ue < known && w.zeta_exact < 1.0 - scene.epsilon) {
             match by(Link::UcjUe { ue: w.ue }) {
-                Some(building) => match out
-                    .iter_mut()
-                    .rev()
-                    .find(|u| u.ue == w.ue && u.building == building && u.end_slot + 1 == r.slot)
-                {
-                    Some(u) => u.end_slot = r.slot,
-                    None => out.push(Unjammed { ue: w.ue, building, start_slot: r.slot, end_slot: r.slot }),
-                },
+                Some(building) => {
+                    let willie = Listener::of(scene, w.ue);
+                    match out
+                        .iter_mut()
+                        .rev()
+                        .find(|u| u.willie == willie && u.building == building && u.end_slot + 1 == r.slot)
+                    {
+                        Some(u) => u.end_slot = r.slot,
+                        None => out.push(Unjammed { willie, building, start_slot: r.slot, end_slot: r.slot }),
+                    }
+                }
                 _ => unexplained = true,
             }
         }
         other += unexplained as usize;
     }
-    out.sort_by_key(|u| (u.start_slot, u.ue));
+    out.sort_by_key(|u| (u.start_slot, u.willie));
     (out, other)
 }
 
