@@ -126,13 +126,20 @@ impl Surface {
         (0..n).map(|i| 2.0 * PI * i as f64 / n as f64).collect()
     }
 
-    /// The mean amplitude over the surface's phases, and the largest: over its grid, or on a
-    /// continuous surface the model's own supremum, 1 (at θ = φ + π/2).
-    fn amplitude_mean_max(&self) -> (f64, f64) {
-        let betas: Vec<f64> = self.levels().iter().map(|&t| self.amplitude.at(t)).collect();
-        let mean = betas.iter().sum::<f64>() / betas.len() as f64;
-        let max = if self.phase_bits.is_some() { betas.iter().copied().fold(0.0, f64::max) } else { 1.0 };
-        (mean, max)
+    /// The mean amplitude over the surface's phases.
+    fn amplitude_mean(&self) -> f64 {
+        let levels = self.levels();
+        levels.iter().map(|&t| self.amplitude.at(t)).sum::<f64>() / levels.len() as f64
+    }
+
+    /// The largest amplitude over the surface's phases: over its grid, or on a continuous
+    /// surface the model's own supremum, 1 (at θ = φ + π/2), with no level to evaluate (every
+    /// covert cap under the bound asks for it).
+    fn amplitude_max(&self) -> f64 {
+        match self.phase_bits {
+            Some(_) => self.levels().iter().map(|&t| self.amplitude.at(t)).fold(0.0, f64::max),
+            None => 1.0,
+        }
     }
 
     /// sin(π/2^b)/(π/2^b): the mean of cos δ over the quantisation error δ (1 continuous).
@@ -177,7 +184,7 @@ impl Irs {
         if self.surface.phase_bits.is_none() && self.surface.amplitude.is_ideal() {
             return l * l;
         }
-        let g = l * self.surface.amplitude_mean_max().0 * self.surface.quantisation_factor();
+        let g = l * self.surface.amplitude_mean() * self.surface.quantisation_factor();
         g * g
     }
 
@@ -190,7 +197,7 @@ impl Irs {
         if self.surface.amplitude.is_ideal() {
             return l * l;
         }
-        let g = l * self.surface.amplitude_mean_max().1;
+        let g = l * self.surface.amplitude_max();
         g * g
     }
 
