@@ -169,6 +169,10 @@ struct PlannerArgs {
     /// iteration, the starts far below the leader.
     #[arg(long)]
     no_race: bool,
+    /// Plan on the mission's grid only: turn off `solver.coarse_slots`, which plans a long
+    /// mission first on coarser grids.
+    #[arg(long)]
+    no_coarse: bool,
 }
 
 impl PlannerArgs {
@@ -203,6 +207,9 @@ impl PlannerArgs {
         if self.no_race {
             solver.race = false;
         }
+        if self.no_coarse {
+            solver.coarse_slots = 0;
+        }
         // The one check of the settings; an override out of range is named as given.
         solver.validate().map_err(|e| match e.field {
             "position_margin_m" if self.position_margin.is_some() => format!("--position-margin {}", e.problem),
@@ -230,9 +237,13 @@ struct TwinArgs {
     allow_violations: bool,
     /// Fly in closed loop: re-plan the rest of the mission from the UAVs' state every
     /// EVERY_S seconds of simulated time, and whenever a UAV strays --replan-tracking from
-    /// its reference (default: the scene's `simulation.replan_every_s`; open loop without).
+    /// its reference (default: the scene's `simulation.replan_every_s`, which is 3 s where
+    /// its wind has gusts; open loop without).
     #[arg(long, value_name = "EVERY_S")]
     replan: Option<f64>,
+    /// Fly the plan as given, open loop, whatever the scene's closed loop.
+    #[arg(long, conflicts_with_all = ["replan", "replan_tracking"])]
+    open_loop: bool,
     /// The tracking error that triggers a re-plan, m (default: the scene's
     /// `simulation.replan_tracking_m`).
     #[arg(long, value_name = "M")]
@@ -267,6 +278,7 @@ impl TwinArgs {
             seed: self.seed,
             allow_violations: self.allow_violations,
             replan,
+            open_loop: self.open_loop,
             ..twin::Options::default()
         })
     }
@@ -325,12 +337,13 @@ fn run(cli: Cli) -> Result<bool, String> {
                 .map_err(|e| pipeline_error(&scene, e))?;
             let (plan, v) = (&run.plan, &run.verification);
             say!(
-                "{}: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W after {} iterations in {:.2} s; verify: {}; wrote {}",
+                "{}: mAEE {:.2} bits/J, mACT {:.4} Mb/s, APC {:.2} W after {} iterations{} in {:.2} s; verify: {}; wrote {}",
                 scheme.name(),
                 plan.metrics.maee,
                 plan.metrics.mact_bps / 1e6,
                 plan.metrics.apc_w,
                 plan.history.len().saturating_sub(1),
+                plan.coarse_text(),
                 plan.wall_s,
                 if v.passed { "passed" } else { "FAILED" },
                 out.display()
@@ -476,8 +489,9 @@ fn run_into(
         .map_err(|e| format!("{}: {e}", staged.path("plan.json").display()))?;
     tell!("planned and simulated {} slots in {:.2} s", scene.slots, t0.elapsed().as_secs_f64());
     say!(
-        "plan: {} iterations in {:.2} s, verify {}",
+        "plan: {} iterations{} in {:.2} s, verify {}",
         plan.history.len().saturating_sub(1),
+        plan.coarse_text(),
         plan.wall_s,
         if v.passed { "passed" } else { "FAILED" }
     );

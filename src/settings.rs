@@ -142,6 +142,10 @@ pub struct SolverSettings {
     /// `race_margin` to reach the leader's.
     pub race: bool,
     pub race_margin: f64,
+    /// Coarse to fine: a mission of at least twice this many slots is planned first on a
+    /// grid of half as many (halved again while it keeps this many), each grid's plan lifted
+    /// onto the next and polished there (`planner::coarse`); 0 plans on the mission's grid only.
+    pub coarse_slots: usize,
     /// The IRS leakage in the covertness constraint: `"bound"` (L²) or `"exact"`.
     pub covertness: Covertness,
     /// Sub-problem III: `"aligned"` (closed form) or `"sdr"` (Algorithm 1).
@@ -324,6 +328,15 @@ impl SolverSettings {
                 ),
             ));
         }
+        if s.coarse_slots != 0 && !(3..=MAX_COARSE_SLOTS).contains(&s.coarse_slots) {
+            return Err(err(
+                "coarse_slots",
+                format!(
+                    "must be 0 (plan on the mission's grid only) or in 3..={MAX_COARSE_SLOTS}, got {}",
+                    s.coarse_slots
+                ),
+            ));
+        }
         check_position_margin(s.position_margin_m).map_err(|e| err("position_margin_m", e))?;
         positive("paper_power_tolerance", s.paper_power_tolerance)?;
         s.trust.validate()?;
@@ -349,7 +362,13 @@ impl SolverSettings {
     pub const DEFAULT_MAX_OUTER_ITERATIONS: usize = 20;
     pub const DEFAULT_MAX_INNER_ITERATIONS: usize = 30;
     pub const DEFAULT_STARTS: usize = 4;
+    /// The paper scene's N = 300 planned first on 150 slots of 0.2 s: 0.58× the time at
+    /// −0.2 % mAEE; on 100 or 75 slots it lost 0.9 and 1.9 % (docs/PLANNER.md, "Coarse to fine").
+    pub const DEFAULT_COARSE_SLOTS: usize = 150;
 }
+
+/// The most slots `coarse_slots` may name.
+pub const MAX_COARSE_SLOTS: usize = 1_000_000;
 
 impl TrustSettings {
     pub fn validate(&self) -> Result<(), SettingsError> {
@@ -513,6 +532,7 @@ impl Default for SolverSettings {
             starts: Self::DEFAULT_STARTS,
             race: true,
             race_margin: 0.25,
+            coarse_slots: Self::DEFAULT_COARSE_SLOTS,
             covertness: Covertness::Bound,
             beam: Beam::Aligned,
             covert_over: CovertOver::SlotMean,
@@ -546,6 +566,7 @@ pub struct SolverFile {
     starts: usize,
     race: bool,
     race_margin: f64,
+    coarse_slots: usize,
     covertness: Covertness,
     beam: Beam,
     covert_over: CovertOver,
@@ -601,6 +622,7 @@ impl From<SolverFile> for SolverSettings {
             starts: f.starts,
             race: f.race,
             race_margin: f.race_margin,
+            coarse_slots: f.coarse_slots,
             covertness: f.covertness,
             beam: f.beam,
             covert_over: f.covert_over,
@@ -660,6 +682,7 @@ impl From<SolverSettings> for SolverFile {
             starts: s.starts,
             race: s.race,
             race_margin: s.race_margin,
+            coarse_slots: s.coarse_slots,
             covertness: s.covertness,
             beam: s.beam,
             covert_over: s.covert_over,

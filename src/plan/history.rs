@@ -162,6 +162,21 @@ impl Iteration {
     }
 }
 
+/// A coarser grid a plan went through (coarse to fine, `solver.coarse_slots`): the plan on
+/// it, which the next grid started from, lifted.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoarseLevel {
+    pub slots: usize,
+    /// The start that won on this grid, its outer iterations, and the plan's mAEE.
+    pub start: String,
+    pub outer_iterations: usize,
+    pub maee: f64,
+    pub wall_s: f64,
+    /// Why the next grid could not start from this plan (it was planned from its own starts).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift_error: Option<String>,
+}
+
 /// One initial point the planner started from, and where it ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StartRun {

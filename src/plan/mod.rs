@@ -12,7 +12,9 @@ use crate::los;
 use crate::scene::{Craft, Leg, Scene};
 use crate::settings::{Beam, BlockForm, ObjectiveOver, SchedulePower, SolverSettings};
 
-pub use history::{BeamSlot, BlockKind, BlockRun, Extraction, InnerStep, Iteration, StartRun, Termination};
+pub use history::{
+    BeamSlot, BlockKind, BlockRun, CoarseLevel, Extraction, InnerStep, Iteration, StartRun, Termination,
+};
 
 /// Which blocks the planner runs (Section V's schemes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -190,6 +192,11 @@ pub struct Plan {
     pub start: usize,
     #[serde(default, deserialize_with = "history::lenient")]
     pub starts: Vec<StartRun>,
+    /// The coarser grids it was planned on first, coarsest first (none: on its own grid
+    /// only); `history` and `starts` are its own grid's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty", deserialize_with = "history::lenient")]
+    pub coarse: Vec<CoarseLevel>,
+    /// Wall time of the whole plan, every grid's.
     #[serde(default)]
     pub wall_s: f64,
 }
@@ -212,6 +219,18 @@ pub enum PlanFileError {
 }
 
 impl Plan {
+    /// Its coarser grids for a summary line, coarsest first: "" where it had none, else
+    /// ", first on 150 slots (55378.57 bits/J)" and the like.
+    pub fn coarse_text(&self) -> String {
+        self.coarse
+            .iter()
+            .map(|l| {
+                let lift = if l.lift_error.is_some() { ", whose lift failed" } else { "" };
+                format!(", first on {} slots ({:.2} bits/J{lift})", l.slots, l.maee)
+            })
+            .collect()
+    }
+
     /// Reads a plan file's text: any format up to [`PLAN_FORMAT`] whose slots this build can
     /// judge, the history optional.
     pub fn from_json(text: &str) -> Result<Plan, PlanFileError> {

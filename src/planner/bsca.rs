@@ -10,11 +10,12 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use super::blocks;
+use super::coarse;
 use super::error::PlanError;
 use super::moves;
 use super::sca;
 use super::starts;
-use crate::plan::{metrics, BlockKind, BlockRun, Iteration, Metrics, Plan, Scheme, Slot, StartRun};
+use crate::plan::{metrics, BlockKind, BlockRun, CoarseLevel, Iteration, Metrics, Plan, Scheme, Slot, StartRun};
 use crate::scene::{Craft, Scene};
 use crate::settings::{BlockForm, SolverSettings};
 
@@ -70,14 +71,53 @@ pub trait Observer: Send {
 pub const MAX_PAIRS: usize = 250_000;
 
 /// Plans `scene` with `scheme` as `solver` says: the BSCA from each of the starts (IFTR: the
-/// circles only), the best verified plan kept.
+/// circles only), the best verified plan kept; in the open field, first on the coarser grids
+/// of [`coarse::grids`], each grid's plan lifted onto the next as its one start. Where a lift
+/// cannot start (or its BSCA fails), that grid is planned from its own starts.
 pub fn plan(
     scene: &Scene,
     solver: &SolverSettings,
     scheme: Scheme,
     observers: &mut [&mut dyn Observer],
 ) -> Result<Plan, PlanError> {
-    plan_from(scene, solver, scheme, None, observers)
+    let clock = Instant::now();
+    let open_field = scene.buildings_near_zone(near_reach_m(scene, solver)).is_empty();
+    let grids = coarse::grids(scene, solver, scheme, open_field);
+    let (&first, finer) = grids.split_first().expect("the mission's grid");
+    let mut plan = plan_from(&coarse::on_grid(scene, first), solver, scheme, None, observers)?;
+    let mut levels = Vec::new();
+    for &slots in finer {
+        let grid = coarse::on_grid(scene, slots);
+        let lifted = coarse::lift(plan.slot_s, &plan.slots, &grid);
+        let start = starts::warm::Warm::lifted(lifted);
+        let mut level = CoarseLevel {
+            slots: plan.slots.len(),
+            start: plan.starts.get(plan.start).map(|s| s.label.clone()).unwrap_or_default(),
+            outer_iterations: plan.history.len(),
+            maee: plan.metrics.maee,
+            wall_s: plan.wall_s,
+            lift_error: None,
+        };
+        plan = match plan_from(&grid, solver, scheme, Some(start), observers) {
+            Ok(p) => p,
+            Err(e) => {
+                level.lift_error = Some(e.to_string());
+                plan_from(&grid, solver, scheme, None, observers)?
+            }
+        };
+        levels.push(level);
+    }
+    plan.coarse = levels;
+    plan.wall_s = clock.elapsed().as_secs_f64();
+    finished(plan, observers)
+}
+
+/// Tells the observers the plan is done, and gives it back.
+fn finished(plan: Plan, observers: &mut [&mut dyn Observer]) -> Result<Plan, PlanError> {
+    for o in observers.iter_mut() {
+        o.observe(&Event::Finished(&plan));
+    }
+    Ok(plan)
 }
 
 /// Re-plans a leg of a mission in flight (`scene.leg`) from one start: `in_force`, the plan
@@ -90,14 +130,16 @@ pub fn replan(
     in_force: &[Slot],
     observers: &mut [&mut dyn Observer],
 ) -> Result<Plan, PlanError> {
-    plan_from(scene, solver, scheme, Some(in_force), observers)
+    let start = starts::warm::Warm::new(in_force.to_vec());
+    let plan = plan_from(scene, solver, scheme, Some(start), observers)?;
+    finished(plan, observers)
 }
 
 fn plan_from(
     scene: &Scene,
     solver: &SolverSettings,
     scheme: Scheme,
-    warm: Option<&[Slot]>,
+    warm: Option<starts::warm::Warm>,
     observers: &mut [&mut dyn Observer],
 ) -> Result<Plan, PlanError> {
     let clock = Instant::now();
@@ -139,7 +181,7 @@ fn plan_from(
     notify(Event::Preparing { starts: count, ues: scene.ues.len(), slots: scene.slots });
     let initial = match warm {
         None => starts::initial_points(scene, solver, count).map_err(|e| e.renumbered(&near))?,
-        Some(slots) => vec![starts::make(scene, solver, &starts::warm::Warm::new(slots.to_vec()))],
+        Some(start) => vec![starts::make(scene, solver, &start)],
     };
     let total = initial.len();
     let mut runs: Vec<Run> = initial
@@ -195,9 +237,9 @@ fn plan_from(
         solver: *solver,
         start: winner,
         starts: starts_record,
+        coarse: Vec::new(),
         wall_s: clock.elapsed().as_secs_f64(),
     };
-    notify(Event::Finished(&plan));
     Ok(plan)
 }
 

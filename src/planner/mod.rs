@@ -3,7 +3,8 @@
 //! trajectory (P4) and the UIRS trajectory (P5), producing a [`crate::plan::Plan`].
 //!
 //! Rooms, lowest first (`.ci/rooms` holds the order and `.ci/check-rooms` enforces it):
-//! - [`error`], [`covert_cap`], [`penalty`], [`drift`]: what every block shares;
+//! - [`error`], [`covert_cap`], [`penalty`], [`drift`]: what every block shares; [`coarse`]:
+//!   the coarser grids a plan goes through;
 //! - [`sca`]: the one acceptance rule and the one SCA/trust-region loop;
 //! - [`blocks`]: one file per sub-problem behind the [`blocks::Block`] trait, with the flight
 //!   constraints the trajectory programs share;
@@ -15,6 +16,7 @@
 
 pub mod blocks;
 pub mod bsca;
+pub mod coarse;
 pub mod covert_cap;
 pub mod drift;
 pub mod error;

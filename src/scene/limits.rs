@@ -29,6 +29,12 @@ pub const MAX_PHYSICS_STEP_S: f64 = 0.1;
 /// The tracking error that makes a closed-loop flight re-plan by default
 /// (`simulation.replan_tracking_m`), m.
 pub const DEFAULT_REPLAN_TRACKING_M: f64 = 1.0;
+/// The closed loop's period where the twin's wind has gusts and the scene names none
+/// (`simulation.replan_every_s`), s: a plan flown open loop through gusts keeps its path (the
+/// reserve) but not its max–min, its UEs' shares each moved by the gusts they were served in;
+/// re-planning every 3 s shares out again what the mission has delivered (docs/RESULTS.md,
+/// "Closed loop": 0.989 of the plan against 0.946 open loop at mean 5 m/s and σ 2 m/s).
+pub const DEFAULT_GUSTY_REPLAN_S: f64 = 3.0;
 /// The tracking error, m, that a plan covert over its slots allows for beyond the reference's
 /// own deviation: the twin's controller inverts its integrator, so in still air it tracks to
 /// 10⁻⁹ m; in the design wind the allowance is what the autopilot's reserve holds it to

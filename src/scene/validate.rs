@@ -740,13 +740,28 @@ impl Validator<'_> {
             trials: s.trials,
             seed: s.seed,
             wind,
-            replan_every_s: s.replan_every_s.map(|x| self.positive("simulation.replan_every_s", x)).transpose()?,
+            replan_every_s: self.replan_every_s(s.replan_every_s, wind)?,
             surface: s.surface.as_ref().map(|f| self.surface("simulation.surface", f)).transpose()?,
             replan_tracking_m: self.positive(
                 "simulation.replan_tracking_m",
                 s.replan_tracking_m.unwrap_or(super::DEFAULT_REPLAN_TRACKING_M),
             )?,
         })
+    }
+
+    /// The closed loop's period: the scene's, none where it is 0 (open loop), and by default
+    /// [`DEFAULT_GUSTY_REPLAN_S`] where the twin's wind has gusts that drag pushes with.
+    fn replan_every_s(&self, given: Option<f64>, wind: Option<Wind>) -> Result<Option<f64>, SceneError> {
+        match given {
+            Some(0.0) => Ok(None),
+            Some(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
+            Some(x) => {
+                Err(self.err("simulation.replan_every_s", format!("must be positive, or 0 for open loop, got {x}")))
+            }
+            None => {
+                Ok(wind.filter(|w| w.gust_std_mps > 0.0 && w.drag_per_s > 0.0).map(|_| super::DEFAULT_GUSTY_REPLAN_S))
+            }
+        }
     }
 
     /// The wind plans are made for: `[mission.design_wind]`, or the twin's `[simulation.wind]`;

@@ -58,6 +58,8 @@ pub struct Options {
     /// Fly in closed loop, re-planning in flight (None: the scene's `[simulation]` says;
     /// open loop where it does not).
     pub replan: Option<closed_loop::Replanning>,
+    /// Fly open loop whatever the scene says (`--open-loop`).
+    pub open_loop: bool,
 }
 
 /// The scene the twin judges every slot in: the mission's with every Willie that appears
@@ -132,7 +134,8 @@ pub fn simulate_verified(
     };
     // Fly (in open or closed loop), check the flight, evaluate every slot (in parallel) with
     // the plan in force when it was flown, report.
-    let (flight, contacts, closed) = match options.replan.or_else(|| scene.simulation.replanning()) {
+    let replanning = if options.open_loop { None } else { options.replan.or_else(|| scene.simulation.replanning()) };
+    let (flight, contacts, closed) = match replanning {
         None => {
             let (flight, contacts) = flight::fly(scene, plan);
             (flight, contacts, None)

@@ -441,7 +441,7 @@ impl ClosedLoopReport {
     /// between them, what the last expects, and each refused one.
     pub fn to_text(&self) -> String {
         let mut t = format!(
-            "closed loop: {} re-plans flown, {} refused (every {} s, or past {} m off the path); compute {:.2} s mean, {:.2} s at most against {} s between re-plans ({})\n",
+            "closed loop: {} re-plans flown, {} refused (every {} s, or past {} m off the path); compute {:.2} s mean, {:.2} s at most against {} s between re-plans ({}); --open-loop flies the plan as given\n",
             self.flown,
             self.refused,
             self.every_s,

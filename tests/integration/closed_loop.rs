@@ -118,7 +118,8 @@ fn issue_36_the_closed_loop_takes_back_the_path_and_is_deterministic() {
     let (scene, solver) = Scene::from_toml_str(&text, Path::new("gusts.toml")).unwrap();
     let p = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
     let options = Options { trials: Some(100), ..Options::default() };
-    let (open, _) = twin::simulate(&scene, &p, options).unwrap();
+    let (open, _) = twin::simulate(&scene, &p, Options { open_loop: true, ..options }).unwrap();
+    assert!(open.closed_loop.is_none());
     let replan = Some(Replanning { every_s: 5.0, tracking_m: 0.5 });
     let closed = Options { replan, ..options };
     let (report, _) = twin::simulate(&scene, &p, closed).unwrap();
@@ -143,4 +144,28 @@ fn issue_36_the_closed_loop_takes_back_the_path_and_is_deterministic() {
         v
     };
     assert_eq!(strip(&report), strip(&again));
+}
+
+/// Issue 36: a twin's wind with gusts flies closed loop, every 3 s, unless the scene says
+/// otherwise; `replan_every_s = 0` replays the plan, and a steady wind has nothing to re-plan for.
+#[test]
+fn issue_36_gusts_fly_closed_loop_by_default() {
+    let wind = |gust: f64| {
+        format!("\n[simulation.wind]\nmean_mps = [5.0, 0.0, 0.0]\ngust_std_mps = {gust:?}\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n")
+    };
+    let loop_of = |gust: f64, every: Option<&str>| {
+        let mut text = small_scene_text(0.01) + &wind(gust);
+        if let Some(every) = every {
+            text = text.replace("physics_substeps = 10 ", &format!("replan_every_s = {every}\nphysics_substeps = 10 "));
+        }
+        Scene::from_toml_str(&text, Path::new("gusts.toml")).unwrap().0.simulation.replanning()
+    };
+    let every = |every_s: f64| Some(Replanning { every_s, tracking_m: 1.0 });
+    assert_eq!(loop_of(2.0, None), every(covert_twin::scene::DEFAULT_GUSTY_REPLAN_S));
+    assert_eq!(loop_of(2.0, None), every(3.0));
+    assert_eq!(loop_of(2.0, Some("0.0")), None);
+    assert_eq!(loop_of(2.0, Some("5.0")), every(5.0));
+    assert_eq!(loop_of(0.0, None), None);
+    assert_eq!(loop_of(0.0, Some("2.0")), every(2.0));
+    assert_eq!(small_scene(0.01).0.simulation.replanning(), None);
 }

@@ -445,3 +445,29 @@ fn issue_35_buildings_that_cannot_touch_the_mission_are_planned_without() {
     });
     assert_eq!(near.buildings_near_zone(10.0), vec![0]);
 }
+
+/// Issue 33: the small scene planned first on a grid of 20 slots (`coarse_slots = 20`): the
+/// plan is the mission's (its 40 slots, its fingerprint), verifies, records the grid it came
+/// through, and is the same plan again.
+#[test]
+fn issue_33_coarse_to_fine_plans_the_missions_grid_and_records_the_coarser_one() {
+    let (scene, solver) = small_scene(0.01);
+    let solver = SolverSettings { coarse_slots: 20, ..solver };
+    let p = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
+    assert_eq!(p.slots.len(), scene.slots);
+    assert_eq!(p.scene_fingerprint, scene.fingerprint());
+    assert!(verify::verify(&scene, &p).passed);
+    assert_eq!(p.coarse.len(), 1, "{:?}", p.coarse);
+    let level = &p.coarse[0];
+    assert_eq!((level.slots, level.lift_error.as_deref()), (20, None));
+    assert!(level.maee > 0.0 && level.outer_iterations > 0);
+    assert_eq!(p.starts.len(), 1);
+    assert_eq!(p.starts[0].label, "the coarser grid's plan");
+    // The polish starts from the lifted plan and keeps only what gains.
+    assert!(p.metrics.maee >= p.starts[0].initial_maee.unwrap() * (1.0 - 1e-9));
+    assert!(p.coarse_text().contains("first on 20 slots"), "{}", p.coarse_text());
+    let again = planner::plan(&scene, &solver, Scheme::Jtcd, &mut []).unwrap();
+    assert_eq!(serde_json::to_string(&p.slots).unwrap(), serde_json::to_string(&again.slots).unwrap());
+    let direct = planner::plan(&scene, &SolverSettings { coarse_slots: 0, ..solver }, Scheme::Jtcd, &mut []).unwrap();
+    assert!(direct.coarse.is_empty() && direct.coarse_text().is_empty());
+}

@@ -283,8 +283,9 @@ fn wind_degrades_tracking_deterministically() {
     let (scene, solver) = Scene::from_toml_str(&text, Path::new("windy.toml")).unwrap();
     assert!(scene.simulation.wind.is_some());
     let p = jtcd(&scene, &solver);
-    let a = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap().0;
-    let b = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap().0;
+    let open = Options { trials: Some(100), open_loop: true, ..Options::default() };
+    let a = twin::simulate(&scene, &p, open).unwrap().0;
+    let b = twin::simulate(&scene, &p, open).unwrap().0;
     assert!(a.summary.max_tracking_error_m > 1e-3, "wind should push the UAVs off the reference");
     assert!(a.summary.max_tracking_error_m < 20.0);
     assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
@@ -414,7 +415,7 @@ fn a_plan_flies_under_other_simulation_settings_but_not_another_scene() {
         Scene::from_toml_str(&text.replace("[solver]\n", "[solver]\nstarts = 2\n"), Path::new("windy.toml")).unwrap();
     assert_eq!(windy_solver.starts, 2);
     assert_eq!(scene.fingerprint(), windy.fingerprint());
-    assert!(twin::simulate(&windy, &p, Options::default()).is_ok());
+    assert!(twin::simulate(&windy, &p, Options { open_loop: true, ..Options::default() }).is_ok());
     // Without it the twin's wind is the design wind: another scene for a plan.
     let (designed, _) = Scene::from_toml_str(&(small_scene_text(0.01) + wind), Path::new("windy.toml")).unwrap();
     let err = twin::simulate(&designed, &p, Options::default()).unwrap_err().to_string();
@@ -456,7 +457,8 @@ fn issue_36_a_plan_for_the_wind_keeps_the_authority_to_fly_it() {
     for s in &p.slots {
         assert!(s.v_r().norm() <= scene.uirs.plan_v_max_mps() * (1.0 + 1e-6));
     }
-    let (report, _) = twin::simulate(&scene, &p, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let open_loop = Options { trials: Some(100), open_loop: true, ..Options::default() };
+    let (report, _) = twin::simulate(&scene, &p, open_loop).unwrap();
     let r = &report.summary;
     assert!(r.violations.is_empty(), "{:?}", r.violations);
     assert!(r.max_tracking_error_m < 0.5, "{}", r.max_tracking_error_m);
@@ -469,7 +471,7 @@ fn issue_36_a_plan_for_the_wind_keeps_the_authority_to_fly_it() {
             .unwrap();
     assert!(open.design_wind.is_none() && open.uirs.reserve.is_none());
     let q = jtcd(&open, &open_solver);
-    let (report, _) = twin::simulate(&open, &q, Options { trials: Some(100), ..Options::default() }).unwrap();
+    let (report, _) = twin::simulate(&open, &q, open_loop).unwrap();
     assert!(
         report.summary.violations.iter().any(|v| v.kind == ViolationKind::Tracking),
         "{:?}",
@@ -593,7 +595,7 @@ fn issue_36_the_seed_option_seeds_the_gusts() {
     let (scene, solver) = Scene::from_toml_str(&(small_scene_text(0.01) + wind), Path::new("gusts.toml")).unwrap();
     let p = jtcd(&scene, &solver);
     let fly = |seed: Option<u64>| {
-        twin::simulate(&scene, &p, Options { trials: Some(10), seed, ..Options::default() }).unwrap().1
+        twin::simulate(&scene, &p, Options { trials: Some(10), seed, open_loop: true, ..Options::default() }).unwrap().1
     };
     let (own, same, other) = (fly(None), fly(Some(scene.simulation.seed)), fly(Some(scene.simulation.seed + 1)));
     assert_eq!(own.uirs[200].q, same.uirs[200].q);

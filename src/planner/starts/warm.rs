@@ -22,18 +22,24 @@ const ENERGY_WEIGHT: f64 = 1e-4;
 
 pub struct Warm {
     in_force: Vec<Slot>,
+    label: &'static str,
 }
 
 impl Warm {
     /// The start from `in_force`, the plan in force for the leg's slots.
     pub fn new(in_force: Vec<Slot>) -> Warm {
-        Warm { in_force }
+        Warm { in_force, label: "the plan in force" }
+    }
+
+    /// The start from a coarser grid's plan lifted onto this one ([`crate::planner::coarse::lift`]).
+    pub fn lifted(slots: Vec<Slot>) -> Warm {
+        Warm { in_force: slots, label: "the coarser grid's plan" }
     }
 }
 
 impl Start for Warm {
     fn label(&self) -> String {
-        "the plan in force".into()
+        self.label.into()
     }
 
     fn slots(&self, scene: &Scene, solver: &SolverSettings) -> Result<Vec<Slot>, PlanError> {
