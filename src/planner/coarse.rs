@@ -16,17 +16,18 @@ use crate::scene::Scene;
 use crate::settings::{BlockForm, SolverSettings};
 
 /// The grids a plan of `scene` goes through, coarsest first and the mission's own N last:
-/// N halved (rounded up) while it keeps `coarse_slots`. The mission's grid alone where coarse
-/// to fine does not apply: `coarse_slots = 0`; the paper's blocks (the paper's algorithm, as
-/// its figures trace it; TD takes them only inside the loop); IFTR, which has no loop to
-/// polish with; a leg in flight, planned from the plan in force; and among buildings
-/// (`open_field` false), where a window can be a few slots long and a grid of twice the
-/// slot misses it (campus: 0.25 of its plan).
+/// N halved (rounded up) while it keeps `coarse_slots`. It applies to the schemes with
+/// trajectory blocks (JTCD, TD), and not where `coarse_slots = 0`; with the paper's blocks
+/// (the paper's algorithm, as its figures trace it; TD takes them only inside the loop); to a
+/// leg in flight, planned from the plan in force; or among buildings (`open_field` false),
+/// where a window can be a few slots long and a grid of twice the slot misses it (campus:
+/// 0.25 of its plan). CD plans its schedule and powers on the starts' own tracks, and IFTR
+/// is a start.
 pub fn grids(scene: &Scene, solver: &SolverSettings, scheme: Scheme, open_field: bool) -> Vec<usize> {
     let mut grids = vec![scene.slots];
     let applies = solver.coarse_slots > 0
         && solver.blocks == BlockForm::Joint
-        && scheme != Scheme::Iftr
+        && matches!(scheme, Scheme::Jtcd | Scheme::Td)
         && scene.leg.is_none()
         && open_field;
     while let Some(&n) = grids.last().filter(|_| applies) {
@@ -107,6 +108,7 @@ mod tests {
         assert_eq!(off(SolverSettings { coarse_slots: 0, ..solver }), vec![1200]);
         assert_eq!(off(SolverSettings { blocks: BlockForm::Paper, ..solver }), vec![1200]);
         assert_eq!(grids(&on_grid(&scene, 1200), &solver, Scheme::Iftr, true), vec![1200]);
+        assert_eq!(grids(&on_grid(&scene, 1200), &solver, Scheme::Cd, true), vec![1200]);
         assert_eq!(grids(&on_grid(&scene, 1200), &solver, Scheme::Td, true), vec![150, 300, 600, 1200]);
         assert_eq!(grids(&on_grid(&scene, 1200), &solver, Scheme::Jtcd, false), vec![1200]);
     }
