@@ -362,9 +362,10 @@ impl SolverSettings {
     pub const DEFAULT_MAX_OUTER_ITERATIONS: usize = 20;
     pub const DEFAULT_MAX_INNER_ITERATIONS: usize = 30;
     pub const DEFAULT_STARTS: usize = 4;
-    /// The paper scene's N = 300 planned first on 150 slots of 0.2 s: 0.58× the time at
-    /// −0.2 % mAEE; on 100 or 75 slots it lost 0.9 and 1.9 % (docs/PLANNER.md, "Coarse to fine").
-    pub const DEFAULT_COARSE_SLOTS: usize = 150;
+    /// The paper scene's N = 300 planned first on 75 and 150 slots: 0.31× the time (150 slots
+    /// alone: 0.55×), and over ten draws of its UEs +1.3 % JTCD and +1.1 % TD mAEE on the
+    /// mission's grid alone (docs/RESULTS.md, "Speed").
+    pub const DEFAULT_COARSE_SLOTS: usize = 75;
 }
 
 /// The most slots `coarse_slots` may name.

@@ -220,15 +220,19 @@ pub enum PlanFileError {
 
 impl Plan {
     /// Its coarser grids for a summary line, coarsest first: "" where it had none, else
-    /// ", first on 150 slots (55378.57 bits/J)" and the like.
+    /// ", first on 150 → 300 slots (55378.57 → 56012.40 bits/J)" and the like.
     pub fn coarse_text(&self) -> String {
-        self.coarse
-            .iter()
-            .map(|l| {
-                let lift = if l.lift_error.is_some() { ", whose lift failed" } else { "" };
-                format!(", first on {} slots ({:.2} bits/J{lift})", l.slots, l.maee)
-            })
-            .collect()
+        if self.coarse.is_empty() {
+            return String::new();
+        }
+        let join = |f: &dyn Fn(&CoarseLevel) -> String| self.coarse.iter().map(f).collect::<Vec<_>>().join(" → ");
+        let failed = self.coarse.iter().filter(|l| l.lift_error.is_some()).count();
+        format!(
+            ", first on {} slots ({} bits/J{})",
+            join(&|l| l.slots.to_string()),
+            join(&|l| format!("{:.2}", l.maee)),
+            if failed > 0 { format!("; {failed} lifts failed, planned from their own starts") } else { String::new() }
+        )
     }
 
     /// Reads a plan file's text: any format up to [`PLAN_FORMAT`] whose slots this build can

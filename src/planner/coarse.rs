@@ -94,6 +94,8 @@ mod tests {
     #[test]
     fn the_grids_halve_the_mission_while_they_keep_coarse_slots() {
         let (mut scene, solver) = small();
+        assert_eq!(solver.coarse_slots, SolverSettings::DEFAULT_COARSE_SLOTS);
+        let solver = SolverSettings { coarse_slots: 150, ..solver };
         let grids_of = |scene: &Scene, slots: usize, solver: &SolverSettings| {
             let s = on_grid(scene, slots);
             grids(&s, solver, Scheme::Jtcd, true)
