@@ -172,7 +172,9 @@ pub struct CoarseLevel {
     pub outer_iterations: usize,
     pub maee: f64,
     pub wall_s: f64,
-    /// Why the next grid could not start from this plan (it was planned from its own starts).
+    /// Why the next grid did not start from this grid's plan (none was made, or it could not
+    /// start there): the next grid, or where none was made the mission's, was planned from its
+    /// own starts.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lift_error: Option<String>,
 }

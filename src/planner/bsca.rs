@@ -83,9 +83,25 @@ pub fn plan(
     let clock = Instant::now();
     let open_field = scene.buildings_near_zone(near_reach_m(scene, solver)).is_empty();
     let grids = coarse::grids(scene, solver, scheme, open_field);
-    let (&first, finer) = grids.split_first().expect("the mission's grid");
-    let mut plan = plan_from(&coarse::on_grid(scene, first), solver, scheme, None, observers)?;
+    let (&first, mut finer) = grids.split_first().expect("the mission's grid");
     let mut levels = Vec::new();
+    let mut plan = match plan_from(&coarse::on_grid(scene, first), solver, scheme, None, observers) {
+        Ok(p) => p,
+        Err(e) if first < scene.slots => {
+            // No plan on the coarsest grid: the mission's own grid from its own starts.
+            levels.push(CoarseLevel {
+                slots: first,
+                start: String::new(),
+                outer_iterations: 0,
+                maee: 0.0,
+                wall_s: clock.elapsed().as_secs_f64(),
+                lift_error: Some(format!("no plan on this grid: {e}")),
+            });
+            finer = &[];
+            plan_from(scene, solver, scheme, None, observers)?
+        }
+        Err(e) => return Err(e),
+    };
     for &slots in finer {
         let grid = coarse::on_grid(scene, slots);
         let lifted = coarse::lift(plan.slot_s, &plan.slots, &grid);
