@@ -5,8 +5,8 @@
 //! A trajectory block's SCA steps grow with N by themselves (each moves the path about as far
 //! whatever N), and each step's solve grows as N^1.3, so the default plan's wall grew as
 //! N^1.9. On a grid of half the slots the starts' work costs a third; the lifted plan is near
-//! a local optimum of the finer grid, and its polish takes two outer iterations of one start
-//! (docs/PLANNER.md, "Coarse to fine", measures both). A coarse grid keeps the dynamics, the
+//! a local optimum of the finer grid, and its polish takes one or two outer iterations of one
+//! start (docs/RESULTS.md, "Speed", measures both). A coarse grid keeps the dynamics, the
 //! limits and covertness exact at its own slots, whose windows are twice as long (each
 //! covertness row covers the motion of twice the time); its power budget is the mission's
 //! per slot.

@@ -33,7 +33,7 @@ pub const DEFAULT_REPLAN_TRACKING_M: f64 = 1.0;
 /// (`simulation.replan_every_s`), s: a plan flown open loop through gusts keeps its path (the
 /// reserve) but not its max–min, its UEs' shares each moved by the gusts they were served in;
 /// re-planning every 3 s shares out again what the mission has delivered (docs/RESULTS.md,
-/// "Closed loop": 0.989 of the plan against 0.946 open loop at mean 5 m/s and σ 2 m/s).
+/// "Closed loop": 0.984 of the plan against 0.952 open loop at mean 5 m/s and σ 2 m/s).
 pub const DEFAULT_GUSTY_REPLAN_S: f64 = 3.0;
 /// The tracking error, m, that a plan covert over its slots allows for beyond the reference's
 /// own deviation: the twin's controller inverts its integrator, so in still air it tracks to
