@@ -724,3 +724,47 @@ fn issue_35_a_scene_too_large_to_plan_is_refused_at_once() {
     assert!(t0.elapsed().as_secs_f64() < 20.0, "refused after {:.1} s", t0.elapsed().as_secs_f64());
     assert!(!dir.path().join("plan.json").exists());
 }
+
+/// Issue 36: in a scene whose wind has gusts `simulate` flies closed loop by default, and
+/// `--open-loop` replays the plan as given; it cannot be asked together with `--replan`.
+#[test]
+fn issue_36_simulate_closes_the_loop_in_gusts_unless_told_open_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("gusts.toml");
+    let wind = "\n[simulation.wind]\nmean_mps = [0.0, 0.0, 0.0]\ngust_std_mps = 1.0\ngust_time_constant_s = 2.0\ndrag_per_s = 0.1\n";
+    std::fs::write(&scene, common::small_scene_text(0.01) + wind).unwrap();
+    let plan = dir.path().join("plan.json");
+    let out = bin().arg("plan").arg(&scene).arg("--out").arg(&plan).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let fly = |extra: &[&str], name: &str| {
+        let report = dir.path().join(name);
+        let out = bin()
+            .arg("simulate")
+            .arg(&scene)
+            .arg(&plan)
+            .args(["--trials", "20"])
+            .args(extra)
+            .arg("--out")
+            .arg(&report)
+            .output()
+            .unwrap();
+        (out, report)
+    };
+    let (closed, report) = fly(&[], "closed.json");
+    assert!(closed.status.success(), "{}", String::from_utf8_lossy(&closed.stderr));
+    assert!(
+        String::from_utf8_lossy(&closed.stdout).contains("closed loop: "),
+        "{}",
+        String::from_utf8_lossy(&closed.stdout)
+    );
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(json["closed_loop"]["every_s"], 3.0);
+    let (open, report) = fly(&["--open-loop"], "open.json");
+    assert!(open.status.success(), "{}", String::from_utf8_lossy(&open.stderr));
+    assert!(!String::from_utf8_lossy(&open.stdout).contains("closed loop: "));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert!(json.get("closed_loop").is_none_or(|c| c.is_null()), "{}", json["closed_loop"]);
+    let (both, _) = fly(&["--open-loop", "--replan", "3"], "both.json");
+    assert!(!both.status.success());
+    assert!(String::from_utf8_lossy(&both.stderr).contains("--open-loop"), "{}", String::from_utf8_lossy(&both.stderr));
+}
