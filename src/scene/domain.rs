@@ -129,7 +129,12 @@ pub struct DesignWind {
 impl DesignWind {
     /// Still air as far as a plan counts it: no mean, and no gust that drag pushes with.
     pub fn is_still(&self) -> bool {
-        self.mean_mps == [0.0; 3] && (self.gust_std_mps == 0.0 || self.drag_per_s == 0.0)
+        self.mean_mps == [0.0; 3] && !self.has_gusts()
+    }
+
+    /// Gusts that drag pushes a UAV with (σ and k both above 0).
+    pub fn has_gusts(&self) -> bool {
+        self.gust_std_mps > 0.0 && self.drag_per_s > 0.0
     }
 }
 

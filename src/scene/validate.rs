@@ -758,9 +758,7 @@ impl Validator<'_> {
             Some(x) => {
                 Err(self.err("simulation.replan_every_s", format!("must be positive, or 0 for open loop, got {x}")))
             }
-            None => {
-                Ok(wind.filter(|w| w.gust_std_mps > 0.0 && w.drag_per_s > 0.0).map(|_| super::DEFAULT_GUSTY_REPLAN_S))
-            }
+            None => Ok(wind.filter(|&w| DesignWind::from(w).has_gusts()).map(|_| super::DEFAULT_GUSTY_REPLAN_S)),
         }
     }
 
